@@ -1,0 +1,86 @@
+cmake_minimum_required(VERSION 3.22)
+# C is enabled because FindHDF5 needs it.
+project(P4D VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_C_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+option(P4D_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(P4D_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+
+# ---- Dependencies: all from Debian 12 packages (scripts/setup.sh installs them). ----
+# The whole design card is found here so that a missing package fails at configure time, not in a later issue.
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d)
+find_package(Ceres 2.1 REQUIRED)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters io kdtree search segmentation sample_consensus)
+find_package(CGAL 5.5 REQUIRED)
+find_package(octomap 1.9 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag>=3.3)
+find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
+find_package(mujoco 2.2.2 REQUIRED)
+find_package(Torch REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+if(P4D_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(P4D_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+
+# HDF5 as one imported target, so consumers can link it PRIVATE like everything else.
+add_library(p4d_hdf5 INTERFACE)
+target_include_directories(p4d_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(p4d_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
+target_compile_definitions(p4d_hdf5 INTERFACE ${HDF5_DEFINITIONS})
+
+add_library(p4d_pcl INTERFACE)
+target_include_directories(p4d_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+target_link_libraries(p4d_pcl INTERFACE ${PCL_LIBRARIES})
+
+# Warnings for our own code only.
+add_library(p4d_warnings INTERFACE)
+target_compile_options(p4d_warnings INTERFACE -Wall -Wextra -Wno-sign-compare)
+
+if(P4D_BUILD_TESTS)
+  enable_testing()
+  include(GoogleTest)
+endif()
+
+# p4d_add_test(NAME SOURCES... LIBS ...): one gtest binary beside the code, registered with CTest.
+function(p4d_add_test name)
+  if(NOT P4D_BUILD_TESTS)
+    return()
+  endif()
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} p4d_warnings GTest::gtest GTest::gtest_main)
+  gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "P4D_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+# Libraries, in dependency order: core <- geometry <- tracks <- export <- annotate.
+add_subdirectory(core)
+add_subdirectory(geometry)
+add_subdirectory(tracks)
+add_subdirectory(export)
+add_subdirectory(annotate)
+add_subdirectory(samples)
+if(P4D_BUILD_TESTS)
+  add_subdirectory(tests)
+endif()

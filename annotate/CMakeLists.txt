@@ -1,0 +1,15 @@
+add_library(p4d_cli STATIC
+  bench_command.cc
+  cli_common.cc
+  export_command.cc
+  info_command.cc
+  intrinsics_command.cc
+  lift_command.cc
+  synth_command.cc
+)
+target_link_libraries(p4d_cli
+  PUBLIC p4d_export nlohmann_json::nlohmann_json
+  PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt benchmark::benchmark)
+
+add_executable(p4d main.cc)
+target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)

@@ -1,0 +1,45 @@
+// Shared pieces of the p4d command line: the progress bar, JSON summaries, and option helpers.
+#pragma once
+
+#include <chrono>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/progress.h"
+
+namespace p4d::cli {
+
+// The command line as typed, for the provenance stored in outputs.
+void SetCommandLine(int argc, char** argv);
+const std::string& CommandLine();
+
+// Progress bar on stderr. On a terminal it redraws one line; otherwise it prints one line per finished phase with
+// its duration, so CI logs stay short.
+class ProgressBar : public Progress {
+ public:
+  ProgressBar();
+  void Start(const std::string& what, int64_t total) override;
+  void Advance(int64_t steps) override;
+  void Finish() override;
+
+ private:
+  void Draw();
+  bool tty_;
+  std::string what_;
+  int64_t total_ = 0;
+  int64_t done_ = 0;
+  int last_percent_ = -1;
+  std::chrono::steady_clock::time_point start_;
+};
+
+// Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr.
+void WriteSummary(const nlohmann::json& summary, const std::string& path);
+
+// "<output without extension>.summary.json" next to an output file.
+std::string DefaultSummaryPath(const std::string& output_path);
+
+// Logs one line on stderr: "p4d <command>: <message>".
+void Log(const std::string& command, const std::string& message);
+
+}  // namespace p4d::cli

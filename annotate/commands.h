@@ -1,0 +1,18 @@
+// The p4d subcommands. Each Add*Command registers one CLI11 subcommand whose flags map 1:1 to the fields of the
+// stage's options struct; its callback runs the stage and throws InputError for bad input (exit 2 in main.cc).
+#pragma once
+
+namespace CLI {
+class App;
+}
+
+namespace p4d::cli {
+
+void AddInfoCommand(CLI::App* app);
+void AddLiftCommand(CLI::App* app);
+void AddExportCommand(CLI::App* app);
+void AddIntrinsicsCommand(CLI::App* app);
+void AddSynthCommand(CLI::App* app);
+void AddBenchCommand(CLI::App* app);
+
+}  // namespace p4d::cli

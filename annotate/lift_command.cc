@@ -1,0 +1,116 @@
+// p4d lift EPISODE (--frame N | --all) -o cloud.ply: RGB-D frames to a fused world point cloud.
+#include <algorithm>
+#include <cmath>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "annotate/cli_common.h"
+#include "annotate/commands.h"
+#include "core/error.h"
+#include "export/ply.h"
+#include "geometry/lift.h"
+
+namespace p4d::cli {
+namespace {
+
+struct LiftArgs {
+  std::string episode;
+  int64_t frame = -1;  // frame number to lift
+  bool all = false;    // lift and fuse every frame
+  std::string output;
+  std::string summary;
+  std::vector<double> crop_min_m, crop_max_m;
+  LiftOptions options;
+  EpisodeOptions episode_options;
+};
+
+nlohmann::json CountsJson(const LiftCounts& c) {
+  return {{"pixels", c.pixels}, {"no_depth", c.no_depth}, {"out_of_range", c.out_of_range}, {"no_ray", c.no_ray},
+          {"flying", c.flying}, {"cropped", c.cropped}, {"lifted", c.lifted}};
+}
+
+nlohmann::json OptionsJson(const LiftOptions& o) {
+  return {{"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
+          {"flying_pixel_max_jump", o.flying_pixel_max_jump}, {"voxel_size_m", o.voxel_size_m},
+          {"crop_min_m", {o.crop_min_m[0], o.crop_min_m[1], o.crop_min_m[2]}},
+          {"crop_max_m", {o.crop_max_m[0], o.crop_max_m[1], o.crop_max_m[2]}}, {"cameras", o.cameras},
+          {"use_masks", o.use_masks}};
+}
+
+void RunLiftCommand(LiftArgs& args) {
+  if ((args.frame >= 0) == args.all) {
+    throw InputError("p4d lift: --frame / --all: expected exactly one of them, found " +
+                     std::string(args.all ? "both" : "neither"));
+  }
+  for (size_t i = 0; i < args.crop_min_m.size(); ++i) args.options.crop_min_m[i] = args.crop_min_m[i];
+  for (size_t i = 0; i < args.crop_max_m.size(); ++i) args.options.crop_max_m[i] = args.crop_max_m[i];
+  args.options.Check();  // before any reading: bad options fail fast
+  const Episode episode = OpenEpisode(args.episode, args.episode_options);
+  LiftInput input;
+  input.episode = &episode;
+  if (args.all) {
+    for (int i = 0; i < episode.num_frames(); ++i) input.frame_indices.push_back(i);
+  } else {
+    const auto it = std::find(episode.frames.begin(), episode.frames.end(), args.frame);
+    if (it == episode.frames.end()) {
+      throw InputError(episode.path, "--frame", fmt::format("a frame number in {}..{}", episode.frames.front(),
+                                                            episode.frames.back()), std::to_string(args.frame));
+    }
+    input.frame_indices.push_back(static_cast<int>(it - episode.frames.begin()));
+  }
+  ProgressBar progress;
+  const LiftResult result = RunLift(input, args.options, &progress);
+  WritePointCloudPly(result.cloud, args.output);
+
+  nlohmann::json summary = {{"command", "lift"}, {"command_line", CommandLine()}, {"tool_version", P4D_VERSION},
+                            {"episode", episode.path}, {"output", args.output}, {"options", OptionsJson(args.options)},
+                            {"frames", result.summary.frames},
+                            {"points_before_downsampling", result.summary.points_before_downsampling},
+                            {"points", result.summary.points}, {"labels", result.cloud.has_labels()}};
+  for (size_t i = 0; i < result.summary.cameras.size(); ++i) {
+    const LiftCounts& c = result.summary.per_camera[i];
+    summary["per_camera"][result.summary.cameras[i]] = CountsJson(c);
+    Log("lift", fmt::format("{}: {} of {} pixels lifted ({} no depth, {} out of range, {} flying, {} cropped, {} no ray)",
+                            result.summary.cameras[i], c.lifted, c.pixels, c.no_depth, c.out_of_range, c.flying,
+                            c.cropped, c.no_ray));
+  }
+  WriteSummary(summary, args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+  fmt::print("wrote {} ({} points from {} frame(s), {} camera(s))\n", args.output, result.summary.points,
+             result.summary.frames, result.summary.cameras.size());
+}
+
+}  // namespace
+
+void AddLiftCommand(CLI::App* app) {
+  auto args = std::make_shared<LiftArgs>();
+  CLI::App* sub = app->add_subcommand("lift", "Lift RGB-D frames to a fused, coloured world point cloud (PLY).");
+  sub->add_option("EPISODE", args->episode, "Episode folder")->required();
+  sub->add_option("--frame", args->frame, "Frame number to lift (as in the image file names)");
+  sub->add_flag("--all", args->all, "Lift and fuse every frame");
+  sub->add_option("-o,--output", args->output, "Output PLY file (binary little-endian)")->required();
+  sub->add_option("--summary", args->summary, "Summary JSON path (default: <output>.summary.json)");
+  LiftOptions& o = args->options;
+  sub->add_option("--min-depth-m", o.min_depth_m, "Nearest depth kept, metres, >= 0")->capture_default_str();
+  sub->add_option("--max-depth-m", o.max_depth_m, "Farthest depth kept, metres, > min")->capture_default_str();
+  sub->add_option("--flying-pixel-max-jump", o.flying_pixel_max_jump,
+                  "Drop pixels whose depth differs from a 4-neighbour by more than this fraction of their depth; "
+                  "[0, 1], 0 = off")
+      ->capture_default_str();
+  sub->add_option("--voxel-size-m", o.voxel_size_m, "Voxel-grid downsampling edge, metres; 0 = off")
+      ->capture_default_str();
+  sub->add_option("--crop-min-m", args->crop_min_m, "Workspace crop box minimum corner x y z, world metres (default: none)")
+      ->expected(3);
+  sub->add_option("--crop-max-m", args->crop_max_m, "Workspace crop box maximum corner x y z, world metres (default: none)")
+      ->expected(3);
+  sub->add_option("--cameras", o.cameras, "Cameras to lift, comma separated (default: all)")->delimiter(',');
+  sub->add_option("--use-masks", o.use_masks,
+                  "Attach mask values as point labels when every camera has masks (true/false)")
+      ->capture_default_str();
+  sub->add_option("--tum-max-time-difference-s", args->episode_options.tum_max_time_difference_s,
+                  "TUM layout: largest RGB/depth/pose time difference for association, seconds")
+      ->capture_default_str();
+  sub->callback([args] { RunLiftCommand(*args); });
+}
+
+}  // namespace p4d::cli

@@ -1,0 +1,9 @@
+add_library(p4d_export
+  ply.cc
+)
+target_link_libraries(p4d_export
+  PUBLIC p4d_tracks
+  PRIVATE p4d_warnings ${OpenCV_LIBS})
+target_include_directories(p4d_export SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+p4d_add_test(export_test SOURCES ply_test.cc LIBS p4d_export)

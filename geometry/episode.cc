@@ -1,0 +1,290 @@
+#include "geometry/episode.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "geometry/rigid.h"
+
+namespace p4d {
+namespace fs = std::filesystem;
+namespace {
+
+bool IsImageExtension(std::string extension) {
+  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  return extension == ".png" || extension == ".jpg" || extension == ".jpeg";
+}
+
+// Frame number -> path of the images in `folder`, whose stems must be frame numbers ("000042.png").
+std::map<int64_t, std::string> ListFrames(const fs::path& folder, bool required) {
+  std::map<int64_t, std::string> frames;
+  if (!fs::is_directory(folder)) {
+    if (required) throw InputError(folder.string(), "folder", "an image folder", "no such folder");
+    return frames;
+  }
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
+    if (!entry.is_regular_file() || !IsImageExtension(entry.path().extension().string())) continue;
+    const std::string stem = entry.path().stem().string();
+    if (stem.empty() || !std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); })) {
+      throw InputError(entry.path().string(), "file name", "a frame number such as 000042.png", "'" + stem + "'");
+    }
+    const int64_t frame = std::stoll(stem);
+    auto [it, inserted] = frames.emplace(frame, entry.path().string());
+    if (!inserted) {
+      throw InputError(entry.path().string(), "file name", "one image per frame number",
+                       "frame " + std::to_string(frame) + " also in '" + it->second + "'");
+    }
+  }
+  return frames;
+}
+
+void RequireSameFrames(const std::map<int64_t, std::string>& reference, const std::string& reference_name,
+                       const std::map<int64_t, std::string>& other, const fs::path& other_folder) {
+  for (const auto& [frame, path] : reference) {
+    if (!other.count(frame)) {
+      throw InputError(other_folder.string(), "frame " + std::to_string(frame),
+                       "an image for every frame of " + reference_name, "none");
+    }
+  }
+  for (const auto& [frame, path] : other) {
+    if (!reference.count(frame)) {
+      throw InputError(reference_name, "frame " + std::to_string(frame),
+                       "an image for every frame of " + other_folder.string(), "none");
+    }
+  }
+}
+
+std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64_t>& frames) {
+  std::map<int64_t, double> by_frame;
+  std::istringstream in(ReadFileToString(path.string()));
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.find('#') != std::string::npos) line.resize(line.find('#'));
+    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+    std::istringstream fields(line);
+    int64_t frame;
+    double seconds;
+    if (!(fields >> frame >> seconds) || !std::isfinite(seconds)) {
+      throw InputError(path.string(), "line " + std::to_string(line_number), "'frame seconds'", "'" + line + "'");
+    }
+    by_frame[frame] = seconds;
+  }
+  std::vector<double> timestamps;
+  for (int64_t frame : frames) {
+    auto it = by_frame.find(frame);
+    if (it == by_frame.end()) {
+      throw InputError(path.string(), "frame " + std::to_string(frame), "a timestamp for every frame", "none");
+    }
+    timestamps.push_back(it->second);
+  }
+  return timestamps;
+}
+
+Episode OpenP4dEpisode(const fs::path& root) {
+  Episode episode;
+  episode.path = root.string();
+  episode.layout = "p4d";
+  const fs::path rig_path = root / "rig.yaml";
+  if (!fs::exists(rig_path)) throw InputError(rig_path.string(), "rig file", "an existing rig.yaml", "no such file");
+  episode.rig = ReadRig(rig_path.string());
+
+  std::map<int64_t, std::string> reference;
+  std::string reference_name;
+  std::vector<std::array<std::map<int64_t, std::string>, 3>> listed;
+  for (const RigCamera& camera : episode.rig.cameras) {
+    const fs::path folder = root / camera.name;
+    std::array<std::map<int64_t, std::string>, 3> lists = {ListFrames(folder / "rgb", true),
+                                                            ListFrames(folder / "depth", true),
+                                                            ListFrames(folder / "mask", false)};
+    if (reference_name.empty()) {
+      reference = lists[0];
+      reference_name = (folder / "rgb").string();
+    } else {
+      RequireSameFrames(reference, reference_name, lists[0], folder / "rgb");
+    }
+    RequireSameFrames(lists[0], (folder / "rgb").string(), lists[1], folder / "depth");
+    if (!lists[2].empty()) RequireSameFrames(lists[0], (folder / "rgb").string(), lists[2], folder / "mask");
+    listed.push_back(std::move(lists));
+  }
+  if (reference.empty()) {
+    throw InputError(root.string(), "frames", "at least one RGB-D frame", "an empty episode (no images in " +
+                     reference_name + ")");
+  }
+  for (const auto& [frame, path] : reference) episode.frames.push_back(frame);
+  for (size_t c = 0; c < listed.size(); ++c) {
+    const RigCamera& camera = episode.rig.cameras[c];
+    std::vector<FrameFiles> files;
+    for (int64_t frame : episode.frames) {
+      if (camera.is_moving()) camera.WorldFromCamera(frame);  // throws for a missing pose
+      const auto mask = listed[c][2].find(frame);
+      files.push_back({listed[c][0].at(frame), listed[c][1].at(frame),
+                       mask == listed[c][2].end() ? std::string() : mask->second});
+    }
+    episode.files.push_back(std::move(files));
+  }
+  if (fs::exists(root / "timestamps.txt")) episode.timestamps_s = ReadTimestamps(root / "timestamps.txt", episode.frames);
+  return episode;
+}
+
+struct Stamped {
+  double seconds;
+  std::vector<std::string> fields;
+};
+
+// Reads a TUM list: "timestamp field..." per line, '#' comments. Sorted by time.
+std::vector<Stamped> ReadTumList(const fs::path& path, size_t field_count) {
+  std::vector<Stamped> rows;
+  std::istringstream in(ReadFileToString(path.string()));
+  std::string line;
+  int line_number = 0;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line.find('#') != std::string::npos) line.resize(line.find('#'));
+    std::istringstream fields(line);
+    Stamped row;
+    if (!(fields >> row.seconds)) {
+      if (line.find_first_not_of(" \t\r,") == std::string::npos) continue;
+      throw InputError(path.string(), "line " + std::to_string(line_number), "'timestamp ...'", "'" + line + "'");
+    }
+    std::string field;
+    while (fields >> field) row.fields.push_back(field);
+    if (row.fields.size() != field_count) {
+      throw InputError(path.string(), "line " + std::to_string(line_number),
+                       "a timestamp and " + std::to_string(field_count) + " fields", "'" + line + "'");
+    }
+    rows.push_back(std::move(row));
+  }
+  std::stable_sort(rows.begin(), rows.end(), [](const Stamped& a, const Stamped& b) { return a.seconds < b.seconds; });
+  return rows;
+}
+
+// Index of the row nearest in time to `seconds`, or -1 when none is within `tolerance`.
+int Nearest(const std::vector<Stamped>& rows, double seconds, double tolerance) {
+  auto it = std::lower_bound(rows.begin(), rows.end(), seconds,
+                             [](const Stamped& row, double t) { return row.seconds < t; });
+  int best = -1;
+  double best_difference = tolerance;
+  for (auto candidate : {it, it == rows.begin() ? it : it - 1}) {
+    if (candidate == rows.end()) continue;
+    const double difference = std::abs(candidate->seconds - seconds);
+    if (difference <= best_difference) {
+      best_difference = difference;
+      best = static_cast<int>(candidate - rows.begin());
+    }
+  }
+  return best;
+}
+
+Episode OpenTumEpisode(const fs::path& root, const EpisodeOptions& options) {
+  Episode episode;
+  episode.path = root.string();
+  episode.layout = "tum";
+  const fs::path groundtruth_path = root / "groundtruth.txt";
+  if (!fs::exists(groundtruth_path)) {
+    throw InputError(groundtruth_path.string(), "file", "TUM ground-truth poses (camera poses are needed to lift to "
+                     "the world frame)", "no such file");
+  }
+  const std::vector<Stamped> rgb = ReadTumList(root / "rgb.txt", 1);
+  const std::vector<Stamped> depth = ReadTumList(root / "depth.txt", 1);
+  const std::vector<Stamped> poses = ReadTumList(groundtruth_path, 7);
+
+  RigCamera camera;
+  camera.name = "rgb";
+  // TUM's recommendation for its pre-registered depth: the ROS default intrinsics, no undistortion. A user's own
+  // calibration can be put next to the lists as intrinsics.yaml (OpenCV or ROS format).
+  camera.intrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5, DistortionModel::kNone, {0, 0, 0, 0, 0}};
+  if (fs::exists(root / "intrinsics.yaml")) camera.intrinsics = ReadIntrinsicsFile((root / "intrinsics.yaml").string());
+  camera.depth_scale_m = 1.0 / 5000.0;
+  camera.poses_file = "groundtruth.txt";
+
+  std::vector<FrameFiles> files;
+  for (const Stamped& row : rgb) {
+    const int d = Nearest(depth, row.seconds, options.tum_max_time_difference_s);
+    const int p = Nearest(poses, row.seconds, options.tum_max_time_difference_s);
+    if (d < 0 || p < 0) {
+      ++episode.unassociated_frames;
+      continue;
+    }
+    const std::vector<std::string>& g = poses[p].fields;
+    double values[7];
+    for (int i = 0; i < 7; ++i) {
+      try {
+        values[i] = std::stod(g[i]);
+      } catch (const std::exception&) {
+        throw InputError(groundtruth_path.string(), "pose at " + std::to_string(poses[p].seconds),
+                         "'timestamp tx ty tz qx qy qz qw' numbers", "'" + g[i] + "'");
+      }
+    }
+    const int64_t frame = static_cast<int64_t>(episode.frames.size());
+    camera.world_from_camera_per_frame[frame] = IsometryFromTranslationQuaternion(
+        {values[0], values[1], values[2]}, Eigen::Quaterniond(values[6], values[3], values[4], values[5]));
+    episode.frames.push_back(frame);
+    episode.timestamps_s.push_back(row.seconds);
+    files.push_back({(root / row.fields[0]).string(), (root / depth[d].fields[0]).string(), ""});
+  }
+  if (episode.frames.empty()) {
+    throw InputError((root / "rgb.txt").string(), "frames",
+                     "at least one RGB frame with depth and a pose within " +
+                         std::to_string(options.tum_max_time_difference_s) + " s",
+                     "none of " + std::to_string(rgb.size()));
+  }
+  episode.rig.cameras.push_back(std::move(camera));
+  episode.files.push_back(std::move(files));
+  return episode;
+}
+
+void RequireSize(const std::string& path, const char* what, int width, int height, const RigCamera& camera) {
+  if (width != camera.intrinsics.width || height != camera.intrinsics.height) {
+    throw InputError(path, what,
+                     std::to_string(camera.intrinsics.width) + "x" + std::to_string(camera.intrinsics.height) +
+                         " (camera '" + camera.name + "' in the rig)",
+                     std::to_string(width) + "x" + std::to_string(height));
+  }
+}
+
+}  // namespace
+
+void EpisodeOptions::Check() const {
+  CheckOption(tum_max_time_difference_s > 0 && tum_max_time_difference_s <= 1, "EpisodeOptions",
+              "tum_max_time_difference_s", tum_max_time_difference_s, "must be in (0, 1]");
+}
+
+bool Episode::has_masks(int camera) const {
+  return !files[camera].empty() && !files[camera].front().mask.empty();
+}
+
+Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
+  options.Check();
+  const fs::path root(path);
+  if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
+  if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") && !fs::exists(root / "rig.yaml")) {
+    return OpenTumEpisode(root, options);
+  }
+  return OpenP4dEpisode(root);
+}
+
+RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
+  P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
+  P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
+  const RigCamera& rig_camera = episode.rig.cameras[camera];
+  const FrameFiles& files = episode.files[camera][frame_index];
+  RgbdFrame frame;
+  frame.depth = LoadDepthImage(files.depth);
+  RequireSize(files.depth, "depth image size", frame.depth.width, frame.depth.height, rig_camera);
+  frame.color = LoadColorImage(files.rgb);
+  RequireSize(files.rgb, "colour image size", frame.color.width, frame.color.height, rig_camera);
+  if (!files.mask.empty()) {
+    frame.mask = LoadLabelImage(files.mask);
+    RequireSize(files.mask, "mask image size", frame.mask.width, frame.mask.height, rig_camera);
+  }
+  return frame;
+}
+
+}  // namespace p4d

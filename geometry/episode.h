@@ -1,0 +1,70 @@
+// An episode: the recorded RGB-D frames of one demonstration, with its rig.
+//
+// Two layouts are read (docs/formats.md):
+//  - the P4D layout, a folder with `rig.yaml` and per camera `<name>/rgb/<frame>.png|jpg`,
+//    `<name>/depth/<frame>.png` (16-bit, 0 = no depth) and optionally `<name>/mask/<frame>.png`; optional
+//    `timestamps.txt` ("frame seconds" per line);
+//  - the TUM RGB-D layout (`rgb.txt`, `depth.txt`, `groundtruth.txt`), read as a one-camera episode named "rgb"
+//    with moving poses, depth factor 5000 and nearest-timestamp association.
+//
+// OpenEpisode only lists and checks the files; images are decoded on demand by LoadFrame so that memory does not
+// grow with episode length.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "geometry/image.h"
+#include "geometry/rig.h"
+
+namespace p4d {
+
+struct EpisodeOptions {
+  // TUM layout: largest time difference, seconds, for associating an RGB frame with a depth frame and a
+  // ground-truth pose (the value of TUM's associate.py). Range (0, 1].
+  double tum_max_time_difference_s = 0.02;
+
+  void Check() const;
+};
+
+struct FrameFiles {
+  std::string rgb;    // path of the colour image
+  std::string depth;  // path of the 16-bit depth image
+  std::string mask;   // path of the mask image, empty when the camera has none for this frame
+};
+
+struct Episode {
+  std::string path;    // the folder that was opened
+  std::string layout;  // "p4d" or "tum"
+  Rig rig;
+  // Frame numbers shared by all cameras, ascending. Frame index i (0-based) refers to frames[i].
+  std::vector<int64_t> frames;
+  // Seconds per frame index; empty when the episode has no timestamps.
+  std::vector<double> timestamps_s;
+  // files[camera][frame index], cameras in rig order.
+  std::vector<std::vector<FrameFiles>> files;
+  // TUM layout: RGB frames without a depth frame or pose within the time tolerance (dropped, counted here).
+  int64_t unassociated_frames = 0;
+
+  int num_cameras() const { return static_cast<int>(rig.cameras.size()); }
+  int num_frames() const { return static_cast<int>(frames.size()); }
+  bool has_masks(int camera) const;
+};
+
+// Opens and checks an episode. Throws InputError for: a missing rig file, an empty episode, a camera folder or
+// image folder missing, image files whose names are not frame numbers, frames present in one camera (or in rgb/)
+// but missing in another (or in depth/), a moving camera without a pose for a frame, malformed TUM lists.
+Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {});
+
+struct RgbdFrame {
+  DepthImage depth;
+  ColorImage color;
+  LabelImage mask;  // empty (0 x 0) when the camera has no mask for this frame
+};
+
+// Decodes one camera's frame and checks it: depth, colour and mask must have the rig camera's size. Throws
+// InputError naming the image file otherwise.
+RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index);
+
+}  // namespace p4d

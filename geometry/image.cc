@@ -1,0 +1,128 @@
+#include "geometry/image.h"
+
+#include <cstring>
+#include <filesystem>
+
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace p4d {
+namespace {
+
+std::string DescribeMat(const cv::Mat& image) {
+  const int depth = image.depth();
+  const char* bits = depth == CV_8U ? "8-bit" : depth == CV_16U ? "16-bit" : depth == CV_32F ? "32-bit float"
+                                                                                             : "other-depth";
+  return std::string(bits) + " " + std::to_string(image.channels()) + "-channel " + std::to_string(image.cols) +
+         "x" + std::to_string(image.rows);
+}
+
+cv::Mat Decode(const std::string& path) {
+  if (!std::filesystem::is_regular_file(path)) {
+    throw InputError(path, "image", "an existing image file", "no such file");
+  }
+  // imdecode from our own buffer rather than imread, so an unreadable file and a corrupt one are told apart.
+  const std::string bytes = ReadFileToString(path);
+  cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
+  if (image.empty()) {
+    throw InputError(path, "image", "a decodable PNG or JPEG",
+                     "a truncated or corrupt file (" + std::to_string(bytes.size()) + " bytes)");
+  }
+  return image;
+}
+
+void Save(const cv::Mat& image, const std::string& path) {
+  std::vector<uchar> bytes;
+  // Compression level 9 keeps the committed samples small; PNG is lossless either way.
+  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+    throw InputError(path, "image", "an encodable image", DescribeMat(image));
+  }
+  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
+}  // namespace
+
+DepthImage LoadDepthImage(const std::string& path) {
+  cv::Mat image = Decode(path);
+  if (image.depth() != CV_16U || image.channels() != 1) {
+    throw InputError(path, "depth image", "16-bit single-channel PNG", DescribeMat(image));
+  }
+  DepthImage depth;
+  depth.width = image.cols;
+  depth.height = image.rows;
+  depth.data.resize(static_cast<size_t>(image.cols) * image.rows);
+  for (int v = 0; v < image.rows; ++v) {
+    std::memcpy(depth.data.data() + static_cast<size_t>(v) * image.cols, image.ptr<uint16_t>(v),
+                image.cols * sizeof(uint16_t));
+  }
+  return depth;
+}
+
+ColorImage LoadColorImage(const std::string& path) {
+  cv::Mat image = Decode(path);
+  if (image.depth() != CV_8U) throw InputError(path, "colour image", "8-bit grey, RGB or RGBA", DescribeMat(image));
+  cv::Mat rgb;
+  switch (image.channels()) {
+    case 1: cv::cvtColor(image, rgb, cv::COLOR_GRAY2RGB); break;
+    case 3: cv::cvtColor(image, rgb, cv::COLOR_BGR2RGB); break;
+    case 4: cv::cvtColor(image, rgb, cv::COLOR_BGRA2RGB); break;
+    default: throw InputError(path, "colour image", "1, 3 or 4 channels", DescribeMat(image));
+  }
+  ColorImage color;
+  color.width = rgb.cols;
+  color.height = rgb.rows;
+  color.rgb.resize(static_cast<size_t>(3) * rgb.cols * rgb.rows);
+  for (int v = 0; v < rgb.rows; ++v) {
+    std::memcpy(color.rgb.data() + static_cast<size_t>(3) * v * rgb.cols, rgb.ptr<uint8_t>(v), 3 * rgb.cols);
+  }
+  return color;
+}
+
+LabelImage LoadLabelImage(const std::string& path) {
+  cv::Mat image = Decode(path);
+  if (image.channels() != 1 || (image.depth() != CV_8U && image.depth() != CV_16U)) {
+    throw InputError(path, "mask image", "8- or 16-bit single-channel PNG", DescribeMat(image));
+  }
+  cv::Mat labels;
+  image.convertTo(labels, CV_16U);
+  LabelImage result;
+  result.width = labels.cols;
+  result.height = labels.rows;
+  result.data.resize(static_cast<size_t>(labels.cols) * labels.rows);
+  for (int v = 0; v < labels.rows; ++v) {
+    std::memcpy(result.data.data() + static_cast<size_t>(v) * labels.cols, labels.ptr<uint16_t>(v),
+                labels.cols * sizeof(uint16_t));
+  }
+  return result;
+}
+
+void SaveDepthPng(const DepthImage& image, const std::string& path) {
+  Save(cv::Mat(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data())), path);
+}
+
+void SaveColorPng(const ColorImage& image, const std::string& path) {
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), bgr,
+               cv::COLOR_RGB2BGR);
+  Save(bgr, path);
+}
+
+void SaveLabelPng(const LabelImage& image, const std::string& path) {
+  const cv::Mat labels(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data()));
+  double max_label = 0;
+  if (!image.data.empty()) cv::minMaxLoc(labels, nullptr, &max_label);
+  if (max_label < 256) {  // 8-bit when the labels fit: smaller files, and what most mask tools write
+    cv::Mat labels8;
+    labels.convertTo(labels8, CV_8U);
+    Save(labels8, path);
+  } else {
+    Save(labels, path);
+  }
+}
+
+}  // namespace p4d

@@ -1,0 +1,232 @@
+#include "geometry/lift.h"
+
+#include <cmath>
+#include <unordered_map>
+
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+
+#include "core/error.h"
+
+namespace p4d {
+
+void LiftOptions::Check() const {
+  CheckOption(min_depth_m >= 0 && std::isfinite(min_depth_m), "LiftOptions", "min_depth_m", min_depth_m,
+              "must be >= 0");
+  CheckOption(max_depth_m > min_depth_m, "LiftOptions", "max_depth_m", max_depth_m, "must be > min_depth_m");
+  CheckOption(flying_pixel_max_jump >= 0 && flying_pixel_max_jump <= 1, "LiftOptions", "flying_pixel_max_jump",
+              flying_pixel_max_jump, "must be in [0, 1]");
+  CheckOption(voxel_size_m >= 0 && std::isfinite(voxel_size_m), "LiftOptions", "voxel_size_m", voxel_size_m,
+              "must be 0 (off) or > 0");
+  for (int i = 0; i < 3; ++i) {
+    CheckOption(!(crop_min_m[i] >= crop_max_m[i]) && !std::isnan(crop_min_m[i]) && !std::isnan(crop_max_m[i]),
+                "LiftOptions", i == 0 ? "crop_min_m[0]" : i == 1 ? "crop_min_m[1]" : "crop_min_m[2]", crop_min_m[i],
+                "must be < crop_max_m");
+  }
+}
+
+LiftCounts& LiftCounts::operator+=(const LiftCounts& other) {
+  pixels += other.pixels;
+  no_depth += other.no_depth;
+  out_of_range += other.out_of_range;
+  no_ray += other.no_ray;
+  flying += other.flying;
+  cropped += other.cropped;
+  lifted += other.lifted;
+  return *this;
+}
+
+void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_scale_m,
+                    const Eigen::Isometry3d& world_from_camera, const LiftOptions& options, const ColorImage* color,
+                    const LabelImage* mask, PointCloud* cloud, LiftCounts* counts) {
+  const int width = depth.width, height = depth.height;
+  P4D_CHECK(rays.width == width && rays.height == height, "ray table size differs from the depth image");
+  P4D_CHECK(color == nullptr || (color->width == width && color->height == height), "colour size differs");
+  P4D_CHECK(mask == nullptr || (mask->width == width && mask->height == height), "mask size differs");
+
+  // Work in depth units: the range test and the flying-pixel test are then integer / float comparisons.
+  const float min_units = static_cast<float>(options.min_depth_m / depth_scale_m);
+  const float max_units = static_cast<float>(options.max_depth_m / depth_scale_m);
+  const float jump = static_cast<float>(options.flying_pixel_max_jump);
+  const bool filter_flying = jump > 0;
+  const Eigen::Matrix3f rotation = world_from_camera.linear().cast<float>() * static_cast<float>(depth_scale_m);
+  const Eigen::Vector3f translation = world_from_camera.translation().cast<float>();
+  const Eigen::Vector3f crop_min(static_cast<float>(std::max(options.crop_min_m[0], -1e30)),
+                                 static_cast<float>(std::max(options.crop_min_m[1], -1e30)),
+                                 static_cast<float>(std::max(options.crop_min_m[2], -1e30)));
+  const Eigen::Vector3f crop_max(static_cast<float>(std::min(options.crop_max_m[0], 1e30)),
+                                 static_cast<float>(std::min(options.crop_max_m[1], 1e30)),
+                                 static_cast<float>(std::min(options.crop_max_m[2], 1e30)));
+
+  LiftCounts local;
+  local.pixels = static_cast<int64_t>(width) * height;
+  const uint16_t* data = depth.data.data();
+  for (int v = 0; v < height; ++v) {
+    const uint16_t* row = data + static_cast<size_t>(v) * width;
+    const uint16_t* up = v > 0 ? row - width : nullptr;
+    const uint16_t* down = v + 1 < height ? row + width : nullptr;
+    const float* ray_row = rays.xy.data() + 2 * static_cast<size_t>(v) * width;
+    for (int u = 0; u < width; ++u) {
+      const uint16_t raw = row[u];
+      if (raw == 0) {
+        ++local.no_depth;
+        continue;
+      }
+      const float z = static_cast<float>(raw);
+      if (z < min_units || z > max_units) {
+        ++local.out_of_range;
+        continue;
+      }
+      if (filter_flying) {
+        const float limit = jump * z;
+        auto jumps = [&](uint16_t neighbour) {
+          return neighbour != 0 && std::abs(static_cast<float>(neighbour) - z) > limit;
+        };
+        if ((u > 0 && jumps(row[u - 1])) || (u + 1 < width && jumps(row[u + 1])) || (up && jumps(up[u])) ||
+            (down && jumps(down[u]))) {
+          ++local.flying;
+          continue;
+        }
+      }
+      const float rx = ray_row[2 * u], ry = ray_row[2 * u + 1];
+      if (std::isnan(rx)) {
+        ++local.no_ray;
+        continue;
+      }
+      const Eigen::Vector3f point = rotation * Eigen::Vector3f(rx * z, ry * z, z) + translation;
+      if ((point.array() < crop_min.array()).any() || (point.array() > crop_max.array()).any()) {
+        ++local.cropped;
+        continue;
+      }
+      ++local.lifted;
+      cloud->points_in_world.push_back(point);
+      const size_t index = static_cast<size_t>(v) * width + u;
+      if (color != nullptr) {
+        const uint8_t* rgb = color->rgb.data() + 3 * index;
+        cloud->colors.push_back({rgb[0], rgb[1], rgb[2]});
+      } else {
+        cloud->colors.push_back({255, 255, 255});
+      }
+      if (mask != nullptr) cloud->labels.push_back(mask->data[index]);
+    }
+  }
+  if (counts != nullptr) *counts += local;
+}
+
+PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m) {
+  if (cloud.size() == 0) return cloud;
+  pcl::PointCloud<pcl::PointXYZRGB>::Ptr input(new pcl::PointCloud<pcl::PointXYZRGB>);
+  input->resize(cloud.size());
+  Eigen::Vector3f low = cloud.points_in_world[0], high = low;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    pcl::PointXYZRGB& p = (*input)[i];
+    p.getVector3fMap() = cloud.points_in_world[i];
+    p.r = cloud.colors[i][0];
+    p.g = cloud.colors[i][1];
+    p.b = cloud.colors[i][2];
+    low = low.cwiseMin(cloud.points_in_world[i]);
+    high = high.cwiseMax(cloud.points_in_world[i]);
+  }
+  // PCL indexes voxels with 32-bit integers and silently returns the input when they would overflow.
+  const Eigen::Array3d cells = ((high - low).cast<double>().array() / voxel_size_m).floor() + 1;
+  if (cells.prod() > static_cast<double>(std::numeric_limits<int32_t>::max())) {
+    throw InputError("LiftOptions.voxel_size_m = " + std::to_string(voxel_size_m) +
+                     " (too small for a cloud extent of " + std::to_string((high - low).maxCoeff()) +
+                     " m: more than 2^31 voxels; use a larger voxel or a crop box)");
+  }
+  pcl::VoxelGrid<pcl::PointXYZRGB> grid;
+  grid.setInputCloud(input);
+  const float leaf = static_cast<float>(voxel_size_m);
+  grid.setLeafSize(leaf, leaf, leaf);
+  pcl::PointCloud<pcl::PointXYZRGB> output;
+  grid.filter(output);
+
+  PointCloud result;
+  result.points_in_world.reserve(output.size());
+  result.colors.reserve(output.size());
+  for (const pcl::PointXYZRGB& p : output) {
+    result.points_in_world.push_back(p.getVector3fMap());
+    result.colors.push_back({p.r, p.g, p.b});
+  }
+  if (cloud.has_labels()) {
+    // Majority label per voxel: each output centroid lies in its own voxel, so grid coordinates join the two.
+    auto key = [&](const Eigen::Vector3f& p) {
+      const Eigen::Vector3i ijk = grid.getGridCoordinates(p.x(), p.y(), p.z());
+      return (static_cast<uint64_t>(ijk.x() & 0x1FFFFF) << 42) | (static_cast<uint64_t>(ijk.y() & 0x1FFFFF) << 21) |
+             static_cast<uint64_t>(ijk.z() & 0x1FFFFF);
+    };
+    std::unordered_map<uint64_t, size_t> voxel_to_output;
+    for (size_t i = 0; i < result.size(); ++i) voxel_to_output[key(result.points_in_world[i])] = i;
+    std::vector<std::unordered_map<uint16_t, int>> votes(result.size());
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      auto it = voxel_to_output.find(key(cloud.points_in_world[i]));
+      P4D_CHECK(it != voxel_to_output.end(), "input point without an output voxel");
+      ++votes[it->second][cloud.labels[i]];
+    }
+    result.labels.resize(result.size());
+    for (size_t i = 0; i < result.size(); ++i) {
+      int best = -1;
+      for (const auto& [label, count] : votes[i]) {
+        if (count > best || (count == best && label < result.labels[i])) {
+          best = count;
+          result.labels[i] = label;
+        }
+      }
+    }
+  }
+  return result;
+}
+
+LiftResult RunLift(const LiftInput& input, const LiftOptions& options, Progress* progress) {
+  options.Check();
+  P4D_CHECK(input.episode != nullptr, "LiftInput.episode is null");
+  const Episode& episode = *input.episode;
+  std::vector<int> cameras;
+  if (options.cameras.empty()) {
+    for (int c = 0; c < episode.num_cameras(); ++c) cameras.push_back(c);
+  } else {
+    for (const std::string& name : options.cameras) {
+      int found = -1;
+      for (int c = 0; c < episode.num_cameras(); ++c) {
+        if (episode.rig.cameras[c].name == name) found = c;
+      }
+      if (found < 0) throw InputError(episode.path, "camera", "a camera of the rig", "'" + name + "'");
+      cameras.push_back(found);
+    }
+  }
+  for (int frame_index : input.frame_indices) {
+    if (frame_index < 0 || frame_index >= episode.num_frames()) {
+      throw InputError(episode.path, "frame", "a frame index in [0, " + std::to_string(episode.num_frames()) + ")",
+                       std::to_string(frame_index));
+    }
+  }
+  bool labelled = options.use_masks;
+  for (int c : cameras) labelled = labelled && episode.has_masks(c);
+
+  LiftResult result;
+  result.summary.per_camera.resize(cameras.size());
+  for (int c : cameras) result.summary.cameras.push_back(episode.rig.cameras[c].name);
+  std::vector<RayTable> rays;
+  for (int c : cameras) rays.push_back(RayTable::Compute(episode.rig.cameras[c].intrinsics));
+
+  ProgressStart(progress, "lift", static_cast<int64_t>(input.frame_indices.size()));
+  for (int frame_index : input.frame_indices) {
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const RigCamera& camera = episode.rig.cameras[cameras[i]];
+      const RgbdFrame frame = LoadFrame(episode, cameras[i], frame_index);
+      LiftDepthImage(frame.depth, rays[i], camera.depth_scale_m, camera.WorldFromCamera(episode.frames[frame_index]),
+                     options, &frame.color, labelled ? &frame.mask : nullptr, &result.cloud,
+                     &result.summary.per_camera[i]);
+    }
+    ++result.summary.frames;
+    ProgressAdvance(progress);
+  }
+  ProgressFinish(progress);
+  result.summary.points_before_downsampling = static_cast<int64_t>(result.cloud.size());
+  if (options.voxel_size_m > 0) result.cloud = VoxelDownsample(result.cloud, options.voxel_size_m);
+  result.summary.points = static_cast<int64_t>(result.cloud.size());
+  return result;
+}
+
+}  // namespace p4d

@@ -1,0 +1,66 @@
+// An analytic RGB-D scene with exact ground truth, for samples, tests and benchmarks.
+//
+// A textured table plane (z = 0, world z up), a textured box that slides and turns on it ("object") and a textured
+// sphere that moves above it ("robot" stand-in), seen by 1-3 fixed cameras. Images are ray-cast exactly: depth is
+// the z-depth of the first surface hit along each pixel's ray (through the camera's distortion model), quantised to
+// the depth scale; masks hold the instance id (0 table, 1 box, 2 sphere). Ground-truth tracks follow surface points
+// sampled at frame 0 through the rigid motion of their body, with per-camera visibility from a ray cast to the
+// point. This is not a physics simulation (MuJoCo scenes come later); it exists because its answers are exact.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "core/progress.h"
+#include "geometry/episode.h"
+#include "geometry/rig.h"
+
+namespace p4d {
+
+struct SyntheticSceneOptions {
+  int width = 320;                 // image width, pixels, [16, 4096]
+  int height = 240;                // image height, pixels, [16, 4096]
+  int num_frames = 10;             // frames, [1, 10000]
+  int num_cameras = 2;             // fixed cameras, [1, 3]; camera 1 has lens distortion
+  double fov_x_deg = 60.0;         // horizontal field of view, degrees, (10, 120)
+  double depth_scale_m = 1e-4;     // metres per depth unit of the written PNGs, (0, 0.01]
+  int num_track_points = 256;      // ground-truth track points, [0, 1000000]
+  uint64_t seed = 0;               // seed for the point sampling and the textures
+
+  void Check() const;
+};
+
+class SyntheticScene {
+ public:
+  explicit SyntheticScene(const SyntheticSceneOptions& options);
+  ~SyntheticScene();
+  SyntheticScene(const SyntheticScene&) = delete;
+  SyntheticScene& operator=(const SyntheticScene&) = delete;
+
+  const Rig& rig() const;
+  int num_frames() const;
+
+  // Ray-cast image of camera `camera` at frame `frame` (depth, colour, instance mask).
+  RgbdFrame Render(int camera, int frame) const;
+
+  // Distance from a world point to the nearest surface of the scene at `frame`, metres.
+  double DistanceToSurface(const Eigen::Vector3d& point_in_world, int frame) const;
+
+  // Samples options.num_track_points surface points at frame 0 and replays them (see the header comment); the
+  // tracks carry per-camera visibility and labels (table background, box object, sphere robot).
+  void GroundTruth(std::vector<float>* points, std::vector<uint8_t>* visible_per_camera,
+                   std::vector<uint8_t>* labels) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Writes the scene as a P4D episode folder (rig.yaml, <camera>/{rgb,depth,mask}/NNNNNN.png, timestamps.txt at
+// 30 fps). The tracks file is written by the caller (tracks/ is above geometry/).
+void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folder, Progress* progress);
+
+}  // namespace p4d

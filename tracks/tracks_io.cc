@@ -1,0 +1,215 @@
+#include "tracks/tracks_io.h"
+
+#include <filesystem>
+
+#include <H5Cpp.h>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace p4d {
+namespace {
+
+const H5::StrType& StringType() {
+  static const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  return type;
+}
+
+void WriteStringAttribute(H5::H5Object& object, const char* name, const std::string& value) {
+  H5::Attribute attribute = object.createAttribute(name, StringType(), H5::DataSpace(H5S_SCALAR));
+  attribute.write(StringType(), value);
+}
+
+template <typename T>
+void WriteDataset(H5::H5File& file, const char* name, const H5::PredType& file_type, const H5::PredType& memory_type,
+                  const std::vector<T>& data, std::vector<hsize_t> dims) {
+  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
+  H5::DSetCreatPropList properties;
+  hsize_t total = 1;
+  for (hsize_t d : dims) total *= d;
+  if (total > 4096 && H5Zfilter_avail(H5Z_FILTER_DEFLATE)) {
+    // Chunks of whole frames (first axis), about 1 MB, compressed: h5py reads them transparently.
+    std::vector<hsize_t> chunk = dims;
+    const hsize_t per_row = total / dims[0];
+    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], (1 << 18) / std::max<hsize_t>(1, per_row)));
+    properties.setChunk(static_cast<int>(chunk.size()), chunk.data());
+    properties.setShuffle();
+    properties.setDeflate(4);
+  }
+  H5::DataSet dataset = file.createDataSet(name, file_type, space, properties);
+  if (total > 0) dataset.write(data.data(), memory_type);
+}
+
+std::string ShapeText(const std::vector<hsize_t>& dims) {
+  std::string text = "[";
+  for (size_t i = 0; i < dims.size(); ++i) text += (i ? ", " : "") + std::to_string(dims[i]);
+  return text + "]";
+}
+
+class Reader {
+ public:
+  Reader(const std::string& path, H5::H5File& file) : path_(path), file_(file) {}
+
+  bool Has(const char* name) const { return H5Lexists(file_.getId(), name, H5P_DEFAULT) > 0; }
+
+  // Reads dataset `name`, which must have class `type_class` and the given shape (-1 = any extent, returned in dims).
+  template <typename T>
+  std::vector<T> Read(const char* name, H5T_class_t type_class, const H5::PredType& memory_type,
+                      std::vector<hsize_t>* dims, size_t rank) const {
+    if (!Has(name)) throw InputError(path_, name, "a dataset", "none");
+    H5::DataSet dataset = file_.openDataSet(name);
+    if (dataset.getTypeClass() != type_class) {
+      throw InputError(path_, name, type_class == H5T_FLOAT ? "a floating-point dataset" : "an integer dataset",
+                       "another element type");
+    }
+    H5::DataSpace space = dataset.getSpace();
+    const int actual_rank = space.getSimpleExtentNdims();
+    dims->assign(actual_rank, 0);
+    space.getSimpleExtentDims(dims->data());
+    if (static_cast<size_t>(actual_rank) != rank) {
+      throw InputError(path_, name, "a " + std::to_string(rank) + "-dimensional dataset", "shape " + ShapeText(*dims));
+    }
+    hsize_t total = 1;
+    for (hsize_t d : *dims) total *= d;
+    std::vector<T> data(total);
+    if (total > 0) dataset.read(data.data(), memory_type);
+    return data;
+  }
+
+  std::string StringAttribute(const char* name, bool required) const {
+    if (!file_.attrExists(name)) {
+      if (required) throw InputError(path_, std::string("attribute ") + name, "a string attribute", "none");
+      return "";
+    }
+    H5::Attribute attribute = file_.openAttribute(name);
+    if (attribute.getTypeClass() != H5T_STRING) {
+      throw InputError(path_, std::string("attribute ") + name, "a string", "another type");
+    }
+    std::string value;
+    attribute.read(attribute.getStrType(), value);
+    return value;
+  }
+
+  void RequireDims(const char* name, const std::vector<hsize_t>& dims, const std::vector<hsize_t>& expected) const {
+    if (dims != expected) throw InputError(path_, name, "shape " + ShapeText(expected), "shape " + ShapeText(dims));
+  }
+
+ private:
+  const std::string& path_;
+  H5::H5File& file_;
+};
+
+}  // namespace
+
+void WriteTracks(const Tracks& tracks, const std::string& path) {
+  tracks.Check(path);
+  H5::Exception::dontPrint();
+  AtomicFile output(path);
+  try {
+    H5::H5File file(output.temp_path(), H5F_ACC_TRUNC);
+    const hsize_t t = tracks.num_frames, n = tracks.num_points;
+    WriteDataset(file, "points", H5::PredType::IEEE_F32LE, H5::PredType::NATIVE_FLOAT, tracks.points, {t, n, 3});
+    WriteDataset(file, "visible", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8, tracks.visible, {t, n});
+    WriteDataset(file, "query_frame", H5::PredType::STD_I32LE, H5::PredType::NATIVE_INT32, tracks.query_frame, {n});
+    WriteDataset(file, "label", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8, tracks.label, {n});
+    if (!tracks.camera_names.empty()) {
+      const hsize_t c = tracks.camera_names.size();
+      WriteDataset(file, "visible_per_camera", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8,
+                   tracks.visible_per_camera, {c, t, n});
+      H5::DataSet dataset = file.openDataSet("visible_per_camera");
+      std::vector<const char*> names;
+      for (const std::string& name : tracks.camera_names) names.push_back(name.c_str());
+      H5::Attribute attribute = dataset.createAttribute("camera_names", StringType(), H5::DataSpace(1, &c));
+      attribute.write(StringType(), names.data());
+    }
+    if (!tracks.frame_numbers.empty()) {
+      WriteDataset(file, "frame_numbers", H5::PredType::STD_I64LE, H5::PredType::NATIVE_INT64, tracks.frame_numbers,
+                   {t});
+    }
+    if (!tracks.timestamps_s.empty()) {
+      WriteDataset(file, "timestamps_s", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, tracks.timestamps_s,
+                   {t});
+    }
+    const int version = kTracksFormatVersion;
+    H5::Attribute version_attribute =
+        file.createAttribute("format_version", H5::PredType::STD_I32LE, H5::DataSpace(H5S_SCALAR));
+    version_attribute.write(H5::PredType::NATIVE_INT, &version);
+    WriteStringAttribute(file, "tool_version", tracks.metadata.tool_version);
+    WriteStringAttribute(file, "command_line", tracks.metadata.command_line);
+    WriteStringAttribute(file, "options_json", tracks.metadata.options_json);
+    WriteStringAttribute(file, "rig_yaml", tracks.metadata.rig_yaml);
+    WriteStringAttribute(file, "episode", tracks.metadata.episode);
+    file.close();
+  } catch (const H5::Exception& e) {
+    throw InputError(path, "HDF5", "a writable tracks file", e.getDetailMsg());
+  }
+  output.Commit();
+}
+
+Tracks ReadTracks(const std::string& path) {
+  H5::Exception::dontPrint();
+  if (!std::filesystem::is_regular_file(path)) throw InputError(path, "file", "an existing tracks file", "no such file");
+  if (H5::H5File::isHdf5(path) <= 0) throw InputError(path, "file", "an HDF5 tracks file", "not an HDF5 file");
+  Tracks tracks;
+  try {
+    H5::H5File file(path, H5F_ACC_RDONLY);
+    const Reader reader(path, file);
+    if (!file.attrExists("format_version")) {
+      throw InputError(path, "attribute format_version", "an integer attribute", "none");
+    }
+    int version = 0;
+    file.openAttribute("format_version").read(H5::PredType::NATIVE_INT, &version);
+    if (version != kTracksFormatVersion) {
+      throw InputError(path, "attribute format_version", std::to_string(kTracksFormatVersion), std::to_string(version));
+    }
+    std::vector<hsize_t> dims;
+    tracks.points = reader.Read<float>("points", H5T_FLOAT, H5::PredType::NATIVE_FLOAT, &dims, 3);
+    if (dims[2] != 3) throw InputError(path, "points", "shape [T, N, 3]", "shape " + ShapeText(dims));
+    const hsize_t t = dims[0], n = dims[1];
+    tracks.num_frames = static_cast<int>(t);
+    tracks.num_points = static_cast<int>(n);
+    tracks.visible = reader.Read<uint8_t>("visible", H5T_INTEGER, H5::PredType::NATIVE_UINT8, &dims, 2);
+    reader.RequireDims("visible", dims, {t, n});
+    tracks.query_frame = reader.Read<int32_t>("query_frame", H5T_INTEGER, H5::PredType::NATIVE_INT32, &dims, 1);
+    reader.RequireDims("query_frame", dims, {n});
+    tracks.label = reader.Read<uint8_t>("label", H5T_INTEGER, H5::PredType::NATIVE_UINT8, &dims, 1);
+    reader.RequireDims("label", dims, {n});
+    if (reader.Has("visible_per_camera")) {
+      tracks.visible_per_camera =
+          reader.Read<uint8_t>("visible_per_camera", H5T_INTEGER, H5::PredType::NATIVE_UINT8, &dims, 3);
+      H5::DataSet dataset = file.openDataSet("visible_per_camera");
+      if (!dataset.attrExists("camera_names")) {
+        throw InputError(path, "visible_per_camera", "an attribute camera_names", "none");
+      }
+      H5::Attribute attribute = dataset.openAttribute("camera_names");
+      hsize_t c = 0;
+      attribute.getSpace().getSimpleExtentDims(&c);
+      std::vector<char*> names(c, nullptr);
+      attribute.read(StringType(), names.data());
+      for (char* name : names) {
+        tracks.camera_names.emplace_back(name ? name : "");
+        free(name);
+      }
+      reader.RequireDims("visible_per_camera", dims, {c, t, n});
+    }
+    if (reader.Has("frame_numbers")) {
+      tracks.frame_numbers = reader.Read<int64_t>("frame_numbers", H5T_INTEGER, H5::PredType::NATIVE_INT64, &dims, 1);
+      reader.RequireDims("frame_numbers", dims, {t});
+    }
+    if (reader.Has("timestamps_s")) {
+      tracks.timestamps_s = reader.Read<double>("timestamps_s", H5T_FLOAT, H5::PredType::NATIVE_DOUBLE, &dims, 1);
+      reader.RequireDims("timestamps_s", dims, {t});
+    }
+    tracks.metadata.tool_version = reader.StringAttribute("tool_version", false);
+    tracks.metadata.command_line = reader.StringAttribute("command_line", false);
+    tracks.metadata.options_json = reader.StringAttribute("options_json", false);
+    tracks.metadata.rig_yaml = reader.StringAttribute("rig_yaml", false);
+    tracks.metadata.episode = reader.StringAttribute("episode", false);
+  } catch (const H5::Exception& e) {
+    throw InputError(path, "HDF5", "a readable tracks file", e.getDetailMsg());
+  }
+  tracks.Check(path);
+  return tracks;
+}
+
+}  // namespace p4d
