@@ -14,6 +14,9 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kPi = 3.14159265358979323846;
+// The table top: z = 0, |x| <= kTableHalfX, |y| <= kTableHalfY, metres. Beyond it there is nothing (depth 0).
+constexpr double kTableHalfX = 0.6;
+constexpr double kTableHalfY = 0.45;
 
 // SplitMix64: a portable generator, so samples regenerate byte-identically with any standard library.
 struct Random {
@@ -114,7 +117,8 @@ struct SyntheticScene::Impl {
     Hit best;
     if (direction.z() < -1e-12) {
       const double distance = -origin.z() / direction.z();
-      if (distance > 0) {
+      const Eigen::Vector3d on_plane = origin + distance * direction;
+      if (distance > 0 && std::abs(on_plane.x()) <= kTableHalfX && std::abs(on_plane.y()) <= kTableHalfY) {
         best.distance = distance;
         best.body = kTable;
         best.point_in_body = origin + distance * direction;
@@ -252,7 +256,9 @@ RgbdFrame SyntheticScene::Render(int camera, int frame) const {
 }
 
 double SyntheticScene::DistanceToSurface(const Eigen::Vector3d& point_in_world, int frame) const {
-  double best = std::abs(point_in_world.z());  // table
+  const Eigen::Vector2d outside_table(std::max(std::abs(point_in_world.x()) - kTableHalfX, 0.0),
+                                      std::max(std::abs(point_in_world.y()) - kTableHalfY, 0.0));
+  double best = std::hypot(point_in_world.z(), outside_table.norm());  // table
   {
     const Eigen::Vector3d p = impl_->WorldFromBody(kBox, frame).inverse() * point_in_world;
     const Eigen::Vector3d q = p.cwiseAbs() - impl_->box_half_extent_m;

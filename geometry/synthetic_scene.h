@@ -1,6 +1,6 @@
 // An analytic RGB-D scene with exact ground truth, for samples, tests and benchmarks.
 //
-// A textured table plane (z = 0, world z up), a textured box that slides and turns on it ("object") and a textured
+// A textured table top (z = 0, 1.2 m x 0.9 m, world z up; nothing beyond it, so depth 0 there), a textured box that slides and turns on it ("object") and a textured
 // sphere that moves above it ("robot" stand-in), seen by 1-3 fixed cameras. Images are ray-cast exactly: depth is
 // the z-depth of the first surface hit along each pixel's ray (through the camera's distortion model), quantised to
 // the depth scale; masks hold the instance id (0 table, 1 box, 2 sphere). Ground-truth tracks follow surface points
