@@ -25,6 +25,7 @@ void WriteDataset(H5::H5File& file, const char* name, const H5::PredType& file_t
                   const std::vector<T>& data, std::vector<hsize_t> dims) {
   H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
   H5::DSetCreatPropList properties;
+  H5Pset_obj_track_times(properties.getId(), false);  // no timestamps: the same tracks give the same bytes
   hsize_t total = 1;
   for (hsize_t d : dims) total *= d;
   if (total > 4096 && H5Zfilter_avail(H5Z_FILTER_DEFLATE)) {

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# The main job on the bundled sample: installs and builds as needed, then describes the sample episode, lifts its
+# first frame to a fused world point cloud, and exports its ground-truth tracks as polylines. Outputs: out/sample/.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+"$root/scripts/build.sh" >/dev/null
+p4d="$root/build/annotate/p4d"
+episode="$root/samples/synthetic_tabletop"
+out="$root/out/sample"
+mkdir -p "$out"
+"$p4d" info "$episode" --json "$out/info.json"
+"$p4d" lift "$episode" --frame 0 -o "$out/cloud_frame0.ply"
+"$p4d" lift "$episode" --all --voxel-size-m 0.005 -o "$out/cloud_all_5mm.ply"
+"$p4d" export "$episode/gt_tracks.h5" -o "$out/gt_tracks.ply"
+echo
+echo "outputs in $out:"
+ls -1 "$out" | sed 's/^/  /'
