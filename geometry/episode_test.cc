@@ -98,7 +98,7 @@ TEST(LoadFrame, TruncatedPngIsRejected) {
   const std::string bytes = ReadFileToString(path.string());
   WriteFileAtomically(path.string(), bytes.substr(0, bytes.size() / 2));
   const Episode episode = OpenEpisode(dir.string());
-  EXPECT_INPUT_ERROR(LoadFrame(episode, 1, 0), "expected a decodable PNG or JPEG, found a truncated or corrupt file");
+  EXPECT_INPUT_ERROR(LoadFrame(episode, 1, 0), "expected a decodable PNG or JPEG, found a truncated file");
 }
 
 TEST(OpenEpisode, MovingCameraWithoutPoseForAFrame) {

@@ -27,6 +27,19 @@ cv::Mat Decode(const std::string& path) {
   }
   // imdecode from our own buffer rather than imread, so an unreadable file and a corrupt one are told apart.
   const std::string bytes = ReadFileToString(path);
+  // A complete PNG ends with its IEND chunk and a complete JPEG with the EOI marker. Checking first gives the
+  // user a clear answer and keeps libpng / libjpeg from printing their own warnings for a truncated file.
+  static const std::string kPngSignature("\x89PNG\r\n\x1a\n", 8), kPngEnd("IEND\xae\x42\x60\x82", 8);
+  const bool png = bytes.compare(0, 8, kPngSignature) == 0;
+  const bool jpeg = bytes.size() >= 2 && static_cast<uint8_t>(bytes[0]) == 0xFF && static_cast<uint8_t>(bytes[1]) == 0xD8;
+  const bool complete = png ? bytes.size() >= 20 && bytes.compare(bytes.size() - 8, 8, kPngEnd) == 0
+                            : jpeg ? static_cast<uint8_t>(bytes[bytes.size() - 2]) == 0xFF &&
+                                         static_cast<uint8_t>(bytes[bytes.size() - 1]) == 0xD9
+                                   : true;
+  if (!complete) {
+    throw InputError(path, "image", "a decodable PNG or JPEG",
+                     "a truncated file (" + std::to_string(bytes.size()) + " bytes, no end marker)");
+  }
   cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
   cv::Mat image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
   if (image.empty()) {

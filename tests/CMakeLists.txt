@@ -1,1 +1,4 @@
-
+# End-to-end CLI and regression tests on samples/ (tests/cli_test.sh prints "N passed, N failed").
+add_test(NAME cli_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:p4d>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli_end_to_end PROPERTIES TIMEOUT 300)

@@ -1,0 +1,170 @@
+#!/usr/bin/env bash
+# End-to-end tests of the p4d command line on the bundled sample: outputs, regression numbers, bad input (exit 2,
+# one line naming the file, nothing written), resuming. Usage: tests/cli_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+sample="$root/samples/synthetic_tabletop"
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+passed=0
+failed=0
+
+ok() { passed=$((passed + 1)); echo "ok   $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL $1"; }
+check() {  # check NAME COMMAND...: passes when the command succeeds
+  local name=$1
+  shift
+  if "$@"; then ok "$name"; else fail "$name"; fi
+}
+
+# expect_bad_input NAME EXPECTED_FRAGMENT OUTPUT_PATH -- p4d ARGS...: exit 2, one stderr line with the fragment,
+# and no output file (nor temporary file) left behind.
+expect_bad_input() {
+  local name=$1 fragment=$2 output=$3
+  shift 4
+  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local rc=$?
+  local lines
+  lines=$(wc -l <"$tmp/stderr")
+  if [ "$rc" -ne 2 ]; then
+    fail "$name (exit $rc, expected 2): $(cat "$tmp/stderr")"
+  elif [ "$lines" -ne 1 ]; then
+    fail "$name ($lines stderr lines, expected 1): $(cat "$tmp/stderr")"
+  elif ! grep -qF -- "$fragment" "$tmp/stderr"; then
+    fail "$name (message lacks '$fragment'): $(cat "$tmp/stderr")"
+  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then
+    fail "$name (left $(ls "$output"*))"
+  else
+    ok "$name"
+  fi
+}
+
+copy_sample() {  # copy_sample NAME: a writable copy of the sample episode
+  rm -rf "$tmp/$1"
+  cp -r "$sample" "$tmp/$1"
+  chmod -R u+w "$tmp/$1"
+  echo "$tmp/$1"
+}
+
+# ---- help ----
+"$p4d" --help >"$tmp/help" 2>&1
+check "help lists the subcommands" grep -q "lift" "$tmp/help"
+"$p4d" lift --help >"$tmp/lift_help" 2>&1
+check "lift help shows units and defaults" grep -q -- "--min-depth-m FLOAT=0.1" "$tmp/lift_help"
+
+# ---- info ----
+"$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null
+check "info exits 0" test $? -eq 0
+check "info shows cameras and frames" grep -q "cameras  2" "$tmp/info"
+check "info shows depth statistics" grep -q "depth valid" "$tmp/info"
+check "info JSON has 12 frames" /usr/bin/python3 -c "
+import json, sys
+info = json.load(open('$tmp/info.json'))
+assert info['frames'] == 12, info['frames']
+assert [c['name'] for c in info['cameras']] == ['cam0', 'cam1']
+assert abs(info['cameras'][0]['depth_median_m'] - 0.6) < 0.15, info['cameras'][0]['depth_median_m']
+"
+
+# ---- lift: regression numbers on the sample ----
+"$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
+check "lift exits 0" test $? -eq 0
+check "lift writes a summary" test -f "$tmp/cloud.summary.json"
+check "lift regression: counts match tests/regression/sample_lift_frame0.json" /usr/bin/python3 -c "
+import json
+got = json.load(open('$tmp/cloud.summary.json'))
+ref = json.load(open('$root/tests/regression/sample_lift_frame0.json'))
+assert got['points'] == ref['points'], (got['points'], ref['points'])
+assert got['per_camera'] == ref['per_camera'], (got['per_camera'], ref['per_camera'])
+"
+check "lift PLY header has the summary's point count" /usr/bin/python3 -c "
+import json
+n = json.load(open('$tmp/cloud.summary.json'))['points']
+head = open('$tmp/cloud.ply', 'rb').read(400)
+assert b'element vertex %d\n' % n in head and b'property ushort label' in head, head
+"
+"$p4d" lift "$sample" --all --voxel-size-m 0.01 --crop-min-m -0.3 -0.3 -0.01 --crop-max-m 0.3 0.3 0.3 \
+  -o "$tmp/all.ply" --summary "$tmp/all.json" >/dev/null 2>&1
+check "lift --all with voxel grid and crop box" /usr/bin/python3 -c "
+import json
+s = json.load(open('$tmp/all.json'))
+assert s['frames'] == 12 and 0 < s['points'] < s['points_before_downsampling'] / 10, s
+assert all(c['cropped'] > 0 for c in s['per_camera'].values()), s
+"
+
+# ---- export, intrinsics ----
+"$p4d" export "$sample/gt_tracks.h5" -o "$tmp/tracks.ply" >"$tmp/export_out" 2>&1
+check "export tracks PLY: 256 x 12 vertices, 256 x 11 edges" grep -q "3072 vertices, 2816 edges" "$tmp/export_out"
+"$p4d" intrinsics "$sample" --camera cam1 --format ros -o "$tmp/cam1_info.yaml" >/dev/null 2>&1
+"$p4d" intrinsics "$sample" --camera cam1 --format opencv -o "$tmp/cam1_opencv.yml" >/dev/null 2>&1
+check "intrinsics: ROS camera_info written" grep -q "distortion_model: plumb_bob" "$tmp/cam1_info.yaml"
+check "intrinsics: OpenCV FileStorage written" grep -q "%YAML:1.0" "$tmp/cam1_opencv.yml"
+ep=$(copy_sample intrinsics_file)
+/usr/bin/python3 - "$ep/rig.yaml" "$tmp/cam1_opencv.yml" <<'PY'
+import re, sys
+rig, intrinsics = sys.argv[1], sys.argv[2]
+text = open(rig).read()
+head, cam1 = text.split("  - name: cam1\n")
+cam1 = re.sub(r"    (width|height|fx|fy|cx|cy|distortion_model|distortion): .*\n", "", cam1)
+open(rig, "w").write(head + "  - name: cam1\n    intrinsics_file: " + intrinsics + "\n" + cam1)
+PY
+"$p4d" lift "$ep" --frame 0 -o "$tmp/cloud_from_intrinsics_file.ply" --summary "$tmp/intrinsics_file.json" >/dev/null 2>&1
+check "rig with intrinsics_file lifts the same points" /usr/bin/python3 -c "
+import json
+a = json.load(open('$tmp/cloud.summary.json'))['per_camera']
+b = json.load(open('$tmp/intrinsics_file.json'))['per_camera']
+assert a == b, (a, b)
+"
+
+# ---- tracks file readable by h5py ----
+check "tracks file reads with h5py" /usr/bin/python3 "$root/tests/check_tracks_h5.py" "$sample/gt_tracks.h5"
+
+# ---- the sample regenerates byte-identically ----
+mkdir -p "$tmp/regenerated"
+"$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --frames 12 --cameras 2 --track-points 256 \
+  --seed 0 >/dev/null 2>&1
+check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
+
+# ---- resuming an interrupted synth finishes the job without redoing finished frames ----
+"$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+rm "$tmp/resume/cam1/depth/000003.png" "$tmp/resume/gt_tracks.h5" "$tmp/resume/rig.yaml"
+touch -d '2000-01-01' "$tmp/resume/cam0/rgb/000000.png"
+"$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+"$p4d" synth "$tmp/fresh" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+check "resumed synth equals a fresh run" diff -r -x synth_options.json -x gt_tracks.h5 "$tmp/resume" "$tmp/fresh"
+check "resumed synth kept finished frames" test "$(stat -c %Y "$tmp/resume/cam0/rgb/000000.png")" -lt 1000000000
+expect_bad_input "synth refuses a folder made with other options" "synth_options.json: options" "" -- \
+  synth "$tmp/resume" --frames 5 --width 64 --height 48
+
+# ---- bad input: exit 2, one line naming the file and field, nothing written ----
+out="$tmp/bad.ply"
+ep=$(copy_sample no_rig); rm "$ep/rig.yaml"
+expect_bad_input "missing rig file" "rig.yaml: rig file: expected an existing rig.yaml" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample missing_field); sed -i '0,/    fy: .*/{/    fy: .*/d}' "$ep/rig.yaml"
+expect_bad_input "rig field missing" "cameras[0].fy: expected a value, found nothing (field missing)" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample wrong_type); sed -i '0,/    width: 320/s//    width: wide/' "$ep/rig.yaml"
+expect_bad_input "rig field wrongly typed" "cameras[0].width: expected an integer number of pixels, found 'wide'" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample non_rigid); sed -i '0,/      - \[0, 0, 0, 1\]/s//      - [0, 0, 0.5, 1]/' "$ep/rig.yaml"
+expect_bad_input "non-rigid world_from_camera" "world_from_camera: expected a rigid 4x4 transform, found last row" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample negative_focal); sed -i '0,/    fx: /s//    fx: -/' "$ep/rig.yaml"
+expect_bad_input "negative focal length" "fx: expected a positive focal length in pixels, found -" "$out" -- lift "$ep" --frame 0 -o "$out"
+"$p4d" synth "$tmp/small" --width 32 --height 24 --frames 1 >/dev/null 2>&1
+ep=$(copy_sample depth_size); cp "$tmp/small/cam0/depth/000000.png" "$ep/cam0/depth/000000.png"
+expect_bad_input "depth of another size than RGB" "cam0/depth/000000.png: depth image size: expected 320x240" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample depth_8bit); cp "$ep/cam0/mask/000000.png" "$ep/cam0/depth/000000.png"
+expect_bad_input "8-bit depth" "depth image: expected 16-bit single-channel PNG, found 8-bit 1-channel" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample truncated); head -c 3000 "$sample/cam1/rgb/000000.png" >"$ep/cam1/rgb/000000.png"
+expect_bad_input "truncated PNG" "cam1/rgb/000000.png: image: expected a decodable PNG or JPEG, found a truncated file" "$out" -- lift "$ep" --frame 0 -o "$out"
+ep=$(copy_sample missing_frame); rm "$ep/cam1/rgb/000007.png"
+expect_bad_input "frame missing in one camera" "cam1/rgb: frame 7: expected an image for every frame" "$out" -- lift "$ep" --all -o "$out"
+ep=$(copy_sample empty); rm "$ep"/cam*/*/*.png
+expect_bad_input "empty episode" "frames: expected at least one RGB-D frame, found an empty episode" "$out" -- lift "$ep" --all -o "$out"
+expect_bad_input "unknown frame number" "--frame: expected a frame number in 0..11, found 40" "$out" -- lift "$sample" --frame 40 -o "$out"
+expect_bad_input "option out of range" "LiftOptions.max_depth_m = 0.05 (must be > min_depth_m)" "$out" -- lift "$sample" --frame 0 --max-depth-m 0.05 -o "$out"
+expect_bad_input "neither --frame nor --all" "expected exactly one of them, found neither" "$out" -- lift "$sample" -o "$out"
+expect_bad_input "missing episode folder" "expected an episode folder, found no such folder" "$out" -- info "$tmp/nowhere"
+expect_bad_input "tracks file that is not HDF5" "expected an HDF5 tracks file, found not an HDF5 file" "$tmp/t.ply" -- export "$sample/rig.yaml" -o "$tmp/t.ply"
+expect_bad_input "unparsable option value" "--voxel-size-m" "$out" -- lift "$sample" --frame 0 --voxel-size-m lots -o "$out"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
