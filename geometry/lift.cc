@@ -1,5 +1,7 @@
 #include "geometry/lift.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <unordered_map>
 
@@ -37,6 +39,34 @@ LiftCounts& LiftCounts::operator+=(const LiftCounts& other) {
   return *this;
 }
 
+namespace {
+
+// edge[u] = 1 when pixel u of `row` has a 4-neighbour with depth that differs from it by more than `jump` times its
+// depth. Neighbours without depth (0) say nothing about an edge; at the image border the pixel itself stands in for
+// the missing neighbour. Written as a branch-free loop over the row so that the compiler vectorises it: this
+// filter is otherwise the most expensive part of lifting.
+void FlagDepthEdges(const uint16_t* up, const uint16_t* row, const uint16_t* down, int width, uint16_t jump_q16,
+                    uint8_t* edge) {
+  // In 16-bit integers (8 lanes per SSE2 vector): |a - b| > floor(jump * a) equals |a - b| > jump * a for integer
+  // depths, and the fixed-point product gives the floor.
+  auto jumps = [jump_q16](uint16_t centre, uint16_t neighbour) {
+    const uint16_t limit = static_cast<uint16_t>((static_cast<uint32_t>(centre) * jump_q16) >> 16);
+    const uint16_t difference = neighbour > centre ? neighbour - centre : centre - neighbour;
+    return static_cast<uint8_t>((neighbour != 0) & (difference > limit));
+  };
+  for (int u = 1; u + 1 < width; ++u) {
+    const uint16_t z = row[u];
+    edge[u] = jumps(z, row[u - 1]) | jumps(z, row[u + 1]) | jumps(z, up[u]) | jumps(z, down[u]);
+  }
+  for (int u : {0, width - 1}) {
+    const uint16_t z = row[u];
+    edge[u] = jumps(z, row[u > 0 ? u - 1 : u]) | jumps(z, row[u + 1 < width ? u + 1 : u]) | jumps(z, up[u]) |
+              jumps(z, down[u]);
+  }
+}
+
+}  // namespace
+
 void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_scale_m,
                     const Eigen::Isometry3d& world_from_camera, const LiftOptions& options, const ColorImage* color,
                     const LabelImage* mask, PointCloud* cloud, LiftCounts* counts) {
@@ -46,10 +76,14 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
   P4D_CHECK(mask == nullptr || (mask->width == width && mask->height == height), "mask size differs");
 
   // Work in depth units: the range test and the flying-pixel test are then integer / float comparisons.
-  const float min_units = static_cast<float>(options.min_depth_m / depth_scale_m);
-  const float max_units = static_cast<float>(options.max_depth_m / depth_scale_m);
-  const float jump = static_cast<float>(options.flying_pixel_max_jump);
-  const bool filter_flying = jump > 0;
+  // Depth range as raw units: raw in [min_raw, max_raw] <=> depth in [min_depth_m, max_depth_m].
+  const double min_units = std::ceil(options.min_depth_m / depth_scale_m - 1e-9);
+  const double max_units = std::floor(options.max_depth_m / depth_scale_m + 1e-9);
+  const uint32_t min_raw = static_cast<uint32_t>(std::clamp(min_units, 0.0, 65536.0));
+  const uint32_t max_raw = static_cast<uint32_t>(std::min(max_units, 65535.0));  // max_depth_m > 0
+  const uint16_t jump_q16 =
+      static_cast<uint16_t>(std::min(std::lround(options.flying_pixel_max_jump * 65536.0), 65535L));
+  const bool filter_flying = jump_q16 > 0;
   const Eigen::Matrix3f rotation = world_from_camera.linear().cast<float>() * static_cast<float>(depth_scale_m);
   const Eigen::Vector3f translation = world_from_camera.translation().cast<float>();
   const Eigen::Vector3f crop_min(static_cast<float>(std::max(options.crop_min_m[0], -1e30)),
@@ -61,56 +95,67 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
 
   LiftCounts local;
   local.pixels = static_cast<int64_t>(width) * height;
+  const bool crop = (crop_min.array() > -1e30f).any() || (crop_max.array() < 1e30f).any();
+  // Write through pointers into storage sized for the worst case, then trim: push_back's capacity checks cost more
+  // than the arithmetic here.
+  const size_t base = cloud->size();
+  cloud->points_in_world.resize(base + local.pixels);
+  cloud->colors.resize(base + local.pixels);
+  if (mask != nullptr) cloud->labels.resize(base + local.pixels);
+  Eigen::Vector3f* out_points = cloud->points_in_world.data() + base;
+  std::array<uint8_t, 3>* out_colors = cloud->colors.data() + base;
+  uint16_t* out_labels = mask != nullptr ? cloud->labels.data() + base : nullptr;
+  size_t count = 0;
+  // Flying-pixel flags of the current row (all zero when the filter is off).
+  std::vector<uint8_t> edge(width, 0);
   const uint16_t* data = depth.data.data();
   for (int v = 0; v < height; ++v) {
     const uint16_t* row = data + static_cast<size_t>(v) * width;
-    const uint16_t* up = v > 0 ? row - width : nullptr;
-    const uint16_t* down = v + 1 < height ? row + width : nullptr;
+    const uint16_t* up = v > 0 ? row - width : row;          // the row itself stands in at the image border:
+    const uint16_t* down = v + 1 < height ? row + width : row;  // a pixel never jumps against itself
     const float* ray_row = rays.xy.data() + 2 * static_cast<size_t>(v) * width;
+    const uint8_t* color_row = color != nullptr ? color->rgb.data() + 3 * static_cast<size_t>(v) * width : nullptr;
+    const uint16_t* mask_row = mask != nullptr ? mask->data.data() + static_cast<size_t>(v) * width : nullptr;
+    if (filter_flying) FlagDepthEdges(up, row, down, width, jump_q16, edge.data());
     for (int u = 0; u < width; ++u) {
       const uint16_t raw = row[u];
       if (raw == 0) {
         ++local.no_depth;
         continue;
       }
-      const float z = static_cast<float>(raw);
-      if (z < min_units || z > max_units) {
+      if (raw < min_raw || raw > max_raw) {
         ++local.out_of_range;
         continue;
       }
-      if (filter_flying) {
-        const float limit = jump * z;
-        auto jumps = [&](uint16_t neighbour) {
-          return neighbour != 0 && std::abs(static_cast<float>(neighbour) - z) > limit;
-        };
-        if ((u > 0 && jumps(row[u - 1])) || (u + 1 < width && jumps(row[u + 1])) || (up && jumps(up[u])) ||
-            (down && jumps(down[u]))) {
-          ++local.flying;
-          continue;
-        }
+      if (edge[u]) {
+        ++local.flying;
+        continue;
       }
+      const float z = static_cast<float>(raw);
       const float rx = ray_row[2 * u], ry = ray_row[2 * u + 1];
       if (std::isnan(rx)) {
         ++local.no_ray;
         continue;
       }
       const Eigen::Vector3f point = rotation * Eigen::Vector3f(rx * z, ry * z, z) + translation;
-      if ((point.array() < crop_min.array()).any() || (point.array() > crop_max.array()).any()) {
+      if (crop && ((point.array() < crop_min.array()).any() || (point.array() > crop_max.array()).any())) {
         ++local.cropped;
         continue;
       }
-      ++local.lifted;
-      cloud->points_in_world.push_back(point);
-      const size_t index = static_cast<size_t>(v) * width + u;
-      if (color != nullptr) {
-        const uint8_t* rgb = color->rgb.data() + 3 * index;
-        cloud->colors.push_back({rgb[0], rgb[1], rgb[2]});
+      out_points[count] = point;
+      if (color_row != nullptr) {
+        out_colors[count] = {color_row[3 * u], color_row[3 * u + 1], color_row[3 * u + 2]};
       } else {
-        cloud->colors.push_back({255, 255, 255});
+        out_colors[count] = {255, 255, 255};
       }
-      if (mask != nullptr) cloud->labels.push_back(mask->data[index]);
+      if (out_labels != nullptr) out_labels[count] = mask_row[u];
+      ++count;
     }
   }
+  local.lifted = static_cast<int64_t>(count);
+  cloud->points_in_world.resize(base + count);
+  cloud->colors.resize(base + count);
+  if (mask != nullptr) cloud->labels.resize(base + count);
   if (counts != nullptr) *counts += local;
 }
 
