@@ -1,6 +1,7 @@
 add_library(p4d_core
   atomic_file.cc
   error.cc
+  text_lines.cc
 )
 target_include_directories(p4d_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(p4d_core PUBLIC P4D_VERSION="${PROJECT_VERSION}")

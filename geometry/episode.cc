@@ -9,6 +9,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text_lines.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -61,13 +62,7 @@ void RequireSameFrames(const std::map<int64_t, std::string>& reference, const st
 
 std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64_t>& frames) {
   std::map<int64_t, double> by_frame;
-  std::istringstream in(ReadFileToString(path.string()));
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.find('#') != std::string::npos) line.resize(line.find('#'));
-    if (line.find_first_not_of(" \t\r") == std::string::npos) continue;
+  ForEachDataLine(path.string(), [&](int line_number, const std::string& line) {
     std::istringstream fields(line);
     int64_t frame;
     double seconds;
@@ -75,7 +70,7 @@ std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64
       throw InputError(path.string(), "line " + std::to_string(line_number), "'frame seconds'", "'" + line + "'");
     }
     by_frame[frame] = seconds;
-  }
+  });
   std::vector<double> timestamps;
   for (int64_t frame : frames) {
     auto it = by_frame.find(frame);
@@ -141,26 +136,20 @@ struct Stamped {
 // Reads a TUM list: "timestamp field..." per line, '#' comments. Sorted by time.
 std::vector<Stamped> ReadTumList(const fs::path& path, size_t field_count) {
   std::vector<Stamped> rows;
-  std::istringstream in(ReadFileToString(path.string()));
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (line.find('#') != std::string::npos) line.resize(line.find('#'));
+  ForEachDataLine(path.string(), [&](int line_number, const std::string& line) {
     std::istringstream fields(line);
     Stamped row;
+    std::string field;
     if (!(fields >> row.seconds)) {
-      if (line.find_first_not_of(" \t\r,") == std::string::npos) continue;
       throw InputError(path.string(), "line " + std::to_string(line_number), "'timestamp ...'", "'" + line + "'");
     }
-    std::string field;
     while (fields >> field) row.fields.push_back(field);
     if (row.fields.size() != field_count) {
       throw InputError(path.string(), "line " + std::to_string(line_number),
                        "a timestamp and " + std::to_string(field_count) + " fields", "'" + line + "'");
     }
     rows.push_back(std::move(row));
-  }
+  });
   std::stable_sort(rows.begin(), rows.end(), [](const Stamped& a, const Stamped& b) { return a.seconds < b.seconds; });
   return rows;
 }

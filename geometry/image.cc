@@ -49,6 +49,17 @@ cv::Mat Decode(const std::string& path) {
   return image;
 }
 
+// Copies a continuous or strided single-type image into a row-major vector.
+template <typename T>
+std::vector<T> CopyPixels(const cv::Mat& image) {
+  const size_t row_values = static_cast<size_t>(image.cols) * image.channels();
+  std::vector<T> data(row_values * image.rows);
+  for (int v = 0; v < image.rows; ++v) {
+    std::memcpy(data.data() + v * row_values, image.ptr<T>(v), row_values * sizeof(T));
+  }
+  return data;
+}
+
 void Save(const cv::Mat& image, const std::string& path) {
   std::vector<uchar> bytes;
   // Compression level 9 keeps the committed samples small; PNG is lossless either way.
@@ -68,11 +79,7 @@ DepthImage LoadDepthImage(const std::string& path) {
   DepthImage depth;
   depth.width = image.cols;
   depth.height = image.rows;
-  depth.data.resize(static_cast<size_t>(image.cols) * image.rows);
-  for (int v = 0; v < image.rows; ++v) {
-    std::memcpy(depth.data.data() + static_cast<size_t>(v) * image.cols, image.ptr<uint16_t>(v),
-                image.cols * sizeof(uint16_t));
-  }
+  depth.data = CopyPixels<uint16_t>(image);
   return depth;
 }
 
@@ -89,10 +96,7 @@ ColorImage LoadColorImage(const std::string& path) {
   ColorImage color;
   color.width = rgb.cols;
   color.height = rgb.rows;
-  color.rgb.resize(static_cast<size_t>(3) * rgb.cols * rgb.rows);
-  for (int v = 0; v < rgb.rows; ++v) {
-    std::memcpy(color.rgb.data() + static_cast<size_t>(3) * v * rgb.cols, rgb.ptr<uint8_t>(v), 3 * rgb.cols);
-  }
+  color.rgb = CopyPixels<uint8_t>(rgb);
   return color;
 }
 
@@ -106,11 +110,7 @@ LabelImage LoadLabelImage(const std::string& path) {
   LabelImage result;
   result.width = labels.cols;
   result.height = labels.rows;
-  result.data.resize(static_cast<size_t>(labels.cols) * labels.rows);
-  for (int v = 0; v < labels.rows; ++v) {
-    std::memcpy(result.data.data() + static_cast<size_t>(v) * labels.cols, labels.ptr<uint16_t>(v),
-                labels.cols * sizeof(uint16_t));
-  }
+  result.data = CopyPixels<uint16_t>(labels);
   return result;
 }
 

@@ -11,6 +11,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/text_lines.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -273,17 +274,8 @@ void WriteRig(const Rig& rig, const std::string& path) {
 }
 
 std::map<int64_t, Eigen::Isometry3d> ReadPoseFile(const std::string& path) {
-  std::istringstream in(ReadFileToString(path));
   std::map<int64_t, Eigen::Isometry3d> poses;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const size_t hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream fields(line);
-    std::string first;
-    if (!(fields >> first)) continue;
+  ForEachDataLine(path, [&](int line_number, const std::string& line) {
     std::istringstream all(line);
     int64_t frame;
     double t[3], q[4];
@@ -299,7 +291,7 @@ std::map<int64_t, Eigen::Isometry3d> ReadPoseFile(const std::string& path) {
     if (!poses.emplace(frame, IsometryFromTranslationQuaternion({t[0], t[1], t[2]}, rotation)).second) {
       throw InputError(path, where, "one pose per frame", "frame " + std::to_string(frame) + " twice");
     }
-  }
+  });
   if (poses.empty()) throw InputError(path, "poses", "at least one 'frame tx ty tz qx qy qz qw' line", "none");
   return poses;
 }

@@ -1,0 +1,14 @@
+// Line-oriented text files with '#' comments (pose files, timestamp files, TUM lists).
+#pragma once
+
+#include <functional>
+#include <string>
+
+namespace p4d {
+
+// Calls `handle(line_number, line)` for every line of `path` that has content once its '#' comment is removed
+// (line numbers count from 1 and include comment and blank lines, for error messages). Throws InputError when the
+// file cannot be read.
+void ForEachDataLine(const std::string& path, const std::function<void(int, const std::string&)>& handle);
+
+}  // namespace p4d
