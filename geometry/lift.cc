@@ -96,16 +96,18 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
   LiftCounts local;
   local.pixels = static_cast<int64_t>(width) * height;
   const bool crop = (crop_min.array() > -1e30f).any() || (crop_max.array() < 1e30f).any();
-  // Write through pointers into storage sized for the worst case, then trim: push_back's capacity checks cost more
-  // than the arithmetic here.
+  // Each row is lifted into small buffers that stay in cache and then appended in one copy: cheaper than
+  // push_back's per-point capacity checks, and than sizing the output for the worst case (which writes it twice).
   const size_t base = cloud->size();
-  cloud->points_in_world.resize(base + local.pixels);
-  cloud->colors.resize(base + local.pixels);
-  if (mask != nullptr) cloud->labels.resize(base + local.pixels);
-  Eigen::Vector3f* out_points = cloud->points_in_world.data() + base;
-  std::array<uint8_t, 3>* out_colors = cloud->colors.data() + base;
-  uint16_t* out_labels = mask != nullptr ? cloud->labels.data() + base : nullptr;
-  size_t count = 0;
+  cloud->points_in_world.reserve(base + local.pixels);
+  cloud->colors.reserve(base + local.pixels);
+  if (mask != nullptr) cloud->labels.reserve(base + local.pixels);
+  std::vector<Eigen::Vector3f> row_points(width);
+  std::vector<std::array<uint8_t, 3>> row_colors(width);
+  std::vector<uint16_t> row_labels(mask != nullptr ? width : 0);
+  Eigen::Vector3f* out_points = row_points.data();
+  std::array<uint8_t, 3>* out_colors = row_colors.data();
+  uint16_t* out_labels = mask != nullptr ? row_labels.data() : nullptr;
   // Flying-pixel flags of the current row (all zero when the filter is off).
   std::vector<uint8_t> edge(width, 0);
   const uint16_t* data = depth.data.data();
@@ -117,6 +119,7 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
     const uint8_t* color_row = color != nullptr ? color->rgb.data() + 3 * static_cast<size_t>(v) * width : nullptr;
     const uint16_t* mask_row = mask != nullptr ? mask->data.data() + static_cast<size_t>(v) * width : nullptr;
     if (filter_flying) FlagDepthEdges(up, row, down, width, jump_q16, edge.data());
+    size_t count = 0;
     for (int u = 0; u < width; ++u) {
       const uint16_t raw = row[u];
       if (raw == 0) {
@@ -151,11 +154,11 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
       if (out_labels != nullptr) out_labels[count] = mask_row[u];
       ++count;
     }
+    cloud->points_in_world.insert(cloud->points_in_world.end(), row_points.begin(), row_points.begin() + count);
+    cloud->colors.insert(cloud->colors.end(), row_colors.begin(), row_colors.begin() + count);
+    if (mask != nullptr) cloud->labels.insert(cloud->labels.end(), row_labels.begin(), row_labels.begin() + count);
   }
-  local.lifted = static_cast<int64_t>(count);
-  cloud->points_in_world.resize(base + count);
-  cloud->colors.resize(base + count);
-  if (mask != nullptr) cloud->labels.resize(base + count);
+  local.lifted = static_cast<int64_t>(cloud->size() - base);
   if (counts != nullptr) *counts += local;
 }
 
