@@ -18,8 +18,8 @@ struct BenchArgs {
   std::string what;
   int width = 640;
   int height = 480;
-  double min_time_s = 0.5;
-  int repetitions = 5;
+  double min_time_s = 0.2;
+  int repetitions = 9;
   std::string json;
 };
 
@@ -94,7 +94,10 @@ void RunBenchLift(const BenchArgs& args) {
 
   const std::string min_time = fmt::format("--benchmark_min_time={}", args.min_time_s);
   const std::string repetitions = fmt::format("--benchmark_repetitions={}", args.repetitions);
-  std::vector<std::string> flags = {"p4d-bench", min_time, repetitions, "--benchmark_report_aggregates_only=true"};
+  // Repetitions of the floor and of lifting are interleaved in random (seeded by Google Benchmark) order, so that
+  // a neighbour's load on this shared machine slows both rather than one of them.
+  std::vector<std::string> flags = {"p4d-bench", min_time, repetitions, "--benchmark_report_aggregates_only=true",
+                                    "--benchmark_enable_random_interleaving=true"};
   std::vector<char*> argv;
   for (std::string& flag : flags) argv.push_back(flag.data());
   int argc = static_cast<int>(argv.size());

@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/random.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -17,18 +18,6 @@ constexpr double kPi = 3.14159265358979323846;
 // The table top: z = 0, |x| <= kTableHalfX, |y| <= kTableHalfY, metres. Beyond it there is nothing (depth 0).
 constexpr double kTableHalfX = 0.6;
 constexpr double kTableHalfY = 0.45;
-
-// SplitMix64: a portable generator, so samples regenerate byte-identically with any standard library.
-struct Random {
-  uint64_t state;
-  uint64_t Next() {
-    uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-  }
-  double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
-};
 
 uint64_t Hash(int64_t i, int64_t j, uint64_t seed) {
   Random r{seed ^ (static_cast<uint64_t>(i) * 0x9E3779B1ull) ^ (static_cast<uint64_t>(j) * 0x85EBCA77C2B2AE63ull)};

@@ -11,7 +11,9 @@ PACKAGES=(
   libhdf5-dev libmujoco-dev libtorch-dev libcli11-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # headless rendering for MuJoCo on the CPU (Mesa llvmpipe)
-  libegl-dev libosmesa6-dev libgl-dev
+  libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libgl-dev
+  # MJCF parsing (re-rooting mesh and texture paths of simulation models)
+  libtinyxml2-dev
   # Python readers of the project's formats, used by the test suite
   python3 python3-numpy python3-h5py
 )

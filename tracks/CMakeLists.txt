@@ -1,9 +1,13 @@
 add_library(p4d_tracks
   tracks.cc
   tracks_io.cc
+  sim_model.cc
+  sim_render.cc
+  sim_tracks.cc
 )
 target_link_libraries(p4d_tracks
   PUBLIC p4d_geometry
-  PRIVATE p4d_warnings p4d_hdf5)
+  PRIVATE p4d_warnings p4d_hdf5 mujoco::mujoco OpenGL::EGL tinyxml2::tinyxml2)
 
 p4d_add_test(tracks_test SOURCES tracks_test.cc tracks_io_test.cc LIBS p4d_tracks)
+p4d_add_test(sim_test SOURCES sim_model_test.cc LIBS p4d_tracks p4d_hdf5)
