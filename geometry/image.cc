@@ -125,6 +125,18 @@ void SaveColorPng(const ColorImage& image, const std::string& path) {
   Save(bgr, path);
 }
 
+void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality) {
+  P4D_CHECK(quality >= 1 && quality <= 100, "JPEG quality out of range");
+  cv::Mat bgr;
+  cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), bgr,
+               cv::COLOR_RGB2BGR);
+  std::vector<uchar> bytes;
+  if (!cv::imencode(".jpg", bgr, bytes, {cv::IMWRITE_JPEG_QUALITY, quality})) {
+    throw InputError(path, "image", "an encodable image", DescribeMat(bgr));
+  }
+  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
+}
+
 void SaveLabelPng(const LabelImage& image, const std::string& path) {
   const cv::Mat labels(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data()));
   double max_label = 0;

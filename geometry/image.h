@@ -40,5 +40,7 @@ LabelImage LoadLabelImage(const std::string& path);  // 8- or 16-bit single chan
 void SaveDepthPng(const DepthImage& image, const std::string& path);
 void SaveColorPng(const ColorImage& image, const std::string& path);
 void SaveLabelPng(const LabelImage& image, const std::string& path);
+// Baseline JPEG at `quality` in [1, 100] (OpenCV's libjpeg: the same bytes for the same input).
+void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality);
 
 }  // namespace p4d

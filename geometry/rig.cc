@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
+#include "core/yaml_fields.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -19,72 +20,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr double kRigidTolerance = 1e-5;
-
-std::string Describe(const YAML::Node& node) {
-  switch (node.Type()) {
-    case YAML::NodeType::Undefined: return "nothing (field missing)";
-    case YAML::NodeType::Null: return "null";
-    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
-    case YAML::NodeType::Sequence: return "a list of " + std::to_string(node.size());
-    case YAML::NodeType::Map: return "a mapping";
-  }
-  return "?";
-}
-
-// Typed access to a YAML field with InputError messages naming file and field.
-class Fields {
- public:
-  Fields(std::string path, std::string prefix) : path_(std::move(path)), prefix_(std::move(prefix)) {}
-
-  std::string Name(const std::string& field) const { return prefix_.empty() ? field : prefix_ + "." + field; }
-
-  YAML::Node Require(const YAML::Node& map, const std::string& field) const {
-    YAML::Node node = map[field];
-    if (!node.IsDefined()) throw InputError(path_, Name(field), "a value", "nothing (field missing)");
-    return node;
-  }
-
-  template <typename T>
-  T Get(const YAML::Node& map, const std::string& field, const char* expected) const {
-    return As<T>(Require(map, field), field, expected);
-  }
-
-  template <typename T>
-  T As(const YAML::Node& node, const std::string& field, const char* expected) const {
-    if (!node.IsScalar()) throw InputError(path_, Name(field), expected, Describe(node));
-    try {
-      return node.as<T>();
-    } catch (const YAML::Exception&) {
-      throw InputError(path_, Name(field), expected, Describe(node));
-    }
-  }
-
-  std::vector<double> Numbers(const YAML::Node& node, const std::string& field, size_t count) const {
-    const std::string expected = "a list of " + std::to_string(count) + " numbers";
-    if (!node.IsSequence() || node.size() != count) throw InputError(path_, Name(field), expected, Describe(node));
-    std::vector<double> values;
-    for (size_t i = 0; i < count; ++i) {
-      values.push_back(As<double>(node[i], field + "[" + std::to_string(i) + "]", "a number"));
-    }
-    return values;
-  }
-
-  const std::string& path() const { return path_; }
-
- private:
-  std::string path_;
-  std::string prefix_;
-};
-
-YAML::Node LoadYaml(const std::string& path) {
-  if (!fs::is_regular_file(path)) throw InputError(path, "file", "an existing YAML file", "no such file");
-  try {
-    return YAML::LoadFile(path);
-  } catch (const YAML::Exception& e) {
-    throw InputError(path, "YAML syntax", "valid YAML",
-                     "an error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
-  }
-}
 
 Eigen::Isometry3d ParseTransform(const YAML::Node& node, const Fields& fields, const std::string& field) {
   // Accept a list of 4 rows or a flat list of 16 numbers, both row-major.

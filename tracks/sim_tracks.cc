@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "tracks/sim_episode.h"
 #include "tracks/sim_internal.h"
 
 namespace p4d {
@@ -411,16 +412,7 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
     throw InputError("SimSamplingOptions.sample_frame = " + std::to_string(options.sampling.sample_frame) +
                      " (must be < the number of frames, " + std::to_string(num_frames) + ")");
   }
-  std::vector<int> cameras;
-  if (options.cameras.empty()) {
-    for (int c = 0; c < model->num_cameras(); ++c) cameras.push_back(c);
-  } else {
-    for (const std::string& name : options.cameras) {
-      const int c = model->FindCamera(name);
-      if (c < 0) throw InputError(model->source(), "camera", "the name of a camera of the model", "'" + name + "'");
-      cameras.push_back(c);
-    }
-  }
+  const std::vector<int> cameras = ResolveCameras(*model, options.cameras);
 
   SimTracksResult result;
   const std::vector<PointLabel> labels = BodyLabels(*model, options.labels);
@@ -441,8 +433,7 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
   tracks.frame_numbers.resize(num_frames);
   tracks.timestamps_s.resize(num_frames);
 
-  std::unique_ptr<SimRenderer> renderer;
-  if (num_cameras > 0) renderer = std::make_unique<SimRenderer>(model, options.render);
+  auto renderer = std::make_unique<SimRenderer>(model, options.render);
   result.rig.cameras.resize(num_cameras);
   std::vector<std::vector<Eigen::Isometry3d>> poses(num_cameras);
   std::vector<int64_t> visible_count(num_cameras, 0);
@@ -493,20 +484,9 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
   const double cells = static_cast<double>(num_frames) * n;
   result.summary.visible_fraction /= cells;
   for (int k = 0; k < num_cameras; ++k) {
-    RigCamera& camera = result.rig.cameras[k];
-    camera.name = model->camera_name(cameras[k]);
-    camera.intrinsics = renderer->Intrinsics(cameras[k]);
-    camera.depth_scale_m = options.render.depth_scale_m;
-    bool moving = false;
-    for (const Eigen::Isometry3d& pose : poses[k]) {
-      moving |= (pose.matrix() - poses[k][0].matrix()).cwiseAbs().maxCoeff() > 1e-9;
-    }
-    if (moving) {
-      for (int f = 0; f < num_frames; ++f) camera.world_from_camera_per_frame[f] = poses[k][f];
-      camera.poses_file = camera.name + "_poses.txt";
-    } else {
-      camera.static_world_from_camera = poses[k][0];
-    }
+    result.rig.cameras[k] = MakeSimRigCamera(model->camera_name(cameras[k]), renderer->Intrinsics(cameras[k]),
+                                             options.render.depth_scale_m, poses[k]);
+    const RigCamera& camera = result.rig.cameras[k];
     result.summary.cameras.push_back(camera.name);
     result.summary.visible_fraction_per_camera.push_back(visible_count[k] / cells);
   }

@@ -1,0 +1,29 @@
+#include "core/yaml_fields.h"
+
+#include <filesystem>
+
+namespace p4d {
+namespace fs = std::filesystem;
+
+std::string Describe(const YAML::Node& node) {
+  switch (node.Type()) {
+    case YAML::NodeType::Undefined: return "nothing (field missing)";
+    case YAML::NodeType::Null: return "null";
+    case YAML::NodeType::Scalar: return "'" + node.Scalar() + "'";
+    case YAML::NodeType::Sequence: return "a list of " + std::to_string(node.size());
+    case YAML::NodeType::Map: return "a mapping";
+  }
+  return "?";
+}
+
+YAML::Node LoadYaml(const std::string& path) {
+  if (!fs::is_regular_file(path)) throw InputError(path, "file", "an existing YAML file", "no such file");
+  try {
+    return YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, "YAML syntax", "valid YAML",
+                     "an error at line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+  }
+}
+
+}  // namespace p4d
