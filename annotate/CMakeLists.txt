@@ -5,6 +5,7 @@ add_library(p4d_cli STATIC
   info_command.cc
   intrinsics_command.cc
   lift_command.cc
+  simulate_command.cc
   synth_command.cc
 )
 target_link_libraries(p4d_cli

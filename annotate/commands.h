@@ -13,6 +13,7 @@ void AddLiftCommand(CLI::App* app);
 void AddExportCommand(CLI::App* app);
 void AddIntrinsicsCommand(CLI::App* app);
 void AddSynthCommand(CLI::App* app);
+void AddSimulateCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

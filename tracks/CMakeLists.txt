@@ -13,4 +13,4 @@ target_link_libraries(p4d_tracks
 target_include_directories(p4d_tracks SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 p4d_add_test(tracks_test SOURCES tracks_test.cc tracks_io_test.cc LIBS p4d_tracks)
-p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc LIBS p4d_tracks p4d_hdf5)
+p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc sim_episode_test.cc LIBS p4d_tracks p4d_hdf5)

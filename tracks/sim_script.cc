@@ -105,17 +105,33 @@ SimStateSequence RunMotionScript(SimModel* model, const SimMotionScript& script)
   mjData* d = model->impl().data;
   const std::string& where = model->source();
 
-  // Per joint: its keyframes.
+  // Per joint: its value at every keyframe. A keyframe that does not mention a joint keeps its previous value;
+  // before its first mention a joint holds the first value it is given.
   std::map<int, std::vector<std::pair<double, double>>> keys;
-  for (const SimKeyframe& keyframe : script.keyframes) {
-    for (const auto& [name, value] : keyframe.joints) {
+  std::vector<std::map<int, double>> given(script.keyframes.size());
+  for (size_t k = 0; k < script.keyframes.size(); ++k) {
+    for (const auto& [name, value] : script.keyframes[k].joints) {
       const int joint = model->FindJoint(name);
       if (joint < 0) throw InputError(where, "joint", "a joint of the model (motion keyframes)", "'" + name + "'");
       if (m->jnt_type[joint] == mjJNT_FREE || m->jnt_type[joint] == mjJNT_BALL) {
         throw InputError(where, "joint '" + name + "'", "a hinge or slide joint (free bodies move by grasps)",
                          "a free or ball joint");
       }
-      keys[joint].emplace_back(keyframe.time_s, value);
+      given[k][joint] = value;
+      keys[joint];
+    }
+  }
+  for (auto& [joint, joint_keys] : keys) {
+    double value = 0;
+    for (size_t k = 0; k < given.size(); ++k) {
+      if (given[k].count(joint)) {
+        value = given[k][joint];
+        break;
+      }
+    }
+    for (size_t k = 0; k < given.size(); ++k) {
+      if (given[k].count(joint)) value = given[k][joint];
+      joint_keys.emplace_back(script.keyframes[k].time_s, value);
     }
   }
   std::vector<ActiveGrasp> grasps;

@@ -243,6 +243,34 @@ Vec3 ProjectToSurface(const mjModel* m, int g, const Vec3& p) {
   }
 }
 
+// Outward unit normal at a surface point of a geom (geom frame); `face_normal` is the sampled triangle's.
+Vec3 SurfaceNormal(const mjModel* m, int g, const Vec3& p, const Vec3& face_normal) {
+  const mjtNum* size = m->geom_size + 3 * g;
+  Vec3 n = face_normal;
+  switch (m->geom_type[g]) {
+    case mjGEOM_PLANE:
+      return Vec3(0, 0, 1);
+    case mjGEOM_SPHERE:
+      n = p;
+      break;
+    case mjGEOM_ELLIPSOID:
+      n = p.cwiseQuotient(Vec3(size[0] * size[0], size[1] * size[1], size[2] * size[2]));
+      break;
+    case mjGEOM_CYLINDER:
+      n = std::abs(std::abs(p.z()) - size[1]) < 1e-12 ? Vec3(0, 0, p.z() > 0 ? 1 : -1) : Vec3(p.x(), p.y(), 0);
+      break;
+    case mjGEOM_CAPSULE:
+      n = std::abs(p.z()) <= size[1] ? Vec3(p.x(), p.y(), 0) : Vec3(p - Vec3(0, 0, p.z() > 0 ? size[1] : -size[1]));
+      break;
+    case mjGEOM_BOX:
+      if (n.dot(p) < 0) n = -n;  // tessellation winding is arbitrary; boxes are centred on their frame
+      break;
+    default:  // meshes: MuJoCo's faces wind counter-clockwise seen from outside
+      break;
+  }
+  return n.norm() > 0 ? Vec3(n.normalized()) : Vec3(0, 0, 1);
+}
+
 Vec3 GeomToWorld(const mjData* d, int g, const Vec3& p) {
   const mjtNum* x = d->geom_xpos + 3 * g;
   const mjtNum* r = d->geom_xmat + 9 * g;
@@ -338,6 +366,8 @@ std::vector<SimSurfacePoint> SampleSurfacePoints(SimModel* model, const std::vec
       point.face = t.face;
       point.barycentric = {b0, b1, b2};
       point.point_in_geom = {local.x(), local.y(), local.z()};
+      const Vec3 normal = SurfaceNormal(m, t.geom, local, (t.b - t.a).cross(t.c - t.a));
+      point.normal_in_geom = {normal.x(), normal.y(), normal.z()};
       point.label = static_cast<PointLabel>(label);
       candidates[label].push_back(point);
       candidates_in_world[label].push_back(world);
@@ -438,6 +468,7 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
   std::vector<std::vector<Eigen::Isometry3d>> poses(num_cameras);
   std::vector<int64_t> visible_count(num_cameras, 0);
 
+  const mjData* d = model->impl().data;
   ProgressStart(progress, "replay", num_frames);
   for (int f = 0; f < num_frames; ++f) {
     model->SetState(states, state_of_frame[f]);
@@ -456,13 +487,26 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
       for (int i = 0; i < n; ++i) {
         const Vec3 p = camera_from_world * Vec3(world[3 * i], world[3 * i + 1], world[3 * i + 2]);
         if (p.z() <= 0) continue;
+        const SimSurfacePoint& surface = result.points[i];
+        const mjtNum* r = d->geom_xmat + 9 * surface.geom;
+        const Vec3 n_geom(surface.normal_in_geom[0], surface.normal_in_geom[1], surface.normal_in_geom[2]);
+        const Vec3 n_world(r[0] * n_geom[0] + r[1] * n_geom[1] + r[2] * n_geom[2],
+                           r[3] * n_geom[0] + r[4] * n_geom[1] + r[5] * n_geom[2],
+                           r[6] * n_geom[0] + r[7] * n_geom[1] + r[8] * n_geom[2]);
+        const Vec3 n = camera_from_world.linear() * n_world;
+        if (n.dot(p) >= 0) continue;  // faces away from the camera
         const long u = std::lround(intrinsics.fx * p.x() / p.z() + intrinsics.cx);
         const long v = std::lround(intrinsics.fy * p.y() / p.z() + intrinsics.cy);
         if (u < 0 || v < 0 || u >= images.width || v >= images.height) continue;
         const size_t pixel = static_cast<size_t>(v) * images.width + u;
-        if (images.geom[pixel] != result.points[i].geom) continue;
-        const double tolerance = options.visibility.depth_tolerance_m + options.visibility.depth_tolerance_rel * p.z();
-        if (std::abs(images.depth_m[pixel] - p.z()) > tolerance) continue;
+        if (images.geom[pixel] != surface.geom) continue;
+        // Depth of the point's tangent plane along the ray of the pixel centre (z = 1 on the ray).
+        const Vec3 ray((u - intrinsics.cx) / intrinsics.fx, (v - intrinsics.cy) / intrinsics.fy, 1.0);
+        const double along = n.dot(ray);
+        const double expected_z = std::abs(along) > 0.05 * ray.norm() ? n.dot(p) / along : p.z();
+        const double tolerance =
+            options.visibility.depth_tolerance_m + options.visibility.depth_tolerance_rel * expected_z;
+        if (std::abs(images.depth_m[pixel] - expected_z) > tolerance) continue;
         visible[i] = 1;
         ++visible_count[k];
       }

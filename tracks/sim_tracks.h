@@ -68,9 +68,11 @@ struct SimSamplingOptions {
 };
 
 struct SimVisibilityOptions {
-  // A point is visible when |rendered depth - its camera depth| <= depth_tolerance_m + depth_tolerance_rel * depth.
-  double depth_tolerance_m = 0.005;  // metres, >= 0
-  double depth_tolerance_rel = 0.01;  // fraction of the depth, >= 0
+  // A point is visible in a camera when it faces the camera, projects inside the image, the rendered geom at its
+  // pixel is its geom, and the rendered depth there matches the depth of the point's tangent plane along that
+  // pixel's ray (so that grazing surfaces are judged fairly) within depth_tolerance_m + depth_tolerance_rel * depth.
+  double depth_tolerance_m = 0.002;    // metres, >= 0
+  double depth_tolerance_rel = 0.002;  // fraction of the depth, >= 0
   void Check() const;
 };
 
@@ -80,6 +82,7 @@ struct SimSurfacePoint {
   int face = -1;                              // mesh face (local to the mesh) or tessellation triangle
   std::array<float, 3> barycentric{};         // within that face
   std::array<double, 3> point_in_geom{};      // position in the geom's frame, metres (exact surface)
+  std::array<double, 3> normal_in_geom{};     // outward unit surface normal there, geom frame
   PointLabel label = PointLabel::kUnknown;
 };
 
