@@ -52,6 +52,14 @@ target_include_directories(p4d_hdf5 SYSTEM INTERFACE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(p4d_hdf5 INTERFACE ${HDF5_CXX_LIBRARIES} ${HDF5_LIBRARIES})
 target_compile_definitions(p4d_hdf5 INTERFACE ${HDF5_DEFINITIONS})
 
+# Debian splits libapriltag: image_u8, zarray and friends live in libapriltag-utils, which apriltag.pc omits.
+find_library(APRILTAG_UTILS_LIBRARY NAMES apriltag-utils)
+add_library(p4d_apriltag INTERFACE)
+target_link_libraries(p4d_apriltag INTERFACE PkgConfig::APRILTAG)
+if(APRILTAG_UTILS_LIBRARY)
+  target_link_libraries(p4d_apriltag INTERFACE ${APRILTAG_UTILS_LIBRARY})
+endif()
+
 add_library(p4d_pcl INTERFACE)
 target_include_directories(p4d_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
 target_link_libraries(p4d_pcl INTERFACE ${PCL_LIBRARIES})
@@ -77,9 +85,11 @@ function(p4d_add_test name)
                        PROPERTIES ENVIRONMENT "P4D_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-# Libraries, in dependency order: core <- geometry <- tracks <- export <- annotate.
+# Libraries, in dependency order: core <- geometry <- calib <- tracks <- export <- annotate.
 add_subdirectory(core)
 add_subdirectory(geometry)
+add_subdirectory(calib)
+
 add_subdirectory(tracks)
 add_subdirectory(export)
 add_subdirectory(annotate)

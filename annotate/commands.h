@@ -14,6 +14,7 @@ void AddExportCommand(CLI::App* app);
 void AddIntrinsicsCommand(CLI::App* app);
 void AddSynthCommand(CLI::App* app);
 void AddSimulateCommand(CLI::App* app);
+void AddTargetCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

@@ -1,0 +1,192 @@
+#include "calib/target.h"
+
+#include <cmath>
+#include <memory>
+#include <set>
+
+#include <apriltag/apriltag.h>
+
+#include "calib/apriltag_family.h"
+#include "core/error.h"
+#include "core/yaml_fields.h"
+
+namespace p4d {
+
+std::array<Eigen::Vector3d, 4> CalibrationTarget::TagCorners(int index) const {
+  P4D_CHECK(type == Type::kAprilTagGrid && index >= 0 && index < num_tags(), "tag index out of range");
+  const double pitch = tag_size_m + tag_spacing_m;
+  const double x = (index % cols) * pitch, y = (index / cols) * pitch;
+  return {Eigen::Vector3d(x, y, 0), Eigen::Vector3d(x + tag_size_m, y, 0),
+          Eigen::Vector3d(x + tag_size_m, y + tag_size_m, 0), Eigen::Vector3d(x, y + tag_size_m, 0)};
+}
+
+std::vector<Eigen::Vector3d> CalibrationTarget::Points() const {
+  std::vector<Eigen::Vector3d> points;
+  if (type == Type::kAprilTagGrid) {
+    for (int i = 0; i < num_tags(); ++i) {
+      for (const Eigen::Vector3d& corner : TagCorners(i)) points.push_back(corner);
+    }
+  } else {
+    for (int r = 0; r < rows; ++r) {
+      for (int c = 0; c < cols; ++c) points.emplace_back(c * square_size_m, r * square_size_m, 0);
+    }
+  }
+  return points;
+}
+
+Eigen::Vector2d CalibrationTarget::DrawnSize() const {
+  if (type == Type::kAprilTagGrid) {
+    return Eigen::Vector2d(cols * tag_size_m + (cols - 1) * tag_spacing_m + 2 * margin_m,
+                           rows * tag_size_m + (rows - 1) * tag_spacing_m + 2 * margin_m);
+  }
+  // A chessboard with rows x cols inner corners has (rows + 1) x (cols + 1) squares.
+  return Eigen::Vector2d((cols + 1) * square_size_m + 2 * margin_m, (rows + 1) * square_size_m + 2 * margin_m);
+}
+
+namespace {
+
+void CheckLength(const std::string& path, const std::string& field, double value, bool allow_zero) {
+  if (!std::isfinite(value) || value < 0 || (!allow_zero && value == 0)) {
+    throw InputError(path, field, allow_zero ? "a length >= 0 in metres" : "a positive length in metres",
+                     std::to_string(value));
+  }
+  if (value > 1.0) {
+    throw InputError(path, field, "metres (a calibration target is smaller than 1 m)",
+                     std::to_string(value) + " — millimetres by mistake? write " + std::to_string(value / 1000));
+  }
+}
+
+}  // namespace
+
+CalibrationTarget ReadTarget(const std::string& path) {
+  const YAML::Node root = LoadYaml(path);
+  const Fields fields(path, "");
+  if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
+  const int version = fields.Get<int>(root, "format_version", "an integer");
+  if (version != kTargetFormatVersion) throw InputError(path, "format_version", "1", std::to_string(version));
+  CalibrationTarget target;
+  const std::string type = fields.Get<std::string>(root, "type", "apriltag_grid or chessboard");
+  std::set<std::string> known = {"format_version", "type", "rows", "cols", "margin_m"};
+  if (type == "apriltag_grid") {
+    target.type = CalibrationTarget::Type::kAprilTagGrid;
+    target.tag_size_m = fields.Get<double>(root, "tag_size_m", "a length in metres");
+    target.tag_spacing_m = fields.Get<double>(root, "tag_spacing_m", "a length in metres");
+    if (root["family"]) target.family = fields.Get<std::string>(root, "family", "a tag family name");
+    if (root["first_id"]) target.first_id = fields.Get<int>(root, "first_id", "an integer");
+    CheckLength(path, "tag_size_m", target.tag_size_m, false);
+    CheckLength(path, "tag_spacing_m", target.tag_spacing_m, true);
+    if (target.tag_spacing_m == 0) {
+      throw InputError(path, "tag_spacing_m", "white space between tags (> 0; libapriltag 3.3 cannot decode "
+                       "Kalibr AprilGrids whose tags touch)", "0");
+    }
+    if (!IsSupportedTagFamily(target.family)) {
+      throw InputError(path, "family", SupportedTagFamilies(), "'" + target.family + "'");
+    }
+    known.insert({"tag_size_m", "tag_spacing_m", "family", "first_id"});
+  } else if (type == "chessboard") {
+    target.type = CalibrationTarget::Type::kChessboard;
+    target.square_size_m = fields.Get<double>(root, "square_size_m", "a length in metres");
+    CheckLength(path, "square_size_m", target.square_size_m, false);
+    known.insert("square_size_m");
+  } else {
+    throw InputError(path, "type", "apriltag_grid or chessboard", "'" + type + "'");
+  }
+  target.rows = fields.Get<int>(root, "rows", "a positive integer");
+  target.cols = fields.Get<int>(root, "cols", "a positive integer");
+  const int minimum = target.type == CalibrationTarget::Type::kChessboard ? 2 : 1;
+  if (target.rows < minimum || target.rows > 100) {
+    throw InputError(path, "rows", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.rows));
+  }
+  if (target.cols < minimum || target.cols > 100) {
+    throw InputError(path, "cols", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.cols));
+  }
+  if (root["margin_m"]) target.margin_m = fields.Get<double>(root, "margin_m", "a length in metres");
+  CheckLength(path, "margin_m", target.margin_m, true);
+  for (const auto& entry : root) {
+    const std::string key = entry.first.as<std::string>();
+    if (!known.count(key)) throw InputError(path, key, "a field of a " + type + " target", "an unknown field");
+  }
+  if (target.type == CalibrationTarget::Type::kAprilTagGrid) {
+    const int ids = TagFamilyCodes(target.family);
+    if (target.first_id < 0 || target.first_id + target.num_tags() > ids) {
+      throw InputError(path, "first_id", "ids first_id .. first_id + rows * cols - 1 within the family's " +
+                       std::to_string(ids) + " codes", std::to_string(target.first_id));
+    }
+  }
+  return target;
+}
+
+namespace {
+
+// Pixels spanned by `length_m` at `pixels_per_m`; InputError unless whole.
+int WholePixels(double length_m, double pixels_per_m, const char* what) {
+  const double pixels = length_m * pixels_per_m;
+  const double rounded = std::round(pixels);
+  if (std::abs(pixels - rounded) > 1e-6 * std::max(1.0, pixels)) {
+    throw InputError(std::string("target drawing: ") + what + " is " + std::to_string(pixels) +
+                     " pixels at " + std::to_string(pixels_per_m) + " pixels per metre (must be whole; choose "
+                     "another --pixels-per-m)");
+  }
+  return static_cast<int>(rounded);
+}
+
+}  // namespace
+
+ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
+  if (!(pixels_per_m > 0)) throw InputError("DrawTarget.pixels_per_m = " + std::to_string(pixels_per_m) + " (must be > 0)");
+  const int margin = WholePixels(target.margin_m, pixels_per_m, "margin_m");
+  ColorImage image;
+  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) {
+    for (int y = y0; y < y0 + h; ++y) {
+      for (int x = x0; x < x0 + w; ++x) {
+        uint8_t* p = &image.rgb[3 * (static_cast<size_t>(y) * image.width + x)];
+        p[0] = p[1] = p[2] = value;
+      }
+    }
+  };
+  if (target.type == CalibrationTarget::Type::kChessboard) {
+    const int square = WholePixels(target.square_size_m, pixels_per_m, "square_size_m");
+    image.width = (target.cols + 1) * square + 2 * margin;
+    image.height = (target.rows + 1) * square + 2 * margin;
+    image.rgb.assign(3 * static_cast<size_t>(image.width) * image.height, 255);
+    for (int r = 0; r <= target.rows; ++r) {
+      for (int c = 0; c <= target.cols; ++c) {
+        if ((r + c) % 2 == 0) fill(margin + c * square, margin + r * square, square, square, 0);
+      }
+    }
+    return image;
+  }
+  const TagFamilyPtr family = CreateTagFamily(target.family);
+  const int bits = family->width_at_border;
+  const int tag = WholePixels(target.tag_size_m, pixels_per_m, "tag_size_m");
+  if (tag % bits != 0) {
+    throw InputError("target drawing: tag_size_m is " + std::to_string(tag) + " pixels, not a multiple of the " +
+                     std::to_string(bits) + " bits across a " + target.family + " tag; choose another --pixels-per-m");
+  }
+  const int spacing = WholePixels(target.tag_spacing_m, pixels_per_m, "tag_spacing_m");
+  const int bit = tag / bits;
+  image.width = target.cols * tag + (target.cols - 1) * spacing + 2 * margin;
+  image.height = target.rows * tag + (target.rows - 1) * spacing + 2 * margin;
+  image.rgb.assign(3 * static_cast<size_t>(image.width) * image.height, 255);
+  const int offset = (family->total_width - family->width_at_border) / 2;  // white (or data) bits outside the border
+  for (int i = 0; i < target.num_tags(); ++i) {
+    image_u8_t* code = apriltag_to_image(family.get(), target.first_id + i);
+    const int x0 = margin + (i % target.cols) * (tag + spacing) - offset * bit;
+    const int y0 = margin + (i / target.cols) * (tag + spacing) - offset * bit;
+    for (int by = 0; by < code->height; ++by) {
+      for (int bx = 0; bx < code->width; ++bx) {
+        const int x = x0 + bx * bit, y = y0 + by * bit;
+        if (x < 0 || y < 0 || x + bit > image.width || y + bit > image.height) {
+          if (code->buf[by * code->stride + bx] == 255) continue;  // white bits may fall off the drawing
+          throw InputError("target drawing: margin_m is too small for the " + target.family +
+                           " bits outside the tags' borders");
+        }
+        fill(x, y, bit, bit, code->buf[by * code->stride + bx]);
+      }
+    }
+    image_u8_destroy(code);
+  }
+  return image;
+}
+
+}  // namespace p4d
