@@ -1,0 +1,95 @@
+#!/usr/bin/env bash
+# End-to-end tests of `p4d simulate` and `p4d target` on the bundled MuJoCo samples: byte-identical regeneration,
+# ground-truth properties the scenes are built for, robomimic HDF5 input with asset re-rooting, bad input.
+# Usage: tests/simulate_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+python=/usr/bin/python3  # Debian's, with python3-numpy and python3-h5py
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+passed=0
+failed=0
+ok() { passed=$((passed + 1)); echo "ok   $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL $1"; }
+check() {
+  local name=$1
+  shift
+  if "$@"; then ok "$name"; else fail "$name"; fi
+}
+expect_bad_input() {  # NAME FRAGMENT OUTPUT -- ARGS...: exit 2, one line naming the problem, no output left
+  local name=$1 fragment=$2 output=$3
+  shift 4
+  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local rc=$?
+  if [ "$rc" -ne 2 ]; then fail "$name (exit $rc): $(cat "$tmp/stderr")"
+  elif [ "$(wc -l <"$tmp/stderr")" -ne 1 ]; then fail "$name (not one line): $(cat "$tmp/stderr")"
+  elif ! grep -qF -- "$fragment" "$tmp/stderr"; then fail "$name (lacks '$fragment'): $(cat "$tmp/stderr")"
+  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then fail "$name (left $output)"
+  else ok "$name"; fi
+}
+
+# ---- the samples regenerate byte-identically (the same commands as samples/regenerate.sh) ----
+scene=samples/scenes/tabletop_pick.xml
+"$p4d" simulate script "$scene" samples/scenes/tabletop_pick_motion.yaml -o "$tmp/states.csv" 2>/dev/null
+check "script regenerates the pick states exactly" cmp -s "$tmp/states.csv" samples/tabletop_pick/states.csv
+"$p4d" simulate render "$scene" "$tmp/states.csv" -o "$tmp/pick" --image-format jpg --jpeg-quality 90 \
+  --robot-root-body robot_base --summary "$tmp/render.json" >/dev/null 2>&1
+check "render regenerates the pick episode byte-identically" \
+  diff -r -x states.csv -x 'gt_tracks*' samples/tabletop_pick "$tmp/pick"
+"$p4d" simulate tracks "$scene" "$tmp/states.csv" -o "$tmp/gt.h5" --robot-root-body robot_base \
+  --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
+check "tracks regenerates the pick ground truth" \
+  "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/gt.h5"
+
+# ---- what the scenes are built for ----
+check "pick: cube carried 0.35-0.5 m and hidden behind the crate from the front camera only" \
+  "$python" tests/check_sim_sample.py samples/tabletop_pick tabletop_pick
+check "drawer: the drawer and its ball slide 0.15 m" "$python" tests/check_sim_sample.py samples/drawer_open drawer_open
+check "board: every camera sees the moving board" \
+  "$python" tests/check_sim_sample.py samples/apriltag_board apriltag_board
+"$p4d" info samples/apriltag_board >"$tmp/info" 2>&1
+check "rendered episodes open as episodes" grep -q "cameras  3" "$tmp/info"
+"$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" 2>/dev/null
+check "target redraws the board texture exactly" cmp -s "$tmp/board.png" samples/scenes/apriltag_board.png
+
+# ---- robomimic HDF5: model_file attribute naming assets of another machine, states [time, qpos, qvel] ----
+"$python" - "$tmp/demo.hdf5" <<'PY'
+import sys, h5py, numpy as np
+xml = open("samples/scenes/tabletop_pick.xml").read().replace('file="robot_', 'file="/home/someone/assets/robot_')
+states = np.loadtxt("samples/tabletop_pick/states.csv", delimiter=",")
+with h5py.File(sys.argv[1], "w") as f:
+    demo = f.create_group("data/demo_2")
+    demo.attrs["model_file"] = xml
+    demo.create_dataset("states", data=states)
+PY
+expect_bad_input "robomimic model with assets elsewhere names the roots searched" "asset files not found" \
+  "$tmp/robomimic.h5" -- simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 -o "$tmp/robomimic.h5"
+"$p4d" simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes \
+  --robot-root-body robot_base --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 -o "$tmp/robomimic.h5" >/dev/null 2>&1
+check "robomimic demo with --asset-root gives the same tracks" \
+  "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/robomimic.h5"
+
+# ---- bad input ----
+expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
+head -3 "$tmp/states.csv" >"$tmp/short.csv"
+echo "0.5,1,2,3" >>"$tmp/short.csv"
+expect_bad_input "states row of the wrong width" "line 4: expected 39 values [time, qpos(20), qvel(18)] or 20 qpos values, found 4" \
+  "$tmp/x.h5" -- simulate tracks "$scene" "$tmp/short.csv" -o "$tmp/x.h5"
+expect_bad_input "unknown camera" "camera: expected the name of a camera of the model, found 'top'" "$tmp/x.h5" -- \
+  simulate tracks "$scene" "$tmp/states.csv" --camera top -o "$tmp/x.h5"
+expect_bad_input "unknown robot body" "robot_root_body: expected the name of a body of the model" "$tmp/x.h5" -- \
+  simulate tracks "$scene" "$tmp/states.csv" --robot-root-body arm0 -o "$tmp/x.h5"
+expect_bad_input "render into a folder of something else" "not empty and not a rendered episode" "" -- \
+  simulate render "$scene" "$tmp/states.csv" -o samples/scenes
+printf 'format_version: 1\nfps: 20\nkeyframes:\n  - {t: 1, joints: {elbow: 1}}\n' >"$tmp/motion.yaml"
+expect_bad_input "motion script with an unknown joint" "joint: expected a joint of the model (motion keyframes), found 'elbow'" \
+  "$tmp/m.csv" -- simulate script "$scene" "$tmp/motion.yaml" -o "$tmp/m.csv"
+sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$tmp/mm.yaml"
+expect_bad_input "target size in millimetres" "millimetres by mistake" "$tmp/mm.png" -- target "$tmp/mm.yaml" -o "$tmp/mm.png"
+expect_bad_input "malformed MJCF" "expected a well-formed MJCF document" "$tmp/x.h5" -- \
+  simulate tracks samples/scenes/tabletop_pick_motion.yaml "$tmp/states.csv" -o "$tmp/x.h5"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
