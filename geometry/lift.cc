@@ -99,9 +99,15 @@ void LiftDepthImage(const DepthImage& depth, const RayTable& rays, double depth_
   // Each row is lifted into small buffers that stay in cache and then appended in one copy: cheaper than
   // push_back's per-point capacity checks, and than sizing the output for the worst case (which writes it twice).
   const size_t base = cloud->size();
-  cloud->points_in_world.reserve(base + local.pixels);
-  cloud->colors.reserve(base + local.pixels);
-  if (mask != nullptr) cloud->labels.reserve(base + local.pixels);
+  // Room for every pixel, growing geometrically: clouds fused over many frames and cameras are appended to one
+  // call at a time, and an exact reserve per call would copy the whole cloud each time.
+  const size_t needed = base + static_cast<size_t>(local.pixels);
+  auto grow = [needed](auto* vector) {
+    if (vector->capacity() < needed) vector->reserve(std::max(needed, 2 * vector->capacity()));
+  };
+  grow(&cloud->points_in_world);
+  grow(&cloud->colors);
+  if (mask != nullptr) grow(&cloud->labels);
   std::vector<Eigen::Vector3f> row_points(width);
   std::vector<std::array<uint8_t, 3>> row_colors(width);
   std::vector<uint16_t> row_labels(mask != nullptr ? width : 0);
@@ -198,19 +204,34 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m) {
     result.colors.push_back({p.r, p.g, p.b});
   }
   if (cloud.has_labels()) {
-    // Majority label per voxel: each output centroid lies in its own voxel, so grid coordinates join the two.
-    auto key = [&](const Eigen::Vector3f& p) {
-      const Eigen::Vector3i ijk = grid.getGridCoordinates(p.x(), p.y(), p.z());
-      return (static_cast<uint64_t>(ijk.x() & 0x1FFFFF) << 42) | (static_cast<uint64_t>(ijk.y() & 0x1FFFFF) << 21) |
-             static_cast<uint64_t>(ijk.z() & 0x1FFFFF);
-    };
-    std::unordered_map<uint64_t, size_t> voxel_to_output;
-    for (size_t i = 0; i < result.size(); ++i) voxel_to_output[key(result.points_in_world[i])] = i;
+    // Majority label per voxel. Each input point's voxel index is recomputed with PCL's own float arithmetic
+    // (VoxelGrid::applyFilter); PCL emits one centroid per occupied voxel in ascending index order, so the rank
+    // of a point's index among the occupied ones is its output centroid. (PCL's saved leaf layout would do the
+    // same with memory proportional to the bounding box: gigabytes for a room at 5 mm.)
+    const Eigen::Array3f inverse_leaf = Eigen::Array3f::Constant(1.0f / leaf);
+    Eigen::Array3f min_p = cloud.points_in_world[0].array(), max_p = min_p;
+    for (const Eigen::Vector3f& p : cloud.points_in_world) {
+      min_p = min_p.min(p.array());
+      max_p = max_p.max(p.array());
+    }
+    const Eigen::Array3i min_b = (min_p * inverse_leaf).floor().cast<int>();
+    const Eigen::Array3i max_b = (max_p * inverse_leaf).floor().cast<int>();
+    const Eigen::Array3i divisions = max_b - min_b + 1;
+    std::vector<uint64_t> voxel_of_point(cloud.size());
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Array3i ijk = (cloud.points_in_world[i].array() * inverse_leaf).floor().cast<int>() - min_b;
+      voxel_of_point[i] = static_cast<uint64_t>(ijk.x()) +
+                          static_cast<uint64_t>(ijk.y()) * divisions.x() +
+                          static_cast<uint64_t>(ijk.z()) * divisions.x() * divisions.y();
+    }
+    std::vector<uint64_t> occupied = voxel_of_point;
+    std::sort(occupied.begin(), occupied.end());
+    occupied.erase(std::unique(occupied.begin(), occupied.end()), occupied.end());
+    P4D_CHECK(occupied.size() == result.size(), "voxel indices differ from PCL's");
     std::vector<std::unordered_map<uint16_t, int>> votes(result.size());
     for (size_t i = 0; i < cloud.size(); ++i) {
-      auto it = voxel_to_output.find(key(cloud.points_in_world[i]));
-      P4D_CHECK(it != voxel_to_output.end(), "input point without an output voxel");
-      ++votes[it->second][cloud.labels[i]];
+      const size_t index = std::lower_bound(occupied.begin(), occupied.end(), voxel_of_point[i]) - occupied.begin();
+      ++votes[index][cloud.labels[i]];
     }
     result.labels.resize(result.size());
     for (size_t i = 0; i < result.size(); ++i) {

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# The main job on the bundled sample: installs and builds as needed, then describes the sample episode, lifts its
+# The main job on the bundled sample (samples/tabletop_pick): installs and builds as needed, then describes the
+# episode, lifts its
 # first frame to a fused world point cloud, and exports its ground-truth tracks as polylines. Outputs: out/sample/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 "$root/scripts/build.sh" >/dev/null
 p4d="$root/build/annotate/p4d"
-episode="$root/samples/synthetic_tabletop"
+episode="$root/samples/tabletop_pick"  # MuJoCo-rendered pick and place, 3 cameras, 60 frames
 out="$root/out/sample"
 mkdir -p "$out"
 "$p4d" info "$episode" --json "$out/info.json"
