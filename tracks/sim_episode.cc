@@ -179,6 +179,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   const int num_cameras = static_cast<int>(cameras.size());
   std::vector<std::vector<Eigen::Isometry3d>> poses(num_cameras);
   std::vector<double> valid(num_cameras, 0);
+  std::vector<int> views(num_cameras, 0);
   for (const std::string& name : names) {
     for (const char* kind : {"rgb", "depth", "mask"}) fs::create_directories(fs::path(folder) / name / kind);
   }
@@ -190,6 +191,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
     model->SetState(states, state_of_frame[f]);
     char stem[32];
     std::snprintf(stem, sizeof(stem), "%06d", f);
+    bool rendered_frame = false;
     for (int k = 0; k < num_cameras; ++k) {
       poses[k].push_back(renderer.WorldFromCamera(cameras[k]));
       const fs::path camera_folder = fs::path(folder) / names[k];
@@ -201,6 +203,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
       SimImages images = renderer.Render(cameras[k]);
       render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       ++renders;
+      rendered_frame = true;
       ApplySensorModel(options.sensor, f, k, &images);
 
       DepthImage depth;
@@ -223,6 +226,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
         }
       }
       valid[k] += static_cast<double>(valid_pixels) / images.depth_m.size();
+      ++views[k];
       if (options.image_format == "jpg") {
         SaveColorJpeg(images.color, rgb_path.string(), options.jpeg_quality);
       } else {
@@ -231,13 +235,13 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
       SaveDepthPng(depth, depth_path.string());
       SaveLabelPng(mask, mask_path.string());
     }
+    summary.frames_rendered += rendered_frame;
     ProgressAdvance(progress);
   }
   ProgressFinish(progress);
-  summary.frames_rendered = num_cameras > 0 ? renders / num_cameras : 0;
   summary.ms_per_render = renders > 0 ? 1000.0 * render_seconds / renders : 0;
   for (int k = 0; k < num_cameras; ++k) {
-    summary.depth_valid_fraction.push_back(summary.frames_rendered > 0 ? valid[k] / summary.frames_rendered : 0);
+    summary.depth_valid_fraction.push_back(views[k] > 0 ? valid[k] / views[k] : 0);
   }
 
   // masks.yaml: what each mask value is.

@@ -52,10 +52,10 @@ struct SimEpisodeOptions {
 
 struct SimEpisodeSummary {
   int num_frames = 0;
-  int frames_rendered = 0;  // this run (the rest were already there)
+  int frames_rendered = 0;  // frames with at least one view rendered this run (the rest were already there)
   std::vector<std::string> cameras;
   std::vector<bool> camera_moving;
-  std::vector<double> depth_valid_fraction;  // per camera, over the frames rendered this run
+  std::vector<double> depth_valid_fraction;  // per camera, over the views rendered this run
   double ms_per_render = 0;                  // per camera and frame (colour, depth, segmentation), this run
 };
 

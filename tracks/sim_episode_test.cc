@@ -52,37 +52,41 @@ TEST(SimEpisode, RenderedDepthLiftsOntoGroundTruthPoints) {
 
   const Episode episode = OpenEpisode((dir / "episode").string());
   ASSERT_EQ(episode.num_frames(), states.size());
-  ASSERT_EQ(episode.num_cameras(), 1);
-  const RigCamera& camera = episode.rig.cameras[0];
-  EXPECT_FALSE(camera.is_moving());
+  ASSERT_EQ(episode.num_cameras(), 2);
+  EXPECT_FALSE(episode.rig.cameras[0].is_moving());  // "front", fixed in the world
+  EXPECT_TRUE(episode.rig.cameras[1].is_moving());   // "wrist", on the gripper: per-frame poses
+  EXPECT_TRUE(fs::exists(dir / "episode" / "wrist_poses.txt"));
   int checked = 0;
   std::vector<double> errors;
-  for (int f : {0, 7, 15}) {
-    const RgbdFrame frame = LoadFrame(episode, 0, f);
-    const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
-    for (int i = 0; i < gt.tracks.num_points; ++i) {
-      if (!gt.tracks.visible_per_camera[static_cast<size_t>(f) * gt.tracks.num_points + i]) continue;
-      const Eigen::Vector3d point = gt.tracks.point(f, i).cast<double>();
-      const Eigen::Vector3d in_camera = world_from_camera.inverse() * point;
-      const double u = camera.intrinsics.fx * in_camera.x() / in_camera.z() + camera.intrinsics.cx;
-      const double v = camera.intrinsics.fy * in_camera.y() / in_camera.z() + camera.intrinsics.cy;
-      // Depth interpolated bilinearly at the point's sub-pixel position (pixel centres at integers), where the
-      // four neighbours lie on one smooth surface: exact for the planar faces up to the 0.1 mm quantisation.
-      const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
-      if (u0 < 0 || v0 < 0 || u0 + 1 >= frame.depth.width || v0 + 1 >= frame.depth.height) continue;
-      const double d00 = frame.depth.at(u0, v0), d10 = frame.depth.at(u0 + 1, v0);
-      const double d01 = frame.depth.at(u0, v0 + 1), d11 = frame.depth.at(u0 + 1, v0 + 1);
-      const double low = std::min({d00, d10, d01, d11}), high = std::max({d00, d10, d01, d11});
-      if (low == 0 || (high - low) * camera.depth_scale_m > 0.05) continue;
-      const double a = u - u0, b = v - v0;
-      const double depth_m =
-          ((1 - a) * (1 - b) * d00 + a * (1 - b) * d10 + (1 - a) * b * d01 + a * b * d11) * camera.depth_scale_m;
-      // Lift the pixel the point falls in, at the point's exact sub-pixel position, with the rendered depth.
-      const Eigen::Vector3d lifted =
-          world_from_camera * Eigen::Vector3d((u - camera.intrinsics.cx) / camera.intrinsics.fx * depth_m,
-                                              (v - camera.intrinsics.cy) / camera.intrinsics.fy * depth_m, depth_m);
-      errors.push_back((lifted - point).norm());
-      ++checked;
+  for (int c = 0; c < 2; ++c) {
+    const RigCamera& camera = episode.rig.cameras[c];
+    for (int f : {0, 7, 15}) {
+      const RgbdFrame frame = LoadFrame(episode, c, f);
+      const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
+      for (int i = 0; i < gt.tracks.num_points; ++i) {
+        const size_t cell = (static_cast<size_t>(c) * gt.tracks.num_frames + f) * gt.tracks.num_points + i;
+        if (!gt.tracks.visible_per_camera[cell]) continue;
+        const Eigen::Vector3d point = gt.tracks.point(f, i).cast<double>();
+        const Eigen::Vector3d in_camera = world_from_camera.inverse() * point;
+        const double u = camera.intrinsics.fx * in_camera.x() / in_camera.z() + camera.intrinsics.cx;
+        const double v = camera.intrinsics.fy * in_camera.y() / in_camera.z() + camera.intrinsics.cy;
+        // Depth interpolated bilinearly at the point's sub-pixel position (pixel centres at integers), where the
+        // four neighbours lie on one smooth surface: exact for the planar faces up to the 0.1 mm quantisation.
+        const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+        if (u0 < 0 || v0 < 0 || u0 + 1 >= frame.depth.width || v0 + 1 >= frame.depth.height) continue;
+        const double d00 = frame.depth.at(u0, v0), d10 = frame.depth.at(u0 + 1, v0);
+        const double d01 = frame.depth.at(u0, v0 + 1), d11 = frame.depth.at(u0 + 1, v0 + 1);
+        const double low = std::min({d00, d10, d01, d11}), high = std::max({d00, d10, d01, d11});
+        if (low == 0 || (high - low) * camera.depth_scale_m > 0.05) continue;
+        const double a = u - u0, b = v - v0;
+        const double depth_m =
+            ((1 - a) * (1 - b) * d00 + a * (1 - b) * d10 + (1 - a) * b * d01 + a * b * d11) * camera.depth_scale_m;
+        const Eigen::Vector3d lifted =
+            world_from_camera * Eigen::Vector3d((u - camera.intrinsics.cx) / camera.intrinsics.fx * depth_m,
+                                                (v - camera.intrinsics.cy) / camera.intrinsics.fy * depth_m, depth_m);
+        errors.push_back((lifted - point).norm());
+        ++checked;
+      }
     }
   }
   EXPECT_GT(checked, 100);

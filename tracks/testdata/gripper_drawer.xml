@@ -7,6 +7,8 @@
       <joint name="gx" type="slide" axis="1 0 0"/>
       <joint name="gz" type="slide" axis="0 0 1"/>
       <geom type="box" size="0.02 0.02 0.02" rgba="1 1 0 1"/>
+      <!-- A wrist camera: it moves with the gripper, looking down and ahead. -->
+      <camera name="wrist" pos="-0.1 -0.3 0.2" xyaxes="1 0 0 0 0.6 0.8" fovy="70"/>
     </body>
     <body name="cube" pos="0.2 0 0.025">
       <freejoint/>
