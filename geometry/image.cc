@@ -21,7 +21,7 @@ std::string DescribeMat(const cv::Mat& image) {
          "x" + std::to_string(image.rows);
 }
 
-cv::Mat Decode(const std::string& path) {
+cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(path, "image", "an existing image file", "no such file");
   }
@@ -41,7 +41,7 @@ cv::Mat Decode(const std::string& path) {
                      "a truncated file (" + std::to_string(bytes.size()) + " bytes, no end marker)");
   }
   cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat image = cv::imdecode(buffer, cv::IMREAD_UNCHANGED);
+  cv::Mat image = cv::imdecode(buffer, flags);
   if (image.empty()) {
     throw InputError(path, "image", "a decodable PNG or JPEG",
                      "a truncated or corrupt file (" + std::to_string(bytes.size()) + " bytes)");
@@ -98,6 +98,20 @@ ColorImage LoadColorImage(const std::string& path) {
   color.height = rgb.rows;
   color.rgb = CopyPixels<uint8_t>(rgb);
   return color;
+}
+
+GreyImage LoadGreyImage(const std::string& path) {
+  // JPEG: libjpeg decodes the luma channel directly (no chroma upsampling and colour round trip), which is what
+  // detectors should see; PNG: OpenCV's luma of the colour image.
+  cv::Mat image = Decode(path, cv::IMREAD_GRAYSCALE);
+  if (image.depth() != CV_8U || image.channels() != 1) {
+    throw InputError(path, "image", "an 8-bit image", DescribeMat(image));
+  }
+  GreyImage grey;
+  grey.width = image.cols;
+  grey.height = image.rows;
+  grey.data = CopyPixels<uint8_t>(image);
+  return grey;
 }
 
 LabelImage LoadLabelImage(const std::string& path) {

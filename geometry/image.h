@@ -23,6 +23,13 @@ struct ColorImage {
   std::vector<uint8_t> rgb;  // row-major, 3 * width * height
 };
 
+// 8-bit grey (luma), for detectors.
+struct GreyImage {
+  int width = 0;
+  int height = 0;
+  std::vector<uint8_t> data;  // row-major, width * height
+};
+
 // Per-pixel integer labels (0 = background / no label), from 8- or 16-bit single-channel PNGs.
 struct LabelImage {
   int width = 0;
@@ -35,6 +42,7 @@ struct LabelImage {
 DepthImage LoadDepthImage(const std::string& path);
 ColorImage LoadColorImage(const std::string& path);  // 8-bit grey, RGB or RGBA (alpha dropped)
 LabelImage LoadLabelImage(const std::string& path);  // 8- or 16-bit single channel
+GreyImage LoadGreyImage(const std::string& path);    // any 8-bit image as luma (JPEG: the decoded Y channel)
 
 // Writers (PNG, atomically via AtomicFile). Used by the sample generator and by tests.
 void SaveDepthPng(const DepthImage& image, const std::string& path);

@@ -1,0 +1,113 @@
+// Calibration of a fixed multi-camera rig from views of a calibration target (`p4d calibrate`).
+//
+// Every camera sees the target in some of its images; images with the same frame number were taken at the same
+// time, so the board has one pose per frame shared by all cameras. The solve:
+//  1. per camera, intrinsics and board poses from OpenCV's calibrateCamera (or, with fixed intrinsics, solvePnP);
+//  2. camera-to-camera transforms from frames seen by two cameras, chained outwards from the reference camera
+//     along the view graph; a board pose per frame;
+//  3. one Ceres problem over every camera's intrinsics (fx fy cx cy, k1 k2 p1 p2 [k3]; optionally held fixed),
+//     every camera's pose and every frame's board pose, with a robust (Huber) loss on reprojection errors;
+//     observations beyond the outlier threshold are removed and the problem solved again;
+//  4. Ceres' covariance of the estimated parameters, scaled by the residual variance, for standard deviations.
+// The world frame is then fixed: a camera's frame, the board frame at a chosen frame, or a given
+// world_from_camera for one camera (e.g. from hand-eye calibration).
+//
+// It refuses to return a bad answer: a camera that never sees the target, too few views, views whose board
+// orientations are all nearly the same, or a camera not connected to the reference camera through shared views
+// are InputErrors naming the camera, and no rig is produced.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "calib/detect.h"
+#include "calib/target.h"
+#include "core/progress.h"
+#include "geometry/camera.h"
+#include "geometry/rig.h"
+
+namespace p4d {
+
+struct CalibrationView {
+  int64_t frame = 0;               // frame number (same number = same time in every camera)
+  TargetObservation observation;   // the target points found in this camera's image of the frame
+};
+
+struct CalibrationCameraInput {
+  std::string name;
+  int width = 0;
+  int height = 0;
+  std::vector<CalibrationView> views;  // views with and without the target (empty observations count as unseen)
+  std::optional<CameraIntrinsics> known_intrinsics;  // used when CalibrationOptions.fix_intrinsics
+};
+
+struct CalibrationInput {
+  CalibrationTarget target;
+  std::vector<CalibrationCameraInput> cameras;
+};
+
+struct CalibrationOptions {
+  bool fix_intrinsics = false;      // hold every camera's intrinsics at known_intrinsics (sensor-provided)
+  bool estimate_k3 = true;          // estimate k3 (else k1 k2 p1 p2 only, k3 = 0)
+  int min_views = 4;                // views with the target needed per camera, >= 1 (>= 3 unless fix_intrinsics)
+  int min_points_per_view = 8;      // target points a view needs to be used, >= 4
+  double min_view_angle_deg = 10;   // the board orientations a camera sees must span at least this, degrees, >= 0
+  double loss_scale_px = 1.0;       // Huber loss scale, pixels, > 0
+  double outlier_threshold_px = 2.0;  // observations with a larger error are removed before the final solve, > 0
+  int max_iterations = 200;         // Ceres iterations per solve, >= 1
+  bool compute_covariance = true;   // standard deviations of the estimated parameters
+  // World frame: "camera" (the frame of world_camera, default the first camera), "board" (the board frame at
+  // frame world_frame; -1 = the frame seen by the most cameras), or "given" (world_from_camera_given is the pose
+  // of world_camera).
+  std::string world = "camera";
+  std::string world_camera;
+  int64_t world_frame = -1;
+  Eigen::Isometry3d world_from_camera_given = Eigen::Isometry3d::Identity();
+  void Check() const;
+};
+
+struct ViewResidual {
+  int64_t frame = 0;
+  std::vector<int> point_ids;
+  std::vector<Eigen::Vector2d> detected_px;
+  std::vector<Eigen::Vector2d> reprojected_px;
+  std::vector<bool> inlier;
+  double rms_px = 0;  // over the inliers
+};
+
+struct CameraCalibration {
+  std::string name;
+  CameraIntrinsics intrinsics;
+  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
+  double rms_px = 0;            // over all inlier observations of the camera
+  int views_used = 0;
+  int views_without_target = 0;
+  int observations = 0;         // inlier target points
+  int outliers = 0;
+  // Standard deviations (0 when not estimated): fx fy cx cy k1 k2 p1 p2 k3, then the camera pose's rotation
+  // (degrees, about the world axes) and position (metres).
+  std::array<double, 9> intrinsics_std{};
+  Eigen::Vector3d rotation_std_deg = Eigen::Vector3d::Zero();
+  Eigen::Vector3d position_std_m = Eigen::Vector3d::Zero();
+  std::vector<ViewResidual> views;
+};
+
+struct CalibrationResult {
+  Rig rig;  // intrinsics and static world_from_camera of every camera (depth scale left at the default)
+  std::vector<CameraCalibration> cameras;
+  std::map<int64_t, Eigen::Isometry3d> world_from_board;  // per frame seen by any camera
+  double rms_px = 0;
+  int iterations = 0;
+  double initial_rms_px = 0;  // after the initialisation, before the joint solve
+  bool covariance_ok = false;
+};
+
+CalibrationResult RunCalibration(const CalibrationInput& input, const CalibrationOptions& options,
+                                 Progress* progress);
+
+}  // namespace p4d

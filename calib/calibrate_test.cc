@@ -1,0 +1,140 @@
+#include <cmath>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "calib/calibrate.h"
+#include "calib/detect.h"
+#include "core/error.h"
+#include "core/test_util.h"
+#include "geometry/image.h"
+#include "geometry/rig.h"
+
+namespace p4d {
+namespace {
+
+namespace fs = std::filesystem;
+
+double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return Eigen::AngleAxisd(a.transpose() * b).angle() * 180 / M_PI;
+}
+
+// OpenCV's own calibration sample (../shared/data/opencv_chessboard_left) against OpenCV's published result:
+// RMS 0.196334638 px, fx 532.80992189, fy 532.93346422.
+TEST(RunCalibration, ReproducesOpenCvOnItsChessboardSample) {
+  const fs::path folder = "../shared/data/opencv_chessboard_left";
+  if (!fs::exists(folder)) GTEST_SKIP() << folder << " is absent";
+  CalibrationInput input;
+  input.target.type = CalibrationTarget::Type::kChessboard;
+  input.target.rows = 6;
+  input.target.cols = 9;
+  input.target.square_size_m = 1.0;  // units of squares, as the reference
+  CalibrationCameraInput camera;
+  camera.name = "left";
+  for (int i : {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 14}) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "left%02d.jpg", i);
+    const ColorImage image = LoadColorImage((folder / name).string());
+    camera.width = image.width;
+    camera.height = image.height;
+    camera.views.push_back({i, DetectTarget(input.target, image, {}, nullptr)});
+  }
+  input.cameras.push_back(camera);
+  const CalibrationResult result = RunCalibration(input, {}, nullptr);
+  ASSERT_EQ(result.cameras.size(), 1u);
+  const CameraCalibration& left = result.cameras[0];
+  EXPECT_EQ(left.views_used, 13);
+  EXPECT_NEAR(left.rms_px, 0.196334638, 0.01);
+  EXPECT_NEAR(left.intrinsics.fx / 532.80992189, 1.0, 0.003);
+  EXPECT_NEAR(left.intrinsics.fy / 532.93346422, 1.0, 0.003);
+  EXPECT_GT(left.intrinsics_std[0], 0.0);  // covariance computed
+  EXPECT_LT(left.intrinsics_std[0], 5.0);
+}
+
+struct BoardEpisode {
+  Rig truth;
+  CalibrationInput input;
+};
+
+// The rendered AprilTag board sample: three fixed cameras, 61 frames, exact rig.
+BoardEpisode LoadBoardSample(const DetectionOptions& options) {
+  BoardEpisode episode;
+  const fs::path folder = "samples/apriltag_board";
+  episode.truth = ReadRig((folder / "rig.yaml").string());
+  episode.input.target = ReadTarget("samples/scenes/apriltag_board.yaml");
+  AprilTagDetector detector(episode.input.target.family, options);
+  for (const RigCamera& rig_camera : episode.truth.cameras) {
+    CalibrationCameraInput camera;
+    camera.name = rig_camera.name;
+    camera.width = rig_camera.intrinsics.width;
+    camera.height = rig_camera.intrinsics.height;
+    for (int f = 0; f < 61; ++f) {
+      char name[32];
+      std::snprintf(name, sizeof(name), "%06d.png", f);
+      const ColorImage image = LoadColorImage((folder / rig_camera.name / "rgb" / name).string());
+      camera.views.push_back({f, DetectTarget(episode.input.target, image, options, &detector)});
+    }
+    episode.input.cameras.push_back(camera);
+  }
+  return episode;
+}
+
+TEST(RunCalibration, RecoversTheRenderedRigExactly) {
+  const BoardEpisode episode = LoadBoardSample({});
+  CalibrationOptions options;
+  options.world = "camera";
+  options.world_camera = "cam_left";
+  const CalibrationResult result = RunCalibration(episode.input, options, nullptr);
+  ASSERT_EQ(result.cameras.size(), 3u);
+  const Eigen::Isometry3d truth_left = *episode.truth.cameras[0].static_world_from_camera;
+  for (size_t c = 0; c < 3; ++c) {
+    const CameraCalibration& camera = result.cameras[c];
+    const RigCamera& truth = episode.truth.cameras[c];
+    SCOPED_TRACE(camera.name);
+    EXPECT_LT(camera.rms_px, 0.3);
+    EXPECT_NEAR(camera.intrinsics.fx / truth.intrinsics.fx, 1.0, 0.001);
+    EXPECT_NEAR(camera.intrinsics.fy / truth.intrinsics.fy, 1.0, 0.001);
+    // Extrinsics relative to cam_left (the world frame here) against the truth's.
+    const Eigen::Isometry3d expected = truth_left.inverse() * *truth.static_world_from_camera;
+    EXPECT_LT((camera.world_from_camera.translation() - expected.translation()).norm(), 0.001);
+    EXPECT_LT(AngleDeg(camera.world_from_camera.linear(), expected.linear()), 0.05);
+  }
+}
+
+CalibrationCameraInput FakeCamera(const std::string& name, const CalibrationCameraInput& source,
+                                  const std::vector<int>& keep) {
+  CalibrationCameraInput camera = source;
+  camera.name = name;
+  camera.views.clear();
+  for (int v : keep) camera.views.push_back(source.views[v]);
+  return camera;
+}
+
+TEST(RunCalibration, RefusesInputThatCannotGiveAGoodAnswer) {
+  const BoardEpisode episode = LoadBoardSample({});
+  const CalibrationCameraInput& left = episode.input.cameras[0];
+  // A camera that never sees the target.
+  CalibrationInput input = episode.input;
+  for (CalibrationView& view : input.cameras[2].views) view.observation = {};
+  EXPECT_INPUT_ERROR(RunCalibration(input, {}, nullptr), "camera 'cam_right' never sees the target");
+  // Too few views.
+  input = episode.input;
+  input.cameras[1] = FakeCamera("cam_centre", episode.input.cameras[1], {0, 1});
+  EXPECT_INPUT_ERROR(RunCalibration(input, {}, nullptr), "camera 'cam_centre': expected at least 4 views");
+  // Views that are all the same.
+  input = episode.input;
+  input.cameras[0] = FakeCamera("cam_left", left, {0, 0, 0, 0, 0});
+  for (size_t v = 0; v < 5; ++v) input.cameras[0].views[v].frame = static_cast<int64_t>(v);
+  EXPECT_INPUT_ERROR(RunCalibration(input, {}, nullptr), "camera 'cam_left': the views are nearly the same");
+  // A camera whose frames are never shared with the others.
+  input = episode.input;
+  input.cameras.resize(2);
+  CalibrationCameraInput lonely = episode.input.cameras[1];
+  lonely.name = "lonely";
+  for (CalibrationView& view : lonely.views) view.frame += 1000;
+  input.cameras[1] = lonely;
+  EXPECT_INPUT_ERROR(RunCalibration(input, {}, nullptr), "camera 'lonely' is not connected to camera 'cam_left'");
+}
+
+}  // namespace
+}  // namespace p4d

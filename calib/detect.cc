@@ -1,0 +1,237 @@
+#include "calib/detect.h"
+
+#include <cmath>
+
+#include <Eigen/Eigenvalues>
+#include <apriltag/apriltag.h>
+#include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "calib/apriltag_family.h"
+#include "core/error.h"
+
+namespace p4d {
+
+void DetectionOptions::Check() const {
+  CheckOption(quad_decimate >= 1 && quad_decimate <= 4, "DetectionOptions", "quad_decimate", quad_decimate,
+              "must be in [1, 4]");
+  CheckOption(quad_sigma >= 0 && quad_sigma <= 5, "DetectionOptions", "quad_sigma", quad_sigma, "must be in [0, 5]");
+  CheckOption(max_hamming >= 0 && max_hamming <= 3, "DetectionOptions", "max_hamming", max_hamming,
+              "must be in [0, 3]");
+  CheckOption(min_decision_margin >= 0, "DetectionOptions", "min_decision_margin", min_decision_margin,
+              "must be >= 0");
+  CheckOption(border_margin_px >= 0, "DetectionOptions", "border_margin_px", border_margin_px, "must be >= 0");
+  CheckOption(threads >= 1 && threads <= 64, "DetectionOptions", "threads", threads, "must be in [1, 64]");
+  CheckOption(subpix_window >= 1 && subpix_window <= 30, "DetectionOptions", "subpix_window", subpix_window,
+              "must be in [1, 30]");
+}
+
+struct AprilTagDetector::Impl {
+  TagFamilyPtr family{nullptr, nullptr};
+  apriltag_detector_t* detector = nullptr;
+  ~Impl() {
+    if (detector != nullptr) apriltag_detector_destroy(detector);
+  }
+};
+
+AprilTagDetector::AprilTagDetector(const std::string& family, const DetectionOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Check();
+  if (!IsSupportedTagFamily(family)) {
+    throw InputError("AprilTagDetector", "family", SupportedTagFamilies(), "'" + family + "'");
+  }
+  impl_->family = CreateTagFamily(family);
+  impl_->detector = apriltag_detector_create();
+  // Bits corrected while decoding; acceptance is decided per detection against max_hamming.
+  apriltag_detector_add_family_bits(impl_->detector, impl_->family.get(), std::max(options.max_hamming, 0));
+  impl_->detector->quad_decimate = static_cast<float>(options.quad_decimate);
+  impl_->detector->quad_sigma = static_cast<float>(options.quad_sigma);
+  impl_->detector->refine_edges = options.refine_edges ? 1 : 0;
+  impl_->detector->nthreads = options.threads;
+}
+
+AprilTagDetector::~AprilTagDetector() = default;
+
+std::vector<TagDetection> AprilTagDetector::Detect(const uint8_t* grey, int width, int height) {
+  image_u8_t image = {width, height, width, const_cast<uint8_t*>(grey)};
+  zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);
+  std::vector<TagDetection> out;
+  for (int i = 0; i < zarray_size(detections); ++i) {
+    apriltag_detection_t* detection = nullptr;
+    zarray_get(detections, i, &detection);
+    TagDetection tag;
+    tag.id = detection->id;
+    tag.hamming = detection->hamming;
+    tag.decision_margin = detection->decision_margin;
+    for (int k = 0; k < 4; ++k) tag.corners[k] = Eigen::Vector2d(detection->p[k][0] - 0.5, detection->p[k][1] - 0.5);
+    out.push_back(tag);
+  }
+  apriltag_detections_destroy(detections);
+  return out;
+}
+
+std::vector<uint8_t> ToGrey(const ColorImage& image) {
+  cv::Mat grey;
+  cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), grey,
+               cv::COLOR_RGB2GRAY);
+  return std::vector<uint8_t>(grey.data, grey.data + grey.total());
+}
+
+namespace {
+
+// Bilinear sample of a grey image at (u, v) in pixel-centre coordinates; false outside.
+bool Sample(const GreyImage& image, double u, double v, double* value) {
+  const int u0 = static_cast<int>(std::floor(u)), v0 = static_cast<int>(std::floor(v));
+  if (u0 < 0 || v0 < 0 || u0 + 1 >= image.width || v0 + 1 >= image.height) return false;
+  const double a = u - u0, b = v - v0;
+  const uint8_t* p = &image.data[static_cast<size_t>(v0) * image.width + u0];
+  *value = (1 - a) * (1 - b) * p[0] + a * (1 - b) * p[1] + (1 - a) * b * p[image.width] + a * b * p[image.width + 1];
+  return true;
+}
+
+// Sub-pixel refinement of a tag's corners (any cyclic order) from its four outer edges: along each edge, the
+// black-to-white crossing of the intensity profile across the edge, within less than one tag bit so that the
+// data bits inside the black border do not interfere; a total-least-squares line per edge; corners at the
+// intersections of neighbouring lines. Returns false (corners unchanged) when an edge has too few samples or a
+// corner would move more than 1.5 px.
+bool RefineTagCorners(const GreyImage& image, int bits_across, std::array<Eigen::Vector2d, 4>* corners) {
+  const Eigen::Vector2d centre = 0.25 * ((*corners)[0] + (*corners)[1] + (*corners)[2] + (*corners)[3]);
+  std::array<Eigen::Vector3d, 4> lines;  // a u + b v + c = 0
+  for (int e = 0; e < 4; ++e) {
+    const Eigen::Vector2d a = (*corners)[e], b = (*corners)[(e + 1) % 4];
+    const double length = (b - a).norm();
+    if (length < 8) return false;
+    const Eigen::Vector2d along = (b - a) / length;
+    Eigen::Vector2d normal(-along.y(), along.x());
+    if (normal.dot(0.5 * (a + b) - centre) < 0) normal = -normal;  // outwards: black inside, white outside
+    const double reach = std::min(2.5, 0.45 * length / bits_across);
+    const double step = 0.1;
+    std::vector<Eigen::Vector2d> points;
+    const int samples = std::max(8, static_cast<int>(length));
+    for (int k = 0; k < samples; ++k) {
+      const double t = 0.15 + 0.7 * (k + 0.5) / samples;
+      const Eigen::Vector2d base = a + t * (b - a);
+      std::vector<double> profile;
+      bool ok = true;
+      for (double s = -reach; s <= reach + 1e-9; s += step) {
+        double value;
+        ok = ok && Sample(image, base.x() + s * normal.x(), base.y() + s * normal.y(), &value);
+        profile.push_back(value);
+      }
+      if (!ok) continue;
+      const auto [low, high] = std::minmax_element(profile.begin(), profile.end());
+      if (*high - *low < 20) continue;  // no contrast
+      const double level = 0.5 * (*low + *high);
+      // The crossing nearest the current edge (s = 0), going from dark to bright outwards.
+      double best_s = 1e9;
+      for (size_t i = 0; i + 1 < profile.size(); ++i) {
+        if (profile[i] < level && profile[i + 1] >= level) {
+          const double s = -reach + step * (i + (level - profile[i]) / (profile[i + 1] - profile[i]));
+          if (std::abs(s) < std::abs(best_s)) best_s = s;
+        }
+      }
+      if (std::abs(best_s) < reach) points.push_back(base + best_s * normal);
+    }
+    if (points.size() < 6) return false;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (const Eigen::Vector2d& p : points) mean += p;
+    mean /= static_cast<double>(points.size());
+    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+    for (const Eigen::Vector2d& p : points) scatter += (p - mean) * (p - mean).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eigen(scatter);
+    const Eigen::Vector2d line_normal = eigen.eigenvectors().col(0);  // smallest eigenvalue
+    lines[e] = Eigen::Vector3d(line_normal.x(), line_normal.y(), -line_normal.dot(mean));
+  }
+  std::array<Eigen::Vector2d, 4> refined;
+  for (int k = 0; k < 4; ++k) {
+    // Corner k joins edge k - 1 (ending at it) and edge k (starting at it).
+    const Eigen::Vector3d point = lines[(k + 3) % 4].cross(lines[k]);
+    if (std::abs(point.z()) < 1e-12) return false;
+    refined[k] = point.head<2>() / point.z();
+    if ((refined[k] - (*corners)[k]).norm() > 1.5) return false;
+  }
+  *corners = refined;
+  return true;
+}
+
+}  // namespace
+
+TargetObservation DetectTarget(const CalibrationTarget& target, const ColorImage& image,
+                               const DetectionOptions& options, AprilTagDetector* detector) {
+  GreyImage grey;
+  grey.width = image.width;
+  grey.height = image.height;
+  grey.data = ToGrey(image);
+  return DetectTarget(target, grey, options, detector);
+}
+
+TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage& image,
+                               const DetectionOptions& options, AprilTagDetector* detector) {
+  options.Check();
+  TargetObservation observation;
+  std::vector<uint8_t> grey = image.data;
+  if (target.type == CalibrationTarget::Type::kChessboard) {
+    cv::Mat mat(image.height, image.width, CV_8UC1, grey.data());
+    std::vector<cv::Point2f> corners;
+    const cv::Size pattern(target.cols, target.rows);
+    if (!cv::findChessboardCorners(mat, pattern, corners,
+                                   cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
+      return observation;
+    }
+    cv::cornerSubPix(mat, corners, cv::Size(options.subpix_window, options.subpix_window), cv::Size(-1, -1),
+                     cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1));
+    for (size_t i = 0; i < corners.size(); ++i) {
+      observation.point_ids.push_back(static_cast<int>(i));
+      observation.pixels.emplace_back(corners[i].x, corners[i].y);
+    }
+    return observation;
+  }
+  P4D_CHECK(detector != nullptr, "an AprilTag target needs a detector");
+  const double low = options.border_margin_px;
+  const double high_u = image.width - 1 - options.border_margin_px, high_v = image.height - 1 - options.border_margin_px;
+  const std::vector<TagDetection> tags = detector->Detect(grey.data(), image.width, image.height);
+  const int bits_across = CreateTagFamily(target.family)->width_at_border;
+  std::vector<int> copies(target.num_tags(), 0);
+  for (const TagDetection& tag : tags) {
+    const int index = tag.id - target.first_id;
+    if (index >= 0 && index < target.num_tags()) ++copies[index];
+  }
+  for (const TagDetection& tag : tags) {
+    const int index = tag.id - target.first_id;
+    if (index < 0 || index >= target.num_tags()) {
+      ++observation.tags_other_ids;
+      continue;
+    }
+    if (copies[index] > 1) {
+      ++observation.tags_rejected_duplicate;
+      continue;
+    }
+    if (tag.hamming > options.max_hamming) {
+      ++observation.tags_rejected_hamming;
+      continue;
+    }
+    if (tag.decision_margin < options.min_decision_margin) {
+      ++observation.tags_rejected_margin;
+      continue;
+    }
+    bool inside = true;
+    for (const Eigen::Vector2d& c : tag.corners) {
+      inside = inside && c.x() >= low && c.y() >= low && c.x() <= high_u && c.y() <= high_v;
+    }
+    if (!inside) {
+      ++observation.tags_rejected_border;
+      continue;
+    }
+    ++observation.tags_accepted;
+    std::array<Eigen::Vector2d, 4> corners = tag.corners;
+    if (options.refine_corners) observation.tags_refined += RefineTagCorners(image, bits_across, &corners) ? 1 : 0;
+    // libapriltag's p[k] is the target's corner 3 - k (target.h: top-left, top-right, bottom-right, bottom-left).
+    for (int k = 0; k < 4; ++k) {
+      observation.point_ids.push_back(4 * index + (3 - k));
+      observation.pixels.push_back(corners[k]);
+    }
+  }
+  return observation;
+}
+
+}  // namespace p4d

@@ -1,0 +1,87 @@
+// Finding a calibration target in an image: AprilTag grids through libapriltag, chessboards through OpenCV.
+//
+// Pixel coordinates are the project's (OpenCV's: the centre of the top-left pixel is (0, 0)); libapriltag's own
+// coordinates put pixel centres at +0.5 and are converted. Detections that cannot be trusted are rejected and
+// counted, not silently dropped: tags decoded with more bit errors than allowed, with a low decision margin, or
+// with a corner closer to the image border than a margin (a tag cut by the border has a wrong corner).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/target.h"
+#include "geometry/image.h"
+
+namespace p4d {
+
+struct DetectionOptions {
+  // AprilTag
+  double quad_decimate = 1.0;        // libapriltag's decimation, [1, 4]; 1 for calibration (3.3 biases corners otherwise)
+  double quad_sigma = 0.0;           // Gaussian blur before quad detection, pixels, [0, 5]
+  bool refine_edges = true;          // libapriltag's edge refinement of the quad
+  int max_hamming = 0;               // bit errors accepted in a decoded tag, [0, 3]
+  double min_decision_margin = 20;   // decodes below this margin are rejected, >= 0
+  double border_margin_px = 3;       // tags with a corner closer than this to the image border are rejected, >= 0
+  int threads = 1;                   // libapriltag worker threads, [1, 64]
+  // Re-fit each tag's four outer edges to the sub-pixel crossings of the black-white transition along the edge
+  // normals and intersect them (libapriltag 3.3's corners are off by up to ~0.2 px even on ideal images).
+  bool refine_corners = true;
+  // Chessboard
+  int subpix_window = 5;             // cornerSubPix half window, pixels, [1, 30]
+  void Check() const;
+};
+
+// One tag as libapriltag reports it (corners converted to the project's pixel convention, libapriltag's order
+// p[0..3] = bottom-left, bottom-right, top-right, top-left of the upright tag).
+struct TagDetection {
+  int id = -1;
+  std::array<Eigen::Vector2d, 4> corners;
+  int hamming = 0;
+  double decision_margin = 0;
+};
+
+// A target seen in one image: the target points found (indices into CalibrationTarget::Points()) and their pixels.
+struct TargetObservation {
+  std::vector<int> point_ids;
+  std::vector<Eigen::Vector2d> pixels;
+  int tags_accepted = 0;
+  int tags_refined = 0;  // accepted tags whose corners the edge refinement moved (DetectionOptions.refine_corners)
+  int tags_rejected_hamming = 0;
+  int tags_rejected_margin = 0;
+  int tags_rejected_border = 0;
+  int tags_other_ids = 0;  // decoded tags whose ids are not on the target
+  int tags_rejected_duplicate = 0;  // ids decoded more than once in the image (all copies are rejected)
+  bool empty() const { return point_ids.empty(); }
+};
+
+// RAII wrapper around one libapriltag detector and its family (tag36h11 takes ~40 MB, tagStandard41h12 ~170 MB:
+// create one per thread and reuse it).
+class AprilTagDetector {
+ public:
+  AprilTagDetector(const std::string& family, const DetectionOptions& options);
+  ~AprilTagDetector();
+  AprilTagDetector(const AprilTagDetector&) = delete;
+  AprilTagDetector& operator=(const AprilTagDetector&) = delete;
+  // All tags of the family in an 8-bit grey image (row-major, width * height), before any rejection.
+  std::vector<TagDetection> Detect(const uint8_t* grey, int width, int height);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Finds the target in a colour image. For AprilTag grids `detector` must be a detector of the target's family.
+TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage& image,
+                               const DetectionOptions& options, AprilTagDetector* detector);
+TargetObservation DetectTarget(const CalibrationTarget& target, const ColorImage& image,
+                               const DetectionOptions& options, AprilTagDetector* detector);
+
+// Grey conversion shared by the detectors (ITU-R 601 luma, as OpenCV's COLOR_RGB2GRAY).
+std::vector<uint8_t> ToGrey(const ColorImage& image);
+
+}  // namespace p4d
