@@ -1,5 +1,6 @@
 add_library(p4d_cli STATIC
   bench_command.cc
+  calibrate_command.cc
   cli_common.cc
   export_command.cc
   info_command.cc

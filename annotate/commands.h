@@ -15,6 +15,7 @@ void AddIntrinsicsCommand(CLI::App* app);
 void AddSynthCommand(CLI::App* app);
 void AddSimulateCommand(CLI::App* app);
 void AddTargetCommand(CLI::App* app);
+void AddCalibrateCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

@@ -2,6 +2,7 @@ add_library(p4d_calib
   apriltag_family.cc
   calibrate.cc
   detect.cc
+  report.cc
   target.cc
 )
 target_link_libraries(p4d_calib

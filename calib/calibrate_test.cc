@@ -6,6 +6,7 @@
 #include "calib/calibrate.h"
 #include "calib/detect.h"
 #include "core/error.h"
+#include "core/random.h"
 #include "core/test_util.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
@@ -79,8 +80,14 @@ BoardEpisode LoadBoardSample(const DetectionOptions& options) {
   return episode;
 }
 
+// Detection of the 183 images takes seconds: shared by the tests below.
+const BoardEpisode& BoardSample() {
+  static const BoardEpisode episode = LoadBoardSample({});
+  return episode;
+}
+
 TEST(RunCalibration, RecoversTheRenderedRigExactly) {
-  const BoardEpisode episode = LoadBoardSample({});
+  const BoardEpisode& episode = BoardSample();
   CalibrationOptions options;
   options.world = "camera";
   options.world_camera = "cam_left";
@@ -101,6 +108,36 @@ TEST(RunCalibration, RecoversTheRenderedRigExactly) {
   }
 }
 
+// The same with 0.5 px Gaussian noise on every corner (seeded): the errors docs/benchmarks.md states.
+TEST(RunCalibration, HalfPixelCornerNoiseKeepsTheRigWithinMillimetres) {
+  BoardEpisode episode = BoardSample();
+  Random noise{7};
+  for (CalibrationCameraInput& camera : episode.input.cameras) {
+    for (CalibrationView& view : camera.views) {
+      for (Eigen::Vector2d& pixel : view.observation.pixels) pixel += 0.5 * Eigen::Vector2d(noise.Normal(), noise.Normal());
+    }
+  }
+  CalibrationOptions options;
+  options.world_camera = "cam_left";
+  const CalibrationResult result = RunCalibration(episode.input, options, nullptr);
+  const Eigen::Isometry3d truth_left = *episode.truth.cameras[0].static_world_from_camera;
+  for (size_t c = 0; c < 3; ++c) {
+    const CameraCalibration& camera = result.cameras[c];
+    const RigCamera& truth = episode.truth.cameras[c];
+    const Eigen::Isometry3d expected = truth_left.inverse() * *truth.static_world_from_camera;
+    const double t_mm = 1000 * (camera.world_from_camera.translation() - expected.translation()).norm();
+    const double r_deg = AngleDeg(camera.world_from_camera.linear(), expected.linear());
+    const double f_rel = std::max(std::abs(camera.intrinsics.fx / truth.intrinsics.fx - 1),
+                                  std::abs(camera.intrinsics.fy / truth.intrinsics.fy - 1));
+    std::printf("0.5 px noise: %s RMS %.3f px, position %.2f mm, rotation %.3f deg, focal %.3f %% (std fx %.2f px)\n",
+                camera.name.c_str(), camera.rms_px, t_mm, r_deg, 100 * f_rel, camera.intrinsics_std[0]);
+    EXPECT_NEAR(camera.rms_px, 0.5 * std::sqrt(2.0), 0.1);  // the noise itself
+    EXPECT_LT(t_mm, 3.0);
+    EXPECT_LT(r_deg, 0.2);
+    EXPECT_LT(f_rel, 0.005);
+  }
+}
+
 CalibrationCameraInput FakeCamera(const std::string& name, const CalibrationCameraInput& source,
                                   const std::vector<int>& keep) {
   CalibrationCameraInput camera = source;
@@ -111,7 +148,7 @@ CalibrationCameraInput FakeCamera(const std::string& name, const CalibrationCame
 }
 
 TEST(RunCalibration, RefusesInputThatCannotGiveAGoodAnswer) {
-  const BoardEpisode episode = LoadBoardSample({});
+  const BoardEpisode& episode = BoardSample();
   const CalibrationCameraInput& left = episode.input.cameras[0];
   // A camera that never sees the target.
   CalibrationInput input = episode.input;
