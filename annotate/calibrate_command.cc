@@ -40,12 +40,19 @@ std::map<int64_t, fs::path> ListImages(const fs::path& folder) {
   for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
     const std::string ext = entry.path().extension().string();
     if (ext != ".png" && ext != ".jpg" && ext != ".jpeg") continue;
+    // The frame number is the stem's trailing digits: 000012.png, left12.jpg.
     const std::string stem = entry.path().stem().string();
-    if (stem.empty() || stem.find_first_not_of("0123456789") != std::string::npos) {
-      throw InputError(entry.path().string(), "file name", "a frame number (digits only, as 000012.png)",
+    const size_t digits = stem.find_last_not_of("0123456789") + 1;  // npos + 1 == 0: all digits
+    if (digits >= stem.size() || stem.size() - digits > 18) {
+      throw InputError(entry.path().string(), "file name", "a name ending in a frame number (000012.png, left12.jpg)",
                        "'" + stem + "'");
     }
-    images[std::stoll(stem)] = entry.path();
+    const int64_t frame = std::stoll(stem.substr(digits));
+    if (images.count(frame)) {
+      throw InputError(entry.path().string(), "frame number", "one image per frame number",
+                       "a second image of frame " + std::to_string(frame) + " (" + images[frame].filename().string() + ")");
+    }
+    images[frame] = entry.path();
   }
   if (images.empty()) throw InputError(folder.string(), "images", "PNG or JPEG images", "none");
   return images;

@@ -1,0 +1,109 @@
+#!/usr/bin/env bash
+# End-to-end tests of `p4d calibrate`: the rendered AprilTag board sample (exact answer in its rig.yaml), OpenCV's
+# chessboard sample from ../shared/data (skipped when absent), the report, and bad input.
+# Usage: tests/calibrate_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+python=/usr/bin/python3
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+passed=0
+failed=0
+ok() { passed=$((passed + 1)); echo "ok   $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL $1"; }
+check() {
+  local name=$1
+  shift
+  if "$@"; then ok "$name"; else fail "$name"; fi
+}
+expect_bad_input() {  # NAME FRAGMENT OUTPUT -- ARGS...: exit 2, one line naming the problem, no output left
+  local name=$1 fragment=$2 output=$3
+  shift 4
+  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local rc=$?
+  local last
+  last=$(grep -v '^\[' "$tmp/stderr")  # progress lines of phases finished before the error
+  if [ "$rc" -ne 2 ]; then fail "$name (exit $rc): $(cat "$tmp/stderr")"
+  elif [ "$(printf '%s\n' "$last" | wc -l)" -ne 1 ]; then fail "$name (not one line): $last"
+  elif ! grep -qF -- "$fragment" <<<"$last"; then fail "$name (lacks '$fragment'): $last"
+  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then fail "$name (left $output)"
+  else ok "$name"; fi
+}
+
+# ---- the rendered board: compare with the exact rig ----
+"$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+  -o "$tmp/board/rig.yaml" >/dev/null 2>&1
+check "calibrate the board sample exits 0 and writes the rig" test -f "$tmp/board/rig.yaml"
+check "report: JSON and a residual image per camera" test -f "$tmp/board/rig_report/report.json" -a \
+  -f "$tmp/board/rig_report/cam_left_residuals.png" -a -f "$tmp/board/rig_report/cam_right_residuals.png"
+"$p4d" info samples/apriltag_board >/dev/null 2>&1
+check "rig matches the rendered truth (1 mm, 0.05 deg, 0.1 % focal) and the report's numbers" "$python" - \
+  "$tmp/board/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
+import json, re, sys
+import numpy as np
+report = json.load(open(sys.argv[1]))
+assert len(report["cameras"]) == 3 and report["rms_px"] < 0.15, report["rms_px"]
+# rig.yaml of the sample: fx and world_from_camera rows per camera (written by P4D, one value per line).
+text = open(sys.argv[2]).read()
+truth = {}
+for block in text.split("- name: ")[1:]:
+    name = block.split("\n")[0].strip()
+    fx = float(re.search(r"fx: ([-\d.e+]+)", block).group(1))
+    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
+    matrix = np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")])
+    truth[name] = (fx, matrix)
+left = truth["cam_left"][1]
+for camera in report["cameras"]:
+    fx, pose = truth[camera["name"]]
+    expected = np.linalg.inv(left) @ pose
+    estimated = np.array(camera["world_from_camera"])
+    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
+    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
+    df = abs(camera["intrinsics"]["fx"] / fx - 1)
+    assert dt < 0.001 and dr < 0.05 and df < 0.001, (camera["name"], dt, dr, df)
+    assert camera["intrinsics_std"]["fx"] > 0 and camera["outliers"] == 0
+PY
+
+# ---- OpenCV's chessboard sample (real images) ----
+if [ -d ../shared/data/opencv_chessboard_left ]; then
+  printf 'format_version: 1\ntype: chessboard\nrows: 6\ncols: 9\nsquare_size_m: 1.0\n' >"$tmp/chessboard.yaml"
+  "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/chessboard.yaml" \
+    -o "$tmp/left/rig.yaml" >/dev/null 2>&1
+  check "chessboard: RMS within 0.01 px of OpenCV's 0.1963, fx within 0.3 %" "$python" - \
+    "$tmp/left/rig_report/report.json" <<'PY'
+import json, sys
+camera = json.load(open(sys.argv[1]))["cameras"][0]
+assert abs(camera["rms_px"] - 0.196334638) < 0.01, camera["rms_px"]
+assert abs(camera["intrinsics"]["fx"] / 532.80992189 - 1) < 0.003, camera["intrinsics"]["fx"]
+assert abs(camera["intrinsics"]["fy"] / 532.93346422 - 1) < 0.003, camera["intrinsics"]["fy"]
+assert camera["views_used"] == 13
+PY
+else
+  echo "skip chessboard: ../shared/data/opencv_chessboard_left is absent"
+fi
+
+# ---- bad input ----
+sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$tmp/mm.yaml"
+expect_bad_input "target in millimetres" "millimetres by mistake" "$tmp/x.yaml" -- \
+  calibrate samples/apriltag_board --target "$tmp/mm.yaml" -o "$tmp/x.yaml"
+mkdir -p "$tmp/sizes/a" "$tmp/sizes/b"
+cp samples/apriltag_board/cam_left/rgb/00000[0-5].png "$tmp/sizes/a/"
+cp samples/apriltag_board/cam_left/rgb/00000[0-5].png "$tmp/sizes/b/"
+cp samples/tabletop_pick/front/rgb/000003.jpg "$tmp/sizes/a/000006.jpg"
+expect_bad_input "images of different sizes in one camera" "image size: expected 640x480" "$tmp/x.yaml" -- \
+  calibrate "$tmp/sizes" --target samples/scenes/apriltag_board.yaml -o "$tmp/x.yaml"
+rm "$tmp/sizes/a/000006.jpg"
+head -c 3000 samples/apriltag_board/cam_left/rgb/000007.png >"$tmp/sizes/a/000007.png"
+expect_bad_input "unreadable image" "000007.png: image: expected a decodable PNG or JPEG, found a truncated file" \
+  "$tmp/x.yaml" -- calibrate "$tmp/sizes" --target samples/scenes/apriltag_board.yaml -o "$tmp/x.yaml"
+rm "$tmp/sizes/a/000007.png"
+for f in "$tmp"/sizes/b/*.png; do mv "$f" "$(dirname "$f")/1$(basename "$f")"; done
+expect_bad_input "cameras without frames in common" "camera 'b' is not connected to camera 'a'" "$tmp/x.yaml" -- \
+  calibrate "$tmp/sizes" --target samples/scenes/apriltag_board.yaml --min-views 3 -o "$tmp/x.yaml"
+expect_bad_input "too few views" "camera 'a': expected at least 10 views with the target, found 6" "$tmp/x.yaml" -- \
+  calibrate "$tmp/sizes" --target samples/scenes/apriltag_board.yaml --min-views 10 -o "$tmp/x.yaml"
+
+echo "$passed passed, $failed failed"
+[ "$failed" -eq 0 ]
