@@ -1,5 +1,6 @@
 // p4d bench lift: lifting speed against a floor measured in the same run (Google Benchmark does the timing).
 #include <cstdio>
+#include <filesystem>
 
 #include <benchmark/benchmark.h>
 #include <CLI/CLI.hpp>
@@ -10,6 +11,13 @@
 #include "core/error.h"
 #include "geometry/lift.h"
 #include "geometry/synthetic_scene.h"
+#include "calib/calibrate.h"
+#include "calib/detect.h"
+#include "calib/target.h"
+#include "core/random.h"
+#include "tracks/sim_model.h"
+#include "tracks/sim_render.h"
+#include "tracks/sim_script.h"
 
 namespace p4d::cli {
 namespace {
@@ -21,6 +29,7 @@ struct BenchArgs {
   double min_time_s = 0.2;
   int repetitions = 9;
   std::string json;
+  std::string scene;
 };
 
 // Collects the median of each benchmark while the console reporter prints the usual table.
@@ -38,9 +47,28 @@ class MedianCollector : public benchmark::ConsoleReporter {
   std::map<std::string, double> medians_ms;
 };
 
-void RunBenchLift(const BenchArgs& args) {
+// Runs the registered benchmarks and returns each one's median in milliseconds.
+std::map<std::string, double> RunRegistered(const BenchArgs& args) {
   CheckOption(args.min_time_s > 0, "bench", "min_time_s", args.min_time_s, "must be > 0");
   CheckOption(args.repetitions >= 1, "bench", "repetitions", args.repetitions, "must be >= 1");
+  const std::string min_time = fmt::format("--benchmark_min_time={}", args.min_time_s);
+  const std::string repetitions = fmt::format("--benchmark_repetitions={}", args.repetitions);
+  // Repetitions of the floor and of lifting are interleaved in random (seeded by Google Benchmark) order, so that
+  // a neighbour's load on this shared machine slows both rather than one of them.
+  std::vector<std::string> flags = {"p4d-bench", min_time, repetitions, "--benchmark_report_aggregates_only=true",
+                                    "--benchmark_enable_random_interleaving=true"};
+  std::vector<char*> argv;
+  for (std::string& flag : flags) argv.push_back(flag.data());
+  int argc = static_cast<int>(argv.size());
+  benchmark::Initialize(&argc, argv.data());
+  MedianCollector reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  benchmark::ClearRegisteredBenchmarks();
+
+  return reporter.medians_ms;
+}
+
+void RunBenchLift(const BenchArgs& args) {
   // A realistic frame: the synthetic tabletop (textured table, box, sphere) has depth edges and background.
   SyntheticSceneOptions scene_options;
   scene_options.width = args.width;
@@ -92,23 +120,10 @@ void RunBenchLift(const BenchArgs& args) {
     for (auto _ : state) benchmark::DoNotOptimize(RayTable::Compute(camera.intrinsics).xy.data());
   })->Unit(benchmark::kMicrosecond);
 
-  const std::string min_time = fmt::format("--benchmark_min_time={}", args.min_time_s);
-  const std::string repetitions = fmt::format("--benchmark_repetitions={}", args.repetitions);
-  // Repetitions of the floor and of lifting are interleaved in random (seeded by Google Benchmark) order, so that
-  // a neighbour's load on this shared machine slows both rather than one of them.
-  std::vector<std::string> flags = {"p4d-bench", min_time, repetitions, "--benchmark_report_aggregates_only=true",
-                                    "--benchmark_enable_random_interleaving=true"};
-  std::vector<char*> argv;
-  for (std::string& flag : flags) argv.push_back(flag.data());
-  int argc = static_cast<int>(argv.size());
-  benchmark::Initialize(&argc, argv.data());
-  MedianCollector reporter;
-  benchmark::RunSpecifiedBenchmarks(&reporter);
-  benchmark::ClearRegisteredBenchmarks();
-
-  const double floor_ms = reporter.medians_ms.at("floor_read_depth_write_xyz");
-  const double lift_ms = reporter.medians_ms.at("lift_depth_image");
-  const double rays_ms = reporter.medians_ms.at("ray_table_once_per_camera");
+  const std::map<std::string, double> medians_ms = RunRegistered(args);
+  const double floor_ms = medians_ms.at("floor_read_depth_write_xyz");
+  const double lift_ms = medians_ms.at("lift_depth_image");
+  const double rays_ms = medians_ms.at("ray_table_once_per_camera");
   const double ratio = lift_ms / floor_ms;
   fmt::print("\nlift {}x{}: {} of {} pixels lifted ({} flying, {} no depth)\n", args.width, args.height, lifted,
              counts.pixels, counts.flying, counts.no_depth);
@@ -122,18 +137,160 @@ void RunBenchLift(const BenchArgs& args) {
   }
 }
 
+
+// p4d bench calib: AprilTag detection on rendered 1280x720 frames of the board scene against libapriltag alone,
+// and the rig solve for 3 cameras x 100 views against OpenCV's calibrateCamera on the same observations.
+void RunBenchCalib(const BenchArgs& args) {
+  const std::string scene = args.scene.empty() ? std::string("samples/scenes/apriltag_board.xml") : args.scene;
+  std::unique_ptr<SimModel> model = SimModel::Load(scene, {});
+  const SimMotionScript script = ReadMotionScript(
+      (std::filesystem::path(scene).parent_path() / "apriltag_board_motion.yaml").string());
+  const SimStateSequence states = RunMotionScript(model.get(), script);
+  const CalibrationTarget target =
+      ReadTarget((std::filesystem::path(scene).parent_path() / "apriltag_board.yaml").string());
+  SimRenderOptions render;
+  render.width = 1280;
+  render.height = 720;
+  SimRenderer renderer(model.get(), render);
+  const int camera = model->FindCamera("cam_centre");
+  std::vector<GreyImage> frames;
+  for (int f = 0; f < states.size(); f += std::max(1, states.size() / 8)) {
+    model->SetState(states, f);
+    const SimImages images = renderer.Render(camera);
+    GreyImage grey;
+    grey.width = images.width;
+    grey.height = images.height;
+    grey.data = ToGrey(images.color);
+    frames.push_back(std::move(grey));
+  }
+  DetectionOptions detection;
+  AprilTagDetector detector(target.family, detection);
+  int64_t points = 0;
+  for (const GreyImage& frame : frames) points += DetectTarget(target, frame, detection, &detector).point_ids.size();
+
+  // 3 cameras x 100 views: the rendered rig's cameras, board poses spread in front of them (seeded), exact
+  // projections with 0.2 px noise; points outside an image are not observed.
+  const Rig truth = [&] {
+    Rig rig;
+    for (int c = 0; c < model->num_cameras(); ++c) {
+      RigCamera rig_camera;
+      rig_camera.name = model->camera_name(c);
+      rig_camera.intrinsics = renderer.Intrinsics(c);
+      model->SetState(states, 0);
+      rig_camera.static_world_from_camera = renderer.WorldFromCamera(c);
+      rig.cameras.push_back(rig_camera);
+    }
+    return rig;
+  }();
+  CalibrationInput input;
+  input.target = target;
+  Random random{1};
+  const std::vector<Eigen::Vector3d> board_points = target.Points();
+  for (const RigCamera& rig_camera : truth.cameras) {
+    CalibrationCameraInput camera_input;
+    camera_input.name = rig_camera.name;
+    camera_input.width = rig_camera.intrinsics.width;
+    camera_input.height = rig_camera.intrinsics.height;
+    input.cameras.push_back(camera_input);
+  }
+  for (int v = 0; v < 100; ++v) {
+    // The board centre near (0.15, 0, 0.4), facing +x, turned and tilted by up to ~30 degrees.
+    const Eigen::Vector3d angles(0.5 * (2 * random.Uniform() - 1), 0.5 * (2 * random.Uniform() - 1),
+                                 0.5 * (2 * random.Uniform() - 1));
+    Eigen::Isometry3d world_from_board = Eigen::Isometry3d::Identity();
+    world_from_board.linear() = (Eigen::AngleAxisd(angles.z(), Eigen::Vector3d::UnitZ()) *
+                                 Eigen::AngleAxisd(angles.y(), Eigen::Vector3d::UnitY()) *
+                                 Eigen::AngleAxisd(angles.x(), Eigen::Vector3d::UnitX()))
+                                    .toRotationMatrix() *
+                                (Eigen::Matrix3d() << 0, 0, -1, 1, 0, 0, 0, -1, 0).finished();
+    world_from_board.translation() = Eigen::Vector3d(0.15 + 0.1 * random.Uniform(), 0.2 * random.Uniform() - 0.1,
+                                                     0.4 + 0.2 * random.Uniform() - 0.1) -
+                                     world_from_board.linear() * Eigen::Vector3d(0.124, 0.098, 0);
+    for (size_t c = 0; c < truth.cameras.size(); ++c) {
+      const RigCamera& rig_camera = truth.cameras[c];
+      const Eigen::Isometry3d camera_from_board = rig_camera.static_world_from_camera->inverse() * world_from_board;
+      CalibrationView view;
+      view.frame = v;
+      for (size_t i = 0; i < board_points.size(); ++i) {
+        const Eigen::Vector3d p = camera_from_board * board_points[i];
+        if (p.z() <= 0) continue;
+        const Eigen::Vector2d pixel =
+            rig_camera.intrinsics.Project(p) + 0.2 * Eigen::Vector2d(random.Normal(), random.Normal());
+        if (pixel.x() < 0 || pixel.y() < 0 || pixel.x() > rig_camera.intrinsics.width - 1 ||
+            pixel.y() > rig_camera.intrinsics.height - 1) {
+          continue;
+        }
+        view.observation.point_ids.push_back(static_cast<int>(i));
+        view.observation.pixels.push_back(pixel);
+      }
+      input.cameras[c].views.push_back(view);
+    }
+  }
+  CalibrationOptions options;
+  options.min_view_angle_deg = 0;
+  const CalibrationResult check = RunCalibration(input, options, nullptr);
+
+  int index = 0;
+  benchmark::RegisterBenchmark("libapriltag_detect_1280x720", [&](benchmark::State& state) {
+    for (auto _ : state) {
+      const GreyImage& frame = frames[index++ % frames.size()];
+      benchmark::DoNotOptimize(detector.Detect(frame.data.data(), frame.width, frame.height).size());
+    }
+  })->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("detect_target_1280x720", [&](benchmark::State& state) {
+    for (auto _ : state) {
+      const GreyImage& frame = frames[index++ % frames.size()];
+      benchmark::DoNotOptimize(DetectTarget(target, frame, detection, &detector).point_ids.size());
+    }
+  })->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("opencv_calibrate_camera_3x100", [&](benchmark::State& state) {
+    for (auto _ : state) benchmark::DoNotOptimize(CalibrateEachCameraWithOpenCv(input).size());
+  })->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("rig_solve_3x100", [&](benchmark::State& state) {
+    for (auto _ : state) benchmark::DoNotOptimize(RunCalibration(input, options, nullptr).rms_px);
+  })->Unit(benchmark::kMicrosecond);
+  benchmark::RegisterBenchmark("rig_solve_3x100_no_covariance", [&](benchmark::State& state) {
+    CalibrationOptions fast = options;
+    fast.compute_covariance = false;
+    for (auto _ : state) benchmark::DoNotOptimize(RunCalibration(input, fast, nullptr).rms_px);
+  })->Unit(benchmark::kMicrosecond);
+  BenchArgs quick = args;
+  const std::map<std::string, double> ms = RunRegistered(quick);
+  const double raw = ms.at("libapriltag_detect_1280x720"), ours = ms.at("detect_target_1280x720");
+  const double opencv = ms.at("opencv_calibrate_camera_3x100"), solve = ms.at("rig_solve_3x100");
+  const double solve_fast = ms.at("rig_solve_3x100_no_covariance");
+  fmt::print("\ndetection: {} frames 1280x720, {:.0f} target points per frame\n", frames.size(),
+             static_cast<double>(points) / frames.size());
+  fmt::print("| detect 1280x720 | {:.1f} ms | libapriltag alone {:.1f} ms | ratio {:.2f} |\n", ours, raw, ours / raw);
+  fmt::print("| rig solve 3 cameras x 100 views | {:.0f} ms ({:.0f} ms without covariance) | OpenCV calibrateCamera x3 "
+             "{:.0f} ms | ratio {:.2f} ({:.2f}) | RMS {:.3f} px |\n",
+             solve, solve_fast, opencv, solve / opencv, solve_fast / opencv, check.rms_px);
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "calib"}, {"detect_ms", ours}, {"libapriltag_ms", raw}, {"detect_ratio", ours / raw},
+                  {"solve_ms", solve}, {"solve_no_covariance_ms", solve_fast}, {"opencv_calibrate_camera_ms", opencv},
+                  {"solve_ratio", solve / opencv}, {"rms_px", check.rms_px}},
+                 args.json);
+  }
+}
 }  // namespace
 
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift")->required()->check(CLI::IsMember({"lift"}));
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift or calib")->required()->check(CLI::IsMember({"lift", "calib"}));
+  sub->add_option("--scene", args->scene, "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml)");
   sub->add_option("--width", args->width, "Frame width, pixels")->capture_default_str();
   sub->add_option("--height", args->height, "Frame height, pixels")->capture_default_str();
   sub->add_option("--min-time-s", args->min_time_s, "Minimum time per repetition, seconds")->capture_default_str();
   sub->add_option("--repetitions", args->repetitions, "Repetitions (the median is reported)")->capture_default_str();
   sub->add_option("--json", args->json, "Also write the results as JSON to this file");
-  sub->callback([args] { RunBenchLift(*args); });
+  sub->callback([args] {
+    if (args->what == "calib") {
+      RunBenchCalib(*args);
+    } else {
+      RunBenchLift(*args);
+    }
+  });
 }
 
 }  // namespace p4d::cli

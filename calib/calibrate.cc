@@ -201,9 +201,33 @@ CalibrationResult RunCalibration(const CalibrationInput& input, const Calibratio
         tvecs.push_back(tvec);
       }
     } else {
+      // calibrateCamera's dense solve grows with the cube of the number of views: initialise the intrinsics from at
+      // most 20 views spread over the sequence, then the other views' board poses with solvePnP.
       const int flags = options.estimate_k3 ? 0 : cv::CALIB_FIX_K3;
-      cv::calibrateCamera(object_points, image_points, cv::Size(camera.width, camera.height), k, dist, rvecs, tvecs,
-                          flags);
+      constexpr size_t kInitViews = 20;
+      std::vector<size_t> subset;
+      for (size_t i = 0; i < std::min(kInitViews, object_points.size()); ++i) {
+        subset.push_back(i * object_points.size() / std::min(kInitViews, object_points.size()));
+      }
+      std::vector<std::vector<cv::Point3f>> subset_object;
+      std::vector<std::vector<cv::Point2f>> subset_image;
+      for (size_t i : subset) {
+        subset_object.push_back(object_points[i]);
+        subset_image.push_back(image_points[i]);
+      }
+      std::vector<cv::Mat> subset_rvecs, subset_tvecs;
+      cv::calibrateCamera(subset_object, subset_image, cv::Size(camera.width, camera.height), k, dist, subset_rvecs,
+                          subset_tvecs, flags);
+      rvecs.resize(object_points.size());
+      tvecs.resize(object_points.size());
+      for (size_t j = 0; j < subset.size(); ++j) {
+        rvecs[subset[j]] = subset_rvecs[j];
+        tvecs[subset[j]] = subset_tvecs[j];
+      }
+      for (size_t v = 0; v < object_points.size(); ++v) {
+        if (!rvecs[v].empty()) continue;
+        cv::solvePnP(object_points[v], image_points[v], k, dist, rvecs[v], tvecs[v], false, cv::SOLVEPNP_ITERATIVE);
+      }
     }
     intrinsics[c] = {k.at<double>(0, 0), k.at<double>(1, 1), k.at<double>(0, 2), k.at<double>(1, 2),
                      dist.at<double>(0), dist.at<double>(1), dist.at<double>(2), dist.at<double>(3),
@@ -365,30 +389,37 @@ CalibrationResult RunCalibration(const CalibrationInput& input, const Calibratio
   }
   const double final_rms = rms();
   if (options.compute_covariance) {
-    ceres::Covariance::Options covariance_options;
-    covariance_options.algorithm_type = ceres::DENSE_SVD;
-    covariance_options.null_space_rank = -1;  // pseudo-inverse: a parameter the data cannot fix gets a large std
-    ceres::Covariance covariance(covariance_options);
     std::vector<std::pair<const double*, const double*>> blocks;
     for (int c = 0; c < num_cameras; ++c) {
       if (!options.fix_intrinsics) blocks.emplace_back(intrinsics[c].data(), intrinsics[c].data());
       if (c != reference) blocks.emplace_back(camera_poses[c].data(), camera_poses[c].data());
     }
-    result.covariance_ok = blocks.empty() || covariance.Compute(blocks, problem.get());
+    // Sparse QR (fast; needs a full-rank Jacobian, which the fixed reference camera gives); if the data leave a
+    // direction undetermined, the dense SVD pseudo-inverse gives that parameter a large std instead of failing.
+    ceres::Covariance::Options covariance_options;
+    covariance_options.algorithm_type = ceres::SPARSE_QR;
+    auto covariance = std::make_unique<ceres::Covariance>(covariance_options);
+    result.covariance_ok = blocks.empty() || covariance->Compute(blocks, problem.get());
+    if (!result.covariance_ok) {
+      covariance_options.algorithm_type = ceres::DENSE_SVD;
+      covariance_options.null_space_rank = -1;
+      covariance = std::make_unique<ceres::Covariance>(covariance_options);
+      result.covariance_ok = covariance->Compute(blocks, problem.get());
+    }
     if (result.covariance_ok) {
       const int64_t num_parameters = problem->NumParameters();
       const double sigma2 =
           num_residuals > num_parameters ? final_rms * final_rms * num_residuals / (num_residuals - num_parameters) : 0;
       for (int c = 0; c < num_cameras; ++c) {
         if (!options.fix_intrinsics) {
-          covariance.GetCovarianceBlock(intrinsics[c].data(), intrinsics[c].data(), intrinsics_covariance[c].data());
+          covariance->GetCovarianceBlock(intrinsics[c].data(), intrinsics[c].data(), intrinsics_covariance[c].data());
           for (int i = 0; i < 9; ++i) {
             result.cameras[c].intrinsics_std[i] = std::sqrt(std::max(0.0, sigma2 * intrinsics_covariance[c][9 * i + i]));
           }
           if (!options.estimate_k3) result.cameras[c].intrinsics_std[8] = 0;
         }
         if (c != reference) {
-          covariance.GetCovarianceBlock(camera_poses[c].data(), camera_poses[c].data(), pose_covariance[c].data());
+          covariance->GetCovarianceBlock(camera_poses[c].data(), camera_poses[c].data(), pose_covariance[c].data());
           // camera_from_ref: angle-axis std ~ rotation std (small angles); the camera position in the reference
           // frame is -R^T t, whose std we take from t's (rotation uncertainty adds |t| * angle std; included).
           Eigen::Matrix<double, 6, 6, Eigen::RowMajor> cov(pose_covariance[c].data());
@@ -483,6 +514,35 @@ CalibrationResult RunCalibration(const CalibrationInput& input, const Calibratio
   }
   for (const auto& [frame, pose] : ref_from_board) result.world_from_board[frame] = world_from_ref * FromPose(pose);
   return result;
+}
+
+std::vector<double> CalibrateEachCameraWithOpenCv(const CalibrationInput& input, int min_points_per_view) {
+  const std::vector<Eigen::Vector3d> board_points = input.target.Points();
+  std::vector<double> rms;
+  for (const CalibrationCameraInput& camera : input.cameras) {
+    std::vector<std::vector<cv::Point3f>> object_points;
+    std::vector<std::vector<cv::Point2f>> image_points;
+    for (const CalibrationView& view : camera.views) {
+      if (static_cast<int>(view.observation.point_ids.size()) < min_points_per_view) continue;
+      std::vector<cv::Point3f> object;
+      std::vector<cv::Point2f> image;
+      for (size_t i = 0; i < view.observation.point_ids.size(); ++i) {
+        const Eigen::Vector3d& p = board_points[view.observation.point_ids[i]];
+        object.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+        image.emplace_back(static_cast<float>(view.observation.pixels[i].x()),
+                           static_cast<float>(view.observation.pixels[i].y()));
+      }
+      object_points.push_back(object);
+      image_points.push_back(image);
+    }
+    cv::Mat k, dist;
+    std::vector<cv::Mat> rvecs, tvecs;
+    rms.push_back(object_points.size() < 3 ? 0.0
+                                           : cv::calibrateCamera(object_points, image_points,
+                                                                 cv::Size(camera.width, camera.height), k, dist,
+                                                                 rvecs, tvecs, 0));
+  }
+  return rms;
 }
 
 }  // namespace p4d

@@ -110,4 +110,9 @@ struct CalibrationResult {
 CalibrationResult RunCalibration(const CalibrationInput& input, const CalibrationOptions& options,
                                  Progress* progress);
 
+// The reference: OpenCV's calibrateCamera run per camera on the same observations (intrinsics and per-view
+// board poses only, no rig). Returns each camera's RMS reprojection error in pixels. For benchmarks and
+// cross-checks.
+std::vector<double> CalibrateEachCameraWithOpenCv(const CalibrationInput& input, int min_points_per_view = 8);
+
 }  // namespace p4d
