@@ -26,6 +26,8 @@ struct CalibrateArgs {
   std::string output;
   std::string report;
   std::string given_rig;
+  int world_tag_id = -1;
+  double world_tag_size_m = 0;
   double corner_noise_px = 0;
   uint64_t noise_seed = 0;
   double report_magnification = 0;  // 0 = auto: the RMS residual drawn 10 px long
@@ -100,8 +102,7 @@ std::vector<CameraSource> CameraSources(const CalibrateArgs& args, std::optional
 }
 
 void RunCalibrate(const CalibrateArgs& args) {
-  args.detection.Check();
-  args.options.Check();
+  args.detection.Check();  // the calibration options are checked by RunCalibration, after --world tag is mapped
   CheckOption(args.corner_noise_px >= 0, "calibrate", "corner_noise_px", args.corner_noise_px, "must be >= 0");
   CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
               "must be >= 0 (0 = auto)");
@@ -110,6 +111,20 @@ void RunCalibrate(const CalibrateArgs& args) {
   std::optional<Rig> input_rig;
   const std::vector<CameraSource> sources = CameraSources(args, &input_rig);
   CalibrationOptions options = args.options;
+  const bool world_tag = options.world == "tag";
+  if (world_tag) {
+    if (args.world_tag_id < 0 || !(args.world_tag_size_m > 0 && args.world_tag_size_m < 1)) {
+      throw InputError("calibrate: --world tag needs --world-tag-id N and --world-tag-size-m (metres, < 1)");
+    }
+    if (input.target.type != CalibrationTarget::Type::kAprilTagGrid) {
+      throw InputError("calibrate: --world tag needs an AprilTag target (the world tag is found by the same detector)");
+    }
+    if (args.world_tag_id >= input.target.first_id && args.world_tag_id < input.target.first_id + input.target.num_tags()) {
+      throw InputError("calibrate: --world-tag-id " + std::to_string(args.world_tag_id) +
+                       " is a tag of the moving target; the world tag must have another id");
+    }
+    options.world = "camera";
+  }
   if (options.world == "given") {
     if (args.given_rig.empty()) throw InputError("calibrate: --world given needs --given-rig RIG naming the pose");
     const Rig given = ReadRig(args.given_rig);
@@ -130,6 +145,7 @@ void RunCalibrate(const CalibrateArgs& args) {
   std::map<std::string, GreyImage> backgrounds;  // per camera: the image with the most target points
   nlohmann::json detection_json = nlohmann::json::array();
   Random noise{args.noise_seed};
+  std::vector<std::vector<std::array<Eigen::Vector2d, 4>>> world_tag_corners;
   ProgressBar progress;
   for (const CameraSource& source : sources) {
     const std::map<int64_t, fs::path> images = ListImages(source.folder);
@@ -146,6 +162,7 @@ void RunCalibrate(const CalibrateArgs& args) {
     int accepted = 0, hamming = 0, margin = 0, border = 0, duplicate = 0, other = 0, refined = 0, seen = 0;
     size_t best_points = 0;
     std::string first_image;
+    std::vector<std::array<Eigen::Vector2d, 4>> tag_corners;
     ProgressStart(&progress, "detect " + source.name, static_cast<int64_t>(images.size()));
     for (const auto& [frame, path] : images) {
       GreyImage image = LoadGreyImage(path.string());
@@ -179,6 +196,9 @@ void RunCalibrate(const CalibrateArgs& args) {
         best_points = o.point_ids.size();
         backgrounds[source.name] = std::move(image);
       }
+      for (const TagDetection& tag : view.observation.other_tags) {
+        if (tag.id == args.world_tag_id) tag_corners.push_back(tag.corners);
+      }
       camera.views.push_back(std::move(view));
       ProgressAdvance(&progress);
     }
@@ -189,9 +209,18 @@ void RunCalibrate(const CalibrateArgs& args) {
                               {"tags_rejected_border", border}, {"tags_rejected_duplicate", duplicate},
                               {"tags_other_ids", other}});
     input.cameras.push_back(std::move(camera));
+    world_tag_corners.push_back(std::move(tag_corners));
   }
 
-  const CalibrationResult result = RunCalibration(input, options, &progress);
+  CalibrationResult result = RunCalibration(input, options, &progress);
+  if (world_tag) {
+    const Eigen::Isometry3d tag_from_world = LocateWorldTag(result.cameras, world_tag_corners, args.world_tag_size_m).inverse();
+    for (size_t c = 0; c < result.cameras.size(); ++c) {
+      result.cameras[c].world_from_camera = tag_from_world * result.cameras[c].world_from_camera;
+      result.rig.cameras[c].static_world_from_camera = result.cameras[c].world_from_camera;
+    }
+    for (auto& [frame, pose] : result.world_from_board) pose = tag_from_world * pose;
+  }
 
   // The rig: keep what the input rig knew beyond calibration (depth scales).
   Rig rig = result.rig;
@@ -244,7 +273,7 @@ void RunCalibrate(const CalibrateArgs& args) {
                                  {"tool_version", P4D_VERSION},
                                  {"target", args.target},
                                  {"rig", args.output},
-                                 {"world", options.world},
+                                 {"world", world_tag ? std::string("tag") : options.world},
                                  {"world_camera", options.world_camera.empty() ? sources[0].name : options.world_camera},
                                  {"rms_px", result.rms_px},
                                  {"initial_rms_px", result.initial_rms_px},
@@ -308,7 +337,10 @@ void AddCalibrateCommand(CLI::App* app) {
                   "Observations beyond this error are removed before the final solve, pixels, > 0")
       ->capture_default_str();
   sub->add_option("--max-iterations", o.max_iterations, "Ceres iterations per solve, >= 1")->capture_default_str();
-  sub->add_option("--world", o.world, "World frame: camera, board or given")->capture_default_str();
+  sub->add_option("--world", o.world, "World frame: camera, board, given or tag")->capture_default_str();
+  sub->add_option("--world-tag-id", args->world_tag_id,
+                  "--world tag: id of a tag fixed in the scene (same family, not on the target)");
+  sub->add_option("--world-tag-size-m", args->world_tag_size_m, "--world tag: its black square's edge, metres");
   sub->add_option("--world-camera", o.world_camera, "Camera of --world camera / given (default the first)");
   sub->add_option("--world-frame", o.world_frame, "Frame of --world board (-1: the frame most cameras see)")
       ->capture_default_str();

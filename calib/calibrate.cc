@@ -545,4 +545,32 @@ std::vector<double> CalibrateEachCameraWithOpenCv(const CalibrationInput& input,
   return rms;
 }
 
+Eigen::Isometry3d LocateWorldTag(const std::vector<CameraCalibration>& cameras,
+                                 const std::vector<std::vector<std::array<Eigen::Vector2d, 4>>>& corners_per_view,
+                                 double tag_size_m) {
+  P4D_CHECK(cameras.size() == corners_per_view.size(), "one corner list per camera");
+  // libapriltag's p[0..3]: bottom-left, bottom-right, top-right, top-left as printed; in the tag frame (x right,
+  // y up, z out of the tag) those are (-h, -h), (h, -h), (h, h), (-h, h). IPPE_SQUARE wants exactly this order
+  // of a square centred at the origin in the z = 0 plane (top-left, top-right, bottom-right, bottom-left with
+  // its own y down), so the points are given explicitly instead.
+  const float h = static_cast<float>(tag_size_m / 2);
+  const std::vector<cv::Point3f> object = {{-h, -h, 0}, {h, -h, 0}, {h, h, 0}, {-h, h, 0}};
+  std::vector<Eigen::Isometry3d> world_from_tag;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    const CameraIntrinsics& k = cameras[c].intrinsics;
+    const cv::Mat matrix = (cv::Mat_<double>(3, 3) << k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1);
+    const cv::Mat dist = (cv::Mat_<double>(5, 1) << k.distortion[0], k.distortion[1], k.distortion[2],
+                          k.distortion[3], k.distortion[4]);
+    for (const auto& corners : corners_per_view[c]) {
+      std::vector<cv::Point2f> image;
+      for (const Eigen::Vector2d& p : corners) image.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()));
+      cv::Mat rvec, tvec;
+      if (!cv::solvePnP(object, image, matrix, dist, rvec, tvec, false, cv::SOLVEPNP_ITERATIVE)) continue;
+      world_from_tag.push_back(cameras[c].world_from_camera * FromRvecTvec(rvec, tvec));
+    }
+  }
+  if (world_from_tag.empty()) throw InputError("calibration: the world tag was not seen by any camera");
+  return Medoid(world_from_tag);
+}
+
 }  // namespace p4d

@@ -110,6 +110,15 @@ struct CalibrationResult {
 CalibrationResult RunCalibration(const CalibrationInput& input, const CalibrationOptions& options,
                                  Progress* progress);
 
+// A single AprilTag fixed in the scene (e.g. lying on the table) as the world frame: its pose in the rig's world
+// frame from every calibrated camera that sees it (solvePnP on its four corners), combined as the medoid.
+// Tag frame: origin at the tag's centre, x to the right and y up as the tag is printed, z out of the tag (up,
+// for a tag on the table). `corners_per_view` holds, per camera, the tag's corners in libapriltag's order for each
+// image in which it was seen. Throws InputError when no camera saw the tag.
+Eigen::Isometry3d LocateWorldTag(const std::vector<CameraCalibration>& cameras,
+                                 const std::vector<std::vector<std::array<Eigen::Vector2d, 4>>>& corners_per_view,
+                                 double tag_size_m);
+
 // The reference: OpenCV's calibrateCamera run per camera on the same observations (intrinsics and per-view
 // board poses only, no rig). Returns each camera's RMS reprojection error in pixels. For benchmarks and
 // cross-checks.

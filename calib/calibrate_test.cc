@@ -1,5 +1,6 @@
 #include <cmath>
 #include <filesystem>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -136,6 +137,32 @@ TEST(RunCalibration, HalfPixelCornerNoiseKeepsTheRigWithinMillimetres) {
     EXPECT_LT(r_deg, 0.2);
     EXPECT_LT(f_rel, 0.005);
   }
+}
+
+// A tag fixed in the scene as the world frame: here tag 0 of the board at frame 0, whose pose the calibration
+// also knows through the board (tag centre (0.02, 0.02) in the board frame; tag frame y up, z out of the tag).
+TEST(LocateWorldTag, AgreesWithTheBoardPoseForTheSameTag) {
+  const BoardEpisode& episode = BoardSample();
+  CalibrationOptions options;
+  options.world_camera = "cam_left";
+  const CalibrationResult result = RunCalibration(episode.input, options, nullptr);
+  std::vector<std::vector<std::array<Eigen::Vector2d, 4>>> corners(3);
+  for (size_t c = 0; c < 3; ++c) {
+    const TargetObservation& o = episode.input.cameras[c].views[0].observation;
+    std::map<int, Eigen::Vector2d> by_id;
+    for (size_t i = 0; i < o.point_ids.size(); ++i) by_id[o.point_ids[i]] = o.pixels[i];
+    if (by_id.count(0) && by_id.count(1) && by_id.count(2) && by_id.count(3)) {
+      corners[c].push_back({by_id[3], by_id[2], by_id[1], by_id[0]});  // libapriltag's order p[0..3]
+    }
+  }
+  const Eigen::Isometry3d world_from_tag = LocateWorldTag(result.cameras, corners, 0.04);
+  Eigen::Isometry3d board_from_tag = Eigen::Isometry3d::Identity();
+  board_from_tag.linear() = Eigen::Vector3d(1, -1, -1).asDiagonal();
+  board_from_tag.translation() = Eigen::Vector3d(0.02, 0.02, 0);
+  const Eigen::Isometry3d expected = result.world_from_board.at(0) * board_from_tag;
+  EXPECT_LT((world_from_tag.translation() - expected.translation()).norm(), 0.002);
+  EXPECT_LT(AngleDeg(world_from_tag.linear(), expected.linear()), 1.0);
+  EXPECT_INPUT_ERROR(LocateWorldTag(result.cameras, {{}, {}, {}}, 0.04), "world tag was not seen");
 }
 
 CalibrationCameraInput FakeCamera(const std::string& name, const CalibrationCameraInput& source,

@@ -200,6 +200,11 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
     const int index = tag.id - target.first_id;
     if (index < 0 || index >= target.num_tags()) {
       ++observation.tags_other_ids;
+      if (tag.hamming <= options.max_hamming && tag.decision_margin >= options.min_decision_margin) {
+        TagDetection other = tag;
+        if (options.refine_corners) RefineTagCorners(image, bits_across, &other.corners);
+        observation.other_tags.push_back(other);
+      }
       continue;
     }
     if (copies[index] > 1) {

@@ -55,6 +55,7 @@ struct TargetObservation {
   int tags_rejected_margin = 0;
   int tags_rejected_border = 0;
   int tags_other_ids = 0;  // decoded tags whose ids are not on the target
+  std::vector<TagDetection> other_tags;  // those tags (e.g. a world tag fixed on the table), corners refined too
   int tags_rejected_duplicate = 0;  // ids decoded more than once in the image (all copies are rejected)
   bool empty() const { return point_ids.empty(); }
 };
