@@ -114,6 +114,21 @@ Eigen::Isometry3d Medoid(const std::vector<Eigen::Isometry3d>& transforms) {
   return transforms[best];
 }
 
+// One view's target points (board frame) and pixels as OpenCV's calibration functions take them.
+void AppendOpenCvView(const std::vector<Eigen::Vector3d>& board_points, const TargetObservation& observation,
+                      std::vector<std::vector<cv::Point3f>>* object_points,
+                      std::vector<std::vector<cv::Point2f>>* image_points) {
+  std::vector<cv::Point3f> object;
+  std::vector<cv::Point2f> image;
+  for (size_t i = 0; i < observation.point_ids.size(); ++i) {
+    const Eigen::Vector3d& p = board_points[observation.point_ids[i]];
+    object.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+    image.emplace_back(static_cast<float>(observation.pixels[i].x()), static_cast<float>(observation.pixels[i].y()));
+  }
+  object_points->push_back(std::move(object));
+  image_points->push_back(std::move(image));
+}
+
 struct UsedView {
   int64_t frame;
   const TargetObservation* observation;
@@ -158,16 +173,7 @@ CalibrationResult RunCalibration(const CalibrationInput& input, const Calibratio
         ++out.views_without_target;
         continue;
       }
-      std::vector<cv::Point3f> object;
-      std::vector<cv::Point2f> image;
-      for (size_t i = 0; i < view.observation.point_ids.size(); ++i) {
-        const Eigen::Vector3d& p = board_points[view.observation.point_ids[i]];
-        object.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-        image.emplace_back(static_cast<float>(view.observation.pixels[i].x()),
-                           static_cast<float>(view.observation.pixels[i].y()));
-      }
-      object_points.push_back(object);
-      image_points.push_back(image);
+      AppendOpenCvView(board_points, view.observation, &object_points, &image_points);
       used[c].push_back({view.frame, &view.observation, Eigen::Isometry3d::Identity()});
     }
     if (used[c].empty()) {
@@ -524,16 +530,7 @@ std::vector<double> CalibrateEachCameraWithOpenCv(const CalibrationInput& input,
     std::vector<std::vector<cv::Point2f>> image_points;
     for (const CalibrationView& view : camera.views) {
       if (static_cast<int>(view.observation.point_ids.size()) < min_points_per_view) continue;
-      std::vector<cv::Point3f> object;
-      std::vector<cv::Point2f> image;
-      for (size_t i = 0; i < view.observation.point_ids.size(); ++i) {
-        const Eigen::Vector3d& p = board_points[view.observation.point_ids[i]];
-        object.emplace_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
-        image.emplace_back(static_cast<float>(view.observation.pixels[i].x()),
-                           static_cast<float>(view.observation.pixels[i].y()));
-      }
-      object_points.push_back(object);
-      image_points.push_back(image);
+      AppendOpenCvView(board_points, view.observation, &object_points, &image_points);
     }
     cv::Mat k, dist;
     std::vector<cv::Mat> rvecs, tvecs;

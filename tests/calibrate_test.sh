@@ -9,28 +9,7 @@ cd "$root"
 python=/usr/bin/python3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-ok() { passed=$((passed + 1)); echo "ok   $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL $1"; }
-check() {
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else fail "$name"; fi
-}
-expect_bad_input() {  # NAME FRAGMENT OUTPUT -- ARGS...: exit 2, one line naming the problem, no output left
-  local name=$1 fragment=$2 output=$3
-  shift 4
-  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
-  local rc=$?
-  local last
-  last=$(grep -v '^\[' "$tmp/stderr")  # progress lines of phases finished before the error
-  if [ "$rc" -ne 2 ]; then fail "$name (exit $rc): $(cat "$tmp/stderr")"
-  elif [ "$(printf '%s\n' "$last" | wc -l)" -ne 1 ]; then fail "$name (not one line): $last"
-  elif ! grep -qF -- "$fragment" <<<"$last"; then fail "$name (lacks '$fragment'): $last"
-  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then fail "$name (left $output)"
-  else ok "$name"; fi
-}
+source "$root/tests/lib.sh"
 
 # ---- the rendered board: compare with the exact rig ----
 "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
@@ -112,5 +91,4 @@ expect_bad_input "world tag on the moving board" "is a tag of the moving target"
   calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world tag --world-tag-id 3 \
   --world-tag-size-m 0.04 -o "$tmp/x.yaml"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

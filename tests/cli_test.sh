@@ -7,38 +7,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 sample="$root/samples/synthetic_tabletop"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-
-ok() { passed=$((passed + 1)); echo "ok   $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL $1"; }
-check() {  # check NAME COMMAND...: passes when the command succeeds
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else fail "$name"; fi
-}
-
-# expect_bad_input NAME EXPECTED_FRAGMENT OUTPUT_PATH -- p4d ARGS...: exit 2, one stderr line with the fragment,
-# and no output file (nor temporary file) left behind.
-expect_bad_input() {
-  local name=$1 fragment=$2 output=$3
-  shift 4
-  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
-  local rc=$?
-  local lines
-  lines=$(wc -l <"$tmp/stderr")
-  if [ "$rc" -ne 2 ]; then
-    fail "$name (exit $rc, expected 2): $(cat "$tmp/stderr")"
-  elif [ "$lines" -ne 1 ]; then
-    fail "$name ($lines stderr lines, expected 1): $(cat "$tmp/stderr")"
-  elif ! grep -qF -- "$fragment" "$tmp/stderr"; then
-    fail "$name (message lacks '$fragment'): $(cat "$tmp/stderr")"
-  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then
-    fail "$name (left $(ls "$output"*))"
-  else
-    ok "$name"
-  fi
-}
+source "$root/tests/lib.sh"
 
 copy_sample() {  # copy_sample NAME: a writable copy of the sample episode
   rm -rf "$tmp/$1"
@@ -166,5 +135,4 @@ expect_bad_input "missing episode folder" "expected an episode folder, found no 
 expect_bad_input "tracks file that is not HDF5" "expected an HDF5 tracks file, found not an HDF5 file" "$tmp/t.ply" -- export "$sample/rig.yaml" -o "$tmp/t.ply"
 expect_bad_input "unparsable option value" "--voxel-size-m" "$out" -- lift "$sample" --frame 0 --voxel-size-m lots -o "$out"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

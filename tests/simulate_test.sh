@@ -9,26 +9,7 @@ cd "$root"
 python=/usr/bin/python3  # Debian's, with python3-numpy and python3-h5py
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-passed=0
-failed=0
-ok() { passed=$((passed + 1)); echo "ok   $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL $1"; }
-check() {
-  local name=$1
-  shift
-  if "$@"; then ok "$name"; else fail "$name"; fi
-}
-expect_bad_input() {  # NAME FRAGMENT OUTPUT -- ARGS...: exit 2, one line naming the problem, no output left
-  local name=$1 fragment=$2 output=$3
-  shift 4
-  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
-  local rc=$?
-  if [ "$rc" -ne 2 ]; then fail "$name (exit $rc): $(cat "$tmp/stderr")"
-  elif [ "$(wc -l <"$tmp/stderr")" -ne 1 ]; then fail "$name (not one line): $(cat "$tmp/stderr")"
-  elif ! grep -qF -- "$fragment" "$tmp/stderr"; then fail "$name (lacks '$fragment'): $(cat "$tmp/stderr")"
-  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then fail "$name (left $output)"
-  else ok "$name"; fi
-}
+source "$root/tests/lib.sh"
 
 # ---- the samples regenerate byte-identically (the same commands as samples/regenerate.sh) ----
 scene=samples/scenes/tabletop_pick.xml
@@ -91,5 +72,4 @@ expect_bad_input "target size in millimetres" "millimetres by mistake" "$tmp/mm.
 expect_bad_input "malformed MJCF" "expected a well-formed MJCF document" "$tmp/x.h5" -- \
   simulate tracks samples/scenes/tabletop_pick_motion.yaml "$tmp/states.csv" -o "$tmp/x.h5"
 
-echo "$passed passed, $failed failed"
-[ "$failed" -eq 0 ]
+finish

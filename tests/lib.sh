@@ -1,0 +1,39 @@
+# Shared helpers of the end-to-end test scripts (sourced). The sourcing script sets $p4d and $tmp first.
+passed=0
+failed=0
+
+ok() { passed=$((passed + 1)); echo "ok   $1"; }
+fail() { failed=$((failed + 1)); echo "FAIL $1"; }
+check() {  # check NAME COMMAND...: passes when the command succeeds
+  local name=$1
+  shift
+  if "$@"; then ok "$name"; else fail "$name"; fi
+}
+
+# expect_bad_input NAME EXPECTED_FRAGMENT OUTPUT_PATH -- p4d ARGS...: exit 2, one stderr line with the fragment
+# (besides the progress lines "[phase] ..." of phases finished before the error), and no output file (nor
+# temporary file) left behind.
+expect_bad_input() {
+  local name=$1 fragment=$2 output=$3
+  shift 4
+  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
+  local rc=$?
+  local message
+  message=$(grep -v '^\[' "$tmp/stderr")
+  if [ "$rc" -ne 2 ]; then
+    fail "$name (exit $rc, expected 2): $(cat "$tmp/stderr")"
+  elif [ "$(printf '%s\n' "$message" | wc -l)" -ne 1 ] || [ -z "$message" ]; then
+    fail "$name (expected one error line): $message"
+  elif ! grep -qF -- "$fragment" <<<"$message"; then
+    fail "$name (message lacks '$fragment'): $message"
+  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then
+    fail "$name (left $(ls -d "$output"*))"
+  else
+    ok "$name"
+  fi
+}
+
+finish() {
+  echo "$passed passed, $failed failed"
+  [ "$failed" -eq 0 ]
+}
