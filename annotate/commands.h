@@ -16,6 +16,7 @@ void AddSynthCommand(CLI::App* app);
 void AddSimulateCommand(CLI::App* app);
 void AddTargetCommand(CLI::App* app);
 void AddCalibrateCommand(CLI::App* app);
+void AddEvalCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

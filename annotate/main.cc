@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddSimulateCommand(&app);
   p4d::cli::AddTargetCommand(&app);
   p4d::cli::AddCalibrateCommand(&app);
+  p4d::cli::AddEvalCommand(&app);
   p4d::cli::AddBenchCommand(&app);
   try {
     app.parse(argc, argv);

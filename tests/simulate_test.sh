@@ -52,6 +52,27 @@ expect_bad_input "robomimic model with assets elsewhere names the roots searched
 check "robomimic demo with --asset-root gives the same tracks" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/robomimic.h5"
 
+# ---- p4d eval: TAPVid-3D metrics on the ground truth ----
+"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --json "$tmp/self.json" \
+  >/dev/null 2>&1
+"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --json "$tmp/static.json" >/dev/null 2>&1
+check "eval: the ground truth scores 100 against itself; the frozen baseline 29.8 3D-AJ, 82.7 APD, 38.3 OA" \
+  "$python" - "$tmp/self.json" "$tmp/static.json" <<'PY'
+import json, sys
+self_, static = (json.load(open(p)) for p in sys.argv[1:3])
+for key in ("average_jaccard", "average_pts_within", "occlusion_accuracy"):
+    assert self_["camera_mean"][key] == 1.0 and self_["world"][key] == 1.0, key
+m = static["camera_mean"]
+assert abs(m["average_jaccard"] - 0.2976) < 5e-4, m["average_jaccard"]
+assert abs(m["average_pts_within"] - 0.8269) < 5e-4, m["average_pts_within"]
+assert abs(m["occlusion_accuracy"] - 0.3831) < 5e-4, m["occlusion_accuracy"]
+assert set(static["cameras"]) == {"front", "left", "right"}
+PY
+expect_bad_input "eval: prediction of other points" "expected the ground truth's 60 frames x 1024 points, found 61 x 1024" \
+  "$tmp/e.json" -- eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/drawer_open/gt_tracks.h5 --json "$tmp/e.json"
+expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of them, found neither" "$tmp/e.json" -- \
+  eval --gt samples/tabletop_pick/gt_tracks.h5 --json "$tmp/e.json"
+
 # ---- bad input ----
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
 head -3 "$tmp/states.csv" >"$tmp/short.csv"

@@ -1,0 +1,115 @@
+// p4d eval --gt GT.h5 (--pred PRED.h5 | --baseline static): TAPVid-3D metrics per camera and world metrics.
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "annotate/cli_common.h"
+#include "annotate/commands.h"
+#include "core/error.h"
+#include "geometry/rig.h"
+#include "tracks/metrics.h"
+#include "tracks/tracks_io.h"
+
+namespace p4d::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct EvalArgs {
+  std::string gt;
+  std::string pred;
+  std::string baseline;
+  std::string rig;
+  std::string json;
+  EvalOptions options;
+};
+
+// The "frozen" baseline: every point stays where it was at its query frame and is called visible everywhere.
+Tracks StaticBaseline(const Tracks& gt) {
+  Tracks pred = gt;
+  pred.camera_names.clear();
+  pred.visible_per_camera.clear();
+  for (int t = 0; t < gt.num_frames; ++t) {
+    for (int n = 0; n < gt.num_points; ++n) pred.point(t, n) = gt.point(gt.query_frame[n], n);
+  }
+  std::fill(pred.visible.begin(), pred.visible.end(), 1);
+  return pred;
+}
+
+nlohmann::json ToJson(const TrackMetrics& m) {
+  nlohmann::json pts, jaccard;
+  for (int k = 0; k < 5; ++k) {
+    pts[std::to_string(k)] = m.pts_within[k];
+    jaccard[std::to_string(k)] = m.jaccard[k];
+  }
+  return {{"occlusion_accuracy", m.occlusion_accuracy}, {"pts_within", m.pts_within}, {"jaccard", m.jaccard},
+          {"average_pts_within", m.average_pts_within}, {"average_jaccard", m.average_jaccard},
+          {"scale", m.scale}, {"pairs", m.pairs}, {"gt_visible", m.gt_visible}, {"pred_visible", m.pred_visible}};
+}
+
+void RunEvalCommand(const EvalArgs& args) {
+  args.options.Check();
+  if (args.pred.empty() == args.baseline.empty()) {
+    throw InputError("eval", "--pred / --baseline", "exactly one of them", args.pred.empty() ? "neither" : "both");
+  }
+  const Tracks gt = ReadTracks(args.gt);
+  const Tracks pred = args.pred.empty() ? StaticBaseline(gt) : ReadTracks(args.pred);
+  if (pred.num_points != gt.num_points || pred.num_frames != gt.num_frames) {
+    throw InputError(args.pred, "shape",
+                     fmt::format("the ground truth's {} frames x {} points ({})", gt.num_frames, gt.num_points, args.gt),
+                     fmt::format("{} x {}", pred.num_frames, pred.num_points));
+  }
+  const std::string rig_path = args.rig.empty() ? (fs::path(args.gt).parent_path() / "rig.yaml").string() : args.rig;
+  const Rig rig = ReadRig(rig_path);
+  const EvalResult result = RunEval(gt, pred, rig, args.options);
+
+  fmt::print("{:<14} {:>7} {:>7} {:>7}   {}\n", "camera", "3D-AJ", "APD", "OA", "pts_within 1 2 4 8 16 px");
+  auto row = [](const std::string& name, const TrackMetrics& m) {
+    fmt::print("{:<14} {:>7.2f} {:>7.2f} {:>7.2f}   {:.2f} {:.2f} {:.2f} {:.2f} {:.2f}\n", name, 100 * m.average_jaccard,
+               100 * m.average_pts_within, 100 * m.occlusion_accuracy, 100 * m.pts_within[0], 100 * m.pts_within[1],
+               100 * m.pts_within[2], 100 * m.pts_within[3], 100 * m.pts_within[4]);
+  };
+  for (size_t c = 0; c < result.cameras.size(); ++c) row(result.cameras[c], result.per_camera[c]);
+  row("mean", result.camera_mean);
+  row("world 1-16cm", result.world);
+  nlohmann::json cameras = nlohmann::json::object();
+  for (size_t c = 0; c < result.cameras.size(); ++c) cameras[result.cameras[c]] = ToJson(result.per_camera[c]);
+  const nlohmann::json summary = {{"command", CommandLine()},
+                                  {"gt", args.gt},
+                                  {"pred", args.pred.empty() ? "baseline:" + args.baseline : args.pred},
+                                  {"rig", rig_path},
+                                  {"scaling", args.options.scaling},
+                                  {"short_side_px", args.options.short_side_px},
+                                  {"thresholds_px", kTapVidThresholdsPx},
+                                  {"world_thresholds_m", kWorldThresholdsM},
+                                  {"cameras", cameras},
+                                  {"camera_mean", ToJson(result.camera_mean)},
+                                  {"world", ToJson(result.world)}};
+  WriteSummary(summary, args.json.empty() ? DefaultSummaryPath(args.pred.empty() ? args.gt + ".baseline" : args.pred)
+                                          : args.json);
+}
+
+}  // namespace
+
+void AddEvalCommand(CLI::App* app) {
+  auto args = std::make_shared<EvalArgs>();
+  CLI::App* sub = app->add_subcommand(
+      "eval", "Score predicted tracks against ground truth: TAPVid-3D metrics (3D-AJ, APD, OA) in each camera's "
+              "frame, and fixed world thresholds of 1-16 cm.");
+  sub->add_option("--gt", args->gt, "Ground-truth tracks (HDF5, with per-camera visibility)")->required();
+  sub->add_option("--pred", args->pred, "Predicted tracks (HDF5, the same points and frames)");
+  sub->add_option("--baseline", args->baseline,
+                  "Score a baseline instead of a prediction: static (every point frozen at its query position, "
+                  "always visible)")
+      ->check(CLI::IsMember({"static"}));
+  sub->add_option("--rig", args->rig, "Rig of the cameras (default: rig.yaml next to the ground truth)");
+  sub->add_option("--scaling", args->options.scaling, "none (metric depth) or median (TAPVid-3D's default)")
+      ->capture_default_str();
+  sub->add_option("--short-side-px", args->options.short_side_px,
+                  "Intrinsics rescaled to this image short side for the thresholds, > 0")->capture_default_str();
+  sub->add_option("--camera", args->options.cameras, "Cameras scored (repeatable; default all)");
+  sub->add_option("--json", args->json, "Metrics JSON (default: <pred>.summary.json)");
+  sub->callback([args] { RunEvalCommand(*args); });
+}
+
+}  // namespace p4d::cli
