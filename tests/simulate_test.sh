@@ -68,7 +68,7 @@ assert abs(m["average_pts_within"] - 0.8269) < 5e-4, m["average_pts_within"]
 assert abs(m["occlusion_accuracy"] - 0.3831) < 5e-4, m["occlusion_accuracy"]
 assert set(static["cameras"]) == {"front", "left", "right"}
 PY
-expect_bad_input "eval: prediction of other points" "expected the ground truth's 60 frames x 1024 points, found 61 x 1024" \
+expect_bad_input "eval: prediction of other points" "drawer_open/gt_tracks.h5: shape: expected the ground truth's 60 frames x 1024 points" \
   "$tmp/e.json" -- eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/drawer_open/gt_tracks.h5 --json "$tmp/e.json"
 expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of them, found neither" "$tmp/e.json" -- \
   eval --gt samples/tabletop_pick/gt_tracks.h5 --json "$tmp/e.json"
