@@ -9,6 +9,7 @@ add_library(p4d_cli STATIC
   lift_command.cc
   simulate_command.cc
   synth_command.cc
+  track_command.cc
   target_command.cc
 )
 target_link_libraries(p4d_cli

@@ -17,6 +17,7 @@ void AddSimulateCommand(CLI::App* app);
 void AddTargetCommand(CLI::App* app);
 void AddCalibrateCommand(CLI::App* app);
 void AddEvalCommand(CLI::App* app);
+void AddTrackCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

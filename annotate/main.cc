@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddTargetCommand(&app);
   p4d::cli::AddCalibrateCommand(&app);
   p4d::cli::AddEvalCommand(&app);
+  p4d::cli::AddTrackCommand(&app);
   p4d::cli::AddBenchCommand(&app);
   try {
     app.parse(argc, argv);

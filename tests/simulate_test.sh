@@ -73,6 +73,35 @@ expect_bad_input "eval: prediction of other points" "drawer_open/gt_tracks.h5: s
 expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of them, found neither" "$tmp/e.json" -- \
   eval --gt samples/tabletop_pick/gt_tracks.h5 --json "$tmp/e.json"
 
+# ---- p4d track (first version) scored with p4d eval on the ground truth's own query points ----
+for name in tabletop_pick drawer_open; do
+  "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
+  "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --json "$tmp/$name.track.json" >/dev/null 2>&1
+done
+check "track: 3D-AJ 55.5 on the pick sample, 46.2 on the drawer (frozen baselines 29.8, 14.4), background still" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+expected = {"tabletop_pick": (0.5552, 0.7468, 0.8625), "drawer_open": (0.4622, 0.6339, 0.8820)}
+for name, (aj, apd, oa) in expected.items():
+    m = json.load(open(f"{sys.argv[1]}/{name}.track.json"))["camera_mean"]
+    assert abs(m["average_jaccard"] - aj) < 0.005, (name, m["average_jaccard"])
+    assert abs(m["average_pts_within"] - apd) < 0.005, (name, m["average_pts_within"])
+    assert abs(m["occlusion_accuracy"] - oa) < 0.005, (name, m["occlusion_accuracy"])
+    summary = json.load(open(f"{sys.argv[1]}/{name}.track.summary.json"))
+    assert summary["background_drift_m"] == 0.0, summary["background_drift_m"]
+PY
+"$p4d" track samples/tabletop_pick -o "$tmp/sampled.h5" >/dev/null 2>&1
+check "track: sampled queries, 75 % foreground from the masks, robot and object labels from masks.yaml" \
+  "$python" - "$tmp/sampled.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    labels = np.bincount(f["label"][()], minlength=4)
+    assert f["points"].shape == (60, 1024, 3)
+assert labels[1] == 256 and labels[2] > 300 and labels[3] > 100 and labels[2] + labels[3] == 768, labels
+PY
+expect_bad_input "track: queries of another episode" "drawer_open/gt_tracks.h5: frames: expected 60 frames like the episode, found 61" \
+  "$tmp/q.h5" -- track samples/tabletop_pick --queries samples/drawer_open/gt_tracks.h5 -o "$tmp/q.h5"
+
 # ---- bad input ----
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
 head -3 "$tmp/states.csv" >"$tmp/short.csv"

@@ -1,6 +1,7 @@
 add_library(p4d_tracks
   tracks.cc
   tracks_io.cc
+  tracker.cc
   metrics.cc
   sim_episode.cc
   sim_model.cc

@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "tracks/farthest_points.h"
 #include "tracks/sim_episode.h"
 #include "tracks/sim_internal.h"
 
@@ -276,30 +277,6 @@ Vec3 GeomToWorld(const mjData* d, int g, const Vec3& p) {
   const mjtNum* r = d->geom_xmat + 9 * g;
   return Vec3(r[0] * p[0] + r[1] * p[1] + r[2] * p[2] + x[0], r[3] * p[0] + r[4] * p[1] + r[5] * p[2] + x[1],
               r[6] * p[0] + r[7] * p[1] + r[8] * p[2] + x[2]);
-}
-
-// Indices of `count` candidates chosen by farthest-point selection, the first one at random.
-std::vector<size_t> FarthestPoints(const std::vector<Vec3>& candidates, size_t count, Random* random) {
-  std::vector<size_t> chosen;
-  if (candidates.empty() || count == 0) return chosen;
-  count = std::min(count, candidates.size());
-  std::vector<double> distance(candidates.size(), std::numeric_limits<double>::infinity());
-  size_t next = static_cast<size_t>(random->Uniform() * candidates.size());
-  for (size_t k = 0; k < count; ++k) {
-    chosen.push_back(next);
-    const Vec3 p = candidates[next];
-    size_t best = 0;
-    double best_distance = -1;
-    for (size_t i = 0; i < candidates.size(); ++i) {
-      distance[i] = std::min(distance[i], (candidates[i] - p).squaredNorm());
-      if (distance[i] > best_distance) {
-        best_distance = distance[i];
-        best = i;
-      }
-    }
-    next = best;
-  }
-  return chosen;
 }
 
 }  // namespace

@@ -1,0 +1,89 @@
+// The multi-view 3D point tracker (`p4d track`), first version: what it does and what it does not do yet.
+//
+// Queries: N points at the query frame, sampled over pixels with valid depth away from depth edges in every
+// camera, a foreground share from the episode's masks (mask value != 0), spatially even in 3D (farthest-point
+// selection per class), inside the workspace box; or the query points of a ground-truth tracks file (so that the
+// result can be scored with `p4d eval`).
+// Per frame and camera: pyramidal Lucas-Kanade flow of every point the camera saw in the previous frame, from the
+// projection of the point's fused 3D position (multi-view drift control), with a forward-backward check; the new
+// pixel's depth is read edge-aware (of its 3 x 3 neighbourhood, the depth nearest the point's predicted depth,
+// never an occluder's or the background's across a discontinuity); depth consistency: an observed depth clearly
+// in front of the prediction means occluded in that camera, clearly behind means the track slipped; either way the
+// camera loses the point. Fusion: the mean of the cameras' lifted positions; when every camera has lost the
+// point, visibility 0 and a position from the rigid motion (Kabsch) of its visible neighbours among the query
+// points (of the same class), or their mean displacement, rather than a frozen copy. Re-acquisition: a camera
+// that lost a point sees it again when the point's estimated position projects onto matching depth.
+// Memory streams: two frames per camera are held, besides the tracks arrays.
+// Not yet (issue 6): backward tracking from later query frames, appearance templates against drift, learned or
+// dense flow, OctoMap / plane segmentation.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "geometry/episode.h"
+#include "tracks/tracks.h"
+
+namespace p4d {
+
+struct TrackerOptions {
+  int num_points = 1024;             // N_p queries sampled, [1, 100000] (ignored with query tracks)
+  uint64_t seed = 0;                 // seed of the query sampling
+  double foreground_share = 0.75;    // share of queries on masked (foreground) pixels, [0, 1]
+  int query_frame = 0;               // frame index of the sampled queries, [0, T)
+  double min_depth_m = 0.1;          // valid depth range, metres
+  double max_depth_m = 5.0;
+  double edge_jump_rel = 0.03;       // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
+  std::array<double, 3> workspace_min_m = {-std::numeric_limits<double>::infinity(),
+                                           -std::numeric_limits<double>::infinity(),
+                                           -std::numeric_limits<double>::infinity()};
+  std::array<double, 3> workspace_max_m = {std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity()};
+  int lk_window_px = 15;             // Lucas-Kanade window, pixels, odd, [5, 61]
+  int lk_levels = 3;                 // pyramid levels, [0, 6]
+  double max_fb_error_px = 1.0;      // forward-backward error above which a flow step is rejected, pixels, > 0
+  // Depth consistency: |observed - predicted| <= margin + rel x depth. Tight margins matter most for 3D-AJ:
+  // loose ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
+  double depth_margin_m = 0.003;     // metres, >= 0
+  double depth_margin_rel = 0.003;   // fraction of the depth, >= 0
+  int neighbours = 8;                // query neighbours used for points no camera sees, [3, 64]
+  double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
+  // Background queries (outside the foreground masks) of fixed cameras stay where they are; only their
+  // visibility is tracked. Needs masks (or labelled query tracks).
+  bool static_background = true;
+  double still_px = 0.5;             // flow below this keeps a camera's point where it was, pixels, >= 0
+  void Check() const;
+};
+
+struct TrackerSummary {
+  int frames = 0;
+  int points = 0;
+  int foreground_points = 0;
+  std::vector<std::string> cameras;
+  std::vector<double> visible_fraction_per_camera;
+  double visible_fraction = 0;
+  int64_t flow_rejected = 0;      // forward-backward or LK failures
+  int64_t occluded = 0;           // observed depth in front of the prediction
+  int64_t slipped = 0;            // observed depth behind the prediction
+  int64_t reacquired = 0;         // (camera, point) pairs seen again after being lost
+  int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
+  int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
+  double background_drift_m = 0;  // mean distance of background queries (mask 0) from their start, last frame
+};
+
+struct TrackerResult {
+  Tracks tracks;
+  TrackerSummary summary;
+};
+
+// Tracks the episode. With `queries` (e.g. a ground-truth tracks file), its points at their query frames are the
+// queries, in its order, and the result has its shape; otherwise `options` sample them.
+TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, const Tracks* queries,
+                       Progress* progress);
+
+}  // namespace p4d
