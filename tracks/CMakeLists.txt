@@ -14,5 +14,5 @@ target_link_libraries(p4d_tracks
   PRIVATE p4d_warnings p4d_hdf5 mujoco::mujoco OpenGL::EGL tinyxml2::tinyxml2 ${OpenCV_LIBS})
 target_include_directories(p4d_tracks SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-p4d_add_test(tracks_test SOURCES tracks_test.cc tracks_io_test.cc metrics_test.cc LIBS p4d_tracks)
+p4d_add_test(tracks_test SOURCES tracks_test.cc tracks_io_test.cc metrics_test.cc tracker_test.cc LIBS p4d_tracks)
 p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc sim_episode_test.cc LIBS p4d_tracks p4d_hdf5)
