@@ -99,6 +99,15 @@ with h5py.File(sys.argv[1], "r") as f:
     assert f["points"].shape == (60, 1024, 3)
 assert labels[1] == 256 and labels[2] > 300 and labels[3] > 100 and labels[2] + labels[3] == 768, labels
 PY
+# Memory streams: peak memory of 1200 frames exceeds that of 300 by no more than the tracks arrays grow (900
+# frames x 256 points x 15 bytes = 3.5 MB) plus 8 MB of slack.
+for frames in 300 1200; do
+  "$p4d" synth "$tmp/long$frames" --width 64 --height 48 --frames $frames --track-points 16 >/dev/null 2>&1
+  /usr/bin/time -f "%M" -o "$tmp/rss$frames" "$p4d" track "$tmp/long$frames" --num-points 256 -o "$tmp/long$frames.h5" \
+    >/dev/null 2>&1
+done
+check "track: peak memory does not grow with episode length ($(cat "$tmp/rss300") KB at 300 frames, $(cat "$tmp/rss1200") KB at 1200)" \
+  test "$(( $(cat "$tmp/rss1200") - $(cat "$tmp/rss300") ))" -lt $(( (3500 + 8000) ))
 expect_bad_input "track: queries of another episode" "drawer_open/gt_tracks.h5: frames: expected 60 frames like the episode, found 61" \
   "$tmp/q.h5" -- track samples/tabletop_pick --queries samples/drawer_open/gt_tracks.h5 -o "$tmp/q.h5"
 
