@@ -92,9 +92,10 @@ struct ActiveGrasp {
   int joint = -1;
   int type = -1;
   bool started = false;
-  Eigen::Isometry3d gripper_from_body;  // free joints
-  Eigen::Vector3d gripper_start;        // slide / hinge
-  Eigen::Vector3d axis, anchor;         // world, at the start
+  Eigen::Isometry3d gripper_from_body = Eigen::Isometry3d::Identity();  // free joints
+  Eigen::Vector3d gripper_start = Eigen::Vector3d::Zero();               // slide / hinge
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();                        // world, at the start
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
   double q_start = 0;
 };
 

@@ -310,7 +310,6 @@ std::vector<SimSurfacePoint> SampleSurfacePoints(SimModel* model, const std::vec
     }
   }
   const double shares[4] = {0, options.background_share, options.robot_share, options.object_share};
-  const double share_sum = options.background_share + options.robot_share + options.object_share;
 
   Random random{options.seed};
   std::array<std::vector<SimSurfacePoint>, 4> candidates;
@@ -383,7 +382,6 @@ std::vector<SimSurfacePoint> SampleSurfacePoints(SimModel* model, const std::vec
       remaining -= capped;
     }
   }
-  (void)share_sum;
   if (remaining == options.num_points) {
     throw InputError(model->source() + ": no drawn surface inside the sampling cube (centre " +
                      std::to_string(centre.x()) + " " + std::to_string(centre.y()) + " " + std::to_string(centre.z()) +
