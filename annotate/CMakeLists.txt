@@ -7,6 +7,7 @@ add_library(p4d_cli STATIC
   info_command.cc
   intrinsics_command.cc
   lift_command.cc
+  segment_command.cc
   simulate_command.cc
   synth_command.cc
   track_command.cc

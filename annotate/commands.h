@@ -18,6 +18,7 @@ void AddTargetCommand(CLI::App* app);
 void AddCalibrateCommand(CLI::App* app);
 void AddEvalCommand(CLI::App* app);
 void AddTrackCommand(CLI::App* app);
+void AddSegmentCommand(CLI::App* app);
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

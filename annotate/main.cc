@@ -25,6 +25,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddCalibrateCommand(&app);
   p4d::cli::AddEvalCommand(&app);
   p4d::cli::AddTrackCommand(&app);
+  p4d::cli::AddSegmentCommand(&app);
   p4d::cli::AddBenchCommand(&app);
   try {
     app.parse(argc, argv);

@@ -5,6 +5,7 @@ add_library(p4d_geometry
   lift.cc
   rig.cc
   rigid.cc
+  segment.cc
   synthetic_scene.cc
 )
 target_link_libraries(p4d_geometry

@@ -111,6 +111,29 @@ check "track: peak memory does not grow with episode length ($(cat "$tmp/rss300"
 expect_bad_input "track: queries of another episode" "drawer_open/gt_tracks.h5: frames: expected 60 frames like the episode, found 61" \
   "$tmp/q.h5" -- track samples/tabletop_pick --queries samples/drawer_open/gt_tracks.h5 -o "$tmp/q.h5"
 
+# ---- p4d segment: foreground from a per-pixel depth background model, written into a copy of the episode ----
+mkdir -p "$tmp/seg"
+cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/seg/"
+rm -rf "$tmp"/seg/*/mask
+"$p4d" segment "$tmp/seg" -o "$tmp/seg" >/dev/null 2>&1
+check "segment: every foreground pixel is robot or object (precision 1.0), a quarter of the robot found (moving parts)" \
+  "$python" - "$tmp/seg" <<'PY'
+import subprocess, sys
+out = subprocess.run(["/usr/bin/python3", "tests/check_segment.py", sys.argv[1], "samples/tabletop_pick", "front",
+                      "left", "right"], capture_output=True, text=True, check=True).stdout.split()
+values = [float(out[i + 1]) for i in range(len(out)) if out[i] in ("precision", "robot_recall")]
+precision, recall = values[0::2], values[1::2]
+assert min(precision) > 0.99 and min(recall) > 0.2, out
+PY
+"$p4d" track "$tmp/seg" --num-points 256 -o "$tmp/seg_tracks.h5" >/dev/null 2>&1
+check "segment: the tracker samples its foreground share from the new masks" "$python" - "$tmp/seg_tracks.h5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as f:
+    labels = np.bincount(f["label"][()], minlength=4)
+assert labels[1] == 64 and labels[3] == 192, labels  # no masks.yaml: foreground is "object"
+PY
+expect_bad_input "segment never overwrites masks" "masks: expected no masks there yet" "" -- segment "$tmp/seg" -o "$tmp/seg"
+
 # ---- bad input ----
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
 head -3 "$tmp/states.csv" >"$tmp/short.csv"
