@@ -172,11 +172,11 @@ void RunBenchCalib(const BenchArgs& args) {
   // projections with 0.2 px noise; points outside an image are not observed.
   const Rig truth = [&] {
     Rig rig;
+    model->SetState(states, 0);  // the cameras are fixed: any state gives their poses
     for (int c = 0; c < model->num_cameras(); ++c) {
       RigCamera rig_camera;
       rig_camera.name = model->camera_name(c);
       rig_camera.intrinsics = renderer.Intrinsics(c);
-      model->SetState(states, 0);
       rig_camera.static_world_from_camera = renderer.WorldFromCamera(c);
       rig.cameras.push_back(rig_camera);
     }

@@ -37,11 +37,6 @@ Tracks StaticBaseline(const Tracks& gt) {
 }
 
 nlohmann::json ToJson(const TrackMetrics& m) {
-  nlohmann::json pts, jaccard;
-  for (int k = 0; k < 5; ++k) {
-    pts[std::to_string(k)] = m.pts_within[k];
-    jaccard[std::to_string(k)] = m.jaccard[k];
-  }
   return {{"occlusion_accuracy", m.occlusion_accuracy}, {"pts_within", m.pts_within}, {"jaccard", m.jaccard},
           {"average_pts_within", m.average_pts_within}, {"average_jaccard", m.average_jaccard},
           {"scale", m.scale}, {"pairs", m.pairs}, {"gt_visible", m.gt_visible}, {"pred_visible", m.pred_visible}};

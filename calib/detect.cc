@@ -52,6 +52,8 @@ AprilTagDetector::AprilTagDetector(const std::string& family, const DetectionOpt
 
 AprilTagDetector::~AprilTagDetector() = default;
 
+int AprilTagDetector::bits_across() const { return impl_->family->width_at_border; }
+
 std::vector<TagDetection> AprilTagDetector::Detect(const uint8_t* grey, int width, int height) {
   image_u8_t image = {width, height, width, const_cast<uint8_t*>(grey)};
   zarray_t* detections = apriltag_detector_detect(impl_->detector, &image);
@@ -169,9 +171,9 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
                                const DetectionOptions& options, AprilTagDetector* detector) {
   options.Check();
   TargetObservation observation;
-  std::vector<uint8_t> grey = image.data;
+
   if (target.type == CalibrationTarget::Type::kChessboard) {
-    cv::Mat mat(image.height, image.width, CV_8UC1, grey.data());
+    const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.data.data()));
     std::vector<cv::Point2f> corners;
     const cv::Size pattern(target.cols, target.rows);
     if (!cv::findChessboardCorners(mat, pattern, corners,
@@ -189,8 +191,8 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
   P4D_CHECK(detector != nullptr, "an AprilTag target needs a detector");
   const double low = options.border_margin_px;
   const double high_u = image.width - 1 - options.border_margin_px, high_v = image.height - 1 - options.border_margin_px;
-  const std::vector<TagDetection> tags = detector->Detect(grey.data(), image.width, image.height);
-  const int bits_across = CreateTagFamily(target.family)->width_at_border;
+  const std::vector<TagDetection> tags = detector->Detect(image.data.data(), image.width, image.height);
+  const int bits_across = detector->bits_across();
   std::vector<int> copies(target.num_tags(), 0);
   for (const TagDetection& tag : tags) {
     const int index = tag.id - target.first_id;

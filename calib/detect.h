@@ -70,6 +70,8 @@ class AprilTagDetector {
   AprilTagDetector& operator=(const AprilTagDetector&) = delete;
   // All tags of the family in an 8-bit grey image (row-major, width * height), before any rejection.
   std::vector<TagDetection> Detect(const uint8_t* grey, int width, int height);
+  // Bits across a tag's black border square (8 for tag36h11): the scale of the data bits inside it.
+  int bits_across() const;
 
  private:
   struct Impl;

@@ -40,41 +40,6 @@ void SimEpisodeOptions::Check() const {
               "must be in [1, 100]");
 }
 
-std::vector<int> ResolveCameras(const SimModel& model, const std::vector<std::string>& names) {
-  std::vector<int> cameras;
-  if (names.empty()) {
-    for (int c = 0; c < model.num_cameras(); ++c) cameras.push_back(c);
-    if (cameras.empty()) throw InputError(model.source(), "camera", "a model with at least one camera", "none");
-    return cameras;
-  }
-  for (const std::string& name : names) {
-    const int c = model.FindCamera(name);
-    if (c < 0) throw InputError(model.source(), "camera", "the name of a camera of the model", "'" + name + "'");
-    cameras.push_back(c);
-  }
-  return cameras;
-}
-
-RigCamera MakeSimRigCamera(const std::string& name, const CameraIntrinsics& intrinsics, double depth_scale_m,
-                           const std::vector<Eigen::Isometry3d>& poses) {
-  P4D_CHECK(!poses.empty(), "a camera without poses");
-  RigCamera camera;
-  camera.name = name;
-  camera.intrinsics = intrinsics;
-  camera.depth_scale_m = depth_scale_m;
-  bool moving = false;
-  for (const Eigen::Isometry3d& pose : poses) {
-    moving |= (pose.matrix() - poses[0].matrix()).cwiseAbs().maxCoeff() > 1e-9;
-  }
-  if (moving) {
-    for (size_t f = 0; f < poses.size(); ++f) camera.world_from_camera_per_frame[static_cast<int64_t>(f)] = poses[f];
-    camera.poses_file = name + "_poses.txt";
-  } else {
-    camera.static_world_from_camera = poses[0];
-  }
-  return camera;
-}
-
 void ApplySensorModel(const SimSensorOptions& options, int frame, int camera, SimImages* images) {
   if (!options.enabled()) return;
   const int width = images->width, height = images->height;

@@ -66,12 +66,4 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
 // each image's noise is a function of the seed alone, whatever order images are rendered in.
 void ApplySensorModel(const SimSensorOptions& options, int frame, int camera, SimImages* images);
 
-// Model cameras by name (all when `names` is empty). Throws InputError naming an unknown camera.
-std::vector<int> ResolveCameras(const SimModel& model, const std::vector<std::string>& names);
-
-// A rig camera from rendered poses: static when every pose is the same, else per-frame poses (frame f -> poses[f])
-// with a pose file `<name>_poses.txt`.
-RigCamera MakeSimRigCamera(const std::string& name, const CameraIntrinsics& intrinsics, double depth_scale_m,
-                           const std::vector<Eigen::Isometry3d>& poses);
-
 }  // namespace p4d

@@ -169,7 +169,9 @@ TEST(SimTracks, PointsLieOnTheSurfacesAndFollowTheirBody) {
       EXPECT_TRUE(std::abs(p0.z()) < 1e-6f || std::abs(p0.z() + 0.02f) < 1e-6f) << p0.z();
       EXPECT_EQ(p0, p1);
       if (p0.z() > -0.01f) floor_visible += tracks.is_visible(0, i);
-      if (p0.z() < -0.01f) EXPECT_FALSE(tracks.is_visible(0, i));
+      if (p0.z() < -0.01f) {
+        EXPECT_FALSE(tracks.is_visible(0, i));
+      }
     }
     EXPECT_TRUE((p0.array().abs() <= 0.3f + 1e-6f).all()) << "outside the sampling cube";
   }

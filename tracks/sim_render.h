@@ -20,6 +20,7 @@
 
 #include "geometry/camera.h"
 #include "geometry/image.h"
+#include "geometry/rig.h"
 #include "tracks/sim_model.h"
 
 namespace p4d {
@@ -62,6 +63,14 @@ class SimRenderer {
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
+
+// Model cameras by name (all when `names` is empty). Throws InputError naming an unknown camera.
+std::vector<int> ResolveCameras(const SimModel& model, const std::vector<std::string>& names);
+
+// A rig camera from rendered poses: static when every pose is the same, else per-frame poses (frame f -> poses[f])
+// with a pose file `<name>_poses.txt`.
+RigCamera MakeSimRigCamera(const std::string& name, const CameraIntrinsics& intrinsics, double depth_scale_m,
+                           const std::vector<Eigen::Isometry3d>& poses);
 
 // True when `geom` is drawn with these geom groups and is not fully transparent (what SimRenderer::IsDrawn says).
 bool IsGeomDrawn(const SimModel& model, int geom, const std::vector<int>& geom_groups);

@@ -7,7 +7,6 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "tracks/farthest_points.h"
-#include "tracks/sim_episode.h"
 #include "tracks/sim_internal.h"
 
 namespace p4d {

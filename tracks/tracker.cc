@@ -6,10 +6,10 @@
 
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
-#include <yaml-cpp/yaml.h>
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/yaml_fields.h"
 #include "tracks/farthest_points.h"
 
 namespace p4d {
@@ -45,6 +45,7 @@ struct View {
   DepthImage depth;
   LabelImage mask;          // empty without masks
   Eigen::Isometry3d world_from_camera;
+  Eigen::Isometry3d camera_from_world;
   double depth_scale_m = 0;
 };
 
@@ -57,6 +58,7 @@ View LoadView(const Episode& episode, int camera, int frame_index) {
   view.mask = std::move(frame.mask);
   const RigCamera& rig_camera = episode.rig.cameras[camera];
   view.world_from_camera = rig_camera.WorldFromCamera(episode.frames[frame_index]);
+  view.camera_from_world = view.world_from_camera.inverse();
   view.depth_scale_m = rig_camera.depth_scale_m;
   return view;
 }
@@ -91,14 +93,14 @@ std::map<int, PointLabel> MaskLabels(const Episode& episode) {
   std::map<int, PointLabel> labels;
   const fs::path path = fs::path(episode.path) / "masks.yaml";
   if (!fs::exists(path)) return labels;
-  try {
-    const YAML::Node root = YAML::LoadFile(path.string());
-    for (const YAML::Node& entry : root["values"]) {
-      const std::string label = entry["label"].as<std::string>();
-      labels[entry["value"].as<int>()] = label == "robot" ? PointLabel::kRobot : PointLabel::kObject;
-    }
-  } catch (const YAML::Exception& e) {
-    throw InputError(path.string(), "values", "a list of {value, body, label}", e.what());
+  const YAML::Node root = LoadYaml(path.string());
+  const YAML::Node values = root["values"];
+  if (!values.IsSequence()) throw InputError(path.string(), "values", "a list of {value, body, label}", Describe(values));
+  for (size_t i = 0; i < values.size(); ++i) {
+    const Fields fields(path.string(), "values[" + std::to_string(i) + "]");
+    const std::string label = fields.Get<std::string>(values[i], "label", "robot or object");
+    labels[fields.Get<int>(values[i], "value", "a mask value")] =
+        label == "robot" ? PointLabel::kRobot : PointLabel::kObject;
   }
   return labels;
 }
@@ -270,7 +272,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   // Visibility at the query frame: the point's depth matches the camera's depth where it projects.
   auto depth_check = [&](const View& view, const CameraIntrinsics& k, const Vec3& world, Eigen::Vector2d* pixel,
                          double* observed, double* predicted) {
-    const Vec3 p = view.world_from_camera.inverse() * world;
+    const Vec3 p = view.camera_from_world * world;
     if (p.z() <= 0) return false;
     *pixel = k.Project(p);
     const int u = static_cast<int>(std::lround(pixel->x())), v = static_cast<int>(std::lround(pixel->y()));
@@ -317,12 +319,12 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       std::vector<int> which;
       for (int i = 0; i < n; ++i) {
         if (!vis(c, t, i) || held_static[i]) continue;
-        const Vec3 p = current[c].world_from_camera.inverse() * position[i];
+        const Vec3 p = current[c].camera_from_world * position[i];
         if (p.z() <= 0) continue;
         const Eigen::Vector2d px = k.Project(p);
         from.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
         // The flow starts from a constant-velocity prediction of the point.
-        const Vec3 ahead = upcoming[c].world_from_camera.inverse() * (position[i] + velocity[i]);
+        const Vec3 ahead = upcoming[c].camera_from_world * (position[i] + velocity[i]);
         const Eigen::Vector2d guess = ahead.z() > 0 ? k.Project(ahead) : px;
         to.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
         which.push_back(i);
@@ -345,7 +347,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
             ++summary.flow_rejected;
             continue;
           }
-          const double predicted = (upcoming[c].world_from_camera.inverse() * position[i]).z();
+          const double predicted = (upcoming[c].camera_from_world * position[i]).z();
           const double observed = DepthNear(upcoming[c], u, v, predicted, options.edge_jump_rel, nullptr);
           const double margin = options.depth_margin_m + options.depth_margin_rel * predicted;
           if (observed <= 0 || observed < predicted - margin) {
