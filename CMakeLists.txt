@@ -85,13 +85,14 @@ function(p4d_add_test name)
                        PROPERTIES ENVIRONMENT "P4D_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-# Libraries, in dependency order: core <- geometry <- calib <- tracks <- export <- annotate.
+# Libraries, in dependency order: core <- geometry <- calib <- tracks <- export, train <- annotate.
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(calib)
 
 add_subdirectory(tracks)
 add_subdirectory(export)
+add_subdirectory(train)
 add_subdirectory(annotate)
 add_subdirectory(samples)
 if(P4D_BUILD_TESTS)

@@ -111,6 +111,56 @@ std::string Fingerprint(const SimStateSequence& states, const SimEpisodeOptions&
   return text.str();
 }
 
+// proprio.csv (robot joint positions per frame) and actions.csv (the states' own actions when they have them,
+// otherwise the robot joint positions of the next frame: joint position targets). docs/formats.md.
+void WriteRobotTables(const SimModel& model, const SimStateSequence& states, const std::vector<int>& state_of_frame,
+                      const std::vector<PointLabel>& body_labels, const std::string& folder) {
+  const mjModel* m = model.impl().model;
+  std::vector<int> joints;
+  for (int j = 0; j < m->njnt; ++j) {
+    const bool one_dof = m->jnt_type[j] == mjJNT_HINGE || m->jnt_type[j] == mjJNT_SLIDE;
+    if (one_dof && body_labels[m->jnt_bodyid[j]] == PointLabel::kRobot) joints.push_back(j);
+  }
+  const int num_frames = static_cast<int>(state_of_frame.size());
+  auto joint_header = [&](const char* what) {
+    std::string header = std::string("# ") + what + "\n# frame";
+    for (int j : joints) header += ", " + model.joint_name(j);
+    return header + "\n";
+  };
+  auto joint_row = [&](int frame, int state) {
+    std::ostringstream row;
+    row.precision(17);
+    row << frame;
+    for (int j : joints) row << ", " << states.qpos[static_cast<size_t>(state) * states.nq + m->jnt_qposadr[j]];
+    row << '\n';
+    return row.str();
+  };
+  if (!joints.empty()) {
+    std::string proprio = joint_header("robot joint positions (rad or m) at each frame");
+    for (int f = 0; f < num_frames; ++f) proprio += joint_row(f, state_of_frame[f]);
+    WriteFileAtomically((fs::path(folder) / "proprio.csv").string(), proprio);
+  }
+  if (states.action_dim > 0) {
+    std::ostringstream actions;
+    actions.precision(17);
+    actions << "# actions of the source demo at each frame\n# frame";
+    for (int a = 0; a < states.action_dim; ++a) actions << ", a" << a;
+    actions << '\n';
+    for (int f = 0; f < num_frames; ++f) {
+      actions << f;
+      for (int a = 0; a < states.action_dim; ++a) {
+        actions << ", " << states.actions[static_cast<size_t>(state_of_frame[f]) * states.action_dim + a];
+      }
+      actions << '\n';
+    }
+    WriteFileAtomically((fs::path(folder) / "actions.csv").string(), actions.str());
+  } else if (!joints.empty()) {
+    std::string actions = joint_header("joint position targets: the robot joint positions of the next frame");
+    for (int f = 0; f < num_frames; ++f) actions += joint_row(f, state_of_frame[std::min(f + 1, num_frames - 1)]);
+    WriteFileAtomically((fs::path(folder) / "actions.csv").string(), actions);
+  }
+}
+
 }  // namespace
 
 SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& states, const std::string& folder,
@@ -227,6 +277,8 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   timestamps << "# frame seconds\n";
   for (int f = 0; f < num_frames; ++f) timestamps << f << ' ' << states.time_s[state_of_frame[f]] << '\n';
   WriteFileAtomically((fs::path(folder) / "timestamps.txt").string(), timestamps.str());
+
+  WriteRobotTables(*model, states, state_of_frame, body_labels, folder);
 
   Rig rig;
   for (int k = 0; k < num_cameras; ++k) {

@@ -351,6 +351,16 @@ SimStateSequence ReadSimStates(const std::string& path, const SimModel& model, i
         AppendRow(path + ":" + name, "row " + std::to_string(r), {values.begin() + r * cols, values.begin() + (r + 1) * cols},
                   model, &states);
       }
+      if (file.nameExists("data") && file.nameExists(group) && file.nameExists(group + "/actions")) {
+        const std::vector<double> actions =
+            ReadMatrix(file.openDataSet(group + "/actions"), path + ":" + group + "/actions", &rows, &cols);
+        if (static_cast<int>(rows) != states.size()) {
+          throw InputError(path, group + "/actions", std::to_string(states.size()) + " rows (one per state)",
+                           std::to_string(rows));
+        }
+        states.action_dim = static_cast<int>(cols);
+        states.actions = actions;
+      }
     } catch (const H5::Exception& error) {
       throw InputError(path, "HDF5", "a readable HDF5 file", error.getDetailMsg());
     }

@@ -34,6 +34,9 @@ struct SimStateSequence {
   std::vector<double> time_s;
   std::vector<double> qpos;
   std::vector<double> qvel;
+  // Optional [T, action_dim] commanded actions (robomimic's `actions` dataset); empty when the source has none.
+  int action_dim = 0;
+  std::vector<double> actions;
   int size() const { return static_cast<int>(time_s.size()); }
 };
 
@@ -78,7 +81,7 @@ class SimModel {
 //  - CSV (.csv, '#' comments, commas or spaces): rows of either [time, qpos, qvel] (robomimic's flattened
 //    `states`, 1 + nq + nv values) or qpos alone (nq values; time = row * timestep).
 //  - HDF5 (.hdf5, .h5): robomimic's `data/demo_<demo>/states` [T, 1 + nq + nv], or a `qpos` dataset [T, nq] at
-//    the root or in that group.
+//    the root or in that group. The demo's `actions` [T, A] are read too when present (rows must match).
 // Throws InputError naming the file, the row and the expected widths.
 SimStateSequence ReadSimStates(const std::string& path, const SimModel& model, int demo = 0);
 // Writes [time, qpos, qvel] rows as CSV with 17 significant digits (exact round trip), atomically.

@@ -1,0 +1,95 @@
+// `p4d train`: the minimal Pri4R training loop over tracks files and their episodes (libtorch, CPU).
+//
+// Trains the policy of train/policy.h — L = L_act + ω_pt · L_pt with L_act the masked L1 on normalised actions
+// (padded steps do not count) and L_pt the masked L1 on displacements in units of `point_unit` (train/windows.h
+// says which displacements count) — with AdamW on batches of windows drawn uniformly with replacement; the batch
+// of step s is a function of (seed, s) alone, so a resumed run draws what an uninterrupted one would.
+//
+// Outputs in the output folder (each written atomically):
+//   losses.csv     step, total, action, point (point = 0 without the head)
+//   losses.png     the three curves, log scale
+//   checkpoint/    model.pt (TorchScript archive of the training modules, config and options as attributes),
+//                  optimizer.pt, losses.pt; replaced as a whole every checkpoint_every steps and at the end
+//   policy.pt      the inference policy without the head (TorchScript: forward(images, proprio) -> actions)
+// A folder with a checkpoint resumes from it when started again with the same options (steps may grow);
+// other options are an InputError naming the first differing field.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "core/progress.h"
+#include "train/windows.h"
+
+namespace p4d {
+
+struct TrainOptions {
+  WindowOptions windows;
+  // Architecture (train/policy.h).
+  int hidden_dim = 256;     // d, [8, 4096], divisible by num_heads
+  int num_layers = 2;       // transformer blocks, [1, 16]
+  int num_heads = 4;        // attention heads, [1, 64]
+  bool point_head = true;   // false: train the baseline without the point-track head
+  bool expert = false;      // the head's z_t from the π-style embedding module
+  bool point_input = true;  // false: the head does not see P_t
+  // Optimisation.
+  int steps = 200;               // optimiser steps in total, [1, 10^7]
+  int batch_size = 32;           // windows per step, [1, 4096]
+  double learning_rate = 1e-3;   // AdamW, (0, 1]
+  double weight_decay = 1e-4;    // AdamW, [0, 1]
+  double max_grad_norm = 1.0;    // gradient clipping, > 0
+  double point_loss_weight = 1.0;  // ω_pt, >= 0
+  double point_unit = 0.01;      // displacement unit of the head (metres in 3D: cm; image sides in 2D), > 0
+  uint64_t seed = 0;             // seed of the initial weights and of the batches
+  int checkpoint_every = 50;     // steps between checkpoints, >= 1
+  int threads = 0;               // torch intra-op threads, 0 = torch's default, [0, 256]
+  void Check() const;
+};
+
+// Everything a run is judged by; the CLI writes it as summary.json.
+struct TrainSummary {
+  int num_episodes = 0;
+  int num_windows = 0;
+  std::vector<int> distinct_tracks;  // per episode: distinct track identities among the N_p used
+  int start_step = 0;                // 0, or the checkpoint step a resumed run started from
+  int steps = 0;                     // total steps reached
+  int64_t parameters_backbone = 0;   // the exported policy's parameters
+  int64_t parameters_head = 0;       // point head (and embedding module), 0 without
+  // Mean losses over the first and the last min(10, steps) steps of the whole run (resumed runs included).
+  double first_action_loss = 0, first_point_loss = 0, last_action_loss = 0, last_point_loss = 0;
+  double seconds = 0;        // training loop wall time this run
+  double ms_per_step = 0;    // this run
+};
+void to_json(nlohmann::json& json, const TrainSummary& summary);
+void to_json(nlohmann::json& json, const TrainOptions& options);
+
+TrainSummary RunTrain(const std::vector<WindowSource>& sources, const std::string& out_folder,
+                      const TrainOptions& options, Progress* progress);
+
+// `p4d bench train`: timings of one training step on the current thread settings.
+struct TrainBenchOptions {
+  int batch_size = 32;    // B
+  int horizon = 8;        // H
+  int num_points = 1024;  // N_p
+  int hidden_dim = 256;   // d
+  int repetitions = 5;    // timed repetitions (median reported), >= 1
+  uint64_t seed = 0;
+  std::vector<WindowSource> sources;  // optional: also time dataset windows per second on these episodes
+  void Check() const;
+};
+struct TrainBenchResult {
+  double backbone_ms = 0;      // backbone forward + action loss + its backward, per step
+  double head_ms = 0;          // point head forward + loss + backward, per step
+  double step_ms = 0;          // whole step including the optimiser
+  double head_share = 0;       // head_ms / step_ms
+  double head_gflop = 0;       // multiply-adds × 2 of the head's forward + backward (3 × forward)
+  double matmul_ms = 0;        // one float32 matmul of the same FLOPs
+  double head_to_matmul = 0;   // head_ms / matmul_ms
+  double windows_per_s = 0;    // dataset Get() rate, 0 without sources
+};
+TrainBenchResult RunTrainBenchmark(const TrainBenchOptions& options);
+
+}  // namespace p4d
