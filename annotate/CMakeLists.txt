@@ -11,6 +11,7 @@ add_library(p4d_cli STATIC
   simulate_command.cc
   synth_command.cc
   track_command.cc
+  train_command.cc
   target_command.cc
 )
 target_link_libraries(p4d_cli

@@ -18,6 +18,7 @@
 #include "tracks/sim_model.h"
 #include "tracks/sim_render.h"
 #include "tracks/sim_script.h"
+#include "train/train.h"
 
 namespace p4d::cli {
 namespace {
@@ -30,6 +31,7 @@ struct BenchArgs {
   int repetitions = 9;
   std::string json;
   std::string scene;
+  int threads = 1;
 };
 
 // Collects the median of each benchmark while the console reporter prints the usual table.
@@ -272,12 +274,43 @@ void RunBenchCalib(const BenchArgs& args) {
                  args.json);
   }
 }
+// p4d bench train: one training step at B = 32, H = 8, N_p = 1024, d = 256 split into backbone and point head; the
+// head against one matmul of its FLOPs; dataset windows per second on the pick and drawer samples.
+void RunBenchTrain(const BenchArgs& args) {
+  KeepLargeAllocations();
+  TrainBenchOptions options;
+  options.repetitions = args.repetitions;
+  options.threads = args.threads;
+  for (const char* name : {"samples/tabletop_pick", "samples/drawer_open"}) {
+    const std::string tracks = std::string(name) + "/gt_tracks.h5";
+    if (std::filesystem::exists(tracks)) options.sources.push_back({name, tracks});
+  }
+  const TrainBenchResult r = RunTrainBenchmark(options);
+  fmt::print("training step, B={} H={} N_p={} d={}, {} thread(s), median of {}:\n", options.batch_size,
+             options.horizon, options.num_points, options.hidden_dim, options.threads, options.repetitions);
+  fmt::print("| step | {:.0f} ms | backbone {:.0f} ms | point head {:.0f} ms | head share {:.1f} % |\n", r.step_ms,
+             r.backbone_ms, r.head_ms, 100 * r.head_share);
+  fmt::print("| head fwd+bwd {:.1f} GFLOP | {:.0f} ms | matmul of the same FLOPs {:.0f} ms | ratio {:.2f} |\n",
+             r.head_gflop, r.head_ms, r.matmul_ms, r.head_to_matmul);
+  if (r.windows_per_s > 0) fmt::print("| dataset | {:.0f} windows per second |\n", r.windows_per_s);
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "train"}, {"threads", options.threads}, {"step_ms", r.step_ms},
+                  {"backbone_ms", r.backbone_ms}, {"head_ms", r.head_ms}, {"head_share", r.head_share},
+                  {"head_gflop", r.head_gflop}, {"matmul_ms", r.matmul_ms}, {"head_to_matmul", r.head_to_matmul},
+                  {"windows_per_s", r.windows_per_s}},
+                 args.json);
+  }
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift or calib")->required()->check(CLI::IsMember({"lift", "calib"}));
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib or train")
+      ->required()
+      ->check(CLI::IsMember({"lift", "calib", "train"}));
+  sub->add_option("--threads", args->threads, "train: torch threads (1 = per core)")->capture_default_str();
   sub->add_option("--scene", args->scene, "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml)");
   sub->add_option("--width", args->width, "Frame width, pixels")->capture_default_str();
   sub->add_option("--height", args->height, "Frame height, pixels")->capture_default_str();
@@ -287,6 +320,8 @@ void AddBenchCommand(CLI::App* app) {
   sub->callback([args] {
     if (args->what == "calib") {
       RunBenchCalib(*args);
+    } else if (args->what == "train") {
+      RunBenchTrain(*args);
     } else {
       RunBenchLift(*args);
     }

@@ -1,5 +1,6 @@
 #include "annotate/cli_common.h"
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -72,6 +73,11 @@ std::string DefaultSummaryPath(const std::string& output_path) {
 
 void Log(const std::string& command, const std::string& message) {
   std::fputs(fmt::format("p4d {}: {}\n", command, message).c_str(), stderr);
+}
+
+void KeepLargeAllocations() {
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
 }  // namespace p4d::cli

@@ -39,6 +39,11 @@ void WriteSummary(const nlohmann::json& summary, const std::string& path);
 // "<output without extension>.summary.json" next to an output file.
 std::string DefaultSummaryPath(const std::string& output_path);
 
+// Keeps large freed blocks in glibc's heap instead of returning them to the system at once: training allocates
+// and frees activations of hundreds of MB every step, and mmap + page faults for each made steps 1.7x slower
+// (docs/benchmarks.md). Process-wide; called by the commands that train.
+void KeepLargeAllocations();
+
 // Logs one line on stderr: "p4d <command>: <message>".
 void Log(const std::string& command, const std::string& message);
 

@@ -19,6 +19,7 @@ void AddCalibrateCommand(CLI::App* app);
 void AddEvalCommand(CLI::App* app);
 void AddTrackCommand(CLI::App* app);
 void AddSegmentCommand(CLI::App* app);
+void AddTrainCommand(CLI::App* app);  // train and windows
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

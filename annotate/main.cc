@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddEvalCommand(&app);
   p4d::cli::AddTrackCommand(&app);
   p4d::cli::AddSegmentCommand(&app);
+  p4d::cli::AddTrainCommand(&app);
   p4d::cli::AddBenchCommand(&app);
   try {
     app.parse(argc, argv);

@@ -8,7 +8,7 @@ add_library(p4d_train
 )
 target_link_libraries(p4d_train
   PUBLIC p4d_tracks nlohmann_json::nlohmann_json
-  PRIVATE p4d_warnings ${TORCH_LIBRARIES} ${OpenCV_LIBS})
+  PRIVATE p4d_warnings p4d_hdf5 ${TORCH_LIBRARIES} ${OpenCV_LIBS})
 target_include_directories(p4d_train SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${TORCH_INCLUDE_DIRS})
 target_compile_options(p4d_train PRIVATE ${TORCH_CXX_FLAGS})
 

@@ -29,7 +29,7 @@ namespace p4d {
 struct TrainOptions {
   WindowOptions windows;
   // Architecture (train/policy.h).
-  int hidden_dim = 256;     // d, [8, 4096], divisible by num_heads
+  int hidden_dim = 128;     // d, [8, 4096], divisible by num_heads (the head's cost grows with B·H·N_p·d²)
   int num_layers = 2;       // transformer blocks, [1, 16]
   int num_heads = 4;        // attention heads, [1, 64]
   bool point_head = true;   // false: train the baseline without the point-track head
@@ -37,7 +37,7 @@ struct TrainOptions {
   bool point_input = true;  // false: the head does not see P_t
   // Optimisation.
   int steps = 200;               // optimiser steps in total, [1, 10^7]
-  int batch_size = 32;           // windows per step, [1, 4096]
+  int batch_size = 8;            // windows per step, [1, 4096]
   double learning_rate = 1e-3;   // AdamW, (0, 1]
   double weight_decay = 1e-4;    // AdamW, [0, 1]
   double max_grad_norm = 1.0;    // gradient clipping, > 0
@@ -76,6 +76,7 @@ struct TrainBenchOptions {
   int num_points = 1024;  // N_p
   int hidden_dim = 256;   // d
   int repetitions = 5;    // timed repetitions (median reported), >= 1
+  int threads = 1;        // torch intra-op threads, >= 1 (1 = the per-core figure)
   uint64_t seed = 0;
   std::vector<WindowSource> sources;  // optional: also time dataset windows per second on these episodes
   void Check() const;

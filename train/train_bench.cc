@@ -18,6 +18,7 @@ void TrainBenchOptions::Check() const {
   CheckOption(hidden_dim >= 8 && hidden_dim % 4 == 0, "TrainBenchOptions", "hidden_dim", hidden_dim,
               "must be >= 8 and divisible by 4");
   CheckOption(repetitions >= 1, "TrainBenchOptions", "repetitions", repetitions, "must be >= 1");
+  CheckOption(threads >= 1 && threads <= 256, "TrainBenchOptions", "threads", threads, "must be in [1, 256]");
 }
 
 namespace {
@@ -34,6 +35,7 @@ double Median(std::vector<double> values) {
 
 TrainBenchResult RunTrainBenchmark(const TrainBenchOptions& options) {
   options.Check();
+  torch::set_num_threads(options.threads);
   const int B = options.batch_size, H = options.horizon, N = options.num_points, d = options.hidden_dim, D = 3;
   PolicyConfig config;
   config.cameras = {"camera"};
@@ -105,14 +107,18 @@ TrainBenchResult RunTrainBenchmark(const TrainBenchOptions& options) {
     WindowOptions window_options;
     window_options.num_points = N;
     window_options.horizon = H;
-    const WindowDataset dataset = WindowDataset::Load(options.sources, window_options, nullptr);
-    Window window;
-    const auto t0 = Clock::now();
     int count = 0;
-    for (int pass = 0; pass < 3; ++pass) {
-      for (int i = 0; i < dataset.size(); ++i, ++count) dataset.Get(i, &window);
+    double seconds = 0;
+    for (const WindowSource& source : options.sources) {  // one by one: episodes may have other cameras
+      const WindowDataset dataset = WindowDataset::Load({source}, window_options, nullptr);
+      Window window;
+      const auto t0 = Clock::now();
+      for (int pass = 0; pass < 3; ++pass) {
+        for (int i = 0; i < dataset.size(); ++i, ++count) dataset.Get(i, &window);
+      }
+      seconds += std::chrono::duration<double>(Clock::now() - t0).count();
     }
-    result.windows_per_s = count / std::chrono::duration<double>(Clock::now() - t0).count();
+    result.windows_per_s = count / seconds;
   }
   return result;
 }

@@ -7,9 +7,11 @@
 #include <set>
 #include <sstream>
 
+#include <H5Cpp.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "core/text_lines.h"
@@ -307,6 +309,69 @@ void WindowDataset::Get(int i, Window* window) const {
     window->action_mask[k] = t + k < T ? 1.0f : 0.0f;
     std::copy_n(&ep.actions[static_cast<size_t>(tau) * A], A, &window->actions[static_cast<size_t>(k) * A]);
   }
+}
+
+namespace {
+
+template <typename T>
+void WriteDataset(H5::H5File* file, const std::string& name, const H5::PredType& type, const std::vector<T>& data,
+                  std::vector<hsize_t> dims) {
+  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
+  H5::DataSet dataset = file->createDataSet(name, type, space);
+  if (!data.empty()) dataset.write(data.data(), type);
+}
+
+}  // namespace
+
+void WriteWindows(const WindowDataset& dataset, const std::vector<int>& indices, const std::string& path) {
+  const WindowOptions& o = dataset.options();
+  const hsize_t W = indices.size(), H = o.horizon, N = o.num_points, D = o.point_dim();
+  const hsize_t A = dataset.action_dim(), P = dataset.proprio_dim();
+  std::vector<int32_t> episode, frame_index, track_ids;
+  std::vector<int64_t> frame_number;
+  std::vector<float> points, targets, target_mask, actions, action_mask, proprio;
+  Window window;
+  for (int i : indices) {
+    if (i < 0 || i >= dataset.size()) {
+      throw InputError(path, "windows", "indices in [0, " + std::to_string(dataset.size()) + ")", std::to_string(i));
+    }
+    dataset.Get(i, &window);
+    episode.push_back(window.episode);
+    frame_index.push_back(window.frame_index);
+    frame_number.push_back(window.frame_number);
+    const std::vector<int32_t>& ids = dataset.episodes()[window.episode].track_ids;
+    track_ids.insert(track_ids.end(), ids.begin(), ids.end());
+    points.insert(points.end(), window.points.begin(), window.points.end());
+    targets.insert(targets.end(), window.targets.begin(), window.targets.end());
+    target_mask.insert(target_mask.end(), window.target_mask.begin(), window.target_mask.end());
+    actions.insert(actions.end(), window.actions.begin(), window.actions.end());
+    action_mask.insert(action_mask.end(), window.action_mask.begin(), window.action_mask.end());
+    proprio.insert(proprio.end(), window.proprio.begin(), window.proprio.end());
+  }
+  AtomicFile atomic(path);
+  H5::Exception::dontPrint();
+  try {
+    H5::H5File file(atomic.temp_path(), H5F_ACC_TRUNC);
+    const H5::PredType& f32 = H5::PredType::NATIVE_FLOAT;
+    WriteDataset(&file, "episode", H5::PredType::NATIVE_INT32, episode, {W});
+    WriteDataset(&file, "frame_index", H5::PredType::NATIVE_INT32, frame_index, {W});
+    WriteDataset(&file, "frame_number", H5::PredType::NATIVE_INT64, frame_number, {W});
+    WriteDataset(&file, "track_ids", H5::PredType::NATIVE_INT32, track_ids, {W, N});
+    WriteDataset(&file, "points", f32, points, {W, N, D});
+    WriteDataset(&file, "targets", f32, targets, {W, H, N, D});
+    WriteDataset(&file, "target_mask", f32, target_mask, {W, H, N});
+    WriteDataset(&file, "actions", f32, actions, {W, H, A});
+    WriteDataset(&file, "action_mask", f32, action_mask, {W, H});
+    WriteDataset(&file, "proprio", f32, proprio, {W, P});
+    std::string paths;
+    for (const EpisodeWindows& e : dataset.episodes()) paths += (paths.empty() ? "" : "\n") + e.episode;
+    H5::StrType text(H5::PredType::C_S1, H5T_VARIABLE);
+    file.createAttribute("episode_paths", text, H5::DataSpace(H5S_SCALAR)).write(text, paths);
+    file.close();
+  } catch (const H5::Exception& error) {
+    throw InputError(path, "HDF5", "a writable file", error.getDetailMsg());
+  }
+  atomic.Commit();
 }
 
 }  // namespace p4d

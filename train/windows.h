@@ -112,6 +112,13 @@ class WindowDataset {
   int action_dim_ = 0;
 };
 
+// Writes windows `indices` of `dataset` (track arrays, actions and proprio; no images) as HDF5 for inspection and
+// for checking other readers (the Python package) against: per window W, datasets episode [W] (index into
+// the root attribute episode_paths, one path per line), frame_index [W], frame_number [W], track_ids [W, N_p], points
+// [W, N_p, D], targets [W, H, N_p, D], target_mask [W, H, N_p], actions [W, H, A], action_mask [W, H],
+// proprio [W, P]. Atomic. Throws InputError for an index out of range.
+void WriteWindows(const WindowDataset& dataset, const std::vector<int>& indices, const std::string& path);
+
 // The N_p track identities used for an episode, from the candidates (ascending track indices that pass the point
 // set filter): with n ≥ N_p candidates, a partial Fisher–Yates shuffle with SplitMix64(seed) — swap position i with
 // i + Next() mod (n − i) for i < N_p — and the first N_p sorted ascending; with n < N_p, all n, then N_p − n more

@@ -123,7 +123,9 @@ TEST(WindowDataset, PadsAndMasksPastTheEnd) {
     EXPECT_EQ(window.action_mask[k], k < 3 ? 1.0f : 0.0f);
     float targets = 0;
     for (int n = 0; n < options.num_points; ++n) targets += window.target_mask[k * options.num_points + n];
-    if (k >= 2) EXPECT_EQ(targets, 0.0f) << "step " << k;
+    if (k >= 2) {
+      EXPECT_EQ(targets, 0.0f) << "step " << k;
+    }
     if (k >= 3) {
       for (int a = 0; a < A; ++a) EXPECT_EQ(window.actions[k * A + a], window.actions[2 * A + a]);
     }

@@ -1,0 +1,150 @@
+// p4d train EPISODE... -o OUT: the minimal Pri4R training loop (train/train.h); p4d windows: the training windows
+// as HDF5, for inspection and for checking other readers.
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "annotate/cli_common.h"
+#include "annotate/commands.h"
+#include "core/error.h"
+#include "train/train.h"
+#include "train/windows.h"
+
+namespace p4d::cli {
+namespace {
+namespace fs = std::filesystem;
+
+struct SourceArgs {
+  std::vector<std::string> episodes;
+  std::vector<std::string> tracks;      // explicit tracks files, one per episode
+  std::string tracks_file = "tracks.h5";  // otherwise this file inside each episode
+};
+
+std::vector<WindowSource> Sources(const SourceArgs& args) {
+  if (!args.tracks.empty() && args.tracks.size() != args.episodes.size()) {
+    throw InputError("train", "--tracks", std::to_string(args.episodes.size()) + " files (one per episode)",
+                     std::to_string(args.tracks.size()));
+  }
+  std::vector<WindowSource> sources;
+  for (size_t e = 0; e < args.episodes.size(); ++e) {
+    sources.push_back({args.episodes[e], args.tracks.empty() ? (fs::path(args.episodes[e]) / args.tracks_file).string()
+                                                             : args.tracks[e]});
+  }
+  return sources;
+}
+
+void AddSourceOptions(CLI::App* sub, SourceArgs* args) {
+  sub->add_option("EPISODE", args->episodes, "Episode folders (with actions.csv; proprio.csv optional)")->required();
+  sub->add_option("--tracks", args->tracks, "Tracks file of each episode, in episode order");
+  sub->add_option("--tracks-file", args->tracks_file, "Otherwise: the tracks file's name inside each episode")
+      ->capture_default_str();
+}
+
+void AddWindowOptions(CLI::App* sub, WindowOptions* o) {
+  sub->add_option("--num-points", o->num_points, "N_p: track identities per episode, [1, 100000]")->capture_default_str();
+  sub->add_option("--horizon", o->horizon, "H: steps of the action chunk and the displacement targets, [1, 1000]")
+      ->capture_default_str();
+  sub->add_option("--window-seed", o->seed, "Seed of the track subset")->capture_default_str();
+  sub->add_option("--point-set", o->point_set, "Tracks used: all, robot or scene")->capture_default_str();
+  sub->add_option("--target", o->target, "steps (per-step displacements) or goal (terminal displacement only)")
+      ->capture_default_str();
+  sub->add_option("--track-2d-camera", o->track_2d_camera, "2D tracks projected into this camera (ablation)");
+  sub->add_flag("--use-hidden-points", o->use_hidden_points, "Count displacements of hidden points too");
+  sub->add_option("--cameras", o->cameras, "Observation cameras (default: all of the first episode)");
+  sub->add_option("--image-width", o->image_width, "Observation image width after resizing, [8, 1024]")
+      ->capture_default_str();
+  sub->add_option("--image-height", o->image_height, "Observation image height, [8, 1024]")->capture_default_str();
+}
+
+struct TrainArgs {
+  SourceArgs sources;
+  std::string output;
+  TrainOptions options;
+  bool no_point_head = false;
+  bool no_point_input = false;
+};
+
+void RunTrainCommand(TrainArgs& args) {
+  TrainOptions& o = args.options;
+  o.point_head = !args.no_point_head;
+  o.point_input = !args.no_point_input;
+  o.Check();
+  KeepLargeAllocations();
+  ProgressBar progress;
+  const TrainSummary s = RunTrain(Sources(args.sources), args.output, o, &progress);
+  nlohmann::json options = o;
+  WriteSummary({{"command", CommandLine()}, {"episodes", args.sources.episodes}, {"output", args.output},
+                {"options", options}, {"summary", s}},
+               (fs::path(args.output) / "summary.json").string());
+  if (s.start_step > 0) Log("train", fmt::format("resumed from the checkpoint at step {}", s.start_step));
+  Log("train", fmt::format("{} windows from {} episodes; backbone {} parameters, point head {}", s.num_windows,
+                           s.num_episodes, s.parameters_backbone, s.parameters_head));
+  Log("train", fmt::format("action L1 {:.4f} -> {:.4f}, point L1 {:.4f} -> {:.4f} (first and last 10 steps); "
+                           "{:.0f} ms per step",
+                           s.first_action_loss, s.last_action_loss, s.first_point_loss, s.last_point_loss,
+                           s.ms_per_step));
+  fmt::print("wrote {}/policy.pt (inference policy, no point head), losses.csv, losses.png, checkpoint/\n",
+             args.output);
+}
+
+struct WindowsArgs {
+  SourceArgs sources;
+  std::string output;
+  WindowOptions options;
+  std::vector<int> windows;
+};
+
+void RunWindowsCommand(const WindowsArgs& args) {
+  args.options.Check();
+  const WindowDataset dataset = WindowDataset::Load(Sources(args.sources), args.options, nullptr);
+  std::vector<int> indices = args.windows;
+  if (indices.empty()) {
+    for (int i = 0; i < dataset.size(); ++i) indices.push_back(i);
+  }
+  WriteWindows(dataset, indices, args.output);
+  fmt::print("wrote {}: {} windows of {} points x {} steps\n", args.output, indices.size(), args.options.num_points,
+             args.options.horizon);
+}
+
+}  // namespace
+
+void AddTrainCommand(CLI::App* app) {
+  auto args = std::make_shared<TrainArgs>();
+  CLI::App* sub = app->add_subcommand(
+      "train", "Train the minimal Pri4R policy (point-track head + action head) on episodes and their tracks; "
+               "export the inference policy without the head.");
+  AddSourceOptions(sub, &args->sources);
+  sub->add_option("-o,--output", args->output, "Output folder (resumes from its checkpoint)")->required();
+  TrainOptions& o = args->options;
+  AddWindowOptions(sub, &o.windows);
+  sub->add_option("--hidden-dim", o.hidden_dim, "d, [8, 4096], divisible by --num-heads")->capture_default_str();
+  sub->add_option("--num-layers", o.num_layers, "Transformer blocks, [1, 16]")->capture_default_str();
+  sub->add_option("--num-heads", o.num_heads, "Attention heads, [1, 64]")->capture_default_str();
+  sub->add_flag("--no-point-head", args->no_point_head, "Train the baseline without the point-track head");
+  sub->add_flag("--expert", o.expert, "z_t for the head from the pi-style embedding module (learnable queries)");
+  sub->add_flag("--no-point-input", args->no_point_input, "The head does not see P_t (ablation)");
+  sub->add_option("--steps", o.steps, "Optimiser steps in total, [1, 10^7]")->capture_default_str();
+  sub->add_option("--batch-size", o.batch_size, "Windows per step, [1, 4096]")->capture_default_str();
+  sub->add_option("--learning-rate", o.learning_rate, "AdamW learning rate, (0, 1]")->capture_default_str();
+  sub->add_option("--weight-decay", o.weight_decay, "AdamW weight decay, [0, 1]")->capture_default_str();
+  sub->add_option("--max-grad-norm", o.max_grad_norm, "Gradient clipping norm, > 0")->capture_default_str();
+  sub->add_option("--point-loss-weight", o.point_loss_weight, "omega_pt, >= 0")->capture_default_str();
+  sub->add_option("--point-unit", o.point_unit, "Displacement unit of the head (metres in 3D), > 0")
+      ->capture_default_str();
+  sub->add_option("--seed", o.seed, "Seed of the initial weights and the batches")->capture_default_str();
+  sub->add_option("--checkpoint-every", o.checkpoint_every, "Steps between checkpoints, >= 1")->capture_default_str();
+  sub->add_option("--threads", o.threads, "Torch threads, 0 = torch's default")->capture_default_str();
+  sub->callback([args] { RunTrainCommand(*args); });
+
+  auto windows = std::make_shared<WindowsArgs>();
+  CLI::App* w = app->add_subcommand(
+      "windows", "Write the training windows (tracks, targets, masks, actions, proprio) of episodes as HDF5.");
+  AddSourceOptions(w, &windows->sources);
+  w->add_option("-o,--output", windows->output, "HDF5 file")->required();
+  AddWindowOptions(w, &windows->options);
+  w->add_option("--windows", windows->windows, "Window indices (episode-major, then frame); default all");
+  w->callback([windows] { RunWindowsCommand(*windows); });
+}
+
+}  // namespace p4d::cli

@@ -1,0 +1,20 @@
+"""Readers of P4D tracks files and of the Pri4R training windows.
+
+Needs only Debian's python3-numpy and python3-h5py; `TrackWindowDataset` (a torch Dataset) needs python3-torch.
+The windows are the same, bit for bit, as the ones `p4d train` trains on (docs/training.md); each carries its
+episode and frame index, so existing PyTorch training code (openpi, OpenVLA-OFT, LeRobot) can join the point
+tracks to its own samples.
+"""
+from .tracks import Tracks, read_tracks
+from .windows import EpisodeWindows, WindowOptions, read_frame_table, select_track_ids, SplitMix64
+
+__all__ = ["Tracks", "read_tracks", "EpisodeWindows", "WindowOptions", "read_frame_table", "select_track_ids",
+           "SplitMix64", "TrackWindowDataset"]
+
+
+def __getattr__(name):
+    # Imported lazily so that the readers work without torch.
+    if name == "TrackWindowDataset":
+        from .torch_dataset import TrackWindowDataset
+        return TrackWindowDataset
+    raise AttributeError(name)

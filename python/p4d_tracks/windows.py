@@ -1,0 +1,155 @@
+"""The training windows of `p4d train` (docs/training.md), computed from a tracks file and its episode folder.
+
+For window t of an episode with T frames: P_t [N_p, 3], targets [H, N_p, 3] with ΔP_τ = P_{τ+1} − P_τ for
+τ = t … t+H−1 (horizon step k pairs with action a_{t+k}), target_mask [H, N_p], actions [H, A] (padded past the end
+by repeating the last action) with action_mask [H], proprio [P]. Only 3D tracks: the 2D-projection ablation is in
+the C++ trainer alone.
+"""
+import os
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+
+from .tracks import read_tracks
+
+_MASK = (1 << 64) - 1
+
+
+class SplitMix64:
+    """The generator of core/random.h (Steele, Lea, Flood 2014), so that seeded choices match the C++ ones."""
+
+    def __init__(self, seed: int):
+        self.state = seed & _MASK
+
+    def next(self) -> int:
+        self.state = (self.state + 0x9E3779B97F4A7C15) & _MASK
+        z = self.state
+        z = ((z ^ (z >> 30)) * 0xBF58476D1CE4E5B9) & _MASK
+        z = ((z ^ (z >> 27)) * 0x94D049BB133111EB) & _MASK
+        return z ^ (z >> 31)
+
+
+def select_track_ids(candidates, num_points: int, seed: int) -> np.ndarray:
+    """N_p track identities from ascending candidates: partial Fisher–Yates then sorted, or all plus repeats."""
+    ids = [int(c) for c in candidates]
+    n = len(ids)
+    if n == 0:
+        raise ValueError("no candidate tracks")
+    random = SplitMix64(seed)
+    if n >= num_points:
+        for i in range(num_points):
+            j = i + random.next() % (n - i)
+            ids[i], ids[j] = ids[j], ids[i]
+        return np.array(sorted(ids[:num_points]), dtype=np.int32)
+    while len(ids) < num_points:
+        ids.append(int(candidates[random.next() % n]))
+    return np.array(ids, dtype=np.int32)
+
+
+def read_frame_table(path: str, frame_numbers) -> np.ndarray:
+    """actions.csv / proprio.csv: rows "frame, v_0, …" ('#' comments) -> float32 [T, D] in frame order."""
+    row_of = {int(f): i for i, f in enumerate(frame_numbers)}
+    table, width = None, None
+    with open(path) as f:
+        for number, line in enumerate(f, 1):
+            line = line.split("#", 1)[0].replace(",", " ").split()
+            if not line:
+                continue
+            frame, values = int(float(line[0])), [float(v) for v in line[1:]]
+            if width is None:
+                width = len(values)
+                table = np.zeros((len(row_of), width), dtype=np.float32)
+            elif len(values) != width:
+                raise ValueError(f"{path}: line {number}: expected {width} values after the frame number, "
+                                 f"found {len(values)}")
+            if frame not in row_of:
+                raise ValueError(f"{path}: line {number}: expected a frame number of the episode, found {frame}")
+            table[row_of[frame]] = np.array(values, dtype=np.float64).astype(np.float32)
+    if table is None:
+        raise ValueError(f"{path}: rows: expected one row per frame, found none")
+    return table
+
+
+@dataclass
+class WindowOptions:
+    num_points: int = 1024        # N_p
+    horizon: int = 8              # H
+    seed: int = 0                 # seed of the track subset (p4d train --window-seed)
+    point_set: str = "all"        # all, robot or scene
+    target: str = "steps"         # steps or goal
+    use_hidden_points: bool = False
+
+
+@dataclass
+class EpisodeWindows:
+    """The windows of one episode. `episode` is the episode folder, `tracks_path` its tracks file."""
+    episode: str
+    tracks_path: Optional[str] = None
+    options: WindowOptions = field(default_factory=WindowOptions)
+
+    def __post_init__(self):
+        o = self.options
+        self.tracks_path = self.tracks_path or os.path.join(self.episode, "tracks.h5")
+        tracks = read_tracks(self.tracks_path)
+        T = tracks.num_frames
+        if T < o.horizon + 1:
+            raise ValueError(f"{self.tracks_path}: points: expected at least horizon + 1 = {o.horizon + 1} frames, "
+                             f"found {T}")
+        label = tracks.label
+        if o.point_set == "robot":
+            keep = label == 2
+        elif o.point_set == "scene":
+            keep = label != 2
+        elif o.point_set == "all":
+            keep = np.ones_like(label, dtype=bool)
+        else:
+            raise ValueError(f"WindowOptions.point_set = {o.point_set} (must be all, robot or scene)")
+        self.track_ids = select_track_ids(np.flatnonzero(keep), o.num_points, o.seed)
+        self.labels = label[self.track_ids]
+        self.points = tracks.points[:, self.track_ids]                      # [T, N_p, 3]
+        self.usable = np.ones(self.points.shape[:2], dtype=bool) if o.use_hidden_points \
+            else tracks.visible[:, self.track_ids]
+        self.frame_numbers = tracks.frame_numbers
+        self.num_frames = T
+        self.actions = read_frame_table(os.path.join(self.episode, "actions.csv"), self.frame_numbers)
+        proprio = os.path.join(self.episode, "proprio.csv")
+        self.proprio = read_frame_table(proprio, self.frame_numbers) if os.path.exists(proprio) \
+            else np.zeros((T, 0), dtype=np.float32)
+
+    def __len__(self) -> int:
+        return self.num_frames
+
+    def __getitem__(self, t: int) -> dict:
+        if not 0 <= t < self.num_frames:
+            raise IndexError(t)
+        o, T, H = self.options, self.num_frames, self.options.horizon
+        N = self.points.shape[1]
+        targets = np.zeros((H, N, 3), dtype=np.float32)
+        mask = np.zeros((H, N), dtype=np.float32)
+        if o.target == "steps":
+            for k in range(H):
+                tau = t + k
+                if tau + 1 >= T:
+                    break
+                counts = self.usable[tau] & self.usable[tau + 1]
+                mask[k] = counts
+                targets[k][counts] = self.points[tau + 1][counts] - self.points[tau][counts]
+        else:
+            end = min(t + H, T - 1)
+            if end > t:
+                counts = self.usable[t] & self.usable[end]
+                mask[H - 1] = counts
+                targets[H - 1][counts] = self.points[end][counts] - self.points[t][counts]
+        steps = np.minimum(np.arange(t, t + H), T - 1)
+        return {
+            "episode": self.episode,
+            "frame_index": t,
+            "frame_number": int(self.frame_numbers[t]),
+            "points": self.points[t].copy(),
+            "targets": targets,
+            "target_mask": mask,
+            "actions": self.actions[steps],
+            "action_mask": (np.arange(t, t + H) < T).astype(np.float32),
+            "proprio": self.proprio[t].copy(),
+        }
