@@ -51,6 +51,25 @@ expect_bad_input "robomimic model with assets elsewhere names the roots searched
   --robot-root-body robot_base --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 -o "$tmp/robomimic.h5" >/dev/null 2>&1
 check "robomimic demo with --asset-root gives the same tracks" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/robomimic.h5"
+# robomimic actions become the rendered episode's actions.csv (frames 0..4 of the demo); proprio = robot joints.
+"$python" - "$tmp/demo.hdf5" <<'PY'
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    T = f["data/demo_2/states"].shape[0]
+    f["data/demo_2/actions"] = np.arange(T * 7, dtype=np.float64).reshape(T, 7) / 8.0
+PY
+"$p4d" simulate render "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes --max-frames 5 \
+  --robot-root-body robot_base --camera front -o "$tmp/robomimic_episode" >/dev/null 2>&1
+check "render from a robomimic demo writes its actions as actions.csv and the robot joints as proprio.csv" \
+  "$python" - "$tmp/robomimic_episode" samples/tabletop_pick <<'PY'
+import sys, numpy as np
+episode, sample = sys.argv[1:3]
+actions = np.loadtxt(episode + "/actions.csv", delimiter=",")
+assert actions.shape == (5, 8), actions.shape
+assert np.array_equal(actions[:, 0], np.arange(5)) and np.array_equal(actions[:, 1:], np.arange(35).reshape(5, 7) / 8.0)
+proprio = np.loadtxt(episode + "/proprio.csv", delimiter=",")
+assert np.array_equal(proprio, np.loadtxt(sample + "/proprio.csv", delimiter=",")[:5])
+PY
 
 # ---- p4d eval: TAPVid-3D metrics on the ground truth ----
 "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --json "$tmp/self.json" \
