@@ -84,6 +84,13 @@ std::string Linear(const std::string& x, const std::string& name) {
   return "(torch.matmul(" + x + ", self." + name + "_w.t()) + self." + name + "_b)";
 }
 
+// The end of a pre-norm block over `x` (attention output in `a`): x += out(a); x += ff2(relu(ff1(ln2(x)))).
+std::string ResidualTail(const std::string& x, int d) {
+  return "    " + x + " = " + x + " + " + Linear("a", "out") + "\n    h = torch.layer_norm(" + x + ", [" +
+         std::to_string(d) + "], self.ln2_w, self.ln2_b, 1e-5)\n    return " + x + " + " +
+         Linear("torch.relu(" + Linear("h", "ff1") + ")", "ff2") + "\n";
+}
+
 class Builder {
  public:
   Builder() : unit_(std::make_shared<torch::jit::CompilationUnit>()) {}
@@ -129,9 +136,7 @@ class Builder {
       << "    a = torch.softmax(torch.matmul(qkv[0], qkv[1].transpose(-2, -1)) * " << 1.0 / std::sqrt(head_dim)
       << ", -1)\n"
       << "    a = torch.matmul(a, qkv[2]).transpose(1, 2).reshape(B, S, " << d << ")\n"
-      << "    x = x + " << Linear("a", "out") << "\n"
-      << "    h = torch.layer_norm(x, [" << d << "], self.ln2_w, self.ln2_b, 1e-5)\n"
-      << "    return x + " << Linear("torch.relu(" + Linear("h", "ff1") + ")", "ff2") << "\n";
+      << ResidualTail("x", d);
     m.define(s.str());
     return m;
   }
@@ -160,9 +165,7 @@ class Builder {
       << "    a = torch.softmax(torch.matmul(qh, kv[0].transpose(-2, -1)) * " << 1.0 / std::sqrt(head_dim)
       << ", -1)\n"
       << "    a = torch.matmul(a, kv[1]).transpose(1, 2).reshape(B, Q, " << d << ")\n"
-      << "    q = q + " << Linear("a", "out") << "\n"
-      << "    h = torch.layer_norm(q, [" << d << "], self.ln2_w, self.ln2_b, 1e-5)\n"
-      << "    return q + " << Linear("torch.relu(" + Linear("h", "ff1") + ")", "ff2") << "\n";
+      << ResidualTail("q", d);
     m.define(s.str());
     return m;
   }
@@ -312,7 +315,7 @@ void CopyState(const torch::jit::Module& from, torch::jit::Module* to, const std
   for (auto& [name, tensor] : target) tensor.copy_(source.at(name));
 }
 
-void LoadCheckpointWeights(const std::string& path, Policy* policy) {
+torch::jit::Module LoadCheckpointWeights(const std::string& path, Policy* policy) {
   torch::jit::Module saved;
   try {
     saved = torch::jit::load(path);
@@ -334,6 +337,7 @@ void LoadCheckpointWeights(const std::string& path, Policy* policy) {
     }
   }
   CopyState(saved, &policy->training, path);
+  return saved;
 }
 
 }  // namespace p4d

@@ -41,8 +41,9 @@ int64_t CountParameters(const torch::jit::Module& module);
 // architecture).
 void CopyState(const torch::jit::Module& from, torch::jit::Module* to, const std::string& where);
 
-// Loads a checkpoint written by SaveCheckpoint into `policy` (whose config must equal the one stored there).
-// Throws InputError naming the file and the first differing config field, or the tensor that does not fit.
-void LoadCheckpointWeights(const std::string& path, Policy* policy);
+// Loads a checkpoint (the saved `training` module) into `policy`, whose config must equal the one stored there, and
+// returns the loaded module (for its other attributes). Throws InputError naming the file and the first differing
+// config field, or the tensor that does not fit.
+torch::jit::Module LoadCheckpointWeights(const std::string& path, Policy* policy);
 
 }  // namespace p4d

@@ -250,10 +250,9 @@ void WriteLossPlot(const std::vector<std::array<double, 3>>& rows, const std::st
     cv::putText(image, names[k], {width - right - 140, top + 20 + 20 * k}, cv::FONT_HERSHEY_SIMPLEX, 0.5, colours[k], 1,
                 cv::LINE_AA);
   }
-  AtomicFile file(path);
-  if (!cv::imwrite(file.temp_path() + ".png", image)) throw InputError(path, "file", "a writable PNG", "write failed");
-  fs::rename(file.temp_path() + ".png", file.temp_path());
-  file.Commit();
+  std::vector<uint8_t> png;
+  cv::imencode(".png", image, png);
+  WriteFileAtomically(path, std::string(png.begin(), png.end()));
 }
 
 // The options a resumed run must share with the run that wrote the checkpoint (steps, checkpoint_every and threads
@@ -303,8 +302,9 @@ TrainSummary RunTrain(const std::vector<WindowSource>& sources, const std::strin
   const std::string options_text = ResumeOptions(options).dump();
   if (fs::exists(checkpoint)) {
     const std::string model_path = (checkpoint / "model.pt").string();
-    LoadCheckpointWeights(model_path, &policy);
-    const nlohmann::json stored = nlohmann::json::parse(torch::jit::load(model_path).attr("options_json").toStringRef());
+    const torch::jit::Module saved = LoadCheckpointWeights(model_path, &policy);
+    if (!saved.hasattr("options_json")) throw InputError(model_path, "options_json", "training options", "none");
+    const nlohmann::json stored = nlohmann::json::parse(saved.attr("options_json").toStringRef());
     const nlohmann::json current = nlohmann::json::parse(options_text);
     for (const auto& [key, value] : current.items()) {
       if (!stored.contains(key) || stored[key] != value) {
