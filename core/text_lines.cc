@@ -1,8 +1,11 @@
 #include "core/text_lines.h"
 
+#include <algorithm>
+#include <cstdlib>
 #include <sstream>
 
 #include "core/atomic_file.h"
+#include "core/error.h"
 
 namespace p4d {
 
@@ -17,6 +20,23 @@ void ForEachDataLine(const std::string& path, const std::function<void(int, cons
     if (line.find_first_not_of(" \t\r,") == std::string::npos) continue;
     handle(line_number, line);
   }
+}
+
+std::vector<double> ParseNumbers(const std::string& path, int line_number, const std::string& line) {
+  std::string text = line;
+  std::replace(text.begin(), text.end(), ',', ' ');
+  std::istringstream stream(text);
+  std::vector<double> values;
+  std::string token;
+  while (stream >> token) {
+    char* end = nullptr;
+    const double value = std::strtod(token.c_str(), &end);
+    if (end == token.c_str() || *end != '\0') {
+      throw InputError(path, "line " + std::to_string(line_number), "numbers", "'" + token + "'");
+    }
+    values.push_back(value);
+  }
+  return values;
 }
 
 }  // namespace p4d

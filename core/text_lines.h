@@ -3,6 +3,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace p4d {
 
@@ -10,5 +11,9 @@ namespace p4d {
 // (line numbers count from 1 and include comment and blank lines, for error messages). Throws InputError when the
 // file cannot be read.
 void ForEachDataLine(const std::string& path, const std::function<void(int, const std::string&)>& handle);
+
+// The numbers of one data line, separated by commas and/or white space. Throws
+// InputError("<path>: line <n>: expected numbers, found '<token>'") for anything else.
+std::vector<double> ParseNumbers(const std::string& path, int line_number, const std::string& line);
 
 }  // namespace p4d

@@ -366,20 +366,7 @@ SimStateSequence ReadSimStates(const std::string& path, const SimModel& model, i
     }
   } else {
     ForEachDataLine(path, [&](int line_number, const std::string& line) {
-      std::string text = line;
-      std::replace(text.begin(), text.end(), ',', ' ');
-      std::istringstream stream(text);
-      std::vector<double> values;
-      std::string token;
-      while (stream >> token) {
-        char* end = nullptr;
-        const double value = std::strtod(token.c_str(), &end);
-        if (end == token.c_str() || *end != '\0') {
-          throw InputError(path, "line " + std::to_string(line_number), "numbers", "'" + token + "'");
-        }
-        values.push_back(value);
-      }
-      AppendRow(path, "line " + std::to_string(line_number), values, model, &states);
+      AppendRow(path, "line " + std::to_string(line_number), ParseNumbers(path, line_number, line), model, &states);
     });
   }
   if (states.size() == 0) throw InputError(path, "states", "at least one state", "none");

@@ -8,6 +8,7 @@
 #include "core/error.h"
 #include "train/policy_internal.h"
 #include "train/train.h"
+#include "train/train_internal.h"
 
 namespace p4d {
 
@@ -65,7 +66,7 @@ TrainBenchResult RunTrainBenchmark(const TrainBenchOptions& options) {
     const auto t1 = Clock::now();
     const torch::Tensor z_head = z.detach().requires_grad_(), context_head = context.detach().requires_grad_();
     const torch::Tensor predicted = policy.point_head.forward({points, z_head, context_head}).toTensor();
-    const torch::Tensor point_loss = ((predicted - targets).abs() * mask.unsqueeze(-1)).sum() / (mask.sum() * D);
+    const torch::Tensor point_loss = MaskedL1(predicted, targets, mask);
     point_loss.backward();
     const auto t2 = Clock::now();
     torch::autograd::backward({action_loss, z}, {torch::ones({}), z_head.grad()});

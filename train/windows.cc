@@ -62,20 +62,12 @@ std::vector<float> ReadFrameTable(const std::string& path, const std::vector<int
   std::vector<bool> seen(frame_numbers.size(), false);
   ForEachDataLine(path, [&](int line_number, const std::string& line) {
     const std::string where = "line " + std::to_string(line_number);
-    std::string text = line;
-    std::replace(text.begin(), text.end(), ',', ' ');
-    std::istringstream in(text);
-    double frame_value = 0;
-    if (!(in >> frame_value)) throw InputError(path, where, "a frame number", "'" + line + "'");
-    std::vector<double> values;
-    std::string token;
-    while (in >> token) {
-      char* end = nullptr;
-      const double v = std::strtod(token.c_str(), &end);
-      if (end == token.c_str() || *end != '\0') throw InputError(path, where, "numbers", "'" + token + "'");
-      if (!std::isfinite(v)) throw InputError(path, where, "finite values", "'" + token + "'");
-      values.push_back(v);
+    std::vector<double> values = ParseNumbers(path, line_number, line);
+    for (double v : values) {
+      if (!std::isfinite(v)) throw InputError(path, where, "finite values", std::to_string(v));
     }
+    const double frame_value = values.front();  // ForEachDataLine passes lines with content
+    values.erase(values.begin());
     if (columns < 0) {
       columns = static_cast<int>(values.size());
       table.assign(frame_numbers.size() * columns, 0.0f);
