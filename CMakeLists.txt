@@ -22,7 +22,7 @@ option(P4D_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
 # ---- Dependencies: all from Debian 12 packages (scripts/setup.sh installs them). ----
 # The whole design card is found here so that a missing package fails at configure time, not in a later issue.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d)
 find_package(Ceres 2.1 REQUIRED)
 find_package(PCL 1.13 REQUIRED COMPONENTS common filters io kdtree search segmentation sample_consensus)
 find_package(CGAL 5.5 REQUIRED)

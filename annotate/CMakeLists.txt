@@ -1,4 +1,5 @@
 add_library(p4d_cli STATIC
+  annotate_command.cc
   bench_command.cc
   calibrate_command.cc
   eval_command.cc

@@ -20,6 +20,7 @@ void AddEvalCommand(CLI::App* app);
 void AddTrackCommand(CLI::App* app);
 void AddSegmentCommand(CLI::App* app);
 void AddTrainCommand(CLI::App* app);  // train and windows
+void AddAnnotateCommand(CLI::App* app);  // annotate and viz
 void AddBenchCommand(CLI::App* app);
 
 }  // namespace p4d::cli

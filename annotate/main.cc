@@ -2,6 +2,8 @@
 // 1 internal error.
 #include <cstdio>
 #include <exception>
+#include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +17,10 @@ int main(int argc, char** argv) {
                "Units are in option names (_m metres, _px pixels, _s seconds); world frame z up."};
   app.set_version_flag("--version", P4D_VERSION);
   app.require_subcommand(1);
+  // One options file for any command (CLI11 config: TOML or INI, a [command] section whose keys are the long flag
+  // names). CLI11 reads config files at the top level only, so `--options FILE` is accepted anywhere on the line
+  // and moved to the front.
+  app.set_config("--options", "", "Options file (TOML/INI): [annotate] then num-points = 512, one flag per line");
   p4d::cli::AddInfoCommand(&app);
   p4d::cli::AddLiftCommand(&app);
   p4d::cli::AddExportCommand(&app);
@@ -27,9 +33,23 @@ int main(int argc, char** argv) {
   p4d::cli::AddTrackCommand(&app);
   p4d::cli::AddSegmentCommand(&app);
   p4d::cli::AddTrainCommand(&app);
+  p4d::cli::AddAnnotateCommand(&app);  // annotate and viz
   p4d::cli::AddBenchCommand(&app);
+  std::vector<std::string> args = {argv[0]};
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--options" && i + 1 < argc) {
+      args.insert(args.begin() + 1, {arg, argv[++i]});
+    } else if (arg.rfind("--options=", 0) == 0) {
+      args.insert(args.begin() + 1, arg);
+    } else {
+      args.push_back(arg);
+    }
+  }
   try {
-    app.parse(argc, argv);
+    std::vector<const char*> reordered;
+    for (const std::string& arg : args) reordered.push_back(arg.c_str());
+    app.parse(static_cast<int>(reordered.size()), reordered.data());
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

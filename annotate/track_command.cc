@@ -4,72 +4,34 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/stage_flags.h"
 #include "core/error.h"
 #include "geometry/episode.h"
 #include "tracks/tracker.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {
-namespace {
 
-struct TrackArgs {
-  std::string episode;
-  std::string output;
-  std::string queries;
-  std::string summary;
-  TrackerOptions options;
-};
-
-void RunTrackCommand(const TrackArgs& args) {
-  args.options.Check();
-  const Episode episode = OpenEpisode(args.episode);
-  std::optional<Tracks> queries;
-  if (!args.queries.empty()) {
-    queries = ReadTracks(args.queries);
-    if (queries->num_frames != episode.num_frames()) {
-      throw InputError(args.queries, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
-                       std::to_string(queries->num_frames));
-    }
-  }
-  ProgressBar progress;
-  TrackerResult result = RunTrack(episode, args.options, queries ? &*queries : nullptr, &progress);
-  const TrackerOptions& o = args.options;
-  const nlohmann::json options = {
+nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
+  return {
       {"num_points", o.num_points}, {"seed", o.seed}, {"foreground_share", o.foreground_share},
       {"query_frame", o.query_frame}, {"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
       {"edge_jump_rel", o.edge_jump_rel}, {"workspace_min_m", o.workspace_min_m},
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
-      {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m}, {"queries", args.queries}};
-  result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
-  WriteTracks(result.tracks, args.output);
-  const TrackerSummary& s = result.summary;
-  WriteSummary({{"command", "track"}, {"episode", args.episode}, {"tracks", args.output}, {"frames", s.frames},
-                {"points", s.points}, {"foreground_points", s.foreground_points}, {"cameras", s.cameras},
-                {"visible_fraction_per_camera", s.visible_fraction_per_camera},
-                {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected},
-                {"occluded", s.occluded}, {"slipped", s.slipped}, {"reacquired", s.reacquired},
-                {"propagated", s.propagated}, {"rigidity_corrected", s.rigidity_corrected}, {"background_drift_m", s.background_drift_m}, {"options", options}},
-               args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
-  fmt::print("wrote {}: {} tracks x {} frames ({} foreground), visible {:.1f} %, background drift {:.2f} mm\n",
-             args.output, s.points, s.frames, s.foreground_points, 100 * s.visible_fraction,
-             1000 * s.background_drift_m);
+      {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m}};
 }
 
-}  // namespace
+nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
+  return {{"frames", s.frames}, {"points", s.points}, {"foreground_points", s.foreground_points},
+          {"cameras", s.cameras}, {"visible_fraction_per_camera", s.visible_fraction_per_camera},
+          {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected}, {"occluded", s.occluded},
+          {"slipped", s.slipped}, {"reacquired", s.reacquired}, {"propagated", s.propagated},
+          {"rigidity_corrected", s.rigidity_corrected}, {"background_drift_m", s.background_drift_m}};
+}
 
-void AddTrackCommand(CLI::App* app) {
-  auto args = std::make_shared<TrackArgs>();
-  CLI::App* sub = app->add_subcommand(
-      "track", "Track 3D points through an episode: per-camera optical flow with forward-backward checks, "
-               "edge-aware depth, depth-consistency occlusion, multi-view fusion (tracks/tracker.h).");
-  sub->add_option("EPISODE", args->episode, "Episode folder")->required();
-  sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
-  sub->add_option("--queries", args->queries,
-                  "Track the points of this tracks file (at its query frame) instead of sampling, e.g. the "
-                  "ground truth, so that p4d eval can score the result");
-  sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
-  TrackerOptions& o = args->options;
+void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
+  TrackerOptions& o = *options;
   sub->add_option("--num-points", o.num_points, "Queries sampled, [1, 100000]")->capture_default_str();
   sub->add_option("--seed", o.seed, "Seed of the query sampling")->capture_default_str();
   sub->add_option("--foreground-share", o.foreground_share, "Share of queries on masked pixels, [0, 1]")
@@ -96,6 +58,59 @@ void AddTrackCommand(CLI::App* app) {
   sub->add_option("--still-px", o.still_px, "Flow below this keeps a point where it was, pixels, >= 0")
       ->capture_default_str();
   sub->add_option("--neighbours", o.neighbours, "Neighbours for points no camera sees, [3, 64]")->capture_default_str();
+}
+
+namespace {
+
+struct TrackArgs {
+  std::string episode;
+  std::string output;
+  std::string queries;
+  std::string summary;
+  TrackerOptions options;
+};
+
+void RunTrackCommand(const TrackArgs& args) {
+  args.options.Check();
+  const Episode episode = OpenEpisode(args.episode);
+  std::optional<Tracks> queries;
+  if (!args.queries.empty()) {
+    queries = ReadTracks(args.queries);
+    if (queries->num_frames != episode.num_frames()) {
+      throw InputError(args.queries, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
+                       std::to_string(queries->num_frames));
+    }
+  }
+  ProgressBar progress;
+  TrackerResult result = RunTrack(episode, args.options, queries ? &*queries : nullptr, &progress);
+  nlohmann::json options = TrackerOptionsJson(args.options);
+  options["queries"] = args.queries;
+  result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
+  WriteTracks(result.tracks, args.output);
+  const TrackerSummary& s = result.summary;
+  nlohmann::json summary = TrackerSummaryJson(s);
+  summary.update({{"command", "track"}, {"episode", args.episode}, {"tracks", args.output}, {"options", options}});
+  WriteSummary(summary,
+               args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+  fmt::print("wrote {}: {} tracks x {} frames ({} foreground), visible {:.1f} %, background drift {:.2f} mm\n",
+             args.output, s.points, s.frames, s.foreground_points, 100 * s.visible_fraction,
+             1000 * s.background_drift_m);
+}
+
+}  // namespace
+
+void AddTrackCommand(CLI::App* app) {
+  auto args = std::make_shared<TrackArgs>();
+  CLI::App* sub = app->add_subcommand(
+      "track", "Track 3D points through an episode: per-camera optical flow with forward-backward checks, "
+               "edge-aware depth, depth-consistency occlusion, multi-view fusion (tracks/tracker.h).");
+  sub->add_option("EPISODE", args->episode, "Episode folder")->required();
+  sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
+  sub->add_option("--queries", args->queries,
+                  "Track the points of this tracks file (at its query frame) instead of sampling, e.g. the "
+                  "ground truth, so that p4d eval can score the result");
+  sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
+  AddTrackerFlags(sub, &args->options);
   sub->callback([args] { RunTrackCommand(*args); });
 }
 

@@ -1,4 +1,5 @@
 add_library(p4d_export
+  overlay.cc
   ply.cc
 )
 target_link_libraries(p4d_export
@@ -6,4 +7,4 @@ target_link_libraries(p4d_export
   PRIVATE p4d_warnings ${OpenCV_LIBS})
 target_include_directories(p4d_export SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-p4d_add_test(export_test SOURCES ply_test.cc LIBS p4d_export)
+p4d_add_test(export_test SOURCES ply_test.cc overlay_test.cc LIBS p4d_export ${OpenCV_LIBS})

@@ -11,3 +11,6 @@ set_tests_properties(calibrate_end_to_end PROPERTIES TIMEOUT 300)
 add_test(NAME train_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/train_test.sh $<TARGET_FILE:p4d>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(train_end_to_end PROPERTIES TIMEOUT 300)
+add_test(NAME annotate_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/annotate_test.sh $<TARGET_FILE:p4d>
+         WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(annotate_end_to_end PROPERTIES TIMEOUT 300)

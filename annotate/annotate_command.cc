@@ -1,0 +1,202 @@
+// p4d annotate EPISODE -o OUT: segment -> sample -> track -> export in one run; p4d viz: overlays alone.
+#include <algorithm>
+#include <filesystem>
+#include <optional>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "annotate/cli_common.h"
+#include "annotate/commands.h"
+#include "annotate/stage_flags.h"
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "export/overlay.h"
+#include "export/ply.h"
+#include "geometry/episode.h"
+#include "geometry/segment.h"
+#include "tracks/tracker.h"
+#include "tracks/tracks_io.h"
+
+namespace p4d::cli {
+namespace {
+namespace fs = std::filesystem;
+
+void AddOverlayFlags(CLI::App* sub, OverlayOptions* o) {
+  sub->add_option("--trail-frames", o->trail_frames, "Overlay: frames of trail per point, [0, 1000]")
+      ->capture_default_str();
+  sub->add_option("--max-drawn-points", o->max_points, "Overlay: tracks drawn, evenly spaced, [1, 100000]")
+      ->capture_default_str();
+  sub->add_option("--fps", o->fps, "Overlay video frame rate, (0, 240]")->capture_default_str();
+  sub->add_option("--num-stills", o->num_stills, "Overlay PNG stills per camera, [0, 100]")->capture_default_str();
+  sub->add_option("--overlay-cameras", o->cameras, "Cameras drawn (default all)");
+}
+
+nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
+  return {{"files", s.files}, {"files_written", s.files_written}, {"cameras_drawn", s.cameras},
+          {"visible_drawn_fraction", s.visible_drawn_fraction}, {"inside_fraction", s.inside_fraction}};
+}
+
+struct AnnotateArgs {
+  std::string episode;
+  std::string output;
+  std::string masks = "auto";
+  std::string queries;
+  SegmentOptions segment;
+  TrackerOptions track;
+  OverlayOptions overlay;
+};
+
+// The masks the tracker uses: the episode's own (every camera has them), or depth-background masks computed
+// into OUT/masks (fixed cameras only), or none.
+std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* progress, nlohmann::json* summary) {
+  bool all_have = episode->num_cameras() > 0;
+  bool any_moving = false;
+  for (int c = 0; c < episode->num_cameras(); ++c) {
+    all_have = all_have && episode->has_masks(c);
+    any_moving = any_moving || episode->rig.cameras[c].is_moving();
+  }
+  std::string source = args.masks;
+  if (source == "auto") source = all_have ? "episode" : any_moving ? "none" : "depth";
+  if (source == "episode" && !all_have) {
+    throw InputError(episode->path, "mask", "masks for every camera (--masks episode)", "cameras without masks");
+  }
+  if (source == "none") {
+    for (auto& camera_files : episode->files) {
+      for (FrameFiles& files : camera_files) files.mask.clear();
+    }
+  }
+  if (source != "depth") return source;
+  const fs::path folder = fs::path(args.output) / "masks", staging = fs::path(args.output) / "masks.tmp";
+  if (!fs::exists(folder)) {
+    fs::remove_all(staging);
+    const SegmentSummary s = RunSegment(*episode, args.segment, staging.string(), progress);
+    fs::rename(staging, folder);
+    (*summary)["segment"] = {{"foreground_fraction", s.foreground_fraction}, {"model_frames", s.model_frames}};
+  } else {
+    (*summary)["segment"] = "kept from an earlier run";
+  }
+  for (int c = 0; c < episode->num_cameras(); ++c) {
+    for (int t = 0; t < episode->num_frames(); ++t) {
+      episode->files[c][t].mask =
+          (folder / episode->rig.cameras[c].name / "mask" / fmt::format("{:06d}.png", episode->frames[t])).string();
+    }
+  }
+  return source;
+}
+
+void RunAnnotateCommand(const AnnotateArgs& args) {
+  args.segment.Check();
+  args.track.Check();
+  args.overlay.Check();
+  if (args.masks != "auto" && args.masks != "episode" && args.masks != "depth" && args.masks != "none") {
+    throw InputError("annotate", "--masks", "auto, episode, depth or none", args.masks);
+  }
+  Episode episode = OpenEpisode(args.episode);
+  fs::create_directories(args.output);
+  const fs::path out(args.output);
+
+  // The folder remembers the options it was made with: a run started again with the same ones completes it,
+  // other ones are refused rather than mixing outputs.
+  nlohmann::json options = {{"masks", args.masks},
+                            {"queries", args.queries},
+                            {"segment", SegmentOptionsJson(args.segment)},
+                            {"track", TrackerOptionsJson(args.track)},
+                            {"overlay", {{"trail_frames", args.overlay.trail_frames},
+                                         {"max_points", args.overlay.max_points}, {"fps", args.overlay.fps},
+                                         {"num_stills", args.overlay.num_stills},
+                                         {"cameras", args.overlay.cameras}}}};
+  options["episode"] = fs::absolute(args.episode).lexically_normal().string();
+  const fs::path marker = out / ".p4d_annotate";
+  if (fs::exists(marker)) {
+    if (ReadFileToString(marker.string()) != options.dump()) {
+      throw InputError(marker.string(), "options", "the options of this run (remove the folder or choose another)",
+                       "those of an earlier run");
+    }
+  } else {
+    WriteFileAtomically(marker.string(), options.dump());
+  }
+
+  ProgressBar progress;
+  nlohmann::json summary = {{"command", CommandLine()}, {"episode", args.episode}, {"options", options}};
+  summary["masks"] = PrepareMasks(args, &episode, &progress, &summary);
+
+  const std::string tracks_path = (out / "tracks.h5").string();
+  Tracks tracks;
+  if (fs::exists(tracks_path)) {
+    tracks = ReadTracks(tracks_path);
+    summary["track"] = "kept from an earlier run";
+  } else {
+    std::optional<Tracks> queries;
+    if (!args.queries.empty()) {
+      queries = ReadTracks(args.queries);
+      if (queries->num_frames != episode.num_frames()) {
+        throw InputError(args.queries, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
+                         std::to_string(queries->num_frames));
+      }
+    }
+    TrackerResult result = RunTrack(episode, args.track, queries ? &*queries : nullptr, &progress);
+    result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
+    WriteTracks(result.tracks, tracks_path);
+    summary["track"] = TrackerSummaryJson(result.summary);
+    tracks = std::move(result.tracks);
+  }
+  const std::string ply_path = (out / "tracks.ply").string();
+  if (!fs::exists(ply_path)) WriteTracksPly(tracks, ply_path, TracksPlyOptions{});
+  summary["overlay"] = OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
+  WriteSummary(summary, (out / "summary.json").string());
+
+  Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
+                              tracks.num_points, tracks.num_frames,
+                              100.0 * std::count(tracks.visible.begin(), tracks.visible.end(), 1) /
+                                  std::max<size_t>(1, tracks.visible.size())));
+  fmt::print("wrote {}: tracks.h5, tracks.ply, overlay/ (videos and stills per camera), summary.json\n", args.output);
+}
+
+struct VizArgs {
+  std::string episode;
+  std::string tracks;
+  std::string output;
+  OverlayOptions overlay;
+};
+
+void RunVizCommand(const VizArgs& args) {
+  args.overlay.Check();
+  const Episode episode = OpenEpisode(args.episode);
+  const Tracks tracks = ReadTracks(args.tracks);
+  ProgressBar progress;
+  const OverlaySummary s = RunOverlay(episode, tracks, args.overlay, args.output, &progress);
+  WriteSummary(OverlaySummaryJson(s), (fs::path(args.output) / "viz_summary.json").string());
+  fmt::print("wrote {} files under {} ({} already there)\n", s.files_written, args.output,
+             s.files.size() - s.files_written);
+}
+
+}  // namespace
+
+void AddAnnotateCommand(CLI::App* app) {
+  auto args = std::make_shared<AnnotateArgs>();
+  CLI::App* sub = app->add_subcommand(
+      "annotate", "Annotate an episode end to end: foreground masks -> query sampling -> multi-view tracking -> "
+                  "tracks.h5, tracks.ply, overlay videos and stills, summary.json. Resumes an interrupted run.");
+  sub->add_option("EPISODE", args->episode, "Episode folder")->required();
+  sub->add_option("-o,--output", args->output, "Output folder")->required();
+  sub->add_option("--masks", args->masks,
+                  "auto (the episode's masks when every camera has them, else depth background for fixed cameras), "
+                  "episode, depth or none")
+      ->capture_default_str();
+  sub->add_option("--queries", args->queries, "Track the points of this tracks file instead of sampling");
+  AddSegmentFlags(sub, &args->segment);
+  AddTrackerFlags(sub, &args->track);
+  AddOverlayFlags(sub, &args->overlay);
+  sub->callback([args] { RunAnnotateCommand(*args); });
+
+  auto viz = std::make_shared<VizArgs>();
+  CLI::App* v = app->add_subcommand("viz", "Overlay videos and PNG stills of tracks over an episode's frames.");
+  v->add_option("EPISODE", viz->episode, "Episode folder")->required();
+  v->add_option("TRACKS", viz->tracks, "Tracks file (HDF5)")->required();
+  v->add_option("-o,--output", viz->output, "Output folder")->required();
+  AddOverlayFlags(v, &viz->overlay);
+  v->callback([viz] { RunVizCommand(*viz); });
+}
+
+}  // namespace p4d::cli

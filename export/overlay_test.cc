@@ -1,0 +1,74 @@
+#include "export/overlay.h"
+
+#include <cstdlib>
+#include <filesystem>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "core/error.h"
+#include "core/test_util.h"
+#include "tracks/tracks_io.h"
+
+namespace p4d {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path Sample(const std::string& name) { return fs::path(std::getenv("P4D_SOURCE_DIR")) / "samples" / name; }
+
+TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
+  const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());
+  const Tracks tracks = ReadTracks((Sample("synthetic_tabletop") / "gt_tracks.h5").string());
+  const fs::path out = testing::TempDir();
+  OverlayOptions options;
+  options.trail_frames = 0;  // dots only, so the pixel under a visible point is the dot colour
+  const OverlaySummary summary = RunOverlay(episode, tracks, options, out.string(), nullptr);
+  ASSERT_EQ(summary.files.size(), 2u * (1 + 3));
+  EXPECT_EQ(summary.files_written, 8);
+  for (const std::string& file : summary.files) EXPECT_TRUE(fs::exists(file)) << file;
+
+  cv::VideoCapture video((out / "cam0.avi").string());
+  ASSERT_TRUE(video.isOpened());
+  cv::Mat frame;
+  int frames = 0;
+  while (video.read(frame)) {
+    ++frames;
+    EXPECT_EQ(frame.cols, 320);
+    EXPECT_EQ(frame.rows, 240);
+  }
+  EXPECT_EQ(frames, episode.num_frames());
+
+  // The last still (frame 11): a visible track's dot is plasma's top colour (BGR ~ 33, 249, 240) at its pixel.
+  const cv::Mat still = cv::imread((out / "cam0_11.png").string());
+  ASSERT_FALSE(still.empty());
+  const RigCamera& camera = episode.rig.cameras[0];
+  const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[11]).inverse();
+  int checked = 0, matching = 0;
+  for (int n = 0; n < tracks.num_points; ++n) {
+    if (!tracks.visible_per_camera[(0 * tracks.num_frames + 11) * tracks.num_points + n]) continue;
+    const Eigen::Vector2d pixel = camera.intrinsics.Project(camera_from_world * tracks.point(11, n).cast<double>());
+    const cv::Vec3b bgr = still.at<cv::Vec3b>(static_cast<int>(std::lround(pixel.y())), static_cast<int>(std::lround(pixel.x())));
+    ++checked;
+    matching += std::abs(bgr[0] - 33) < 40 && std::abs(bgr[1] - 249) < 40 && std::abs(bgr[2] - 240) < 40;
+  }
+  EXPECT_GT(checked, 50);
+  // (a few dots lie under the grey square of a hidden point drawn later)
+  EXPECT_GT(matching, 0.9 * checked) << matching << " of " << checked;
+  ASSERT_EQ(summary.cameras.size(), 2u);
+  EXPECT_GT(summary.visible_drawn_fraction[0], 0.3);
+  EXPECT_NEAR(summary.inside_fraction[0], 1.0, 0.05);
+
+  // Started again: nothing is redone.
+  EXPECT_EQ(RunOverlay(episode, tracks, options, out.string(), nullptr).files_written, 0);
+}
+
+TEST(RunOverlay, RejectsTracksOfAnotherLength) {
+  const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());
+  Tracks tracks = Tracks::Zeros(5, 3);
+  EXPECT_INPUT_ERROR(RunOverlay(episode, tracks, {}, testing::TempDir().string(), nullptr),
+                     "expected 5 frames (as the tracks), found 12");
+}
+
+}  // namespace
+}  // namespace p4d

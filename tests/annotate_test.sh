@@ -1,0 +1,77 @@
+#!/usr/bin/env bash
+# End-to-end tests of p4d annotate (masks -> tracking -> tracks.h5, PLY, overlays, summary; resume; options file)
+# and p4d viz. Usage: tests/annotate_test.sh PATH/TO/p4d
+set -uo pipefail
+p4d=$(realpath "$1")
+cd "$(dirname "$0")/.."
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+source tests/lib.sh
+python=/usr/bin/python3
+pick=samples/tabletop_pick
+
+# ---- with the ground truth's queries: the tracker's numbers, every output ----
+"$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
+"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --json "$tmp/a_eval.json" >/dev/null 2>&1
+check "annotate = track on the pick sample: 3D-AJ 55.5, OA 86.3 (the tracker's regression numbers)" \
+  "$python" - "$tmp/a_eval.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["camera_mean"]
+assert abs(m["average_jaccard"] - 0.5552) < 0.005 and abs(m["occlusion_accuracy"] - 0.8625) < 0.005, m
+PY
+check "annotate writes tracks.h5, tracks.ply, a video and 3 stills per camera, summary.json (masks from the episode)" \
+  "$python" - "$tmp/a" <<'PY'
+import json, os, sys
+out = sys.argv[1]
+s = json.load(open(out + "/summary.json"))
+assert s["masks"] == "episode", s["masks"]
+names = sorted(os.listdir(out + "/overlay"))
+expected = sorted([f"{c}.avi" for c in ("front", "left", "right")] +
+                  [f"{c}_{f}.png" for c in ("front", "left", "right") for f in (0, 30, 59)])
+assert names == expected, names
+assert s["overlay"]["files_written"] == 12
+assert all(0.2 < v < 1.0 for v in s["overlay"]["visible_drawn_fraction"]), s["overlay"]
+assert os.path.getsize(out + "/tracks.ply") > 100000 and s["track"]["points"] == 1024
+PY
+cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
+"$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
+check "annotate started again keeps the tracks and the overlays (nothing redone)" "$python" - "$tmp/a" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert s["track"] == "kept from an earlier run" and s["overlay"]["files_written"] == 0, (s["track"], s["overlay"])
+PY
+check "... and the kept tracks file is byte-identical" cmp -s "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
+expect_bad_input "annotate refuses a folder made with other options" "those of an earlier run" "" -- \
+  annotate "$pick" --queries "$pick/gt_tracks.h5" --lk-levels 2 -o "$tmp/a"
+
+# ---- depth-background masks, sampled queries, an options file ----
+printf '[annotate]\nnum-points = 256\nnum-stills = 1\n' >"$tmp/options.ini"
+"$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
+check "annotate --masks depth segments, samples 256 queries (options file) with 3/4 on the foreground" \
+  "$python" - "$tmp/d" <<'PY'
+import json, os, sys, h5py
+out = sys.argv[1]
+s = json.load(open(out + "/summary.json"))
+assert s["masks"] == "depth" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
+assert sorted(os.listdir(out + "/masks")) == ["front", "left", "right"]
+assert len(os.listdir(out + "/masks/front/mask")) == 60
+assert s["track"]["points"] == 256 and s["track"]["foreground_points"] == 192, s["track"]
+with h5py.File(out + "/tracks.h5") as f:
+    assert f["points"].shape == (60, 256, 3)
+assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
+PY
+
+# ---- p4d viz and bad input ----
+"$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
+check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6
+expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \
+  viz samples/synthetic_tabletop "$pick/gt_tracks.h5" -o "$tmp/vbad"
+mkdir -p "$tmp/nomask_episode"  # the synthetic sample without its masks
+ln -s "$PWD/samples/synthetic_tabletop/rig.yaml" "$tmp/nomask_episode/rig.yaml"
+for c in cam0 cam1; do
+  mkdir -p "$tmp/nomask_episode/$c"
+  ln -s "$PWD/samples/synthetic_tabletop/$c/rgb" "$PWD/samples/synthetic_tabletop/$c/depth" "$tmp/nomask_episode/$c/"
+done
+expect_bad_input "annotate --masks episode on an episode without masks" "masks for every camera" "" -- \
+  annotate "$tmp/nomask_episode" --masks episode -o "$tmp/nomask"
+finish
