@@ -3,7 +3,7 @@
 // Per camera: an MJPEG AVI (<out>/<camera>.avi, one video frame per episode frame) and PNG stills at chosen frames
 // (<out>/<camera>_<frame number>.png). Each track is drawn where its world position projects into the camera
 // (through the rig's intrinsics and world_from_camera at that frame): a trail over the last `trail_frames` frames
-// coloured by time (blue = older, yellow = now, OpenCV's plasma map over the trail), a filled dot where the point
+// coloured by time (OpenCV's plasma map over the trail: purple = older, yellow = now), a filled dot where the point
 // is visible at the frame, and a small hollow grey square where it is hidden (its estimated position). Visibility
 // is the tracks file's per-camera visibility for that camera when it has it, otherwise the overall visibility.
 // Points behind the camera or outside the image are not drawn.
