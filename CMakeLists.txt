@@ -29,6 +29,7 @@ find_package(CGAL 5.5 REQUIRED)
 find_package(octomap 1.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag>=3.3)
+pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
 find_package(mujoco 2.2.2 REQUIRED)
 # Headless OpenGL for MuJoCo's renderer (Mesa's EGL) and an XML parser for re-rooting MJCF asset paths.

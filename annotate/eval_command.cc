@@ -8,6 +8,7 @@
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "geometry/rig.h"
+#include "export/tapvid_npz.h"
 #include "tracks/metrics.h"
 #include "tracks/tracks_io.h"
 
@@ -20,6 +21,7 @@ struct EvalArgs {
   std::string pred;
   std::string baseline;
   std::string rig;
+  std::string pred_camera;
   std::string json;
   EvalOptions options;
 };
@@ -48,14 +50,30 @@ void RunEvalCommand(const EvalArgs& args) {
     throw InputError("eval", "--pred / --baseline", "exactly one of them", args.pred.empty() ? "neither" : "both");
   }
   const Tracks gt = ReadTracks(args.gt);
-  const Tracks pred = args.pred.empty() ? StaticBaseline(gt) : ReadTracks(args.pred);
+  const std::string rig_path = args.rig.empty() ? (fs::path(args.gt).parent_path() / "rig.yaml").string() : args.rig;
+  const Rig rig = ReadRig(rig_path);
+  Tracks pred;
+  if (args.pred.empty()) {
+    pred = StaticBaseline(gt);
+  } else if (fs::path(args.pred).extension() == ".npz") {
+    const RigCamera* camera = rig.Find(args.pred_camera);
+    if (camera == nullptr) {
+      throw InputError(rig_path, "cameras", "the camera of the .npz prediction (--pred-camera '" + args.pred_camera +
+                                                "')", "none");
+    }
+    std::vector<int64_t> frames = gt.frame_numbers;  // empty = 0..T-1
+    if (frames.empty()) {
+      for (int t = 0; t < gt.num_frames; ++t) frames.push_back(t);
+    }
+    pred = ReadTapvidNpz(args.pred, *camera, frames);
+  } else {
+    pred = ReadTracks(args.pred);
+  }
   if (pred.num_points != gt.num_points || pred.num_frames != gt.num_frames) {
     throw InputError(args.pred, "shape",
                      fmt::format("the ground truth's {} frames x {} points ({})", gt.num_frames, gt.num_points, args.gt),
                      fmt::format("{} x {}", pred.num_frames, pred.num_points));
   }
-  const std::string rig_path = args.rig.empty() ? (fs::path(args.gt).parent_path() / "rig.yaml").string() : args.rig;
-  const Rig rig = ReadRig(rig_path);
   const EvalResult result = RunEval(gt, pred, rig, args.options);
 
   fmt::print("{:<14} {:>7} {:>7} {:>7}   {}\n", "camera", "3D-AJ", "APD", "OA", "pts_within 1 2 4 8 16 px");
@@ -92,7 +110,9 @@ void AddEvalCommand(CLI::App* app) {
       "eval", "Score predicted tracks against ground truth: TAPVid-3D metrics (3D-AJ, APD, OA) in each camera's "
               "frame, and fixed world thresholds of 1-16 cm.");
   sub->add_option("--gt", args->gt, "Ground-truth tracks (HDF5, with per-camera visibility)")->required();
-  sub->add_option("--pred", args->pred, "Predicted tracks (HDF5, the same points and frames)");
+  sub->add_option("--pred", args->pred, "Predicted tracks (HDF5, or TAPVid-3D .npz with --pred-camera; the same "
+                                        "points and frames)");
+  sub->add_option("--pred-camera", args->pred_camera, "The camera whose frame a .npz prediction is in");
   sub->add_option("--baseline", args->baseline,
                   "Score a baseline instead of a prediction: static (every point frozen at its query position, "
                   "always visible)")

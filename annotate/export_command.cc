@@ -8,6 +8,8 @@
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "export/ply.h"
+#include "export/tapvid_npz.h"
+#include "geometry/rig.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {
@@ -17,15 +19,38 @@ struct ExportArgs {
   std::string tracks;
   std::string output;
   TracksPlyOptions ply;
+  std::string camera;
+  std::string rig;
 };
+
+// The frame numbers of a tracks file (0..T-1 when it does not store them).
+std::vector<int64_t> FrameNumbers(const Tracks& tracks) {
+  if (!tracks.frame_numbers.empty()) return tracks.frame_numbers;
+  std::vector<int64_t> frames(tracks.num_frames);
+  for (int t = 0; t < tracks.num_frames; ++t) frames[t] = t;
+  return frames;
+}
 
 void RunExport(const ExportArgs& args) {
   const std::string extension = std::filesystem::path(args.output).extension().string();
-  if (extension != ".ply") {
-    throw InputError(args.output, "output extension", ".ply (tracks as polylines)", "'" + extension + "'");
+  if (extension != ".ply" && extension != ".npz") {
+    throw InputError(args.output, "output extension", ".ply (polylines) or .npz (TAPVid-3D)", "'" + extension + "'");
   }
   args.ply.Check();
   const Tracks tracks = ReadTracks(args.tracks);
+  if (extension == ".npz") {
+    const std::string rig_path =
+        args.rig.empty() ? (std::filesystem::path(args.tracks).parent_path() / "rig.yaml").string() : args.rig;
+    const Rig rig = ReadRig(rig_path);
+    const RigCamera* camera = rig.Find(args.camera);
+    if (camera == nullptr) {
+      throw InputError(rig_path, "cameras", "the camera named by --camera ('" + args.camera + "')", "none");
+    }
+    WriteTapvidNpz(tracks, *camera, FrameNumbers(tracks), args.output);
+    fmt::print("wrote {} ({} tracks x {} frames in camera {})\n", args.output, tracks.num_points, tracks.num_frames,
+               args.camera);
+    return;
+  }
   const TracksPlySummary summary = WriteTracksPly(tracks, args.output, args.ply);
   fmt::print("wrote {} ({} tracks x {} frames: {} vertices, {} edges)\n", args.output, tracks.num_points,
              tracks.num_frames, summary.vertices, summary.edges);
@@ -35,13 +60,16 @@ void RunExport(const ExportArgs& args) {
 
 void AddExportCommand(CLI::App* app) {
   auto args = std::make_shared<ExportArgs>();
-  CLI::App* sub = app->add_subcommand("export", "Export a tracks file: .ply = one polyline per track, coloured by time.");
+  CLI::App* sub = app->add_subcommand("export", "Export a tracks file: .ply = one polyline per track, coloured by time; .npz = TAPVid-3D arrays in one "
+      "camera's frame (--camera).");
   sub->add_option("TRACKS", args->tracks, "Tracks file (HDF5)")->required();
-  sub->add_option("-o,--output", args->output, "Output file; the format follows the extension (.ply)")->required();
+  sub->add_option("-o,--output", args->output, "Output file; the format follows the extension (.ply, .npz)")->required();
   sub->add_option("--frame-stride", args->ply.frame_stride, "Write every k-th frame, >= 1")->capture_default_str();
   sub->add_flag("--visible-only", args->ply.visible_only,
                 "Drop hidden frames of each track and break its polyline there")
       ->capture_default_str();
+  sub->add_option("--camera", args->camera, ".npz: the camera whose frame the tracks are written in");
+  sub->add_option("--rig", args->rig, ".npz: rig file (default: rig.yaml next to the tracks file)");
   sub->callback([args] { RunExport(*args); });
 }
 

@@ -14,6 +14,8 @@ PACKAGES=(
   libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libgl-dev
   # MJCF parsing (re-rooting mesh and texture paths of simulation models)
   libtinyxml2-dev
+  # TAPVid-3D .npz files (zip archives of .npy arrays)
+  libzip-dev
   # Python readers of the project's formats and the PyTorch Dataset (python/), used by the test suite; GNU time
   # for the memory checks
   python3 python3-numpy python3-h5py python3-torch time

@@ -61,6 +61,40 @@ with h5py.File(out + "/tracks.h5") as f:
 assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
 PY
 
+# ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
+"$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
+check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
+  "$python" - "$tmp/front.npz" "$pick/gt_tracks.h5" "$tmp/front_compressed.npz" "$tmp/no_visibility.npz" <<'PY'
+import sys, h5py, numpy as np
+z = np.load(sys.argv[1])
+assert sorted(z.files) == ["extrinsics_w2c", "fx_fy_cx_cy", "queries_xyt", "tracks_XYZ", "visibility"], z.files
+xyz, vis, q, w2c = z["tracks_XYZ"], z["visibility"], z["queries_xyt"], z["extrinsics_w2c"]
+assert xyz.dtype == np.float64 and xyz.shape == (60, 1024, 3) and vis.dtype == bool and q.shape == (1024, 3)
+with h5py.File(sys.argv[2]) as f:
+    world = f["points"][()].astype(np.float64)
+    names = [n.decode() if isinstance(n, bytes) else n for n in f["visible_per_camera"].attrs["camera_names"]]
+    assert np.array_equal(vis, f["visible_per_camera"][names.index("front")].astype(bool))
+    assert np.array_equal(q[:, 2], f["query_frame"][()])
+cam = np.einsum("tij,tnj->tni", w2c[:, :3, :3], world) + w2c[:, None, :3, 3]
+assert np.abs(cam - xyz).max() < 1e-6, np.abs(cam - xyz).max()
+fx, fy, cx, cy = z["fx_fy_cx_cy"]
+t = q[:, 2].astype(int)
+pix = cam[t, np.arange(1024)]
+assert np.abs(fx * pix[:, 0] / pix[:, 2] + cx - q[:, 0]).max() < 1e-2
+np.savez_compressed(sys.argv[3], tracks_XYZ=xyz.astype(np.float32), visibility=vis, queries_xyt=q)
+np.savez(sys.argv[4], tracks_XYZ=xyz, queries_xyt=q)
+PY
+"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --camera front \
+  --json "$tmp/npz_eval.json" >/dev/null 2>&1
+check "eval reads a compressed float32 npz (no extrinsics): the front camera's ground truth scores 100" \
+  "$python" - "$tmp/npz_eval.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["cameras"]["front"]
+assert m["average_jaccard"] > 0.9999 and m["occlusion_accuracy"] == 1.0, m
+PY
+expect_bad_input "eval: an npz without visibility" "visibility: expected an array, found none" "$tmp/bad_eval.json" -- \
+  eval --gt "$pick/gt_tracks.h5" --pred "$tmp/no_visibility.npz" --pred-camera front --json "$tmp/bad_eval.json"
+
 # ---- p4d viz and bad input ----
 "$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
 check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6

@@ -1,0 +1,246 @@
+#include "export/tapvid_npz.h"
+
+#include <zip.h>
+
+#include <cstring>
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+
+namespace p4d {
+namespace {
+
+// One .npy array: dtype descr ('<f8', '<f4', '|b1', '|u1'), shape, raw little-endian bytes.
+struct NpyArray {
+  std::string descr;
+  std::vector<size_t> shape;
+  std::string data;
+  size_t count() const {
+    size_t n = 1;
+    for (size_t d : shape) n *= d;
+    return n;
+  }
+};
+
+std::string NpyBytes(const std::string& descr, const std::vector<size_t>& shape, const void* data, size_t bytes) {
+  std::ostringstream header;
+  header << "{'descr': '" << descr << "', 'fortran_order': False, 'shape': (";
+  for (size_t i = 0; i < shape.size(); ++i) header << shape[i] << (shape.size() == 1 || i + 1 < shape.size() ? ", " : "");
+  header << "), }";
+  std::string text = header.str();
+  // Magic (6) + version (2) + header length (2) + header, padded with spaces to a multiple of 64, ending in '\n'.
+  const size_t unpadded = 10 + text.size() + 1;
+  text.append((64 - unpadded % 64) % 64, ' ');
+  text += '\n';
+  std::string out("\x93NUMPY\x01\x00", 8);
+  out += static_cast<char>(text.size() & 0xff);
+  out += static_cast<char>(text.size() >> 8);
+  out += text;
+  out.append(static_cast<const char*>(data), bytes);
+  return out;
+}
+
+NpyArray ParseNpy(const std::string& bytes, const std::string& where) {
+  if (bytes.size() < 10 || bytes.compare(0, 6, "\x93NUMPY") != 0) {
+    throw InputError(where, "header", "a .npy array", "no NUMPY magic");
+  }
+  const int major = static_cast<unsigned char>(bytes[6]);
+  size_t header_length = 0, offset = 0;
+  if (major == 1) {
+    header_length = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
+    offset = 10;
+  } else {
+    if (bytes.size() < 12) throw InputError(where, "header", "a .npy array", "a truncated header");
+    for (int k = 0; k < 4; ++k) header_length |= static_cast<size_t>(static_cast<unsigned char>(bytes[8 + k])) << (8 * k);
+    offset = 12;
+  }
+  if (offset + header_length > bytes.size()) throw InputError(where, "header", "a .npy array", "a truncated header");
+  const std::string header = bytes.substr(offset, header_length);
+  NpyArray array;
+  const size_t descr = header.find("'descr'");
+  const size_t quote = header.find('\'', header.find(':', descr) + 1);
+  if (descr == std::string::npos || quote == std::string::npos) throw InputError(where, "descr", "a dtype", header);
+  array.descr = header.substr(quote + 1, header.find('\'', quote + 1) - quote - 1);
+  if (header.find("'fortran_order': True") != std::string::npos) {
+    throw InputError(where, "fortran_order", "C order", "Fortran order");
+  }
+  const size_t open = header.find('(', header.find("'shape'")), close = header.find(')', open);
+  std::istringstream dims(header.substr(open + 1, close - open - 1));
+  std::string token;
+  while (std::getline(dims, token, ',')) {
+    if (token.find_first_not_of(" ") != std::string::npos) array.shape.push_back(std::stoull(token));
+  }
+  array.data = bytes.substr(offset + header_length);
+  return array;
+}
+
+struct ZipCloser {
+  void operator()(zip_t* archive) const { zip_discard(archive); }
+};
+
+std::map<std::string, NpyArray> ReadNpz(const std::string& path) {
+  int error = 0;
+  std::unique_ptr<zip_t, ZipCloser> archive(zip_open(path.c_str(), ZIP_RDONLY, &error));
+  if (!archive) throw InputError(path, "file", "a .npz (zip) archive", "an unreadable file or another format");
+  std::map<std::string, NpyArray> arrays;
+  const zip_int64_t entries = zip_get_num_entries(archive.get(), 0);
+  for (zip_int64_t i = 0; i < entries; ++i) {
+    zip_stat_t stat;
+    zip_stat_index(archive.get(), i, 0, &stat);
+    std::string name = stat.name;
+    if (name.size() < 4 || name.compare(name.size() - 4, 4, ".npy") != 0) continue;
+    zip_file_t* file = zip_fopen_index(archive.get(), i, 0);
+    if (file == nullptr) throw InputError(path, name, "a readable entry", "an unreadable one");
+    std::string bytes(stat.size, '\0');
+    const zip_int64_t read = zip_fread(file, bytes.data(), stat.size);
+    zip_fclose(file);
+    if (read != static_cast<zip_int64_t>(stat.size)) throw InputError(path, name, "a readable entry", "a short read");
+    name.resize(name.size() - 4);
+    arrays[name] = ParseNpy(bytes, path + ":" + name);
+  }
+  return arrays;
+}
+
+const NpyArray& Require(const std::map<std::string, NpyArray>& arrays, const std::string& path,
+                        const std::string& name, const std::vector<std::string>& dtypes, size_t rank) {
+  const auto it = arrays.find(name);
+  if (it == arrays.end()) throw InputError(path, name, "an array", "none");
+  bool known = false;
+  for (const std::string& d : dtypes) known = known || it->second.descr == d;
+  if (!known) {
+    std::string list;
+    for (const std::string& d : dtypes) list += (list.empty() ? "" : " or ") + d;
+    throw InputError(path, name, "dtype " + list, it->second.descr);
+  }
+  if (it->second.shape.size() != rank) {
+    throw InputError(path, name, std::to_string(rank) + " dimensions", std::to_string(it->second.shape.size()));
+  }
+  if (it->second.data.size() < it->second.count() * (it->second.descr[2] - '0')) {
+    throw InputError(path, name, "data for its shape", "fewer bytes");
+  }
+  return it->second;
+}
+
+double Element(const NpyArray& array, size_t i) {
+  if (array.descr == "<f8") {
+    double v;
+    std::memcpy(&v, array.data.data() + 8 * i, 8);
+    return v;
+  }
+  if (array.descr == "<f4") {
+    float v;
+    std::memcpy(&v, array.data.data() + 4 * i, 4);
+    return v;
+  }
+  return static_cast<unsigned char>(array.data[i]);  // |b1, |u1
+}
+
+}  // namespace
+
+void WriteTapvidNpz(const Tracks& tracks, const RigCamera& camera, const std::vector<int64_t>& frame_numbers,
+                    const std::string& path) {
+  const size_t T = tracks.num_frames, N = tracks.num_points;
+  P4D_CHECK(frame_numbers.size() == T, "one frame number per track frame");
+  int camera_in_tracks = -1;
+  for (size_t c = 0; c < tracks.camera_names.size(); ++c) {
+    if (tracks.camera_names[c] == camera.name) camera_in_tracks = static_cast<int>(c);
+  }
+  std::vector<double> xyz(T * N * 3), extrinsics(T * 16);
+  std::vector<uint8_t> visibility(T * N);
+  std::vector<float> queries(N * 3);
+  std::vector<Eigen::Isometry3d> camera_from_world(T);
+  for (size_t t = 0; t < T; ++t) {
+    camera_from_world[t] = camera.WorldFromCamera(frame_numbers[t]).inverse();
+    Eigen::Map<Eigen::Matrix<double, 4, 4, Eigen::RowMajor>> w2c(&extrinsics[16 * t]);
+    w2c = camera_from_world[t].matrix();
+    for (size_t n = 0; n < N; ++n) {
+      const Eigen::Vector3d p = camera_from_world[t] * tracks.point(t, n).cast<double>();
+      for (int d = 0; d < 3; ++d) xyz[(t * N + n) * 3 + d] = p[d];
+      visibility[t * N + n] = camera_in_tracks >= 0 ? tracks.visible_per_camera[(camera_in_tracks * T + t) * N + n]
+                                                    : tracks.visible[t * N + n];
+    }
+  }
+  for (size_t n = 0; n < N; ++n) {
+    const int t = tracks.query_frame[n];
+    const Eigen::Vector3d p = camera_from_world[t] * tracks.point(t, n).cast<double>();
+    const Eigen::Vector2d pixel = p.z() > 1e-9 ? camera.intrinsics.Project(p) : Eigen::Vector2d(-1, -1);
+    queries[3 * n] = static_cast<float>(pixel.x());
+    queries[3 * n + 1] = static_cast<float>(pixel.y());
+    queries[3 * n + 2] = static_cast<float>(t);
+  }
+  const CameraIntrinsics& k = camera.intrinsics;
+  const double intrinsics[4] = {k.fx, k.fy, k.cx, k.cy};
+  const std::vector<std::pair<std::string, std::string>> entries = {
+      {"tracks_XYZ.npy", NpyBytes("<f8", {T, N, 3}, xyz.data(), xyz.size() * 8)},
+      {"visibility.npy", NpyBytes("|b1", {T, N}, visibility.data(), visibility.size())},
+      {"queries_xyt.npy", NpyBytes("<f4", {N, 3}, queries.data(), queries.size() * 4)},
+      {"fx_fy_cx_cy.npy", NpyBytes("<f8", {4}, intrinsics, sizeof(intrinsics))},
+      {"extrinsics_w2c.npy", NpyBytes("<f8", {T, 4, 4}, extrinsics.data(), extrinsics.size() * 8)}};
+  AtomicFile file(path);
+  int error = 0;
+  zip_t* archive = zip_open(file.temp_path().c_str(), ZIP_CREATE | ZIP_TRUNCATE, &error);
+  if (archive == nullptr) throw InputError(path, "file", "a writable .npz", "cannot create");
+  for (const auto& [name, bytes] : entries) {
+    zip_source_t* source = zip_source_buffer(archive, bytes.data(), bytes.size(), 0);
+    const zip_int64_t index = zip_file_add(archive, name.c_str(), source, ZIP_FL_OVERWRITE);
+    if (index < 0) {
+      zip_source_free(source);
+      zip_discard(archive);
+      throw InputError(path, name, "an entry written", zip_strerror(archive));
+    }
+    zip_set_file_compression(archive, index, ZIP_CM_STORE, 0);
+  }
+  if (zip_close(archive) != 0) {
+    const std::string message = zip_strerror(archive);
+    zip_discard(archive);
+    throw InputError(path, "file", "a written .npz", message);
+  }
+  file.Commit();
+}
+
+Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std::vector<int64_t>& frame_numbers) {
+  const std::map<std::string, NpyArray> arrays = ReadNpz(path);
+  const NpyArray& xyz = Require(arrays, path, "tracks_XYZ", {"<f8", "<f4"}, 3);
+  const NpyArray& visibility = Require(arrays, path, "visibility", {"|b1", "|u1"}, 2);
+  const NpyArray& queries = Require(arrays, path, "queries_xyt", {"<f4", "<f8"}, 2);
+  const size_t T = xyz.shape[0], N = xyz.shape[1];
+  if (xyz.shape[2] != 3) throw InputError(path, "tracks_XYZ", "shape [T, N, 3]", "last dimension " + std::to_string(xyz.shape[2]));
+  if (visibility.shape != std::vector<size_t>{T, N}) throw InputError(path, "visibility", "shape [T, N] of tracks_XYZ", "another shape");
+  if (queries.shape != std::vector<size_t>{N, 3}) throw InputError(path, "queries_xyt", "shape [N, 3]", "another shape");
+  if (frame_numbers.size() != T) {
+    throw InputError(path, "tracks_XYZ", std::to_string(frame_numbers.size()) + " frames (as the episode)", std::to_string(T));
+  }
+  const NpyArray* extrinsics = nullptr;
+  if (arrays.count("extrinsics_w2c")) {
+    extrinsics = &Require(arrays, path, "extrinsics_w2c", {"<f8", "<f4"}, 3);
+    if (extrinsics->shape != std::vector<size_t>{T, 4, 4}) throw InputError(path, "extrinsics_w2c", "shape [T, 4, 4]", "another shape");
+  }
+  Tracks tracks = Tracks::Zeros(static_cast<int>(T), static_cast<int>(N));
+  tracks.frame_numbers = frame_numbers;
+  for (size_t t = 0; t < T; ++t) {
+    Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(frame_numbers[t]);
+    if (extrinsics != nullptr) {
+      Eigen::Matrix4d m;
+      for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = Element(*extrinsics, 16 * t + i);
+      world_from_camera = Eigen::Isometry3d(m).inverse();
+    }
+    for (size_t n = 0; n < N; ++n) {
+      const Eigen::Vector3d p(Element(xyz, (t * N + n) * 3), Element(xyz, (t * N + n) * 3 + 1),
+                              Element(xyz, (t * N + n) * 3 + 2));
+      tracks.point(t, n) = (world_from_camera * p).cast<float>();
+      tracks.visible[t * N + n] = Element(visibility, t * N + n) != 0;
+    }
+  }
+  for (size_t n = 0; n < N; ++n) {
+    const double t = Element(queries, 3 * n + 2);
+    if (!(t >= 0 && t < T)) throw InputError(path, "queries_xyt", "frame indices t in [0, T)", std::to_string(t));
+    tracks.query_frame[n] = static_cast<int32_t>(t);
+  }
+  tracks.Check(path);
+  return tracks;
+}
+
+}  // namespace p4d
