@@ -92,6 +92,8 @@ void RunEvalCommand(const EvalArgs& args) {
                                   {"pred", args.pred.empty() ? "baseline:" + args.baseline : args.pred},
                                   {"rig", rig_path},
                                   {"scaling", args.options.scaling},
+                                  {"points", args.options.points},
+                                  {"points_scored", result.points_scored},
                                   {"short_side_px", args.options.short_side_px},
                                   {"thresholds_px", kTapVidThresholdsPx},
                                   {"world_thresholds_m", kWorldThresholdsM},
@@ -123,6 +125,12 @@ void AddEvalCommand(CLI::App* app) {
   sub->add_option("--short-side-px", args->options.short_side_px,
                   "Intrinsics rescaled to this image short side for the thresholds, > 0")->capture_default_str();
   sub->add_option("--camera", args->options.cameras, "Cameras scored (repeatable; default all)");
+  sub->add_option("--points", args->options.points,
+                  "Points scored: all, moving (ground truth moves more than --moving-threshold-m) or occluded "
+                  "(hidden in the ground truth at some frame)")
+      ->capture_default_str();
+  sub->add_option("--moving-threshold-m", args->options.moving_threshold_m, "Moving: farther than this from frame 0")
+      ->capture_default_str();
   sub->add_option("--json", args->json, "Metrics JSON (default: <pred>.summary.json)");
   sub->callback([args] { RunEvalCommand(*args); });
 }

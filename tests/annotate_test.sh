@@ -33,6 +33,21 @@ assert s["overlay"]["files_written"] == 12
 assert all(0.2 < v < 1.0 for v in s["overlay"]["visible_drawn_fraction"]), s["overlay"]
 assert os.path.getsize(out + "/tracks.ply") > 100000 and s["track"]["points"] == 1024
 PY
+for points in moving occluded; do
+  "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --points $points --json "$tmp/a_$points.json" \
+    >/dev/null 2>&1
+  "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --json "$tmp/s_$points.json" >/dev/null 2>&1
+done
+check "eval --points: 331 moving points (3D-AJ 19.8, static 10.5), 565 occluded (15.9, static 4.5)" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+for points, count, ours, static in (("moving", 331, 0.1982, 0.1053), ("occluded", 565, 0.1586, 0.0452)):
+    a = json.load(open(f"{sys.argv[1]}/a_{points}.json"))
+    s = json.load(open(f"{sys.argv[1]}/s_{points}.json"))
+    assert a["points_scored"] == count == s["points_scored"], (points, a["points_scored"])
+    assert abs(a["camera_mean"]["average_jaccard"] - ours) < 0.005, (points, a["camera_mean"])
+    assert abs(s["camera_mean"]["average_jaccard"] - static) < 0.0005, (points, s["camera_mean"])
+PY
 cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
 "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
 check "annotate started again keeps the tracks and the overlays (nothing redone)" "$python" - "$tmp/a" <<'PY'

@@ -10,6 +10,9 @@ namespace p4d {
 void EvalOptions::Check() const {
   CheckOption(scaling == "none" || scaling == "median", "EvalOptions", "scaling", scaling, "must be none or median");
   CheckOption(short_side_px > 0, "EvalOptions", "short_side_px", short_side_px, "must be > 0");
+  CheckOption(points == "all" || points == "moving" || points == "occluded", "EvalOptions", "points", points,
+              "must be all, moving or occluded");
+  CheckOption(moving_threshold_m > 0, "EvalOptions", "moving_threshold_m", moving_threshold_m, "must be > 0");
 }
 
 namespace {
@@ -61,8 +64,41 @@ TrackMetrics Score(const std::vector<Eigen::Vector3d>& gt, const std::vector<Eig
 
 }  // namespace
 
+namespace {
+EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig,
+                            const EvalOptions& options);
+}  // namespace
+
 EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig, const EvalOptions& options) {
   options.Check();
+  if (options.points == "all") {
+    EvalResult result = RunEvalAllPoints(ground_truth, prediction, rig, options);
+    result.points_scored = ground_truth.num_points;
+    return result;
+  }
+  if (prediction.num_points != ground_truth.num_points) {
+    return RunEvalAllPoints(ground_truth, prediction, rig, options);  // the shape error
+  }
+  std::vector<int> selected;
+  for (int n = 0; n < ground_truth.num_points; ++n) {
+    bool in = false;
+    for (int t = 0; t < ground_truth.num_frames && !in; ++t) {
+      in = options.points == "moving"
+               ? (ground_truth.point(t, n) - ground_truth.point(0, n)).norm() > options.moving_threshold_m
+               : !ground_truth.is_visible(t, n);
+    }
+    if (in) selected.push_back(n);
+  }
+  if (selected.empty()) throw InputError("ground truth", "points", "some " + options.points + " points", "none");
+  EvalResult result =
+      RunEvalAllPoints(SelectPoints(ground_truth, selected), SelectPoints(prediction, selected), rig, options);
+  result.points_scored = static_cast<int>(selected.size());
+  return result;
+}
+
+namespace {
+EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig,
+                            const EvalOptions& options) {
   if (prediction.num_points != ground_truth.num_points || prediction.num_frames != ground_truth.num_frames) {
     throw InputError("prediction", "shape",
                      "the ground truth's " + std::to_string(ground_truth.num_frames) + " frames x " +
@@ -139,5 +175,7 @@ EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const R
                        [](size_t) { return 1.0; }, 1.0);
   return result;
 }
+
+}  // namespace
 
 }  // namespace p4d

@@ -30,6 +30,11 @@ struct EvalOptions {
   std::string scaling = "none";        // "none" or "median"
   int short_side_px = 256;             // intrinsics are rescaled to this short side for the thresholds, > 0
   std::vector<std::string> cameras;    // cameras scored; empty = every camera of the ground truth's visibility
+  // Which points are scored: "all"; "moving" (the ground truth moves more than moving_threshold_m from its
+  // position at frame 0 at some frame); "occluded" (hidden in the ground truth — overall visibility — at some
+  // frame).
+  std::string points = "all";
+  double moving_threshold_m = 0.01;    // metres, > 0
   void Check() const;
 };
 
@@ -53,10 +58,12 @@ struct EvalResult {
   std::vector<TrackMetrics> per_camera;  // TAPVid-3D, in each camera's frame
   TrackMetrics camera_mean;              // the mean of the per-camera metrics
   TrackMetrics world;                    // fixed world thresholds (kWorldThresholdsM)
+  int points_scored = 0;                 // points in the EvalOptions.points subset
 };
 
 // Throws InputError when the two files do not describe the same points (N, T), when the ground truth lacks
-// per-camera visibility for a camera asked for, or when the rig lacks one of its cameras.
+// per-camera visibility for a camera asked for, when the rig lacks one of its cameras, or when the subset of
+// points is empty.
 EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig, const EvalOptions& options);
 
 }  // namespace p4d

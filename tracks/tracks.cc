@@ -81,4 +81,29 @@ void Tracks::Check(const std::string& where) const {
   }
 }
 
+Tracks SelectPoints(const Tracks& tracks, const std::vector<int>& indices) {
+  const int T = tracks.num_frames, N = tracks.num_points, M = static_cast<int>(indices.size());
+  Tracks out = Tracks::Zeros(T, M);
+  out.camera_names = tracks.camera_names;
+  out.frame_numbers = tracks.frame_numbers;
+  out.timestamps_s = tracks.timestamps_s;
+  out.metadata = tracks.metadata;
+  const size_t C = tracks.camera_names.size();
+  if (!tracks.visible_per_camera.empty()) out.visible_per_camera.resize(C * T * M);
+  for (int i = 0; i < M; ++i) {
+    const int n = indices[i];
+    P4D_CHECK(n >= 0 && n < N, "point index out of range");
+    out.query_frame[i] = tracks.query_frame[n];
+    out.label[i] = tracks.label[n];
+    for (int t = 0; t < T; ++t) {
+      out.point(t, i) = tracks.point(t, n);
+      out.visible[static_cast<size_t>(t) * M + i] = tracks.visible[static_cast<size_t>(t) * N + n];
+      for (size_t c = 0; c < C && !tracks.visible_per_camera.empty(); ++c) {
+        out.visible_per_camera[(c * T + t) * M + i] = tracks.visible_per_camera[(c * T + t) * N + n];
+      }
+    }
+  }
+  return out;
+}
+
 }  // namespace p4d

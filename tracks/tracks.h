@@ -65,4 +65,7 @@ struct Tracks {
   size_t Index3(int t, int n) const { return 3 * (static_cast<size_t>(t) * num_points + n); }
 };
 
+// The tracks `indices` (in that order) of `tracks`, with every per-point array and the metadata.
+Tracks SelectPoints(const Tracks& tracks, const std::vector<int>& indices);
+
 }  // namespace p4d
