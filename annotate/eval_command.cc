@@ -1,4 +1,4 @@
-// p4d eval --gt GT.h5 (--pred PRED.h5 | --baseline static): TAPVid-3D metrics per camera and world metrics.
+// p4d eval --gt GT.h5 (--pred PRED.h5|.npz | --baseline static|flow): TAPVid-3D metrics per camera and world metrics.
 #include <filesystem>
 
 #include <CLI/CLI.hpp>
@@ -9,6 +9,8 @@
 #include "core/error.h"
 #include "geometry/rig.h"
 #include "export/tapvid_npz.h"
+#include "geometry/episode.h"
+#include "tracks/flow_baseline.h"
 #include "tracks/metrics.h"
 #include "tracks/tracks_io.h"
 
@@ -22,6 +24,7 @@ struct EvalArgs {
   std::string baseline;
   std::string rig;
   std::string pred_camera;
+  std::string episode;
   std::string json;
   EvalOptions options;
 };
@@ -53,8 +56,12 @@ void RunEvalCommand(const EvalArgs& args) {
   const std::string rig_path = args.rig.empty() ? (fs::path(args.gt).parent_path() / "rig.yaml").string() : args.rig;
   const Rig rig = ReadRig(rig_path);
   Tracks pred;
-  if (args.pred.empty()) {
+  if (args.baseline == "static") {
     pred = StaticBaseline(gt);
+  } else if (args.baseline == "flow") {
+    const std::string episode_path = args.episode.empty() ? fs::path(args.gt).parent_path().string() : args.episode;
+    ProgressBar progress;
+    pred = RunFlowChainingBaseline(OpenEpisode(episode_path), gt, &progress);
   } else if (fs::path(args.pred).extension() == ".npz") {
     const RigCamera* camera = rig.Find(args.pred_camera);
     if (camera == nullptr) {
@@ -117,8 +124,9 @@ void AddEvalCommand(CLI::App* app) {
   sub->add_option("--pred-camera", args->pred_camera, "The camera whose frame a .npz prediction is in");
   sub->add_option("--baseline", args->baseline,
                   "Score a baseline instead of a prediction: static (every point frozen at its query position, "
-                  "always visible)")
-      ->check(CLI::IsMember({"static"}));
+                  "always visible) or flow (single-camera LK chaining lifted with depth, on --episode)")
+      ->check(CLI::IsMember({"static", "flow"}));
+  sub->add_option("--episode", args->episode, "flow baseline: the episode (default: the ground truth's folder)");
   sub->add_option("--rig", args->rig, "Rig of the cameras (default: rig.yaml next to the ground truth)");
   sub->add_option("--scaling", args->options.scaling, "none (metric depth) or median (TAPVid-3D's default)")
       ->capture_default_str();

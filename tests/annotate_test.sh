@@ -38,6 +38,13 @@ for points in moving occluded; do
     >/dev/null 2>&1
   "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --json "$tmp/s_$points.json" >/dev/null 2>&1
 done
+"$p4d" eval --gt "$pick/gt_tracks.h5" --baseline flow --json "$tmp/flow.json" >/dev/null 2>&1
+check "eval --baseline flow: naive single-camera flow chaining scores 3D-AJ 31.8, OA 80.3 on the pick sample" \
+  "$python" - "$tmp/flow.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))["camera_mean"]
+assert abs(m["average_jaccard"] - 0.3177) < 0.005 and abs(m["occlusion_accuracy"] - 0.8025) < 0.005, m
+PY
 check "eval --points: 331 moving points (3D-AJ 19.8, static 10.5), 565 occluded (15.9, static 4.5)" \
   "$python" - "$tmp" <<'PY'
 import json, sys

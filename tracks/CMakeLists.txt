@@ -1,5 +1,6 @@
 add_library(p4d_tracks
   tracks.cc
+  flow_baseline.cc
   tracks_io.cc
   tracker.cc
   metrics.cc
