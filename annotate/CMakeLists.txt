@@ -17,7 +17,8 @@ add_library(p4d_cli STATIC
 )
 target_link_libraries(p4d_cli
   PUBLIC p4d_export p4d_train p4d_calib nlohmann_json::nlohmann_json
-  PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt benchmark::benchmark)
+  PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
+target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 add_executable(p4d main.cc)
 target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)

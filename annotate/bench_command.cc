@@ -19,6 +19,11 @@
 #include "tracks/sim_render.h"
 #include "tracks/sim_script.h"
 #include "train/train.h"
+#include "tracks/tracker.h"
+#include "geometry/episode.h"
+#include <opencv2/core.hpp>
+#include <chrono>
+#include <algorithm>
 
 namespace p4d::cli {
 namespace {
@@ -274,6 +279,47 @@ void RunBenchCalib(const BenchArgs& args) {
                  args.json);
   }
 }
+// p4d bench track: the tracker on an episode (default the 640x480 board sample, 3 cameras x 61 PNG frames) with
+// 1024 sampled points against a decode-only pass over the same frames (colour, depth, masks) in the same run, one
+// thread (OpenCV's too). Median of the repetitions.
+void RunBenchTrack(const BenchArgs& args) {
+  cv::setNumThreads(1);
+  const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;
+  const Episode episode = OpenEpisode(path);
+  TrackerOptions options;
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> decode_s, track_s;
+  for (int r = 0; r < args.repetitions; ++r) {
+    auto t0 = Clock::now();
+    int64_t bytes = 0;
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
+    }
+    benchmark::DoNotOptimize(bytes);
+    auto t1 = Clock::now();
+    const TrackerResult result = RunTrack(episode, options, nullptr, nullptr);
+    benchmark::DoNotOptimize(result.tracks.points.data());
+    auto t2 = Clock::now();
+    decode_s.push_back(std::chrono::duration<double>(t1 - t0).count());
+    track_s.push_back(std::chrono::duration<double>(t2 - t1).count());
+  }
+  std::sort(decode_s.begin(), decode_s.end());
+  std::sort(track_s.begin(), track_s.end());
+  const double decode = decode_s[decode_s.size() / 2], track = track_s[track_s.size() / 2];
+  const int views = episode.num_cameras() * episode.num_frames();
+  const RigCamera& camera = episode.rig.cameras[0];
+  fmt::print("tracking {} ({} cameras x {} frames, {}x{}), {} points, 1 thread, median of {}:\n", path,
+             episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height,
+             options.num_points, args.repetitions);
+  fmt::print("| track | {:.2f} s | {:.1f} camera-frames/s | decode-only floor {:.2f} s | ratio {:.2f} |\n", track,
+             views / track, decode, track / decode);
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "track"}, {"episode", path}, {"track_s", track}, {"decode_s", decode},
+                  {"camera_frames_per_s", views / track}, {"ratio", track / decode}},
+                 args.json);
+  }
+}
+
 // p4d bench train: one training step at B = 32, H = 8, N_p = 1024, d = 256 split into backbone and point head; the
 // head against one matmul of its FLOPs; dataset windows per second on the pick and drawer samples.
 void RunBenchTrain(const BenchArgs& args) {
@@ -307,11 +353,13 @@ void RunBenchTrain(const BenchArgs& args) {
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib or train")
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track or train")
       ->required()
-      ->check(CLI::IsMember({"lift", "calib", "train"}));
+      ->check(CLI::IsMember({"lift", "calib", "track", "train"}));
   sub->add_option("--threads", args->threads, "train: torch threads (1 = per core)")->capture_default_str();
-  sub->add_option("--scene", args->scene, "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml)");
+  sub->add_option("--scene", args->scene,
+                  "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml); track: the episode "
+                  "(default samples/apriltag_board)");
   sub->add_option("--width", args->width, "Frame width, pixels")->capture_default_str();
   sub->add_option("--height", args->height, "Frame height, pixels")->capture_default_str();
   sub->add_option("--min-time-s", args->min_time_s, "Minimum time per repetition, seconds")->capture_default_str();
@@ -320,6 +368,8 @@ void AddBenchCommand(CLI::App* app) {
   sub->callback([args] {
     if (args->what == "calib") {
       RunBenchCalib(*args);
+    } else if (args->what == "track") {
+      RunBenchTrack(*args);
     } else if (args->what == "train") {
       RunBenchTrain(*args);
     } else {
