@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <map>
+#include <set>
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -33,6 +36,17 @@ void TrackerOptions::Check() const {
   CheckOption(rigidity_tolerance_m >= 0, "TrackerOptions", "rigidity_tolerance_m", rigidity_tolerance_m,
               "must be >= 0 (0 = off)");
   CheckOption(still_px >= 0, "TrackerOptions", "still_px", still_px, "must be >= 0");
+  CheckOption(parts == "auto" || parts == "masks" || parts == "none", "TrackerOptions", "parts", parts,
+              "must be auto, masks or none");
+  CheckOption(part_inlier_m > 0, "TrackerOptions", "part_inlier_m", part_inlier_m, "must be > 0");
+  CheckOption(min_part_spread_m >= 0, "TrackerOptions", "min_part_spread_m", min_part_spread_m, "must be >= 0");
+  CheckOption(surface_points >= 0 && surface_points <= 100000, "TrackerOptions", "surface_points", surface_points,
+              "must be in [0, 100000]");
+  CheckOption(surface_max_distance_m > 0, "TrackerOptions", "surface_max_distance_m", surface_max_distance_m,
+              "must be > 0");
+  CheckOption(surface_iterations >= 1 && surface_iterations <= 100, "TrackerOptions", "surface_iterations",
+              surface_iterations, "must be in [1, 100]");
+  CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
   CheckOption(neighbours >= 3 && neighbours <= 64, "TrackerOptions", "neighbours", neighbours, "must be in [3, 64]");
 }
 
@@ -129,6 +143,323 @@ Eigen::Isometry3d FitRigid(const std::vector<Vec3>& from, const std::vector<Vec3
   return t;
 }
 
+// Robust rigid fit of to ≈ pose * from, started from `guess`: pairs whose residual under the current pose is
+// below max(floor_m, 3 x median) are inliers and the pose is refitted on them, four rounds. With fewer than 3
+// inliers, or inliers spread less than min_spread_m off a line, only the translation is updated.
+struct RobustFit {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  int inliers = 0;
+  std::vector<Vec3> inlier_from, inlier_to;  // the inlier pairs of the last round
+  bool rotation = false;  // a full rigid fit (else translation only)
+};
+
+RobustFit FitRigidRobust(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const Eigen::Isometry3d& guess,
+                         double floor_m, double min_spread_m) {
+  RobustFit fit;
+  fit.pose = guess;
+  std::vector<double> residual(from.size());
+  std::vector<Vec3> in_from, in_to;
+  for (int round = 0; round < 4; ++round) {
+    for (size_t k = 0; k < from.size(); ++k) residual[k] = (fit.pose * from[k] - to[k]).norm();
+    std::vector<double> sorted = residual;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double threshold = std::max(floor_m, 3 * sorted[sorted.size() / 2]);
+    in_from.clear();
+    in_to.clear();
+    for (size_t k = 0; k < from.size(); ++k) {
+      if (residual[k] <= threshold) {
+        in_from.push_back(from[k]);
+        in_to.push_back(to[k]);
+      }
+    }
+    fit.inliers = static_cast<int>(in_from.size());
+    fit.inlier_from = in_from;
+    fit.inlier_to = in_to;
+    if (in_from.empty()) return fit;
+    Vec3 mean = Vec3::Zero();
+    for (const Vec3& p : in_from) mean += p;
+    mean /= static_cast<double>(in_from.size());
+    Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+    for (const Vec3& p : in_from) covariance += (p - mean) * (p - mean).transpose();
+    covariance /= static_cast<double>(in_from.size());
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance, Eigen::EigenvaluesOnly);
+    fit.rotation = in_from.size() >= 3 && eigen.eigenvalues()[1] > min_spread_m * min_spread_m;
+    if (fit.rotation) {
+      fit.pose = FitRigid(in_from, in_to);
+    } else {
+      Vec3 shift = Vec3::Zero();
+      for (size_t k = 0; k < in_from.size(); ++k) shift += in_to[k] - fit.pose * in_from[k];
+      fit.pose.translation() += shift / static_cast<double>(in_from.size());
+    }
+  }
+  return fit;
+}
+
+// A rigid part's shape as seen at the query frame: masked pixels of every camera lifted to world points, with the
+// surface normal from the depth image (pointing towards the camera that saw it).
+struct PartModel {
+  std::vector<Vec3> point;   // world, query frame
+  std::vector<Vec3> normal;  // world, unit
+};
+
+// One camera's depth-and-mask data for the registration.
+struct RegistrationView {
+  const View* view;
+  const CameraIntrinsics* intrinsics;
+  const RayTable* rays;
+};
+
+// Point of pixel (u, v) in world, false without depth.
+bool LiftPixel(const RegistrationView& r, int u, int v, Vec3* world) {
+  const double z = r.view->depth.at(u, v) * r.view->depth_scale_m;
+  const float x = r.rays->x(u, v), y = r.rays->y(u, v);
+  if (z <= 0 || !std::isfinite(x)) return false;
+  *world = r.view->world_from_camera * Vec3(x * z, y * z, z);
+  return true;
+}
+
+// The models of the parts (mask values) in `values`, from the query-frame views: every `stride`-th pixel of the
+// part's mask away from depth edges whose right and lower neighbours are on the same part (for the normal), at most
+// max_points per part (a seeded random subset).
+std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& views, const std::set<int>& values,
+                                         double edge_jump_rel, int max_points, Random* random) {
+  std::map<int, PartModel> models;
+  for (const RegistrationView& r : views) {
+    const View& view = *r.view;
+    if (view.mask.data.empty()) continue;
+    for (int v = 1; v + 2 < view.depth.height; v += 2) {
+      for (int u = 1; u + 2 < view.depth.width; u += 2) {
+        const int m = view.mask.data[static_cast<size_t>(v) * view.mask.width + u];
+        if (m == 0 || !values.count(m)) continue;
+        if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u + 1] != m ||
+            view.mask.data[static_cast<size_t>(v + 1) * view.mask.width + u] != m) {
+          continue;
+        }
+        bool edge = false;
+        DepthNear(view, u, v, 0, edge_jump_rel, &edge);
+        if (edge) continue;
+        Vec3 p, right, down;
+        if (!LiftPixel(r, u, v, &p) || !LiftPixel(r, u + 1, v, &right) || !LiftPixel(r, u, v + 1, &down)) continue;
+        Vec3 normal = (right - p).cross(down - p);
+        if (normal.norm() <= 0) continue;
+        normal.normalize();
+        if (normal.dot(p - view.world_from_camera.translation()) > 0) normal = -normal;
+        models[m].point.push_back(p);
+        models[m].normal.push_back(normal);
+      }
+    }
+  }
+  for (auto& [value, model] : models) {
+    if (static_cast<int>(model.point.size()) <= max_points) continue;
+    // Partial Fisher-Yates: a seeded subset, in a deterministic order.
+    for (int k = 0; k < max_points; ++k) {
+      const size_t j = k + static_cast<size_t>(random->Uniform() * (model.point.size() - k));
+      std::swap(model.point[k], model.point[j]);
+      std::swap(model.normal[k], model.normal[j]);
+    }
+    model.point.resize(max_points);
+    model.normal.resize(max_points);
+  }
+  return models;
+}
+
+// Surface normal at pixel (u, v) from the 3 x 3 neighbourhood's lifted points: of the four planes through the
+// centre and a horizontal and a vertical neighbour, the one that at least 7 of the 9 points lie on within tol_m;
+// oriented towards the camera. False at creases, thin rims and depth edges, where no plane fits.
+bool SurfaceNormal(const RegistrationView& r, int u, int v, double tol_m, Vec3* normal) {
+  const View& view = *r.view;
+  if (u < 1 || v < 1 || u + 1 >= view.depth.width || v + 1 >= view.depth.height) return false;
+  Vec3 p[3][3];
+  bool valid[3][3];
+  for (int dv = -1; dv <= 1; ++dv) {
+    for (int du = -1; du <= 1; ++du) valid[dv + 1][du + 1] = LiftPixel(r, u + du, v + dv, &p[dv + 1][du + 1]);
+  }
+  if (!valid[1][1]) return false;
+  const Vec3& centre = p[1][1];
+  int best = 0;
+  for (int h : {0, 2}) {
+    for (int w : {0, 2}) {
+      if (!valid[1][h] || !valid[w][1]) continue;
+      Vec3 n = (p[1][h] - centre).cross(p[w][1] - centre);
+      if (n.norm() <= 0) continue;
+      n.normalize();
+      int on_plane = 0;
+      for (int y = 0; y < 3; ++y) {
+        for (int x = 0; x < 3; ++x) on_plane += valid[y][x] && std::abs(n.dot(p[y][x] - centre)) <= tol_m;
+      }
+      if (on_plane > best) {
+        best = on_plane;
+        *normal = n;
+      }
+    }
+  }
+  if (best < 7) return false;
+  if (normal->dot(centre - view.world_from_camera.translation()) > 0) *normal = -*normal;
+  return true;
+}
+
+struct Refinement {
+  Eigen::Isometry3d pose;
+  int surface_matches = 0;  // model points matched to the part's depth in the last iteration
+};
+
+// Gauss-Newton over the part's pose (world, current from query frame) minimising, with Huber weights of scale
+// huber_m, the distances of flow observations (query point -> observed point) and the point-to-plane distances of
+// the model's points to the part's masked depth in every camera (projective association: the pixel the posed model
+// point falls on, if it carries the part's mask value, faces the camera and lies within max_distance_m).
+Refinement RefinePartPose(const Eigen::Isometry3d& start, const std::vector<Vec3>& flow_from,
+                          const std::vector<Vec3>& flow_to, const PartModel& model, int mask_value,
+                          const std::vector<RegistrationView>& views, double huber_m, double max_distance_m,
+                          int iterations) {
+  Refinement result{start};
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    const Eigen::Isometry3d& pose = result.pose;
+    Vec3 centre = Vec3::Zero();
+    int centre_count = 0;
+    for (const Vec3& p : flow_from) centre += pose * p, ++centre_count;
+    for (const Vec3& p : model.point) centre += pose * p, ++centre_count;
+    if (centre_count == 0) return result;
+    centre /= centre_count;
+    Eigen::Matrix<double, 6, 6> h = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+    auto add = [&](const Eigen::Matrix<double, 1, 6>& j, double r) {
+      const double w = std::abs(r) <= huber_m ? 1.0 : huber_m / std::abs(r);
+      h += w * j.transpose() * j;
+      g += w * j.transpose() * r;
+    };
+    for (size_t k = 0; k < flow_from.size(); ++k) {
+      const Vec3 p = pose * flow_from[k];
+      const Vec3 r = p - flow_to[k];
+      const double norm = r.norm();
+      const double w = norm <= huber_m ? 1.0 : huber_m / norm;
+      Eigen::Matrix<double, 3, 6> j;
+      const Vec3 q = p - centre;
+      j.leftCols<3>() << 0, q.z(), -q.y(), -q.z(), 0, q.x(), q.y(), -q.x(), 0;  // d(ω × q)/dω = -[q]x
+      j.rightCols<3>().setIdentity();
+      h += w * j.transpose() * j;
+      g += w * j.transpose() * r;
+    }
+    int matches = 0;
+    // Coarse to fine: the association gate starts at 3x max_distance_m and reaches it half-way.
+    const double gate_m = max_distance_m * std::max(1.0, 3.0 - 4.0 * iteration / std::max(1, iterations));
+    for (size_t k = 0; k < model.point.size(); ++k) {
+      const Vec3 p = pose * model.point[k];
+      const Vec3 n = pose.linear() * model.normal[k];
+      for (const RegistrationView& rv : views) {
+        const View& view = *rv.view;
+        if (view.mask.data.empty()) continue;
+        const Vec3 pc = view.camera_from_world * p;
+        if (pc.z() <= 0) continue;
+        if ((view.camera_from_world.linear() * n).dot(pc) >= 0) continue;  // faces away
+        const Eigen::Vector2d px = rv.intrinsics->Project(pc);
+        const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+        if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) continue;
+        if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] != mask_value) continue;
+        Vec3 d;
+        if (!LiftPixel(rv, u, v, &d) || (p - d).norm() > gate_m) continue;
+        const Vec3 q = p - centre;
+        Eigen::Matrix<double, 1, 6> j;
+        j << q.cross(n).transpose(), n.transpose();
+        add(j, n.dot(p - d));
+        ++matches;
+      }
+    }
+    result.surface_matches = matches;
+    if (h.trace() <= 0) return result;
+    h.diagonal().array() += 1e-9 + 1e-6 * h.trace();
+    const Eigen::Matrix<double, 6, 1> x = h.ldlt().solve(-g);
+    if (!x.allFinite()) return result;
+    const Vec3 omega = x.head<3>();
+    Eigen::Isometry3d delta = Eigen::Isometry3d::Identity();
+    const double angle = omega.norm();
+    if (angle > 0) delta.linear() = Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix();
+    delta.translation() = centre + x.tail<3>() - delta.linear() * centre;
+    result.pose = delta * pose;
+    if (x.norm() < 1e-7) break;
+  }
+  return result;
+}
+
+// The part's masked depth in every camera at this frame: every `stride`-th pixel carrying the mask value, lifted;
+// at most max_points (a seeded random subset).
+std::vector<Vec3> PartData(const std::vector<RegistrationView>& views, int mask_value, int max_points, Random* random) {
+  std::vector<Vec3> data;
+  for (const RegistrationView& r : views) {
+    const View& view = *r.view;
+    if (view.mask.data.empty()) continue;
+    for (int v = 0; v < view.depth.height; v += 2) {
+      for (int u = 0; u < view.depth.width; u += 2) {
+        if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] != mask_value) continue;
+        Vec3 p;
+        if (LiftPixel(r, u, v, &p)) data.push_back(p);
+      }
+    }
+  }
+  if (static_cast<int>(data.size()) > max_points) {
+    for (int k = 0; k < max_points; ++k) {
+      std::swap(data[k], data[k + static_cast<size_t>(random->Uniform() * (data.size() - k))]);
+    }
+    data.resize(max_points);
+  }
+  return data;
+}
+
+// Fraction of `data` within distance_m of a posed model point (brute force: both sets are a few hundred points).
+double ExplainedFraction(const std::vector<Vec3>& data, const std::vector<Vec3>& model, const Eigen::Isometry3d& pose,
+                         double distance_m) {
+  if (data.empty() || model.empty()) return 0;
+  std::vector<Vec3> posed;
+  for (const Vec3& m : model) posed.push_back(pose * m);
+  int explained = 0;
+  for (const Vec3& d : data) {
+    for (const Vec3& m : posed) {
+      if ((m - d).squaredNorm() < distance_m * distance_m) {
+        ++explained;
+        break;
+      }
+    }
+  }
+  return static_cast<double>(explained) / data.size();
+}
+
+// Re-finds a lost part: the posed model is moved onto the centroid of the part's data, then point-to-point ICP
+// (each data point to its nearest model point, the closest 70 % kept) for `iterations` rounds.
+Eigen::Isometry3d RelocalisePart(const Eigen::Isometry3d& pose, const std::vector<Vec3>& data,
+                                 const std::vector<Vec3>& model, int iterations, bool centre) {
+  Eigen::Isometry3d current = pose;
+  Vec3 data_centre = Vec3::Zero(), model_centre = Vec3::Zero();
+  for (const Vec3& d : data) data_centre += d;
+  for (const Vec3& m : model) model_centre += pose * m;
+  data_centre /= static_cast<double>(data.size());
+  model_centre /= static_cast<double>(model.size());
+  if (centre) current.pretranslate(data_centre - model_centre);
+  std::vector<std::pair<double, size_t>> nearest(data.size());
+  for (int iteration = 0; iteration < iterations; ++iteration) {
+    std::vector<Vec3> posed;
+    for (const Vec3& m : model) posed.push_back(current * m);
+    for (size_t k = 0; k < data.size(); ++k) {
+      nearest[k] = {std::numeric_limits<double>::infinity(), 0};
+      for (size_t j = 0; j < posed.size(); ++j) {
+        const double d2 = (posed[j] - data[k]).squaredNorm();
+        if (d2 < nearest[k].first) nearest[k] = {d2, j};
+      }
+    }
+    std::vector<size_t> order(data.size());
+    for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+    const size_t keep = std::max<size_t>(3, order.size() * 7 / 10);
+    std::nth_element(order.begin(), order.begin() + std::min(keep, order.size()) - 1, order.end(),
+                     [&](size_t a, size_t b) { return nearest[a].first < nearest[b].first; });
+    std::vector<Vec3> from, to;
+    for (size_t k = 0; k < std::min(keep, order.size()); ++k) {
+      from.push_back(model[nearest[order[k]].second]);
+      to.push_back(data[order[k]]);
+    }
+    if (from.size() < 3) break;
+    current = FitRigid(from, to);
+  }
+  return current;
+}
+
 }  // namespace
 
 TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, const Tracks* queries,
@@ -154,13 +485,21 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
                      std::to_string(num_frames) + " frames)");
   }
   const std::map<int, PointLabel> mask_labels = MaskLabels(episode);
+  bool have_masks = true;
+  for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
+  const bool use_parts = have_masks && (options.parts == "masks" ||
+                                        (options.parts == "auto" &&
+                                         fs::exists(fs::path(episode.path) / "masks.yaml")));
 
   // ---- queries ----
   std::vector<View> views(num_cameras);
   for (int c = 0; c < num_cameras; ++c) views[c] = LoadView(episode, c, query_frame);
+  std::vector<RayTable> rays(num_cameras);
+  for (int c = 0; c < num_cameras; ++c) rays[c] = RayTable::Compute(episode.rig.cameras[c].intrinsics);
   std::vector<Vec3> query;
   std::vector<uint8_t> labels;
   std::vector<bool> foreground;
+  std::vector<int> segment;  // mask value of the query (-1 = unknown)
   TrackerResult result;
   if (queries != nullptr) {
     for (int n = 0; n < queries->num_points; ++n) {
@@ -168,6 +507,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       labels.push_back(queries->label[n]);
       foreground.push_back(queries->label[n] == static_cast<uint8_t>(PointLabel::kRobot) ||
                            queries->label[n] == static_cast<uint8_t>(PointLabel::kObject));
+      segment.push_back(-1);  // from the masks below
     }
   } else {
     std::vector<Vec3> fg, bg;
@@ -232,11 +572,13 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       const auto it = mask_labels.find(fg_mask[i]);
       labels.push_back(static_cast<uint8_t>(it != mask_labels.end() ? it->second : PointLabel::kObject));
       foreground.push_back(true);
+      segment.push_back(fg_mask[i]);
     }
     for (size_t i : FarthestPoints(bg, n_bg, &random)) {
       query.push_back(bg[i]);
       labels.push_back(static_cast<uint8_t>(any_mask ? PointLabel::kBackground : PointLabel::kUnknown));
       foreground.push_back(false);
+      segment.push_back(any_mask ? 0 : -1);
     }
   }
   const int n = static_cast<int>(query.size());
@@ -269,7 +611,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   const size_t pairs = static_cast<size_t>(num_frames) * n;
   auto vis = [&](int c, int t, int i) -> uint8_t& { return tracks.visible_per_camera[c * pairs + static_cast<size_t>(t) * n + i]; };
 
-  // Visibility at the query frame: the point's depth matches the camera's depth where it projects.
+  // The depth at the point's pixel in a camera: false when it projects behind or outside, or there is no depth.
   auto depth_check = [&](const View& view, const CameraIntrinsics& k, const Vec3& world, Eigen::Vector2d* pixel,
                          double* observed, double* predicted) {
     const Vec3 p = view.camera_from_world * world;
@@ -281,105 +623,366 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     *observed = DepthNear(view, u, v, p.z(), options.edge_jump_rel, nullptr);
     return *observed > 0;
   };
-  // Background queries (outside the masks) of an episode whose cameras are all fixed are the static scene: they
+  auto mask_at = [](const View& view, double x, double y) -> int {
+    if (view.mask.data.empty()) return -1;
+    const int u = static_cast<int>(std::lround(x)), v = static_cast<int>(std::lround(y));
+    if (u < 0 || v < 0 || u >= view.mask.width || v >= view.mask.height) return -1;
+    return view.mask.data[static_cast<size_t>(v) * view.mask.width + u];
+  };
+  // Visible in a camera: the point faces the camera (when its normal is known), projects onto depth that matches
+  // its own — along the pixel centre's ray, on the point's tangent plane, so that slanted surfaces are judged
+  // fairly — and, with masks, onto its own segment.
+  FILE* debug_file = nullptr;
+  int debug_point = 0;
+  auto visible_in = [&](int c, const View& view, const Vec3& world, const Vec3& normal, int point_segment) {
+    const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
+    const Vec3 p = view.camera_from_world * world;
+    if (p.z() <= 0) return false;
+    const Eigen::Vector2d pixel = k.Project(p);
+    const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
+    if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) return false;
+    double expected = p.z(), observed = 0;
+    if (normal.squaredNorm() > 0) {
+      const Vec3 n_camera = view.camera_from_world.linear() * normal;
+      if (n_camera.dot(p) >= 0) return false;  // faces away
+      const Vec3 ray(rays[c].x(u, v), rays[c].y(u, v), 1.0);
+      const double along = n_camera.dot(ray);
+      if (std::isfinite(ray.x()) && std::abs(along) > 0.05 * ray.norm()) expected = n_camera.dot(p) / along;
+      observed = view.depth.at(u, v) * view.depth_scale_m;
+    } else {
+      observed = view.depth.at(u, v) * view.depth_scale_m;
+    }
+    if (debug_file) fprintf(debug_file, "%d %d %.2f %.2f %.5f %.5f %.5f %.3f %.3f %.3f %d\n", debug_point, c, pixel.x(), pixel.y(), p.z(), expected, observed, normal.x(), normal.y(), normal.z(), mask_at(view, pixel.x(), pixel.y()));
+    if (observed <= 0) return false;
+    if (std::abs(observed - expected) > options.depth_margin_m + options.depth_margin_rel * expected) return false;
+    const int m = mask_at(view, pixel.x(), pixel.y());
+    return point_segment < 0 || m < 0 || m == point_segment;
+  };
+
+  // Segments of given queries: the mask value under the query in the cameras whose depth agrees (majority), else
+  // that of the nearest query of the same label within 3 cm that has one.
+  if (queries != nullptr && have_masks) {
+    for (int i = 0; i < n; ++i) {
+      std::map<int, int> votes;
+      for (int c = 0; c < num_cameras; ++c) {
+        const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
+        Eigen::Vector2d pixel;
+        double observed = 0, predicted = 0;
+        if (depth_check(views[c], k, query[i], &pixel, &observed, &predicted) &&
+            std::abs(observed - predicted) <= options.depth_margin_m + options.depth_margin_rel * predicted) {
+          const int m = mask_at(views[c], pixel.x(), pixel.y());
+          if (m > 0 || !foreground[i]) ++votes[m];  // a foreground point on background pixels: an edge
+        }
+      }
+      int best = 0;
+      for (const auto& [value, count] : votes) {
+        if (count > best) {
+          best = count;
+          segment[i] = value;
+        }
+      }
+      if (!foreground[i] && segment[i] < 0) segment[i] = 0;
+    }
+    for (int i = 0; i < n; ++i) {
+      if (segment[i] >= 0) continue;
+      double nearest = 0.03 * 0.03;
+      int found = -1;
+      for (int j = 0; j < n; ++j) {
+        const double d = (query[j] - query[i]).squaredNorm();
+        if (segment[j] > 0 && labels[j] == labels[i] && d < nearest) {
+          nearest = d;
+          found = segment[j];
+        }
+      }
+      segment[i] = found;
+    }
+  }
+
+  // Background queries (outside the foreground masks) of an episode whose cameras are all fixed are the static scene: they
   // keep their position and only their visibility is decided, frame by frame, by the depth check.
   bool all_fixed = true;
   for (const RigCamera& camera : episode.rig.cameras) all_fixed = all_fixed && !camera.is_moving();
-  bool have_masks = true;
-  for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
   std::vector<bool> held_static(n, false);
   for (int i = 0; i < n; ++i) {
     held_static[i] = options.static_background && all_fixed && (have_masks || queries != nullptr) && !foreground[i];
   }
+  // Rigid parts: the foreground queries of one mask value.
+  struct Part {
+    int mask_value = 0;
+    std::vector<int> members;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();      // current frame from query frame, world
+    Eigen::Isometry3d previous = Eigen::Isometry3d::Identity();  // the pose one step earlier
+    PartModel model;
+  };
+  std::vector<Part> parts;
+  std::vector<int> part_of(n, -1);
+  if (use_parts) {
+    std::map<int, int> index_of_value;
+    for (int i = 0; i < n; ++i) {
+      if (held_static[i] || segment[i] <= 0) continue;
+      auto [it, inserted] = index_of_value.emplace(segment[i], static_cast<int>(parts.size()));
+      if (inserted) {
+        parts.emplace_back();
+        parts.back().mask_value = segment[i];
+      }
+      parts[it->second].members.push_back(i);
+      part_of[i] = it->second;
+    }
+  }
+  result.summary.parts = static_cast<int>(parts.size());
+  auto registration_views = [&](const std::vector<View>& frame_views) {
+    std::vector<RegistrationView> r;
+    for (int c = 0; c < num_cameras; ++c) r.push_back({&frame_views[c], &episode.rig.cameras[c].intrinsics, &rays[c]});
+    return r;
+  };
+  if (!parts.empty() && options.surface_points > 0) {
+    std::set<int> values;
+    for (const Part& part : parts) values.insert(part.mask_value);
+    Random model_random{options.seed ^ 0x9e3779b97f4a7c15ULL};
+    std::map<int, PartModel> models =
+        BuildPartModels(registration_views(views), values, options.edge_jump_rel, options.surface_points, &model_random);
+    for (Part& part : parts) part.model = std::move(models[part.mask_value]);
+  }
+
+  // Query normals from the query-frame depth of the cameras that see the point (central differences over
+  // +-2 pixels, off depth edges), oriented towards the cameras; zero where none could be estimated.
+  std::vector<Vec3> query_normal(n, Vec3::Zero());
+  for (int i = 0; i < n; ++i) {
+    Vec3 sum = Vec3::Zero();
+    for (int c = 0; c < num_cameras; ++c) {
+      const RegistrationView r{&views[c], &episode.rig.cameras[c].intrinsics, &rays[c]};
+      Eigen::Vector2d pixel;
+      double observed = 0, predicted = 0;
+      if (!depth_check(views[c], *r.intrinsics, query[i], &pixel, &observed, &predicted) ||
+          std::abs(observed - predicted) > options.depth_margin_m + options.depth_margin_rel * predicted) {
+        continue;
+      }
+      const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
+      Vec3 normal;
+      if (!SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted, &normal)) continue;
+      sum += normal;
+    }
+    if (sum.norm() > 0) query_normal[i] = sum.normalized();
+  }
+  auto normal_of = [&](int i) -> Vec3 {
+    return part_of[i] >= 0 ? Vec3(parts[part_of[i]].pose.linear() * query_normal[i]) : query_normal[i];
+  };
+
+  if (getenv("P4D_DEBUG")) {
+    FILE* f = fopen("/tmp/diag/segments.txt", "w");
+    for (int i = 0; i < n; ++i) fprintf(f, "%d %d\n", segment[i], part_of[i]);
+    fclose(f);
+  }
   std::vector<Vec3> position = query;
   std::vector<Vec3> velocity(n, Vec3::Zero());  // per step, for the flow's initial guess
   for (int c = 0; c < num_cameras; ++c) {
+    if (getenv("P4D_DEBUG")) debug_file = fopen(("/tmp/diag/vis" + std::to_string(c) + ".txt").c_str(), "w");
+    for (int i = 0; i < n; ++i) debug_point = i, vis(c, query_frame, i) = visible_in(c, views[c], position[i], query_normal[i], segment[i]) ? 1 : 0;
+  }
+  if (debug_file) fclose(debug_file);
+  debug_file = nullptr;
+  for (int i = 0; i < n; ++i) tracks.point(query_frame, i) = position[i].cast<float>();
+  // Query-frame templates: each camera's query image and the query's pixel in it, where it was visible.
+  std::vector<cv::Mat> template_image(num_cameras);
+  std::vector<std::vector<cv::Point2f>> template_pixel(num_cameras, std::vector<cv::Point2f>(n));
+  for (int c = 0; c < num_cameras; ++c) {
+    template_image[c] = views[c].grey;
     const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
     for (int i = 0; i < n; ++i) {
-      Eigen::Vector2d pixel;
-      double observed = 0, predicted = 0;
-      if (depth_check(views[c], k, position[i], &pixel, &observed, &predicted) &&
-          std::abs(observed - predicted) <= options.depth_margin_m + options.depth_margin_rel * predicted) {
-        vis(c, query_frame, i) = 1;
+      if (!vis(c, query_frame, i)) {
+        template_pixel[c][i] = cv::Point2f(-1, -1);
+        continue;
       }
+      const Eigen::Vector2d px = k.Project(views[c].camera_from_world * query[i]);
+      template_pixel[c][i] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
     }
   }
-  for (int i = 0; i < n; ++i) tracks.point(query_frame, i) = position[i].cast<float>();
 
   // ---- one step t -> next ----
   TrackerSummary& summary = result.summary;
+  const cv::Size window(options.lk_window_px, options.lk_window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
   auto step = [&](int t, int next, std::vector<View>& current) {
     std::vector<View> upcoming(num_cameras);
     for (int c = 0; c < num_cameras; ++c) upcoming[c] = LoadView(episode, c, next);
-    std::vector<Vec3> sum(n, Vec3::Zero());
-    std::vector<int> count(n, 0);
+    // Constant-velocity predictions: of each part's pose, and of every point.
+    std::vector<Eigen::Isometry3d> guess(parts.size());
+    for (size_t p = 0; p < parts.size(); ++p) guess[p] = parts[p].pose * parts[p].previous.inverse() * parts[p].pose;
+    std::vector<Vec3> predicted(n);
+    for (int i = 0; i < n; ++i) {
+      if (held_static[i]) {
+        predicted[i] = position[i];
+      } else if (part_of[i] >= 0) {
+        predicted[i] = guess[part_of[i]] * query[i];
+      } else {
+        predicted[i] = position[i] + velocity[i];
+      }
+    }
+    std::vector<std::vector<Vec3>> observed_world(n);
     for (int c = 0; c < num_cameras; ++c) {
       const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
-      std::vector<cv::Point2f> from, to, back;
-      std::vector<int> which;
+      const View& view = upcoming[c];
+      // One flow result: lift it if it lands inside, on depth consistent with the prediction and on the point's
+      // own segment.
+      auto observe = [&](int i, const cv::Point2f& from, const cv::Point2f& to) {
+        const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
+        if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) {
+          ++summary.flow_rejected;
+          return;
+        }
+        const double expected = (view.camera_from_world * predicted[i]).z();
+        const double depth = DepthNear(view, u, v, expected, options.edge_jump_rel, nullptr);
+        const double margin = options.depth_margin_m + options.depth_margin_rel * expected;
+        if (getenv("P4D_DEBUG") && part_of[i] == 9 && next == 1) fprintf(stderr, "pt %d cam %d from %.2f %.2f to %.2f %.2f expected %.4f depth %.4f\n", i, c, from.x, from.y, to.x, to.y, expected, depth);
+        if (depth <= 0 || depth < expected - margin) {
+          ++summary.occluded;
+          return;
+        }
+        if (depth > expected + margin) {
+          ++summary.slipped;
+          return;
+        }
+        const int m = mask_at(view, to.x, to.y);
+        if (segment[i] >= 0 && m >= 0 && m != segment[i]) {
+          ++summary.off_segment;
+          return;
+        }
+        // A point tracked alone that did not move in the image (and whose depth agrees) keeps its position:
+        // re-lifting it every frame would random-walk it along slanted surfaces by the flow's sub-pixel noise.
+        if (part_of[i] < 0 && std::hypot(to.x - from.x, to.y - from.y) < options.still_px) {
+          observed_world[i].push_back(position[i]);
+          return;
+        }
+        Vec3 ray;
+        if (!k.PixelToRay(Eigen::Vector2d(to.x, to.y), &ray)) return;
+        observed_world[i].push_back(view.world_from_camera * (depth * ray));
+      };
+      std::vector<cv::Point2f> from, to, back, template_from, template_to;
+      std::vector<int> which, template_which;
       for (int i = 0; i < n; ++i) {
         if (!vis(c, t, i) || held_static[i]) continue;
         const Vec3 p = current[c].camera_from_world * position[i];
-        if (p.z() <= 0) continue;
-        const Eigen::Vector2d px = k.Project(p);
+        const Vec3 ahead = view.camera_from_world * predicted[i];
+        if (p.z() <= 0 || ahead.z() <= 0) continue;
+        const Eigen::Vector2d px = k.Project(p), guess_px = k.Project(ahead);
         from.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
-        // The flow starts from a constant-velocity prediction of the point.
-        const Vec3 ahead = upcoming[c].camera_from_world * (position[i] + velocity[i]);
-        const Eigen::Vector2d guess = ahead.z() > 0 ? k.Project(ahead) : px;
-        to.emplace_back(static_cast<float>(guess.x()), static_cast<float>(guess.y()));
+        to.emplace_back(static_cast<float>(guess_px.x()), static_cast<float>(guess_px.y()));
         which.push_back(i);
+        if (options.templates && template_pixel[c][i].x >= 0 && t != query_frame) {
+          template_from.push_back(template_pixel[c][i]);
+          template_to.push_back(to.back());
+          template_which.push_back(i);
+        }
       }
       if (!from.empty()) {
         std::vector<uchar> status, back_status;
         std::vector<float> error;
-        const cv::Size window(options.lk_window_px, options.lk_window_px);
-        const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 30, 0.01);
-        cv::calcOpticalFlowPyrLK(current[c].grey, upcoming[c].grey, from, to, status, error, window,
-                                 options.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-        cv::calcOpticalFlowPyrLK(upcoming[c].grey, current[c].grey, to, back, back_status, error, window,
-                                 options.lk_levels, criteria);
+        cv::calcOpticalFlowPyrLK(current[c].grey, view.grey, from, to, status, error, window, options.lk_levels,
+                                 criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+        cv::calcOpticalFlowPyrLK(view.grey, current[c].grey, to, back, back_status, error, window, options.lk_levels,
+                                 criteria);
         for (size_t j = 0; j < which.size(); ++j) {
-          const int i = which[j];
           const double fb = std::hypot(back[j].x - from[j].x, back[j].y - from[j].y);
-          const int u = static_cast<int>(std::lround(to[j].x)), v = static_cast<int>(std::lround(to[j].y));
-          if (!status[j] || !back_status[j] || fb > options.max_fb_error_px || u < 0 || v < 0 ||
-              u >= upcoming[c].depth.width || v >= upcoming[c].depth.height) {
+          if (!status[j] || !back_status[j] || fb > options.max_fb_error_px) {
             ++summary.flow_rejected;
             continue;
           }
-          const double predicted = (upcoming[c].camera_from_world * position[i]).z();
-          const double observed = DepthNear(upcoming[c], u, v, predicted, options.edge_jump_rel, nullptr);
-          const double margin = options.depth_margin_m + options.depth_margin_rel * predicted;
-          if (observed <= 0 || observed < predicted - margin) {
-            ++summary.occluded;
+          observe(which[j], from[j], to[j]);
+        }
+      }
+      // Drift control: the same points matched against their query-frame appearance, from the prediction.
+      if (!template_from.empty()) {
+        std::vector<uchar> status;
+        std::vector<float> error;
+        cv::calcOpticalFlowPyrLK(template_image[c], view.grey, template_from, template_to, status, error, window,
+                                 options.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+        for (size_t j = 0; j < template_which.size(); ++j) {
+          if (!status[j] || error[j] > options.max_template_error) {
+            ++summary.template_rejected;
             continue;
           }
-          if (observed > predicted + margin) {
-            ++summary.slipped;
-            continue;
-          }
-          // A point that did not move in the image (and whose depth agrees) keeps its position: re-lifting it
-          // every frame would random-walk it along slanted surfaces by the flow's sub-pixel noise.
-          const bool still = std::hypot(to[j].x - from[j].x, to[j].y - from[j].y) < options.still_px &&
-                             std::abs(observed - predicted) < margin;
-          Vec3 ray;
-          if (!k.PixelToRay(Eigen::Vector2d(to[j].x, to[j].y), &ray)) continue;
-          sum[i] += still ? position[i] : Vec3(upcoming[c].world_from_camera * (observed * ray));
-          ++count[i];
-          vis(c, next, i) = 1;
+          ++summary.template_matched;
+          const int i = template_which[j];
+          observe(i, cv::Point2f(-1e6f, -1e6f), template_to[j]);
         }
       }
     }
-    // Fusion, then neighbours for the points no camera kept.
+    if (getenv("P4D_DEBUG")) fprintf(stderr, "step %d: rejected %ld occluded %ld slipped %ld off %ld tmatch %ld trej %ld\n", next, summary.flow_rejected, summary.occluded, summary.slipped, summary.off_segment, summary.template_matched, summary.template_rejected);
+    // Rigid parts: one robust pose per part from all its observations, refined against the part's depth.
+    const std::vector<RegistrationView> registration = registration_views(upcoming);
+    Random data_random{options.seed + 0x51ed27ULL * static_cast<uint64_t>(next + 1)};
+    for (size_t p = 0; p < parts.size(); ++p) {
+      Part& part = parts[p];
+      std::vector<Vec3> from, to;
+      for (int i : part.members) {
+        for (const Vec3& w : observed_world[i]) {
+          from.push_back(query[i]);
+          to.push_back(w);
+        }
+      }
+      part.previous = part.pose;
+      Eigen::Isometry3d start = guess[p];
+      std::vector<Vec3> inlier_from, inlier_to;
+      if (!from.empty()) {
+        RobustFit fit = FitRigidRobust(from, to, guess[p], options.part_inlier_m, options.min_part_spread_m);
+        start = fit.pose;
+        inlier_from = std::move(fit.inlier_from);
+        inlier_to = std::move(fit.inlier_to);
+      }
+      const Refinement refined = RefinePartPose(start, inlier_from, inlier_to, part.model, part.mask_value,
+                                                registration, options.part_inlier_m, options.surface_max_distance_m,
+                                                options.surface_iterations);
+      Eigen::Isometry3d pose = refined.pose;
+      bool found = !inlier_from.empty() || refined.surface_matches > 0;
+      // Lost: the part's masked depth is there but the posed model explains little of it; re-find it.
+      if (!part.model.point.empty()) {
+        const std::vector<Vec3> data = PartData(registration, part.mask_value, options.surface_points, &data_random);
+        if (static_cast<int>(data.size()) >= 20) {
+          const double explained = ExplainedFraction(data, part.model.point, pose, options.surface_max_distance_m / 2);
+          if (explained < 0.5) {
+            // Candidates: ICP from the prediction and from the data's centroid, each refined; the best explaining.
+            double best = explained;
+            for (const Eigen::Isometry3d& from_pose : {guess[p], pose}) {
+              for (bool centre : {false, true}) {
+                const Eigen::Isometry3d relocalised = RelocalisePart(from_pose, data, part.model.point, 20, centre);
+                const Refinement again = RefinePartPose(relocalised, {}, {}, part.model, part.mask_value,
+                                                        registration, options.part_inlier_m,
+                                                        options.surface_max_distance_m, options.surface_iterations);
+                const double candidate =
+                    ExplainedFraction(data, part.model.point, again.pose, options.surface_max_distance_m / 2);
+                if (candidate > best + 0.02) {
+                  best = candidate;
+                  pose = again.pose;
+                  found = true;
+                }
+              }
+            }
+            if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d lost (explained %.2f) -> %.2f\n", next, (int)p, explained, best);
+            if (best > explained) ++summary.part_relocalised;
+          }
+        }
+      }
+      if (!found) {
+        ++summary.part_frames_held;
+        continue;
+      }
+      part.pose = pose;
+      ++summary.part_fits_rigid;
+      if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d (mask %d) flow %zu surface %d\n", next, (int)p, part.mask_value, inlier_from.size(), refined.surface_matches);
+    }
+    // Points tracked alone: the mean of their observations, local rigidity, then neighbours for the unseen.
     std::vector<Vec3> updated = position;
     std::vector<bool> seen(n, false);
     for (int i = 0; i < n; ++i) {
       if (held_static[i]) {
-        seen[i] = true;  // stays; its visibility comes from the depth check below
-        continue;
-      }
-      if (count[i] > 0) {
-        updated[i] = sum[i] / count[i];
+        seen[i] = true;
+      } else if (part_of[i] >= 0) {
+        updated[i] = parts[part_of[i]].pose * query[i];
+        seen[i] = true;
+      } else if (!observed_world[i].empty()) {
+        Vec3 sum = Vec3::Zero();
+        for (const Vec3& w : observed_world[i]) sum += w;
+        updated[i] = sum / static_cast<double>(observed_world[i].size());
         seen[i] = true;
       }
     }
@@ -388,7 +991,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     if (options.rigidity_tolerance_m > 0) {
       std::vector<Vec3> consensus = updated;
       for (int i = 0; i < n; ++i) {
-        if (!seen[i] || held_static[i]) continue;
+        if (!seen[i] || held_static[i] || part_of[i] >= 0) continue;
         std::vector<Vec3> from, to;
         for (int j : neighbours[i]) {
           if (seen[j]) {
@@ -397,9 +1000,9 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
           }
         }
         if (from.size() < 4) continue;
-        const Vec3 predicted = FitRigid(from, to) * position[i];
-        if ((predicted - updated[i]).norm() > options.rigidity_tolerance_m) {
-          consensus[i] = predicted;
+        const Vec3 fitted = FitRigid(from, to) * position[i];
+        if ((fitted - updated[i]).norm() > options.rigidity_tolerance_m) {
+          consensus[i] = fitted;
           ++summary.rigidity_corrected;
         }
       }
@@ -425,18 +1028,12 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     }
     for (int i = 0; i < n; ++i) velocity[i] = updated[i] - position[i];
     position = updated;
-    // Re-acquisition: a camera that lost the point sees it again where its estimate meets matching depth.
+    // Visibility in every camera from the new positions: this is also how a point is re-acquired after an
+    // occlusion or after leaving the image.
     for (int c = 0; c < num_cameras; ++c) {
-      const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
       for (int i = 0; i < n; ++i) {
-        if (vis(c, next, i)) continue;
-        Eigen::Vector2d pixel;
-        double observed = 0, predicted = 0;
-        if (depth_check(upcoming[c], k, position[i], &pixel, &observed, &predicted) &&
-            std::abs(observed - predicted) <= options.depth_margin_m + options.depth_margin_rel * predicted) {
-          vis(c, next, i) = 1;
-          if (!held_static[i]) ++summary.reacquired;
-        }
+        vis(c, next, i) = visible_in(c, upcoming[c], position[i], normal_of(i), segment[i]) ? 1 : 0;
+        if (vis(c, next, i) && !vis(c, t, i) && !held_static[i]) ++summary.reacquired;
       }
     }
     for (int i = 0; i < n; ++i) tracks.point(next, i) = position[i].cast<float>();
@@ -451,6 +1048,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   }
   position = query;
   std::fill(velocity.begin(), velocity.end(), Vec3::Zero());
+  for (Part& part : parts) part.pose = part.previous = Eigen::Isometry3d::Identity();
   current = std::move(views);
   for (int t = query_frame; t > 0; --t) {
     step(t, t - 1, current);

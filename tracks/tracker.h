@@ -57,6 +57,23 @@ struct TrackerOptions {
   // visibility is tracked. Needs masks (or labelled query tracks).
   bool static_background = true;
   double still_px = 0.5;             // flow below this keeps a camera's point where it was, pixels, >= 0
+  // Rigid parts: "masks" = the foreground queries of one mask value move as one rigid body (instance masks: a
+  // rendered episode's per-body masks, SAM-like per-object masks); "none" = every point is tracked alone; "auto" =
+  // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
+  std::string parts = "auto";
+  double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
+  double min_part_spread_m = 0.005;  // inliers spread less off a line than this update a part's translation only, metres, >= 0
+  // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):
+  // surface_points model points per part from the query frame (0 = flow only), associated within
+  // surface_max_distance_m, surface_iterations Gauss-Newton steps.
+  int surface_points = 400;          // [0, 100000]
+  double surface_max_distance_m = 0.02;  // metres, > 0
+  int surface_iterations = 8;        // [1, 100]
+  // Drift control: every step, each point is also matched (Lucas-Kanade from the predicted pixel) against its
+  // appearance in the query frame of that camera; a match whose mean absolute grey difference over the window
+  // exceeds max_template_error is rejected.
+  bool templates = true;
+  double max_template_error = 12;    // grey levels (0-255), > 0
   void Check() const;
 };
 
@@ -73,6 +90,14 @@ struct TrackerSummary {
   int64_t reacquired = 0;         // (camera, point) pairs seen again after being lost
   int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
+  int parts = 0;                  // rigid parts (mask values with foreground queries)
+  int64_t part_fits_rigid = 0;    // (frame, part) poses fitted in full
+  int64_t part_fits_translation = 0;  // ... of which only the translation could be fitted (too few or collinear points)
+  int64_t part_relocalised = 0;   // (frame, part) pairs re-found from the part's masked depth after being lost
+  int64_t part_frames_held = 0;   // (frame, part) pairs without any observation: the pose is kept
+  int64_t template_matched = 0;   // (frame, camera, point) query-template matches accepted
+  int64_t template_rejected = 0;  // ... rejected (LK failure or appearance error)
+  int64_t off_segment = 0;        // flow results that landed on another mask value
   double background_drift_m = 0;  // mean distance of background queries (mask 0) from their start, last frame
 };
 
