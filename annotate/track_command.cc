@@ -19,7 +19,11 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
       {"edge_jump_rel", o.edge_jump_rel}, {"workspace_min_m", o.workspace_min_m},
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
-      {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m}};
+      {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
+      {"parts", o.parts}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
+      {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
+      {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
+      {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
 }
 
 nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
@@ -27,7 +31,11 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"cameras", s.cameras}, {"visible_fraction_per_camera", s.visible_fraction_per_camera},
           {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected}, {"occluded", s.occluded},
           {"slipped", s.slipped}, {"reacquired", s.reacquired}, {"propagated", s.propagated},
-          {"rigidity_corrected", s.rigidity_corrected}, {"background_drift_m", s.background_drift_m}};
+          {"rigidity_corrected", s.rigidity_corrected}, {"parts", s.parts}, {"joined_parts", s.joined_parts}, {"part_fits_rigid", s.part_fits_rigid},
+          {"part_fits_translation", s.part_fits_translation}, {"part_relocalised", s.part_relocalised},
+          {"part_frames_held", s.part_frames_held}, {"template_matched", s.template_matched},
+          {"template_rejected", s.template_rejected}, {"off_segment", s.off_segment},
+          {"background_drift_m", s.background_drift_m}};
 }
 
 void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
@@ -56,6 +64,30 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   sub->add_flag("!--no-static-background", o.static_background,
                 "Track background queries too (by default, with masks and fixed cameras, they stay still)");
   sub->add_option("--still-px", o.still_px, "Flow below this keeps a point where it was, pixels, >= 0")
+      ->capture_default_str();
+  sub->add_option("--parts", o.parts,
+                  "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "
+                  "camera has masks and the episode a masks.yaml)")
+      ->capture_default_str();
+  sub->add_option("--part-inlier-m", o.part_inlier_m, "Robust part fit: inlier distance floor, metres, > 0")
+      ->capture_default_str();
+  sub->add_option("--min-part-spread-m", o.min_part_spread_m,
+                  "Parts whose inliers spread less off a line update their translation only, metres, >= 0")
+      ->capture_default_str();
+  sub->add_option("--surface-points", o.surface_points,
+                  "Model points per part registered to its masked depth each frame (0 = flow only), [0, 100000]")
+      ->capture_default_str();
+  sub->add_option("--surface-max-distance-m", o.surface_max_distance_m,
+                  "Registration association distance, metres, > 0")
+      ->capture_default_str();
+  sub->add_option("--surface-iterations", o.surface_iterations, "Registration Gauss-Newton steps, [1, 100]")
+      ->capture_default_str();
+  sub->add_flag("!--no-templates", o.templates, "Do not match points against their query-frame appearance");
+  sub->add_option("--max-template-error", o.max_template_error,
+                  "Template matches with a larger mean absolute grey difference are rejected, grey levels, > 0")
+      ->capture_default_str();
+  sub->add_option("--max-template-shift-px", o.max_template_shift_px,
+                  "Largest correction a template match may make to the flow's result, pixels, > 0")
       ->capture_default_str();
   sub->add_option("--neighbours", o.neighbours, "Neighbours for points no camera sees, [3, 64]")->capture_default_str();
 }

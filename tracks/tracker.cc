@@ -46,6 +46,8 @@ void TrackerOptions::Check() const {
               "must be > 0");
   CheckOption(surface_iterations >= 1 && surface_iterations <= 100, "TrackerOptions", "surface_iterations",
               surface_iterations, "must be in [1, 100]");
+  CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
+              "must be > 0");
   CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
   CheckOption(neighbours >= 3 && neighbours <= 64, "TrackerOptions", "neighbours", neighbours, "must be in [3, 64]");
 }
@@ -404,22 +406,40 @@ std::vector<Vec3> PartData(const std::vector<RegistrationView>& views, int mask_
   return data;
 }
 
-// Fraction of `data` within distance_m of a posed model point (brute force: both sets are a few hundred points).
-double ExplainedFraction(const std::vector<Vec3>& data, const std::vector<Vec3>& model, const Eigen::Isometry3d& pose,
-                         double distance_m) {
-  if (data.empty() || model.empty()) return 0;
-  std::vector<Vec3> posed;
-  for (const Vec3& m : model) posed.push_back(pose * m);
-  int explained = 0;
-  for (const Vec3& d : data) {
-    for (const Vec3& m : posed) {
-      if ((m - d).squaredNorm() < distance_m * distance_m) {
-        ++explained;
-        break;
+// How well a posed model agrees with the part's masked depth: of the (model point, camera) pairs that face the
+// camera, fall inside its image and are not hidden (observed depth not in front by more than margin_m),
+// `consistent` land on the part's mask within gate_m of the observed surface.
+struct Agreement {
+  int predicted = 0;
+  int consistent = 0;
+  double ratio() const { return predicted > 0 ? static_cast<double>(consistent) / predicted : 0; }
+};
+
+Agreement SurfaceAgreement(const Eigen::Isometry3d& pose, const PartModel& model, int mask_value,
+                           const std::vector<RegistrationView>& views, double gate_m, double margin_m) {
+  Agreement agreement;
+  for (size_t k = 0; k < model.point.size(); ++k) {
+    const Vec3 p = pose * model.point[k];
+    const Vec3 n = pose.linear() * model.normal[k];
+    for (const RegistrationView& rv : views) {
+      const View& view = *rv.view;
+      if (view.mask.data.empty()) continue;
+      const Vec3 pc = view.camera_from_world * p;
+      if (pc.z() <= 0 || (view.camera_from_world.linear() * n).dot(pc) >= 0) continue;
+      const Eigen::Vector2d px = rv.intrinsics->Project(pc);
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) continue;
+      const double z = view.depth.at(u, v) * view.depth_scale_m;
+      if (z > 0 && z < pc.z() - margin_m) continue;  // hidden behind something else
+      ++agreement.predicted;
+      Vec3 d;
+      if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] == mask_value && LiftPixel(rv, u, v, &d) &&
+          (p - d).norm() <= gate_m) {
+        ++agreement.consistent;
       }
     }
   }
-  return static_cast<double>(explained) / data.size();
+  return agreement;
 }
 
 // Re-finds a lost part: the posed model is moved onto the centroid of the part's data, then point-to-point ICP
@@ -728,6 +748,26 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       parts[it->second].members.push_back(i);
       part_of[i] = it->second;
     }
+    // Foreground queries without a segment (hidden in every camera at the query frame) move with the part of
+    // the nearest query of the same label within 10 cm; their visibility is not tied to a mask value.
+    std::vector<int> joined(n, -1);
+    for (int i = 0; i < n; ++i) {
+      if (held_static[i] || !foreground[i] || part_of[i] >= 0) continue;
+      double nearest = 0.1 * 0.1;
+      for (int j = 0; j < n; ++j) {
+        const double d = (query[j] - query[i]).squaredNorm();
+        if (part_of[j] >= 0 && labels[j] == labels[i] && d < nearest) {
+          nearest = d;
+          joined[i] = part_of[j];
+        }
+      }
+    }
+    for (int i = 0; i < n; ++i) {
+      if (joined[i] < 0) continue;
+      part_of[i] = joined[i];
+      parts[joined[i]].members.push_back(i);
+      ++result.summary.joined_parts;
+    }
   }
   result.summary.parts = static_cast<int>(parts.size());
   auto registration_views = [&](const std::vector<View>& frame_views) {
@@ -825,6 +865,13 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       // One flow result: lift it if it lands inside, on depth consistent with the prediction and on the point's
       // own segment.
       auto observe = [&](int i, const cv::Point2f& from, const cv::Point2f& to) {
+        const bool dbg = getenv("P4D_DEBUG") && segment[i] == 5 && next >= 15 && next <= 22;
+        if (dbg) {
+          const double expected = (view.camera_from_world * predicted[i]).z();
+          const int uu = static_cast<int>(std::lround(to.x)), vv = static_cast<int>(std::lround(to.y));
+          if (uu >= 0 && vv >= 0 && uu < view.depth.width && vv < view.depth.height)
+            fprintf(stderr, "obs t %d cam %d pt %d from %.1f %.1f to %.1f %.1f expected %.3f depth %.3f mask %d\n", next, c, i, from.x, from.y, to.x, to.y, expected, DepthNear(view, uu, vv, expected, options.edge_jump_rel, nullptr), mask_at(view, to.x, to.y));
+        }
         const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
         if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) {
           ++summary.flow_rejected;
@@ -856,6 +903,11 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
         Vec3 ray;
         if (!k.PixelToRay(Eigen::Vector2d(to.x, to.y), &ray)) return;
         observed_world[i].push_back(view.world_from_camera * (depth * ray));
+        static FILE* obs_file = getenv("P4D_DEBUG") ? fopen("/tmp/diag/obs.txt", "w") : nullptr;
+        if (obs_file) {
+          const Vec3 w = observed_world[i].back();
+          fprintf(obs_file, "%d %d %d %d %.5f %.5f %.5f\n", next, c, i, from.x < -1e5f ? 1 : 0, w.x(), w.y(), w.z());
+        }
       };
       std::vector<cv::Point2f> from, to, back, template_from, template_to;
       std::vector<int> which, template_which;
@@ -874,30 +926,45 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
           template_which.push_back(i);
         }
       }
+      std::vector<cv::Point2f> tracked(n, cv::Point2f(-1e6f, -1e6f));  // frame-to-frame flow results
       if (!from.empty()) {
         std::vector<uchar> status, back_status;
         std::vector<float> error;
+        const std::vector<cv::Point2f> guessed = to;
         cv::calcOpticalFlowPyrLK(current[c].grey, view.grey, from, to, status, error, window, options.lk_levels,
                                  criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+        // The backward check starts from the same prediction, reversed: to minus the predicted motion.
+        back.resize(to.size());
+        for (size_t j = 0; j < to.size(); ++j) back[j] = to[j] - (guessed[j] - from[j]);
         cv::calcOpticalFlowPyrLK(view.grey, current[c].grey, to, back, back_status, error, window, options.lk_levels,
-                                 criteria);
+                                 criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
         for (size_t j = 0; j < which.size(); ++j) {
           const double fb = std::hypot(back[j].x - from[j].x, back[j].y - from[j].y);
           if (!status[j] || !back_status[j] || fb > options.max_fb_error_px) {
+            if (getenv("P4D_DEBUG") && segment[which[j]] == 5 && next >= 15 && next <= 22) fprintf(stderr, "fbrej t %d cam %d pt %d status %d %d fb %.2f\n", next, c, which[j], status[j], back_status[j], fb);
             ++summary.flow_rejected;
             continue;
           }
           observe(which[j], from[j], to[j]);
+          tracked[which[j]] = to[j];
         }
       }
-      // Drift control: the same points matched against their query-frame appearance, from the prediction.
+      // Drift control: the same points matched against their query-frame appearance, starting from where the
+      // frame-to-frame flow put them (else the prediction); a match may move the point by at most
+      // max_template_shift_px — a correction of drift, not a jump to another period of a repetitive texture.
       if (!template_from.empty()) {
         std::vector<uchar> status;
         std::vector<float> error;
+        for (size_t j = 0; j < template_which.size(); ++j) {
+          if (tracked[template_which[j]].x > -1e5f) template_to[j] = tracked[template_which[j]];
+        }
+        const std::vector<cv::Point2f> start = template_to;
         cv::calcOpticalFlowPyrLK(template_image[c], view.grey, template_from, template_to, status, error, window,
                                  options.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
         for (size_t j = 0; j < template_which.size(); ++j) {
-          if (!status[j] || error[j] > options.max_template_error) {
+          if (!status[j] || error[j] > options.max_template_error ||
+              std::hypot(template_to[j].x - start[j].x, template_to[j].y - start[j].y) >
+                  options.max_template_shift_px) {
             ++summary.template_rejected;
             continue;
           }
@@ -920,6 +987,11 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
           to.push_back(w);
         }
       }
+      if (getenv("P4D_DEBUG") && part.mask_value == 3 && !from.empty()) {
+        Vec3 mean = Vec3::Zero();
+        for (size_t k = 0; k < from.size(); ++k) mean += to[k] - part.pose * from[k];
+        fprintf(stderr, "column t %d: %zu obs, mean flow displacement %.2f %.2f %.2f mm\n", next, from.size(), 1000 * mean.x() / from.size(), 1000 * mean.y() / from.size(), 1000 * mean.z() / from.size());
+      }
       part.previous = part.pose;
       Eigen::Isometry3d start = guess[p];
       std::vector<Vec3> inlier_from, inlier_to;
@@ -934,32 +1006,34 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
                                                 options.surface_iterations);
       Eigen::Isometry3d pose = refined.pose;
       bool found = !inlier_from.empty() || refined.surface_matches > 0;
-      // Lost: the part's masked depth is there but the posed model explains little of it; re-find it.
+      // Lost: the part's masked depth is there but the posed model mostly lands elsewhere (surfaces the model
+      // never saw do not count against it); re-find it.
       if (!part.model.point.empty()) {
         const std::vector<Vec3> data = PartData(registration, part.mask_value, options.surface_points, &data_random);
-        if (static_cast<int>(data.size()) >= 20) {
-          const double explained = ExplainedFraction(data, part.model.point, pose, options.surface_max_distance_m / 2);
-          if (explained < 0.5) {
-            // Candidates: ICP from the prediction and from the data's centroid, each refined; the best explaining.
-            double best = explained;
-            for (const Eigen::Isometry3d& from_pose : {guess[p], pose}) {
-              for (bool centre : {false, true}) {
-                const Eigen::Isometry3d relocalised = RelocalisePart(from_pose, data, part.model.point, 20, centre);
-                const Refinement again = RefinePartPose(relocalised, {}, {}, part.model, part.mask_value,
-                                                        registration, options.part_inlier_m,
-                                                        options.surface_max_distance_m, options.surface_iterations);
-                const double candidate =
-                    ExplainedFraction(data, part.model.point, again.pose, options.surface_max_distance_m / 2);
-                if (candidate > best + 0.02) {
-                  best = candidate;
-                  pose = again.pose;
-                  found = true;
-                }
+        const double gate_m = options.surface_max_distance_m / 2, margin_m = options.surface_max_distance_m;
+        const Agreement agreement =
+            SurfaceAgreement(pose, part.model, part.mask_value, registration, gate_m, margin_m);
+        if (static_cast<int>(data.size()) >= 20 && (agreement.predicted < 10 || agreement.ratio() < 0.5)) {
+          // Candidates: ICP from the prediction and from the data's centroid, each refined; the one with the most
+          // agreeing surface, if clearly better.
+          Agreement best = agreement;
+          for (const Eigen::Isometry3d& from_pose : {guess[p], pose}) {
+            for (bool centre : {false, true}) {
+              const Eigen::Isometry3d relocalised = RelocalisePart(from_pose, data, part.model.point, 20, centre);
+              const Refinement again = RefinePartPose(relocalised, {}, {}, part.model, part.mask_value, registration,
+                                                      options.part_inlier_m, options.surface_max_distance_m,
+                                                      options.surface_iterations);
+              const Agreement candidate =
+                  SurfaceAgreement(again.pose, part.model, part.mask_value, registration, gate_m, margin_m);
+              if (candidate.consistent > 1.1 * best.consistent + 5 && candidate.ratio() >= 0.5) {
+                best = candidate;
+                pose = again.pose;
+                found = true;
               }
             }
-            if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d lost (explained %.2f) -> %.2f\n", next, (int)p, explained, best);
-            if (best > explained) ++summary.part_relocalised;
           }
+          if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d lost (%d/%d) -> %d/%d\n", next, (int)p, agreement.consistent, agreement.predicted, best.consistent, best.predicted);
+          if (best.consistent > agreement.consistent) ++summary.part_relocalised;
         }
       }
       if (!found) {

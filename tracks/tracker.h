@@ -70,10 +70,11 @@ struct TrackerOptions {
   double surface_max_distance_m = 0.02;  // metres, > 0
   int surface_iterations = 8;        // [1, 100]
   // Drift control: every step, each point is also matched (Lucas-Kanade from the predicted pixel) against its
-  // appearance in the query frame of that camera; a match whose mean absolute grey difference over the window
+  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result; a match whose mean absolute grey difference over the window
   // exceeds max_template_error is rejected.
   bool templates = true;
-  double max_template_error = 12;    // grey levels (0-255), > 0
+  double max_template_error = 25;    // grey levels (0-255), > 0
+  double max_template_shift_px = 3;  // largest correction a template match may make to the flow's result, pixels, > 0
   void Check() const;
 };
 
@@ -91,6 +92,7 @@ struct TrackerSummary {
   int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
   int parts = 0;                  // rigid parts (mask values with foreground queries)
+  int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
   int64_t part_fits_rigid = 0;    // (frame, part) poses fitted in full
   int64_t part_fits_translation = 0;  // ... of which only the translation could be fitted (too few or collinear points)
   int64_t part_relocalised = 0;   // (frame, part) pairs re-found from the part's masked depth after being lost
