@@ -135,7 +135,10 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
                          std::to_string(queries->num_frames));
       }
     }
-    TrackerResult result = RunTrack(episode, args.track, queries ? &*queries : nullptr, &progress);
+    // Depth-background masks merge every moving body into one value: they are no rigid parts.
+    TrackerOptions track = args.track;
+    if (summary["masks"] == "depth" && track.parts == "auto") track.parts = "none";
+    TrackerResult result = RunTrack(episode, track, queries ? &*queries : nullptr, &progress);
     result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
     WriteTracks(result.tracks, tracks_path);
     summary["track"] = TrackerSummaryJson(result.summary);

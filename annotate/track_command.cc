@@ -20,7 +20,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
       {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-      {"parts", o.parts}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
+      {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
       {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
       {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
       {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
@@ -68,6 +68,9 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   sub->add_option("--parts", o.parts,
                   "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "
                   "camera has masks and the episode a masks.yaml)")
+      ->capture_default_str();
+  sub->add_option("--flow-points-per-part", o.flow_points_per_part,
+                  "Points of a rigid part flowed per camera and frame, 0 = all")
       ->capture_default_str();
   sub->add_option("--part-inlier-m", o.part_inlier_m, "Robust part fit: inlier distance floor, metres, > 0")
       ->capture_default_str();

@@ -46,6 +46,8 @@ void TrackerOptions::Check() const {
               "must be > 0");
   CheckOption(surface_iterations >= 1 && surface_iterations <= 100, "TrackerOptions", "surface_iterations",
               surface_iterations, "must be in [1, 100]");
+  CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
+              "must be >= 0 (0 = all)");
   CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
               "must be > 0");
   CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
@@ -911,8 +913,15 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       };
       std::vector<cv::Point2f> from, to, back, template_from, template_to;
       std::vector<int> which, template_which;
+      // A part's pose needs only some of its points: at most flow_points_per_part of them per camera are flowed
+      // (in query order, which is farthest-point order for sampled queries, so spread over the part).
+      std::vector<int> flowed(parts.size(), 0);
       for (int i = 0; i < n; ++i) {
         if (!vis(c, t, i) || held_static[i]) continue;
+        if (part_of[i] >= 0 && options.flow_points_per_part > 0 &&
+            flowed[part_of[i]]++ >= options.flow_points_per_part) {
+          continue;
+        }
         const Vec3 p = current[c].camera_from_world * position[i];
         const Vec3 ahead = view.camera_from_world * predicted[i];
         if (p.z() <= 0 || ahead.z() <= 0) continue;

@@ -61,6 +61,7 @@ struct TrackerOptions {
   // rendered episode's per-body masks, SAM-like per-object masks); "none" = every point is tracked alone; "auto" =
   // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
   std::string parts = "auto";
+  int flow_points_per_part = 32;     // points of a part flowed per camera and frame (its pose needs no more), 0 = all
   double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
   double min_part_spread_m = 0.005;  // inliers spread less off a line than this update a part's translation only, metres, >= 0
   // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):
