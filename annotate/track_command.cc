@@ -20,7 +20,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
       {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-      {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
+      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
       {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
       {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
       {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
@@ -35,7 +35,7 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"part_fits_translation", s.part_fits_translation}, {"part_relocalised", s.part_relocalised},
           {"part_frames_held", s.part_frames_held}, {"template_matched", s.template_matched},
           {"template_rejected", s.template_rejected}, {"off_segment", s.off_segment},
-          {"background_drift_m", s.background_drift_m}};
+          {"depth_noise_at_1m_m", s.depth_noise_at_1m_m}, {"background_drift_m", s.background_drift_m}};
 }
 
 void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
@@ -64,6 +64,9 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   sub->add_flag("!--no-static-background", o.static_background,
                 "Track background queries too (by default, with masks and fixed cameras, they stay still)");
   sub->add_option("--still-px", o.still_px, "Flow below this keeps a point where it was, pixels, >= 0")
+      ->capture_default_str();
+  sub->add_option("--depth-noise-at-1m-m", o.depth_noise_at_1m_m,
+                  "Depth noise sigma at 1 m (grows with depth^2), metres; margins widen by 3 sigma; -1 = estimate")
       ->capture_default_str();
   sub->add_option("--parts", o.parts,
                   "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "

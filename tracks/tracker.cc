@@ -48,6 +48,7 @@ void TrackerOptions::Check() const {
               surface_iterations, "must be in [1, 100]");
   CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
               "must be >= 0 (0 = all)");
+  CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m", depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
   CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
               "must be > 0");
   CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
@@ -518,6 +519,37 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   for (int c = 0; c < num_cameras; ++c) views[c] = LoadView(episode, c, query_frame);
   std::vector<RayTable> rays(num_cameras);
   for (int c = 0; c < num_cameras; ++c) rays[c] = RayTable::Compute(episode.rig.cameras[c].intrinsics);
+  // Depth noise: given, or estimated from how the depth of still pixels (off the masks) changes between the query
+  // frame and the next one, as sigma(z) = sigma_1m * z^2 (the median of |dz| / z^2 over such pixels, scaled to a
+  // standard deviation of one frame). Every depth test widens its margin by three sigma.
+  double noise_1m = options.depth_noise_at_1m_m;
+  if (noise_1m < 0) {
+    noise_1m = 0;
+    bool all_fixed_cameras = true;
+    for (const RigCamera& camera : episode.rig.cameras) all_fixed_cameras = all_fixed_cameras && !camera.is_moving();
+    if (all_fixed_cameras && num_frames >= 2) {
+      const int other = query_frame + 1 < num_frames ? query_frame + 1 : query_frame - 1;
+      std::vector<float> ratios;
+      for (int c = 0; c < num_cameras; ++c) {
+        const View second = LoadView(episode, c, other);
+        const View& first = views[c];
+        for (size_t k = 0; k < first.depth.data.size(); k += 3) {
+          if (!first.mask.data.empty() && (first.mask.data[k] != 0 || second.mask.data[k] != 0)) continue;
+          const double a = first.depth.data[k] * first.depth_scale_m, b = second.depth.data[k] * second.depth_scale_m;
+          if (a <= 0 || b <= 0 || std::abs(a - b) > 0.05 * a) continue;
+          ratios.push_back(static_cast<float>(std::abs(a - b) / (a * a)));
+        }
+      }
+      if (ratios.size() >= 100) {
+        std::nth_element(ratios.begin(), ratios.begin() + ratios.size() / 2, ratios.end());
+        noise_1m = ratios[ratios.size() / 2] * 1.4826 / std::sqrt(2.0);
+      }
+    }
+  }
+  auto noise_at = [noise_1m](double z) { return noise_1m * z * z; };
+  auto margin_at = [&](double z) {
+    return options.depth_margin_m + options.depth_margin_rel * z + 3 * noise_at(z);
+  };
   std::vector<Vec3> query;
   std::vector<uint8_t> labels;
   std::vector<bool> foreground;
@@ -654,31 +686,32 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   // Visible in a camera: the point faces the camera (when its normal is known), projects onto depth that matches
   // its own — along the pixel centre's ray, on the point's tangent plane, so that slanted surfaces are judged
   // fairly — and, with masks, onto its own segment.
-  FILE* debug_file = nullptr;
-  int debug_point = 0;
-  auto visible_in = [&](int c, const View& view, const Vec3& world, const Vec3& normal, int point_segment) {
+  // Returns 1 (visible), 0 (not) or -1 (unknown: no depth at or around the pixel — a sensor hole — on the
+  // point's own segment; the caller keeps the camera's previous verdict).
+  auto visible_in = [&](int c, const View& view, const Vec3& world, const Vec3& normal, int point_segment) -> int {
     const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
     const Vec3 p = view.camera_from_world * world;
-    if (p.z() <= 0) return false;
+    if (p.z() <= 0) return 0;
     const Eigen::Vector2d pixel = k.Project(p);
     const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
-    if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) return false;
-    double expected = p.z(), observed = 0;
+    if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) return 0;
+    const int m = mask_at(view, pixel.x(), pixel.y());
+    const bool own_segment = point_segment < 0 || m < 0 || m == point_segment;
+    double expected = p.z();
     if (normal.squaredNorm() > 0) {
       const Vec3 n_camera = view.camera_from_world.linear() * normal;
-      if (n_camera.dot(p) >= 0) return false;  // faces away
+      if (n_camera.dot(p) >= 0) return 0;  // faces away
       const Vec3 ray(rays[c].x(u, v), rays[c].y(u, v), 1.0);
       const double along = n_camera.dot(ray);
       if (std::isfinite(ray.x()) && std::abs(along) > 0.05 * ray.norm()) expected = n_camera.dot(p) / along;
-      observed = view.depth.at(u, v) * view.depth_scale_m;
-    } else {
-      observed = view.depth.at(u, v) * view.depth_scale_m;
     }
-    if (debug_file) fprintf(debug_file, "%d %d %.2f %.2f %.5f %.5f %.5f %.3f %.3f %.3f %d\n", debug_point, c, pixel.x(), pixel.y(), p.z(), expected, observed, normal.x(), normal.y(), normal.z(), mask_at(view, pixel.x(), pixel.y()));
-    if (observed <= 0) return false;
-    if (std::abs(observed - expected) > options.depth_margin_m + options.depth_margin_rel * expected) return false;
-    const int m = mask_at(view, pixel.x(), pixel.y());
-    return point_segment < 0 || m < 0 || m == point_segment;
+    double observed = view.depth.at(u, v) * view.depth_scale_m;
+    if (observed <= 0) {
+      observed = DepthNear(view, u, v, expected, options.edge_jump_rel, nullptr);
+      if (observed <= 0) return own_segment ? -1 : 0;
+    }
+    if (std::abs(observed - expected) > margin_at(expected)) return 0;
+    return own_segment ? 1 : 0;
   };
 
   // Segments of given queries: the mask value under the query in the cameras whose depth agrees (majority), else
@@ -691,7 +724,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
         Eigen::Vector2d pixel;
         double observed = 0, predicted = 0;
         if (depth_check(views[c], k, query[i], &pixel, &observed, &predicted) &&
-            std::abs(observed - predicted) <= options.depth_margin_m + options.depth_margin_rel * predicted) {
+            std::abs(observed - predicted) <= margin_at(predicted)) {
           const int m = mask_at(views[c], pixel.x(), pixel.y());
           if (m > 0 || !foreground[i]) ++votes[m];  // a foreground point on background pixels: an edge
         }
@@ -772,6 +805,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     }
   }
   result.summary.parts = static_cast<int>(parts.size());
+  result.summary.depth_noise_at_1m_m = noise_1m;
   auto registration_views = [&](const std::vector<View>& frame_views) {
     std::vector<RegistrationView> r;
     for (int c = 0; c < num_cameras; ++c) r.push_back({&frame_views[c], &episode.rig.cameras[c].intrinsics, &rays[c]});
@@ -796,12 +830,12 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       Eigen::Vector2d pixel;
       double observed = 0, predicted = 0;
       if (!depth_check(views[c], *r.intrinsics, query[i], &pixel, &observed, &predicted) ||
-          std::abs(observed - predicted) > options.depth_margin_m + options.depth_margin_rel * predicted) {
+          std::abs(observed - predicted) > margin_at(predicted)) {
         continue;
       }
       const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
       Vec3 normal;
-      if (!SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted, &normal)) continue;
+      if (!SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted + 3 * noise_at(predicted), &normal)) continue;
       sum += normal;
     }
     if (sum.norm() > 0) query_normal[i] = sum.normalized();
@@ -818,11 +852,8 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   std::vector<Vec3> position = query;
   std::vector<Vec3> velocity(n, Vec3::Zero());  // per step, for the flow's initial guess
   for (int c = 0; c < num_cameras; ++c) {
-    if (getenv("P4D_DEBUG")) debug_file = fopen(("/tmp/diag/vis" + std::to_string(c) + ".txt").c_str(), "w");
-    for (int i = 0; i < n; ++i) debug_point = i, vis(c, query_frame, i) = visible_in(c, views[c], position[i], query_normal[i], segment[i]) ? 1 : 0;
+    for (int i = 0; i < n; ++i) vis(c, query_frame, i) = visible_in(c, views[c], position[i], query_normal[i], segment[i]) != 0;
   }
-  if (debug_file) fclose(debug_file);
-  debug_file = nullptr;
   for (int i = 0; i < n; ++i) tracks.point(query_frame, i) = position[i].cast<float>();
   // Query-frame templates: each camera's query image and the query's pixel in it, where it was visible.
   std::vector<cv::Mat> template_image(num_cameras);
@@ -881,7 +912,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
         }
         const double expected = (view.camera_from_world * predicted[i]).z();
         const double depth = DepthNear(view, u, v, expected, options.edge_jump_rel, nullptr);
-        const double margin = options.depth_margin_m + options.depth_margin_rel * expected;
+        const double margin = margin_at(expected);
         if (getenv("P4D_DEBUG") && part_of[i] == 9 && next == 1) fprintf(stderr, "pt %d cam %d from %.2f %.2f to %.2f %.2f expected %.4f depth %.4f\n", i, c, from.x, from.y, to.x, to.y, expected, depth);
         if (depth <= 0 || depth < expected - margin) {
           ++summary.occluded;
@@ -1115,7 +1146,8 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     // occlusion or after leaving the image.
     for (int c = 0; c < num_cameras; ++c) {
       for (int i = 0; i < n; ++i) {
-        vis(c, next, i) = visible_in(c, upcoming[c], position[i], normal_of(i), segment[i]) ? 1 : 0;
+        const int verdict = visible_in(c, upcoming[c], position[i], normal_of(i), segment[i]);
+        vis(c, next, i) = verdict < 0 ? vis(c, t, i) : static_cast<uint8_t>(verdict);
         if (vis(c, next, i) && !vis(c, t, i) && !held_static[i]) ++summary.reacquired;
       }
     }

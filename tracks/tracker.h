@@ -51,6 +51,9 @@ struct TrackerOptions {
   // loose ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
   double depth_margin_m = 0.003;     // metres, >= 0
   double depth_margin_rel = 0.003;   // fraction of the depth, >= 0
+  // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2 (metres at 1 m); every depth margin above
+  // widens by 3 sigma. -1 = estimate it from the still pixels of the query frame and the next (fixed cameras).
+  double depth_noise_at_1m_m = -1;
   int neighbours = 8;                // query neighbours used for points no camera sees, [3, 64]
   double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
   // Background queries (outside the foreground masks) of fixed cameras stay where they are; only their
@@ -101,6 +104,7 @@ struct TrackerSummary {
   int64_t template_matched = 0;   // (frame, camera, point) query-template matches accepted
   int64_t template_rejected = 0;  // ... rejected (LK failure or appearance error)
   int64_t off_segment = 0;        // flow results that landed on another mask value
+  double depth_noise_at_1m_m = 0;  // the depth noise used (estimated or given), metres at 1 m
   double background_drift_m = 0;  // mean distance of background queries (mask 0) from their start, last frame
 };
 
