@@ -223,11 +223,47 @@ bool LiftPixel(const RegistrationView& r, int u, int v, Vec3* world) {
   return true;
 }
 
+// Surface normal at pixel (u, v): the least-squares plane of the lifted points of the (2 half + 1)^2 window that lie
+// within band_m of the centre point (and, when mask_value >= 0, carry that mask value); at least 60 % of the
+// window must take part and their RMS distance to the plane must stay under tol_m (so no normal at creases, thin
+// rims and depth edges). Oriented towards the camera.
+bool PlaneNormal(const RegistrationView& r, int u, int v, int half, double band_m, double tol_m, int mask_value,
+                 Vec3* normal) {
+  const View& view = *r.view;
+  if (u < half || v < half || u + half >= view.depth.width || v + half >= view.depth.height) return false;
+  Vec3 centre;
+  if (!LiftPixel(r, u, v, &centre)) return false;
+  Vec3 sum = Vec3::Zero();
+  Eigen::Matrix3d outer = Eigen::Matrix3d::Zero();
+  int count = 0;
+  for (int dv = -half; dv <= half; ++dv) {
+    for (int du = -half; du <= half; ++du) {
+      if (mask_value >= 0 && view.mask.data[static_cast<size_t>(v + dv) * view.mask.width + u + du] != mask_value) {
+        continue;
+      }
+      Vec3 p;
+      if (!LiftPixel(r, u + du, v + dv, &p) || (p - centre).norm() > band_m) continue;
+      sum += p - centre;
+      outer += (p - centre) * (p - centre).transpose();
+      ++count;
+    }
+  }
+  const int window = (2 * half + 1) * (2 * half + 1);
+  if (count < 3 || count * 10 < window * 6) return false;
+  const Vec3 mean = sum / count;
+  const Eigen::Matrix3d covariance = outer / count - mean * mean.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(covariance);
+  if (eigen.eigenvalues()[0] > tol_m * tol_m) return false;
+  *normal = eigen.eigenvectors().col(0).normalized();
+  if (normal->dot(centre - view.world_from_camera.translation()) > 0) *normal = -*normal;
+  return true;
+}
+
 // The models of the parts (mask values) in `values`, from the query-frame views: every `stride`-th pixel of the
 // part's mask away from depth edges whose right and lower neighbours are on the same part (for the normal), at most
 // max_points per part (a seeded random subset).
 std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& views, const std::set<int>& values,
-                                         double edge_jump_rel, int max_points, Random* random) {
+                                         double edge_jump_rel, double noise_1m, int max_points, Random* random) {
   std::map<int, PartModel> models;
   for (const RegistrationView& r : views) {
     const View& view = *r.view;
@@ -243,12 +279,19 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
         bool edge = false;
         DepthNear(view, u, v, 0, edge_jump_rel, &edge);
         if (edge) continue;
-        Vec3 p, right, down;
-        if (!LiftPixel(r, u, v, &p) || !LiftPixel(r, u + 1, v, &right) || !LiftPixel(r, u, v + 1, &down)) continue;
-        Vec3 normal = (right - p).cross(down - p);
-        if (normal.norm() <= 0) continue;
-        normal.normalize();
-        if (normal.dot(p - view.world_from_camera.translation()) > 0) normal = -normal;
+        Vec3 p, right, down, normal;
+        if (!LiftPixel(r, u, v, &p)) continue;
+        const double z = view.depth.at(u, v) * view.depth_scale_m;
+        if (noise_1m < 0.0005) {
+          // Clean depth: the difference normal of the pixel and its right and lower neighbours.
+          if (!LiftPixel(r, u + 1, v, &right) || !LiftPixel(r, u, v + 1, &down)) continue;
+          normal = (right - p).cross(down - p);
+          if (normal.norm() <= 0) continue;
+          normal.normalize();
+          if (normal.dot(p - view.world_from_camera.translation()) > 0) normal = -normal;
+        } else if (!PlaneNormal(r, u, v, 2, 0.02, 0.001 + 3 * noise_1m * z * z, m, &normal)) {
+          continue;  // noisy depth: a plane over 5 x 5 pixels
+        }
         models[m].point.push_back(p);
         models[m].normal.push_back(normal);
       }
@@ -816,7 +859,8 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     for (const Part& part : parts) values.insert(part.mask_value);
     Random model_random{options.seed ^ 0x9e3779b97f4a7c15ULL};
     std::map<int, PartModel> models =
-        BuildPartModels(registration_views(views), values, options.edge_jump_rel, options.surface_points, &model_random);
+        BuildPartModels(registration_views(views), values, options.edge_jump_rel, noise_1m, options.surface_points,
+                        &model_random);
     for (Part& part : parts) part.model = std::move(models[part.mask_value]);
   }
 
@@ -835,7 +879,9 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       }
       const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
       Vec3 normal;
-      if (!SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted + 3 * noise_at(predicted), &normal)) continue;
+      const bool clean = noise_1m < 0.0005;
+      if (clean && !SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted, &normal)) continue;
+      if (!clean && !PlaneNormal(r, u, v, 2, 0.02, 0.001 + 3 * noise_at(predicted), -1, &normal)) continue;
       sum += normal;
     }
     if (sum.norm() > 0) query_normal[i] = sum.normalized();
