@@ -42,6 +42,7 @@ struct AnnotateArgs {
   std::string output;
   std::string masks = "auto";
   std::string queries;
+  std::string query_pixels;
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -100,6 +101,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   // other ones are refused rather than mixing outputs.
   nlohmann::json options = {{"masks", args.masks},
                             {"queries", args.queries},
+                            {"query_pixels", args.query_pixels},
                             {"segment", SegmentOptionsJson(args.segment)},
                             {"track", TrackerOptionsJson(args.track)},
                             {"overlay", {{"trail_frames", args.overlay.trail_frames},
@@ -127,14 +129,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     tracks = ReadTracks(tracks_path);
     summary["track"] = "kept from an earlier run";
   } else {
-    std::optional<Tracks> queries;
-    if (!args.queries.empty()) {
-      queries = ReadTracks(args.queries);
-      if (queries->num_frames != episode.num_frames()) {
-        throw InputError(args.queries, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
-                         std::to_string(queries->num_frames));
-      }
-    }
+    const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
     // Depth-background masks merge every moving body into one value: they are no rigid parts.
     TrackerOptions track = args.track;
     if (summary["masks"] == "depth" && track.parts == "auto") track.parts = "none";
@@ -188,6 +183,8 @@ void AddAnnotateCommand(CLI::App* app) {
                   "episode, depth or none")
       ->capture_default_str();
   sub->add_option("--queries", args->queries, "Track the points of this tracks file instead of sampling");
+  sub->add_option("--query-pixels", args->query_pixels,
+                  "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
   AddSegmentFlags(sub, &args->segment);
   AddTrackerFlags(sub, &args->track);
   AddOverlayFlags(sub, &args->overlay);

@@ -2,10 +2,15 @@
 // the same in both and maps 1:1 to the options field.
 #pragma once
 
+#include <optional>
+#include <string>
+
 #include <nlohmann/json.hpp>
 
+#include "geometry/episode.h"
 #include "geometry/segment.h"
 #include "tracks/tracker.h"
+#include "tracks/tracks.h"
 
 namespace CLI {
 class App;
@@ -14,6 +19,10 @@ class App;
 namespace p4d::cli {
 
 void AddTrackerFlags(CLI::App* sub, TrackerOptions* options);
+// The queries of --queries (a tracks file; its frame count must match the episode) or --query-pixels (a CSV of
+// camera,frame,u,v), or none; both given is an input error.
+std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
+                                  const std::string& query_pixels_path);
 nlohmann::json TrackerOptionsJson(const TrackerOptions& options);
 nlohmann::json TrackerSummaryJson(const TrackerSummary& summary);
 

@@ -15,7 +15,7 @@ namespace p4d::cli {
 nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
   return {
       {"num_points", o.num_points}, {"seed", o.seed}, {"foreground_share", o.foreground_share},
-      {"query_frame", o.query_frame}, {"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
+      {"query_frames", o.query_frames}, {"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
       {"edge_jump_rel", o.edge_jump_rel}, {"workspace_min_m", o.workspace_min_m},
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
@@ -27,7 +27,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
 }
 
 nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
-  return {{"frames", s.frames}, {"points", s.points}, {"foreground_points", s.foreground_points},
+  return {{"frames", s.frames}, {"points", s.points}, {"query_frames", s.query_frames}, {"foreground_points", s.foreground_points},
           {"cameras", s.cameras}, {"visible_fraction_per_camera", s.visible_fraction_per_camera},
           {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected}, {"occluded", s.occluded},
           {"slipped", s.slipped}, {"reacquired", s.reacquired}, {"propagated", s.propagated},
@@ -38,13 +38,33 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"depth_noise_at_1m_m", s.depth_noise_at_1m_m}, {"background_drift_m", s.background_drift_m}};
 }
 
+std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
+                                  const std::string& query_pixels_path) {
+  if (!queries_path.empty() && !query_pixels_path.empty()) {
+    throw InputError("--queries / --query-pixels", "queries", "one of the two", "both");
+  }
+  std::optional<Tracks> queries;
+  if (!queries_path.empty()) {
+    queries = ReadTracks(queries_path);
+    if (queries->num_frames != episode.num_frames()) {
+      throw InputError(queries_path, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
+                       std::to_string(queries->num_frames));
+    }
+  } else if (!query_pixels_path.empty()) {
+    queries = PixelQueriesToTracks(episode, ReadPixelQueries(query_pixels_path), query_pixels_path);
+  }
+  return queries;
+}
+
 void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   TrackerOptions& o = *options;
   sub->add_option("--num-points", o.num_points, "Queries sampled, [1, 100000]")->capture_default_str();
   sub->add_option("--seed", o.seed, "Seed of the query sampling")->capture_default_str();
   sub->add_option("--foreground-share", o.foreground_share, "Share of queries on masked pixels, [0, 1]")
       ->capture_default_str();
-  sub->add_option("--query-frame", o.query_frame, "Frame index of the sampled queries")->capture_default_str();
+  sub->add_option("--query-frames", o.query_frames,
+                  "Frames at which queries are sampled (the points are split evenly between them)")
+      ->capture_default_str();
   sub->add_option("--min-depth-m", o.min_depth_m, "Valid depth from, metres")->capture_default_str();
   sub->add_option("--max-depth-m", o.max_depth_m, "Valid depth up to, metres")->capture_default_str();
   sub->add_option("--edge-jump-rel", o.edge_jump_rel, "Depth edge: 3x3 depth range above this x depth, > 0")
@@ -104,6 +124,7 @@ struct TrackArgs {
   std::string episode;
   std::string output;
   std::string queries;
+  std::string query_pixels;
   std::string summary;
   TrackerOptions options;
 };
@@ -111,18 +132,12 @@ struct TrackArgs {
 void RunTrackCommand(const TrackArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
-  std::optional<Tracks> queries;
-  if (!args.queries.empty()) {
-    queries = ReadTracks(args.queries);
-    if (queries->num_frames != episode.num_frames()) {
-      throw InputError(args.queries, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
-                       std::to_string(queries->num_frames));
-    }
-  }
+  const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
   ProgressBar progress;
   TrackerResult result = RunTrack(episode, args.options, queries ? &*queries : nullptr, &progress);
   nlohmann::json options = TrackerOptionsJson(args.options);
   options["queries"] = args.queries;
+  options["query_pixels"] = args.query_pixels;
   result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
   WriteTracks(result.tracks, args.output);
   const TrackerSummary& s = result.summary;
@@ -147,6 +162,8 @@ void AddTrackCommand(CLI::App* app) {
   sub->add_option("--queries", args->queries,
                   "Track the points of this tracks file (at its query frame) instead of sampling, e.g. the "
                   "ground truth, so that p4d eval can score the result");
+  sub->add_option("--query-pixels", args->query_pixels,
+                  "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
   AddTrackerFlags(sub, &args->options);
   sub->callback([args] { RunTrackCommand(*args); });

@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/random.h"
+#include "core/text_lines.h"
 #include "core/yaml_fields.h"
 #include "tracks/farthest_points.h"
 
@@ -23,7 +24,8 @@ void TrackerOptions::Check() const {
               "must be in [1, 100000]");
   CheckOption(foreground_share >= 0 && foreground_share <= 1, "TrackerOptions", "foreground_share", foreground_share,
               "must be in [0, 1]");
-  CheckOption(query_frame >= 0, "TrackerOptions", "query_frame", query_frame, "must be >= 0");
+  CheckOption(!query_frames.empty(), "TrackerOptions", "query_frames", "(none)", "must name at least one frame");
+  for (int f : query_frames) CheckOption(f >= 0, "TrackerOptions", "query_frames", f, "must be >= 0");
   CheckOption(min_depth_m >= 0 && max_depth_m > min_depth_m, "TrackerOptions", "max_depth_m", max_depth_m,
               "must be > min_depth_m >= 0");
   CheckOption(edge_jump_rel > 0, "TrackerOptions", "edge_jump_rel", edge_jump_rel, "must be > 0");
@@ -279,7 +281,7 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
         bool edge = false;
         DepthNear(view, u, v, 0, edge_jump_rel, &edge);
         if (edge) continue;
-        Vec3 p, right, down, normal;
+        Vec3 p, right, down, normal = Vec3::Zero();
         if (!LiftPixel(r, u, v, &p)) continue;
         const double z = view.depth.at(u, v) * view.depth_scale_m;
         if (noise_1m < 0.0005) {
@@ -526,30 +528,11 @@ Eigen::Isometry3d RelocalisePart(const Eigen::Isometry3d& pose, const std::vecto
   return current;
 }
 
-}  // namespace
-
-TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, const Tracks* queries,
-                       Progress* progress) {
-  options.Check();
+// Tracks the points that start at one query frame: `queries` (all at query_frame) or, without, num_points
+// sampled there. The core of RunTrack, which splits the points by query frame.
+TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& options, int query_frame, int num_points,
+                             const Tracks* queries, Progress* progress) {
   const int num_frames = episode.num_frames(), num_cameras = episode.num_cameras();
-  int query_frame = options.query_frame;
-  if (queries != nullptr) {
-    if (queries->num_frames != num_frames) {
-      throw InputError("queries", "frames", std::to_string(num_frames) + " frames like the episode",
-                       std::to_string(queries->num_frames));
-    }
-    query_frame = queries->query_frame.empty() ? 0 : queries->query_frame[0];
-    for (int32_t q : queries->query_frame) {
-      if (q != query_frame) {
-        throw InputError("queries", "query_frame", "one query frame for every point (this tracker version)",
-                         "several");
-      }
-    }
-  }
-  if (query_frame >= num_frames) {
-    throw InputError("TrackerOptions.query_frame = " + std::to_string(query_frame) + " (the episode has " +
-                     std::to_string(num_frames) + " frames)");
-  }
   const std::map<int, PointLabel> mask_labels = MaskLabels(episode);
   bool have_masks = true;
   for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
@@ -643,7 +626,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       throw InputError(episode.path, "query frame " + std::to_string(query_frame),
                        "pixels with valid depth inside the workspace", "none");
     }
-    Random random{options.seed};
+    Random random{options.seed + 0x9e37ULL * static_cast<uint64_t>(query_frame)};
     // FPS over at most 20000 random candidates per class keeps sampling fast.
     auto subsample = [&](std::vector<Vec3>* points, std::vector<uint16_t>* masks) {
       if (points->size() <= 20000) return;
@@ -660,10 +643,10 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     };
     subsample(&fg, &fg_mask);
     subsample(&bg, nullptr);
-    int n_fg = static_cast<int>(std::lround(options.num_points * options.foreground_share));
+    int n_fg = static_cast<int>(std::lround(num_points * options.foreground_share));
     n_fg = std::min<int>(n_fg, static_cast<int>(fg.size()));
-    const int n_bg = std::min<int>(options.num_points - n_fg, static_cast<int>(bg.size()));
-    if (n_bg < options.num_points - n_fg) n_fg = std::min<int>(options.num_points - n_bg, static_cast<int>(fg.size()));
+    const int n_bg = std::min<int>(num_points - n_fg, static_cast<int>(bg.size()));
+    if (n_bg < num_points - n_fg) n_fg = std::min<int>(num_points - n_bg, static_cast<int>(fg.size()));
     for (size_t i : FarthestPoints(fg, n_fg, &random)) {
       query.push_back(fg[i]);
       const auto it = mask_labels.find(fg_mask[i]);
@@ -878,7 +861,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
         continue;
       }
       const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
-      Vec3 normal;
+      Vec3 normal = Vec3::Zero();
       const bool clean = noise_1m < 0.0005;
       if (clean && !SurfaceNormal(r, u, v, 0.001 + 0.001 * predicted, &normal)) continue;
       if (!clean && !PlaneNormal(r, u, v, 2, 0.02, 0.001 + 3 * noise_at(predicted), -1, &normal)) continue;
@@ -1201,7 +1184,8 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     current = std::move(upcoming);
   };
 
-  ProgressStart(progress, "track", num_frames - 1);
+  ProgressStart(progress, query_frame == 0 ? std::string("track") : "track from frame " + std::to_string(query_frame),
+                num_frames - 1);
   std::vector<View> current = views;
   for (int t = query_frame; t + 1 < num_frames; ++t) {
     step(t, t + 1, current);
@@ -1217,28 +1201,199 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
   }
   ProgressFinish(progress);
 
-  // Overall visibility and the summary.
-  summary.frames = num_frames;
-  summary.points = n;
-  summary.cameras = tracks.camera_names;
-  for (int c = 0; c < num_cameras; ++c) {
+  return result;
+}
+
+// The merged summary's visibility and drift, from the merged tracks (background = not robot or object).
+void SummariseTracks(const Tracks& tracks, TrackerSummary* summary) {
+  const size_t pairs = static_cast<size_t>(tracks.num_frames) * tracks.num_points;
+  summary->frames = tracks.num_frames;
+  summary->points = tracks.num_points;
+  summary->cameras = tracks.camera_names;
+  summary->visible_fraction_per_camera.clear();
+  for (size_t c = 0; c < tracks.camera_names.size(); ++c) {
     int64_t seen = 0;
-    for (size_t i = 0; i < pairs; ++i) {
-      seen += tracks.visible_per_camera[c * pairs + i];
-      tracks.visible[i] |= tracks.visible_per_camera[c * pairs + i];
-    }
-    summary.visible_fraction_per_camera.push_back(static_cast<double>(seen) / pairs);
+    for (size_t i = 0; i < pairs; ++i) seen += tracks.visible_per_camera[c * pairs + i];
+    summary->visible_fraction_per_camera.push_back(pairs > 0 ? static_cast<double>(seen) / pairs : 0);
   }
   int64_t visible = 0;
   for (uint8_t v : tracks.visible) visible += v;
-  summary.visible_fraction = static_cast<double>(visible) / pairs;
+  summary->visible_fraction = pairs > 0 ? static_cast<double>(visible) / pairs : 0;
+  summary->background_drift_m = 0;
   int background = 0;
-  for (int i = 0; i < n; ++i) {
-    if (foreground[i]) continue;
-    summary.background_drift_m += (tracks.point(num_frames - 1, i) - tracks.point(query_frame, i)).cast<double>().norm();
+  for (int i = 0; i < tracks.num_points; ++i) {
+    const PointLabel label = static_cast<PointLabel>(tracks.label[i]);
+    if (label == PointLabel::kRobot || label == PointLabel::kObject) continue;
+    summary->background_drift_m +=
+        (tracks.point(tracks.num_frames - 1, i) - tracks.point(tracks.query_frame[i], i)).cast<double>().norm();
     ++background;
   }
-  if (background > 0) summary.background_drift_m /= background;
+  if (background > 0) summary->background_drift_m /= background;
+}
+
+}  // namespace
+
+std::vector<PixelQuery> ReadPixelQueries(const std::string& path) {
+  std::vector<PixelQuery> pixel_queries;
+  ForEachDataLine(path, [&](int line_number, const std::string& line) {
+    const std::string where = path + ":" + std::to_string(line_number);
+    const size_t comma = line.find(',');
+    if (comma == std::string::npos) {
+      throw InputError(where, "row", "camera,frame,u,v (camera name, frame index, pixel x, pixel y)", line);
+    }
+    PixelQuery query;
+    query.camera = line.substr(0, comma);
+    query.camera.erase(0, query.camera.find_first_not_of(" \t"));
+    query.camera.erase(query.camera.find_last_not_of(" \t") + 1);
+    if (query.camera == "camera") return;  // the header row
+    const std::vector<double> numbers = ParseNumbers(path, line_number, line.substr(comma + 1));
+    if (numbers.size() != 3 || numbers[0] != std::floor(numbers[0])) {
+      throw InputError(where, "row", "camera,frame,u,v with an integer frame", line);
+    }
+    query.frame = static_cast<int>(numbers[0]);
+    query.u = numbers[1];
+    query.v = numbers[2];
+    pixel_queries.push_back(query);
+  });
+  if (pixel_queries.empty()) throw InputError(path, "rows", "at least one camera,frame,u,v row", "none");
+  return pixel_queries;
+}
+
+Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery>& pixel_queries,
+                            const std::string& source) {
+  const std::map<int, PointLabel> mask_labels = MaskLabels(episode);
+  Tracks tracks = Tracks::Zeros(episode.num_frames(), static_cast<int>(pixel_queries.size()));
+  std::map<std::pair<int, int>, RgbdFrame> frames;  // decoded once per (camera, frame)
+  for (size_t n = 0; n < pixel_queries.size(); ++n) {
+    const PixelQuery& q = pixel_queries[n];
+    const std::string where = source + ": query " + std::to_string(n + 1);
+    int camera = -1;
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      if (episode.rig.cameras[c].name == q.camera) camera = c;
+    }
+    if (camera < 0) throw InputError(where, "camera", "a camera of the episode's rig", "'" + q.camera + "'");
+    if (q.frame < 0 || q.frame >= episode.num_frames()) {
+      throw InputError(where, "frame", "a frame index in [0, " + std::to_string(episode.num_frames()) + ")",
+                       std::to_string(q.frame));
+    }
+    const RigCamera& rig_camera = episode.rig.cameras[camera];
+    const CameraIntrinsics& k = rig_camera.intrinsics;
+    const int u = static_cast<int>(std::lround(q.u)), v = static_cast<int>(std::lround(q.v));
+    if (u < 0 || v < 0 || u >= k.width || v >= k.height) {
+      throw InputError(where, "u, v",
+                       "a pixel inside the " + std::to_string(k.width) + " x " + std::to_string(k.height) +
+                           " image of camera '" + q.camera + "'",
+                       "(" + std::to_string(q.u) + ", " + std::to_string(q.v) + ")");
+    }
+    auto [it, inserted] = frames.try_emplace({camera, q.frame});
+    if (inserted) it->second = LoadFrame(episode, camera, q.frame);
+    const RgbdFrame& frame = it->second;
+    const double z = frame.depth.at(u, v) * rig_camera.depth_scale_m;
+    Vec3 ray;
+    if (z <= 0 || !k.PixelToRay(Eigen::Vector2d(q.u, q.v), &ray)) {
+      throw InputError(episode.files[camera][q.frame].depth, "depth at (" + std::to_string(u) + ", " +
+                                                                 std::to_string(v) + ")",
+                       "a valid depth for " + where, "no depth");
+    }
+    const Vec3 world = rig_camera.WorldFromCamera(episode.frames[q.frame]) * (z * ray);
+    for (int t = 0; t < tracks.num_frames; ++t) tracks.point(t, static_cast<int>(n)) = world.cast<float>();
+    tracks.query_frame[n] = q.frame;
+    const int m = frame.mask.data.empty() ? -1 : frame.mask.data[static_cast<size_t>(v) * frame.mask.width + u];
+    if (m == 0) {
+      tracks.label[n] = static_cast<uint8_t>(PointLabel::kBackground);
+    } else if (m > 0) {
+      const auto label = mask_labels.find(m);
+      tracks.label[n] = static_cast<uint8_t>(label != mask_labels.end() ? label->second : PointLabel::kObject);
+    }
+  }
+  return tracks;
+}
+
+TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, const Tracks* queries,
+                       Progress* progress) {
+  options.Check();
+  const int num_frames = episode.num_frames();
+  if (queries != nullptr && queries->num_frames != num_frames) {
+    throw InputError("queries", "frames", std::to_string(num_frames) + " frames like the episode",
+                     std::to_string(queries->num_frames));
+  }
+  for (int f : options.query_frames) {
+    if (f >= num_frames) {
+      throw InputError("TrackerOptions.query_frames = " + std::to_string(f) + " (the episode has " +
+                       std::to_string(num_frames) + " frames)");
+    }
+  }
+  // The points of each query frame, in their final order.
+  std::map<int, std::vector<int>> by_frame;
+  if (queries != nullptr) {
+    for (int n = 0; n < queries->num_points; ++n) by_frame[queries->query_frame[n]].push_back(n);
+  } else {
+    const int k = static_cast<int>(options.query_frames.size());
+    int next = 0;
+    for (int j = 0; j < k; ++j) {
+      const int count = options.num_points / k + (j < options.num_points % k ? 1 : 0);
+      for (int i = 0; i < count; ++i) by_frame[options.query_frames[j]].push_back(next++);
+    }
+  }
+  TrackerResult result;
+  std::vector<std::pair<std::vector<int>, Tracks>> groups;
+  for (const auto& [frame, indices] : by_frame) {
+    if (indices.empty()) continue;
+    const Tracks subset = queries != nullptr ? SelectPoints(*queries, indices) : Tracks{};
+    TrackerResult group = TrackFromFrame(episode, options, frame, static_cast<int>(indices.size()),
+                                         queries != nullptr ? &subset : nullptr, progress);
+    TrackerSummary& s = result.summary;
+    const TrackerSummary& g = group.summary;
+    s.foreground_points += g.foreground_points;
+    s.flow_rejected += g.flow_rejected;
+    s.occluded += g.occluded;
+    s.slipped += g.slipped;
+    s.reacquired += g.reacquired;
+    s.propagated += g.propagated;
+    s.rigidity_corrected += g.rigidity_corrected;
+    s.parts = std::max(s.parts, g.parts);
+    s.joined_parts += g.joined_parts;
+    s.part_fits_rigid += g.part_fits_rigid;
+    s.part_fits_translation += g.part_fits_translation;
+    s.part_relocalised += g.part_relocalised;
+    s.part_frames_held += g.part_frames_held;
+    s.template_matched += g.template_matched;
+    s.template_rejected += g.template_rejected;
+    s.off_segment += g.off_segment;
+    s.depth_noise_at_1m_m = g.depth_noise_at_1m_m;
+    s.query_frames.push_back(frame);
+    groups.emplace_back(indices, std::move(group.tracks));
+  }
+  // Merge: every group's points back in their place (sampled groups may come out smaller than asked).
+  int total = 0;
+  for (const auto& [indices, tracks] : groups) total += tracks.num_points;
+  Tracks& merged = result.tracks;
+  merged = Tracks::Zeros(num_frames, total);
+  merged.camera_names = groups.front().second.camera_names;
+  merged.frame_numbers = episode.frames;
+  merged.timestamps_s = episode.timestamps_s;
+  const size_t cameras = merged.camera_names.size();
+  merged.visible_per_camera.assign(cameras * num_frames * total, 0);
+  int offset = 0;
+  for (const auto& [indices, tracks] : groups) {
+    for (int j = 0; j < tracks.num_points; ++j) {
+      const int to = queries != nullptr ? indices[j] : offset + j;
+      merged.label[to] = tracks.label[j];
+      merged.query_frame[to] = tracks.query_frame[j];
+      for (int t = 0; t < num_frames; ++t) {
+        merged.point(t, to) = tracks.point(t, j);
+        uint8_t any = 0;
+        for (size_t c = 0; c < cameras; ++c) {
+          const uint8_t seen = tracks.visible_per_camera[(c * num_frames + t) * tracks.num_points + j];
+          merged.visible_per_camera[(c * num_frames + t) * total + to] = seen;
+          any |= seen;
+        }
+        merged.visible[static_cast<size_t>(t) * total + to] = any;
+      }
+    }
+    offset += tracks.num_points;
+  }
+  SummariseTracks(merged, &result.summary);
   return result;
 }
 

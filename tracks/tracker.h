@@ -34,7 +34,9 @@ struct TrackerOptions {
   int num_points = 1024;             // N_p queries sampled, [1, 100000] (ignored with query tracks)
   uint64_t seed = 0;                 // seed of the query sampling
   double foreground_share = 0.75;    // share of queries on masked (foreground) pixels, [0, 1]
-  int query_frame = 0;               // frame index of the sampled queries, [0, T)
+  // Frames at which queries are sampled, each in [0, T); num_points is split evenly between them (so that objects
+  // that appear later get points too). Given queries keep their own query frames.
+  std::vector<int> query_frames = {0};
   double min_depth_m = 0.1;          // valid depth range, metres
   double max_depth_m = 5.0;
   double edge_jump_rel = 0.03;       // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
@@ -85,6 +87,7 @@ struct TrackerOptions {
 struct TrackerSummary {
   int frames = 0;
   int points = 0;
+  std::vector<int> query_frames;  // the query frames tracked from, ascending
   int foreground_points = 0;
   std::vector<std::string> cameras;
   std::vector<double> visible_fraction_per_camera;
@@ -113,9 +116,28 @@ struct TrackerResult {
   TrackerSummary summary;
 };
 
-// Tracks the episode. With `queries` (e.g. a ground-truth tracks file), its points at their query frames are the
-// queries, in its order, and the result has its shape; otherwise `options` sample them.
+// Tracks the episode. With `queries` (e.g. a ground-truth tracks file, or PixelQueriesToTracks), its points at
+// their query frames are the queries, in its order, and the result has its shape; otherwise `options` sample
+// them. Points are tracked forward and backward from their own query frame (one pass per distinct query frame).
 TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, const Tracks* queries,
                        Progress* progress);
+
+// A user's query — the TAPVid `queries_xyt` idea: the surface seen at pixel (u, v) of `camera` at frame `frame`.
+struct PixelQuery {
+  std::string camera;
+  int frame = 0;
+  double u = 0, v = 0;  // pixels (OpenCV convention: the centre of the top-left pixel is (0, 0))
+};
+
+// Reads a CSV of `camera,frame,u,v` rows (an optional header row `camera,frame,u,v`; '#' comments). Throws
+// InputError naming the file and line for a malformed row or an empty file.
+std::vector<PixelQuery> ReadPixelQueries(const std::string& path);
+
+// The queries lifted with the camera's depth at their frame into a tracks object (every frame holds the query
+// position; label from the episode's masks when it has them: background for mask 0, else the masks.yaml label).
+// Throws InputError naming `source` and the query for an unknown camera, a frame outside the episode, a pixel
+// outside the image, or no depth at the pixel.
+Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery>& pixel_queries,
+                            const std::string& source);
 
 }  // namespace p4d

@@ -56,11 +56,12 @@ TEST(RunTrack, BadOptionsAndQueriesAreInputErrors) {
   options.lk_window_px = 14;
   EXPECT_INPUT_ERROR(RunTrack(episode, options, nullptr, nullptr), "TrackerOptions.lk_window_px = 14");
   options = {};
-  options.query_frame = 99;
-  EXPECT_INPUT_ERROR(RunTrack(episode, options, nullptr, nullptr), "TrackerOptions.query_frame = 99");
+  options.query_frames = {99};
+  EXPECT_INPUT_ERROR(RunTrack(episode, options, nullptr, nullptr), "TrackerOptions.query_frames = 99");
   Tracks queries = ReadTracks("samples/synthetic_tabletop/gt_tracks.h5");
   queries.query_frame[3] = 2;
-  EXPECT_INPUT_ERROR(RunTrack(episode, {}, &queries, nullptr), "one query frame for every point");
+  queries.query_frame[3] = 20;
+  EXPECT_INPUT_ERROR(RunTrack(episode, {}, &queries, nullptr), "query_frame: expected frame indices in [0, 12)");
 }
 
 }  // namespace
