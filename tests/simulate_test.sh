@@ -92,15 +92,15 @@ expect_bad_input "eval: prediction of other points" "drawer_open/gt_tracks.h5: s
 expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of them, found neither" "$tmp/e.json" -- \
   eval --gt samples/tabletop_pick/gt_tracks.h5 --json "$tmp/e.json"
 
-# ---- p4d track (first version) scored with p4d eval on the ground truth's own query points ----
+# ---- p4d track scored with p4d eval on the ground truth's own query points ----
 for name in tabletop_pick drawer_open; do
   "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
   "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --json "$tmp/$name.track.json" >/dev/null 2>&1
 done
-check "track: 3D-AJ 55.5 on the pick sample, 46.2 on the drawer (frozen baselines 29.8, 14.4), background still" \
+check "track: 3D-AJ 83.9 / APD 94.7 / OA 95.6 on the pick sample, 68.1 / 84.7 / 95.5 on the drawer, background still" \
   "$python" - "$tmp" <<'PY'
 import json, sys
-expected = {"tabletop_pick": (0.5552, 0.7468, 0.8625), "drawer_open": (0.4622, 0.6339, 0.8820)}
+expected = {"tabletop_pick": (0.8392, 0.9467, 0.9559), "drawer_open": (0.6805, 0.8474, 0.9548)}
 for name, (aj, apd, oa) in expected.items():
     m = json.load(open(f"{sys.argv[1]}/{name}.track.json"))["camera_mean"]
     assert abs(m["average_jaccard"] - aj) < 0.005, (name, m["average_jaccard"])
@@ -108,7 +108,94 @@ for name, (aj, apd, oa) in expected.items():
     assert abs(m["occlusion_accuracy"] - oa) < 0.005, (name, m["occlusion_accuracy"])
     summary = json.load(open(f"{sys.argv[1]}/{name}.track.summary.json"))
     assert summary["background_drift_m"] == 0.0, summary["background_drift_m"]
+    assert summary["depth_noise_at_1m_m"] < 1e-4, summary["depth_noise_at_1m_m"]  # clean renders
+    assert summary["parts"] >= 8 and summary["part_fits_rigid"] > 300, summary
 PY
+# Sensor-like renders of the same pick demonstration (depth noise 2 mm at 1 m, holes at depth edges, colour noise,
+# blur, JPEG 90), scored against the clean ground truth.
+"$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv -o "$tmp/noisy" \
+  --image-format jpg --jpeg-quality 90 --robot-root-body robot_base --depth-noise-at-1m-m 0.002 \
+  --depth-edge-holes-px 1 --color-noise 2 --blur-sigma-px 0.5 --noise-seed 1 >/dev/null 2>&1
+"$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 -o "$tmp/noisy.h5" >/dev/null 2>&1
+"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --json "$tmp/noisy.json" >/dev/null 2>&1
+check "track on sensor-like renders: depth noise estimated at 2.0 mm at 1 m, 3D-AJ 77.0 / APD 94.2 / OA 92.8" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+m = json.load(open(f"{sys.argv[1]}/noisy.json"))["camera_mean"]
+s = json.load(open(f"{sys.argv[1]}/noisy.summary.json"))
+assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002, s["depth_noise_at_1m_m"]
+assert abs(m["average_jaccard"] - 0.7701) < 0.005, m
+assert abs(m["average_pts_within"] - 0.9420) < 0.005 and abs(m["occlusion_accuracy"] - 0.9276) < 0.005, m
+PY
+# User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
+# them; the tracker lifts them, tracks them from their own frames and follows the ground truth.
+"$python" - "$tmp" <<'PY'
+import sys, h5py, numpy as np, yaml
+g = h5py.File("samples/tabletop_pick/gt_tracks.h5"); G = g["points"][()]; V = g["visible_per_camera"][()]
+cams = yaml.safe_load(open("samples/tabletop_pick/rig.yaml"))["cameras"]
+rows, ids = ["camera,frame,u,v"], []
+for t, c in ((0, 0), (30, 1)):
+    cam = cams[c]; T = np.linalg.inv(np.array(cam["world_from_camera"]))
+    for i in np.where(V[c, t])[0][::12]:
+        q = T[:3, :3] @ G[t, i] + T[:3, 3]
+        u, v = cam["fx"] * q[0] / q[2] + cam["cx"], cam["fy"] * q[1] / q[2] + cam["cy"]
+        rows.append("%s,%d,%.3f,%.3f" % (cam["name"], t, u, v))
+        ids.append(i)
+open(sys.argv[1] + "/pixels.csv", "w").write("\n".join(rows) + "\n")
+np.save(sys.argv[1] + "/pixel_ids.npy", np.array(ids))
+PY
+"$p4d" track samples/tabletop_pick --query-pixels "$tmp/pixels.csv" -o "$tmp/pixels.h5" >/dev/null 2>&1
+check "track --query-pixels: 64 user queries at frames 0 and 30 follow the ground truth (median 2.3 mm, 90 % under 14 mm)" \
+  "$python" - "$tmp" <<'PY'
+import sys, h5py, numpy as np
+G = h5py.File("samples/tabletop_pick/gt_tracks.h5")["points"][()]
+f = h5py.File(sys.argv[1] + "/pixels.h5"); P = f["points"][()]; ids = np.load(sys.argv[1] + "/pixel_ids.npy")
+assert sorted(set(f["query_frame"][()])) == [0, 30] and P.shape == (60, 64, 3)
+e = np.linalg.norm(P - G[:, ids], axis=2)
+assert np.median(e) < 0.003 and np.percentile(e, 90) < 0.016, (np.median(e), np.percentile(e, 90))
+PY
+"$p4d" track samples/tabletop_pick --query-frames 0 30 --num-points 200 -o "$tmp/frames.h5" >/dev/null 2>&1
+check "track --query-frames 0 30: 100 points sampled at each frame" "$python" - "$tmp/frames.h5" <<'PY'
+import sys, h5py, numpy as np
+q = h5py.File(sys.argv[1])["query_frame"][()]
+assert (q == 0).sum() == 100 and (q == 30).sum() == 100, np.bincount(q)
+PY
+# Bad input: each a one-line error naming the file or field, exit 2, no output.
+for k in missing zero mask nodepth; do
+  mkdir -p "$tmp/bad/$k"
+  cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left \
+    samples/tabletop_pick/right "$tmp/bad/$k/"
+done
+rm "$tmp/bad/missing/left/depth/000031.png"
+rm -r "$tmp/bad/nodepth/front/depth" "$tmp/bad/nodepth/left/depth" "$tmp/bad/nodepth/right/depth"
+"$python" - "$tmp/bad" <<'PY'
+import struct, sys, zlib
+def png(path, w, h, depth, row):  # a grey PNG whose rows are all `row`
+    def chunk(t, d): return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xffffffff)
+    data = zlib.compress(b"".join(b"\x00" + row for _ in range(h)))
+    open(path, "wb").write(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, depth, 0, 0, 0, 0))
+                           + chunk(b"IDAT", data) + chunk(b"IEND", b""))
+png(sys.argv[1] + "/zero/front/depth/000000.png", 320, 240, 16, b"\x00\x00" * 320)
+png(sys.argv[1] + "/mask/right/mask/000005.png", 160, 120, 8, b"\x00" * 160)
+PY
+expect_bad_input "track: a camera with a missing frame" "left/depth: frame 31: expected an image for every frame" \
+  "$tmp/b.h5" -- track "$tmp/bad/missing" -o "$tmp/b.h5"
+expect_bad_input "track: depth that is all zero" \
+  "front/depth/000000.png: depth: expected some valid (non-zero) depth, found all zero" \
+  "$tmp/b.h5" -- track "$tmp/bad/zero" -o "$tmp/b.h5"
+expect_bad_input "track: a mask of the wrong size" \
+  "right/mask/000005.png: mask image size: expected 320x240 (camera 'right' in the rig), found 160x120" \
+  "$tmp/b.h5" -- track "$tmp/bad/mask" -o "$tmp/b.h5"
+expect_bad_input "track: cameras without depth" "front/depth: folder: expected an image folder, found no such folder" \
+  "$tmp/b.h5" -- track "$tmp/bad/nodepth" -o "$tmp/b.h5"
+printf 'camera,frame,u,v\nfront,0,160,120\nfront,3,400.5,20\n' >"$tmp/outside.csv"
+expect_bad_input "track: a user query outside the image" \
+  "outside.csv: query 2: u, v: expected a pixel inside the 320 x 240 image of camera 'front', found (400.500000, 20.000000)" \
+  "$tmp/b.h5" -- track samples/tabletop_pick --query-pixels "$tmp/outside.csv" -o "$tmp/b.h5"
+printf 'top,0,100,50\n' >"$tmp/camera.csv"
+expect_bad_input "track: a user query of an unknown camera" \
+  "camera.csv: query 1: camera: expected a camera of the episode's rig, found 'top'" \
+  "$tmp/b.h5" -- track samples/tabletop_pick --query-pixels "$tmp/camera.csv" -o "$tmp/b.h5"
 "$p4d" track samples/tabletop_pick -o "$tmp/sampled.h5" >/dev/null 2>&1
 check "track: sampled queries, 75 % foreground from the masks, robot and object labels from masks.yaml" \
   "$python" - "$tmp/sampled.h5" <<'PY'

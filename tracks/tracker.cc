@@ -72,6 +72,9 @@ struct View {
 
 View LoadView(const Episode& episode, int camera, int frame_index) {
   RgbdFrame frame = LoadFrame(episode, camera, frame_index);
+  if (std::none_of(frame.depth.data.begin(), frame.depth.data.end(), [](uint16_t d) { return d != 0; })) {
+    throw InputError(episode.files[camera][frame_index].depth, "depth", "some valid (non-zero) depth", "all zero");
+  }
   View view;
   cv::Mat rgb(frame.color.height, frame.color.width, CV_8UC3, frame.color.rgb.data());
   cv::cvtColor(rgb, view.grey, cv::COLOR_RGB2GRAY);
@@ -1313,6 +1316,7 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
                        Progress* progress) {
   options.Check();
   const int num_frames = episode.num_frames();
+  if (queries != nullptr) queries->Check("queries");
   if (queries != nullptr && queries->num_frames != num_frames) {
     throw InputError("queries", "frames", std::to_string(num_frames) + " frames like the episode",
                      std::to_string(queries->num_frames));

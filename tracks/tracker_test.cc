@@ -33,7 +33,25 @@ TEST(RunTrack, FollowsTheSyntheticSampleAndKeepsTheBackgroundStill) {
   std::printf("synthetic sample: 3D-AJ %.3f (frozen %.3f), OA %.3f\n", tracked.camera_mean.average_jaccard,
               baseline.camera_mean.average_jaccard, tracked.camera_mean.occlusion_accuracy);
   EXPECT_GT(tracked.camera_mean.average_jaccard, baseline.camera_mean.average_jaccard + 0.15);
-  EXPECT_GT(tracked.camera_mean.occlusion_accuracy, 0.7);  // measured 0.746 (3D-AJ 0.549, frozen 0.277)
+  EXPECT_GT(tracked.camera_mean.occlusion_accuracy, 0.7);  // measured 0.751 (3D-AJ 0.569, frozen 0.277)
+}
+
+// The pick sample's masks are per body (masks.yaml): with rigid parts (the default, "auto") each body's points move
+// as one, registered to the body's masked depth; tracked alone, points drift and lose their visibility.
+TEST(RunTrack, RigidPartsFromInstanceMasksBeatPointsTrackedAlone) {
+  const Episode episode = OpenEpisode("samples/tabletop_pick");
+  const Tracks gt = ReadTracks("samples/tabletop_pick/gt_tracks.h5");
+  const TrackerResult parts = RunTrack(episode, {}, &gt, nullptr);
+  TrackerOptions alone;
+  alone.parts = "none";
+  const TrackerResult points = RunTrack(episode, alone, &gt, nullptr);
+  EXPECT_GE(parts.summary.parts, 8);
+  EXPECT_EQ(points.summary.parts, 0);
+  const double with_parts = RunEval(gt, parts.tracks, episode.rig, {}).camera_mean.average_jaccard;
+  const double without = RunEval(gt, points.tracks, episode.rig, {}).camera_mean.average_jaccard;
+  std::printf("pick sample 3D-AJ: rigid parts %.3f, points alone %.3f\n", with_parts, without);
+  EXPECT_GT(with_parts, without + 0.15);  // measured 0.839 vs 0.605
+  EXPECT_LT(parts.summary.depth_noise_at_1m_m, 1e-4);  // clean renders: no depth noise
 }
 
 TEST(RunTrack, SampledQueriesRespectTheForegroundShareAndAreSeeded) {
