@@ -1,21 +1,35 @@
-// The multi-view 3D point tracker (`p4d track`), first version: what it does and what it does not do yet.
+// The multi-view 3D point tracker (`p4d track`, `p4d annotate`).
 //
-// Queries: N points at the query frame, sampled over pixels with valid depth away from depth edges in every
-// camera, a foreground share from the episode's masks (mask value != 0), spatially even in 3D (farthest-point
-// selection per class), inside the workspace box; or the query points of a ground-truth tracks file (so that the
-// result can be scored with `p4d eval`).
-// Per frame and camera: pyramidal Lucas-Kanade flow of every point the camera saw in the previous frame, from the
-// projection of the point's fused 3D position (multi-view drift control), with a forward-backward check; the new
-// pixel's depth is read edge-aware (of its 3 x 3 neighbourhood, the depth nearest the point's predicted depth,
-// never an occluder's or the background's across a discontinuity); depth consistency: an observed depth clearly
-// in front of the prediction means occluded in that camera, clearly behind means the track slipped; either way the
-// camera loses the point. Fusion: the mean of the cameras' lifted positions; when every camera has lost the
-// point, visibility 0 and a position from the rigid motion (Kabsch) of its visible neighbours among the query
-// points (of the same class), or their mean displacement, rather than a frozen copy. Re-acquisition: a camera
-// that lost a point sees it again when the point's estimated position projects onto matching depth.
-// Memory streams: two frames per camera are held, besides the tracks arrays.
-// Not yet (issue 6): backward tracking from later query frames, appearance templates against drift, learned or
-// dense flow, OctoMap / plane segmentation.
+// Queries: N points per query frame (one or several frames), sampled over pixels with valid depth away from depth
+// edges in every camera, a foreground share from the episode's masks (mask value != 0), spatially even in 3D
+// (farthest-point selection per class), inside the workspace box; or given: the points of a tracks file (e.g. the
+// ground truth, so that `p4d eval` can score the result) or user pixels (camera, frame, u, v) lifted with depth.
+// Points are tracked forward and backward from their own query frame.
+//
+// Rigid parts (instance masks: a rendered episode's per-body masks, SAM-like per-object masks, named by the
+// episode's masks.yaml): the foreground queries of one mask value move as one rigid body. Per frame and part:
+//  - pyramidal Lucas-Kanade flow of up to flow_points_per_part of its points per camera, from a constant-velocity
+//    prediction, with a forward-backward check started from the same prediction; each result is matched again
+//    against the point's query-frame appearance (drift control; a correction of at most max_template_shift_px);
+//    results are lifted with edge-aware depth and kept when the depth agrees with the prediction and the pixel
+//    carries the part's mask value;
+//  - a robust rigid fit to those 3D observations, then Gauss-Newton on the part's pose with the flow observations
+//    and the point-to-plane distances of a model of the part (its masked depth at the query frame) to its masked
+//    depth in every camera (projective association, coarse to fine);
+//  - lost (the posed model mostly lands off the part's depth although the part is in view): re-found by ICP of the
+//    model onto the part's masked depth, from the prediction and from the data's centroid, keeping the candidate
+//    with the most agreeing surface.
+// Points without a part (no masks, masks that merge bodies, parts = "none") are tracked alone: the mean of their
+// cameras' flow observations, a local-rigidity correction against their neighbours, and, when no camera sees
+// them, their neighbours' rigid motion. Background queries of fixed cameras (mask 0) stay still.
+// Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
+// rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
+// point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
+// sigma is the sensor's depth noise (given, or estimated from still pixels). A pixel without depth (a sensor hole)
+// keeps the camera's previous verdict. This is also how a point is re-acquired after an occlusion.
+// Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
+// Limits: a part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about its axis,
+// a uniform beam sliding along itself) cannot be followed along that motion.
 #pragma once
 
 #include <array>
