@@ -107,8 +107,14 @@ void RunEvalCommand(const EvalArgs& args) {
                                   {"cameras", cameras},
                                   {"camera_mean", ToJson(result.camera_mean)},
                                   {"world", ToJson(result.world)}};
-  WriteSummary(summary, args.json.empty() ? DefaultSummaryPath(args.pred.empty() ? args.gt + ".baseline" : args.pred)
-                                          : args.json);
+  // The default is <pred>.eval.json: <pred>.summary.json is the summary of the command that made the prediction.
+  std::string json_path = args.json;
+  if (json_path.empty()) {
+    fs::path path(args.pred.empty() ? args.gt + ".baseline" : args.pred);
+    path.replace_extension("");
+    json_path = path.string() + ".eval.json";
+  }
+  WriteSummary(summary, json_path);
 }
 
 }  // namespace
@@ -139,7 +145,7 @@ void AddEvalCommand(CLI::App* app) {
       ->capture_default_str();
   sub->add_option("--moving-threshold-m", args->options.moving_threshold_m, "Moving: farther than this from frame 0")
       ->capture_default_str();
-  sub->add_option("--json", args->json, "Metrics JSON (default: <pred>.summary.json)");
+  sub->add_option("--json", args->json, "Metrics JSON (default: <pred>.eval.json)");
   sub->callback([args] { RunEvalCommand(*args); });
 }
 

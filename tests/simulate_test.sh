@@ -127,6 +127,36 @@ assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002, s["depth_noise_at_1m_m"]
 assert abs(m["average_jaccard"] - 0.7701) < 0.005, m
 assert abs(m["average_pts_within"] - 0.9420) < 0.005 and abs(m["occlusion_accuracy"] - 0.9276) < 0.005, m
 PY
+# A moving camera: the pick scene with a camera on the robot's wrist (looking down past the gripper), rendered with
+# the left camera; the rig stores the wrist camera's pose per frame. Tracked the same way; background points stay
+# still in the world while the camera moves.
+cp -r samples/scenes "$tmp/wrist_scenes"
+sed -i 's|            <geom name="wrist_housing"|            <camera name="wrist" pos="0.07 0 0.01" fovy="75"/>\n&|' \
+  "$tmp/wrist_scenes/robot_body.xml"
+for step in render tracks; do
+  if [ $step = render ]; then out=(-o "$tmp/wrist" --image-format jpg --jpeg-quality 90); else
+    out=(-o "$tmp/wrist_gt.h5" --cube-center-m -0.1 0 0.25 --cube-side-m 1.2); fi
+  "$p4d" simulate $step "$tmp/wrist_scenes/tabletop_pick.xml" samples/tabletop_pick/states.csv --camera wrist \
+    --camera left --robot-root-body robot_base "${out[@]}" >/dev/null 2>&1
+done
+"$p4d" track "$tmp/wrist" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_tracks.h5" >/dev/null 2>&1
+"$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_tracks.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
+"$p4d" eval --gt "$tmp/wrist_gt.h5" --baseline flow --episode "$tmp/wrist" --rig "$tmp/wrist/rig.yaml" \
+  --json "$tmp/wrist_flow.json" >/dev/null 2>&1
+check "track with a moving wrist camera: 3D-AJ 73.6 / APD 89.8 / OA 95.3 (naive flow 21.2 / 57.9 / 78.9), background still" \
+  "$python" - "$tmp" <<'PY'
+import json, sys, yaml
+rig = yaml.safe_load(open(sys.argv[1] + "/wrist/rig.yaml"))
+assert [c["name"] for c in rig["cameras"]] == ["wrist", "left"], rig["cameras"]
+assert rig["cameras"][0]["world_from_camera_file"] == "wrist_poses.txt", rig["cameras"][0]
+m = json.load(open(sys.argv[1] + "/wrist_tracks.eval.json"))["camera_mean"]  # eval's default JSON
+s = json.load(open(sys.argv[1] + "/wrist_tracks.summary.json"))  # the tracker's summary is kept
+f = json.load(open(sys.argv[1] + "/wrist_flow.json"))["camera_mean"]
+assert abs(m["average_jaccard"] - 0.7360) < 0.005, m
+assert abs(m["average_pts_within"] - 0.8975) < 0.005 and abs(m["occlusion_accuracy"] - 0.9525) < 0.005, m
+assert all(m[k] > f[k] for k in ("average_jaccard", "average_pts_within", "occlusion_accuracy")), f
+assert s["background_drift_m"] == 0.0 and s["parts"] >= 8, s
+PY
 # User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
 # them; the tracker lifts them, tracks them from their own frames and follows the ground truth.
 "$python" - "$tmp" <<'PY'

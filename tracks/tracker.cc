@@ -782,13 +782,12 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     }
   }
 
-  // Background queries (outside the foreground masks) of an episode whose cameras are all fixed are the static scene: they
-  // keep their position and only their visibility is decided, frame by frame, by the depth check.
-  bool all_fixed = true;
-  for (const RigCamera& camera : episode.rig.cameras) all_fixed = all_fixed && !camera.is_moving();
+  // Background queries (outside the foreground masks, or labelled background) are the static scene: they keep
+  // their world position — also when a camera moves, its per-frame pose is known — and only their visibility is
+  // decided, frame by frame.
   std::vector<bool> held_static(n, false);
   for (int i = 0; i < n; ++i) {
-    held_static[i] = options.static_background && all_fixed && (have_masks || queries != nullptr) && !foreground[i];
+    held_static[i] = options.static_background && (have_masks || queries != nullptr) && !foreground[i];
   }
   // Rigid parts: the foreground queries of one mask value.
   struct Part {

@@ -21,7 +21,8 @@
 //    with the most agreeing surface.
 // Points without a part (no masks, masks that merge bodies, parts = "none") are tracked alone: the mean of their
 // cameras' flow observations, a local-rigidity correction against their neighbours, and, when no camera sees
-// them, their neighbours' rigid motion. Background queries of fixed cameras (mask 0) stay still.
+// them, their neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
+// (their per-frame poses are known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
 // point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
@@ -72,8 +73,8 @@ struct TrackerOptions {
   double depth_noise_at_1m_m = -1;
   int neighbours = 8;                // query neighbours used for points no camera sees, [3, 64]
   double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
-  // Background queries (outside the foreground masks) of fixed cameras stay where they are; only their
-  // visibility is tracked. Needs masks (or labelled query tracks).
+  // Background queries (outside the foreground masks) stay where they are in the world (fixed or moving
+  // cameras); only their visibility is tracked. Needs masks (or labelled query tracks).
   bool static_background = true;
   double still_px = 0.5;             // flow below this keeps a camera's point where it was, pixels, >= 0
   // Rigid parts: "masks" = the foreground queries of one mask value move as one rigid body (instance masks: a
