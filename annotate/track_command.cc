@@ -20,7 +20,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
       {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
+      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_depth_gate_m", o.part_depth_gate_m}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
       {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
       {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
       {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
@@ -94,6 +94,9 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
       ->capture_default_str();
   sub->add_option("--flow-points-per-part", o.flow_points_per_part,
                   "Points of a rigid part flowed per camera and frame, 0 = all")
+      ->capture_default_str();
+  sub->add_option("--part-depth-gate-m", o.part_depth_gate_m,
+                  "A part's flow result is kept when its depth is within this of the prediction, metres, >= 0")
       ->capture_default_str();
   sub->add_option("--part-inlier-m", o.part_inlier_m, "Robust part fit: inlier distance floor, metres, > 0")
       ->capture_default_str();

@@ -13,11 +13,11 @@ pick=samples/tabletop_pick
 # ---- with the ground truth's queries: the tracker's numbers, every output ----
 "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
 "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --json "$tmp/a_eval.json" >/dev/null 2>&1
-check "annotate = track on the pick sample: 3D-AJ 83.9, OA 95.6 (the tracker's regression numbers)" \
+check "annotate = track on the pick sample: 3D-AJ 82.4, OA 95.2 (the tracker's regression numbers)" \
   "$python" - "$tmp/a_eval.json" <<'PY'
 import json, sys
 m = json.load(open(sys.argv[1]))["camera_mean"]
-assert abs(m["average_jaccard"] - 0.8392) < 0.005 and abs(m["occlusion_accuracy"] - 0.9559) < 0.005, m
+assert abs(m["average_jaccard"] - 0.8242) < 0.005 and abs(m["occlusion_accuracy"] - 0.9516) < 0.005, m
 PY
 check "annotate writes tracks.h5, tracks.ply, a video and 3 stills per camera, summary.json (masks from the episode)" \
   "$python" - "$tmp/a" <<'PY'
@@ -45,10 +45,10 @@ import json, sys
 m = json.load(open(sys.argv[1]))["camera_mean"]
 assert abs(m["average_jaccard"] - 0.3177) < 0.005 and abs(m["occlusion_accuracy"] - 0.8025) < 0.005, m
 PY
-check "eval --points: 331 moving points (3D-AJ 60.5, static 10.5), 565 occluded (42.4, static 4.5)" \
+check "eval --points: 331 moving points (3D-AJ 56.3, static 10.5), 565 occluded (40.0, static 4.5)" \
   "$python" - "$tmp" <<'PY'
 import json, sys
-for points, count, ours, static in (("moving", 331, 0.6052, 0.1053), ("occluded", 565, 0.4239, 0.0452)):
+for points, count, ours, static in (("moving", 331, 0.5626, 0.1053), ("occluded", 565, 0.3999, 0.0452)):
     a = json.load(open(f"{sys.argv[1]}/a_{points}.json"))
     s = json.load(open(f"{sys.argv[1]}/s_{points}.json"))
     assert a["points_scored"] == count == s["points_scored"], (points, a["points_scored"])

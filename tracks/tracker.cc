@@ -51,6 +51,7 @@ void TrackerOptions::Check() const {
   CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
               "must be >= 0 (0 = all)");
   CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m", depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
+  CheckOption(part_depth_gate_m >= 0, "TrackerOptions", "part_depth_gate_m", part_depth_gate_m, "must be >= 0");
   CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
               "must be > 0");
   CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
@@ -943,8 +944,11 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
         }
         const double expected = (view.camera_from_world * predicted[i]).z();
         const double depth = DepthNear(view, u, v, expected, options.edge_jump_rel, nullptr);
-        const double margin = margin_at(expected);
-        if (getenv("P4D_DEBUG") && part_of[i] == 9 && next == 1) fprintf(stderr, "pt %d cam %d from %.2f %.2f to %.2f %.2f expected %.4f depth %.4f\n", i, c, from.x, from.y, to.x, to.y, expected, depth);
+        // A part's point is judged against a prediction that may be centimetres off when the part accelerates:
+        // its depth only has to be near (the mask check below and the robust fit do the rest).
+        const double margin = part_of[i] >= 0 && segment[i] > 0
+                                  ? std::max(margin_at(expected), options.part_depth_gate_m)
+                                  : margin_at(expected);
         if (depth <= 0 || depth < expected - margin) {
           ++summary.occluded;
           return;
@@ -1057,11 +1061,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
           from.push_back(query[i]);
           to.push_back(w);
         }
-      }
-      if (getenv("P4D_DEBUG") && part.mask_value == 3 && !from.empty()) {
-        Vec3 mean = Vec3::Zero();
-        for (size_t k = 0; k < from.size(); ++k) mean += to[k] - part.pose * from[k];
-        fprintf(stderr, "column t %d: %zu obs, mean flow displacement %.2f %.2f %.2f mm\n", next, from.size(), 1000 * mean.x() / from.size(), 1000 * mean.y() / from.size(), 1000 * mean.z() / from.size());
       }
       part.previous = part.pose;
       Eigen::Isometry3d start = guess[p];

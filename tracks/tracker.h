@@ -82,6 +82,9 @@ struct TrackerOptions {
   // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
   std::string parts = "auto";
   int flow_points_per_part = 32;     // points of a part flowed per camera and frame (its pose needs no more), 0 = all
+  // A part's flow result is kept when its depth is within this of the prediction's (or the depth margin, if
+  // larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit do the rest.
+  double part_depth_gate_m = 0.05;   // metres, >= 0
   double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
   double min_part_spread_m = 0.005;  // inliers spread less off a line than this update a part's translation only, metres, >= 0
   // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):

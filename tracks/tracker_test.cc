@@ -50,7 +50,7 @@ TEST(RunTrack, RigidPartsFromInstanceMasksBeatPointsTrackedAlone) {
   const double with_parts = RunEval(gt, parts.tracks, episode.rig, {}).camera_mean.average_jaccard;
   const double without = RunEval(gt, points.tracks, episode.rig, {}).camera_mean.average_jaccard;
   std::printf("pick sample 3D-AJ: rigid parts %.3f, points alone %.3f\n", with_parts, without);
-  EXPECT_GT(with_parts, without + 0.15);  // measured 0.839 vs 0.605
+  EXPECT_GT(with_parts, without + 0.15);  // measured 0.824 vs 0.605
   EXPECT_LT(parts.summary.depth_noise_at_1m_m, 1e-4);  // clean renders: no depth noise
 }
 
