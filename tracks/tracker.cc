@@ -876,11 +876,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     return part_of[i] >= 0 ? Vec3(parts[part_of[i]].pose.linear() * query_normal[i]) : query_normal[i];
   };
 
-  if (getenv("P4D_DEBUG")) {
-    FILE* f = fopen("/tmp/diag/segments.txt", "w");
-    for (int i = 0; i < n; ++i) fprintf(f, "%d %d\n", segment[i], part_of[i]);
-    fclose(f);
-  }
   std::vector<Vec3> position = query;
   std::vector<Vec3> velocity(n, Vec3::Zero());  // per step, for the flow's initial guess
   for (int c = 0; c < num_cameras; ++c) {
@@ -930,13 +925,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
       // One flow result: lift it if it lands inside, on depth consistent with the prediction and on the point's
       // own segment.
       auto observe = [&](int i, const cv::Point2f& from, const cv::Point2f& to) {
-        const bool dbg = getenv("P4D_DEBUG") && segment[i] == 5 && next >= 15 && next <= 22;
-        if (dbg) {
-          const double expected = (view.camera_from_world * predicted[i]).z();
-          const int uu = static_cast<int>(std::lround(to.x)), vv = static_cast<int>(std::lround(to.y));
-          if (uu >= 0 && vv >= 0 && uu < view.depth.width && vv < view.depth.height)
-            fprintf(stderr, "obs t %d cam %d pt %d from %.1f %.1f to %.1f %.1f expected %.3f depth %.3f mask %d\n", next, c, i, from.x, from.y, to.x, to.y, expected, DepthNear(view, uu, vv, expected, options.edge_jump_rel, nullptr), mask_at(view, to.x, to.y));
-        }
         const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
         if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) {
           ++summary.flow_rejected;
@@ -971,11 +959,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
         Vec3 ray;
         if (!k.PixelToRay(Eigen::Vector2d(to.x, to.y), &ray)) return;
         observed_world[i].push_back(view.world_from_camera * (depth * ray));
-        static FILE* obs_file = getenv("P4D_DEBUG") ? fopen("/tmp/diag/obs.txt", "w") : nullptr;
-        if (obs_file) {
-          const Vec3 w = observed_world[i].back();
-          fprintf(obs_file, "%d %d %d %d %.5f %.5f %.5f\n", next, c, i, from.x < -1e5f ? 1 : 0, w.x(), w.y(), w.z());
-        }
       };
       std::vector<cv::Point2f> from, to, back, template_from, template_to;
       std::vector<int> which, template_which;
@@ -1016,7 +999,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
         for (size_t j = 0; j < which.size(); ++j) {
           const double fb = std::hypot(back[j].x - from[j].x, back[j].y - from[j].y);
           if (!status[j] || !back_status[j] || fb > options.max_fb_error_px) {
-            if (getenv("P4D_DEBUG") && segment[which[j]] == 5 && next >= 15 && next <= 22) fprintf(stderr, "fbrej t %d cam %d pt %d status %d %d fb %.2f\n", next, c, which[j], status[j], back_status[j], fb);
             ++summary.flow_rejected;
             continue;
           }
@@ -1049,7 +1031,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
         }
       }
     }
-    if (getenv("P4D_DEBUG")) fprintf(stderr, "step %d: rejected %ld occluded %ld slipped %ld off %ld tmatch %ld trej %ld\n", next, summary.flow_rejected, summary.occluded, summary.slipped, summary.off_segment, summary.template_matched, summary.template_rejected);
     // Rigid parts: one robust pose per part from all its observations, refined against the part's depth.
     const std::vector<RegistrationView> registration = registration_views(upcoming);
     Random data_random{options.seed + 0x51ed27ULL * static_cast<uint64_t>(next + 1)};
@@ -1102,7 +1083,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
               }
             }
           }
-          if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d lost (%d/%d) -> %d/%d\n", next, (int)p, agreement.consistent, agreement.predicted, best.consistent, best.predicted);
           if (best.consistent > agreement.consistent) ++summary.part_relocalised;
         }
       }
@@ -1112,7 +1092,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
       }
       part.pose = pose;
       ++summary.part_fits_rigid;
-      if (getenv("P4D_DEBUG")) fprintf(stderr, "t %d part %d (mask %d) flow %zu surface %d\n", next, (int)p, part.mask_value, inlier_from.size(), refined.surface_matches);
     }
     // Points tracked alone: the mean of their observations, local rigidity, then neighbours for the unseen.
     std::vector<Vec3> updated = position;
