@@ -1049,6 +1049,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
       if (!from.empty()) {
         RobustFit fit = FitRigidRobust(from, to, guess[p], options.part_inlier_m, options.min_part_spread_m);
         start = fit.pose;
+        if (!fit.rotation) ++summary.part_fits_translation;
         inlier_from = std::move(fit.inlier_from);
         inlier_to = std::move(fit.inlier_to);
       }

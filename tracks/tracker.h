@@ -11,8 +11,8 @@
 //  - pyramidal Lucas-Kanade flow of up to flow_points_per_part of its points per camera, from a constant-velocity
 //    prediction, with a forward-backward check started from the same prediction; each result is matched again
 //    against the point's query-frame appearance (drift control; a correction of at most max_template_shift_px);
-//    results are lifted with edge-aware depth and kept when the depth agrees with the prediction and the pixel
-//    carries the part's mask value;
+//    results are lifted with edge-aware depth and kept when the depth is within part_depth_gate_m of the
+//    prediction's and the pixel carries the part's mask value;
 //  - a robust rigid fit to those 3D observations, then Gauss-Newton on the part's pose with the flow observations
 //    and the point-to-plane distances of a model of the part (its masked depth at the query frame) to its masked
 //    depth in every camera (projective association, coarse to fine);
@@ -118,8 +118,8 @@ struct TrackerSummary {
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
   int parts = 0;                  // rigid parts (mask values with foreground queries)
   int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
-  int64_t part_fits_rigid = 0;    // (frame, part) poses fitted in full
-  int64_t part_fits_translation = 0;  // ... of which only the translation could be fitted (too few or collinear points)
+  int64_t part_fits_rigid = 0;    // (frame, part) poses fitted (flow and depth registration)
+  int64_t part_fits_translation = 0;  // (frame, part) flow fits that could fit the translation only (few or collinear points)
   int64_t part_relocalised = 0;   // (frame, part) pairs re-found from the part's masked depth after being lost
   int64_t part_frames_held = 0;   // (frame, part) pairs without any observation: the pose is kept
   int64_t template_matched = 0;   // (frame, camera, point) query-template matches accepted
