@@ -20,7 +20,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
       {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
       {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
       {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"flow_points_per_part", o.flow_points_per_part}, {"part_depth_gate_m", o.part_depth_gate_m}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
+      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"robot_model", o.robot_model}, {"flow_points_per_part", o.flow_points_per_part}, {"part_depth_gate_m", o.part_depth_gate_m}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
       {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
       {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
       {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
@@ -31,7 +31,8 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"cameras", s.cameras}, {"visible_fraction_per_camera", s.visible_fraction_per_camera},
           {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected}, {"occluded", s.occluded},
           {"slipped", s.slipped}, {"reacquired", s.reacquired}, {"propagated", s.propagated},
-          {"rigidity_corrected", s.rigidity_corrected}, {"parts", s.parts}, {"joined_parts", s.joined_parts}, {"part_fits_rigid", s.part_fits_rigid},
+          {"rigidity_corrected", s.rigidity_corrected}, {"parts", s.parts}, {"kinematic_parts", s.kinematic_parts},
+          {"kinematic_part_frames", s.kinematic_part_frames}, {"joined_parts", s.joined_parts}, {"part_fits_rigid", s.part_fits_rigid},
           {"part_fits_translation", s.part_fits_translation}, {"part_relocalised", s.part_relocalised},
           {"part_frames_held", s.part_frames_held}, {"template_matched", s.template_matched},
           {"template_rejected", s.template_rejected}, {"off_segment", s.off_segment},
@@ -92,6 +93,10 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
                   "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "
                   "camera has masks and the episode a masks.yaml)")
       ->capture_default_str();
+  sub->add_option("--robot-model", o.robot_model,
+                  "Robot model (MJCF) naming the bodies of masks.yaml: those parts are posed by forward kinematics "
+                  "from the episode's proprio.csv instead of tracked")
+      ->check(CLI::ExistingFile);
   sub->add_option("--flow-points-per-part", o.flow_points_per_part,
                   "Points of a rigid part flowed per camera and frame, 0 = all")
       ->capture_default_str();

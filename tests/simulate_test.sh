@@ -111,6 +111,39 @@ for name, (aj, apd, oa) in expected.items():
     assert summary["depth_noise_at_1m_m"] < 1e-4, summary["depth_noise_at_1m_m"]  # clean renders
     assert summary["parts"] >= 8 and summary["part_fits_rigid"] > 300, summary
 PY
+# Robot parts posed by forward kinematics (--robot-model): the scene's MJCF, the episode's proprio.csv (joint
+# positions, columns named in its header comment) and masks.yaml's bodies; objects are still tracked.
+for name in tabletop_pick drawer_open; do
+  "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 --robot-model samples/scenes/$name.xml \
+    -o "$tmp/$name.kin.h5" >/dev/null 2>&1
+  for points in all moving; do
+    "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.kin.h5" --points $points \
+      --json "$tmp/$name.kin.$points.json" >/dev/null 2>&1
+  done
+done
+check "track --robot-model: pick 3D-AJ 90.5 / APD 97.8 / OA 96.3 (moving 79.0 / 92.2), drawer 87.9 / 97.1 / 96.9 (moving 83.6 / 94.7)" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+expected = {("tabletop_pick", "all"): (0.9046, 0.9783, 0.9634), ("tabletop_pick", "moving"): (0.7902, 0.9219, 0.9301),
+            ("drawer_open", "all"): (0.8791, 0.9714, 0.9689), ("drawer_open", "moving"): (0.8363, 0.9465, 0.9621)}
+for (name, points), (aj, apd, oa) in expected.items():
+    m = json.load(open(f"{sys.argv[1]}/{name}.kin.{points}.json"))["camera_mean"]
+    got = (m["average_jaccard"], m["average_pts_within"], m["occlusion_accuracy"])
+    assert all(abs(g - e) < 0.005 for g, e in zip(got, (aj, apd, oa))), (name, points, got)
+    s = json.load(open(f"{sys.argv[1]}/{name}.kin.summary.json"))
+    assert s["kinematic_parts"] == 8 and s["kinematic_part_frames"] > 400, s  # the 8 robot bodies, not the objects
+PY
+mkdir -p "$tmp/kin_bad"
+cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/masks.yaml samples/tabletop_pick/front \
+  samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/kin_bad/"
+sed 's/base_yaw/turret/' samples/tabletop_pick/proprio.csv >"$tmp/kin_bad/proprio.csv"
+expect_bad_input "track --robot-model: a proprio column that is no joint of the model" \
+  "proprio.csv: column 'turret': expected a joint of samples/scenes/tabletop_pick.xml, found none of that name" \
+  "$tmp/kb.h5" -- track "$tmp/kin_bad" --robot-model samples/scenes/tabletop_pick.xml -o "$tmp/kb.h5"
+rm "$tmp/kin_bad/proprio.csv"
+expect_bad_input "track --robot-model: an episode without proprio.csv" \
+  "proprio.csv: file: expected the episode's robot joint positions (needed by robot_model), found no such file" \
+  "$tmp/kb.h5" -- track "$tmp/kin_bad" --robot-model samples/scenes/tabletop_pick.xml -o "$tmp/kb.h5"
 # Sensor-like renders of the same pick demonstration (depth noise 2 mm at 1 m, holes at depth edges, colour noise,
 # blur, JPEG 90), scored against the clean ground truth.
 "$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv -o "$tmp/noisy" \

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 
 #include <Eigen/Eigenvalues>
@@ -11,10 +12,13 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/error.h"
+#include "core/atomic_file.h"
 #include "core/random.h"
 #include "core/text_lines.h"
 #include "core/yaml_fields.h"
 #include "tracks/farthest_points.h"
+#include "tracks/sim_internal.h"
+#include "tracks/sim_model.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -112,6 +116,116 @@ struct Candidate {
   bool foreground;
   uint16_t mask;
 };
+
+// Robot bodies posed by forward kinematics: the robot model's joints set, frame by frame, to the episode's
+// proprio.csv (columns named by its "# frame, <joint>, ..." comment line), everything else at the model's default.
+class RobotKinematics {
+ public:
+  RobotKinematics(const std::string& model_path, const Episode& episode) {
+    model_ = SimModel::Load(model_path, SimModelOptions{});
+    const std::string path = (fs::path(episode.path) / "proprio.csv").string();
+    if (!fs::exists(path)) {
+      throw InputError(path, "file", "the episode's robot joint positions (needed by robot_model)", "no such file");
+    }
+    // The column names: the last "# frame, ..." comment line.
+    std::vector<std::string> names;
+    for (const std::string& raw : SplitLines(ReadFileToString(path))) {
+      const size_t hash = raw.find('#');
+      if (hash == std::string::npos) continue;
+      std::string comment = raw.substr(hash + 1);
+      std::vector<std::string> fields;
+      std::string field;
+      for (char ch : comment + ",") {
+        if (ch == ',') {
+          fields.push_back(Trim(field));
+          field.clear();
+        } else {
+          field += ch;
+        }
+      }
+      if (!fields.empty() && fields[0] == "frame") names.assign(fields.begin() + 1, fields.end());
+    }
+    if (names.empty()) throw InputError(path, "header", "a '# frame, <joint>, ...' comment naming the columns", "none");
+    const mjModel* m = model_->impl().model;
+    for (const std::string& name : names) {
+      const int joint = model_->FindJoint(name);
+      if (joint < 0) throw InputError(path, "column '" + name + "'", "a joint of " + model_path, "none of that name");
+      address_.push_back(m->jnt_qposadr[joint]);
+    }
+    ForEachDataLine(path, [&](int line_number, const std::string& line) {
+      const std::vector<double> row = ParseNumbers(path, line_number, line);
+      if (row.size() != names.size() + 1) {
+        throw InputError(path + ": line " + std::to_string(line_number), "row",
+                         std::to_string(names.size() + 1) + " values (frame and the named joints)",
+                         std::to_string(row.size()));
+      }
+      rows_[static_cast<int64_t>(row[0])] = std::vector<double>(row.begin() + 1, row.end());
+    });
+    for (int64_t frame : episode.frames) {
+      if (!rows_.count(frame)) {
+        throw InputError(path, "frame " + std::to_string(frame), "a row for every episode frame", "none");
+      }
+    }
+  }
+  // The body of that name when the proprio joints alone move it (every joint on its chain to the world is a
+  // proprio column), else -1.
+  int FindPosedBody(const std::string& name) const {
+    const int body = model_->FindBody(name);
+    if (body < 0) return -1;
+    const mjModel* m = model_->impl().model;
+    for (int b = body; b > 0; b = m->body_parentid[b]) {
+      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
+        if (std::find(address_.begin(), address_.end(), m->jnt_qposadr[j]) == address_.end()) return -1;
+      }
+    }
+    return body;
+  }
+  // World poses of `bodies` at episode frame `frame`.
+  std::vector<Eigen::Isometry3d> Poses(int64_t frame, const std::vector<int>& bodies) {
+    const mjModel* m = model_->impl().model;
+    std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq);
+    const std::vector<double>& row = rows_.at(frame);
+    for (size_t k = 0; k < row.size(); ++k) qpos[address_[k]] = row[k];
+    model_->SetPositions(qpos.data(), 0);
+    std::vector<Eigen::Isometry3d> poses;
+    for (int body : bodies) poses.push_back(model_->WorldFromBody(body));
+    return poses;
+  }
+
+ private:
+  static std::vector<std::string> SplitLines(const std::string& text) {
+    std::vector<std::string> lines;
+    size_t start = 0;
+    while (start <= text.size()) {
+      const size_t end = text.find('\n', start);
+      lines.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+      if (end == std::string::npos) break;
+      start = end + 1;
+    }
+    return lines;
+  }
+  static std::string Trim(const std::string& text) {
+    const size_t a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
+    return a == std::string::npos ? "" : text.substr(a, b - a + 1);
+  }
+  std::unique_ptr<SimModel> model_;
+  std::vector<int> address_;
+  std::map<int64_t, std::vector<double>> rows_;
+};
+
+// Mask value -> body name from masks.yaml (empty without the file).
+std::map<int, std::string> MaskBodies(const Episode& episode) {
+  std::map<int, std::string> bodies;
+  const fs::path path = fs::path(episode.path) / "masks.yaml";
+  if (!fs::exists(path)) return bodies;
+  const YAML::Node values = LoadYaml(path.string())["values"];
+  for (size_t i = 0; values.IsSequence() && i < values.size(); ++i) {
+    if (values[i]["value"] && values[i]["body"]) {
+      bodies[values[i]["value"].as<int>()] = values[i]["body"].as<std::string>();
+    }
+  }
+  return bodies;
+}
 
 // Mask value -> label from a rendered episode's masks.yaml (absent: every non-zero value is "object").
 std::map<int, PointLabel> MaskLabels(const Episode& episode) {
@@ -793,6 +907,8 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   // Rigid parts: the foreground queries of one mask value.
   struct Part {
     int mask_value = 0;
+    int body = -1;  // robot body posed by kinematics (robot_model), -1 = tracked
+    Eigen::Isometry3d body_at_query = Eigen::Isometry3d::Identity();  // that body's world pose at the query frame
     std::vector<int> members;
     Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();      // current frame from query frame, world
     Eigen::Isometry3d previous = Eigen::Isometry3d::Identity();  // the pose one step earlier
@@ -834,6 +950,25 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     }
   }
   result.summary.parts = static_cast<int>(parts.size());
+  // Robot parts posed by forward kinematics: the mask value's body (masks.yaml) is a body of the robot model.
+  std::optional<RobotKinematics> kinematics;
+  std::vector<int> kinematic_bodies;  // per part, -1 = tracked
+  if (!options.robot_model.empty() && !parts.empty()) {
+    kinematics.emplace(options.robot_model, episode);
+    const std::map<int, std::string> bodies = MaskBodies(episode);
+    for (Part& part : parts) {
+      const auto it = bodies.find(part.mask_value);
+      const auto label = mask_labels.find(part.mask_value);
+      const bool robot = label != mask_labels.end() && label->second == PointLabel::kRobot;
+      part.body = robot && it != bodies.end() ? kinematics->FindPosedBody(it->second) : -1;
+      kinematic_bodies.push_back(part.body);
+      result.summary.kinematic_parts += part.body >= 0;
+    }
+    std::vector<int> posed;
+    for (int body : kinematic_bodies) posed.push_back(std::max(body, 0));
+    const std::vector<Eigen::Isometry3d> at_query = kinematics->Poses(episode.frames[query_frame], posed);
+    for (size_t p = 0; p < parts.size(); ++p) parts[p].body_at_query = at_query[p];
+  }
   result.summary.depth_noise_at_1m_m = noise_1m;
   auto registration_views = [&](const std::vector<View>& frame_views) {
     std::vector<RegistrationView> r;
@@ -967,6 +1102,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
       std::vector<int> flowed(parts.size(), 0);
       for (int i = 0; i < n; ++i) {
         if (!vis(c, t, i) || held_static[i]) continue;
+        if (part_of[i] >= 0 && parts[part_of[i]].body >= 0) continue;  // posed by kinematics
         if (part_of[i] >= 0 && options.flow_points_per_part > 0 &&
             flowed[part_of[i]]++ >= options.flow_points_per_part) {
           continue;
@@ -1034,8 +1170,20 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     // Rigid parts: one robust pose per part from all its observations, refined against the part's depth.
     const std::vector<RegistrationView> registration = registration_views(upcoming);
     Random data_random{options.seed + 0x51ed27ULL * static_cast<uint64_t>(next + 1)};
+    std::vector<Eigen::Isometry3d> body_poses;
+    if (kinematics) {
+      std::vector<int> posed;
+      for (int body : kinematic_bodies) posed.push_back(std::max(body, 0));
+      body_poses = kinematics->Poses(episode.frames[next], posed);
+    }
     for (size_t p = 0; p < parts.size(); ++p) {
       Part& part = parts[p];
+      if (part.body >= 0) {
+        part.previous = part.pose;
+        part.pose = body_poses[p] * part.body_at_query.inverse();
+        ++summary.kinematic_part_frames;
+        continue;
+      }
       std::vector<Vec3> from, to;
       for (int i : part.members) {
         for (const Vec3& w : observed_world[i]) {
@@ -1334,6 +1482,8 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
     s.propagated += g.propagated;
     s.rigidity_corrected += g.rigidity_corrected;
     s.parts = std::max(s.parts, g.parts);
+    s.kinematic_parts = std::max(s.kinematic_parts, g.kinematic_parts);
+    s.kinematic_part_frames += g.kinematic_part_frames;
     s.joined_parts += g.joined_parts;
     s.part_fits_rigid += g.part_fits_rigid;
     s.part_fits_translation += g.part_fits_translation;

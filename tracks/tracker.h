@@ -81,6 +81,11 @@ struct TrackerOptions {
   // rendered episode's per-body masks, SAM-like per-object masks); "none" = every point is tracked alone; "auto" =
   // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
   std::string parts = "auto";
+  // Robot model (MJCF) whose bodies are named by the episode's masks.yaml: robot parts (label robot) whose body
+  // only the proprio joints move are posed by forward kinematics from the episode's proprio.csv (joint positions,
+  // columns named by its "# frame, ..." comment) instead of being tracked — the robot's geometry and joint states
+  // are known. Objects are always tracked. Empty = off.
+  std::string robot_model;
   int flow_points_per_part = 32;     // points of a part flowed per camera and frame (its pose needs no more), 0 = all
   // A part's flow result is kept when its depth is within this of the prediction's (or the depth margin, if
   // larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit do the rest.
@@ -117,6 +122,8 @@ struct TrackerSummary {
   int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
   int parts = 0;                  // rigid parts (mask values with foreground queries)
+  int kinematic_parts = 0;        // parts posed by the robot model's kinematics (robot_model)
+  int64_t kinematic_part_frames = 0;
   int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
   int64_t part_fits_rigid = 0;    // (frame, part) poses fitted (flow and depth registration)
   int64_t part_fits_translation = 0;  // (frame, part) flow fits that could fit the translation only (few or collinear points)
