@@ -19,7 +19,9 @@
 //  - lost (the posed model mostly lands off the part's depth although the part is in view): re-found by ICP of the
 //    model onto the part's masked depth, from the prediction and from the data's centroid, keeping the candidate
 //    with the most agreeing surface.
-// Points without a part (no masks, masks that merge bodies, parts = "none") are tracked alone: the mean of their
+// With the robot's model (robot_model) robot parts are instead posed by forward kinematics from the episode's
+// joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, parts = "none") are
+// tracked alone: the mean of their
 // cameras' flow observations, a local-rigidity correction against their neighbours, and, when no camera sees
 // them, their neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
 // (their per-frame poses are known).
@@ -29,8 +31,9 @@
 // sigma is the sensor's depth noise (given, or estimated from still pixels). A pixel without depth (a sensor hole)
 // keeps the camera's previous verdict. This is also how a point is re-acquired after an occlusion.
 // Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
-// Limits: a part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about its axis,
-// a uniform beam sliding along itself) cannot be followed along that motion.
+// Limits: a tracked part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about
+// its axis, a uniform beam sliding along itself) cannot be followed along that motion — for the robot,
+// robot_model removes the problem.
 #pragma once
 
 #include <array>
