@@ -141,7 +141,8 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   }
   const std::string ply_path = (out / "tracks.ply").string();
   if (!fs::exists(ply_path)) WriteTracksPly(tracks, ply_path, TracksPlyOptions{});
-  summary["overlay"] = OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
+  summary["overlay"] =
+      OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
   WriteSummary(summary, (out / "summary.json").string());
 
   Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),

@@ -77,17 +77,18 @@ void RunEvalCommand(const EvalArgs& args) {
     pred = ReadTracks(args.pred);
   }
   if (pred.num_points != gt.num_points || pred.num_frames != gt.num_frames) {
-    throw InputError(args.pred, "shape",
-                     fmt::format("the ground truth's {} frames x {} points ({})", gt.num_frames, gt.num_points, args.gt),
-                     fmt::format("{} x {}", pred.num_frames, pred.num_points));
+    throw InputError(
+        args.pred, "shape",
+        fmt::format("the ground truth's {} frames x {} points ({})", gt.num_frames, gt.num_points, args.gt),
+        fmt::format("{} x {}", pred.num_frames, pred.num_points));
   }
   const EvalResult result = RunEval(gt, pred, rig, args.options);
 
   fmt::print("{:<14} {:>7} {:>7} {:>7}   {}\n", "camera", "3D-AJ", "APD", "OA", "pts_within 1 2 4 8 16 px");
   auto row = [](const std::string& name, const TrackMetrics& m) {
-    fmt::print("{:<14} {:>7.2f} {:>7.2f} {:>7.2f}   {:.2f} {:.2f} {:.2f} {:.2f} {:.2f}\n", name, 100 * m.average_jaccard,
-               100 * m.average_pts_within, 100 * m.occlusion_accuracy, 100 * m.pts_within[0], 100 * m.pts_within[1],
-               100 * m.pts_within[2], 100 * m.pts_within[3], 100 * m.pts_within[4]);
+    fmt::print("{:<14} {:>7.2f} {:>7.2f} {:>7.2f}   {:.2f} {:.2f} {:.2f} {:.2f} {:.2f}\n", name,
+               100 * m.average_jaccard, 100 * m.average_pts_within, 100 * m.occlusion_accuracy, 100 * m.pts_within[0],
+               100 * m.pts_within[1], 100 * m.pts_within[2], 100 * m.pts_within[3], 100 * m.pts_within[4]);
   };
   for (size_t c = 0; c < result.cameras.size(); ++c) row(result.cameras[c], result.per_camera[c]);
   row("mean", result.camera_mean);

@@ -13,30 +13,66 @@
 namespace p4d::cli {
 
 nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
-  return {
-      {"num_points", o.num_points}, {"seed", o.seed}, {"foreground_share", o.foreground_share},
-      {"query_frames", o.query_frames}, {"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
-      {"edge_jump_rel", o.edge_jump_rel}, {"workspace_min_m", o.workspace_min_m},
-      {"workspace_max_m", o.workspace_max_m}, {"lk_window_px", o.lk_window_px}, {"lk_levels", o.lk_levels},
-      {"max_fb_error_px", o.max_fb_error_px}, {"depth_margin_m", o.depth_margin_m},
-      {"depth_margin_rel", o.depth_margin_rel}, {"neighbours", o.neighbours}, {"still_px", o.still_px}, {"static_background", o.static_background}, {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-      {"depth_noise_at_1m_m", o.depth_noise_at_1m_m}, {"parts", o.parts}, {"robot_model", o.robot_model}, {"flow_points_per_part", o.flow_points_per_part}, {"part_depth_gate_m", o.part_depth_gate_m}, {"part_inlier_m", o.part_inlier_m}, {"min_part_spread_m", o.min_part_spread_m},
-      {"surface_points", o.surface_points}, {"surface_max_distance_m", o.surface_max_distance_m},
-      {"surface_iterations", o.surface_iterations}, {"templates", o.templates},
-      {"max_template_error", o.max_template_error}, {"max_template_shift_px", o.max_template_shift_px}};
+  return {{"num_points", o.num_points},
+          {"seed", o.seed},
+          {"foreground_share", o.foreground_share},
+          {"query_frames", o.query_frames},
+          {"min_depth_m", o.min_depth_m},
+          {"max_depth_m", o.max_depth_m},
+          {"edge_jump_rel", o.edge_jump_rel},
+          {"workspace_min_m", o.workspace_min_m},
+          {"workspace_max_m", o.workspace_max_m},
+          {"lk_window_px", o.lk_window_px},
+          {"lk_levels", o.lk_levels},
+          {"max_fb_error_px", o.max_fb_error_px},
+          {"depth_margin_m", o.depth_margin_m},
+          {"depth_margin_rel", o.depth_margin_rel},
+          {"neighbours", o.neighbours},
+          {"still_px", o.still_px},
+          {"static_background", o.static_background},
+          {"rigidity_tolerance_m", o.rigidity_tolerance_m},
+          {"depth_noise_at_1m_m", o.depth_noise_at_1m_m},
+          {"parts", o.parts},
+          {"robot_model", o.robot_model},
+          {"flow_points_per_part", o.flow_points_per_part},
+          {"part_depth_gate_m", o.part_depth_gate_m},
+          {"part_inlier_m", o.part_inlier_m},
+          {"min_part_spread_m", o.min_part_spread_m},
+          {"surface_points", o.surface_points},
+          {"surface_max_distance_m", o.surface_max_distance_m},
+          {"surface_iterations", o.surface_iterations},
+          {"templates", o.templates},
+          {"max_template_error", o.max_template_error},
+          {"max_template_shift_px", o.max_template_shift_px}};
 }
 
 nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
-  return {{"frames", s.frames}, {"points", s.points}, {"query_frames", s.query_frames}, {"foreground_points", s.foreground_points},
-          {"cameras", s.cameras}, {"visible_fraction_per_camera", s.visible_fraction_per_camera},
-          {"visible_fraction", s.visible_fraction}, {"flow_rejected", s.flow_rejected}, {"occluded", s.occluded},
-          {"slipped", s.slipped}, {"reacquired", s.reacquired}, {"propagated", s.propagated},
-          {"rigidity_corrected", s.rigidity_corrected}, {"parts", s.parts}, {"kinematic_parts", s.kinematic_parts},
-          {"kinematic_part_frames", s.kinematic_part_frames}, {"joined_parts", s.joined_parts}, {"part_fits_rigid", s.part_fits_rigid},
-          {"part_fits_translation", s.part_fits_translation}, {"part_relocalised", s.part_relocalised},
-          {"part_frames_held", s.part_frames_held}, {"template_matched", s.template_matched},
-          {"template_rejected", s.template_rejected}, {"off_segment", s.off_segment},
-          {"depth_noise_at_1m_m", s.depth_noise_at_1m_m}, {"background_drift_m", s.background_drift_m}};
+  return {{"frames", s.frames},
+          {"points", s.points},
+          {"query_frames", s.query_frames},
+          {"foreground_points", s.foreground_points},
+          {"cameras", s.cameras},
+          {"visible_fraction_per_camera", s.visible_fraction_per_camera},
+          {"visible_fraction", s.visible_fraction},
+          {"flow_rejected", s.flow_rejected},
+          {"occluded", s.occluded},
+          {"slipped", s.slipped},
+          {"reacquired", s.reacquired},
+          {"propagated", s.propagated},
+          {"rigidity_corrected", s.rigidity_corrected},
+          {"parts", s.parts},
+          {"kinematic_parts", s.kinematic_parts},
+          {"kinematic_part_frames", s.kinematic_part_frames},
+          {"joined_parts", s.joined_parts},
+          {"part_fits_rigid", s.part_fits_rigid},
+          {"part_fits_translation", s.part_fits_translation},
+          {"part_relocalised", s.part_relocalised},
+          {"part_frames_held", s.part_frames_held},
+          {"template_matched", s.template_matched},
+          {"template_rejected", s.template_rejected},
+          {"off_segment", s.off_segment},
+          {"depth_noise_at_1m_m", s.depth_noise_at_1m_m},
+          {"background_drift_m", s.background_drift_m}};
 }
 
 std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
@@ -76,7 +112,8 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   sub->add_option("--lk-levels", o.lk_levels, "Pyramid levels, [0, 6]")->capture_default_str();
   sub->add_option("--max-fb-error-px", o.max_fb_error_px, "Forward-backward error limit, pixels, > 0")
       ->capture_default_str();
-  sub->add_option("--depth-margin-m", o.depth_margin_m, "Depth consistency margin, metres, >= 0")->capture_default_str();
+  sub->add_option("--depth-margin-m", o.depth_margin_m, "Depth consistency margin, metres, >= 0")
+      ->capture_default_str();
   sub->add_option("--depth-margin-rel", o.depth_margin_rel, "Plus this fraction of the depth, >= 0")
       ->capture_default_str();
   sub->add_option("--rigidity-tolerance-m", o.rigidity_tolerance_m,

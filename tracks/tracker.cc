@@ -54,7 +54,8 @@ void TrackerOptions::Check() const {
               surface_iterations, "must be in [1, 100]");
   CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
               "must be >= 0 (0 = all)");
-  CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m", depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
+  CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m",
+              depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
   CheckOption(part_depth_gate_m >= 0, "TrackerOptions", "part_depth_gate_m", part_depth_gate_m, "must be >= 0");
   CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
               "must be > 0");
@@ -234,7 +235,9 @@ std::map<int, PointLabel> MaskLabels(const Episode& episode) {
   if (!fs::exists(path)) return labels;
   const YAML::Node root = LoadYaml(path.string());
   const YAML::Node values = root["values"];
-  if (!values.IsSequence()) throw InputError(path.string(), "values", "a list of {value, body, label}", Describe(values));
+  if (!values.IsSequence()) {
+    throw InputError(path.string(), "values", "a list of {value, body, label}", Describe(values));
+  }
   for (size_t i = 0; i < values.size(); ++i) {
     const Fields fields(path.string(), "values[" + std::to_string(i) + "]");
     const std::string label = fields.Get<std::string>(values[i], "label", "robot or object");
@@ -807,7 +810,9 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   tracks.frame_numbers = episode.frames;
   tracks.timestamps_s = episode.timestamps_s;
   const size_t pairs = static_cast<size_t>(num_frames) * n;
-  auto vis = [&](int c, int t, int i) -> uint8_t& { return tracks.visible_per_camera[c * pairs + static_cast<size_t>(t) * n + i]; };
+  auto vis = [&](int c, int t, int i) -> uint8_t& {
+    return tracks.visible_per_camera[c * pairs + static_cast<size_t>(t) * n + i];
+  };
 
   // The depth at the point's pixel in a camera: false when it projects behind or outside, or there is no depth.
   auto depth_check = [&](const View& view, const CameraIntrinsics& k, const Vec3& world, Eigen::Vector2d* pixel,
@@ -1014,7 +1019,9 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   std::vector<Vec3> position = query;
   std::vector<Vec3> velocity(n, Vec3::Zero());  // per step, for the flow's initial guess
   for (int c = 0; c < num_cameras; ++c) {
-    for (int i = 0; i < n; ++i) vis(c, query_frame, i) = visible_in(c, views[c], position[i], query_normal[i], segment[i]) != 0;
+    for (int i = 0; i < n; ++i) {
+      vis(c, query_frame, i) = visible_in(c, views[c], position[i], query_normal[i], segment[i]) != 0;
+    }
   }
   for (int i = 0; i < n; ++i) tracks.point(query_frame, i) = position[i].cast<float>();
   // Query-frame templates: each camera's query image and the query's pixel in it, where it was visible.

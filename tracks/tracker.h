@@ -94,7 +94,8 @@ struct TrackerOptions {
   // larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit do the rest.
   double part_depth_gate_m = 0.05;   // metres, >= 0
   double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
-  double min_part_spread_m = 0.005;  // inliers spread less off a line than this update a part's translation only, metres, >= 0
+  // Inliers spread less than this off a line update a part's translation only, metres, >= 0.
+  double min_part_spread_m = 0.005;
   // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):
   // surface_points model points per part from the query frame (0 = flow only), associated within
   // surface_max_distance_m, surface_iterations Gauss-Newton steps.
@@ -102,8 +103,8 @@ struct TrackerOptions {
   double surface_max_distance_m = 0.02;  // metres, > 0
   int surface_iterations = 8;        // [1, 100]
   // Drift control: every step, each point is also matched (Lucas-Kanade from the predicted pixel) against its
-  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result; a match whose mean absolute grey difference over the window
-  // exceeds max_template_error is rejected.
+  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result; a match whose mean
+  // absolute grey difference over the window exceeds max_template_error is rejected.
   bool templates = true;
   double max_template_error = 25;    // grey levels (0-255), > 0
   double max_template_shift_px = 3;  // largest correction a template match may make to the flow's result, pixels, > 0
@@ -129,7 +130,8 @@ struct TrackerSummary {
   int64_t kinematic_part_frames = 0;
   int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
   int64_t part_fits_rigid = 0;    // (frame, part) poses fitted (flow and depth registration)
-  int64_t part_fits_translation = 0;  // (frame, part) flow fits that could fit the translation only (few or collinear points)
+  // (frame, part) flow fits that could fit the translation only (few or collinear points).
+  int64_t part_fits_translation = 0;
   int64_t part_relocalised = 0;   // (frame, part) pairs re-found from the part's masked depth after being lost
   int64_t part_frames_held = 0;   // (frame, part) pairs without any observation: the pose is kept
   int64_t template_matched = 0;   // (frame, camera, point) query-template matches accepted
