@@ -200,8 +200,9 @@ void RunTrackCommand(const TrackArgs& args) {
 void AddTrackCommand(CLI::App* app) {
   auto args = std::make_shared<TrackArgs>();
   CLI::App* sub = app->add_subcommand(
-      "track", "Track 3D points through an episode: per-camera optical flow with forward-backward checks, "
-               "edge-aware depth, depth-consistency occlusion, multi-view fusion (tracks/tracker.h).");
+      "track", "Track 3D points through an episode: rigid parts from instance masks followed by optical flow, "
+               "query-frame templates and registration to their depth (or the robot's kinematics), points alone "
+               "otherwise; geometric per-camera visibility (tracks/tracker.h).");
   sub->add_option("EPISODE", args->episode, "Episode folder")->required();
   sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
   sub->add_option("--queries", args->queries,
