@@ -6,8 +6,10 @@
 #include <map>
 #include <optional>
 #include <set>
+#include <sstream>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/video/tracking.hpp>
 
@@ -118,6 +120,12 @@ struct Candidate {
   uint16_t mask;
 };
 
+// `text` without leading and trailing blanks.
+std::string Trim(const std::string& text) {
+  const size_t a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
+  return a == std::string::npos ? "" : text.substr(a, b - a + 1);
+}
+
 // Robot bodies posed by forward kinematics: the robot model's joints set, frame by frame, to the episode's
 // proprio.csv (columns named by its "# frame, <joint>, ..." comment line), everything else at the model's default.
 class RobotKinematics {
@@ -130,7 +138,8 @@ class RobotKinematics {
     }
     // The column names: the last "# frame, ..." comment line.
     std::vector<std::string> names;
-    for (const std::string& raw : SplitLines(ReadFileToString(path))) {
+    std::istringstream text(ReadFileToString(path));
+    for (std::string raw; std::getline(text, raw);) {
       const size_t hash = raw.find('#');
       if (hash == std::string::npos) continue;
       std::string comment = raw.substr(hash + 1);
@@ -194,81 +203,47 @@ class RobotKinematics {
   }
 
  private:
-  static std::vector<std::string> SplitLines(const std::string& text) {
-    std::vector<std::string> lines;
-    size_t start = 0;
-    while (start <= text.size()) {
-      const size_t end = text.find('\n', start);
-      lines.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
-      if (end == std::string::npos) break;
-      start = end + 1;
-    }
-    return lines;
-  }
-  static std::string Trim(const std::string& text) {
-    const size_t a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
-    return a == std::string::npos ? "" : text.substr(a, b - a + 1);
-  }
   std::unique_ptr<SimModel> model_;
   std::vector<int> address_;
   std::map<int64_t, std::vector<double>> rows_;
 };
 
-// Mask value -> body name from masks.yaml (empty without the file).
-std::map<int, std::string> MaskBodies(const Episode& episode) {
-  std::map<int, std::string> bodies;
-  const fs::path path = fs::path(episode.path) / "masks.yaml";
-  if (!fs::exists(path)) return bodies;
-  const YAML::Node values = LoadYaml(path.string())["values"];
-  for (size_t i = 0; values.IsSequence() && i < values.size(); ++i) {
-    if (values[i]["value"] && values[i]["body"]) {
-      bodies[values[i]["value"].as<int>()] = values[i]["body"].as<std::string>();
-    }
-  }
-  return bodies;
-}
+// What each mask value means, from a rendered episode's masks.yaml (absent: every non-zero value is an object of
+// unknown body).
+struct MaskValue {
+  PointLabel label = PointLabel::kObject;
+  std::string body;  // the model body it shows, empty when not named
+};
 
-// Mask value -> label from a rendered episode's masks.yaml (absent: every non-zero value is "object").
-std::map<int, PointLabel> MaskLabels(const Episode& episode) {
-  std::map<int, PointLabel> labels;
+std::map<int, MaskValue> ReadMaskValues(const Episode& episode) {
+  std::map<int, MaskValue> masks;
   const fs::path path = fs::path(episode.path) / "masks.yaml";
-  if (!fs::exists(path)) return labels;
-  const YAML::Node root = LoadYaml(path.string());
-  const YAML::Node values = root["values"];
+  if (!fs::exists(path)) return masks;
+  const YAML::Node values = LoadYaml(path.string())["values"];
   if (!values.IsSequence()) {
     throw InputError(path.string(), "values", "a list of {value, body, label}", Describe(values));
   }
   for (size_t i = 0; i < values.size(); ++i) {
     const Fields fields(path.string(), "values[" + std::to_string(i) + "]");
-    const std::string label = fields.Get<std::string>(values[i], "label", "robot or object");
-    labels[fields.Get<int>(values[i], "value", "a mask value")] =
-        label == "robot" ? PointLabel::kRobot : PointLabel::kObject;
+    MaskValue& mask = masks[fields.Get<int>(values[i], "value", "a mask value")];
+    mask.label = fields.Get<std::string>(values[i], "label", "robot or object") == "robot" ? PointLabel::kRobot
+                                                                                           : PointLabel::kObject;
+    if (values[i]["body"]) mask.body = fields.Get<std::string>(values[i], "body", "a body name");
   }
-  return labels;
+  return masks;
 }
 
-// Rigid transform (Kabsch) taking `from` to `to`.
+// The label of mask value m (object when masks.yaml does not name it).
+PointLabel LabelOf(const std::map<int, MaskValue>& masks, int m) {
+  const auto it = masks.find(m);
+  return it != masks.end() ? it->second.label : PointLabel::kObject;
+}
+
+// Rigid transform (least squares, no scale: Eigen's Umeyama) taking `from` to `to`.
 Eigen::Isometry3d FitRigid(const std::vector<Vec3>& from, const std::vector<Vec3>& to) {
-  Vec3 a = Vec3::Zero(), b = Vec3::Zero();
-  for (size_t i = 0; i < from.size(); ++i) {
-    a += from[i];
-    b += to[i];
-  }
-  a /= static_cast<double>(from.size());
-  b /= static_cast<double>(to.size());
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (size_t i = 0; i < from.size(); ++i) h += (from[i] - a) * (to[i] - b).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d r = svd.matrixV() * svd.matrixU().transpose();
-  if (r.determinant() < 0) {
-    Eigen::Matrix3d v = svd.matrixV();
-    v.col(2) *= -1;
-    r = v * svd.matrixU().transpose();
-  }
-  Eigen::Isometry3d t = Eigen::Isometry3d::Identity();
-  t.linear() = r;
-  t.translation() = b - r * a;
-  return t;
+  const Eigen::Map<const Eigen::Matrix3Xd> source(from.front().data(), 3, static_cast<Eigen::Index>(from.size()));
+  const Eigen::Map<const Eigen::Matrix3Xd> target(to.front().data(), 3, static_cast<Eigen::Index>(to.size()));
+  return Eigen::Isometry3d(Eigen::umeyama(source, target, false));
 }
 
 // Robust rigid fit of to ≈ pose * from, started from `guess`: pairs whose residual under the current pose is
@@ -654,7 +629,7 @@ Eigen::Isometry3d RelocalisePart(const Eigen::Isometry3d& pose, const std::vecto
 TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& options, int query_frame, int num_points,
                              const Tracks* queries, Progress* progress) {
   const int num_frames = episode.num_frames(), num_cameras = episode.num_cameras();
-  const std::map<int, PointLabel> mask_labels = MaskLabels(episode);
+  const std::map<int, MaskValue> mask_values = ReadMaskValues(episode);
   bool have_masks = true;
   for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
   const bool use_parts = have_masks && (options.parts == "masks" ||
@@ -770,8 +745,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     if (n_bg < num_points - n_fg) n_fg = std::min<int>(num_points - n_bg, static_cast<int>(fg.size()));
     for (size_t i : FarthestPoints(fg, n_fg, &random)) {
       query.push_back(fg[i]);
-      const auto it = mask_labels.find(fg_mask[i]);
-      labels.push_back(static_cast<uint8_t>(it != mask_labels.end() ? it->second : PointLabel::kObject));
+      labels.push_back(static_cast<uint8_t>(LabelOf(mask_values, fg_mask[i])));
       foreground.push_back(true);
       segment.push_back(fg_mask[i]);
     }
@@ -960,12 +934,11 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   std::vector<int> kinematic_bodies;  // per part, -1 = tracked
   if (!options.robot_model.empty() && !parts.empty()) {
     kinematics.emplace(options.robot_model, episode);
-    const std::map<int, std::string> bodies = MaskBodies(episode);
     for (Part& part : parts) {
-      const auto it = bodies.find(part.mask_value);
-      const auto label = mask_labels.find(part.mask_value);
-      const bool robot = label != mask_labels.end() && label->second == PointLabel::kRobot;
-      part.body = robot && it != bodies.end() ? kinematics->FindPosedBody(it->second) : -1;
+      const auto it = mask_values.find(part.mask_value);
+      const bool named_robot = it != mask_values.end() && it->second.label == PointLabel::kRobot &&
+                               !it->second.body.empty();
+      part.body = named_robot ? kinematics->FindPosedBody(it->second.body) : -1;
       kinematic_bodies.push_back(part.body);
       result.summary.kinematic_parts += part.body >= 0;
     }
@@ -1176,7 +1149,6 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     }
     // Rigid parts: one robust pose per part from all its observations, refined against the part's depth.
     const std::vector<RegistrationView> registration = registration_views(upcoming);
-    Random data_random{options.seed + 0x51ed27ULL * static_cast<uint64_t>(next + 1)};
     std::vector<Eigen::Isometry3d> body_poses;
     if (kinematics) {
       std::vector<int> posed;
@@ -1215,32 +1187,36 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
       bool found = !inlier_from.empty() || refined.surface_matches > 0;
       // Lost: the part's masked depth is there but the posed model mostly lands elsewhere (surfaces the model
       // never saw do not count against it); re-find it.
-      if (!part.model.point.empty()) {
-        const std::vector<Vec3> data = PartData(registration, part.mask_value, options.surface_points, &data_random);
-        const double gate_m = options.surface_max_distance_m / 2, margin_m = options.surface_max_distance_m;
-        const Agreement agreement =
-            SurfaceAgreement(pose, part.model, part.mask_value, registration, gate_m, margin_m);
-        if (static_cast<int>(data.size()) >= 20 && (agreement.predicted < 10 || agreement.ratio() < 0.5)) {
-          // Candidates: ICP from the prediction and from the data's centroid, each refined; the one with the most
-          // agreeing surface, if clearly better.
-          Agreement best = agreement;
-          for (const Eigen::Isometry3d& from_pose : {guess[p], pose}) {
-            for (bool centre : {false, true}) {
-              const Eigen::Isometry3d relocalised = RelocalisePart(from_pose, data, part.model.point, 20, centre);
-              const Refinement again = RefinePartPose(relocalised, {}, {}, part.model, part.mask_value, registration,
-                                                      options.part_inlier_m, options.surface_max_distance_m,
-                                                      options.surface_iterations);
-              const Agreement candidate =
-                  SurfaceAgreement(again.pose, part.model, part.mask_value, registration, gate_m, margin_m);
-              if (candidate.consistent > 1.1 * best.consistent + 5 && candidate.ratio() >= 0.5) {
-                best = candidate;
-                pose = again.pose;
-                found = true;
-              }
+      const double gate_m = options.surface_max_distance_m / 2, margin_m = options.surface_max_distance_m;
+      const Agreement agreement = part.model.point.empty()
+                                      ? Agreement{}
+                                      : SurfaceAgreement(pose, part.model, part.mask_value, registration, gate_m,
+                                                         margin_m);
+      std::vector<Vec3> data;
+      if (!part.model.point.empty() && (agreement.predicted < 10 || agreement.ratio() < 0.5)) {
+        Random data_random{options.seed + 0x51ed27ULL * static_cast<uint64_t>(next + 1) + 0x9e37ULL * p};
+        data = PartData(registration, part.mask_value, options.surface_points, &data_random);
+      }
+      if (static_cast<int>(data.size()) >= 20) {
+        // Candidates: ICP from the prediction and from the data's centroid, each refined; the one with the most
+        // agreeing surface, if clearly better.
+        Agreement best = agreement;
+        for (const Eigen::Isometry3d& from_pose : {guess[p], pose}) {
+          for (bool centre : {false, true}) {
+            const Eigen::Isometry3d relocalised = RelocalisePart(from_pose, data, part.model.point, 20, centre);
+            const Refinement again = RefinePartPose(relocalised, {}, {}, part.model, part.mask_value, registration,
+                                                    options.part_inlier_m, options.surface_max_distance_m,
+                                                    options.surface_iterations);
+            const Agreement candidate =
+                SurfaceAgreement(again.pose, part.model, part.mask_value, registration, gate_m, margin_m);
+            if (candidate.consistent > 1.1 * best.consistent + 5 && candidate.ratio() >= 0.5) {
+              best = candidate;
+              pose = again.pose;
+              found = true;
             }
           }
-          if (best.consistent > agreement.consistent) ++summary.part_relocalised;
         }
+        if (best.consistent > agreement.consistent) ++summary.part_relocalised;
       }
       if (!found) {
         ++summary.part_frames_held;
@@ -1378,9 +1354,7 @@ std::vector<PixelQuery> ReadPixelQueries(const std::string& path) {
       throw InputError(where, "row", "camera,frame,u,v (camera name, frame index, pixel x, pixel y)", line);
     }
     PixelQuery query;
-    query.camera = line.substr(0, comma);
-    query.camera.erase(0, query.camera.find_first_not_of(" \t"));
-    query.camera.erase(query.camera.find_last_not_of(" \t") + 1);
+    query.camera = Trim(line.substr(0, comma));
     if (query.camera == "camera") return;  // the header row
     const std::vector<double> numbers = ParseNumbers(path, line_number, line.substr(comma + 1));
     if (numbers.size() != 3 || numbers[0] != std::floor(numbers[0])) {
@@ -1397,7 +1371,7 @@ std::vector<PixelQuery> ReadPixelQueries(const std::string& path) {
 
 Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery>& pixel_queries,
                             const std::string& source) {
-  const std::map<int, PointLabel> mask_labels = MaskLabels(episode);
+  const std::map<int, MaskValue> mask_values = ReadMaskValues(episode);
   Tracks tracks = Tracks::Zeros(episode.num_frames(), static_cast<int>(pixel_queries.size()));
   std::map<std::pair<int, int>, RgbdFrame> frames;  // decoded once per (camera, frame)
   for (size_t n = 0; n < pixel_queries.size(); ++n) {
@@ -1438,8 +1412,7 @@ Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery
     if (m == 0) {
       tracks.label[n] = static_cast<uint8_t>(PointLabel::kBackground);
     } else if (m > 0) {
-      const auto label = mask_labels.find(m);
-      tracks.label[n] = static_cast<uint8_t>(label != mask_labels.end() ? label->second : PointLabel::kObject);
+      tracks.label[n] = static_cast<uint8_t>(LabelOf(mask_values, m));
     }
   }
   return tracks;
@@ -1449,7 +1422,10 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
                        Progress* progress) {
   options.Check();
   const int num_frames = episode.num_frames();
-  if (queries != nullptr) queries->Check("queries");
+  if (queries != nullptr) {
+    queries->Check("queries");
+    if (queries->num_points == 0) throw InputError("queries", "points", "at least one query point", "none");
+  }
   if (queries != nullptr && queries->num_frames != num_frames) {
     throw InputError("queries", "frames", std::to_string(num_frames) + " frames like the episode",
                      std::to_string(queries->num_frames));
