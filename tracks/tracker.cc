@@ -444,6 +444,27 @@ bool SurfaceNormal(const RegistrationView& r, int u, int v, double tol_m, Vec3* 
   return true;
 }
 
+// Calls visit(p, n, p_camera, registration_view, u, v) for every (model point, camera with masks) pair whose posed
+// point `p` (normal `n`, world) lies in front of the camera, faces it and projects inside its image at (u, v).
+template <typename Visit>
+void ForEachModelProjection(const Eigen::Isometry3d& pose, const PartModel& model,
+                            const std::vector<RegistrationView>& views, Visit visit) {
+  for (size_t k = 0; k < model.point.size(); ++k) {
+    const Vec3 p = pose * model.point[k];
+    const Vec3 n = pose.linear() * model.normal[k];
+    for (const RegistrationView& rv : views) {
+      const View& view = *rv.view;
+      if (view.mask.data.empty()) continue;
+      const Vec3 pc = view.camera_from_world * p;
+      if (pc.z() <= 0 || (view.camera_from_world.linear() * n).dot(pc) >= 0) continue;  // behind or facing away
+      const Eigen::Vector2d px = rv.intrinsics->Project(pc);
+      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+      if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) continue;
+      visit(p, n, pc, rv, u, v);
+    }
+  }
+}
+
 struct Refinement {
   Eigen::Isometry3d pose;
   int surface_matches = 0;  // model points matched to the part's depth in the last iteration
@@ -488,28 +509,18 @@ Refinement RefinePartPose(const Eigen::Isometry3d& start, const std::vector<Vec3
     int matches = 0;
     // Coarse to fine: the association gate starts at 3x max_distance_m and reaches it half-way.
     const double gate_m = max_distance_m * std::max(1.0, 3.0 - 4.0 * iteration / std::max(1, iterations));
-    for (size_t k = 0; k < model.point.size(); ++k) {
-      const Vec3 p = pose * model.point[k];
-      const Vec3 n = pose.linear() * model.normal[k];
-      for (const RegistrationView& rv : views) {
-        const View& view = *rv.view;
-        if (view.mask.data.empty()) continue;
-        const Vec3 pc = view.camera_from_world * p;
-        if (pc.z() <= 0) continue;
-        if ((view.camera_from_world.linear() * n).dot(pc) >= 0) continue;  // faces away
-        const Eigen::Vector2d px = rv.intrinsics->Project(pc);
-        const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-        if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) continue;
-        if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] != mask_value) continue;
-        Vec3 d;
-        if (!LiftPixel(rv, u, v, &d) || (p - d).norm() > gate_m) continue;
-        const Vec3 q = p - centre;
-        Eigen::Matrix<double, 1, 6> j;
-        j << q.cross(n).transpose(), n.transpose();
-        add(j, n.dot(p - d));
-        ++matches;
-      }
-    }
+    ForEachModelProjection(pose, model, views, [&](const Vec3& p, const Vec3& n, const Vec3&,
+                                                   const RegistrationView& rv, int u, int v) {
+      const View& view = *rv.view;
+      if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] != mask_value) return;
+      Vec3 d;
+      if (!LiftPixel(rv, u, v, &d) || (p - d).norm() > gate_m) return;
+      const Vec3 q = p - centre;
+      Eigen::Matrix<double, 1, 6> j;
+      j << q.cross(n).transpose(), n.transpose();
+      add(j, n.dot(p - d));
+      ++matches;
+    });
     result.surface_matches = matches;
     if (h.trace() <= 0) return result;
     h.diagonal().array() += 1e-9 + 1e-6 * h.trace();
@@ -562,27 +573,18 @@ struct Agreement {
 Agreement SurfaceAgreement(const Eigen::Isometry3d& pose, const PartModel& model, int mask_value,
                            const std::vector<RegistrationView>& views, double gate_m, double margin_m) {
   Agreement agreement;
-  for (size_t k = 0; k < model.point.size(); ++k) {
-    const Vec3 p = pose * model.point[k];
-    const Vec3 n = pose.linear() * model.normal[k];
-    for (const RegistrationView& rv : views) {
-      const View& view = *rv.view;
-      if (view.mask.data.empty()) continue;
-      const Vec3 pc = view.camera_from_world * p;
-      if (pc.z() <= 0 || (view.camera_from_world.linear() * n).dot(pc) >= 0) continue;
-      const Eigen::Vector2d px = rv.intrinsics->Project(pc);
-      const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
-      if (u < 0 || v < 0 || u >= view.depth.width || v >= view.depth.height) continue;
-      const double z = view.depth.at(u, v) * view.depth_scale_m;
-      if (z > 0 && z < pc.z() - margin_m) continue;  // hidden behind something else
-      ++agreement.predicted;
-      Vec3 d;
-      if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] == mask_value && LiftPixel(rv, u, v, &d) &&
-          (p - d).norm() <= gate_m) {
-        ++agreement.consistent;
-      }
+  ForEachModelProjection(pose, model, views, [&](const Vec3& p, const Vec3&, const Vec3& pc,
+                                                 const RegistrationView& rv, int u, int v) {
+    const View& view = *rv.view;
+    const double z = view.depth.at(u, v) * view.depth_scale_m;
+    if (z > 0 && z < pc.z() - margin_m) return;  // hidden behind something else
+    ++agreement.predicted;
+    Vec3 d;
+    if (view.mask.data[static_cast<size_t>(v) * view.mask.width + u] == mask_value && LiftPixel(rv, u, v, &d) &&
+        (p - d).norm() <= gate_m) {
+      ++agreement.consistent;
     }
-  }
+  });
   return agreement;
 }
 
