@@ -626,12 +626,18 @@ Eigen::Isometry3d RelocalisePart(const Eigen::Isometry3d& pose, const std::vecto
   return current;
 }
 
+// What every query frame's pass shares: the cameras' ray tables and what the mask values mean.
+struct EpisodeContext {
+  std::vector<RayTable> rays;            // per camera
+  std::map<int, MaskValue> mask_values;  // from masks.yaml
+};
+
 // Tracks the points that start at one query frame: `queries` (all at query_frame) or, without, num_points
 // sampled there. The core of RunTrack, which splits the points by query frame.
-TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& options, int query_frame, int num_points,
-                             const Tracks* queries, Progress* progress) {
+TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& options, const EpisodeContext& context,
+                             int query_frame, int num_points, const Tracks* queries, Progress* progress) {
   const int num_frames = episode.num_frames(), num_cameras = episode.num_cameras();
-  const std::map<int, MaskValue> mask_values = ReadMaskValues(episode);
+  const std::map<int, MaskValue>& mask_values = context.mask_values;
   bool have_masks = true;
   for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
   const bool use_parts = have_masks && (options.parts == "masks" ||
@@ -641,8 +647,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   // ---- queries ----
   std::vector<View> views(num_cameras);
   for (int c = 0; c < num_cameras; ++c) views[c] = LoadView(episode, c, query_frame);
-  std::vector<RayTable> rays(num_cameras);
-  for (int c = 0; c < num_cameras; ++c) rays[c] = RayTable::Compute(episode.rig.cameras[c].intrinsics);
+  const std::vector<RayTable>& rays = context.rays;
   // Depth noise: given, or estimated from how the depth of still pixels (off the masks) changes between the query
   // frame and the next one, as sigma(z) = sigma_1m * z^2 (the median of |dz| / z^2 over such pixels, scaled to a
   // standard deviation of one frame). Every depth test widens its margin by three sigma.
@@ -1450,12 +1455,15 @@ TrackerResult RunTrack(const Episode& episode, const TrackerOptions& options, co
       for (int i = 0; i < count; ++i) by_frame[options.query_frames[j]].push_back(next++);
     }
   }
+  EpisodeContext context;
+  for (const RigCamera& camera : episode.rig.cameras) context.rays.push_back(RayTable::Compute(camera.intrinsics));
+  context.mask_values = ReadMaskValues(episode);
   TrackerResult result;
   std::vector<std::pair<std::vector<int>, Tracks>> groups;
   for (const auto& [frame, indices] : by_frame) {
     if (indices.empty()) continue;
     const Tracks subset = queries != nullptr ? SelectPoints(*queries, indices) : Tracks{};
-    TrackerResult group = TrackFromFrame(episode, options, frame, static_cast<int>(indices.size()),
+    TrackerResult group = TrackFromFrame(episode, options, context, frame, static_cast<int>(indices.size()),
                                          queries != nullptr ? &subset : nullptr, progress);
     TrackerSummary& s = result.summary;
     const TrackerSummary& g = group.summary;
