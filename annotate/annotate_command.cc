@@ -48,17 +48,15 @@ struct AnnotateArgs {
   OverlayOptions overlay;
 };
 
-// The masks the tracker uses: the episode's own (every camera has them), or depth-background masks computed
-// into OUT/masks (fixed cameras only), or none.
+// The masks the tracker uses: the episode's own (every camera has them), or masks computed by RunSegment into
+// OUT/masks (foreground, instances, the robot's bodies with --robot-model), or none.
 std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* progress, nlohmann::json* summary) {
   bool all_have = episode->num_cameras() > 0;
-  bool any_moving = false;
   for (int c = 0; c < episode->num_cameras(); ++c) {
     all_have = all_have && episode->has_masks(c);
-    any_moving = any_moving || episode->rig.cameras[c].is_moving();
   }
   std::string source = args.masks;
-  if (source == "auto") source = all_have ? "episode" : any_moving ? "none" : "depth";
+  if (source == "auto") source = all_have ? "episode" : "depth";
   if (source == "episode" && !all_have) {
     throw InputError(episode->path, "mask", "masks for every camera (--masks episode)", "cameras without masks");
   }
@@ -71,9 +69,10 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
   const fs::path folder = fs::path(args.output) / "masks", staging = fs::path(args.output) / "masks.tmp";
   if (!fs::exists(folder)) {
     fs::remove_all(staging);
-    const SegmentSummary s = RunSegment(*episode, args.segment, staging.string(), progress);
+    const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.track.robot_model, *episode, args.segment);
+    const SegmentSummary s = RunSegment(*episode, args.segment, known.get(), staging.string(), progress);
     fs::rename(staging, folder);
-    (*summary)["segment"] = {{"foreground_fraction", s.foreground_fraction}, {"model_frames", s.model_frames}};
+    (*summary)["segment"] = SegmentSummaryJson(s);
   } else {
     (*summary)["segment"] = "kept from an earlier run";
   }
@@ -83,6 +82,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
           (folder / episode->rig.cameras[c].name / "mask" / fmt::format("{:06d}.png", episode->frames[t])).string();
     }
   }
+  episode->masks_yaml = (folder / "masks.yaml").string();
   return source;
 }
 
@@ -130,9 +130,9 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     summary["track"] = "kept from an earlier run";
   } else {
     const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
-    // Depth-background masks merge every moving body into one value: they are no rigid parts.
+    // Depth-background masks without instances merge every moving body into one value: no rigid parts.
     TrackerOptions track = args.track;
-    if (summary["masks"] == "depth" && track.parts == "auto") track.parts = "none";
+    if (summary["masks"] == "depth" && !args.segment.instances && track.parts == "auto") track.parts = "none";
     TrackerResult result = RunTrack(episode, track, queries ? &*queries : nullptr, &progress);
     result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
     WriteTracks(result.tracks, tracks_path);
@@ -180,8 +180,8 @@ void AddAnnotateCommand(CLI::App* app) {
   sub->add_option("EPISODE", args->episode, "Episode folder")->required();
   sub->add_option("-o,--output", args->output, "Output folder")->required();
   sub->add_option("--masks", args->masks,
-                  "auto (the episode's masks when every camera has them, else depth background for fixed cameras), "
-                  "episode, depth or none")
+                  "auto (the episode's masks when every camera has them, else computed: p4d segment's foreground "
+                  "and instances), episode, depth (computed) or none")
       ->capture_default_str();
   sub->add_option("--queries", args->queries, "Track the points of this tracks file instead of sampling");
   sub->add_option("--query-pixels", args->query_pixels,

@@ -2,6 +2,7 @@
 // the same in both and maps 1:1 to the options field.
 #pragma once
 
+#include <memory>
 #include <optional>
 #include <string>
 
@@ -28,5 +29,9 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& summary);
 
 void AddSegmentFlags(CLI::App* sub, SegmentOptions* options);
 nlohmann::json SegmentOptionsJson(const SegmentOptions& options);
+nlohmann::json SegmentSummaryJson(const SegmentSummary& summary);
+// The robot's surface from --robot-model (tracks/robot_kinematics.h), or null without a model.
+std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, const Episode& episode,
+                                             const SegmentOptions& options);
 
 }  // namespace p4d::cli

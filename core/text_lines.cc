@@ -39,4 +39,9 @@ std::vector<double> ParseNumbers(const std::string& path, int line_number, const
   return values;
 }
 
+std::string Trim(const std::string& text) {
+  const size_t a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
+  return a == std::string::npos ? "" : text.substr(a, b - a + 1);
+}
+
 }  // namespace p4d

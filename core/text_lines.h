@@ -16,4 +16,7 @@ void ForEachDataLine(const std::string& path, const std::function<void(int, cons
 // InputError("<path>: line <n>: expected numbers, found '<token>'") for anything else.
 std::vector<double> ParseNumbers(const std::string& path, int line_number, const std::string& line);
 
+// `text` without leading and trailing blanks (spaces, tabs, carriage returns).
+std::string Trim(const std::string& text);
+
 }  // namespace p4d

@@ -125,6 +125,7 @@ Episode OpenP4dEpisode(const fs::path& root) {
     episode.files.push_back(std::move(files));
   }
   if (fs::exists(root / "timestamps.txt")) episode.timestamps_s = ReadTimestamps(root / "timestamps.txt", episode.frames);
+  if (fs::exists(root / "masks.yaml")) episode.masks_yaml = (root / "masks.yaml").string();
   return episode;
 }
 

@@ -44,6 +44,9 @@ struct Episode {
   std::vector<double> timestamps_s;
   // files[camera][frame index], cameras in rig order.
   std::vector<std::vector<FrameFiles>> files;
+  // The file naming the mask values (masks.yaml, docs/formats.md): <path>/masks.yaml when it exists, else empty.
+  // `p4d annotate` points it at the masks it computed.
+  std::string masks_yaml;
   // TUM layout: RGB frames without a depth frame or pose within the time tolerance (dropped, counted here).
   int64_t unassociated_frames = 0;
 

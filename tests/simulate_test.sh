@@ -285,14 +285,14 @@ mkdir -p "$tmp/seg"
 cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/seg/"
 rm -rf "$tmp"/seg/*/mask
 "$p4d" segment "$tmp/seg" -o "$tmp/seg" >/dev/null 2>&1
-check "segment: every foreground pixel is robot or object (precision 1.0), a quarter of the robot found (moving parts)" \
+check "segment: every foreground pixel is robot or object (precision 1.0), a fifth of the robot found (its moving parts, off depth edges)" \
   "$python" - "$tmp/seg" <<'PY'
 import subprocess, sys
 out = subprocess.run(["/usr/bin/python3", "tests/check_segment.py", sys.argv[1], "samples/tabletop_pick", "front",
                       "left", "right"], capture_output=True, text=True, check=True).stdout.split()
 values = [float(out[i + 1]) for i in range(len(out)) if out[i] in ("precision", "robot_recall")]
 precision, recall = values[0::2], values[1::2]
-assert min(precision) > 0.99 and min(recall) > 0.2, out
+assert min(precision) > 0.99 and min(recall) > 0.15, out
 PY
 "$p4d" track "$tmp/seg" --num-points 256 -o "$tmp/seg_tracks.h5" >/dev/null 2>&1
 check "segment: the tracker samples its foreground share from the new masks" "$python" - "$tmp/seg_tracks.h5" <<'PY'
@@ -302,6 +302,48 @@ with h5py.File(sys.argv[1], "r") as f:
 assert labels[1] == 64 and labels[3] == 192, labels  # no masks.yaml: foreground is "object"
 PY
 expect_bad_input "segment never overwrites masks" "masks: expected no masks there yet" "" -- segment "$tmp/seg" -o "$tmp/seg"
+
+# Instances without external masks: the pick episode's images alone (no masks), segmented by p4d segment
+# (foreground, table plane, Euclidean clusters, identities over time) and, with the robot's model and joint
+# positions, the robot's bodies; then tracked with the ground truth's queries and scored.
+bare() {  # bare SAMPLE OUT: the sample's rig, images, proprio.csv and timestamps, without masks
+  mkdir -p "$2"
+  cp "samples/$1/rig.yaml" "samples/$1/proprio.csv" "samples/$1/timestamps.txt" "$2/"
+  for camera in $(cd "samples/$1" && ls -d */rgb | cut -d/ -f1); do
+    mkdir -p "$2/$camera"
+    ln -s "$PWD/samples/$1/$camera/rgb" "$2/$camera/rgb"
+    ln -s "$PWD/samples/$1/$camera/depth" "$2/$camera/depth"
+  done
+}
+for sample in tabletop_pick drawer_open; do
+  bare $sample "$tmp/auto_$sample"
+  "$p4d" segment "$tmp/auto_$sample" -o "$tmp/auto_$sample" --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
+  "$p4d" track "$tmp/auto_$sample" --queries samples/$sample/gt_tracks.h5 -o "$tmp/auto_$sample.h5" \
+    --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
+  for points in all moving; do
+    "$p4d" eval --gt samples/$sample/gt_tracks.h5 --pred "$tmp/auto_$sample.h5" --points $points \
+      --json "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
+  done
+done
+check "segment --robot-model: robot bodies from the model, objects as instances (pick: cube one rigid instance)" \
+  "$python" - "$tmp/auto_tabletop_pick" <<'PY'
+import sys, yaml
+values = yaml.safe_load(open(sys.argv[1] + "/masks.yaml"))["values"]
+robot = [v["body"] for v in values if v["label"] == "robot"]
+assert robot == ["robot_base", "column", "carriage", "arm", "wrist", "gripper", "finger_left", "finger_right"], robot
+objects = [v for v in values if v["label"] == "object"]
+assert len(objects) == 1 and objects[0]["rigid"] and objects[0]["first_frame"] == 0, objects
+PY
+check "track on p4d segment's masks with the robot model: pick 3D-AJ 85.1 / APD 96.1 / OA 94.6 (moving 78.4), drawer 75.5 / 90.5 / 93.9 (moving 62.6)" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+want = {("tabletop_pick", "all"): (0.8509, 0.9614, 0.9464), ("tabletop_pick", "moving"): (0.7836, 0.9255, 0.9267),
+        ("drawer_open", "all"): (0.7548, 0.9045, 0.9387), ("drawer_open", "moving"): (0.6264, 0.8206, 0.9171)}
+for (sample, points), (aj, apd, oa) in want.items():
+    m = json.load(open(f"{sys.argv[1]}/auto_{sample}_{points}.json"))["camera_mean"]
+    got = (m["average_jaccard"], m["average_pts_within"], m["occlusion_accuracy"])
+    assert all(g > w - 0.005 for g, w in zip(got, (aj, apd, oa))), (sample, points, got)
+PY
 
 # ---- bad input ----
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"

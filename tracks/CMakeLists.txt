@@ -3,6 +3,7 @@ add_library(p4d_tracks
   flow_baseline.cc
   tracks_io.cc
   tracker.cc
+  robot_kinematics.cc
   metrics.cc
   sim_episode.cc
   sim_model.cc

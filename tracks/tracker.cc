@@ -20,6 +20,7 @@
 #include "core/yaml_fields.h"
 #include "tracks/farthest_points.h"
 #include "tracks/sim_internal.h"
+#include "tracks/robot_kinematics.h"
 #include "tracks/sim_model.h"
 
 namespace p4d {
@@ -120,105 +121,19 @@ struct Candidate {
   uint16_t mask;
 };
 
-// `text` without leading and trailing blanks.
-std::string Trim(const std::string& text) {
-  const size_t a = text.find_first_not_of(" \t\r"), b = text.find_last_not_of(" \t\r");
-  return a == std::string::npos ? "" : text.substr(a, b - a + 1);
-}
-
-// Robot bodies posed by forward kinematics: the robot model's joints set, frame by frame, to the episode's
-// proprio.csv (columns named by its "# frame, <joint>, ..." comment line), everything else at the model's default.
-class RobotKinematics {
- public:
-  RobotKinematics(const std::string& model_path, const Episode& episode) {
-    model_ = SimModel::Load(model_path, SimModelOptions{});
-    const std::string path = (fs::path(episode.path) / "proprio.csv").string();
-    if (!fs::exists(path)) {
-      throw InputError(path, "file", "the episode's robot joint positions (needed by robot_model)", "no such file");
-    }
-    // The column names: the last "# frame, ..." comment line.
-    std::vector<std::string> names;
-    std::istringstream text(ReadFileToString(path));
-    for (std::string raw; std::getline(text, raw);) {
-      const size_t hash = raw.find('#');
-      if (hash == std::string::npos) continue;
-      std::string comment = raw.substr(hash + 1);
-      std::vector<std::string> fields;
-      std::string field;
-      for (char ch : comment + ",") {
-        if (ch == ',') {
-          fields.push_back(Trim(field));
-          field.clear();
-        } else {
-          field += ch;
-        }
-      }
-      if (!fields.empty() && fields[0] == "frame") names.assign(fields.begin() + 1, fields.end());
-    }
-    if (names.empty()) throw InputError(path, "header", "a '# frame, <joint>, ...' comment naming the columns", "none");
-    const mjModel* m = model_->impl().model;
-    for (const std::string& name : names) {
-      const int joint = model_->FindJoint(name);
-      if (joint < 0) throw InputError(path, "column '" + name + "'", "a joint of " + model_path, "none of that name");
-      address_.push_back(m->jnt_qposadr[joint]);
-    }
-    ForEachDataLine(path, [&](int line_number, const std::string& line) {
-      const std::vector<double> row = ParseNumbers(path, line_number, line);
-      if (row.size() != names.size() + 1) {
-        throw InputError(path + ": line " + std::to_string(line_number), "row",
-                         std::to_string(names.size() + 1) + " values (frame and the named joints)",
-                         std::to_string(row.size()));
-      }
-      rows_[static_cast<int64_t>(row[0])] = std::vector<double>(row.begin() + 1, row.end());
-    });
-    for (int64_t frame : episode.frames) {
-      if (!rows_.count(frame)) {
-        throw InputError(path, "frame " + std::to_string(frame), "a row for every episode frame", "none");
-      }
-    }
-  }
-  // The body of that name when the proprio joints alone move it (every joint on its chain to the world is a
-  // proprio column), else -1.
-  int FindPosedBody(const std::string& name) const {
-    const int body = model_->FindBody(name);
-    if (body < 0) return -1;
-    const mjModel* m = model_->impl().model;
-    for (int b = body; b > 0; b = m->body_parentid[b]) {
-      for (int j = m->body_jntadr[b]; j >= 0 && j < m->body_jntadr[b] + m->body_jntnum[b]; ++j) {
-        if (std::find(address_.begin(), address_.end(), m->jnt_qposadr[j]) == address_.end()) return -1;
-      }
-    }
-    return body;
-  }
-  // World poses of `bodies` at episode frame `frame`.
-  std::vector<Eigen::Isometry3d> Poses(int64_t frame, const std::vector<int>& bodies) {
-    const mjModel* m = model_->impl().model;
-    std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq);
-    const std::vector<double>& row = rows_.at(frame);
-    for (size_t k = 0; k < row.size(); ++k) qpos[address_[k]] = row[k];
-    model_->SetPositions(qpos.data(), 0);
-    std::vector<Eigen::Isometry3d> poses;
-    for (int body : bodies) poses.push_back(model_->WorldFromBody(body));
-    return poses;
-  }
-
- private:
-  std::unique_ptr<SimModel> model_;
-  std::vector<int> address_;
-  std::map<int64_t, std::vector<double>> rows_;
-};
 
 // What each mask value means, from a rendered episode's masks.yaml (absent: every non-zero value is an object of
 // unknown body).
 struct MaskValue {
   PointLabel label = PointLabel::kObject;
   std::string body;  // the model body it shows, empty when not named
+  bool rigid = true; // false: not one rigid body (an articulated robot seen as one segment): points tracked alone
 };
 
 std::map<int, MaskValue> ReadMaskValues(const Episode& episode) {
   std::map<int, MaskValue> masks;
-  const fs::path path = fs::path(episode.path) / "masks.yaml";
-  if (!fs::exists(path)) return masks;
+  if (episode.masks_yaml.empty()) return masks;
+  const fs::path path = episode.masks_yaml;
   const YAML::Node values = LoadYaml(path.string())["values"];
   if (!values.IsSequence()) {
     throw InputError(path.string(), "values", "a list of {value, body, label}", Describe(values));
@@ -229,6 +144,7 @@ std::map<int, MaskValue> ReadMaskValues(const Episode& episode) {
     mask.label = fields.Get<std::string>(values[i], "label", "robot or object") == "robot" ? PointLabel::kRobot
                                                                                            : PointLabel::kObject;
     if (values[i]["body"]) mask.body = fields.Get<std::string>(values[i], "body", "a body name");
+    if (values[i]["rigid"]) mask.rigid = fields.Get<bool>(values[i], "rigid", "true or false");
   }
   return masks;
 }
@@ -642,7 +558,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   for (int c = 0; c < num_cameras; ++c) have_masks = have_masks && episode.has_masks(c);
   const bool use_parts = have_masks && (options.parts == "masks" ||
                                         (options.parts == "auto" &&
-                                         fs::exists(fs::path(episode.path) / "masks.yaml")));
+                                         !episode.masks_yaml.empty()));
 
   // ---- queries ----
   std::vector<View> views(num_cameras);
@@ -849,6 +765,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   if (queries != nullptr && have_masks) {
     for (int i = 0; i < n; ++i) {
       std::map<int, int> votes;
+      int background_votes = 0;
       for (int c = 0; c < num_cameras; ++c) {
         const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
         Eigen::Vector2d pixel;
@@ -856,8 +773,18 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
         if (depth_check(views[c], k, query[i], &pixel, &observed, &predicted) &&
             std::abs(observed - predicted) <= margin_at(predicted)) {
           const int m = mask_at(views[c], pixel.x(), pixel.y());
-          if (m > 0 || !foreground[i]) ++votes[m];  // a foreground point on background pixels: an edge
+          if (m > 0 || !foreground[i]) ++votes[m];  // a foreground point on background pixels: an edge ...
+          if (m == 0 && foreground[i]) ++background_votes;
         }
+      }
+      // ... unless every camera that sees it, two at least, sees it on the background: the masks call it static scene (an
+      // object that never moves, say), and it is held like the background.
+      int foreground_votes = 0;
+      for (const auto& [value, count] : votes) foreground_votes += count;
+      if (foreground[i] && background_votes >= 2 && foreground_votes == 0) {
+        foreground[i] = false;
+        votes.clear();
+        votes[0] = background_votes;
       }
       int best = 0;
       for (const auto& [value, count] : votes) {
@@ -906,6 +833,8 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     std::map<int, int> index_of_value;
     for (int i = 0; i < n; ++i) {
       if (held_static[i] || segment[i] <= 0) continue;
+      const auto named = mask_values.find(segment[i]);
+      if (named != mask_values.end() && !named->second.rigid) continue;  // tracked alone
       auto [it, inserted] = index_of_value.emplace(segment[i], static_cast<int>(parts.size()));
       if (inserted) {
         parts.emplace_back();
@@ -918,7 +847,7 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
     // the nearest query of the same label within 10 cm; their visibility is not tied to a mask value.
     std::vector<int> joined(n, -1);
     for (int i = 0; i < n; ++i) {
-      if (held_static[i] || !foreground[i] || part_of[i] >= 0) continue;
+      if (held_static[i] || !foreground[i] || part_of[i] >= 0 || segment[i] > 0) continue;
       double nearest = 0.1 * 0.1;
       for (int j = 0; j < n; ++j) {
         const double d = (query[j] - query[i]).squaredNorm();
