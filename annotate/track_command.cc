@@ -28,6 +28,7 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
           {"depth_margin_m", o.depth_margin_m},
           {"depth_margin_rel", o.depth_margin_rel},
           {"neighbours", o.neighbours},
+          {"max_neighbour_distance_m", o.max_neighbour_distance_m},
           {"still_px", o.still_px},
           {"static_background", o.static_background},
           {"rigidity_tolerance_m", o.rigidity_tolerance_m},
@@ -160,7 +161,10 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   sub->add_option("--max-template-shift-px", o.max_template_shift_px,
                   "Largest correction a template match may make to the flow's result, pixels, > 0")
       ->capture_default_str();
-  sub->add_option("--neighbours", o.neighbours, "Neighbours for points no camera sees, [3, 64]")->capture_default_str();
+  sub->add_option("--neighbours", o.neighbours,
+                  "Points tracked alone: at least this many Delaunay-graph neighbours, [3, 64]")->capture_default_str();
+  sub->add_option("--max-neighbour-distance-m", o.max_neighbour_distance_m,
+                  "Points tracked alone: no neighbour farther than this, metres")->capture_default_str();
 }
 
 namespace {

@@ -69,13 +69,16 @@ expect_bad_input "annotate refuses a folder made with other options" "those of a
 # ---- depth-background masks, sampled queries, an options file ----
 printf '[annotate]\nnum-points = 256\nnum-stills = 1\n' >"$tmp/options.ini"
 "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
-check "annotate --masks depth segments, samples 256 queries (options file) with 3/4 on the foreground" \
+check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
   "$python" - "$tmp/d" <<'PY'
 import json, os, sys, h5py
 out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 assert s["masks"] == "depth" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
-assert sorted(os.listdir(out + "/masks")) == ["front", "left", "right"]
+assert sorted(os.listdir(out + "/masks")) == ["front", "left", "masks.yaml", "right"]
+# Instances: the segmentation's rigid values are the tracker's parts.
+rigid = [v for v in s["segment"]["values"] if v["rigid"]]
+assert s["segment"]["plane_found"] and rigid and s["track"]["parts"] >= 1, (s["segment"], s["track"]["parts"])
 assert len(os.listdir(out + "/masks/front/mask")) == 60
 assert s["track"]["points"] == 256 and s["track"]["foreground_points"] == 192, s["track"]
 with h5py.File(out + "/tracks.h5") as f:

@@ -20,6 +20,7 @@
 #include "core/yaml_fields.h"
 #include "tracks/farthest_points.h"
 #include "tracks/sim_internal.h"
+#include "tracks/neighbour_graph.h"
 #include "tracks/robot_kinematics.h"
 #include "tracks/sim_model.h"
 
@@ -64,6 +65,8 @@ void TrackerOptions::Check() const {
               "must be > 0");
   CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
   CheckOption(neighbours >= 3 && neighbours <= 64, "TrackerOptions", "neighbours", neighbours, "must be in [3, 64]");
+  CheckOption(max_neighbour_distance_m > 0, "TrackerOptions", "max_neighbour_distance_m", max_neighbour_distance_m,
+              "must be > 0");
 }
 
 namespace {
@@ -681,19 +684,11 @@ TrackerResult TrackFromFrame(const Episode& episode, const TrackerOptions& optio
   }
   const int n = static_cast<int>(query.size());
 
-  // Neighbour lists among the query points of the same class.
-  std::vector<std::vector<int>> neighbours(n);
-  for (int i = 0; i < n; ++i) {
-    std::vector<std::pair<double, int>> by_distance;
-    for (int j = 0; j < n; ++j) {
-      if (j != i && foreground[j] == foreground[i] && labels[j] == labels[i]) {
-        by_distance.emplace_back((query[j] - query[i]).squaredNorm(), j);
-      }
-    }
-    const size_t k = std::min<size_t>(options.neighbours, by_distance.size());
-    std::partial_sort(by_distance.begin(), by_distance.begin() + k, by_distance.end());
-    for (size_t j = 0; j < k; ++j) neighbours[i].push_back(by_distance[j].second);
-  }
+  // Neighbours among the query points of the same class (Delaunay graph).
+  std::vector<int> group(n);
+  for (int i = 0; i < n; ++i) group[i] = 2 * labels[i] + (foreground[i] ? 1 : 0);
+  const std::vector<std::vector<int>> neighbours =
+      DelaunayNeighbours(query, group, options.neighbours, options.max_neighbour_distance_m);
 
   Tracks& tracks = result.tracks;
   tracks = Tracks::Zeros(num_frames, n);

@@ -22,8 +22,8 @@
 // With the robot's model (robot_model) robot parts are instead posed by forward kinematics from the episode's
 // joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, parts = "none") are
 // tracked alone: the mean of their
-// cameras' flow observations, a local-rigidity correction against their neighbours, and, when no camera sees
-// them, their neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
+// cameras' flow observations, a local-rigidity correction against their neighbours in the query points' Delaunay
+// graph (CGAL), and, when no camera sees them, those neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
 // (their per-frame poses are known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
@@ -74,7 +74,11 @@ struct TrackerOptions {
   // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2 (metres at 1 m); every depth margin above
   // widens by 3 sigma. -1 = estimate it from the still pixels of the query frame and the next (fixed cameras).
   double depth_noise_at_1m_m = -1;
-  int neighbours = 8;                // query neighbours used for points no camera sees, [3, 64]
+  // Points tracked alone lean on their neighbours in the query points' Delaunay graph (tracks/neighbour_graph.h)
+  // of their class: at least `neighbours` of them (topped up by distance), no edge longer than
+  // max_neighbour_distance_m.
+  int neighbours = 8;                // [3, 64]
+  double max_neighbour_distance_m = 0.05;  // metres, > 0
   double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
   // Background queries (outside the foreground masks) stay where they are in the world (fixed or moving
   // cameras); only their visibility is tracked. Needs masks (or labelled query tracks).
