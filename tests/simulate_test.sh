@@ -345,6 +345,53 @@ for (sample, points), (aj, apd, oa) in want.items():
     assert all(g > w - 0.005 for g, w in zip(got, (aj, apd, oa))), (sample, points, got)
 PY
 
+# ---- the held-out scene (samples/scenes/held_out_stack.xml, never used to choose an option) ----
+# The arm stacks a can on a block past a box; new objects, textures, lights and cameras. Rendered here, tracked
+# with the rendered masks (vision only and with the robot model) and with p4d segment's masks and the robot model.
+held=samples/scenes/held_out_stack.xml
+"$p4d" simulate script $held samples/scenes/held_out_stack_motion.yaml -o "$tmp/held_states.csv" >/dev/null 2>&1
+"$p4d" simulate render $held "$tmp/held_states.csv" -o "$tmp/held" --image-format jpg --jpeg-quality 90 \
+  --robot-root-body robot_base >/dev/null 2>&1
+"$p4d" simulate tracks $held "$tmp/held_states.csv" -o "$tmp/held_gt.h5" --robot-root-body robot_base \
+  --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
+mkdir -p "$tmp/held_auto"
+cp "$tmp/held/rig.yaml" "$tmp/held/proprio.csv" "$tmp/held/timestamps.txt" "$tmp/held_auto/"
+for camera in high near_side far_side; do
+  mkdir -p "$tmp/held_auto/$camera"
+  ln -s "$tmp/held/$camera/rgb" "$tmp/held/$camera/depth" "$tmp/held_auto/$camera/"
+done
+"$p4d" segment "$tmp/held_auto" -o "$tmp/held_auto" --robot-model $held >/dev/null 2>&1
+for run in vision robot auto; do
+  episode="$tmp/held"; model=(--robot-model $held)
+  if [ $run = vision ]; then model=(); fi
+  if [ $run = auto ]; then episode="$tmp/held_auto"; fi
+  "$p4d" track "$episode" --queries "$tmp/held_gt.h5" -o "$tmp/held_$run.h5" "${model[@]}" >/dev/null 2>&1
+  for points in all moving; do
+    "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --pred "$tmp/held_$run.h5" --points $points \
+      --json "$tmp/held_${run}_$points.json" >/dev/null 2>&1
+  done
+done
+for baseline in static flow; do
+  "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
+    --json "$tmp/held_$baseline.json" >/dev/null 2>&1
+done
+check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.8 / 95.9 / 95.1 (moving 75.0); baselines beaten" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+d = sys.argv[1]
+want = {("vision", "all"): (0.7786, 0.9175, 0.9446), ("robot", "all"): (0.8765, 0.9677, 0.9577),
+        ("robot", "moving"): (0.7452, 0.8824, 0.9259), ("auto", "all"): (0.8579, 0.9592, 0.9513),
+        ("auto", "moving"): (0.7497, 0.8697, 0.9243)}
+keys = ("average_jaccard", "average_pts_within", "occlusion_accuracy")
+for (run, points), expected in want.items():
+    m = json.load(open(f"{d}/held_{run}_{points}.json"))["camera_mean"]
+    assert all(m[k] > w - 0.005 for k, w in zip(keys, expected)), (run, points, [m[k] for k in keys])
+ours = json.load(open(f"{d}/held_vision_all.json"))["camera_mean"]
+for baseline in ("static", "flow"):
+    b = json.load(open(f"{d}/held_{baseline}.json"))["camera_mean"]
+    assert all(ours[k] > b[k] for k in keys), (baseline, b)
+PY
+
 # ---- bad input ----
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
 head -3 "$tmp/states.csv" >"$tmp/short.csv"

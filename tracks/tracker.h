@@ -6,8 +6,9 @@
 // ground truth, so that `p4d eval` can score the result) or user pixels (camera, frame, u, v) lifted with depth.
 // Points are tracked forward and backward from their own query frame.
 //
-// Rigid parts (instance masks: a rendered episode's per-body masks, SAM-like per-object masks, named by the
-// episode's masks.yaml): the foreground queries of one mask value move as one rigid body. Per frame and part:
+// Rigid parts (instance masks: a rendered episode's per-body masks, SAM-like per-object masks, `p4d segment`'s
+// instances, named by the episode's masks.yaml): the foreground queries of one mask value move as one rigid body,
+// unless masks.yaml marks the value `rigid: false`. Per frame and part:
 //  - pyramidal Lucas-Kanade flow of up to flow_points_per_part of its points per camera, from a constant-velocity
 //    prediction, with a forward-backward check started from the same prediction; each result is matched again
 //    against the point's query-frame appearance (drift control; a correction of at most max_template_shift_px);
