@@ -287,6 +287,13 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
                           const std::string& out_folder, Progress* progress) {
   options.Check();
   const int num_cameras = episode.num_cameras(), frames = episode.num_frames();
+  // An earlier run stopped while moving its finished masks into place: they are ours and incomplete as a set.
+  const fs::path incomplete = fs::path(out_folder) / ".p4d_segment_incomplete";
+  if (fs::exists(incomplete)) {
+    for (const RigCamera& camera : episode.rig.cameras) fs::remove_all(fs::path(out_folder) / camera.name / "mask");
+    fs::remove(fs::path(out_folder) / "masks.yaml");
+    fs::remove(incomplete);
+  }
   std::vector<bool> use_octomap(num_cameras, false);
   bool any_fixed = false;
   for (int c = 0; c < num_cameras; ++c) {
@@ -647,6 +654,8 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
             (v.label == "object" ? ", rigid_overlap: " + std::to_string(v.rigid_overlap).substr(0, 5) : "") + "}\n";
     summary.values.push_back(v);
   }
+  // The renames below are not one atomic step: a marker says they are under way until masks.yaml is written.
+  WriteFileAtomically(incomplete.string(), "p4d segment is moving its masks into place\n");
   for (int c = 0; c < num_cameras; ++c) {
     fs::rename(temp_folders[c], fs::path(out_folder) / episode.rig.cameras[c].name / "mask");
     const RigCamera& camera = episode.rig.cameras[c];
@@ -655,6 +664,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
                                            frames));
   }
   WriteFileAtomically((fs::path(out_folder) / "masks.yaml").string(), yaml);
+  fs::remove(incomplete);
   ProgressFinish(progress);
   return summary;
 }

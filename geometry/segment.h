@@ -23,8 +23,9 @@
 // separates the robot from the objects it touches.
 //
 // Output, in the episode layout: <out>/<camera>/mask/<frame>.png (0 = background; instance and body values from 1)
-// and <out>/masks.yaml naming each value ({value, label, body, rigid}; docs/formats.md). A camera's mask folder is
-// written under a temporary name and renamed when complete. Existing masks are never overwritten.
+// and <out>/masks.yaml naming each value ({value, label, body, rigid}; docs/formats.md). Each camera's mask folder is
+// written under a temporary name and renamed when all are complete, masks.yaml last; a run interrupted during the
+// renames (a marker file says so) is cleaned up and done again by the next. Existing masks are never overwritten.
 // Memory: the depth model keeps up to `max_model_frames` depth images per camera (16-bit); the instance step holds
 // one frame's clouds.
 #pragma once

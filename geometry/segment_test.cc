@@ -1,6 +1,7 @@
 #include "geometry/segment.h"
 
 #include <filesystem>
+#include <fstream>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -132,11 +133,22 @@ TEST(RunSegment, KnownBodiesTakeTheirPixelsBeforeClustering) {
   EXPECT_EQ(counts.count({1, 1}), 0u);
 }
 
-TEST(RunSegment, RefusesExistingMasksAndBadOptions) {
+TEST(RunSegment, RefusesExistingMasksRedoesAnInterruptedRunAndChecksOptions) {
   const SceneFolders folders = WriteScene(4);
   EXPECT_THROW(RunSegment(OpenEpisode(folders.truth.string()), SegmentOptions{}, nullptr, folders.truth.string(),
                           nullptr),
                InputError);
+  // A run interrupted while moving its masks into place leaves a marker: the next run cleans up and redoes it.
+  const SegmentSummary first =
+      RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(), nullptr);
+  EXPECT_THROW(RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(),
+                          nullptr),
+               InputError);
+  { std::ofstream(folders.bare / ".p4d_segment_incomplete") << "interrupted\n"; }
+  const SegmentSummary again =
+      RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(), nullptr);
+  EXPECT_EQ(again.values.size(), first.values.size());
+  EXPECT_FALSE(fs::exists(folders.bare / ".p4d_segment_incomplete"));
   SegmentOptions bad;
   bad.cluster_tolerance_m = bad.voxel_m;
   EXPECT_THROW(bad.Check(), InputError);

@@ -86,6 +86,27 @@ with h5py.File(out + "/tracks.h5") as f:
 assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
 PY
 
+# ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
+mkdir -p "$tmp/bare"
+cp "$pick/rig.yaml" "$pick/proprio.csv" "$pick/timestamps.txt" "$tmp/bare/"
+for c in front left right; do
+  mkdir -p "$tmp/bare/$c"
+  ln -s "$PWD/$pick/$c/rgb" "$PWD/$pick/$c/depth" "$tmp/bare/$c/"
+done
+"$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
+  --num-stills 0 -o "$tmp/r" >/dev/null 2>&1
+"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --json "$tmp/r_eval.json" >/dev/null 2>&1
+check "annotate --robot-model on an episode without masks: 8 robot bodies segmented and posed by kinematics, 3D-AJ 85.1" \
+  "$python" - "$tmp/r" "$tmp/r_eval.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert s["masks"] == "depth", s["masks"]
+robot = [v for v in s["segment"]["values"] if v["label"] == "robot"]
+assert len(robot) == 8 and s["track"]["kinematic_parts"] == 8, (robot, s["track"]["kinematic_parts"])
+m = json.load(open(sys.argv[2]))["camera_mean"]
+assert m["average_jaccard"] > 0.846 and m["occlusion_accuracy"] > 0.941, m
+PY
+
 # ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
 "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
