@@ -617,6 +617,53 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
       }
     }
 
+    // Pixels without depth (sensor holes, which gather at depth edges) cannot be labelled from depth. A hole that
+    // has depth on both sides within kHoleReach pixels (along a row, a column or a diagonal) is a hole in a seen
+    // surface, not the edge of empty space: it takes the most common value (background included) of the nearest
+    // ring of pixels around it that have depth, so a body's mask does not shrink at its holes.
+    constexpr int kHoleReach = 3;
+    for (int c = 0; c < num_cameras; ++c) {
+      const int width = masks[c].width, height = masks[c].height;
+      const std::vector<uint16_t> labelled = masks[c].data;
+      const std::vector<uint16_t>& depth = depths[c].data;
+      auto has_depth = [&](int x, int y) {
+        return x >= 0 && y >= 0 && x < width && y < height && depth[static_cast<size_t>(y) * width + x] != 0;
+      };
+      for (int v = 0; v < height; ++v) {
+        for (int u = 0; u < width; ++u) {
+          const size_t i = static_cast<size_t>(v) * width + u;
+          if (depth[i] != 0) continue;
+          bool enclosed = false;
+          for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{1, -1}}) {
+            bool plus = false, minus = false;
+            for (int r = 1; r <= kHoleReach; ++r) {
+              plus = plus || has_depth(u + r * dx, v + r * dy);
+              minus = minus || has_depth(u - r * dx, v - r * dy);
+            }
+            enclosed = enclosed || (plus && minus);
+          }
+          if (!enclosed) continue;
+          for (int r = 1; r <= kHoleReach; ++r) {
+            std::map<uint16_t, int> votes;
+            for (int y = v - r; y <= v + r; ++y) {
+              for (int x = u - r; x <= u + r; ++x) {
+                if (std::max(std::abs(x - u), std::abs(y - v)) != r || !has_depth(x, y)) continue;
+                ++votes[labelled[static_cast<size_t>(y) * width + x]];
+              }
+            }
+            if (votes.empty()) continue;
+            int best = 0;
+            for (const auto& [value, count] : votes) {
+              if (count > best) {
+                best = count;
+                masks[c].data[i] = value;
+              }
+            }
+            break;
+          }
+        }
+      }
+    }
     for (int c = 0; c < num_cameras; ++c) {
       for (uint16_t value : masks[c].data) {
         if (value == 0) continue;

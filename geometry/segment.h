@@ -22,6 +22,9 @@
 // within known_body_distance_m of a body's surface at that frame gets that body's value, before clustering — this
 // separates the robot from the objects it touches.
 //
+// Sensor holes: a pixel without depth that has depth on both sides within 3 pixels (a hole in a seen surface, not
+// the edge of empty space) takes the majority value of the nearest ring of pixels around it that have depth.
+//
 // Output, in the episode layout: <out>/<camera>/mask/<frame>.png (0 = background; instance and body values from 1)
 // and <out>/masks.yaml naming each value ({value, label, body, rigid}; docs/formats.md). Each camera's mask folder is
 // written under a temporary name and renamed when all are complete, masks.yaml last; a run interrupted during the

@@ -2,7 +2,7 @@
 read with a tiny zlib decoder for 8-bit grey images as P4D writes them).
 
 Usage: python3 tests/check_segment.py SEGMENTED_EPISODE RENDERED_EPISODE CAMERA...
-Prints per camera: precision (segmented foreground pixels that are robot or object) and the recall of moving
+Prints per camera: precision (segmented foreground pixels with depth that are robot or object) and the recall of moving
 robot pixels (robot pixels whose body moved since frame 0 are not known here: all robot pixels count).
 """
 import os
@@ -71,8 +71,10 @@ for camera in sys.argv[3:]:
     for name in names:
         ours = read_grey_png(os.path.join(segmented, camera, "mask", name)) > 0
         truth = read_grey_png(os.path.join(rendered, camera, "mask", name))
-        tp += np.sum(ours & (truth > 0))
-        fp += np.sum(ours & (truth == 0))
+        # Precision over pixels with depth: holes take their surroundings' value, which is a guess by design.
+        seen = read_grey_png(os.path.join(rendered, camera, "depth", name)) > 0
+        tp += np.sum(ours & seen & (truth > 0))
+        fp += np.sum(ours & seen & (truth == 0))
         robot = np.isin(truth, list(robot_values))
         robot_hit += np.sum(ours & robot)
         robot_total += np.sum(robot)

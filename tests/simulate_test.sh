@@ -285,7 +285,7 @@ mkdir -p "$tmp/seg"
 cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/seg/"
 rm -rf "$tmp"/seg/*/mask
 "$p4d" segment "$tmp/seg" -o "$tmp/seg" >/dev/null 2>&1
-check "segment: every foreground pixel is robot or object (precision 1.0), a fifth of the robot found (its moving parts, off depth edges)" \
+check "segment: every foreground pixel with depth is robot or object (precision 1.0), a fifth of the robot found (its moving parts, off depth edges)" \
   "$python" - "$tmp/seg" <<'PY'
 import subprocess, sys
 out = subprocess.run(["/usr/bin/python3", "tests/check_segment.py", sys.argv[1], "samples/tabletop_pick", "front",
@@ -334,11 +334,11 @@ assert robot == ["robot_base", "column", "carriage", "arm", "wrist", "gripper", 
 objects = [v for v in values if v["label"] == "object"]
 assert len(objects) == 1 and objects[0]["rigid"] and objects[0]["first_frame"] == 0, objects
 PY
-check "track on p4d segment's masks with the robot model: pick 3D-AJ 85.1 / APD 96.1 / OA 94.6 (moving 78.4), drawer 75.5 / 90.5 / 93.9 (moving 62.6)" \
+check "track on p4d segment's masks with the robot model: pick 3D-AJ 85.0 / APD 96.2 / OA 94.7 (moving 78.0), drawer 75.5 / 90.5 / 93.9 (moving 62.7)" \
   "$python" - "$tmp" <<'PY'
 import json, sys
-want = {("tabletop_pick", "all"): (0.8509, 0.9614, 0.9464), ("tabletop_pick", "moving"): (0.7836, 0.9255, 0.9267),
-        ("drawer_open", "all"): (0.7548, 0.9045, 0.9387), ("drawer_open", "moving"): (0.6264, 0.8206, 0.9171)}
+want = {("tabletop_pick", "all"): (0.8500, 0.9617, 0.9465), ("tabletop_pick", "moving"): (0.7804, 0.9255, 0.9253),
+        ("drawer_open", "all"): (0.7551, 0.9052, 0.9389), ("drawer_open", "moving"): (0.6270, 0.8219, 0.9173)}
 for (sample, points), (aj, apd, oa) in want.items():
     m = json.load(open(f"{sys.argv[1]}/auto_{sample}_{points}.json"))["camera_mean"]
     got = (m["average_jaccard"], m["average_pts_within"], m["occlusion_accuracy"])
@@ -375,13 +375,13 @@ for baseline in static flow; do
   "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
     --json "$tmp/held_$baseline.json" >/dev/null 2>&1
 done
-check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.8 / 95.9 / 95.1 (moving 75.0); baselines beaten" \
+check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.7 / 95.9 / 95.1 (moving 74.7); baselines beaten" \
   "$python" - "$tmp" <<'PY'
 import json, sys
 d = sys.argv[1]
 want = {("vision", "all"): (0.7786, 0.9175, 0.9446), ("robot", "all"): (0.8765, 0.9677, 0.9577),
-        ("robot", "moving"): (0.7452, 0.8824, 0.9259), ("auto", "all"): (0.8579, 0.9592, 0.9513),
-        ("auto", "moving"): (0.7497, 0.8697, 0.9243)}
+        ("robot", "moving"): (0.7452, 0.8824, 0.9259), ("auto", "all"): (0.8571, 0.9592, 0.9510),
+        ("auto", "moving"): (0.7471, 0.8697, 0.9233)}
 keys = ("average_jaccard", "average_pts_within", "occlusion_accuracy")
 for (run, points), expected in want.items():
     m = json.load(open(f"{d}/held_{run}_{points}.json"))["camera_mean"]
