@@ -281,6 +281,217 @@ double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double d
   return std::max(share_near(registered, first), share_near(first, registered));
 }
 
+
+// Gives every pixel within known_body_distance_m of a known body's surface that body's value (1 + its index).
+void LabelKnownBodies(const Episode& episode, const std::vector<RayTable>& rays, int f, const SegmentOptions& options,
+                      KnownBodies* known, const std::vector<DepthImage>& depths, std::vector<LabelImage>* masks) {
+  std::vector<Eigen::Vector3f> surface;
+  std::vector<int> body_of;
+  known->SurfaceAt(f, &surface, &body_of);
+  if (surface.empty()) return;
+  Cloud::Ptr cloud(new Cloud);
+  Eigen::Vector3f lo = surface[0], hi = surface[0];
+  for (const Eigen::Vector3f& p : surface) {
+    cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const float d = static_cast<float>(options.known_body_distance_m);
+  lo.array() -= d;
+  hi.array() += d;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  std::vector<int> index(1);
+  std::vector<float> squared(1);
+  for (int c = 0; c < episode.num_cameras(); ++c) {
+    const RigCamera& camera = episode.rig.cameras[c];
+    const int width = camera.intrinsics.width, height = camera.intrinsics.height;
+    const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        const double z = depths[c].data[i] * camera.depth_scale_m;
+        Eigen::Vector3d p;
+        if (z < options.min_depth_m || z > options.max_depth_m ||
+            !PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
+          continue;
+        }
+        const Eigen::Vector3f q = p.cast<float>();
+        if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
+        if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, squared) == 1 && squared[0] <= d * d) {
+          (*masks)[c].data[i] = static_cast<uint16_t>(1 + body_of[index[0]]);
+        }
+      }
+    }
+  }
+}
+
+// Instance identities over time, and each instance's rigidity check.
+class InstanceLabeller {
+ public:
+  explicit InstanceLabeller(int first_value) : next_value_(first_value) {}
+
+  // The instance value of every voxel of this frame's cloud (0 = dropped: a cluster under min_cluster_points,
+  // whose voxels are added to *dropped).
+  std::vector<int> Label(const Cloud::Ptr& cloud, const SegmentOptions& options, int64_t* dropped) {
+    std::vector<int> label(cloud->size(), 0);
+    if (cloud->empty()) return label;
+    pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
+    search->setInputCloud(cloud);
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+    extraction.setClusterTolerance(options.cluster_tolerance_m);
+    extraction.setMinClusterSize(1);
+    extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+    extraction.setSearchMethod(search);
+    extraction.setInputCloud(cloud);
+    std::vector<pcl::PointIndices> clusters;
+    extraction.extract(clusters);
+    // Identities from the previous frame's nearest labelled point.
+    pcl::KdTreeFLANN<pcl::PointXYZ> previous_tree;
+    const bool have_previous = previous_cloud_ && !previous_cloud_->empty();
+    if (have_previous) previous_tree.setInputCloud(previous_cloud_);
+    std::vector<int> index(1);
+    std::vector<float> squared(1);
+    const float reach = static_cast<float>(options.max_motion_m);
+    for (const pcl::PointIndices& cluster : clusters) {
+      if (static_cast<int>(cluster.indices.size()) < options.min_cluster_points) {
+        *dropped += cluster.indices.size();
+        continue;
+      }
+      std::vector<int> inherited;
+      for (int k : cluster.indices) {
+        int from = 0;
+        if (have_previous && previous_tree.nearestKSearch((*cloud)[k], 1, index, squared) == 1 &&
+            squared[0] <= reach * reach) {
+          from = previous_label_[index[0]];
+        }
+        label[k] = from;
+        if (from > 0) inherited.push_back(k);
+      }
+      if (inherited.empty()) {
+        const int value = next_value_++;
+        for (int k : cluster.indices) label[k] = value;
+        continue;
+      }
+      // Points with no identity of their own take that of the nearest point of the cluster that has one.
+      Cloud::Ptr known_points(new Cloud);
+      for (int k : inherited) known_points->push_back((*cloud)[k]);
+      pcl::KdTreeFLANN<pcl::PointXYZ> within;
+      within.setInputCloud(known_points);
+      for (int k : cluster.indices) {
+        if (label[k] != 0) continue;
+        if (within.nearestKSearch((*cloud)[k], 1, index, squared) == 1) label[k] = label[inherited[index[0]]];
+      }
+    }
+    return label;
+  }
+
+  // Keeps this frame's labelled cloud for the next frame's identities; registers each instance seen to its first
+  // frame's cloud every rigid_check_stride frames; adds instances seen for the first time to *values.
+  void CheckRigidity(int f, const Cloud::Ptr& cloud, const std::vector<int>& label, const SegmentOptions& options,
+                     std::map<int, SegmentValue>* values) {
+    std::map<int, Cloud::Ptr> by_value;
+    previous_cloud_.reset(new Cloud);
+    previous_label_.clear();
+    for (size_t k = 0; k < cloud->size(); ++k) {
+      if (label[k] <= 0) continue;
+      auto& part = by_value[label[k]];
+      if (!part) part.reset(new Cloud);
+      part->push_back((*cloud)[k]);
+      previous_cloud_->push_back((*cloud)[k]);
+      previous_label_.push_back(label[k]);
+    }
+    for (auto& [value, part] : by_value) {
+      auto [it, inserted] = states_.emplace(value, InstanceState{});
+      InstanceState& state = it->second;
+      const Eigen::Vector3f centroid = Centroid(*part);
+      if (inserted) {
+        state.first = part;
+        state.first_frame = f;
+        state.last_check = f;
+        state.last_centroid = centroid;
+        SegmentValue& v = (*values)[value];
+        v.value = value;
+        v.label = "object";
+        v.first_frame = f;
+        continue;
+      }
+      if (f - state.last_check < options.rigid_check_stride) continue;
+      // Start from the last registration, moved by the centroid's shift since then.
+      Eigen::Matrix4f guess = state.first_from_current;
+      guess.block<3, 1>(0, 3) -= guess.block<3, 3>(0, 0) * (centroid - state.last_centroid);
+      state.first_from_current = guess;
+      state.overlap_sum += RigidOverlap(part, state.first, options.rigid_distance_m, &state.first_from_current);
+      ++state.checks;
+      state.last_check = f;
+      state.last_centroid = centroid;
+    }
+  }
+
+  // Each instance's mean overlap and rigid flag.
+  void Finish(const SegmentOptions& options, std::map<int, SegmentValue>* values) const {
+    for (const auto& [value, state] : states_) {
+      SegmentValue& v = (*values)[value];
+      v.rigid_overlap = state.checks == 0 ? 1 : state.overlap_sum / state.checks;
+      v.rigid = v.rigid_overlap >= options.min_rigid_overlap;
+    }
+  }
+
+ private:
+  int next_value_;
+  std::map<int, InstanceState> states_;
+  Cloud::Ptr previous_cloud_;        // the last frame's labelled voxel centroids
+  std::vector<int> previous_label_;  // their instance values
+};
+
+// Pixels without depth (sensor holes, which gather at depth edges) cannot be labelled from depth. A hole that has
+// depth on both sides within kHoleReach pixels (along a row, a column or a diagonal) is a hole in a seen surface,
+// not the edge of empty space: it takes the most common value (background included) of the nearest ring of pixels
+// around it that have depth, so a body's mask does not shrink at its holes.
+void FillDepthHoles(const DepthImage& depth_image, LabelImage* mask) {
+  constexpr int kHoleReach = 3;
+  const int width = mask->width, height = mask->height;
+  const std::vector<uint16_t> labelled = mask->data;
+  const std::vector<uint16_t>& depth = depth_image.data;
+  auto has_depth = [&](int x, int y) {
+    return x >= 0 && y >= 0 && x < width && y < height && depth[static_cast<size_t>(y) * width + x] != 0;
+  };
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      const size_t i = static_cast<size_t>(v) * width + u;
+      if (depth[i] != 0) continue;
+      bool enclosed = false;
+      for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{1, -1}}) {
+        bool plus = false, minus = false;
+        for (int r = 1; r <= kHoleReach; ++r) {
+          plus = plus || has_depth(u + r * dx, v + r * dy);
+          minus = minus || has_depth(u - r * dx, v - r * dy);
+        }
+        enclosed = enclosed || (plus && minus);
+      }
+      if (!enclosed) continue;
+      for (int r = 1; r <= kHoleReach; ++r) {
+        std::map<uint16_t, int> votes;
+        for (int y = v - r; y <= v + r; ++y) {
+          for (int x = u - r; x <= u + r; ++x) {
+            if (std::max(std::abs(x - u), std::abs(y - v)) != r || !has_depth(x, y)) continue;
+            ++votes[labelled[static_cast<size_t>(y) * width + x]];
+          }
+        }
+        if (votes.empty()) continue;
+        int best = 0;
+        for (const auto& [value, count] : votes) {
+          if (count > best) {
+            best = count;
+            mask->data[i] = value;
+          }
+        }
+        break;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options, KnownBodies* known,
@@ -393,10 +604,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     value.body = body_names[b];
     value.first_frame = -1;
   }
-  int next_instance = 1 + num_bodies;
-  std::map<int, InstanceState> instances;
-  Cloud::Ptr previous_cloud;        // the last frame's labelled voxel centroids
-  std::vector<int> previous_label;  // their instance values
+  InstanceLabeller instances(1 + num_bodies);
 
   std::vector<fs::path> temp_folders;
   for (const RigCamera& camera : episode.rig.cameras) {
@@ -455,49 +663,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
 
     if (options.instances) {
       // Known bodies first: any pixel on their surface, foreground or not (a robot base never moves).
-      if (known != nullptr) {
-        std::vector<Eigen::Vector3f> surface;
-        std::vector<int> body_of;
-        known->SurfaceAt(f, &surface, &body_of);
-        if (!surface.empty()) {
-          Cloud::Ptr cloud(new Cloud);
-          Eigen::Vector3f lo = surface[0], hi = surface[0];
-          for (const Eigen::Vector3f& p : surface) {
-            cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
-            lo = lo.cwiseMin(p);
-            hi = hi.cwiseMax(p);
-          }
-          const float d = static_cast<float>(options.known_body_distance_m);
-          lo.array() -= d;
-          hi.array() += d;
-          pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-          tree.setInputCloud(cloud);
-          std::vector<int> index(1);
-          std::vector<float> squared(1);
-          for (int c = 0; c < num_cameras; ++c) {
-            const RigCamera& camera = episode.rig.cameras[c];
-            const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-            const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
-            for (int v = 0; v < height; ++v) {
-              for (int u = 0; u < width; ++u) {
-                const size_t i = static_cast<size_t>(v) * width + u;
-                const double z = depths[c].data[i] * camera.depth_scale_m;
-                Eigen::Vector3d p;
-                if (z < options.min_depth_m || z > options.max_depth_m ||
-                    !PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
-                  continue;
-                }
-                const Eigen::Vector3f q = p.cast<float>();
-                if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
-                if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, squared) == 1 &&
-                    squared[0] <= d * d) {
-                  masks[c].data[i] = static_cast<uint16_t>(1 + body_of[index[0]]);
-                }
-              }
-            }
-          }
-        }
-      }
+      if (known != nullptr) LabelKnownBodies(episode, rays, f, options, known, depths, &masks);
       // The rest of the foreground: one world cloud, off the table plane and depth edges, in voxels.
       std::vector<PixelRef> refs;
       VoxelCloud grid;
@@ -524,146 +690,15 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
       }
       summary.dropped_plane += plane_voxels_dropped;
       const Cloud::Ptr cloud = grid.Centroids();
-      std::vector<int> label(cloud->size(), 0);
-      if (!cloud->empty()) {
-        pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
-        search->setInputCloud(cloud);
-        pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-        extraction.setClusterTolerance(options.cluster_tolerance_m);
-        extraction.setMinClusterSize(1);
-        extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-        extraction.setSearchMethod(search);
-        extraction.setInputCloud(cloud);
-        std::vector<pcl::PointIndices> clusters;
-        extraction.extract(clusters);
-        // Identities from the previous frame's nearest labelled point.
-        pcl::KdTreeFLANN<pcl::PointXYZ> previous_tree;
-        const bool have_previous = previous_cloud && !previous_cloud->empty();
-        if (have_previous) previous_tree.setInputCloud(previous_cloud);
-        std::vector<int> index(1);
-        std::vector<float> squared(1);
-        const float reach = static_cast<float>(options.max_motion_m);
-        for (const pcl::PointIndices& cluster : clusters) {
-          if (static_cast<int>(cluster.indices.size()) < options.min_cluster_points) {
-            summary.dropped_small_clusters += cluster.indices.size();
-            continue;
-          }
-          std::vector<int> inherited;
-          for (int k : cluster.indices) {
-            int from = 0;
-            if (have_previous && previous_tree.nearestKSearch((*cloud)[k], 1, index, squared) == 1 &&
-                squared[0] <= reach * reach) {
-              from = previous_label[index[0]];
-            }
-            label[k] = from;
-            if (from > 0) inherited.push_back(k);
-          }
-          if (inherited.empty()) {
-            const int value = next_instance++;
-            for (int k : cluster.indices) label[k] = value;
-            continue;
-          }
-          // Points with no identity of their own take that of the nearest point of the cluster that has one.
-          Cloud::Ptr known_points(new Cloud);
-          for (int k : inherited) known_points->push_back((*cloud)[k]);
-          pcl::KdTreeFLANN<pcl::PointXYZ> within;
-          within.setInputCloud(known_points);
-          for (int k : cluster.indices) {
-            if (label[k] != 0) continue;
-            if (within.nearestKSearch((*cloud)[k], 1, index, squared) == 1) label[k] = label[inherited[index[0]]];
-          }
-        }
-      }
+      const std::vector<int> label = instances.Label(cloud, options, &summary.dropped_small_clusters);
       // Pixels take their voxel's value.
       for (size_t r = 0; r < refs.size(); ++r) {
         masks[refs[r].camera].data[refs[r].index] = static_cast<uint16_t>(label[grid.voxel_of_pixel[r]]);
       }
-      // Rigidity of each instance: its cloud this frame against its first frame's.
-      std::map<int, Cloud::Ptr> by_value;
-      previous_cloud.reset(new Cloud);
-      previous_label.clear();
-      for (size_t k = 0; k < cloud->size(); ++k) {
-        if (label[k] <= 0) continue;
-        auto& part = by_value[label[k]];
-        if (!part) part.reset(new Cloud);
-        part->push_back((*cloud)[k]);
-        previous_cloud->push_back((*cloud)[k]);
-        previous_label.push_back(label[k]);
-      }
-      for (auto& [value, part] : by_value) {
-        auto [it, inserted] = instances.emplace(value, InstanceState{});
-        InstanceState& state = it->second;
-        const Eigen::Vector3f centroid = Centroid(*part);
-        if (inserted) {
-          state.first = part;
-          state.first_frame = f;
-          state.last_check = f;
-          state.last_centroid = centroid;
-          SegmentValue& v = values[value];
-          v.value = value;
-          v.label = "object";
-          v.first_frame = f;
-          continue;
-        }
-        if (f - state.last_check < options.rigid_check_stride) continue;
-        // Start from the last registration, moved by the centroid's shift since then.
-        Eigen::Matrix4f guess = state.first_from_current;
-        guess.block<3, 1>(0, 3) -= guess.block<3, 3>(0, 0) * (centroid - state.last_centroid);
-        state.first_from_current = guess;
-        state.overlap_sum += RigidOverlap(part, state.first, options.rigid_distance_m, &state.first_from_current);
-        ++state.checks;
-        state.last_check = f;
-        state.last_centroid = centroid;
-      }
+      instances.CheckRigidity(f, cloud, label, options, &values);
     }
 
-    // Pixels without depth (sensor holes, which gather at depth edges) cannot be labelled from depth. A hole that
-    // has depth on both sides within kHoleReach pixels (along a row, a column or a diagonal) is a hole in a seen
-    // surface, not the edge of empty space: it takes the most common value (background included) of the nearest
-    // ring of pixels around it that have depth, so a body's mask does not shrink at its holes.
-    constexpr int kHoleReach = 3;
-    for (int c = 0; c < num_cameras; ++c) {
-      const int width = masks[c].width, height = masks[c].height;
-      const std::vector<uint16_t> labelled = masks[c].data;
-      const std::vector<uint16_t>& depth = depths[c].data;
-      auto has_depth = [&](int x, int y) {
-        return x >= 0 && y >= 0 && x < width && y < height && depth[static_cast<size_t>(y) * width + x] != 0;
-      };
-      for (int v = 0; v < height; ++v) {
-        for (int u = 0; u < width; ++u) {
-          const size_t i = static_cast<size_t>(v) * width + u;
-          if (depth[i] != 0) continue;
-          bool enclosed = false;
-          for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{1, -1}}) {
-            bool plus = false, minus = false;
-            for (int r = 1; r <= kHoleReach; ++r) {
-              plus = plus || has_depth(u + r * dx, v + r * dy);
-              minus = minus || has_depth(u - r * dx, v - r * dy);
-            }
-            enclosed = enclosed || (plus && minus);
-          }
-          if (!enclosed) continue;
-          for (int r = 1; r <= kHoleReach; ++r) {
-            std::map<uint16_t, int> votes;
-            for (int y = v - r; y <= v + r; ++y) {
-              for (int x = u - r; x <= u + r; ++x) {
-                if (std::max(std::abs(x - u), std::abs(y - v)) != r || !has_depth(x, y)) continue;
-                ++votes[labelled[static_cast<size_t>(y) * width + x]];
-              }
-            }
-            if (votes.empty()) continue;
-            int best = 0;
-            for (const auto& [value, count] : votes) {
-              if (count > best) {
-                best = count;
-                masks[c].data[i] = value;
-              }
-            }
-            break;
-          }
-        }
-      }
-    }
+    for (int c = 0; c < num_cameras; ++c) FillDepthHoles(depths[c], &masks[c]);
     for (int c = 0; c < num_cameras; ++c) {
       for (uint16_t value : masks[c].data) {
         if (value == 0) continue;
@@ -685,10 +720,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     }
     ProgressAdvance(progress);
   }
-  for (auto& [value, state] : instances) {
-    values[value].rigid_overlap = state.checks == 0 ? 1 : state.overlap_sum / state.checks;
-    values[value].rigid = values[value].rigid_overlap >= options.min_rigid_overlap;
-  }
+  instances.Finish(options, &values);
 
   // masks.yaml last, after the mask folders: a complete output has both.
   std::string yaml = "format_version: 1\n# written by p4d segment: known bodies, then instances (rigid: moves as one "
