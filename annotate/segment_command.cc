@@ -23,6 +23,7 @@ nlohmann::json SegmentOptionsJson(const SegmentOptions& o) {
           {"max_depth_m", o.max_depth_m},
           {"octomap_resolution_m", o.octomap_resolution_m},
           {"octomap_frames", o.octomap_frames},
+          {"octomap_freed", o.octomap_freed},
           {"instances", o.instances},
           {"plane_distance_m", o.plane_distance_m},
           {"min_plane_fraction", o.min_plane_fraction},
@@ -46,7 +47,8 @@ nlohmann::json SegmentSummaryJson(const SegmentSummary& s) {
   return {{"frames", s.frames}, {"model_frames", s.model_frames}, {"cameras", s.cameras},
           {"foreground_method", s.foreground_method}, {"foreground_fraction", s.foreground_fraction},
           {"background_valid_fraction", s.background_valid_fraction}, {"plane_found", s.plane_found},
-          {"plane", s.plane}, {"octomap_voxels", s.octomap_voxels}, {"values", values},
+          {"plane", s.plane}, {"octomap_voxels", s.octomap_voxels},
+          {"octomap_freed_voxels", s.octomap_freed_voxels}, {"values", values},
           {"dropped_small_clusters", s.dropped_small_clusters}, {"dropped_plane", s.dropped_plane}};
 }
 
@@ -70,9 +72,11 @@ void AddSegmentFlags(CLI::App* sub, SegmentOptions* options) {
       ->capture_default_str();
   sub->add_option("--octomap-frames", o.octomap_frames,
                   "Frames per camera in the static map when every camera moves, [1, 1000]")->capture_default_str();
-  sub->add_option("--instances,!--no-instances", o.instances,
-                  "Split the foreground into instances (table plane removal, Euclidean clusters, identities over "
-                  "time, rigidity check)")->capture_default_str();
+  sub->add_flag("!--no-octomap-freed", o.octomap_freed,
+                "Static-map space later seen through (a body moved away) stays occupied");
+  sub->add_flag("!--no-instances", o.instances,
+                "One foreground value instead of instances (table plane removal, Euclidean clusters, identities "
+                "over time, rigidity check)");
   sub->add_option("--plane-distance-m", o.plane_distance_m, "Table plane inlier distance, metres, > 0")
       ->capture_default_str();
   sub->add_option("--min-plane-fraction", o.min_plane_fraction,

@@ -124,10 +124,16 @@ bool PixelPoint(const RayTable& rays, const Eigen::Isometry3d& world_from_camera
 // free voxel next to it still counts as static) and the octree for free / unknown.
 struct StaticMap {
   std::unique_ptr<octomap::OcTree> tree;
-  std::unordered_set<uint64_t> near_occupied;
+  std::unordered_set<uint64_t> occupied;       // finest voxels of occupied leaves
+  std::unordered_set<uint64_t> freed;          // occupied voxels that later frames see through
+  std::unordered_set<uint64_t> near_occupied;  // occupied and not freed, dilated by one voxel
 
   static uint64_t Pack(const octomap::OcTreeKey& k) {
     return (static_cast<uint64_t>(k[0]) << 32) | (static_cast<uint64_t>(k[1]) << 16) | k[2];
+  }
+  static octomap::OcTreeKey Unpack(uint64_t packed) {
+    return octomap::OcTreeKey(static_cast<uint16_t>(packed >> 32), static_cast<uint16_t>(packed >> 16),
+                              static_cast<uint16_t>(packed));
   }
   void Finish() {
     for (auto it = tree->begin_leafs(), end = tree->end_leafs(); it != end; ++it) {
@@ -135,22 +141,42 @@ struct StaticMap {
       // Leaves may be pruned into larger cubes: cover every finest voxel of the leaf.
       const int span = 1 << (tree->getTreeDepth() - it.getDepth());
       const octomap::OcTreeKey base = it.getIndexKey();
-      for (int dx = -1; dx <= span; ++dx) {
-        for (int dy = -1; dy <= span; ++dy) {
-          for (int dz = -1; dz <= span; ++dz) {
-            octomap::OcTreeKey k(static_cast<uint16_t>(base[0] + dx), static_cast<uint16_t>(base[1] + dy),
-                                 static_cast<uint16_t>(base[2] + dz));
-            near_occupied.insert(Pack(k));
+      for (int dx = 0; dx < span; ++dx) {
+        for (int dy = 0; dy < span; ++dy) {
+          for (int dz = 0; dz < span; ++dz) {
+            occupied.insert(Pack(octomap::OcTreeKey(static_cast<uint16_t>(base[0] + dx),
+                                                    static_cast<uint16_t>(base[1] + dy),
+                                                    static_cast<uint16_t>(base[2] + dz))));
+          }
+        }
+      }
+    }
+    Dilate();
+  }
+  void Dilate() {
+    near_occupied.clear();
+    for (uint64_t packed : occupied) {
+      if (freed.count(packed)) continue;
+      const octomap::OcTreeKey k = Unpack(packed);
+      for (int dx = -1; dx <= 1; ++dx) {
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dz = -1; dz <= 1; ++dz) {
+            near_occupied.insert(Pack(octomap::OcTreeKey(static_cast<uint16_t>(k[0] + dx),
+                                                         static_cast<uint16_t>(k[1] + dy),
+                                                         static_cast<uint16_t>(k[2] + dz))));
           }
         }
       }
     }
   }
-  // Foreground: in space the static map saw free (not near an occupied voxel, not unknown).
+  // Foreground: in space the static map saw free, or that was occupied and became free (a body that moved away);
+  // not near a still-occupied voxel, not unknown.
   bool SeenFree(const Eigen::Vector3d& p) const {
     octomap::OcTreeKey key;
     if (!tree->coordToKeyChecked(p.x(), p.y(), p.z(), key)) return false;
-    if (near_occupied.count(Pack(key))) return false;
+    const uint64_t packed = Pack(key);
+    if (near_occupied.count(packed)) return false;
+    if (freed.count(packed)) return true;
     const octomap::OcTreeNode* node = tree->search(key);
     return node != nullptr && !tree->isNodeOccupied(node);
   }
@@ -173,6 +199,48 @@ void InsertDepth(const std::vector<double>& depth_m, const RigCamera& camera, co
   }
   const Eigen::Vector3d o = world_from_camera.translation();
   tree->insertPointCloud(cloud, octomap::point3d(o.x(), o.y(), o.z()), -1, false, true);
+}
+
+// Space the static map holds occupied but that frames of the octomap cameras see through (their rays pass it more
+// than two voxels before the surface they hit, in two frames at least): what stood there at the start has moved.
+// Every fourth pixel of every row and column.
+void FindFreedSpace(const Episode& episode, const std::vector<RayTable>& rays, const std::vector<bool>& use_octomap,
+                    const SegmentOptions& options, StaticMap* map, Progress* progress) {
+  std::unordered_map<uint64_t, int> seen_through;
+  const double stop_m = 2 * options.octomap_resolution_m;
+  octomap::KeyRay keys;
+  for (int f = 0; f < episode.num_frames(); ++f) {
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      if (!use_octomap[c]) continue;
+      const RigCamera& camera = episode.rig.cameras[c];
+      const DepthImage depth = LoadDepthImage(episode.files[c][f].depth);
+      const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
+      const Eigen::Vector3d origin = world_from_camera.translation();
+      for (int v = 0; v < depth.height; v += 4) {
+        for (int u = 0; u < depth.width; u += 4) {
+          const double z = depth.data[static_cast<size_t>(v) * depth.width + u] * camera.depth_scale_m;
+          Eigen::Vector3d p;
+          if (z < options.min_depth_m || z > options.max_depth_m || !PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
+            continue;
+          }
+          const Eigen::Vector3d end = p - stop_m * (p - origin).normalized();
+          if (!map->tree->computeRayKeys(octomap::point3d(origin.x(), origin.y(), origin.z()),
+                                         octomap::point3d(end.x(), end.y(), end.z()), keys)) {
+            continue;
+          }
+          for (const octomap::OcTreeKey& key : keys) {
+            const uint64_t packed = StaticMap::Pack(key);
+            if (map->occupied.count(packed)) ++seen_through[packed];
+          }
+        }
+      }
+    }
+    ProgressAdvance(progress);
+  }
+  for (const auto& [packed, count] : seen_through) {
+    if (count >= 2) map->freed.insert(packed);
+  }
+  map->Dilate();
 }
 
 // The dominant plane of the static scene (RANSAC), oriented so that the cameras are on its positive side.
@@ -532,6 +600,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
   summary.model_frames = model_frames;
   int64_t model_steps = 0;
   for (int c = 0; c < num_cameras; ++c) model_steps += episode.rig.cameras[c].is_moving() ? 0 : model_frames;
+  if (need_octomap && options.octomap_freed) model_steps += frames;
   ProgressStart(progress, "segment", model_steps + frames);
 
   std::vector<RayTable> rays;
@@ -583,6 +652,10 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     if (static_map.tree) {
       static_map.tree->updateInnerOccupancy();
       static_map.Finish();
+      if (options.octomap_freed) {
+        FindFreedSpace(episode, rays, use_octomap, options, &static_map, progress);
+        summary.octomap_freed_voxels = static_cast<int64_t>(static_map.freed.size());
+      }
       for (auto it = static_map.tree->begin_leafs(), end = static_map.tree->end_leafs(); it != end; ++it) {
         summary.octomap_voxels += static_map.tree->isNodeOccupied(*it);
       }

@@ -6,7 +6,9 @@
 //    records over the episode is the background's depth; a pixel clearly in front of it is foreground.
 //  - "octomap": an OctoMap occupancy map of the static scene, built from the fixed cameras' background depth (or,
 //    when every camera moves, from the first frames of all cameras); a pixel whose world point lies in space that
-//    map saw free — not near an occupied voxel — is foreground. This is what segments moving (wrist) cameras.
+//    map saw free — not near an occupied voxel — is foreground. Occupied space that the octomap cameras later see
+//    through is freed (what stood there moved away) and counts as free too. This is what segments moving (wrist)
+//    cameras.
 //  - "auto": depth for fixed cameras, octomap for moving ones.
 // Small specks are removed by a morphological opening.
 //
@@ -55,6 +57,9 @@ struct SegmentOptions {
   double max_depth_m = 5.0;
   double octomap_resolution_m = 0.01;  // voxel edge of the static-scene occupancy map, metres, [0.002, 0.2]
   int octomap_frames = 5;            // frames per camera inserted when every camera moves, [1, 1000]
+  // Occupied static-map space that the octomap cameras later see through (what stood there has moved away) counts
+  // as free: a body at rest in the frames the map was built from is foreground there too.
+  bool octomap_freed = true;
   // Instances.
   bool instances = true;             // false: one foreground value (1), no clustering
   double plane_distance_m = 0.01;    // table plane: RANSAC inlier distance; foreground within it is dropped, metres, > 0
@@ -103,7 +108,8 @@ struct SegmentSummary {
   int model_frames = 0;
   bool plane_found = false;
   std::vector<double> plane;  // a, b, c, d with a x + b y + c z + d = 0, unit normal towards the cameras
-  int64_t octomap_voxels = 0; // occupied voxels of the static map (0 when not built)
+  int64_t octomap_voxels = 0; // occupied leaves of the static map (0 when not built)
+  int64_t octomap_freed_voxels = 0;  // occupied voxels later seen through (octomap_freed)
   std::vector<SegmentValue> values;
   int64_t dropped_small_clusters = 0;  // voxels of clusters under min_cluster_points
   int64_t dropped_plane = 0;           // foreground voxels on the table plane

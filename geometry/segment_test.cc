@@ -9,6 +9,7 @@
 #include "core/error.h"
 #include "core/test_util.h"
 #include "geometry/camera.h"
+#include "geometry/rig.h"
 #include "geometry/synthetic_scene.h"
 
 namespace p4d {
@@ -131,6 +132,50 @@ TEST(RunSegment, KnownBodiesTakeTheirPixelsBeforeClustering) {
   EXPECT_GT(static_cast<double>(counts.at({2, 1})) / sphere_total, 0.99);
   // The box is not the sphere.
   EXPECT_EQ(counts.count({1, 1}), 0u);
+}
+
+// Pixels of the box (true value 1) and the sphere (2) that get some segmented value, over all frames.
+double Recall(const std::map<std::pair<int, int>, int64_t>& counts, int body) {
+  int64_t hit = 0, total = 0;
+  for (const auto& [pair, n] : counts) {
+    if (pair.first != body) continue;
+    total += n;
+    hit += pair.second != 0 ? n : 0;
+  }
+  return static_cast<double>(hit) / total;
+}
+
+TEST(RunSegment, OctoMapOfMovingCamerasCountsFreedSpaceAsFree) {
+  // The same scene with its cameras declared moving (a pose per frame, all equal): no per-pixel background model,
+  // the static map comes from the first frames, in which the box and the sphere already stand — until later
+  // frames see through where they stood.
+  const SceneFolders folders = WriteScene(12);
+  Rig rig = ReadRig((folders.bare / "rig.yaml").string());
+  const Episode truth = OpenEpisode(folders.truth.string());
+  for (RigCamera& camera : rig.cameras) {
+    for (int64_t frame : truth.frames) camera.world_from_camera_per_frame[frame] = *camera.static_world_from_camera;
+    camera.static_world_from_camera.reset();
+    camera.poses_file = camera.name + "_poses.txt";
+  }
+  WriteRig(rig, (folders.bare / "rig.yaml").string());
+  SegmentOptions options;
+  options.octomap_freed = false;
+  const SegmentSummary without = RunSegment(OpenEpisode(folders.bare.string()), options, nullptr,
+                                            folders.bare.string(), nullptr);
+  EXPECT_EQ(without.foreground_method[0], "octomap");
+  const auto counts_without = Confusion(truth, OpenEpisode(folders.bare.string()));
+  for (const RigCamera& camera : rig.cameras) fs::remove_all(folders.bare / camera.name / "mask");
+  fs::remove(folders.bare / "masks.yaml");
+  const SegmentSummary with = RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr,
+                                         folders.bare.string(), nullptr);
+  EXPECT_GT(with.octomap_freed_voxels, 100);
+  const auto counts_with = Confusion(truth, OpenEpisode(folders.bare.string()));
+  // Box 0.36 -> 0.77, sphere 0.56 -> 0.88 when measured; the table stays background.
+  EXPECT_GT(Recall(counts_with, 1), 0.7);
+  EXPECT_GT(Recall(counts_with, 2), 0.8);
+  EXPECT_GT(Recall(counts_with, 1), Recall(counts_without, 1) + 0.2);
+  EXPECT_LT(static_cast<double>(counts_with.count({0, 1}) ? counts_with.at({0, 1}) : 0) / counts_with.at({0, 0}),
+            0.001);
 }
 
 TEST(RunSegment, RefusesExistingMasksRedoesAnInterruptedRunAndChecksOptions) {

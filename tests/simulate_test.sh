@@ -190,6 +190,28 @@ assert abs(m["average_pts_within"] - 0.9091) < 0.005 and abs(m["occlusion_accura
 assert all(m[k] > f[k] for k in ("average_jaccard", "average_pts_within", "occlusion_accuracy")), f
 assert s["background_drift_m"] == 0.0 and s["parts"] >= 8, s
 PY
+# The wrist episode without masks: p4d segment uses the OctoMap of the static scene for the moving wrist camera and
+# the depth background for the fixed one; with the robot model the tracker then scores 77.4 (84.3 on rendered masks).
+mkdir -p "$tmp/wrist_auto"
+cp "$tmp/wrist/rig.yaml" "$tmp/wrist/wrist_poses.txt" "$tmp/wrist/timestamps.txt" samples/tabletop_pick/proprio.csv \
+  "$tmp/wrist_auto/"
+for camera in wrist left; do
+  mkdir -p "$tmp/wrist_auto/$camera"
+  ln -s "$tmp/wrist/$camera/rgb" "$tmp/wrist/$camera/depth" "$tmp/wrist_auto/$camera/"
+done
+"$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --segment-min-depth-m 0.02 \
+  --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
+"$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
+  --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
+"$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_auto.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
+check "segment a moving camera (OctoMap) and track with the robot model: 3D-AJ 77.4 / APD 91.3 / OA 95.6" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/wrist_auto/segment_summary.json"))
+assert s["foreground_method"] == ["octomap", "depth"] and s["octomap_voxels"] > 0, s["foreground_method"]
+m = json.load(open(sys.argv[1] + "/wrist_auto.eval.json"))["camera_mean"]
+assert m["average_jaccard"] > 0.7687 and m["average_pts_within"] > 0.9082 and m["occlusion_accuracy"] > 0.9511, m
+PY
 # User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
 # them; the tracker lifts them, tracks them from their own frames and follows the ground truth.
 "$python" - "$tmp" <<'PY'
