@@ -729,14 +729,17 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
       masks[c].width = width;
       masks[c].height = height;
       masks[c].data.assign(pixels, 0);
-      if (!options.instances) {
-        for (size_t i = 0; i < pixels; ++i) masks[c].data[i] = m.data[i];
-      }
     }
-
-    if (options.instances) {
-      // Known bodies first: any pixel on their surface, foreground or not (a robot base never moves).
-      if (known != nullptr) LabelKnownBodies(episode, rays, f, options, known, depths, &masks);
+    // Known bodies first: any pixel on their surface, foreground or not (a robot base never moves).
+    if (known != nullptr) LabelKnownBodies(episode, rays, f, options, known, depths, &masks);
+    if (!options.instances) {
+      // One value for the rest of the foreground, after the known bodies' values.
+      for (int c = 0; c < num_cameras; ++c) {
+        for (size_t i = 0; i < masks[c].data.size(); ++i) {
+          if (masks[c].data[i] == 0 && foreground[c].data[i]) masks[c].data[i] = static_cast<uint16_t>(1 + num_bodies);
+        }
+      }
+    } else {
       // The rest of the foreground: one world cloud, off the table plane and depth edges, in voxels.
       std::vector<PixelRef> refs;
       VoxelCloud grid;
@@ -803,7 +806,9 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     yaml += "  - {value: " + std::to_string(value) + ", label: " + v.label +
             (v.body.empty() ? "" : ", body: " + v.body) + ", rigid: " + (v.rigid ? "true" : "false") +
             ", first_frame: " + std::to_string(v.first_frame) + ", pixels: " + std::to_string(v.pixels) +
-            (v.label == "object" ? ", rigid_overlap: " + std::to_string(v.rigid_overlap).substr(0, 5) : "") + "}\n";
+            (v.label == "object" && options.instances ? ", rigid_overlap: " + std::to_string(v.rigid_overlap).substr(0, 5)
+                                                     : "") +
+            "}\n";
     summary.values.push_back(v);
   }
   // The renames below are not one atomic step: a marker says they are under way until masks.yaml is written.
