@@ -212,6 +212,18 @@ assert s["foreground_method"] == ["octomap", "depth"] and s["octomap_voxels"] > 
 m = json.load(open(sys.argv[1] + "/wrist_auto.eval.json"))["camera_mean"]
 assert m["average_jaccard"] > 0.7687 and m["average_pts_within"] > 0.9082 and m["occlusion_accuracy"] > 0.9511, m
 PY
+mkdir -p "$tmp/wrist_bad"
+cp "$tmp/wrist/rig.yaml" "$tmp/wrist/wrist_poses.txt" "$tmp/wrist_bad/"
+for camera in wrist left; do
+  mkdir -p "$tmp/wrist_bad/$camera"
+  ln -s "$tmp/wrist/$camera/rgb" "$tmp/wrist/$camera/depth" "$tmp/wrist_bad/$camera/"
+done
+expect_bad_input "segment --foreground depth with a moving camera" "camera 'wrist': expected a fixed camera" \
+  "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --foreground depth
+expect_bad_input "segment --robot-model on an episode without proprio.csv" "proprio.csv: file: expected the episode's robot joint positions" \
+  "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --robot-model "$tmp/wrist_scenes/tabletop_pick.xml"
+expect_bad_input "segment: an option out of range" "SegmentOptions.cluster_tolerance_m = 0.001 (must be > voxel_m)" \
+  "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --cluster-tolerance-m 0.001
 # User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
 # them; the tracker lifts them, tracks them from their own frames and follows the ground truth.
 "$python" - "$tmp" <<'PY'
