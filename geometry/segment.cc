@@ -182,21 +182,31 @@ struct StaticMap {
   }
 };
 
-void InsertDepth(const std::vector<double>& depth_m, const RigCamera& camera, const RayTable& rays,
-                 const Eigen::Isometry3d& world_from_camera, const SegmentOptions& options, octomap::OcTree* tree) {
-  const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-  octomap::Pointcloud cloud;
-  // Every second pixel: the rays of neighbouring pixels cross the same voxels at these resolutions.
-  for (int v = 0; v < height; v += 2) {
-    for (int u = 0; u < width; u += 2) {
-      const double z = depth_m[static_cast<size_t>(v) * width + u];
+// Calls fn(u, v, i, point_in_world) for every `stride`-th pixel of every `stride`-th row (i = v * width + u) whose
+// depth depth_m(i) lies in [min_depth_m, max_depth_m] and that has a ray.
+template <typename DepthAt, typename Fn>
+void ForEachPixelPoint(const RayTable& rays, const Eigen::Isometry3d& world_from_camera, int stride,
+                       const SegmentOptions& options, DepthAt depth_m, Fn fn) {
+  for (int v = 0; v < rays.height; v += stride) {
+    for (int u = 0; u < rays.width; u += stride) {
+      const size_t i = static_cast<size_t>(v) * rays.width + u;
+      const double z = depth_m(i);
       Eigen::Vector3d p;
       if (z < options.min_depth_m || z > options.max_depth_m || !PixelPoint(rays, world_from_camera, u, v, z, &p)) {
         continue;
       }
-      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+      fn(u, v, i, p);
     }
   }
+}
+
+void InsertDepth(const std::vector<double>& depth_m, const RayTable& rays, const Eigen::Isometry3d& world_from_camera, const SegmentOptions& options, octomap::OcTree* tree) {
+  octomap::Pointcloud cloud;
+  // Every second pixel: the rays of neighbouring pixels cross the same voxels at these resolutions.
+  ForEachPixelPoint(rays, world_from_camera, 2, options, [&](size_t i) { return depth_m[i]; },
+                    [&](int, int, size_t, const Eigen::Vector3d& p) {
+                      cloud.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+                    });
   const Eigen::Vector3d o = world_from_camera.translation();
   tree->insertPointCloud(cloud, octomap::point3d(o.x(), o.y(), o.z()), -1, false, true);
 }
@@ -216,24 +226,19 @@ void FindFreedSpace(const Episode& episode, const std::vector<RayTable>& rays, c
       const DepthImage depth = LoadDepthImage(episode.files[c][f].depth);
       const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
       const Eigen::Vector3d origin = world_from_camera.translation();
-      for (int v = 0; v < depth.height; v += 4) {
-        for (int u = 0; u < depth.width; u += 4) {
-          const double z = depth.data[static_cast<size_t>(v) * depth.width + u] * camera.depth_scale_m;
-          Eigen::Vector3d p;
-          if (z < options.min_depth_m || z > options.max_depth_m || !PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
-            continue;
-          }
-          const Eigen::Vector3d end = p - stop_m * (p - origin).normalized();
-          if (!map->tree->computeRayKeys(octomap::point3d(origin.x(), origin.y(), origin.z()),
-                                         octomap::point3d(end.x(), end.y(), end.z()), keys)) {
-            continue;
-          }
-          for (const octomap::OcTreeKey& key : keys) {
-            const uint64_t packed = StaticMap::Pack(key);
-            if (map->occupied.count(packed)) ++seen_through[packed];
-          }
-        }
-      }
+      ForEachPixelPoint(
+          rays[c], world_from_camera, 4, options, [&](size_t i) { return depth.data[i] * camera.depth_scale_m; },
+          [&](int, int, size_t, const Eigen::Vector3d& p) {
+            const Eigen::Vector3d end = p - stop_m * (p - origin).normalized();
+            if (!map->tree->computeRayKeys(octomap::point3d(origin.x(), origin.y(), origin.z()),
+                                           octomap::point3d(end.x(), end.y(), end.z()), keys)) {
+              return;
+            }
+            for (const octomap::OcTreeKey& key : keys) {
+              const uint64_t packed = StaticMap::Pack(key);
+              if (map->occupied.count(packed)) ++seen_through[packed];
+            }
+          });
     }
     ProgressAdvance(progress);
   }
@@ -373,24 +378,16 @@ void LabelKnownBodies(const Episode& episode, const std::vector<RayTable>& rays,
   std::vector<float> squared(1);
   for (int c = 0; c < episode.num_cameras(); ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
-    const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-    const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
-    for (int v = 0; v < height; ++v) {
-      for (int u = 0; u < width; ++u) {
-        const size_t i = static_cast<size_t>(v) * width + u;
-        const double z = depths[c].data[i] * camera.depth_scale_m;
-        Eigen::Vector3d p;
-        if (z < options.min_depth_m || z > options.max_depth_m ||
-            !PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
-          continue;
-        }
-        const Eigen::Vector3f q = p.cast<float>();
-        if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) continue;
-        if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, squared) == 1 && squared[0] <= d * d) {
-          (*masks)[c].data[i] = static_cast<uint16_t>(1 + body_of[index[0]]);
-        }
-      }
-    }
+    ForEachPixelPoint(
+        rays[c], camera.WorldFromCamera(episode.frames[f]), 1, options,
+        [&](size_t i) { return depths[c].data[i] * camera.depth_scale_m; },
+        [&](int, int, size_t i, const Eigen::Vector3d& p) {
+          const Eigen::Vector3f q = p.cast<float>();
+          if ((q.array() < lo.array()).any() || (q.array() > hi.array()).any()) return;
+          if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, squared) == 1 && squared[0] <= d * d) {
+            (*masks)[c].data[i] = static_cast<uint16_t>(1 + body_of[index[0]]);
+          }
+        });
   }
 }
 
@@ -619,18 +616,9 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
   {
     VoxelCloud grid;
     auto add_static = [&](const std::vector<double>& depth_m, int c, const Eigen::Isometry3d& world_from_camera) {
-      const int width = episode.rig.cameras[c].intrinsics.width, height = episode.rig.cameras[c].intrinsics.height;
-      for (int v = 0; v < height; v += 2) {
-        for (int u = 0; u < width; u += 2) {
-          const double z = depth_m[static_cast<size_t>(v) * width + u];
-          Eigen::Vector3d p;
-          if (z >= options.min_depth_m && z <= options.max_depth_m &&
-              PixelPoint(rays[c], world_from_camera, u, v, z, &p)) {
-            grid.Add(p, 2 * options.voxel_m);
-          }
-        }
-      }
-      if (static_map.tree) InsertDepth(depth_m, episode.rig.cameras[c], rays[c], world_from_camera, options,
+      ForEachPixelPoint(rays[c], world_from_camera, 2, options, [&](size_t i) { return depth_m[i]; },
+                        [&](int, int, size_t, const Eigen::Vector3d& p) { grid.Add(p, 2 * options.voxel_m); });
+      if (static_map.tree) InsertDepth(depth_m, rays[c], world_from_camera, options,
                                        static_map.tree.get());
     };
     if (need_octomap) static_map.tree = std::make_unique<octomap::OcTree>(options.octomap_resolution_m);
