@@ -200,7 +200,8 @@ void ForEachPixelPoint(const RayTable& rays, const Eigen::Isometry3d& world_from
   }
 }
 
-void InsertDepth(const std::vector<double>& depth_m, const RayTable& rays, const Eigen::Isometry3d& world_from_camera, const SegmentOptions& options, octomap::OcTree* tree) {
+void InsertDepth(const std::vector<double>& depth_m, const RayTable& rays, const Eigen::Isometry3d& world_from_camera,
+                 const SegmentOptions& options, octomap::OcTree* tree) {
   octomap::Pointcloud cloud;
   // Every second pixel: the rays of neighbouring pixels cross the same voxels at these resolutions.
   ForEachPixelPoint(rays, world_from_camera, 2, options, [&](size_t i) { return depth_m[i]; },
@@ -618,8 +619,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     auto add_static = [&](const std::vector<double>& depth_m, int c, const Eigen::Isometry3d& world_from_camera) {
       ForEachPixelPoint(rays[c], world_from_camera, 2, options, [&](size_t i) { return depth_m[i]; },
                         [&](int, int, size_t, const Eigen::Vector3d& p) { grid.Add(p, 2 * options.voxel_m); });
-      if (static_map.tree) InsertDepth(depth_m, rays[c], world_from_camera, options,
-                                       static_map.tree.get());
+      if (static_map.tree) InsertDepth(depth_m, rays[c], world_from_camera, options, static_map.tree.get());
     };
     if (need_octomap) static_map.tree = std::make_unique<octomap::OcTree>(options.octomap_resolution_m);
     for (int c = 0; c < num_cameras; ++c) {
