@@ -1,7 +1,7 @@
 <!-- P4D held-out scene: the demo arm picks a textured can from the table and stacks it on a low block, past a box
      that hides part of the path from one camera. Made after the tracker's options were chosen, with new objects,
      textures, lighting and camera placements, and never used to choose an option: its numbers say how the tracker
-     does on a scene it was not tuned on. Not bundled as a sample: tests/simulate_test.sh renders it.
+     does on a scene it was not tuned on. Not bundled as a sample: tests/segment_test.sh renders it.
      World: z up, metres, table top at z = 0. Three fixed cameras aimed at a static look-at point.
      Motion: held_out_stack_motion.yaml. -->
 <mujoco model="held_out_stack">

@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# End-to-end tests of `p4d segment` feeding `p4d track` on episodes without external masks (the samples' images
+# alone), and the tracker on the held-out scene (rendered here from samples/scenes/held_out_stack.xml). Split from
+# simulate_test.sh so that the two run in parallel.
+# Usage: tests/segment_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+python=/usr/bin/python3  # Debian's, with python3-numpy, python3-h5py and python3-yaml
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+source "$root/tests/lib.sh"
+
+# Instances without external masks: the pick episode's images alone (no masks), segmented by p4d segment
+# (foreground, table plane, Euclidean clusters, identities over time) and, with the robot's model and joint
+# positions, the robot's bodies; then tracked with the ground truth's queries and scored.
+bare() {  # bare SAMPLE OUT: the sample's rig, images, proprio.csv and timestamps, without masks
+  mkdir -p "$2"
+  cp "samples/$1/rig.yaml" "samples/$1/proprio.csv" "samples/$1/timestamps.txt" "$2/"
+  for camera in $(cd "samples/$1" && ls -d */rgb | cut -d/ -f1); do
+    mkdir -p "$2/$camera"
+    ln -s "$PWD/samples/$1/$camera/rgb" "$2/$camera/rgb"
+    ln -s "$PWD/samples/$1/$camera/depth" "$2/$camera/depth"
+  done
+}
+for sample in tabletop_pick drawer_open; do
+  bare $sample "$tmp/auto_$sample"
+  "$p4d" segment "$tmp/auto_$sample" -o "$tmp/auto_$sample" --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
+  "$p4d" track "$tmp/auto_$sample" --queries samples/$sample/gt_tracks.h5 -o "$tmp/auto_$sample.h5" \
+    --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
+  for points in all moving; do
+    "$p4d" eval --gt samples/$sample/gt_tracks.h5 --pred "$tmp/auto_$sample.h5" --points $points \
+      --json "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
+  done
+done
+check "segment --robot-model: robot bodies from the model, objects as instances (pick: cube one rigid instance)" \
+  "$python" - "$tmp/auto_tabletop_pick" <<'PY'
+import sys, yaml
+values = yaml.safe_load(open(sys.argv[1] + "/masks.yaml"))["values"]
+robot = [v["body"] for v in values if v["label"] == "robot"]
+assert robot == ["robot_base", "column", "carriage", "arm", "wrist", "gripper", "finger_left", "finger_right"], robot
+objects = [v for v in values if v["label"] == "object"]
+assert len(objects) == 1 and objects[0]["rigid"] and objects[0]["first_frame"] == 0, objects
+PY
+check "track on p4d segment's masks with the robot model: pick 3D-AJ 85.0 / APD 96.2 / OA 94.7 (moving 78.0), drawer 75.5 / 90.5 / 93.9 (moving 62.7)" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+want = {("tabletop_pick", "all"): (0.8500, 0.9617, 0.9465), ("tabletop_pick", "moving"): (0.7804, 0.9255, 0.9253),
+        ("drawer_open", "all"): (0.7551, 0.9052, 0.9389), ("drawer_open", "moving"): (0.6270, 0.8219, 0.9173)}
+for (sample, points), (aj, apd, oa) in want.items():
+    m = json.load(open(f"{sys.argv[1]}/auto_{sample}_{points}.json"))["camera_mean"]
+    got = (m["average_jaccard"], m["average_pts_within"], m["occlusion_accuracy"])
+    assert all(g > w - 0.005 for g, w in zip(got, (aj, apd, oa))), (sample, points, got)
+PY
+
+# ---- the held-out scene (samples/scenes/held_out_stack.xml, never used to choose an option) ----
+# The arm stacks a can on a block past a box; new objects, textures, lights and cameras. Rendered here, tracked
+# with the rendered masks (vision only and with the robot model) and with p4d segment's masks and the robot model.
+held=samples/scenes/held_out_stack.xml
+"$p4d" simulate script $held samples/scenes/held_out_stack_motion.yaml -o "$tmp/held_states.csv" >/dev/null 2>&1
+"$p4d" simulate render $held "$tmp/held_states.csv" -o "$tmp/held" --image-format jpg --jpeg-quality 90 \
+  --robot-root-body robot_base >/dev/null 2>&1
+"$p4d" simulate tracks $held "$tmp/held_states.csv" -o "$tmp/held_gt.h5" --robot-root-body robot_base \
+  --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
+mkdir -p "$tmp/held_auto"
+cp "$tmp/held/rig.yaml" "$tmp/held/proprio.csv" "$tmp/held/timestamps.txt" "$tmp/held_auto/"
+for camera in high near_side far_side; do
+  mkdir -p "$tmp/held_auto/$camera"
+  ln -s "$tmp/held/$camera/rgb" "$tmp/held/$camera/depth" "$tmp/held_auto/$camera/"
+done
+"$p4d" segment "$tmp/held_auto" -o "$tmp/held_auto" --robot-model $held >/dev/null 2>&1
+for run in vision robot auto; do
+  episode="$tmp/held"; model=(--robot-model $held)
+  if [ $run = vision ]; then model=(); fi
+  if [ $run = auto ]; then episode="$tmp/held_auto"; fi
+  "$p4d" track "$episode" --queries "$tmp/held_gt.h5" -o "$tmp/held_$run.h5" "${model[@]}" >/dev/null 2>&1
+  for points in all moving; do
+    "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --pred "$tmp/held_$run.h5" --points $points \
+      --json "$tmp/held_${run}_$points.json" >/dev/null 2>&1
+  done
+done
+for baseline in static flow; do
+  "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
+    --json "$tmp/held_$baseline.json" >/dev/null 2>&1
+done
+check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.7 / 95.9 / 95.1 (moving 74.7); baselines beaten" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+d = sys.argv[1]
+want = {("vision", "all"): (0.7786, 0.9175, 0.9446), ("robot", "all"): (0.8765, 0.9677, 0.9577),
+        ("robot", "moving"): (0.7452, 0.8824, 0.9259), ("auto", "all"): (0.8571, 0.9592, 0.9510),
+        ("auto", "moving"): (0.7471, 0.8697, 0.9233)}
+keys = ("average_jaccard", "average_pts_within", "occlusion_accuracy")
+for (run, points), expected in want.items():
+    m = json.load(open(f"{d}/held_{run}_{points}.json"))["camera_mean"]
+    assert all(m[k] > w - 0.005 for k, w in zip(keys, expected)), (run, points, [m[k] for k in keys])
+ours = json.load(open(f"{d}/held_vision_all.json"))["camera_mean"]
+for baseline in ("static", "flow"):
+    b = json.load(open(f"{d}/held_{baseline}.json"))["camera_mean"]
+    assert all(ours[k] > b[k] for k in keys), (baseline, b)
+PY
+
+finish
