@@ -107,6 +107,43 @@ m = json.load(open(sys.argv[2]))["camera_mean"]
 assert m["average_jaccard"] > 0.845 and m["occlusion_accuracy"] > 0.941, m
 PY
 
+# ---- every camera moving: the synthetic sample with its cameras declared moving (a pose per frame, all equal), no
+# masks. annotate segments through the OctoMap of the first frames (freed space included) and tracks: 3D-AJ 76.7,
+# where tracking without masks scores 57.0 ----
+mkdir -p "$tmp/moving"
+"$python" - "$tmp/moving" <<'PY'
+import sys, yaml
+import numpy as np
+rig = yaml.safe_load(open("samples/synthetic_tabletop/rig.yaml"))
+for cam in rig["cameras"]:
+    T = np.array(cam.pop("world_from_camera"), dtype=float)
+    R = T[:3, :3]
+    w = np.sqrt(max(0.0, 1 + np.trace(R))) / 2
+    q = [np.copysign(np.sqrt(max(0.0, 1 + 2 * R[i, i] - np.trace(R))) / 2, R[(i + 2) % 3, (i + 1) % 3] - R[(i + 1) % 3, (i + 2) % 3])
+         for i in range(3)]
+    with open(f"{sys.argv[1]}/{cam['name']}_poses.txt", "w") as f:
+        for frame in range(12):
+            f.write(f"{frame} {T[0, 3]!r} {T[1, 3]!r} {T[2, 3]!r} {q[0]!r} {q[1]!r} {q[2]!r} {w!r}\n")
+    cam["world_from_camera_file"] = f"{cam['name']}_poses.txt"
+yaml.safe_dump(rig, open(sys.argv[1] + "/rig.yaml", "w"), sort_keys=False)
+PY
+for c in cam0 cam1; do
+  mkdir -p "$tmp/moving/$c"
+  ln -s "$PWD/samples/synthetic_tabletop/$c/rgb" "$PWD/samples/synthetic_tabletop/$c/depth" "$tmp/moving/$c/"
+done
+"$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --num-stills 0 -o "$tmp/m" >/dev/null 2>&1
+"$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
+  --json "$tmp/m_eval.json" >/dev/null 2>&1
+check "annotate with every camera moving: OctoMap masks (freed space), 2 rigid parts, 3D-AJ 76.7 (57.0 without masks)" \
+  "$python" - "$tmp/m" "$tmp/m_eval.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert s["segment"]["foreground_method"] == ["octomap", "octomap"], s["segment"]["foreground_method"]
+assert s["segment"]["octomap_freed_voxels"] > 100 and s["track"]["parts"] == 2, (s["segment"], s["track"]["parts"])
+m = json.load(open(sys.argv[2]))["camera_mean"]
+assert m["average_jaccard"] > 0.762 and m["occlusion_accuracy"] > 0.911, m
+PY
+
 # ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
 "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
