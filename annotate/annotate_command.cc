@@ -130,10 +130,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     summary["track"] = "kept from an earlier run";
   } else {
     const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
-    // Depth-background masks without instances merge every moving body into one value: no rigid parts.
-    TrackerOptions track = args.track;
-    if (summary["masks"] == "depth" && !args.segment.instances && track.parts == "auto") track.parts = "none";
-    TrackerResult result = RunTrack(episode, track, queries ? &*queries : nullptr, &progress);
+    TrackerResult result = RunTrack(episode, args.track, queries ? &*queries : nullptr, &progress);
     result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
     WriteTracks(result.tracks, tracks_path);
     summary["track"] = TrackerSummaryJson(result.summary);

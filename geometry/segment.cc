@@ -21,6 +21,7 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <yaml-cpp/yaml.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -787,18 +788,23 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
   instances.Finish(options, &values);
 
   // masks.yaml last, after the mask folders: a complete output has both.
-  std::string yaml = "format_version: 1\n# written by p4d segment: known bodies, then instances (rigid: moves as one "
-                     "body)\nvalues:\n";
+  YAML::Emitter yaml;
+  yaml.SetDoublePrecision(3);
+  yaml << YAML::Comment("written by p4d segment: known bodies, then instances (rigid: moves as one body)")
+       << YAML::BeginMap << YAML::Key << "format_version" << YAML::Value << 1 << YAML::Key << "values" << YAML::Value
+       << YAML::BeginSeq;
   for (const auto& [value, v] : values) {
     if (v.pixels == 0) continue;
-    yaml += "  - {value: " + std::to_string(value) + ", label: " + v.label +
-            (v.body.empty() ? "" : ", body: " + v.body) + ", rigid: " + (v.rigid ? "true" : "false") +
-            ", first_frame: " + std::to_string(v.first_frame) + ", pixels: " + std::to_string(v.pixels) +
-            (v.label == "object" && options.instances ? ", rigid_overlap: " + std::to_string(v.rigid_overlap).substr(0, 5)
-                                                     : "") +
-            "}\n";
+    yaml << YAML::Flow << YAML::BeginMap << YAML::Key << "value" << YAML::Value << value << YAML::Key << "label"
+         << YAML::Value << v.label;
+    if (!v.body.empty()) yaml << YAML::Key << "body" << YAML::Value << v.body;
+    yaml << YAML::Key << "rigid" << YAML::Value << v.rigid << YAML::Key << "first_frame" << YAML::Value
+         << v.first_frame << YAML::Key << "pixels" << YAML::Value << v.pixels;
+    if (v.label == "object" && options.instances) yaml << YAML::Key << "rigid_overlap" << YAML::Value << v.rigid_overlap;
+    yaml << YAML::EndMap;
     summary.values.push_back(v);
   }
+  yaml << YAML::EndSeq << YAML::EndMap;
   // The renames below are not one atomic step: a marker says they are under way until masks.yaml is written.
   WriteFileAtomically(incomplete.string(), "p4d segment is moving its masks into place\n");
   for (int c = 0; c < num_cameras; ++c) {
@@ -808,7 +814,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
                                           (static_cast<double>(camera.intrinsics.width) * camera.intrinsics.height *
                                            frames));
   }
-  WriteFileAtomically((fs::path(out_folder) / "masks.yaml").string(), yaml);
+  WriteFileAtomically((fs::path(out_folder) / "masks.yaml").string(), std::string(yaml.c_str()) + "\n");
   fs::remove(incomplete);
   ProgressFinish(progress);
   return summary;

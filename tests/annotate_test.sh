@@ -87,12 +87,7 @@ assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
 PY
 
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
-mkdir -p "$tmp/bare"
-cp "$pick/rig.yaml" "$pick/proprio.csv" "$pick/timestamps.txt" "$tmp/bare/"
-for c in front left right; do
-  mkdir -p "$tmp/bare/$c"
-  ln -s "$PWD/$pick/$c/rgb" "$PWD/$pick/$c/depth" "$tmp/bare/$c/"
-done
+without_masks "$pick" "$tmp/bare" rig.yaml proprio.csv timestamps.txt
 "$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
   --num-stills 0 -o "$tmp/r" >/dev/null 2>&1
 "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --json "$tmp/r_eval.json" >/dev/null 2>&1
@@ -127,10 +122,7 @@ for cam in rig["cameras"]:
     cam["world_from_camera_file"] = f"{cam['name']}_poses.txt"
 yaml.safe_dump(rig, open(sys.argv[1] + "/rig.yaml", "w"), sort_keys=False)
 PY
-for c in cam0 cam1; do
-  mkdir -p "$tmp/moving/$c"
-  ln -s "$PWD/samples/synthetic_tabletop/$c/rgb" "$PWD/samples/synthetic_tabletop/$c/depth" "$tmp/moving/$c/"
-done
+without_masks samples/synthetic_tabletop "$tmp/moving"  # rig.yaml and pose files written above
 "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --num-stills 0 -o "$tmp/m" >/dev/null 2>&1
 "$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
   --json "$tmp/m_eval.json" >/dev/null 2>&1
@@ -183,12 +175,7 @@ expect_bad_input "eval: an npz without visibility" "visibility: expected an arra
 check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6
 expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \
   viz samples/synthetic_tabletop "$pick/gt_tracks.h5" -o "$tmp/vbad"
-mkdir -p "$tmp/nomask_episode"  # the synthetic sample without its masks
-ln -s "$PWD/samples/synthetic_tabletop/rig.yaml" "$tmp/nomask_episode/rig.yaml"
-for c in cam0 cam1; do
-  mkdir -p "$tmp/nomask_episode/$c"
-  ln -s "$PWD/samples/synthetic_tabletop/$c/rgb" "$PWD/samples/synthetic_tabletop/$c/depth" "$tmp/nomask_episode/$c/"
-done
+without_masks samples/synthetic_tabletop "$tmp/nomask_episode" rig.yaml
 expect_bad_input "annotate --masks episode on an episode without masks" "masks for every camera" "" -- \
   annotate "$tmp/nomask_episode" --masks episode -o "$tmp/nomask"
 finish

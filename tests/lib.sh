@@ -10,6 +10,21 @@ check() {  # check NAME COMMAND...: passes when the command succeeds
   if "$@"; then ok "$name"; else fail "$name"; fi
 }
 
+# without_masks EPISODE OUT [FILE...]: OUT becomes EPISODE without its masks — links to every camera's rgb/ and
+# depth/, and copies of the named top-level files (rig.yaml, proprio.csv, ...; each must exist).
+without_masks() {
+  local from to
+  from=$(cd "$1" && pwd)
+  to=$2
+  shift 2
+  mkdir -p "$to"
+  for file in "$@"; do cp "$from/$file" "$to/"; done
+  for camera in $(cd "$from" && ls -d */rgb | cut -d/ -f1); do
+    mkdir -p "$to/$camera"
+    ln -s "$from/$camera/rgb" "$from/$camera/depth" "$to/$camera/"
+  done
+}
+
 # expect_bad_input NAME EXPECTED_FRAGMENT OUTPUT_PATH -- p4d ARGS...: exit 2, one stderr line with the fragment
 # (besides the progress lines "[phase] ..." of phases finished before the error), and no output file (nor
 # temporary file) left behind.

@@ -15,17 +15,8 @@ source "$root/tests/lib.sh"
 # Instances without external masks: the pick episode's images alone (no masks), segmented by p4d segment
 # (foreground, table plane, Euclidean clusters, identities over time) and, with the robot's model and joint
 # positions, the robot's bodies; then tracked with the ground truth's queries and scored.
-bare() {  # bare SAMPLE OUT: the sample's rig, images, proprio.csv and timestamps, without masks
-  mkdir -p "$2"
-  cp "samples/$1/rig.yaml" "samples/$1/proprio.csv" "samples/$1/timestamps.txt" "$2/"
-  for camera in $(cd "samples/$1" && ls -d */rgb | cut -d/ -f1); do
-    mkdir -p "$2/$camera"
-    ln -s "$PWD/samples/$1/$camera/rgb" "$2/$camera/rgb"
-    ln -s "$PWD/samples/$1/$camera/depth" "$2/$camera/depth"
-  done
-}
 for sample in tabletop_pick drawer_open; do
-  bare $sample "$tmp/auto_$sample"
+  without_masks samples/$sample "$tmp/auto_$sample" rig.yaml proprio.csv timestamps.txt
   "$p4d" segment "$tmp/auto_$sample" -o "$tmp/auto_$sample" --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
   "$p4d" track "$tmp/auto_$sample" --queries samples/$sample/gt_tracks.h5 -o "$tmp/auto_$sample.h5" \
     --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
@@ -63,12 +54,7 @@ held=samples/scenes/held_out_stack.xml
   --robot-root-body robot_base >/dev/null 2>&1
 "$p4d" simulate tracks $held "$tmp/held_states.csv" -o "$tmp/held_gt.h5" --robot-root-body robot_base \
   --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
-mkdir -p "$tmp/held_auto"
-cp "$tmp/held/rig.yaml" "$tmp/held/proprio.csv" "$tmp/held/timestamps.txt" "$tmp/held_auto/"
-for camera in high near_side far_side; do
-  mkdir -p "$tmp/held_auto/$camera"
-  ln -s "$tmp/held/$camera/rgb" "$tmp/held/$camera/depth" "$tmp/held_auto/$camera/"
-done
+without_masks "$tmp/held" "$tmp/held_auto" rig.yaml proprio.csv timestamps.txt
 "$p4d" segment "$tmp/held_auto" -o "$tmp/held_auto" --robot-model $held >/dev/null 2>&1
 for run in vision robot auto; do
   episode="$tmp/held"; model=(--robot-model $held)

@@ -192,13 +192,7 @@ assert s["background_drift_m"] == 0.0 and s["parts"] >= 8, s
 PY
 # The wrist episode without masks: p4d segment uses the OctoMap of the static scene for the moving wrist camera and
 # the depth background for the fixed one; with the robot model the tracker then scores 77.4 (84.3 on rendered masks).
-mkdir -p "$tmp/wrist_auto"
-cp "$tmp/wrist/rig.yaml" "$tmp/wrist/wrist_poses.txt" "$tmp/wrist/timestamps.txt" samples/tabletop_pick/proprio.csv \
-  "$tmp/wrist_auto/"
-for camera in wrist left; do
-  mkdir -p "$tmp/wrist_auto/$camera"
-  ln -s "$tmp/wrist/$camera/rgb" "$tmp/wrist/$camera/depth" "$tmp/wrist_auto/$camera/"
-done
+without_masks "$tmp/wrist" "$tmp/wrist_auto" rig.yaml wrist_poses.txt timestamps.txt proprio.csv
 "$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --segment-min-depth-m 0.02 \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
 "$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
@@ -212,12 +206,7 @@ assert s["foreground_method"] == ["octomap", "depth"] and s["octomap_voxels"] > 
 m = json.load(open(sys.argv[1] + "/wrist_auto.eval.json"))["camera_mean"]
 assert m["average_jaccard"] > 0.7687 and m["average_pts_within"] > 0.9082 and m["occlusion_accuracy"] > 0.9511, m
 PY
-mkdir -p "$tmp/wrist_bad"
-cp "$tmp/wrist/rig.yaml" "$tmp/wrist/wrist_poses.txt" "$tmp/wrist_bad/"
-for camera in wrist left; do
-  mkdir -p "$tmp/wrist_bad/$camera"
-  ln -s "$tmp/wrist/$camera/rgb" "$tmp/wrist/$camera/depth" "$tmp/wrist_bad/$camera/"
-done
+without_masks "$tmp/wrist" "$tmp/wrist_bad" rig.yaml wrist_poses.txt  # no proprio.csv
 expect_bad_input "segment --foreground depth with a moving camera" "camera 'wrist': expected a fixed camera" \
   "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --foreground depth
 expect_bad_input "segment --robot-model on an episode without proprio.csv" "proprio.csv: file: expected the episode's robot joint positions" \

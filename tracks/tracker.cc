@@ -6,7 +6,6 @@
 #include <map>
 #include <optional>
 #include <set>
-#include <sstream>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
