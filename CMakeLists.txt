@@ -86,16 +86,15 @@ function(p4d_add_test name)
                        PROPERTIES ENVIRONMENT "P4D_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
 endfunction()
 
-# Libraries, in dependency order: core <- geometry <- calib <- tracks <- export, train <- annotate.
+# Libraries, in dependency order (docs/architecture.md draws them): core <- geometry (<- geometry/segment) <- calib;
+# geometry <- tracks (<- tracks/sim, tracks/tracker) <- export, train; everything <- annotate.
 add_subdirectory(core)
 add_subdirectory(geometry)
 add_subdirectory(calib)
-
 add_subdirectory(tracks)
 add_subdirectory(export)
 add_subdirectory(train)
 add_subdirectory(annotate)
-add_subdirectory(samples)
 if(P4D_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

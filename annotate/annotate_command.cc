@@ -14,8 +14,8 @@
 #include "export/overlay.h"
 #include "export/ply.h"
 #include "geometry/episode.h"
-#include "geometry/segment.h"
-#include "tracks/tracker.h"
+#include "geometry/segment/segment.h"
+#include "tracks/tracker/tracker.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {
@@ -43,6 +43,7 @@ struct AnnotateArgs {
   std::string masks = "auto";
   std::string queries;
   std::string query_pixels;
+  std::string robot_model;
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -69,7 +70,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
   const fs::path folder = fs::path(args.output) / "masks", staging = fs::path(args.output) / "masks.tmp";
   if (!fs::exists(folder)) {
     fs::remove_all(staging);
-    const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.track.robot_model, *episode, args.segment);
+    const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.robot_model, *episode, args.segment);
     const SegmentSummary s = RunSegment(*episode, args.segment, known.get(), staging.string(), progress);
     fs::rename(staging, folder);
     (*summary)["segment"] = SegmentSummaryJson(s);
@@ -108,6 +109,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
                                          {"max_points", args.overlay.max_points}, {"fps", args.overlay.fps},
                                          {"num_stills", args.overlay.num_stills},
                                          {"cameras", args.overlay.cameras}}}};
+  options["track"]["robot_model"] = args.robot_model;
   options["episode"] = fs::absolute(args.episode).lexically_normal().string();
   const fs::path marker = out / ".p4d_annotate";
   if (fs::exists(marker)) {
@@ -130,7 +132,8 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     summary["track"] = "kept from an earlier run";
   } else {
     const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
-    TrackerResult result = RunTrack(episode, args.track, queries ? &*queries : nullptr, &progress);
+    const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);
+    TrackerResult result = RunTrack({episode, queries ? &*queries : nullptr, robot.get()}, args.track, &progress);
     result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
     WriteTracks(result.tracks, tracks_path);
     summary["track"] = TrackerSummaryJson(result.summary);
@@ -185,6 +188,7 @@ void AddAnnotateCommand(CLI::App* app) {
                   "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
   AddSegmentFlags(sub, &args->segment);
   AddTrackerFlags(sub, &args->track);
+  AddRobotModelFlag(sub, &args->robot_model);
   AddOverlayFlags(sub, &args->overlay);
   sub->callback([args] { RunAnnotateCommand(*args); });
 

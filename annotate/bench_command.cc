@@ -10,16 +10,16 @@
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "geometry/lift.h"
-#include "geometry/synthetic_scene.h"
+#include "tracks/sim/synthetic_scene.h"
 #include "calib/calibrate.h"
 #include "calib/detect.h"
 #include "calib/target.h"
 #include "core/random.h"
-#include "tracks/sim_model.h"
-#include "tracks/sim_render.h"
-#include "tracks/sim_script.h"
+#include "tracks/sim/sim_model.h"
+#include "tracks/sim/sim_render.h"
+#include "tracks/sim/sim_script.h"
 #include "train/train.h"
-#include "tracks/tracker.h"
+#include "tracks/tracker/tracker.h"
 #include "geometry/episode.h"
 #include <opencv2/core.hpp>
 #include <chrono>
@@ -297,7 +297,7 @@ void RunBenchTrack(const BenchArgs& args) {
     }
     benchmark::DoNotOptimize(bytes);
     auto t1 = Clock::now();
-    const TrackerResult result = RunTrack(episode, options, nullptr, nullptr);
+    const TrackerResult result = RunTrack({episode}, options, nullptr);
     benchmark::DoNotOptimize(result.tracks.points.data());
     auto t2 = Clock::now();
     decode_s.push_back(std::chrono::duration<double>(t1 - t0).count());

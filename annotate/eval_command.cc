@@ -10,7 +10,7 @@
 #include "geometry/rig.h"
 #include "export/tapvid_npz.h"
 #include "geometry/episode.h"
-#include "tracks/flow_baseline.h"
+#include "tracks/tracker/flow_baseline.h"
 #include "tracks/metrics.h"
 #include "tracks/tracks_io.h"
 

@@ -7,8 +7,8 @@
 #include "annotate/commands.h"
 #include "annotate/stage_flags.h"
 #include "geometry/episode.h"
-#include "geometry/segment.h"
-#include "tracks/robot_kinematics.h"
+#include "geometry/segment/segment.h"
+#include "tracks/sim/robot_kinematics.h"
 
 namespace p4d::cli {
 
@@ -160,7 +160,8 @@ void AddSegmentCommand(CLI::App* app) {
                                                "episode)")->required();
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>/segment_summary.json)");
   sub->add_option("--robot-model", args->robot_model,
-                  "Robot model (MJCF) posed by the episode's proprio.csv: pixels on its surface get its bodies");
+                  "Robot model (MJCF) posed by the episode's proprio.csv: pixels on its surface get its bodies")
+      ->check(CLI::ExistingFile);
   AddSegmentFlags(sub, &args->options);
   sub->callback([args] { RunSegmentCommand(*args); });
 }

@@ -7,10 +7,10 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/error.h"
-#include "tracks/sim_episode.h"
-#include "tracks/sim_model.h"
-#include "tracks/sim_script.h"
-#include "tracks/sim_tracks.h"
+#include "tracks/sim/sim_episode.h"
+#include "tracks/sim/sim_model.h"
+#include "tracks/sim/sim_script.h"
+#include "tracks/sim/sim_tracks.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {

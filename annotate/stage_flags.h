@@ -9,8 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include "geometry/episode.h"
-#include "geometry/segment.h"
-#include "tracks/tracker.h"
+#include "geometry/segment/segment.h"
+#include "tracks/tracker/tracker.h"
 #include "tracks/tracks.h"
 
 namespace CLI {
@@ -25,12 +25,17 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options);
 std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
                                   const std::string& query_pixels_path);
 nlohmann::json TrackerOptionsJson(const TrackerOptions& options);
+// --robot-model (an MJCF file), shared by track, segment and annotate.
+void AddRobotModelFlag(CLI::App* sub, std::string* robot_model);
+// The robot's bodies posed by --robot-model and the episode's proprio.csv (tracks/sim/robot_kinematics.h), or null
+// without a model.
+std::unique_ptr<PosedBodies> MakePosedBodies(const std::string& robot_model, const Episode& episode);
 nlohmann::json TrackerSummaryJson(const TrackerSummary& summary);
 
 void AddSegmentFlags(CLI::App* sub, SegmentOptions* options);
 nlohmann::json SegmentOptionsJson(const SegmentOptions& options);
 nlohmann::json SegmentSummaryJson(const SegmentSummary& summary);
-// The robot's surface from --robot-model (tracks/robot_kinematics.h), or null without a model.
+// The robot's surface from --robot-model (tracks/sim/robot_kinematics.h), or null without a model.
 std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, const Episode& episode,
                                              const SegmentOptions& options);
 

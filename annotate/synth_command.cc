@@ -8,7 +8,7 @@
 #include "annotate/commands.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "geometry/synthetic_scene.h"
+#include "tracks/sim/synthetic_scene.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {

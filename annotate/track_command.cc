@@ -7,7 +7,8 @@
 #include "annotate/stage_flags.h"
 #include "core/error.h"
 #include "geometry/episode.h"
-#include "tracks/tracker.h"
+#include "tracks/sim/robot_kinematics.h"
+#include "tracks/tracker/tracker.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {
@@ -34,7 +35,6 @@ nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
           {"rigidity_tolerance_m", o.rigidity_tolerance_m},
           {"depth_noise_at_1m_m", o.depth_noise_at_1m_m},
           {"parts", o.parts},
-          {"robot_model", o.robot_model},
           {"flow_points_per_part", o.flow_points_per_part},
           {"part_depth_gate_m", o.part_depth_gate_m},
           {"part_inlier_m", o.part_inlier_m},
@@ -94,6 +94,18 @@ std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& que
   return queries;
 }
 
+void AddRobotModelFlag(CLI::App* sub, std::string* robot_model) {
+  sub->add_option("--robot-model", *robot_model,
+                  "Robot model (MJCF) naming the bodies of masks.yaml: those parts are posed by forward kinematics "
+                  "from the episode's proprio.csv instead of tracked")
+      ->check(CLI::ExistingFile);
+}
+
+std::unique_ptr<PosedBodies> MakePosedBodies(const std::string& robot_model, const Episode& episode) {
+  if (robot_model.empty()) return nullptr;
+  return std::make_unique<RobotKinematics>(robot_model, episode);
+}
+
 void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
   TrackerOptions& o = *options;
   sub->add_option("--num-points", o.num_points, "Queries sampled, [1, 100000]")->capture_default_str();
@@ -131,10 +143,6 @@ void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
                   "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "
                   "camera has masks and the episode a masks.yaml)")
       ->capture_default_str();
-  sub->add_option("--robot-model", o.robot_model,
-                  "Robot model (MJCF) naming the bodies of masks.yaml: those parts are posed by forward kinematics "
-                  "from the episode's proprio.csv instead of tracked")
-      ->check(CLI::ExistingFile);
   sub->add_option("--flow-points-per-part", o.flow_points_per_part,
                   "Points of a rigid part flowed per camera and frame, 0 = all")
       ->capture_default_str();
@@ -175,6 +183,7 @@ struct TrackArgs {
   std::string queries;
   std::string query_pixels;
   std::string summary;
+  std::string robot_model;
   TrackerOptions options;
 };
 
@@ -183,8 +192,10 @@ void RunTrackCommand(const TrackArgs& args) {
   const Episode episode = OpenEpisode(args.episode);
   const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
   ProgressBar progress;
-  TrackerResult result = RunTrack(episode, args.options, queries ? &*queries : nullptr, &progress);
+  const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);
+  TrackerResult result = RunTrack({episode, queries ? &*queries : nullptr, robot.get()}, args.options, &progress);
   nlohmann::json options = TrackerOptionsJson(args.options);
+  options["robot_model"] = args.robot_model;
   options["queries"] = args.queries;
   options["query_pixels"] = args.query_pixels;
   result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
@@ -216,6 +227,7 @@ void AddTrackCommand(CLI::App* app) {
                   "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
   AddTrackerFlags(sub, &args->options);
+  AddRobotModelFlag(sub, &args->robot_model);
   sub->callback([args] { RunTrackCommand(*args); });
 }
 

@@ -1,3 +1,4 @@
+# Cameras, rigs, episodes, images, lifting: the base every stage builds on (OpenCV and yaml-cpp, PRIVATE).
 add_library(p4d_geometry
   camera.cc
   episode.cc
@@ -5,14 +6,16 @@ add_library(p4d_geometry
   lift.cc
   rig.cc
   rigid.cc
-  segment.cc
-  synthetic_scene.cc
+  masks_file.cc
 )
 target_link_libraries(p4d_geometry
   PUBLIC p4d_core Eigen3::Eigen
-  PRIVATE p4d_warnings ${OpenCV_LIBS} yaml-cpp p4d_pcl ${OCTOMAP_LIBRARIES})
-target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${OCTOMAP_INCLUDE_DIRS})
+  PRIVATE p4d_warnings ${OpenCV_LIBS} yaml-cpp)
+target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+# The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes and lifting.
 p4d_add_test(geometry_test
-  SOURCES camera_test.cc rig_test.cc episode_test.cc lift_test.cc segment_test.cc
-  LIBS p4d_geometry)
+  SOURCES camera_test.cc rig_test.cc episode_test.cc lift_test.cc masks_file_test.cc
+  LIBS p4d_geometry p4d_synthetic)
+
+add_subdirectory(segment)

@@ -1,0 +1,104 @@
+// Internal to the tracker: one pass of the tracker over the episode for the points of one query frame (RunTrack in
+// tracker.cc runs one per query frame and merges them). The method is described in tracks/tracker/tracker.h; each
+// stage below is one member function.
+#pragma once
+
+#include <map>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "geometry/camera.h"
+#include "tracks/tracker/part_fit.h"
+#include "tracks/tracker/queries.h"
+#include "tracks/tracker/tracker.h"
+#include "tracks/tracker/view.h"
+#include "tracks/tracker/visibility.h"
+
+namespace p4d::tracker {
+
+// What every query frame's pass shares: the cameras' ray tables and what the mask values mean.
+struct EpisodeContext {
+  std::vector<RayTable> rays;            // per camera
+  std::map<int, MaskValue> mask_values;  // from masks.yaml
+};
+
+class FrameTracker {
+ public:
+  FrameTracker(const Episode& episode, const TrackerOptions& options, const EpisodeContext& context, int query_frame,
+               PosedBodies* robot);
+
+  // Tracks `queries` (every point starts at the query frame) or, without, num_points sampled there, forward to the
+  // last frame and backward to the first.
+  TrackerResult Run(int num_points, const Tracks* queries, Progress* progress);
+
+ private:
+  // A rigid part: the foreground queries of one mask value.
+  struct Part {
+    int mask_value = 0;
+    int body = -1;  // robot body posed by kinematics (TrackerInput::robot), -1 = tracked
+    Eigen::Isometry3d body_at_query = Eigen::Isometry3d::Identity();  // that body's world pose at the query frame
+    std::vector<int> members;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();      // current frame from query frame, world
+    Eigen::Isometry3d previous = Eigen::Isometry3d::Identity();  // the pose one step earlier
+    PartModel model;
+  };
+  // Per query: the world points its cameras' flow results lift to in the next frame.
+  using Observations = std::vector<std::vector<Vec3>>;
+
+  // ---- before the first step ----
+  void SetUpQueries(int num_points, const Tracks* queries);
+  void StartTracks();
+  void GroupParts();
+  void JoinHiddenQueries();
+  void PoseKinematicParts();
+  void BuildModels();
+  void StartVisibilityAndTemplates();
+  // ---- one step t -> next ----
+  void Step(int t, int next, std::vector<View>* current);
+  std::vector<Vec3> PredictPoints(const std::vector<Eigen::Isometry3d>& guess) const;
+  void FlowCamera(int c, int t, const View& current, const View& upcoming, const std::vector<Vec3>& predicted,
+                  Observations* observed);
+  void Observe(int i, const View& upcoming, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
+               const cv::Point2f& from, const cv::Point2f& to, Observations* observed);
+  void FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,
+                const Observations& observed);
+  void FitPart(size_t p, int next, const std::vector<RegistrationView>& registration,
+               const Eigen::Isometry3d& guess, const Observations& observed);
+  bool RelocaliseLostPart(size_t p, int next, const std::vector<RegistrationView>& registration,
+                          const Eigen::Isometry3d& guess, Eigen::Isometry3d* pose);
+  void UpdatePoints(const Observations& observed);
+  void CorrectByNeighbours(const std::vector<bool>& seen, std::vector<Vec3>* updated);
+  void PropagateUnseen(const std::vector<bool>& seen, std::vector<Vec3>* updated);
+  void UpdateVisibility(int t, int next, const std::vector<View>& upcoming);
+
+  std::vector<RegistrationView> Cameras(const std::vector<View>& frame_views) const;
+  Vec3 NormalOf(int i) const;
+  uint8_t& Visible(int c, int t, int i);
+
+  const Episode& episode_;
+  const TrackerOptions& options_;
+  const EpisodeContext& context_;
+  const int query_frame_;
+  PosedBodies* const robot_;
+  const int num_cameras_, num_frames_;
+  bool have_masks_ = true;  // every camera has masks
+  bool given_queries_ = false;
+
+  std::vector<View> views_;  // the query frame's
+  DepthMargin margin_;
+  QuerySet queries_;
+  std::vector<std::vector<int>> neighbours_;  // Delaunay-graph neighbours of each query (same class)
+  std::vector<bool> held_static_;             // background: kept where it is in the world
+  std::vector<Part> parts_;
+  std::vector<int> part_of_;                  // -1 = tracked alone
+  PosedBodies* kinematics_ = nullptr;         // robot_ when there are parts to pose
+  std::vector<int> kinematic_bodies_;         // per part, -1 = tracked
+  std::vector<Vec3> query_normal_;
+  std::vector<Vec3> position_, velocity_;     // current positions, and their last step (the flow's prediction)
+  std::vector<cv::Mat> template_image_;       // per camera: the query frame's grey image
+  std::vector<std::vector<cv::Point2f>> template_pixel_;  // per camera and query; (-1, -1) = not visible there
+  TrackerResult result_;
+};
+
+}  // namespace p4d::tracker

@@ -1,0 +1,185 @@
+#include "tracks/tracker/tracker.h"
+
+#include <algorithm>
+#include <map>
+
+#include "core/error.h"
+#include "tracks/tracker/frame_tracker.h"
+
+namespace p4d {
+
+void TrackerOptions::Check() const {
+  CheckOption(num_points >= 1 && num_points <= 100000, "TrackerOptions", "num_points", num_points,
+              "must be in [1, 100000]");
+  CheckOption(foreground_share >= 0 && foreground_share <= 1, "TrackerOptions", "foreground_share", foreground_share,
+              "must be in [0, 1]");
+  CheckOption(!query_frames.empty(), "TrackerOptions", "query_frames", "(none)", "must name at least one frame");
+  for (int f : query_frames) CheckOption(f >= 0, "TrackerOptions", "query_frames", f, "must be >= 0");
+  CheckOption(min_depth_m >= 0 && max_depth_m > min_depth_m, "TrackerOptions", "max_depth_m", max_depth_m,
+              "must be > min_depth_m >= 0");
+  CheckOption(edge_jump_rel > 0, "TrackerOptions", "edge_jump_rel", edge_jump_rel, "must be > 0");
+  CheckOption(lk_window_px >= 5 && lk_window_px <= 61 && lk_window_px % 2 == 1, "TrackerOptions", "lk_window_px",
+              lk_window_px, "must be odd, in [5, 61]");
+  CheckOption(lk_levels >= 0 && lk_levels <= 6, "TrackerOptions", "lk_levels", lk_levels, "must be in [0, 6]");
+  CheckOption(max_fb_error_px > 0, "TrackerOptions", "max_fb_error_px", max_fb_error_px, "must be > 0");
+  CheckOption(depth_margin_m >= 0 && depth_margin_rel >= 0, "TrackerOptions", "depth_margin_m", depth_margin_m,
+              "margins must be >= 0");
+  CheckOption(rigidity_tolerance_m >= 0, "TrackerOptions", "rigidity_tolerance_m", rigidity_tolerance_m,
+              "must be >= 0 (0 = off)");
+  CheckOption(still_px >= 0, "TrackerOptions", "still_px", still_px, "must be >= 0");
+  CheckOption(parts == "auto" || parts == "masks" || parts == "none", "TrackerOptions", "parts", parts,
+              "must be auto, masks or none");
+  CheckOption(part_inlier_m > 0, "TrackerOptions", "part_inlier_m", part_inlier_m, "must be > 0");
+  CheckOption(min_part_spread_m >= 0, "TrackerOptions", "min_part_spread_m", min_part_spread_m, "must be >= 0");
+  CheckOption(surface_points >= 0 && surface_points <= 100000, "TrackerOptions", "surface_points", surface_points,
+              "must be in [0, 100000]");
+  CheckOption(surface_max_distance_m > 0, "TrackerOptions", "surface_max_distance_m", surface_max_distance_m,
+              "must be > 0");
+  CheckOption(surface_iterations >= 1 && surface_iterations <= 100, "TrackerOptions", "surface_iterations",
+              surface_iterations, "must be in [1, 100]");
+  CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
+              "must be >= 0 (0 = all)");
+  CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m",
+              depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
+  CheckOption(part_depth_gate_m >= 0, "TrackerOptions", "part_depth_gate_m", part_depth_gate_m, "must be >= 0");
+  CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
+              "must be > 0");
+  CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
+  CheckOption(neighbours >= 3 && neighbours <= 64, "TrackerOptions", "neighbours", neighbours, "must be in [3, 64]");
+  CheckOption(max_neighbour_distance_m > 0, "TrackerOptions", "max_neighbour_distance_m", max_neighbour_distance_m,
+              "must be > 0");
+}
+
+namespace {
+
+// The counters of one query frame's pass added to the merged summary.
+void MergeCounts(const TrackerSummary& g, TrackerSummary* s) {
+  s->foreground_points += g.foreground_points;
+  s->flow_rejected += g.flow_rejected;
+  s->occluded += g.occluded;
+  s->slipped += g.slipped;
+  s->reacquired += g.reacquired;
+  s->propagated += g.propagated;
+  s->rigidity_corrected += g.rigidity_corrected;
+  s->parts = std::max(s->parts, g.parts);
+  s->kinematic_parts = std::max(s->kinematic_parts, g.kinematic_parts);
+  s->kinematic_part_frames += g.kinematic_part_frames;
+  s->joined_parts += g.joined_parts;
+  s->part_fits_rigid += g.part_fits_rigid;
+  s->part_fits_translation += g.part_fits_translation;
+  s->part_relocalised += g.part_relocalised;
+  s->part_frames_held += g.part_frames_held;
+  s->template_matched += g.template_matched;
+  s->template_rejected += g.template_rejected;
+  s->off_segment += g.off_segment;
+  s->depth_noise_at_1m_m = g.depth_noise_at_1m_m;
+}
+
+// The merged summary's visibility and drift, from the merged tracks (background = not robot or object).
+void SummariseTracks(const Tracks& tracks, TrackerSummary* summary) {
+  const size_t pairs = static_cast<size_t>(tracks.num_frames) * tracks.num_points;
+  summary->frames = tracks.num_frames;
+  summary->points = tracks.num_points;
+  summary->cameras = tracks.camera_names;
+  summary->visible_fraction_per_camera.clear();
+  for (size_t c = 0; c < tracks.camera_names.size(); ++c) {
+    int64_t seen = 0;
+    for (size_t i = 0; i < pairs; ++i) seen += tracks.visible_per_camera[c * pairs + i];
+    summary->visible_fraction_per_camera.push_back(pairs > 0 ? static_cast<double>(seen) / pairs : 0);
+  }
+  int64_t visible = 0;
+  for (uint8_t v : tracks.visible) visible += v;
+  summary->visible_fraction = pairs > 0 ? static_cast<double>(visible) / pairs : 0;
+  summary->background_drift_m = 0;
+  int background = 0;
+  for (int i = 0; i < tracks.num_points; ++i) {
+    const PointLabel label = static_cast<PointLabel>(tracks.label[i]);
+    if (label == PointLabel::kRobot || label == PointLabel::kObject) continue;
+    summary->background_drift_m +=
+        (tracks.point(tracks.num_frames - 1, i) - tracks.point(tracks.query_frame[i], i)).cast<double>().norm();
+    ++background;
+  }
+  if (background > 0) summary->background_drift_m /= background;
+}
+
+}  // namespace
+
+TrackerResult RunTrack(const TrackerInput& input, const TrackerOptions& options, Progress* progress) {
+  const Episode& episode = input.episode;
+  const Tracks* queries = input.queries;
+  options.Check();
+  const int num_frames = episode.num_frames();
+  if (queries != nullptr) {
+    queries->Check("queries");
+    if (queries->num_points == 0) throw InputError("queries", "points", "at least one query point", "none");
+  }
+  if (queries != nullptr && queries->num_frames != num_frames) {
+    throw InputError("queries", "frames", std::to_string(num_frames) + " frames like the episode",
+                     std::to_string(queries->num_frames));
+  }
+  for (int f : options.query_frames) {
+    if (f >= num_frames) {
+      throw InputError("TrackerOptions.query_frames = " + std::to_string(f) + " (the episode has " +
+                       std::to_string(num_frames) + " frames)");
+    }
+  }
+  // The points of each query frame, in their final order.
+  std::map<int, std::vector<int>> by_frame;
+  if (queries != nullptr) {
+    for (int n = 0; n < queries->num_points; ++n) by_frame[queries->query_frame[n]].push_back(n);
+  } else {
+    const int k = static_cast<int>(options.query_frames.size());
+    int next = 0;
+    for (int j = 0; j < k; ++j) {
+      const int count = options.num_points / k + (j < options.num_points % k ? 1 : 0);
+      for (int i = 0; i < count; ++i) by_frame[options.query_frames[j]].push_back(next++);
+    }
+  }
+  tracker::EpisodeContext context;
+  for (const RigCamera& camera : episode.rig.cameras) context.rays.push_back(RayTable::Compute(camera.intrinsics));
+  context.mask_values = tracker::ReadMaskValues(episode);
+  TrackerResult result;
+  std::vector<std::pair<std::vector<int>, Tracks>> groups;
+  for (const auto& [frame, indices] : by_frame) {
+    if (indices.empty()) continue;
+    const Tracks subset = queries != nullptr ? SelectPoints(*queries, indices) : Tracks{};
+    TrackerResult group = tracker::FrameTracker(episode, options, context, frame, input.robot)
+                              .Run(static_cast<int>(indices.size()), queries != nullptr ? &subset : nullptr, progress);
+    MergeCounts(group.summary, &result.summary);
+    result.summary.query_frames.push_back(frame);
+    groups.emplace_back(indices, std::move(group.tracks));
+  }
+  // Merge: every group's points back in their place (sampled groups may come out smaller than asked).
+  int total = 0;
+  for (const auto& [indices, tracks] : groups) total += tracks.num_points;
+  Tracks& merged = result.tracks;
+  merged = Tracks::Zeros(num_frames, total);
+  merged.camera_names = groups.front().second.camera_names;
+  merged.frame_numbers = episode.frames;
+  merged.timestamps_s = episode.timestamps_s;
+  const size_t cameras = merged.camera_names.size();
+  merged.visible_per_camera.assign(cameras * num_frames * total, 0);
+  int offset = 0;
+  for (const auto& [indices, tracks] : groups) {
+    for (int j = 0; j < tracks.num_points; ++j) {
+      const int to = queries != nullptr ? indices[j] : offset + j;
+      merged.label[to] = tracks.label[j];
+      merged.query_frame[to] = tracks.query_frame[j];
+      for (int t = 0; t < num_frames; ++t) {
+        merged.point(t, to) = tracks.point(t, j);
+        uint8_t any = 0;
+        for (size_t c = 0; c < cameras; ++c) {
+          const uint8_t seen = tracks.visible_per_camera[(c * num_frames + t) * tracks.num_points + j];
+          merged.visible_per_camera[(c * num_frames + t) * total + to] = seen;
+          any |= seen;
+        }
+        merged.visible[static_cast<size_t>(t) * total + to] = any;
+      }
+    }
+    offset += tracks.num_points;
+  }
+  SummariseTracks(merged, &result.summary);
+  return result;
+}
+
+}  // namespace p4d

@@ -1,0 +1,183 @@
+// The multi-view 3D point tracker (`p4d track`, `p4d annotate`).
+//
+// Queries: N points per query frame (one or several frames), sampled over pixels with valid depth away from depth
+// edges in every camera, a foreground share from the episode's masks (mask value != 0), spatially even in 3D
+// (farthest-point selection per class), inside the workspace box; or given: the points of a tracks file (e.g. the
+// ground truth, so that `p4d eval` can score the result) or user pixels (camera, frame, u, v) lifted with depth.
+// Points are tracked forward and backward from their own query frame.
+//
+// Rigid parts (instance masks: a rendered episode's per-body masks, SAM-like per-object masks, `p4d segment`'s
+// instances, named by the episode's masks.yaml): the foreground queries of one mask value move as one rigid body,
+// unless masks.yaml marks the value `rigid: false`. Per frame and part:
+//  - pyramidal Lucas-Kanade flow of up to flow_points_per_part of its points per camera, from a constant-velocity
+//    prediction, with a forward-backward check started from the same prediction; each result is matched again
+//    against the point's query-frame appearance (drift control; a correction of at most max_template_shift_px);
+//    results are lifted with edge-aware depth and kept when the depth is within part_depth_gate_m of the
+//    prediction's and the pixel carries the part's mask value;
+//  - a robust rigid fit to those 3D observations, then Gauss-Newton on the part's pose with the flow observations
+//    and the point-to-plane distances of a model of the part (its masked depth at the query frame) to its masked
+//    depth in every camera (projective association, coarse to fine);
+//  - lost (the posed model mostly lands off the part's depth although the part is in view): re-found by ICP of the
+//    model onto the part's masked depth, from the prediction and from the data's centroid, keeping the candidate
+//    with the most agreeing surface.
+// With the robot's model (TrackerInput::robot) robot parts are instead posed by forward kinematics from the episode's
+// joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, parts = "none") are
+// tracked alone: the mean of their
+// cameras' flow observations, a local-rigidity correction against their neighbours in the query points' Delaunay
+// graph (CGAL), and, when no camera sees them, those neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
+// (their per-frame poses are known).
+// Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
+// rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
+// point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
+// sigma is the sensor's depth noise (given, or estimated from still pixels). A pixel without depth (a sensor hole)
+// keeps the camera's previous verdict. This is also how a point is re-acquired after an occlusion.
+// Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
+// Limits: a tracked part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about
+// its axis, a uniform beam sliding along itself) cannot be followed along that motion — for the robot,
+// robot_model removes the problem.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "geometry/episode.h"
+#include "geometry/known_bodies.h"
+#include "tracks/tracks.h"
+
+namespace p4d {
+
+struct TrackerOptions {
+  int num_points = 1024;             // N_p queries sampled, [1, 100000] (ignored with query tracks)
+  uint64_t seed = 0;                 // seed of the query sampling
+  double foreground_share = 0.75;    // share of queries on masked (foreground) pixels, [0, 1]
+  // Frames at which queries are sampled, each in [0, T); num_points is split evenly between them (so that objects
+  // that appear later get points too). Given queries keep their own query frames.
+  std::vector<int> query_frames = {0};
+  double min_depth_m = 0.1;          // valid depth range, metres
+  double max_depth_m = 5.0;
+  double edge_jump_rel = 0.03;       // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
+  std::array<double, 3> workspace_min_m = {-std::numeric_limits<double>::infinity(),
+                                           -std::numeric_limits<double>::infinity(),
+                                           -std::numeric_limits<double>::infinity()};
+  std::array<double, 3> workspace_max_m = {std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity(),
+                                           std::numeric_limits<double>::infinity()};
+  int lk_window_px = 15;             // Lucas-Kanade window, pixels, odd, [5, 61]
+  int lk_levels = 3;                 // pyramid levels, [0, 6]
+  double max_fb_error_px = 1.0;      // forward-backward error above which a flow step is rejected, pixels, > 0
+  // Depth consistency: |observed - predicted| <= margin + rel x depth. Tight margins matter most for 3D-AJ:
+  // loose ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
+  double depth_margin_m = 0.003;     // metres, >= 0
+  double depth_margin_rel = 0.003;   // fraction of the depth, >= 0
+  // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2 (metres at 1 m); every depth margin above
+  // widens by 3 sigma. -1 = estimate it from the still pixels of the query frame and the next (fixed cameras).
+  double depth_noise_at_1m_m = -1;
+  // Points tracked alone lean on their neighbours in the query points' Delaunay graph (tracks/neighbour_graph.h)
+  // of their class: at least `neighbours` of them (topped up by distance), no edge longer than
+  // max_neighbour_distance_m.
+  int neighbours = 8;                // [3, 64]
+  double max_neighbour_distance_m = 0.05;  // metres, > 0
+  double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
+  // Background queries (outside the foreground masks) stay where they are in the world (fixed or moving
+  // cameras); only their visibility is tracked. Needs masks (or labelled query tracks).
+  bool static_background = true;
+  double still_px = 0.5;             // flow below this keeps a camera's point where it was, pixels, >= 0
+  // Rigid parts: "masks" = the foreground queries of one mask value move as one rigid body (instance masks: a
+  // rendered episode's per-body masks, SAM-like per-object masks); "none" = every point is tracked alone; "auto" =
+  // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
+  std::string parts = "auto";
+  int flow_points_per_part = 32;     // points of a part flowed per camera and frame (its pose needs no more), 0 = all
+  // A part's flow result is kept when its depth is within this of the prediction's (or the depth margin, if
+  // larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit do the rest.
+  double part_depth_gate_m = 0.05;   // metres, >= 0
+  double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
+  // Inliers spread less than this off a line update a part's translation only, metres, >= 0.
+  double min_part_spread_m = 0.005;
+  // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):
+  // surface_points model points per part from the query frame (0 = flow only), associated within
+  // surface_max_distance_m, surface_iterations Gauss-Newton steps.
+  int surface_points = 400;          // [0, 100000]
+  double surface_max_distance_m = 0.02;  // metres, > 0
+  int surface_iterations = 8;        // [1, 100]
+  // Drift control: every step, each point is also matched (Lucas-Kanade from the predicted pixel) against its
+  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result; a match whose mean
+  // absolute grey difference over the window exceeds max_template_error is rejected.
+  bool templates = true;
+  double max_template_error = 25;    // grey levels (0-255), > 0
+  double max_template_shift_px = 3;  // largest correction a template match may make to the flow's result, pixels, > 0
+  void Check() const;
+};
+
+struct TrackerSummary {
+  int frames = 0;
+  int points = 0;
+  std::vector<int> query_frames;  // the query frames tracked from, ascending
+  int foreground_points = 0;
+  std::vector<std::string> cameras;
+  std::vector<double> visible_fraction_per_camera;
+  double visible_fraction = 0;
+  int64_t flow_rejected = 0;      // forward-backward or LK failures
+  int64_t occluded = 0;           // observed depth in front of the prediction
+  int64_t slipped = 0;            // observed depth behind the prediction
+  int64_t reacquired = 0;         // (camera, point) pairs seen again after being lost
+  int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
+  int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
+  int parts = 0;                  // rigid parts (mask values with foreground queries)
+  int kinematic_parts = 0;        // parts posed by the robot model's kinematics (robot_model)
+  int64_t kinematic_part_frames = 0;
+  int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
+  int64_t part_fits_rigid = 0;    // (frame, part) poses fitted (flow and depth registration)
+  // (frame, part) flow fits that could fit the translation only (few or collinear points).
+  int64_t part_fits_translation = 0;
+  int64_t part_relocalised = 0;   // (frame, part) pairs re-found from the part's masked depth after being lost
+  int64_t part_frames_held = 0;   // (frame, part) pairs without any observation: the pose is kept
+  int64_t template_matched = 0;   // (frame, camera, point) query-template matches accepted
+  int64_t template_rejected = 0;  // ... rejected (LK failure or appearance error)
+  int64_t off_segment = 0;        // flow results that landed on another mask value
+  double depth_noise_at_1m_m = 0;  // the depth noise used (estimated or given), metres at 1 m
+  double background_drift_m = 0;  // mean distance of background queries (mask 0) from their start, last frame
+};
+
+struct TrackerResult {
+  Tracks tracks;
+  TrackerSummary summary;
+};
+
+struct TrackerInput {
+  const Episode& episode;
+  // Given queries (e.g. a ground-truth tracks file, or PixelQueriesToTracks): its points at their query frames are
+  // the queries, in its order, and the result has its shape. Null: `options` sample them.
+  const Tracks* queries = nullptr;
+  // The robot's bodies posed from the episode's joint positions (tracks/sim/robot_kinematics.h, the CLI's
+  // --robot-model), or null. Robot parts (label robot in masks.yaml) whose body it poses are posed by it instead of
+  // tracked — the robot's geometry and joint states are known. Objects are always tracked.
+  PosedBodies* robot = nullptr;
+};
+
+// Tracks the episode. Points are tracked forward and backward from their own query frame (one pass per distinct
+// query frame).
+TrackerResult RunTrack(const TrackerInput& input, const TrackerOptions& options, Progress* progress);
+
+// A user's query — the TAPVid `queries_xyt` idea: the surface seen at pixel (u, v) of `camera` at frame `frame`.
+struct PixelQuery {
+  std::string camera;
+  int frame = 0;
+  double u = 0, v = 0;  // pixels (OpenCV convention: the centre of the top-left pixel is (0, 0))
+};
+
+// Reads a CSV of `camera,frame,u,v` rows (an optional header row `camera,frame,u,v`; '#' comments). Throws
+// InputError naming the file and line for a malformed row or an empty file.
+std::vector<PixelQuery> ReadPixelQueries(const std::string& path);
+
+// The queries lifted with the camera's depth at their frame into a tracks object (every frame holds the query
+// position; label from the episode's masks when it has them: background for mask 0, else the masks.yaml label).
+// Throws InputError naming `source` and the query for an unknown camera, a frame outside the episode, a pixel
+// outside the image, or no depth at the pixel.
+Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery>& pixel_queries,
+                            const std::string& source);
+
+}  // namespace p4d
