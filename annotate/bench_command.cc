@@ -9,7 +9,7 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/error.h"
-#include "geometry/lift.h"
+#include "geometry/lift/lift.h"
 #include "tracks/sim/synthetic_scene.h"
 #include "calib/calibrate.h"
 #include "calib/detect.h"

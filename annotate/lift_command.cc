@@ -9,7 +9,7 @@
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "export/ply.h"
-#include "geometry/lift.h"
+#include "geometry/lift/lift.h"
 
 namespace p4d::cli {
 namespace {

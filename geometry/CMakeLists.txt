@@ -1,9 +1,8 @@
-# Cameras, rigs, episodes, images, lifting: the base every stage builds on (OpenCV and yaml-cpp, PRIVATE).
+# Cameras, rigs, episodes, images, masks.yaml: the base every stage builds on (OpenCV and yaml-cpp, PRIVATE).
 add_library(p4d_geometry
   camera.cc
   episode.cc
   image.cc
-  lift.cc
   rig.cc
   rigid.cc
   masks_file.cc
@@ -13,9 +12,10 @@ target_link_libraries(p4d_geometry
   PRIVATE p4d_warnings ${OpenCV_LIBS} yaml-cpp)
 target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-# The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes and lifting.
+# The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test
-  SOURCES camera_test.cc rig_test.cc episode_test.cc lift_test.cc masks_file_test.cc
+  SOURCES camera_test.cc rig_test.cc episode_test.cc masks_file_test.cc
   LIBS p4d_geometry p4d_synthetic)
 
+add_subdirectory(lift)
 add_subdirectory(segment)

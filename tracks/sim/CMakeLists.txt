@@ -1,5 +1,5 @@
 # Simulation ground truth: MuJoCo models, motion scripts, headless rendering to episodes, surface sampling and
-# replay, the robot's kinematics (MuJoCo, EGL, tinyxml2, OpenCV PRIVATE).
+# replay, the robot's kinematics (MuJoCo, EGL, tinyxml2, HDF5 for robomimic demos, OpenCV; PRIVATE).
 add_library(p4d_sim
   robot_kinematics.cc
   sim_episode.cc
@@ -10,7 +10,7 @@ add_library(p4d_sim
 )
 target_link_libraries(p4d_sim
   PUBLIC p4d_tracks
-  PRIVATE p4d_warnings mujoco::mujoco OpenGL::EGL tinyxml2::tinyxml2 ${OpenCV_LIBS})
+  PRIVATE p4d_warnings p4d_hdf5 mujoco::mujoco OpenGL::EGL tinyxml2::tinyxml2 ${OpenCV_LIBS})
 target_include_directories(p4d_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The analytic ray-cast scene with exact answers (`p4d synth`, tests, benchmarks): geometry only.

@@ -50,13 +50,6 @@ Eigen::Isometry3d FitRigid(const std::vector<Vec3>& from, const std::vector<Vec3
   return Eigen::Isometry3d(Eigen::umeyama(source, target, false));
 }
 
-struct RobustFit {
-  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
-  int inliers = 0;
-  std::vector<Vec3> inlier_from, inlier_to;  // the inlier pairs of the last round
-  bool rotation = false;  // a full rigid fit (else translation only)
-};
-
 RobustFit FitRigidRobust(const std::vector<Vec3>& from, const std::vector<Vec3>& to, const Eigen::Isometry3d& guess,
                          double floor_m, double min_spread_m) {
   RobustFit fit;
@@ -98,11 +91,6 @@ RobustFit FitRigidRobust(const std::vector<Vec3>& from, const std::vector<Vec3>&
   }
   return fit;
 }
-
-struct PartModel {
-  std::vector<Vec3> point;   // world, query frame
-  std::vector<Vec3> normal;  // world, unit
-};
 
 std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& views, const std::set<int>& values,
                                          double edge_jump_rel, double noise_1m, int max_points, Random* random) {
@@ -153,11 +141,6 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
   }
   return models;
 }
-
-struct Refinement {
-  Eigen::Isometry3d pose;
-  int surface_matches = 0;  // model points matched to the part's depth in the last iteration
-};
 
 Refinement RefinePartPose(const Eigen::Isometry3d& start, const std::vector<Vec3>& flow_from,
                           const std::vector<Vec3>& flow_to, const PartModel& model, int mask_value,
@@ -244,12 +227,6 @@ std::vector<Vec3> PartData(const std::vector<RegistrationView>& views, int mask_
   }
   return data;
 }
-
-struct Agreement {
-  int predicted = 0;
-  int consistent = 0;
-  double ratio() const { return predicted > 0 ? static_cast<double>(consistent) / predicted : 0; }
-};
 
 Agreement SurfaceAgreement(const Eigen::Isometry3d& pose, const PartModel& model, int mask_value,
                            const std::vector<RegistrationView>& views, double gate_m, double margin_m) {

@@ -1,4 +1,4 @@
-#include "geometry/lift.h"
+#include "geometry/lift/lift.h"
 
 #include <algorithm>
 #include <array>
