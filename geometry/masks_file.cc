@@ -56,13 +56,16 @@ const MaskValueInfo* MasksFile::Find(int value) const {
 
 MasksFile ReadMasksFile(const std::string& path) {
   const YAML::Node root = LoadYaml(path);
+  const std::string expected_version = std::to_string(kMasksFormatVersion);
   const YAML::Node version = root.IsMap() ? root["format_version"] : YAML::Node();
-  if (!version.IsDefined() || !version.IsScalar() || version.as<std::string>() != std::to_string(kMasksFormatVersion)) {
-    throw InputError(path, "format_version", std::to_string(kMasksFormatVersion), Describe(version));
+  if (!version.IsDefined()) throw InputError(path, "format_version", expected_version, "nothing (field missing)");
+  if (!version.IsScalar() || version.as<std::string>() != expected_version) {
+    throw InputError(path, "format_version", expected_version, Describe(version));
   }
   const YAML::Node values = root["values"];
-  if (!values.IsSequence()) {
-    throw InputError(path, "values", "a list of {value, label, body, rigid}", Describe(values));
+  if (!values.IsDefined() || !values.IsSequence()) {
+    throw InputError(path, "values", "a list of {value, label, body, rigid}",
+                     values.IsDefined() ? Describe(values) : "nothing (field missing)");
   }
   MasksFile masks;
   std::set<int> seen;
