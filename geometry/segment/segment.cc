@@ -559,21 +559,28 @@ void FillDepthHoles(const DepthImage& depth_image, LabelImage* mask) {
   }
 }
 
-}  // namespace
+// What the frames are segmented against: the per-pixel background depth of fixed cameras, the occupancy map of the
+// static scene (cameras segmented through it), and the table plane.
+struct StaticScene {
+  std::vector<bool> use_octomap;                 // per camera
+  std::vector<std::vector<double>> background_m;  // per fixed camera: background depth per pixel, metres, 0 = none
+  StaticMap map;
+  bool plane_found = false;
+  Eigen::Vector4d plane = Eigen::Vector4d::Zero();  // a, b, c, d: a x + b y + c z + d = 0
+};
 
-SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options, KnownBodies* known,
-                          const std::string& out_folder, Progress* progress) {
-  options.Check();
-  const int num_cameras = episode.num_cameras(), frames = episode.num_frames();
+// Cleans up after a run interrupted while moving its masks into place, and refuses to overwrite masks or to model
+// a moving camera's background by depth. Returns which cameras are segmented through the occupancy map.
+std::vector<bool> PrepareOutput(const Episode& episode, const SegmentOptions& options, const std::string& out_folder,
+                                const fs::path& incomplete) {
+  const int num_cameras = episode.num_cameras();
   // An earlier run stopped while moving its finished masks into place: they are ours and incomplete as a set.
-  const fs::path incomplete = fs::path(out_folder) / ".p4d_segment_incomplete";
   if (fs::exists(incomplete)) {
     for (const RigCamera& camera : episode.rig.cameras) fs::remove_all(fs::path(out_folder) / camera.name / "mask");
     fs::remove(fs::path(out_folder) / "masks.yaml");
     fs::remove(incomplete);
   }
   std::vector<bool> use_octomap(num_cameras, false);
-  bool any_fixed = false;
   for (int c = 0; c < num_cameras; ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
     if (options.foreground == "depth" && camera.is_moving()) {
@@ -582,7 +589,6 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
                        "cameras)", "a moving camera");
     }
     use_octomap[c] = options.foreground == "octomap" || (options.foreground == "auto" && camera.is_moving());
-    any_fixed = any_fixed || !camera.is_moving();
     if (fs::exists(fs::path(out_folder) / camera.name / "mask")) {
       throw InputError((fs::path(out_folder) / camera.name / "mask").string(), "masks",
                        "no masks there yet (existing masks are never overwritten)", "a mask folder");
@@ -592,27 +598,27 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     throw InputError((fs::path(out_folder) / "masks.yaml").string(), "masks.yaml",
                      "no masks.yaml there yet (it is never overwritten)", "a file");
   }
+  return use_octomap;
+}
+
+// The static scene (see StaticScene): fixed cameras' background depth over the model frames; the occupancy map
+// from the fixed cameras' backgrounds, or from the first octomap_frames of every camera when all of them move, with
+// the freed space; the table plane fitted to the static scene's cloud.
+void BuildStaticScene(const Episode& episode, const SegmentOptions& options, const std::vector<RayTable>& rays,
+                      int model_frames, StaticScene* scene, SegmentSummary* summary, Progress* progress) {
+  const int num_cameras = episode.num_cameras(), frames = episode.num_frames();
+  const std::vector<bool>& use_octomap = scene->use_octomap;
   const bool need_octomap = std::find(use_octomap.begin(), use_octomap.end(), true) != use_octomap.end();
-  const int model_frames = std::min(frames, options.max_model_frames);
-  SegmentSummary summary;
-  summary.frames = frames;
-  summary.model_frames = model_frames;
-  int64_t model_steps = 0;
-  for (int c = 0; c < num_cameras; ++c) model_steps += episode.rig.cameras[c].is_moving() ? 0 : model_frames;
-  if (need_octomap && options.octomap_freed) model_steps += frames;
-  ProgressStart(progress, "segment", model_steps + frames);
-
-  std::vector<RayTable> rays;
-  for (const RigCamera& camera : episode.rig.cameras) rays.push_back(RayTable::Compute(camera.intrinsics));
-
-  // ---- the static scene: per-pixel background depth of fixed cameras; occupancy map; table plane ----
-  std::vector<std::vector<double>> background_m(num_cameras);
+  bool any_fixed = false;
+  for (const RigCamera& camera : episode.rig.cameras) any_fixed = any_fixed || !camera.is_moving();
+  std::vector<std::vector<double>>& background_m = scene->background_m;
+  StaticMap& static_map = scene->map;
+  background_m.resize(num_cameras);
   for (int c = 0; c < num_cameras; ++c) {
     if (!episode.rig.cameras[c].is_moving()) {
       background_m[c] = BackgroundDepth(episode, c, options, model_frames, progress);
     }
   }
-  StaticMap static_map;
   Cloud::Ptr static_cloud(new Cloud);
   Eigen::Vector3d camera_centroid = Eigen::Vector3d::Zero();
   {
@@ -643,151 +649,120 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
       static_map.Finish();
       if (options.octomap_freed) {
         FindFreedSpace(episode, rays, use_octomap, options, &static_map, progress);
-        summary.octomap_freed_voxels = static_cast<int64_t>(static_map.freed.size());
+        summary->octomap_freed_voxels = static_cast<int64_t>(static_map.freed.size());
       }
       for (auto it = static_map.tree->begin_leafs(), end = static_map.tree->end_leafs(); it != end; ++it) {
-        summary.octomap_voxels += static_map.tree->isNodeOccupied(*it);
+        summary->octomap_voxels += static_map.tree->isNodeOccupied(*it);
       }
     }
     static_cloud = grid.Centroids();
   }
-  Eigen::Vector4d plane = Eigen::Vector4d::Zero();
-  summary.plane_found = options.instances && FitTablePlane(static_cloud, options, camera_centroid, &plane);
-  if (summary.plane_found) summary.plane = {plane[0], plane[1], plane[2], plane[3]};
+  scene->plane_found = options.instances && FitTablePlane(static_cloud, options, camera_centroid, &scene->plane);
+  summary->plane_found = scene->plane_found;
+  if (scene->plane_found) summary->plane = {scene->plane[0], scene->plane[1], scene->plane[2], scene->plane[3]};
+}
 
-  // ---- per frame: foreground, known bodies, instances ----
-  std::vector<std::string> body_names = known != nullptr ? known->BodyNames() : std::vector<std::string>{};
-  const int num_bodies = static_cast<int>(body_names.size());
-  std::map<int, SegmentValue> values;  // by value
-  for (int b = 0; b < num_bodies; ++b) {
-    SegmentValue& value = values[1 + b];
-    value.value = 1 + b;
-    value.label = "robot";
-    value.body = body_names[b];
-    value.first_frame = -1;
-  }
-  InstanceLabeller instances(1 + num_bodies);
-
-  std::vector<fs::path> temp_folders;
-  for (const RigCamera& camera : episode.rig.cameras) {
-    temp_folders.push_back(fs::path(out_folder) / camera.name / "mask.tmp");
-    fs::remove_all(temp_folders.back());
-    fs::create_directories(temp_folders.back());
-    summary.cameras.push_back(camera.name);
-  }
-  for (int c = 0; c < num_cameras; ++c) {
-    summary.foreground_method.push_back(use_octomap[c] ? "octomap" : "depth");
-    int64_t with_background = 0;
-    for (double z : background_m[c]) with_background += z > 0;
-    summary.background_valid_fraction.push_back(
-        background_m[c].empty() ? 0 : static_cast<double>(with_background) / background_m[c].size());
-  }
-  std::vector<int64_t> foreground_pixels(num_cameras, 0);
-  const cv::Mat kernel = cv::getStructuringElement(
-      cv::MORPH_ELLIPSE, cv::Size(2 * options.opening_px + 1, 2 * options.opening_px + 1));
-
-  for (int f = 0; f < frames; ++f) {
-    std::vector<LabelImage> masks(num_cameras);
-    std::vector<DepthImage> depths(num_cameras);
-    std::vector<cv::Mat> foreground(num_cameras);
-    for (int c = 0; c < num_cameras; ++c) {
-      const RigCamera& camera = episode.rig.cameras[c];
-      const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-      const size_t pixels = static_cast<size_t>(width) * height;
-      depths[c] = LoadDepthImage(episode.files[c][f].depth);
-      const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
-      cv::Mat m(height, width, CV_8UC1, cv::Scalar(0));
-      for (size_t i = 0; i < pixels; ++i) {
-        if (depths[c].data[i] == 0) continue;
-        const double z = depths[c].data[i] * camera.depth_scale_m;
-        if (z < options.min_depth_m || z > options.max_depth_m) continue;
-        if (use_octomap[c]) {
-          Eigen::Vector3d p;
-          const int u = static_cast<int>(i % width), v = static_cast<int>(i / width);
-          if (PixelPoint(rays[c], world_from_camera, u, v, z, &p) && static_map.SeenFree(p)) m.data[i] = 1;
-        } else {
-          // No background depth (always empty there before): anything that appears is in front of it.
-          const double b = background_m[c][i];
-          const double limit = b > 0 ? b - options.margin_m - options.margin_rel * b
-                                     : std::numeric_limits<double>::infinity();
-          if (z < limit) m.data[i] = 1;
-        }
-      }
-      if (options.opening_px > 0) cv::morphologyEx(m, m, cv::MORPH_OPEN, kernel);
-      foreground[c] = m;
-      masks[c].width = width;
-      masks[c].height = height;
-      masks[c].data.assign(pixels, 0);
-    }
-    // Known bodies first: any pixel on their surface, foreground or not (a robot base never moves).
-    if (known != nullptr) LabelKnownBodies(episode, rays, f, options, known, depths, &masks);
-    if (!options.instances) {
-      // One value for the rest of the foreground, after the known bodies' values.
-      for (int c = 0; c < num_cameras; ++c) {
-        for (size_t i = 0; i < masks[c].data.size(); ++i) {
-          if (masks[c].data[i] == 0 && foreground[c].data[i]) masks[c].data[i] = static_cast<uint16_t>(1 + num_bodies);
-        }
-      }
+// Camera c's foreground at frame f: pixels in front of the background depth, or in space the occupancy map saw
+// free; opened by opening_px.
+cv::Mat Foreground(const Episode& episode, const SegmentOptions& options, const StaticScene& scene,
+                   const RayTable& rays, int c, int f, const DepthImage& depth, const cv::Mat& kernel) {
+  const RigCamera& camera = episode.rig.cameras[c];
+  const int width = camera.intrinsics.width, height = camera.intrinsics.height;
+  const size_t pixels = static_cast<size_t>(width) * height;
+  const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
+  cv::Mat m(height, width, CV_8UC1, cv::Scalar(0));
+  for (size_t i = 0; i < pixels; ++i) {
+    if (depth.data[i] == 0) continue;
+    const double z = depth.data[i] * camera.depth_scale_m;
+    if (z < options.min_depth_m || z > options.max_depth_m) continue;
+    if (scene.use_octomap[c]) {
+      Eigen::Vector3d p;
+      const int u = static_cast<int>(i % width), v = static_cast<int>(i / width);
+      if (PixelPoint(rays, world_from_camera, u, v, z, &p) && scene.map.SeenFree(p)) m.data[i] = 1;
     } else {
-      // The rest of the foreground: one world cloud, off the table plane and depth edges, in voxels.
-      std::vector<PixelRef> refs;
-      VoxelCloud grid;
-      int64_t plane_voxels_dropped = 0;
-      for (int c = 0; c < num_cameras; ++c) {
-        const RigCamera& camera = episode.rig.cameras[c];
-        const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-        const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
-        for (int v = 0; v < height; ++v) {
-          for (int u = 0; u < width; ++u) {
-            const size_t i = static_cast<size_t>(v) * width + u;
-            if (!foreground[c].data[i] || masks[c].data[i] != 0) continue;
-            if (OnDepthEdge(depths[c].data, width, height, u, v)) continue;
-            Eigen::Vector3d p;
-            if (!PixelPoint(rays[c], world_from_camera, u, v, depths[c].data[i] * camera.depth_scale_m, &p)) continue;
-            if (summary.plane_found && plane.head<3>().dot(p) + plane[3] < options.plane_distance_m) {
-              ++plane_voxels_dropped;
-              continue;
-            }
-            refs.push_back({c, static_cast<int>(i)});
-            grid.voxel_of_pixel.push_back(grid.Add(p, options.voxel_m));
-          }
-        }
-      }
-      summary.dropped_plane += plane_voxels_dropped;
-      const Cloud::Ptr cloud = grid.Centroids();
-      const std::vector<int> label = instances.Label(cloud, options, &summary.dropped_small_clusters);
-      // Pixels take their voxel's value.
-      for (size_t r = 0; r < refs.size(); ++r) {
-        masks[refs[r].camera].data[refs[r].index] = static_cast<uint16_t>(label[grid.voxel_of_pixel[r]]);
-      }
-      instances.CheckRigidity(f, cloud, label, options, &values);
+      // No background depth (always empty there before): anything that appears is in front of it.
+      const double b = scene.background_m[c][i];
+      const double limit = b > 0 ? b - options.margin_m - options.margin_rel * b
+                                 : std::numeric_limits<double>::infinity();
+      if (z < limit) m.data[i] = 1;
     }
-
-    for (int c = 0; c < num_cameras; ++c) FillDepthHoles(depths[c], &masks[c]);
-    for (int c = 0; c < num_cameras; ++c) {
-      for (uint16_t value : masks[c].data) {
-        if (value == 0) continue;
-        ++foreground_pixels[c];
-        auto it = values.find(value);
-        if (it == values.end()) {  // the single foreground value (no instances)
-          it = values.emplace(value, SegmentValue{}).first;
-          it->second.value = value;
-          it->second.label = "object";
-          it->second.rigid = false;
-          it->second.first_frame = f;
-        }
-        ++it->second.pixels;
-        if (it->second.first_frame < 0) it->second.first_frame = f;
-      }
-      char name[32];
-      std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
-      SaveLabelPng(masks[c], (temp_folders[c] / name).string());
-    }
-    ProgressAdvance(progress);
   }
-  instances.Finish(options, &values);
+  if (options.opening_px > 0) cv::morphologyEx(m, m, cv::MORPH_OPEN, kernel);
+  return m;
+}
 
-  // masks.yaml last, after the mask folders: a complete output has both.
+// The foreground that no known body took, as instances: one world cloud of all cameras, off the table plane and
+// depth edges, in voxels, clustered with identities kept over time; each pixel takes its voxel's value.
+void LabelInstances(const Episode& episode, const SegmentOptions& options, const StaticScene& scene,
+                    const std::vector<RayTable>& rays, int f, const std::vector<DepthImage>& depths,
+                    const std::vector<cv::Mat>& foreground, InstanceLabeller* instances,
+                    std::map<int, SegmentValue>* values, std::vector<LabelImage>* masks, SegmentSummary* summary) {
+  const int num_cameras = episode.num_cameras();
+  const Eigen::Vector4d& plane = scene.plane;
+  std::vector<PixelRef> refs;
+  VoxelCloud grid;
+  int64_t plane_voxels_dropped = 0;
+  for (int c = 0; c < num_cameras; ++c) {
+    const RigCamera& camera = episode.rig.cameras[c];
+    const int width = camera.intrinsics.width, height = camera.intrinsics.height;
+    const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!foreground[c].data[i] || (*masks)[c].data[i] != 0) continue;
+        if (OnDepthEdge(depths[c].data, width, height, u, v)) continue;
+        Eigen::Vector3d p;
+        if (!PixelPoint(rays[c], world_from_camera, u, v, depths[c].data[i] * camera.depth_scale_m, &p)) continue;
+        if (scene.plane_found && plane.head<3>().dot(p) + plane[3] < options.plane_distance_m) {
+          ++plane_voxels_dropped;
+          continue;
+        }
+        refs.push_back({c, static_cast<int>(i)});
+        grid.voxel_of_pixel.push_back(grid.Add(p, options.voxel_m));
+      }
+    }
+  }
+  summary->dropped_plane += plane_voxels_dropped;
+  const Cloud::Ptr cloud = grid.Centroids();
+  const std::vector<int> label = instances->Label(cloud, options, &summary->dropped_small_clusters);
+  // Pixels take their voxel's value.
+  for (size_t r = 0; r < refs.size(); ++r) {
+    (*masks)[refs[r].camera].data[refs[r].index] = static_cast<uint16_t>(label[grid.voxel_of_pixel[r]]);
+  }
+  instances->CheckRigidity(f, cloud, label, options, values);
+}
+
+// Counts each value's pixels (and first frame) in frame f's masks and writes them under the cameras' temporary
+// folders.
+void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& masks,
+                  const std::vector<fs::path>& temp_folders, std::map<int, SegmentValue>* values,
+                  std::vector<int64_t>* foreground_pixels) {
+  for (int c = 0; c < episode.num_cameras(); ++c) {
+    for (uint16_t value : masks[c].data) {
+      if (value == 0) continue;
+      ++(*foreground_pixels)[c];
+      auto it = values->find(value);
+      if (it == values->end()) {  // the single foreground value (no instances)
+        it = values->emplace(value, SegmentValue{}).first;
+        it->second.value = value;
+        it->second.label = "object";
+        it->second.rigid = false;
+        it->second.first_frame = f;
+      }
+      ++it->second.pixels;
+      if (it->second.first_frame < 0) it->second.first_frame = f;
+    }
+    char name[32];
+    std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
+    SaveLabelPng(masks[c], (temp_folders[c] / name).string());
+  }
+}
+
+// The finished output: masks.yaml last, after the mask folders, so that a complete output has both; the renames
+// are not one atomic step, so a marker says they are under way until masks.yaml is written.
+void WriteOutput(const Episode& episode, const SegmentOptions& options, const std::map<int, SegmentValue>& values,
+                 const std::vector<fs::path>& temp_folders, const std::vector<int64_t>& foreground_pixels,
+                 const std::string& out_folder, const fs::path& incomplete, SegmentSummary* summary) {
   MasksFile masks_file;
   masks_file.comment = "written by p4d segment: known bodies, then instances (rigid: moves as one body)";
   for (const auto& [value, v] : values) {
@@ -801,19 +776,102 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     info.pixels = v.pixels;
     if (v.label == "object" && options.instances) info.rigid_overlap = v.rigid_overlap;
     masks_file.values.push_back(info);
-    summary.values.push_back(v);
+    summary->values.push_back(v);
   }
-  // The renames below are not one atomic step: a marker says they are under way until masks.yaml is written.
   WriteFileAtomically(incomplete.string(), "p4d segment is moving its masks into place\n");
-  for (int c = 0; c < num_cameras; ++c) {
+  for (int c = 0; c < episode.num_cameras(); ++c) {
     fs::rename(temp_folders[c], fs::path(out_folder) / episode.rig.cameras[c].name / "mask");
     const RigCamera& camera = episode.rig.cameras[c];
-    summary.foreground_fraction.push_back(static_cast<double>(foreground_pixels[c]) /
-                                          (static_cast<double>(camera.intrinsics.width) * camera.intrinsics.height *
-                                           frames));
+    summary->foreground_fraction.push_back(static_cast<double>(foreground_pixels[c]) /
+                                           (static_cast<double>(camera.intrinsics.width) * camera.intrinsics.height *
+                                            episode.num_frames()));
   }
   WriteMasksFile(masks_file, (fs::path(out_folder) / "masks.yaml").string());
   fs::remove(incomplete);
+}
+
+}  // namespace
+
+SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options, KnownBodies* known,
+                          const std::string& out_folder, Progress* progress) {
+  options.Check();
+  const int num_cameras = episode.num_cameras(), frames = episode.num_frames();
+  const fs::path incomplete = fs::path(out_folder) / ".p4d_segment_incomplete";
+  StaticScene scene;
+  scene.use_octomap = PrepareOutput(episode, options, out_folder, incomplete);
+  const bool need_octomap = std::find(scene.use_octomap.begin(), scene.use_octomap.end(), true) != scene.use_octomap.end();
+  const int model_frames = std::min(frames, options.max_model_frames);
+  SegmentSummary summary;
+  summary.frames = frames;
+  summary.model_frames = model_frames;
+  int64_t model_steps = 0;
+  for (int c = 0; c < num_cameras; ++c) model_steps += episode.rig.cameras[c].is_moving() ? 0 : model_frames;
+  if (need_octomap && options.octomap_freed) model_steps += frames;
+  ProgressStart(progress, "segment", model_steps + frames);
+
+  std::vector<RayTable> rays;
+  for (const RigCamera& camera : episode.rig.cameras) rays.push_back(RayTable::Compute(camera.intrinsics));
+  BuildStaticScene(episode, options, rays, model_frames, &scene, &summary, progress);
+
+  // ---- per frame: foreground, known bodies, instances ----
+  std::vector<std::string> body_names = known != nullptr ? known->BodyNames() : std::vector<std::string>{};
+  const int num_bodies = static_cast<int>(body_names.size());
+  std::map<int, SegmentValue> values;  // by value
+  for (int b = 0; b < num_bodies; ++b) {
+    SegmentValue& value = values[1 + b];
+    value.value = 1 + b;
+    value.label = "robot";
+    value.body = body_names[b];
+    value.first_frame = -1;
+  }
+  InstanceLabeller instances(1 + num_bodies);
+  std::vector<fs::path> temp_folders;
+  for (const RigCamera& camera : episode.rig.cameras) {
+    temp_folders.push_back(fs::path(out_folder) / camera.name / "mask.tmp");
+    fs::remove_all(temp_folders.back());
+    fs::create_directories(temp_folders.back());
+    summary.cameras.push_back(camera.name);
+  }
+  for (int c = 0; c < num_cameras; ++c) {
+    summary.foreground_method.push_back(scene.use_octomap[c] ? "octomap" : "depth");
+    int64_t with_background = 0;
+    for (double z : scene.background_m[c]) with_background += z > 0;
+    summary.background_valid_fraction.push_back(
+        scene.background_m[c].empty() ? 0 : static_cast<double>(with_background) / scene.background_m[c].size());
+  }
+  std::vector<int64_t> foreground_pixels(num_cameras, 0);
+  const cv::Mat kernel = cv::getStructuringElement(
+      cv::MORPH_ELLIPSE, cv::Size(2 * options.opening_px + 1, 2 * options.opening_px + 1));
+  for (int f = 0; f < frames; ++f) {
+    std::vector<LabelImage> masks(num_cameras);
+    std::vector<DepthImage> depths(num_cameras);
+    std::vector<cv::Mat> foreground(num_cameras);
+    for (int c = 0; c < num_cameras; ++c) {
+      const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
+      depths[c] = LoadDepthImage(episode.files[c][f].depth);
+      foreground[c] = Foreground(episode, options, scene, rays[c], c, f, depths[c], kernel);
+      masks[c].width = k.width;
+      masks[c].height = k.height;
+      masks[c].data.assign(static_cast<size_t>(k.width) * k.height, 0);
+    }
+    // Known bodies first: any pixel on their surface, foreground or not (a robot base never moves).
+    if (known != nullptr) LabelKnownBodies(episode, rays, f, options, known, depths, &masks);
+    if (!options.instances) {
+      // One value for the rest of the foreground, after the known bodies' values.
+      for (int c = 0; c < num_cameras; ++c) {
+        for (size_t i = 0; i < masks[c].data.size(); ++i) {
+          if (masks[c].data[i] == 0 && foreground[c].data[i]) masks[c].data[i] = static_cast<uint16_t>(1 + num_bodies);
+        }
+      }
+    } else {
+      LabelInstances(episode, options, scene, rays, f, depths, foreground, &instances, &values, &masks, &summary);
+    }
+    for (int c = 0; c < num_cameras; ++c) FillDepthHoles(depths[c], &masks[c]);
+    CountAndSave(episode, f, masks, temp_folders, &values, &foreground_pixels);
+    ProgressAdvance(progress);
+  }
+  instances.Finish(options, &values);
+  WriteOutput(episode, options, values, temp_folders, foreground_pixels, out_folder, incomplete, &summary);
   ProgressFinish(progress);
   return summary;
 }
