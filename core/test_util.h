@@ -38,4 +38,14 @@ inline void WriteText(const std::filesystem::path& path, const std::string& text
     }                                                                                             \
   } while (0)
 
+// Skips the test when `path` (a file or folder of the real test data in ../shared/data) is absent — unless
+// ../shared/data itself is there (as in CI): then the missing data is a failure, not a skip.
+#define P4D_SKIP_UNLESS_SHARED(path)                                                             \
+  do {                                                                                           \
+    if (!std::filesystem::exists(path)) {                                                        \
+      if (std::filesystem::exists("../shared/data")) FAIL() << (path) << " is absent although ../shared/data is present"; \
+      GTEST_SKIP() << (path) << " is absent (../shared/data is not here)";                      \
+    }                                                                                            \
+  } while (0)
+
 }  // namespace p4d::testing

@@ -17,3 +17,8 @@ set_tests_properties(annotate_end_to_end PROPERTIES TIMEOUT 300)
 add_test(NAME segment_end_to_end COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/segment_test.sh $<TARGET_FILE:p4d>
          WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(segment_end_to_end PROPERTIES TIMEOUT 600)
+# Each room links only the heavy libraries it uses (docs/architecture.md); reads the Ninja build's link lines.
+if(CMAKE_GENERATOR STREQUAL "Ninja")
+  add_test(NAME link_lines COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_lines_test.sh ${CMAKE_MAKE_PROGRAM}
+           ${CMAKE_BINARY_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endif()

@@ -11,8 +11,8 @@ python=/usr/bin/python3
 pick=samples/tabletop_pick
 
 # ---- with the ground truth's queries: the tracker's numbers, every output ----
-"$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
-"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --json "$tmp/a_eval.json" >/dev/null 2>&1
+must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --json "$tmp/a_eval.json" >/dev/null 2>&1
 check "annotate = track on the pick sample: 3D-AJ 82.4, OA 95.2 (the tracker's regression numbers)" \
   "$python" - "$tmp/a_eval.json" <<'PY'
 import json, sys
@@ -34,11 +34,11 @@ assert all(0.2 < v < 1.0 for v in s["overlay"]["visible_drawn_fraction"]), s["ov
 assert os.path.getsize(out + "/tracks.ply") > 100000 and s["track"]["points"] == 1024
 PY
 for points in moving occluded; do
-  "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --points $points --json "$tmp/a_$points.json" \
+  must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --points $points --json "$tmp/a_$points.json" \
     >/dev/null 2>&1
-  "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --json "$tmp/s_$points.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --json "$tmp/s_$points.json" >/dev/null 2>&1
 done
-"$p4d" eval --gt "$pick/gt_tracks.h5" --baseline flow --json "$tmp/flow.json" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline flow --json "$tmp/flow.json" >/dev/null 2>&1
 check "eval --baseline flow: naive single-camera flow chaining scores 3D-AJ 31.8, OA 80.3 on the pick sample" \
   "$python" - "$tmp/flow.json" <<'PY'
 import json, sys
@@ -56,7 +56,7 @@ for points, count, ours, static in (("moving", 331, 0.5626, 0.1053), ("occluded"
     assert abs(s["camera_mean"]["average_jaccard"] - static) < 0.0005, (points, s["camera_mean"])
 PY
 cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
-"$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
+must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
 check "annotate started again keeps the tracks and the overlays (nothing redone)" "$python" - "$tmp/a" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1] + "/summary.json"))
@@ -68,7 +68,7 @@ expect_bad_input "annotate refuses a folder made with other options" "those of a
 
 # ---- depth-background masks, sampled queries, an options file ----
 printf '[annotate]\nnum-points = 256\nnum-stills = 1\n' >"$tmp/options.ini"
-"$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
+must "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
 check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
   "$python" - "$tmp/d" <<'PY'
 import json, os, sys, h5py
@@ -88,9 +88,9 @@ PY
 
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
 without_masks "$pick" "$tmp/bare" rig.yaml proprio.csv timestamps.txt
-"$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
+must "$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
   --num-stills 0 -o "$tmp/r" >/dev/null 2>&1
-"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --json "$tmp/r_eval.json" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --json "$tmp/r_eval.json" >/dev/null 2>&1
 check "annotate --robot-model on an episode without masks: 8 robot bodies segmented and posed by kinematics, 3D-AJ 85.0" \
   "$python" - "$tmp/r" "$tmp/r_eval.json" <<'PY'
 import json, sys
@@ -123,8 +123,8 @@ for cam in rig["cameras"]:
 yaml.safe_dump(rig, open(sys.argv[1] + "/rig.yaml", "w"), sort_keys=False)
 PY
 without_masks samples/synthetic_tabletop "$tmp/moving"  # rig.yaml and pose files written above
-"$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --num-stills 0 -o "$tmp/m" >/dev/null 2>&1
-"$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
+must "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --num-stills 0 -o "$tmp/m" >/dev/null 2>&1
+must "$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
   --json "$tmp/m_eval.json" >/dev/null 2>&1
 check "annotate with every camera moving: OctoMap masks (freed space), 2 rigid parts, 3D-AJ 76.7 (57.0 without masks)" \
   "$python" - "$tmp/m" "$tmp/m_eval.json" <<'PY'
@@ -137,7 +137,7 @@ assert m["average_jaccard"] > 0.762 and m["occlusion_accuracy"] > 0.911, m
 PY
 
 # ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
-"$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
+must "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
   "$python" - "$tmp/front.npz" "$pick/gt_tracks.h5" "$tmp/front_compressed.npz" "$tmp/no_visibility.npz" <<'PY'
 import sys, h5py, numpy as np
@@ -159,7 +159,7 @@ assert np.abs(fx * pix[:, 0] / pix[:, 2] + cx - q[:, 0]).max() < 1e-2
 np.savez_compressed(sys.argv[3], tracks_XYZ=xyz.astype(np.float32), visibility=vis, queries_xyt=q)
 np.savez(sys.argv[4], tracks_XYZ=xyz, queries_xyt=q)
 PY
-"$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --camera front \
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --camera front \
   --json "$tmp/npz_eval.json" >/dev/null 2>&1
 check "eval reads a compressed float32 npz (no extrinsics): the front camera's ground truth scores 100" \
   "$python" - "$tmp/npz_eval.json" <<'PY'
@@ -171,7 +171,7 @@ expect_bad_input "eval: an npz without visibility" "visibility: expected an arra
   eval --gt "$pick/gt_tracks.h5" --pred "$tmp/no_visibility.npz" --pred-camera front --json "$tmp/bad_eval.json"
 
 # ---- p4d viz and bad input ----
-"$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
+must "$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
 check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6
 expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \
   viz samples/synthetic_tabletop "$pick/gt_tracks.h5" -o "$tmp/vbad"

@@ -12,12 +12,12 @@ trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 
 # ---- the rendered board: compare with the exact rig ----
-"$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o "$tmp/board/rig.yaml" >/dev/null 2>&1
 check "calibrate the board sample exits 0 and writes the rig" test -f "$tmp/board/rig.yaml"
 check "report: JSON and a residual image per camera" test -f "$tmp/board/rig_report/report.json" -a \
   -f "$tmp/board/rig_report/cam_left_residuals.png" -a -f "$tmp/board/rig_report/cam_right_residuals.png"
-"$p4d" info samples/apriltag_board >/dev/null 2>&1
+must "$p4d" info samples/apriltag_board >/dev/null 2>&1
 check "rig matches the rendered truth (1 mm, 0.05 deg, 0.1 % focal) and the report's numbers" "$python" - \
   "$tmp/board/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
 import json, re, sys
@@ -48,7 +48,7 @@ PY
 # ---- OpenCV's chessboard sample (real images) ----
 if [ -d ../shared/data/opencv_chessboard_left ]; then
   printf 'format_version: 1\ntype: chessboard\nrows: 6\ncols: 9\nsquare_size_m: 1.0\n' >"$tmp/chessboard.yaml"
-  "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/chessboard.yaml" \
+  must "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/chessboard.yaml" \
     -o "$tmp/left/rig.yaml" >/dev/null 2>&1
   check "chessboard: RMS within 0.01 px of OpenCV's 0.1963, fx within 0.3 %" "$python" - \
     "$tmp/left/rig_report/report.json" <<'PY'
@@ -60,7 +60,7 @@ assert abs(camera["intrinsics"]["fy"] / 532.93346422 - 1) < 0.003, camera["intri
 assert camera["views_used"] == 13
 PY
 else
-  echo "skip chessboard: ../shared/data/opencv_chessboard_left is absent"
+  skip "chessboard: RMS within 0.01 px of OpenCV's 0.1963" "../shared/data/opencv_chessboard_left is absent"
 fi
 
 # ---- bad input ----

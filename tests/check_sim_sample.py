@@ -1,22 +1,26 @@
-"""Checks the ground truth of the bundled MuJoCo samples with plain h5py + numpy (Debian's python3-h5py).
+"""Checks the ground truth of the bundled MuJoCo samples, read with python/p4d_tracks (Debian's python3-h5py).
 
 Usage: python3 tests/check_sim_sample.py SAMPLE_FOLDER KIND
 KIND: tabletop_pick (the cube is carried away and hidden behind the crate from the front camera),
       drawer_open (the drawer slides 0.15 m along -x), apriltag_board (the board moves; the floor does not).
 Also: compare A.h5 B.h5 — the arrays of two tracks files are identical.
 """
+import os
 import sys
 
-import h5py
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
+from p4d_tracks import read_tracks  # noqa: E402
 
 ROBOT, OBJECT, BACKGROUND = 2, 3, 1
 
 
 def load(path):
-    with h5py.File(path, "r") as f:
-        names = [n.decode() if isinstance(n, bytes) else n for n in f["visible_per_camera"].attrs["camera_names"]]
-        return {k: f[k][()] for k in ("points", "visible", "visible_per_camera", "label", "query_frame")}, names
+    """The arrays of a tracks file, through the project's one Python reader (python/p4d_tracks)."""
+    tracks = read_tracks(path)
+    arrays = {k: getattr(tracks, k) for k in ("points", "visible", "visible_per_camera", "label", "query_frame")}
+    return arrays, tracks.camera_names
 
 
 if sys.argv[1] == "compare":

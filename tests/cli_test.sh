@@ -17,13 +17,13 @@ copy_sample() {  # copy_sample NAME: a writable copy of the sample episode
 }
 
 # ---- help ----
-"$p4d" --help >"$tmp/help" 2>&1
+must "$p4d" --help >"$tmp/help" 2>&1
 check "help lists the subcommands" grep -q "lift" "$tmp/help"
-"$p4d" lift --help >"$tmp/lift_help" 2>&1
+must "$p4d" lift --help >"$tmp/lift_help" 2>&1
 check "lift help shows units and defaults" grep -q -- "--min-depth-m FLOAT=0.1" "$tmp/lift_help"
 
 # ---- info ----
-"$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null
+must "$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null
 check "info exits 0" test $? -eq 0
 check "info shows cameras and frames" grep -q "cameras  2" "$tmp/info"
 check "info shows depth statistics" grep -q "depth valid" "$tmp/info"
@@ -36,7 +36,7 @@ assert abs(info['cameras'][0]['depth_median_m'] - 0.6) < 0.15, info['cameras'][0
 "
 
 # ---- lift: regression numbers on the sample ----
-"$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
+must "$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
 check "lift exits 0" test $? -eq 0
 check "lift writes a summary" test -f "$tmp/cloud.summary.json"
 check "lift regression: counts match tests/regression/sample_lift_frame0.json" /usr/bin/python3 -c "
@@ -52,7 +52,7 @@ n = json.load(open('$tmp/cloud.summary.json'))['points']
 head = open('$tmp/cloud.ply', 'rb').read(400)
 assert b'element vertex %d\n' % n in head and b'property ushort label' in head, head
 "
-"$p4d" lift "$sample" --all --voxel-size-m 0.01 --crop-min-m -0.3 -0.3 -0.01 --crop-max-m 0.3 0.3 0.3 \
+must "$p4d" lift "$sample" --all --voxel-size-m 0.01 --crop-min-m -0.3 -0.3 -0.01 --crop-max-m 0.3 0.3 0.3 \
   -o "$tmp/all.ply" --summary "$tmp/all.json" >/dev/null 2>&1
 check "lift --all with voxel grid and crop box" /usr/bin/python3 -c "
 import json
@@ -62,10 +62,10 @@ assert all(c['cropped'] > 0 for c in s['per_camera'].values()), s
 "
 
 # ---- export, intrinsics ----
-"$p4d" export "$sample/gt_tracks.h5" -o "$tmp/tracks.ply" >"$tmp/export_out" 2>&1
+must "$p4d" export "$sample/gt_tracks.h5" -o "$tmp/tracks.ply" >"$tmp/export_out" 2>&1
 check "export tracks PLY: 256 x 12 vertices, 256 x 11 edges" grep -q "3072 vertices, 2816 edges" "$tmp/export_out"
-"$p4d" intrinsics "$sample" --camera cam1 --format ros -o "$tmp/cam1_info.yaml" >/dev/null 2>&1
-"$p4d" intrinsics "$sample" --camera cam1 --format opencv -o "$tmp/cam1_opencv.yml" >/dev/null 2>&1
+must "$p4d" intrinsics "$sample" --camera cam1 --format ros -o "$tmp/cam1_info.yaml" >/dev/null 2>&1
+must "$p4d" intrinsics "$sample" --camera cam1 --format opencv -o "$tmp/cam1_opencv.yml" >/dev/null 2>&1
 check "intrinsics: ROS camera_info written" grep -q "distortion_model: plumb_bob" "$tmp/cam1_info.yaml"
 check "intrinsics: OpenCV FileStorage written" grep -q "%YAML:1.0" "$tmp/cam1_opencv.yml"
 ep=$(copy_sample intrinsics_file)
@@ -77,7 +77,7 @@ head, cam1 = text.split("  - name: cam1\n")
 cam1 = re.sub(r"    (width|height|fx|fy|cx|cy|distortion_model|distortion): .*\n", "", cam1)
 open(rig, "w").write(head + "  - name: cam1\n    intrinsics_file: " + intrinsics + "\n" + cam1)
 PY
-"$p4d" lift "$ep" --frame 0 -o "$tmp/cloud_from_intrinsics_file.ply" --summary "$tmp/intrinsics_file.json" >/dev/null 2>&1
+must "$p4d" lift "$ep" --frame 0 -o "$tmp/cloud_from_intrinsics_file.ply" --summary "$tmp/intrinsics_file.json" >/dev/null 2>&1
 check "rig with intrinsics_file lifts the same points" /usr/bin/python3 -c "
 import json
 a = json.load(open('$tmp/cloud.summary.json'))['per_camera']
@@ -90,16 +90,16 @@ check "tracks file reads with h5py" /usr/bin/python3 "$root/tests/check_tracks_h
 
 # ---- the sample regenerates byte-identically ----
 mkdir -p "$tmp/regenerated"
-"$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --frames 12 --cameras 2 --track-points 256 \
+must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --frames 12 --cameras 2 --track-points 256 \
   --seed 0 >/dev/null 2>&1
 check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
 
 # ---- resuming an interrupted synth finishes the job without redoing finished frames ----
-"$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
 rm "$tmp/resume/cam1/depth/000003.png" "$tmp/resume/gt_tracks.h5" "$tmp/resume/rig.yaml"
 touch -d '2000-01-01' "$tmp/resume/cam0/rgb/000000.png"
-"$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
-"$p4d" synth "$tmp/fresh" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/fresh" --frames 4 --width 64 --height 48 >/dev/null 2>&1
 check "resumed synth equals a fresh run" diff -r -x synth_options.json -x gt_tracks.h5 "$tmp/resume" "$tmp/fresh"
 check "resumed synth kept finished frames" test "$(stat -c %Y "$tmp/resume/cam0/rgb/000000.png")" -lt 1000000000
 expect_bad_input "synth refuses a folder made with other options" "synth_options.json: options" "" -- \
@@ -117,7 +117,7 @@ ep=$(copy_sample non_rigid); sed -i '0,/      - \[0, 0, 0, 1\]/s//      - [0, 0,
 expect_bad_input "non-rigid world_from_camera" "world_from_camera: expected a rigid 4x4 transform, found last row" "$out" -- lift "$ep" --frame 0 -o "$out"
 ep=$(copy_sample negative_focal); sed -i '0,/    fx: /s//    fx: -/' "$ep/rig.yaml"
 expect_bad_input "negative focal length" "fx: expected a positive focal length in pixels, found -" "$out" -- lift "$ep" --frame 0 -o "$out"
-"$p4d" synth "$tmp/small" --width 32 --height 24 --frames 1 >/dev/null 2>&1
+must "$p4d" synth "$tmp/small" --width 32 --height 24 --frames 1 >/dev/null 2>&1
 ep=$(copy_sample depth_size); cp "$tmp/small/cam0/depth/000000.png" "$ep/cam0/depth/000000.png"
 expect_bad_input "depth of another size than RGB" "cam0/depth/000000.png: depth image size: expected 320x240" "$out" -- lift "$ep" --frame 0 -o "$out"
 ep=$(copy_sample depth_8bit); cp "$ep/cam0/mask/000000.png" "$ep/cam0/depth/000000.png"

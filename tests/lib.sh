@@ -1,13 +1,37 @@
 # Shared helpers of the end-to-end test scripts (sourced). The sourcing script sets $p4d and $tmp first.
+# Each check prints "ok NAME", "FAIL NAME" or "SKIP NAME: reason". P4D_ONLY=REGEX runs only the checks whose names
+# match (the commands that prepare them still run), e.g. P4D_ONLY='regenerates' bash tests/cli_test.sh build/annotate/p4d.
 passed=0
 failed=0
+skipped=0
+exec 3>&1  # the test's own stdout, for messages of commands whose output is discarded
 
-ok() { passed=$((passed + 1)); echo "ok   $1"; }
-fail() { failed=$((failed + 1)); echo "FAIL $1"; }
+ok() { passed=$((passed + 1)); echo "ok   $1" >&3; }
+fail() { failed=$((failed + 1)); echo "FAIL $1" >&3; }
+selected() { [ -z "${P4D_ONLY:-}" ] || grep -qE -- "$P4D_ONLY" <<<"$1"; }
 check() {  # check NAME COMMAND...: passes when the command succeeds
   local name=$1
   shift
+  selected "$name" || return 0
   if "$@"; then ok "$name"; else fail "$name"; fi
+}
+# must COMMAND...: a command that prepares later checks; its failure is a failure of the script (so that no later
+# check passes on a missing or stale output).
+must() {
+  "$@"
+  local rc=$?
+  if [ "$rc" -ne 0 ]; then fail "command failed (exit $rc): $*"; fi
+  return "$rc"
+}
+# skip NAME REASON: a check that cannot run here. Skipping a check that needs ../shared/data is a failure when
+# ../shared/data is present (CI has it: a skip there means the test lost its data).
+skip() {
+  if [ -d ../shared/data ]; then
+    fail "$1 (skipped although ../shared/data is present: $2)"
+  else
+    skipped=$((skipped + 1))
+    echo "SKIP $1: $2" >&3
+  fi
 }
 
 # without_masks EPISODE OUT [FILE...]: OUT becomes EPISODE without its masks — links to every camera's rgb/ and
@@ -31,6 +55,7 @@ without_masks() {
 expect_bad_input() {
   local name=$1 fragment=$2 output=$3
   shift 4
+  selected "$name" || return 0
   "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
   local rc=$?
   local message
@@ -49,6 +74,6 @@ expect_bad_input() {
 }
 
 finish() {
-  echo "$passed passed, $failed failed"
+  echo "$passed passed, $failed failed, $skipped skipped"
   [ "$failed" -eq 0 ]
 }

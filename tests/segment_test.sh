@@ -17,11 +17,11 @@ source "$root/tests/lib.sh"
 # positions, the robot's bodies; then tracked with the ground truth's queries and scored.
 for sample in tabletop_pick drawer_open; do
   without_masks samples/$sample "$tmp/auto_$sample" rig.yaml proprio.csv timestamps.txt
-  "$p4d" segment "$tmp/auto_$sample" -o "$tmp/auto_$sample" --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
-  "$p4d" track "$tmp/auto_$sample" --queries samples/$sample/gt_tracks.h5 -o "$tmp/auto_$sample.h5" \
+  must "$p4d" segment "$tmp/auto_$sample" -o "$tmp/auto_$sample" --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
+  must "$p4d" track "$tmp/auto_$sample" --queries samples/$sample/gt_tracks.h5 -o "$tmp/auto_$sample.h5" \
     --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
   for points in all moving; do
-    "$p4d" eval --gt samples/$sample/gt_tracks.h5 --pred "$tmp/auto_$sample.h5" --points $points \
+    must "$p4d" eval --gt samples/$sample/gt_tracks.h5 --pred "$tmp/auto_$sample.h5" --points $points \
       --json "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
   done
 done
@@ -49,25 +49,25 @@ PY
 # The arm stacks a can on a block past a box; new objects, textures, lights and cameras. Rendered here, tracked
 # with the rendered masks (vision only and with the robot model) and with p4d segment's masks and the robot model.
 held=samples/scenes/held_out_stack.xml
-"$p4d" simulate script $held samples/scenes/held_out_stack_motion.yaml -o "$tmp/held_states.csv" >/dev/null 2>&1
-"$p4d" simulate render $held "$tmp/held_states.csv" -o "$tmp/held" --image-format jpg --jpeg-quality 90 \
+must "$p4d" simulate script $held samples/scenes/held_out_stack_motion.yaml -o "$tmp/held_states.csv" >/dev/null 2>&1
+must "$p4d" simulate render $held "$tmp/held_states.csv" -o "$tmp/held" --image-format jpg --jpeg-quality 90 \
   --robot-root-body robot_base >/dev/null 2>&1
-"$p4d" simulate tracks $held "$tmp/held_states.csv" -o "$tmp/held_gt.h5" --robot-root-body robot_base \
+must "$p4d" simulate tracks $held "$tmp/held_states.csv" -o "$tmp/held_gt.h5" --robot-root-body robot_base \
   --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
 without_masks "$tmp/held" "$tmp/held_auto" rig.yaml proprio.csv timestamps.txt
-"$p4d" segment "$tmp/held_auto" -o "$tmp/held_auto" --robot-model $held >/dev/null 2>&1
+must "$p4d" segment "$tmp/held_auto" -o "$tmp/held_auto" --robot-model $held >/dev/null 2>&1
 for run in vision robot auto; do
   episode="$tmp/held"; model=(--robot-model $held)
   if [ $run = vision ]; then model=(); fi
   if [ $run = auto ]; then episode="$tmp/held_auto"; fi
-  "$p4d" track "$episode" --queries "$tmp/held_gt.h5" -o "$tmp/held_$run.h5" "${model[@]}" >/dev/null 2>&1
+  must "$p4d" track "$episode" --queries "$tmp/held_gt.h5" -o "$tmp/held_$run.h5" "${model[@]}" >/dev/null 2>&1
   for points in all moving; do
-    "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --pred "$tmp/held_$run.h5" --points $points \
+    must "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --pred "$tmp/held_$run.h5" --points $points \
       --json "$tmp/held_${run}_$points.json" >/dev/null 2>&1
   done
 done
 for baseline in static flow; do
-  "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
+  must "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
     --json "$tmp/held_$baseline.json" >/dev/null 2>&1
 done
 check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.7 / 95.9 / 95.1 (moving 74.7); baselines beaten" \

@@ -13,13 +13,13 @@ source "$root/tests/lib.sh"
 
 # ---- the samples regenerate byte-identically (the same commands as samples/regenerate.sh) ----
 scene=samples/scenes/tabletop_pick.xml
-"$p4d" simulate script "$scene" samples/scenes/tabletop_pick_motion.yaml -o "$tmp/states.csv" 2>/dev/null
+must "$p4d" simulate script "$scene" samples/scenes/tabletop_pick_motion.yaml -o "$tmp/states.csv" 2>/dev/null
 check "script regenerates the pick states exactly" cmp -s "$tmp/states.csv" samples/tabletop_pick/states.csv
-"$p4d" simulate render "$scene" "$tmp/states.csv" -o "$tmp/pick" --image-format jpg --jpeg-quality 90 \
+must "$p4d" simulate render "$scene" "$tmp/states.csv" -o "$tmp/pick" --image-format jpg --jpeg-quality 90 \
   --robot-root-body robot_base --summary "$tmp/render.json" >/dev/null 2>&1
 check "render regenerates the pick episode byte-identically" \
   diff -r -x states.csv -x 'gt_tracks*' samples/tabletop_pick "$tmp/pick"
-"$p4d" simulate tracks "$scene" "$tmp/states.csv" -o "$tmp/gt.h5" --robot-root-body robot_base \
+must "$p4d" simulate tracks "$scene" "$tmp/states.csv" -o "$tmp/gt.h5" --robot-root-body robot_base \
   --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 >/dev/null 2>&1
 check "tracks regenerates the pick ground truth" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/gt.h5"
@@ -30,9 +30,9 @@ check "pick: cube carried 0.35-0.5 m and hidden behind the crate from the front 
 check "drawer: the drawer and its ball slide 0.15 m" "$python" tests/check_sim_sample.py samples/drawer_open drawer_open
 check "board: every camera sees the moving board" \
   "$python" tests/check_sim_sample.py samples/apriltag_board apriltag_board
-"$p4d" info samples/apriltag_board >"$tmp/info" 2>&1
+must "$p4d" info samples/apriltag_board >"$tmp/info" 2>&1
 check "rendered episodes open as episodes" grep -q "cameras  3" "$tmp/info"
-"$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" 2>/dev/null
+must "$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" 2>/dev/null
 check "target redraws the board texture exactly" cmp -s "$tmp/board.png" samples/scenes/apriltag_board.png
 
 # ---- robomimic HDF5: model_file attribute naming assets of another machine, states [time, qpos, qvel] ----
@@ -47,7 +47,7 @@ with h5py.File(sys.argv[1], "w") as f:
 PY
 expect_bad_input "robomimic model with assets elsewhere names the roots searched" "asset files not found" \
   "$tmp/robomimic.h5" -- simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 -o "$tmp/robomimic.h5"
-"$p4d" simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes \
+must "$p4d" simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes \
   --robot-root-body robot_base --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 -o "$tmp/robomimic.h5" >/dev/null 2>&1
 check "robomimic demo with --asset-root gives the same tracks" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/robomimic.h5"
@@ -58,7 +58,7 @@ with h5py.File(sys.argv[1], "r+") as f:
     T = f["data/demo_2/states"].shape[0]
     f["data/demo_2/actions"] = np.arange(T * 7, dtype=np.float64).reshape(T, 7) / 8.0
 PY
-"$p4d" simulate render "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes --max-frames 5 \
+must "$p4d" simulate render "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes --max-frames 5 \
   --robot-root-body robot_base --camera front -o "$tmp/robomimic_episode" >/dev/null 2>&1
 check "render from a robomimic demo writes its actions as actions.csv and the robot joints as proprio.csv" \
   "$python" - "$tmp/robomimic_episode" samples/tabletop_pick <<'PY'
@@ -72,9 +72,9 @@ assert np.array_equal(proprio, np.loadtxt(sample + "/proprio.csv", delimiter=","
 PY
 
 # ---- p4d eval: TAPVid-3D metrics on the ground truth ----
-"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --json "$tmp/self.json" \
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --json "$tmp/self.json" \
   >/dev/null 2>&1
-"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --json "$tmp/static.json" >/dev/null 2>&1
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --json "$tmp/static.json" >/dev/null 2>&1
 check "eval: the ground truth scores 100 against itself; the frozen baseline 29.8 3D-AJ, 82.7 APD, 38.3 OA" \
   "$python" - "$tmp/self.json" "$tmp/static.json" <<'PY'
 import json, sys
@@ -94,8 +94,8 @@ expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of 
 
 # ---- p4d track scored with p4d eval on the ground truth's own query points ----
 for name in tabletop_pick drawer_open; do
-  "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
-  "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --json "$tmp/$name.track.json" >/dev/null 2>&1
+  must "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --json "$tmp/$name.track.json" >/dev/null 2>&1
 done
 check "track: 3D-AJ 82.4 / APD 93.6 / OA 95.2 on the pick sample, 67.1 / 84.1 / 95.4 on the drawer, background still" \
   "$python" - "$tmp" <<'PY'
@@ -114,10 +114,10 @@ PY
 # Robot parts posed by forward kinematics (--robot-model): the scene's MJCF, the episode's proprio.csv (joint
 # positions, columns named in its header comment) and masks.yaml's bodies; objects are still tracked.
 for name in tabletop_pick drawer_open; do
-  "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 --robot-model samples/scenes/$name.xml \
+  must "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 --robot-model samples/scenes/$name.xml \
     -o "$tmp/$name.kin.h5" >/dev/null 2>&1
   for points in all moving; do
-    "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.kin.h5" --points $points \
+    must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.kin.h5" --points $points \
       --json "$tmp/$name.kin.$points.json" >/dev/null 2>&1
   done
 done
@@ -146,11 +146,11 @@ expect_bad_input "track --robot-model: an episode without proprio.csv" \
   "$tmp/kb.h5" -- track "$tmp/kin_bad" --robot-model samples/scenes/tabletop_pick.xml -o "$tmp/kb.h5"
 # Sensor-like renders of the same pick demonstration (depth noise 2 mm at 1 m, holes at depth edges, colour noise,
 # blur, JPEG 90), scored against the clean ground truth.
-"$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv -o "$tmp/noisy" \
+must "$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv -o "$tmp/noisy" \
   --image-format jpg --jpeg-quality 90 --robot-root-body robot_base --depth-noise-at-1m-m 0.002 \
   --depth-edge-holes-px 1 --color-noise 2 --blur-sigma-px 0.5 --noise-seed 1 >/dev/null 2>&1
-"$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 -o "$tmp/noisy.h5" >/dev/null 2>&1
-"$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --json "$tmp/noisy.json" >/dev/null 2>&1
+must "$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 -o "$tmp/noisy.h5" >/dev/null 2>&1
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --json "$tmp/noisy.json" >/dev/null 2>&1
 check "track on sensor-like renders: depth noise estimated at 2.0 mm at 1 m, 3D-AJ 77.5 / APD 94.6 / OA 92.8" \
   "$python" - "$tmp" <<'PY'
 import json, sys
@@ -169,12 +169,12 @@ sed -i 's|            <geom name="wrist_housing"|            <camera name="wrist
 for step in render tracks; do
   if [ $step = render ]; then out=(-o "$tmp/wrist" --image-format jpg --jpeg-quality 90); else
     out=(-o "$tmp/wrist_gt.h5" --cube-center-m -0.1 0 0.25 --cube-side-m 1.2); fi
-  "$p4d" simulate $step "$tmp/wrist_scenes/tabletop_pick.xml" samples/tabletop_pick/states.csv --camera wrist \
+  must "$p4d" simulate $step "$tmp/wrist_scenes/tabletop_pick.xml" samples/tabletop_pick/states.csv --camera wrist \
     --camera left --robot-root-body robot_base "${out[@]}" >/dev/null 2>&1
 done
-"$p4d" track "$tmp/wrist" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_tracks.h5" >/dev/null 2>&1
-"$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_tracks.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
-"$p4d" eval --gt "$tmp/wrist_gt.h5" --baseline flow --episode "$tmp/wrist" --rig "$tmp/wrist/rig.yaml" \
+must "$p4d" track "$tmp/wrist" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_tracks.h5" >/dev/null 2>&1
+must "$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_tracks.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
+must "$p4d" eval --gt "$tmp/wrist_gt.h5" --baseline flow --episode "$tmp/wrist" --rig "$tmp/wrist/rig.yaml" \
   --json "$tmp/wrist_flow.json" >/dev/null 2>&1
 check "track with a moving wrist camera: 3D-AJ 74.8 / APD 90.9 / OA 95.6 (naive flow 21.2 / 57.9 / 78.9), background still" \
   "$python" - "$tmp" <<'PY'
@@ -193,11 +193,11 @@ PY
 # The wrist episode without masks: p4d segment uses the OctoMap of the static scene for the moving wrist camera and
 # the depth background for the fixed one; with the robot model the tracker then scores 77.4 (84.3 on rendered masks).
 without_masks "$tmp/wrist" "$tmp/wrist_auto" rig.yaml wrist_poses.txt timestamps.txt proprio.csv
-"$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --segment-min-depth-m 0.02 \
+must "$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --segment-min-depth-m 0.02 \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
-"$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
+must "$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
-"$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_auto.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
+must "$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_auto.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
 check "segment a moving camera (OctoMap) and track with the robot model: 3D-AJ 77.4 / APD 91.3 / OA 95.6" \
   "$python" - "$tmp" <<'PY'
 import json, sys
@@ -230,7 +230,7 @@ for t, c in ((0, 0), (30, 1)):
 open(sys.argv[1] + "/pixels.csv", "w").write("\n".join(rows) + "\n")
 np.save(sys.argv[1] + "/pixel_ids.npy", np.array(ids))
 PY
-"$p4d" track samples/tabletop_pick --query-pixels "$tmp/pixels.csv" -o "$tmp/pixels.h5" >/dev/null 2>&1
+must "$p4d" track samples/tabletop_pick --query-pixels "$tmp/pixels.csv" -o "$tmp/pixels.h5" >/dev/null 2>&1
 check "track --query-pixels: 64 user queries at frames 0 and 30 follow the ground truth (median 2.3 mm, 90 % under 17 mm)" \
   "$python" - "$tmp" <<'PY'
 import sys, h5py, numpy as np
@@ -240,7 +240,7 @@ assert sorted(set(f["query_frame"][()])) == [0, 30] and P.shape == (60, 64, 3)
 e = np.linalg.norm(P - G[:, ids], axis=2)
 assert np.median(e) < 0.003 and np.percentile(e, 90) < 0.02, (np.median(e), np.percentile(e, 90))
 PY
-"$p4d" track samples/tabletop_pick --query-frames 0 30 --num-points 200 -o "$tmp/frames.h5" >/dev/null 2>&1
+must "$p4d" track samples/tabletop_pick --query-frames 0 30 --num-points 200 -o "$tmp/frames.h5" >/dev/null 2>&1
 check "track --query-frames 0 30: 100 points sampled at each frame" "$python" - "$tmp/frames.h5" <<'PY'
 import sys, h5py, numpy as np
 q = h5py.File(sys.argv[1])["query_frame"][()]
@@ -282,7 +282,7 @@ printf 'top,0,100,50\n' >"$tmp/camera.csv"
 expect_bad_input "track: a user query of an unknown camera" \
   "camera.csv: query 1: camera: expected a camera of the episode's rig, found 'top'" \
   "$tmp/b.h5" -- track samples/tabletop_pick --query-pixels "$tmp/camera.csv" -o "$tmp/b.h5"
-"$p4d" track samples/tabletop_pick -o "$tmp/sampled.h5" >/dev/null 2>&1
+must "$p4d" track samples/tabletop_pick -o "$tmp/sampled.h5" >/dev/null 2>&1
 check "track: sampled queries, 75 % foreground from the masks, robot and object labels from masks.yaml" \
   "$python" - "$tmp/sampled.h5" <<'PY'
 import sys, h5py, numpy as np
@@ -294,8 +294,8 @@ PY
 # Memory streams: peak memory of 1200 frames exceeds that of 300 by no more than the tracks arrays grow (900
 # frames x 256 points x 15 bytes = 3.5 MB) plus 8 MB of slack.
 for frames in 300 1200; do
-  "$p4d" synth "$tmp/long$frames" --width 64 --height 48 --frames $frames --track-points 16 >/dev/null 2>&1
-  /usr/bin/time -f "%M" -o "$tmp/rss$frames" "$p4d" track "$tmp/long$frames" --num-points 256 -o "$tmp/long$frames.h5" \
+  must "$p4d" synth "$tmp/long$frames" --width 64 --height 48 --frames $frames --track-points 16 >/dev/null 2>&1
+  must /usr/bin/time -f "%M" -o "$tmp/rss$frames" "$p4d" track "$tmp/long$frames" --num-points 256 -o "$tmp/long$frames.h5" \
     >/dev/null 2>&1
 done
 check "track: peak memory does not grow with episode length ($(cat "$tmp/rss300") KB at 300 frames, $(cat "$tmp/rss1200") KB at 1200)" \
@@ -307,7 +307,7 @@ expect_bad_input "track: queries of another episode" "drawer_open/gt_tracks.h5: 
 mkdir -p "$tmp/seg"
 cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/seg/"
 rm -rf "$tmp"/seg/*/mask
-"$p4d" segment "$tmp/seg" -o "$tmp/seg" >/dev/null 2>&1
+must "$p4d" segment "$tmp/seg" -o "$tmp/seg" >/dev/null 2>&1
 check "segment: every foreground pixel with depth is robot or object (precision 1.0), a fifth of the robot found (its moving parts, off depth edges)" \
   "$python" - "$tmp/seg" <<'PY'
 import subprocess, sys
@@ -317,7 +317,7 @@ values = [float(out[i + 1]) for i in range(len(out)) if out[i] in ("precision", 
 precision, recall = values[0::2], values[1::2]
 assert min(precision) > 0.99 and min(recall) > 0.15, out
 PY
-"$p4d" track "$tmp/seg" --num-points 256 -o "$tmp/seg_tracks.h5" >/dev/null 2>&1
+must "$p4d" track "$tmp/seg" --num-points 256 -o "$tmp/seg_tracks.h5" >/dev/null 2>&1
 check "segment: the tracker samples its foreground share from the new masks" "$python" - "$tmp/seg_tracks.h5" <<'PY'
 import sys, h5py, numpy as np
 with h5py.File(sys.argv[1], "r") as f:

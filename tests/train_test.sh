@@ -16,7 +16,7 @@ pick=samples/tabletop_pick
 windows_match() {  # windows_match NAME OPTIONS...: p4d windows vs p4d_tracks.EpisodeWindows with the same options
   local name=$1
   shift
-  "$p4d" windows "$pick" --tracks-file gt_tracks.h5 -o "$tmp/windows.h5" "$@" >/dev/null 2>&1
+  must "$p4d" windows "$pick" --tracks-file gt_tracks.h5 -o "$tmp/windows.h5" "$@" >/dev/null 2>&1
   check "$name" "$python" - "$tmp/windows.h5" "$pick" "$@" <<'PY'
 import sys, h5py, numpy as np, p4d_tracks
 path, episode, args = sys.argv[1], sys.argv[2], sys.argv[3:]
@@ -66,16 +66,16 @@ PY
 
 # ---- p4d train: outputs; a resumed run equals an uninterrupted one ----
 small=(--tracks-file gt_tracks.h5 --hidden-dim 32 --num-points 64 --batch-size 4 --seed 3)
-"$p4d" train "$pick" "${small[@]}" -o "$tmp/straight" --steps 8 --checkpoint-every 100 >/dev/null 2>&1
+must "$p4d" train "$pick" "${small[@]}" -o "$tmp/straight" --steps 8 --checkpoint-every 100 >/dev/null 2>&1
 check "train writes policy.pt, losses.csv (8 steps), losses.png, checkpoint, summary.json" \
   test -f "$tmp/straight/policy.pt" -a -f "$tmp/straight/losses.png" -a -f "$tmp/straight/checkpoint/model.pt" \
   -a -f "$tmp/straight/summary.json" -a "$(wc -l <"$tmp/straight/losses.csv")" -eq 9
-"$p4d" train "$pick" "${small[@]}" -o "$tmp/resumed" --steps 5 --checkpoint-every 2 >/dev/null 2>&1
-"$p4d" train "$pick" "${small[@]}" -o "$tmp/resumed" --steps 8 --checkpoint-every 2 >/dev/null 2>"$tmp/resume.log"
+must "$p4d" train "$pick" "${small[@]}" -o "$tmp/resumed" --steps 5 --checkpoint-every 2 >/dev/null 2>&1
+must "$p4d" train "$pick" "${small[@]}" -o "$tmp/resumed" --steps 8 --checkpoint-every 2 >/dev/null 2>"$tmp/resume.log"
 check "a second run resumes from the checkpoint" grep -q "resumed from the checkpoint at step 5" "$tmp/resume.log"
 check "5 steps + 3 resumed steps give the uninterrupted run's losses exactly" \
   cmp -s "$tmp/straight/losses.csv" "$tmp/resumed/losses.csv"
-"$p4d" train "$pick" "${small[@]}" -o "$tmp/baseline" --steps 2 --no-point-head >/dev/null 2>&1
+must "$p4d" train "$pick" "${small[@]}" -o "$tmp/baseline" --steps 2 --no-point-head >/dev/null 2>&1
 check "exported policies: same parameters with and without the head, actions [B, H, A] from images + proprio" \
   "$python" - "$tmp/straight" "$tmp/baseline" <<'PY'
 import json, sys, torch
