@@ -1,6 +1,10 @@
 // p4d calibrate INPUT --target TARGET -o rig.yaml: detection, Ceres rig calibration, rig file and report.
+#include <algorithm>
+#include <array>
+#include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -9,9 +13,9 @@
 #include "annotate/commands.h"
 #include "calib/calibrate.h"
 #include "calib/detect.h"
+#include "calib/detect_episode.h"
 #include "calib/report.h"
 #include "core/error.h"
-#include "core/random.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
 
@@ -35,36 +39,21 @@ struct CalibrateArgs {
   CalibrationOptions options;
 };
 
-// Image files of a folder keyed by frame number (file stems are frame numbers, as in episodes).
-std::map<int64_t, fs::path> ListImages(const fs::path& folder) {
-  if (!fs::is_directory(folder)) throw InputError(folder.string(), "images", "a folder of images", "no such folder");
-  std::map<int64_t, fs::path> images;
-  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
-    const std::string ext = entry.path().extension().string();
-    if (ext != ".png" && ext != ".jpg" && ext != ".jpeg") continue;
-    // The frame number is the stem's trailing digits: 000012.png, left12.jpg.
-    const std::string stem = entry.path().stem().string();
-    const size_t digits = stem.find_last_not_of("0123456789") + 1;  // npos + 1 == 0: all digits
-    if (digits >= stem.size() || stem.size() - digits > 18) {
-      throw InputError(entry.path().string(), "file name", "a name ending in a frame number (000012.png, left12.jpg)",
-                       "'" + stem + "'");
-    }
-    const int64_t frame = std::stoll(stem.substr(digits));
-    if (images.count(frame)) {
-      throw InputError(entry.path().string(), "frame number", "one image per frame number",
-                       "a second image of frame " + std::to_string(frame) + " (" + images[frame].filename().string() + ")");
-    }
-    images[frame] = entry.path();
-  }
-  if (images.empty()) throw InputError(folder.string(), "images", "PNG or JPEG images", "none");
-  return images;
-}
+// --world-tag-size-m must be below this, metres: a larger tag is a size given in millimetres by mistake.
+constexpr double kMaxWorldTagSizeM = 1;
+// --report-magnification 0 (auto): residual vectors are magnified so that the RMS error is drawn this long,
+// pixels, with the RMS taken as at least kMinAutoMagnificationRmsPx and the magnification at least 1.
+constexpr double kAutoResidualLengthPx = 10.0;
+constexpr double kMinAutoMagnificationRmsPx = 1e-3;
+constexpr double kMinAutoMagnification = 1.0;
 
 struct CameraSource {
   std::string name;
   fs::path folder;
 };
 
+// The cameras and their image folders: --camera NAME=FOLDER, else the cameras of INPUT's rig.yaml (read into
+// *input_rig), else INPUT's sub-folders (their rgb/ when present).
 std::vector<CameraSource> CameraSources(const CalibrateArgs& args, std::optional<Rig>* input_rig) {
   std::vector<CameraSource> sources;
   if (!args.camera_dirs.empty()) {
@@ -101,25 +90,19 @@ std::vector<CameraSource> CameraSources(const CalibrateArgs& args, std::optional
   return sources;
 }
 
-void RunCalibrate(const CalibrateArgs& args) {
-  args.detection.Check();  // the calibration options are checked by RunCalibration, after --world tag is mapped
-  CheckOption(args.corner_noise_px >= 0, "calibrate", "corner_noise_px", args.corner_noise_px, "must be >= 0");
-  CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
-              "must be >= 0 (0 = auto)");
-  CalibrationInput input;
-  input.target = ReadTarget(args.target);
-  std::optional<Rig> input_rig;
-  const std::vector<CameraSource> sources = CameraSources(args, &input_rig);
+// The calibration options with --world mapped: "tag" checks its flags and calibrates in the world camera's frame
+// (the tag's frame is applied afterwards); "given" reads the world camera's pose from --given-rig.
+CalibrationOptions WorldOptions(const CalibrateArgs& args, const CalibrationTarget& target,
+                                const std::vector<CameraSource>& sources) {
   CalibrationOptions options = args.options;
-  const bool world_tag = options.world == "tag";
-  if (world_tag) {
-    if (args.world_tag_id < 0 || !(args.world_tag_size_m > 0 && args.world_tag_size_m < 1)) {
+  if (options.world == "tag") {
+    if (args.world_tag_id < 0 || !(args.world_tag_size_m > 0 && args.world_tag_size_m < kMaxWorldTagSizeM)) {
       throw InputError("calibrate: --world tag needs --world-tag-id N and --world-tag-size-m (metres, < 1)");
     }
-    if (input.target.type != CalibrationTarget::Type::kAprilTagGrid) {
+    if (target.type != CalibrationTarget::Type::kAprilTagGrid) {
       throw InputError("calibrate: --world tag needs an AprilTag target (the world tag is found by the same detector)");
     }
-    if (args.world_tag_id >= input.target.first_id && args.world_tag_id < input.target.first_id + input.target.num_tags()) {
+    if (args.world_tag_id >= target.first_id && args.world_tag_id < target.first_id + target.num_tags()) {
       throw InputError("calibrate: --world-tag-id " + std::to_string(args.world_tag_id) +
                        " is a tag of the moving target; the world tag must have another id");
     }
@@ -137,152 +120,153 @@ void RunCalibrate(const CalibrateArgs& args) {
     options.world_camera = name;
     options.world_from_camera_given = *camera->static_world_from_camera;
   }
+  return options;
+}
 
-  std::unique_ptr<AprilTagDetector> detector;
-  if (input.target.type == CalibrationTarget::Type::kAprilTagGrid) {
-    detector = std::make_unique<AprilTagDetector>(input.target.family, args.detection);
-  }
-  std::map<std::string, GreyImage> backgrounds;  // per camera: the image with the most target points
-  nlohmann::json detection_json = nlohmann::json::array();
-  Random noise{args.noise_seed};
-  std::vector<std::vector<std::array<Eigen::Vector2d, 4>>> world_tag_corners;
-  ProgressBar progress;
+// What detection found beyond the calibration input, for the report and --world tag.
+struct Detections {
+  nlohmann::json json = nlohmann::json::array();  // per camera: the detection counts
+  std::map<std::string, GreyImage> backgrounds;   // per camera: the image with the most target points
+  std::vector<std::vector<std::array<Eigen::Vector2d, 4>>> world_tag_corners;  // per camera
+};
+
+nlohmann::json DetectionJson(const std::string& camera, const CameraDetectionCounts& n) {
+  return {{"camera", camera}, {"images", n.images}, {"images_with_target", n.images_with_target},
+          {"tags_accepted", n.tags_accepted}, {"tags_refined", n.tags_refined},
+          {"tags_rejected_hamming", n.tags_rejected_hamming}, {"tags_rejected_margin", n.tags_rejected_margin},
+          {"tags_rejected_border", n.tags_rejected_border}, {"tags_rejected_duplicate", n.tags_rejected_duplicate},
+          {"tags_other_ids", n.tags_other_ids}};
+}
+
+// The target in every camera's images (into input->cameras), with the known intrinsics of INPUT's rig.yaml for
+// --fix-intrinsics.
+Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& options,
+                         const std::vector<CameraSource>& sources, const std::optional<Rig>& input_rig,
+                         Progress* progress, CalibrationInput* input) {
+  Detections detections;
+  EpisodeDetector detector(input->target, {args.detection, args.corner_noise_px, args.noise_seed, args.world_tag_id});
   for (const CameraSource& source : sources) {
-    const std::map<int64_t, fs::path> images = ListImages(source.folder);
-    CalibrationCameraInput camera;
-    camera.name = source.name;
+    const std::map<int64_t, std::string> images = ListFrameImages(source.folder.string());
+    std::optional<CameraIntrinsics> known_intrinsics;
     if (options.fix_intrinsics) {
       const RigCamera* known = input_rig ? input_rig->Find(source.name) : nullptr;
       if (known == nullptr) {
         throw InputError(args.input + "/rig.yaml", "cameras", "intrinsics of camera '" + source.name +
                          "' (--fix-intrinsics)", "none");
       }
-      camera.known_intrinsics = known->intrinsics;
+      known_intrinsics = known->intrinsics;
     }
-    int accepted = 0, hamming = 0, margin = 0, border = 0, duplicate = 0, other = 0, refined = 0, seen = 0;
-    size_t best_points = 0;
-    std::string first_image;
-    std::vector<std::array<Eigen::Vector2d, 4>> tag_corners;
-    ProgressStart(&progress, "detect " + source.name, static_cast<int64_t>(images.size()));
-    for (const auto& [frame, path] : images) {
-      GreyImage image = LoadGreyImage(path.string());
-      if (first_image.empty()) {
-        first_image = path.string();
-        camera.width = image.width;
-        camera.height = image.height;
-      } else if (image.width != camera.width || image.height != camera.height) {
-        throw InputError(path.string(), "image size",
-                         fmt::format("{}x{} like {}", camera.width, camera.height, first_image),
-                         fmt::format("{}x{}", image.width, image.height));
-      }
-      CalibrationView view;
-      view.frame = frame;
-      view.observation = DetectTarget(input.target, image, args.detection, detector.get());
-      if (args.corner_noise_px > 0) {
-        for (Eigen::Vector2d& pixel : view.observation.pixels) {
-          pixel += args.corner_noise_px * Eigen::Vector2d(noise.Normal(), noise.Normal());
-        }
-      }
-      const TargetObservation& o = view.observation;
-      accepted += o.tags_accepted;
-      hamming += o.tags_rejected_hamming;
-      margin += o.tags_rejected_margin;
-      border += o.tags_rejected_border;
-      duplicate += o.tags_rejected_duplicate;
-      other += o.tags_other_ids;
-      refined += o.tags_refined;
-      seen += o.empty() ? 0 : 1;
-      if (o.point_ids.size() > best_points) {
-        best_points = o.point_ids.size();
-        backgrounds[source.name] = std::move(image);
-      }
-      for (const TagDetection& tag : view.observation.other_tags) {
-        if (tag.id == args.world_tag_id) tag_corners.push_back(tag.corners);
-      }
-      camera.views.push_back(std::move(view));
-      ProgressAdvance(&progress);
-    }
-    ProgressFinish(&progress);
-    detection_json.push_back({{"camera", source.name}, {"images", images.size()}, {"images_with_target", seen},
-                              {"tags_accepted", accepted}, {"tags_refined", refined},
-                              {"tags_rejected_hamming", hamming}, {"tags_rejected_margin", margin},
-                              {"tags_rejected_border", border}, {"tags_rejected_duplicate", duplicate},
-                              {"tags_other_ids", other}});
-    input.cameras.push_back(std::move(camera));
-    world_tag_corners.push_back(std::move(tag_corners));
+    CameraDetections found = detector.Detect(source.name, images, progress);
+    found.camera.known_intrinsics = known_intrinsics;
+    detections.json.push_back(DetectionJson(source.name, found.counts));
+    if (found.best_image) detections.backgrounds[source.name] = std::move(*found.best_image);
+    input->cameras.push_back(std::move(found.camera));
+    detections.world_tag_corners.push_back(std::move(found.world_tag_corners));
   }
+  return detections;
+}
 
-  CalibrationResult result = RunCalibration(input, options, &progress);
-  if (world_tag) {
-    const Eigen::Isometry3d tag_from_world = LocateWorldTag(result.cameras, world_tag_corners, args.world_tag_size_m).inverse();
-    for (size_t c = 0; c < result.cameras.size(); ++c) {
-      result.cameras[c].world_from_camera = tag_from_world * result.cameras[c].world_from_camera;
-      result.rig.cameras[c].static_world_from_camera = result.cameras[c].world_from_camera;
-    }
-    for (auto& [frame, pose] : result.world_from_board) pose = tag_from_world * pose;
-  }
-
-  // The rig: keep what the input rig knew beyond calibration (depth scales).
-  Rig rig = result.rig;
+// The calibrated rig, keeping what the input rig knew beyond calibration (depth scales).
+Rig WithInputDepthScales(const Rig& calibrated, const std::optional<Rig>& input_rig) {
+  Rig rig = calibrated;
   for (RigCamera& camera : rig.cameras) {
     const RigCamera* known = input_rig ? input_rig->Find(camera.name) : nullptr;
     if (known != nullptr) camera.depth_scale_m = known->depth_scale_m;
   }
-  const std::string report_dir =
-      args.report.empty() ? (fs::path(args.output).parent_path() / (fs::path(args.output).stem().string() + "_report")).string()
-                          : args.report;
-  fs::create_directories(report_dir);
+  return rig;
+}
+
+// One camera's entry in report.json; also writes its residual image into report_dir when it has a background.
+nlohmann::json CameraReport(const CameraCalibration& camera, const Detections& detections, double magnification_arg,
+                            const std::string& report_dir) {
+  const Eigen::Matrix4d pose = camera.world_from_camera.matrix();
+  std::vector<std::vector<double>> rows(4, std::vector<double>(4));
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) rows[r][c] = pose(r, c);
+  }
+  nlohmann::json views = nlohmann::json::array();
+  for (const ViewResidual& view : camera.views) {
+    views.push_back({{"frame", view.frame}, {"points", view.point_ids.size()}, {"rms_px", view.rms_px}});
+  }
+  const CameraIntrinsics& k = camera.intrinsics;
+  const auto& s = camera.intrinsics_std;
+  const nlohmann::json report = {
+      {"name", camera.name},
+      {"rms_px", camera.rms_px},
+      {"views_used", camera.views_used},
+      {"views_without_target", camera.views_without_target},
+      {"observations", camera.observations},
+      {"outliers", camera.outliers},
+      {"intrinsics", {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
+                      {"distortion_k1_k2_p1_p2_k3", k.distortion}}},
+      {"intrinsics_std", {{"fx", s[0]}, {"fy", s[1]}, {"cx", s[2]}, {"cy", s[3]},
+                          {"distortion_k1_k2_p1_p2_k3", {s[4], s[5], s[6], s[7], s[8]}}}},
+      {"world_from_camera", rows},
+      {"rotation_std_deg", {camera.rotation_std_deg.x(), camera.rotation_std_deg.y(), camera.rotation_std_deg.z()}},
+      {"position_std_m", {camera.position_std_m.x(), camera.position_std_m.y(), camera.position_std_m.z()}},
+      {"residual_image", camera.name + "_residuals.png"},
+      {"views", views}};
+  const auto background = detections.backgrounds.find(camera.name);
+  if (background != detections.backgrounds.end()) {
+    const double magnification =
+        magnification_arg > 0
+            ? magnification_arg
+            : std::max(kMinAutoMagnification,
+                       std::round(kAutoResidualLengthPx / std::max(camera.rms_px, kMinAutoMagnificationRmsPx)));
+    SaveColorPng(DrawResiduals(background->second, camera, magnification),
+                 (fs::path(report_dir) / (camera.name + "_residuals.png")).string());
+  }
+  return report;
+}
+
+// report.json and the residual images in report_dir.
+void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, const std::string& default_camera,
+                 const CalibrationResult& result, const Detections& detections, const std::string& report_dir) {
   nlohmann::json cameras = nlohmann::json::array();
   for (const CameraCalibration& camera : result.cameras) {
-    const Eigen::Matrix4d pose = camera.world_from_camera.matrix();
-    std::vector<std::vector<double>> rows(4, std::vector<double>(4));
-    for (int r = 0; r < 4; ++r) {
-      for (int c = 0; c < 4; ++c) rows[r][c] = pose(r, c);
-    }
-    nlohmann::json views = nlohmann::json::array();
-    for (const ViewResidual& view : camera.views) {
-      views.push_back({{"frame", view.frame}, {"points", view.point_ids.size()}, {"rms_px", view.rms_px}});
-    }
-    const CameraIntrinsics& k = camera.intrinsics;
-    const auto& s = camera.intrinsics_std;
-    cameras.push_back(
-        {{"name", camera.name},
-         {"rms_px", camera.rms_px},
-         {"views_used", camera.views_used},
-         {"views_without_target", camera.views_without_target},
-         {"observations", camera.observations},
-         {"outliers", camera.outliers},
-         {"intrinsics", {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
-                         {"distortion_k1_k2_p1_p2_k3", k.distortion}}},
-         {"intrinsics_std", {{"fx", s[0]}, {"fy", s[1]}, {"cx", s[2]}, {"cy", s[3]},
-                             {"distortion_k1_k2_p1_p2_k3", {s[4], s[5], s[6], s[7], s[8]}}}},
-         {"world_from_camera", rows},
-         {"rotation_std_deg", {camera.rotation_std_deg.x(), camera.rotation_std_deg.y(), camera.rotation_std_deg.z()}},
-         {"position_std_m", {camera.position_std_m.x(), camera.position_std_m.y(), camera.position_std_m.z()}},
-         {"residual_image", camera.name + "_residuals.png"},
-         {"views", views}});
-    const auto background = backgrounds.find(camera.name);
-    if (background != backgrounds.end()) {
-      const double magnification =
-          args.report_magnification > 0 ? args.report_magnification : std::max(1.0, std::round(10.0 / std::max(camera.rms_px, 1e-3)));
-      SaveColorPng(DrawResiduals(background->second, camera, magnification),
-                   (fs::path(report_dir) / (camera.name + "_residuals.png")).string());
-    }
+    cameras.push_back(CameraReport(camera, detections, args.report_magnification, report_dir));
   }
   const nlohmann::json report = {{"command", CommandLine()},
                                  {"tool_version", P4D_VERSION},
                                  {"target", args.target},
                                  {"rig", args.output},
-                                 {"world", world_tag ? std::string("tag") : options.world},
-                                 {"world_camera", options.world_camera.empty() ? sources[0].name : options.world_camera},
+                                 {"world", args.options.world == "tag" ? std::string("tag") : options.world},
+                                 {"world_camera", options.world_camera.empty() ? default_camera : options.world_camera},
                                  {"rms_px", result.rms_px},
                                  {"initial_rms_px", result.initial_rms_px},
                                  {"iterations", result.iterations},
                                  {"covariance_ok", result.covariance_ok},
                                  {"corner_noise_px", args.corner_noise_px},
-                                 {"detection", detection_json},
+                                 {"detection", detections.json},
                                  {"cameras", cameras}};
   WriteSummary(report, (fs::path(report_dir) / "report.json").string());
+}
+
+void RunCalibrate(const CalibrateArgs& args) {
+  args.detection.Check();  // the calibration options are checked by RunCalibration, after --world tag is mapped
+  CheckOption(args.corner_noise_px >= 0, "calibrate", "corner_noise_px", args.corner_noise_px, "must be >= 0");
+  CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
+              "must be >= 0 (0 = auto)");
+  CalibrationInput input;
+  input.target = ReadTarget(args.target);
+  std::optional<Rig> input_rig;
+  const std::vector<CameraSource> sources = CameraSources(args, &input_rig);
+  const CalibrationOptions options = WorldOptions(args, input.target, sources);
+
+  ProgressBar progress;
+  const Detections detections = DetectCameras(args, options, sources, input_rig, &progress, &input);
+  CalibrationResult result = RunCalibration(input, options, &progress);
+  if (args.options.world == "tag") {
+    ChangeWorldFrame(LocateWorldTag(result.cameras, detections.world_tag_corners, args.world_tag_size_m).inverse(),
+                     &result);
+  }
+
+  const Rig rig = WithInputDepthScales(result.rig, input_rig);
+  const std::string report_dir =
+      args.report.empty() ? (fs::path(args.output).parent_path() / (fs::path(args.output).stem().string() + "_report")).string()
+                          : args.report;
+  fs::create_directories(report_dir);
+  WriteReport(args, options, sources[0].name, result, detections, report_dir);
   WriteRig(rig, args.output);  // last: a rig file exists only for a finished calibration
   for (const CameraCalibration& camera : result.cameras) {
     Log("calibrate", fmt::format("{}: RMS {:.3f} px, {} views, fx {:.2f} ± {:.2f}, fy {:.2f} ± {:.2f}, {} outliers",

@@ -119,6 +119,11 @@ Eigen::Isometry3d LocateWorldTag(const std::vector<CameraCalibration>& cameras,
                                  const std::vector<std::vector<std::array<Eigen::Vector2d, 4>>>& corners_per_view,
                                  double tag_size_m);
 
+// Re-expresses a calibration in another world frame: every world_from_camera (of the cameras and of the rig) and
+// every world_from_board becomes new_world_from_world * it. With LocateWorldTag(...).inverse() the world tag's
+// frame becomes the world frame.
+void ChangeWorldFrame(const Eigen::Isometry3d& new_world_from_world, CalibrationResult* result);
+
 // The reference: OpenCV's calibrateCamera run per camera on the same observations (intrinsics and per-view
 // board poses only, no rig). Returns each camera's RMS reprojection error in pixels. For benchmarks and
 // cross-checks.

@@ -174,6 +174,34 @@ CalibrationCameraInput FakeCamera(const std::string& name, const CalibrationCame
   return camera;
 }
 
+// Moving the world frame moves every camera (result and rig) and every board pose with it.
+TEST(ChangeWorldFrame, PremultipliesEveryWorldPose) {
+  CalibrationResult result;
+  Eigen::Isometry3d world_from_camera = Eigen::Isometry3d::Identity();
+  world_from_camera.translate(Eigen::Vector3d(0.1, 0.2, 0.3));
+  for (const char* name : {"a", "b"}) {
+    CameraCalibration camera;
+    camera.name = name;
+    camera.world_from_camera = world_from_camera;
+    result.cameras.push_back(camera);
+    RigCamera rig_camera;
+    rig_camera.name = name;
+    rig_camera.static_world_from_camera = world_from_camera;
+    result.rig.cameras.push_back(rig_camera);
+    world_from_camera.rotate(Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitY()));
+  }
+  result.world_from_board[4] = Eigen::Isometry3d(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitX()));
+  const CalibrationResult before = result;
+  const Eigen::Isometry3d new_from_old(Eigen::Translation3d(1, 2, 3) * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()));
+  ChangeWorldFrame(new_from_old, &result);
+  for (size_t c = 0; c < 2; ++c) {
+    const Eigen::Matrix4d expected = (new_from_old * before.cameras[c].world_from_camera).matrix();
+    EXPECT_TRUE(result.cameras[c].world_from_camera.matrix().isApprox(expected));
+    EXPECT_TRUE(result.rig.cameras[c].static_world_from_camera->matrix().isApprox(expected));
+  }
+  EXPECT_TRUE(result.world_from_board.at(4).matrix().isApprox((new_from_old * before.world_from_board.at(4)).matrix()));
+}
+
 TEST(RunCalibration, RefusesInputThatCannotGiveAGoodAnswer) {
   const BoardEpisode& episode = BoardSample();
   const CalibrationCameraInput& left = episode.input.cameras[0];

@@ -1,0 +1,81 @@
+// Finding the calibration target in every image of a rig's cameras (`p4d calibrate`): a camera's images keyed by
+// frame number, the target's points in each (optionally with Gaussian noise added, for accuracy studies), the
+// camera's detection counts for the report, its image with the most target points (the background of the
+// residual picture), and the corners of a world tag fixed in the scene (LocateWorldTag).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/calibrate.h"
+#include "calib/detect.h"
+#include "calib/target.h"
+#include "core/progress.h"
+#include "core/random.h"
+#include "geometry/image.h"
+
+namespace p4d {
+
+struct EpisodeDetectionOptions {
+  DetectionOptions detection;
+  double corner_noise_px = 0;  // std. dev. of Gaussian noise added to every detected point, pixels, >= 0
+  uint64_t noise_seed = 0;     // seed of that noise: one sequence over all cameras, in the order detected
+  int world_tag_id = -1;       // a tag fixed in the scene (not on the target) whose corners are collected; -1: none
+  void Check() const;
+};
+
+// One camera's detection counts over its images: the sums of TargetObservation's tag counts.
+struct CameraDetectionCounts {
+  int64_t images = 0;
+  int images_with_target = 0;
+  int tags_accepted = 0;
+  int tags_refined = 0;
+  int tags_rejected_hamming = 0;
+  int tags_rejected_margin = 0;
+  int tags_rejected_border = 0;
+  int tags_rejected_duplicate = 0;
+  int tags_other_ids = 0;
+};
+
+struct CameraDetections {
+  CalibrationCameraInput camera;  // name, image size and one view per image (known_intrinsics left unset)
+  CameraDetectionCounts counts;
+  std::optional<GreyImage> best_image;  // the image with the most target points; none when no image shows any
+  std::vector<std::array<Eigen::Vector2d, 4>> world_tag_corners;  // per image showing the world tag, in order
+};
+
+// The image files (.png, .jpg, .jpeg) of a folder keyed by frame number: the trailing digits of the file stem
+// (000012.png, left12.jpg), as in episodes. InputError for a missing folder, a name without a frame number, two
+// images of one frame, or no images.
+std::map<int64_t, std::string> ListFrameImages(const std::string& folder);
+
+// Finds the target in the images of one camera after another, with one AprilTag detector (built once: tag
+// families take tens of MB) and one noise sequence.
+class EpisodeDetector {
+ public:
+  EpisodeDetector(const CalibrationTarget& target, const EpisodeDetectionOptions& options);
+  ~EpisodeDetector();
+  EpisodeDetector(const EpisodeDetector&) = delete;
+  EpisodeDetector& operator=(const EpisodeDetector&) = delete;
+
+  // The target in every image of camera `name` (`images` as ListFrameImages gives them), in frame order; one
+  // progress phase "detect <name>". InputError for an unreadable image or one whose size differs from the
+  // camera's first image.
+  CameraDetections Detect(const std::string& name, const std::map<int64_t, std::string>& images,
+                          Progress* progress);
+
+ private:
+  CalibrationTarget target_;
+  EpisodeDetectionOptions options_;
+  std::unique_ptr<AprilTagDetector> detector_;  // for AprilTag grids only
+  Random noise_;
+};
+
+}  // namespace p4d
