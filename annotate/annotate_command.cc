@@ -8,6 +8,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -21,16 +22,6 @@
 namespace p4d::cli {
 namespace {
 namespace fs = std::filesystem;
-
-void AddOverlayFlags(CLI::App* sub, OverlayOptions* o) {
-  sub->add_option("--trail-frames", o->trail_frames, "Overlay: frames of trail per point, [0, 1000]")
-      ->capture_default_str();
-  sub->add_option("--max-drawn-points", o->max_points, "Overlay: tracks drawn, evenly spaced, [1, 100000]")
-      ->capture_default_str();
-  sub->add_option("--fps", o->fps, "Overlay video frame rate, (0, 240]")->capture_default_str();
-  sub->add_option("--num-stills", o->num_stills, "Overlay PNG stills per camera, [0, 100]")->capture_default_str();
-  sub->add_option("--overlay-cameras", o->cameras, "Cameras drawn (default all)");
-}
 
 nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
   return {{"files", s.files}, {"files_written", s.files_written}, {"cameras_drawn", s.cameras},
@@ -103,12 +94,9 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   nlohmann::json options = {{"masks", args.masks},
                             {"queries", args.queries},
                             {"query_pixels", args.query_pixels},
-                            {"segment", SegmentOptionsJson(args.segment)},
-                            {"track", TrackerOptionsJson(args.track)},
-                            {"overlay", {{"trail_frames", args.overlay.trail_frames},
-                                         {"max_points", args.overlay.max_points}, {"fps", args.overlay.fps},
-                                         {"num_stills", args.overlay.num_stills},
-                                         {"cameras", args.overlay.cameras}}}};
+                            {"segment", OptionsJson(args.segment)},
+                            {"track", OptionsJson(args.track)},
+                            {"overlay", OptionsJson(args.overlay)}};
   options["track"]["robot_model"] = args.robot_model;
   options["episode"] = fs::absolute(args.episode).lexically_normal().string();
   const fs::path marker = out / ".p4d_annotate";
@@ -186,10 +174,10 @@ void AddAnnotateCommand(CLI::App* app) {
   sub->add_option("--queries", args->queries, "Track the points of this tracks file instead of sampling");
   sub->add_option("--query-pixels", args->query_pixels,
                   "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
-  AddSegmentFlags(sub, &args->segment);
-  AddTrackerFlags(sub, &args->track);
+  AddOptionFlags(sub, &args->segment, "segment-");
+  AddOptionFlags(sub, &args->track);
   AddRobotModelFlag(sub, &args->robot_model);
-  AddOverlayFlags(sub, &args->overlay);
+  AddOptionFlags(sub, &args->overlay, "overlay-");
   sub->callback([args] { RunAnnotateCommand(*args); });
 
   auto viz = std::make_shared<VizArgs>();
@@ -197,7 +185,7 @@ void AddAnnotateCommand(CLI::App* app) {
   v->add_option("EPISODE", viz->episode, "Episode folder")->required();
   v->add_option("TRACKS", viz->tracks, "Tracks file (HDF5)")->required();
   v->add_option("-o,--output", viz->output, "Output folder")->required();
-  AddOverlayFlags(v, &viz->overlay);
+  AddOptionFlags(v, &viz->overlay);
   v->callback([viz] { RunVizCommand(*viz); });
 }
 

@@ -146,7 +146,7 @@ void AddEvalCommand(CLI::App* app) {
       ->capture_default_str();
   sub->add_option("--moving-threshold-m", args->options.moving_threshold_m, "Moving: farther than this from frame 0")
       ->capture_default_str();
-  sub->add_option("--json", args->json, "Metrics JSON (default: <pred>.eval.json)");
+  sub->add_option("--summary", args->json, "Metrics JSON, the stage's summary (default: <pred>.eval.json)");
   sub->callback([args] { RunEvalCommand(*args); });
 }
 

@@ -7,6 +7,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "export/ply.h"
 #include "geometry/lift/lift.h"
@@ -20,7 +21,6 @@ struct LiftArgs {
   bool all = false;    // lift and fuse every frame
   std::string output;
   std::string summary;
-  std::vector<double> crop_min_m, crop_max_m;
   LiftOptions options;
   EpisodeOptions episode_options;
 };
@@ -30,21 +30,12 @@ nlohmann::json CountsJson(const LiftCounts& c) {
           {"flying", c.flying}, {"cropped", c.cropped}, {"lifted", c.lifted}};
 }
 
-nlohmann::json OptionsJson(const LiftOptions& o) {
-  return {{"min_depth_m", o.min_depth_m}, {"max_depth_m", o.max_depth_m},
-          {"flying_pixel_max_jump", o.flying_pixel_max_jump}, {"voxel_size_m", o.voxel_size_m},
-          {"crop_min_m", {o.crop_min_m[0], o.crop_min_m[1], o.crop_min_m[2]}},
-          {"crop_max_m", {o.crop_max_m[0], o.crop_max_m[1], o.crop_max_m[2]}}, {"cameras", o.cameras},
-          {"use_masks", o.use_masks}};
-}
 
 void RunLiftCommand(LiftArgs& args) {
   if ((args.frame >= 0) == args.all) {
     throw InputError("p4d lift: --frame / --all: expected exactly one of them, found " +
                      std::string(args.all ? "both" : "neither"));
   }
-  for (size_t i = 0; i < args.crop_min_m.size(); ++i) args.options.crop_min_m[i] = args.crop_min_m[i];
-  for (size_t i = 0; i < args.crop_max_m.size(); ++i) args.options.crop_max_m[i] = args.crop_max_m[i];
   args.options.Check();  // before any reading: bad options fail fast
   const Episode episode = OpenEpisode(args.episode, args.episode_options);
   LiftInput input;
@@ -90,23 +81,7 @@ void AddLiftCommand(CLI::App* app) {
   sub->add_flag("--all", args->all, "Lift and fuse every frame");
   sub->add_option("-o,--output", args->output, "Output PLY file (binary little-endian)")->required();
   sub->add_option("--summary", args->summary, "Summary JSON path (default: <output>.summary.json)");
-  LiftOptions& o = args->options;
-  sub->add_option("--min-depth-m", o.min_depth_m, "Nearest depth kept, metres, >= 0")->capture_default_str();
-  sub->add_option("--max-depth-m", o.max_depth_m, "Farthest depth kept, metres, > min")->capture_default_str();
-  sub->add_option("--flying-pixel-max-jump", o.flying_pixel_max_jump,
-                  "Drop pixels whose depth differs from a 4-neighbour by more than this fraction of their depth; "
-                  "[0, 1], 0 = off")
-      ->capture_default_str();
-  sub->add_option("--voxel-size-m", o.voxel_size_m, "Voxel-grid downsampling edge, metres; 0 = off")
-      ->capture_default_str();
-  sub->add_option("--crop-min-m", args->crop_min_m, "Workspace crop box minimum corner x y z, world metres (default: none)")
-      ->expected(3);
-  sub->add_option("--crop-max-m", args->crop_max_m, "Workspace crop box maximum corner x y z, world metres (default: none)")
-      ->expected(3);
-  sub->add_option("--cameras", o.cameras, "Cameras to lift, comma separated (default: all)")->delimiter(',');
-  sub->add_option("--use-masks", o.use_masks,
-                  "Attach mask values as point labels when every camera has masks (true/false)")
-      ->capture_default_str();
+  AddOptionFlags(sub, &args->options);
   sub->add_option("--tum-max-time-difference-s", args->episode_options.tum_max_time_difference_s,
                   "TUM layout: largest RGB/depth/pose time difference for association, seconds")
       ->capture_default_str();

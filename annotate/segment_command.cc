@@ -5,38 +5,13 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
 #include "geometry/episode.h"
 #include "geometry/segment/segment.h"
 #include "tracks/sim/robot_kinematics.h"
 
 namespace p4d::cli {
-
-nlohmann::json SegmentOptionsJson(const SegmentOptions& o) {
-  return {{"foreground", o.foreground},
-          {"background_quantile", o.background_quantile},
-          {"margin_m", o.margin_m},
-          {"margin_rel", o.margin_rel},
-          {"max_model_frames", o.max_model_frames},
-          {"opening_px", o.opening_px},
-          {"min_depth_m", o.min_depth_m},
-          {"max_depth_m", o.max_depth_m},
-          {"octomap_resolution_m", o.octomap_resolution_m},
-          {"octomap_frames", o.octomap_frames},
-          {"octomap_freed", o.octomap_freed},
-          {"instances", o.instances},
-          {"plane_distance_m", o.plane_distance_m},
-          {"min_plane_fraction", o.min_plane_fraction},
-          {"voxel_m", o.voxel_m},
-          {"cluster_tolerance_m", o.cluster_tolerance_m},
-          {"min_cluster_points", o.min_cluster_points},
-          {"max_motion_m", o.max_motion_m},
-          {"rigid_distance_m", o.rigid_distance_m},
-          {"min_rigid_overlap", o.min_rigid_overlap},
-          {"rigid_check_stride", o.rigid_check_stride},
-          {"known_body_distance_m", o.known_body_distance_m},
-          {"seed", o.seed}};
-}
 
 nlohmann::json SegmentSummaryJson(const SegmentSummary& s) {
   nlohmann::json values = nlohmann::json::array();
@@ -50,55 +25,6 @@ nlohmann::json SegmentSummaryJson(const SegmentSummary& s) {
           {"plane", s.plane}, {"octomap_voxels", s.octomap_voxels},
           {"octomap_freed_voxels", s.octomap_freed_voxels}, {"values", values},
           {"dropped_small_clusters", s.dropped_small_clusters}, {"dropped_plane", s.dropped_plane}};
-}
-
-void AddSegmentFlags(CLI::App* sub, SegmentOptions* options) {
-  SegmentOptions& o = *options;
-  sub->add_option("--foreground", o.foreground,
-                  "Foreground: depth (per-pixel background of fixed cameras), octomap (static-scene occupancy, also "
-                  "moving cameras) or auto")->capture_default_str();
-  sub->add_option("--background-quantile", o.background_quantile,
-                  "Quantile of a pixel's depths taken as background, (0, 1]")->capture_default_str();
-  sub->add_option("--margin-m", o.margin_m, "Foreground: in front of the background by more than this, metres")
-      ->capture_default_str();
-  sub->add_option("--margin-rel", o.margin_rel, "Plus this fraction of the background depth")->capture_default_str();
-  sub->add_option("--max-model-frames", o.max_model_frames, "Frames per camera for the model, [1, 10000]")
-      ->capture_default_str();
-  sub->add_option("--opening-px", o.opening_px, "Radius of the speck-removing opening, pixels, [0, 10]")
-      ->capture_default_str();
-  sub->add_option("--segment-min-depth-m", o.min_depth_m, "Valid depth from, metres")->capture_default_str();
-  sub->add_option("--segment-max-depth-m", o.max_depth_m, "Valid depth up to, metres")->capture_default_str();
-  sub->add_option("--octomap-resolution-m", o.octomap_resolution_m, "Static-scene voxel edge, metres, [0.002, 0.2]")
-      ->capture_default_str();
-  sub->add_option("--octomap-frames", o.octomap_frames,
-                  "Frames per camera in the static map when every camera moves, [1, 1000]")->capture_default_str();
-  sub->add_flag("!--no-octomap-freed", o.octomap_freed,
-                "Static-map space later seen through (a body moved away) stays occupied");
-  sub->add_flag("!--no-instances", o.instances,
-                "One foreground value instead of instances (table plane removal, Euclidean clusters, identities "
-                "over time, rigidity check)");
-  sub->add_option("--plane-distance-m", o.plane_distance_m, "Table plane inlier distance, metres, > 0")
-      ->capture_default_str();
-  sub->add_option("--min-plane-fraction", o.min_plane_fraction,
-                  "The plane is used when it holds this share of the static scene, [0, 1]")->capture_default_str();
-  sub->add_option("--voxel-m", o.voxel_m, "Voxel edge of the clustered clouds, metres, > 0")->capture_default_str();
-  sub->add_option("--cluster-tolerance-m", o.cluster_tolerance_m, "Euclidean clustering distance, metres")
-      ->capture_default_str();
-  sub->add_option("--min-cluster-points", o.min_cluster_points, "Smaller clusters (voxels) are noise, >= 1")
-      ->capture_default_str();
-  sub->add_option("--max-motion-m", o.max_motion_m,
-                  "A point keeps the identity of the previous frame's nearest point within this, metres")
-      ->capture_default_str();
-  sub->add_option("--rigid-distance-m", o.rigid_distance_m, "Rigidity check: registered point distance, metres")
-      ->capture_default_str();
-  sub->add_option("--min-rigid-overlap", o.min_rigid_overlap, "Rigidity check: mean share within it, [0, 1]")
-      ->capture_default_str();
-  sub->add_option("--rigid-check-stride", o.rigid_check_stride, "Rigidity check: every this many frames, >= 1")
-      ->capture_default_str();
-  sub->add_option("--known-body-distance-m", o.known_body_distance_m,
-                  "With a robot model: a pixel this close to the robot's surface is that body, metres")
-      ->capture_default_str();
-  sub->add_option("--segment-seed", o.seed, "Seed of the robot surface samples")->capture_default_str();
 }
 
 std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, const Episode& episode,
@@ -130,7 +56,7 @@ void RunSegmentCommand(const SegmentArgs& args) {
   summary["episode"] = args.episode;
   summary["masks"] = args.output;
   summary["robot_model"] = args.robot_model;
-  summary["options"] = SegmentOptionsJson(args.options);
+  summary["options"] = OptionsJson(args.options);
   WriteSummary(summary, args.summary.empty() ? args.output + "/segment_summary.json" : args.summary);
   for (size_t c = 0; c < s.cameras.size(); ++c) {
     Log("segment", fmt::format("{} ({}): foreground {:.1f} % of pixels", s.cameras[c], s.foreground_method[c],
@@ -162,7 +88,7 @@ void AddSegmentCommand(CLI::App* app) {
   sub->add_option("--robot-model", args->robot_model,
                   "Robot model (MJCF) posed by the episode's proprio.csv: pixels on its surface get its bodies")
       ->check(CLI::ExistingFile);
-  AddSegmentFlags(sub, &args->options);
+  AddOptionFlags(sub, &args->options);
   sub->callback([args] { RunSegmentCommand(*args); });
 }
 

@@ -19,12 +19,10 @@ class App;
 
 namespace p4d::cli {
 
-void AddTrackerFlags(CLI::App* sub, TrackerOptions* options);
 // The queries of --queries (a tracks file; its frame count must match the episode) or --query-pixels (a CSV of
 // camera,frame,u,v), or none; both given is an input error.
 std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
                                   const std::string& query_pixels_path);
-nlohmann::json TrackerOptionsJson(const TrackerOptions& options);
 // --robot-model (an MJCF file), shared by track, segment and annotate.
 void AddRobotModelFlag(CLI::App* sub, std::string* robot_model);
 // The robot's bodies posed by --robot-model and the episode's proprio.csv (tracks/sim/robot_kinematics.h), or null
@@ -32,8 +30,6 @@ void AddRobotModelFlag(CLI::App* sub, std::string* robot_model);
 std::unique_ptr<PosedBodies> MakePosedBodies(const std::string& robot_model, const Episode& episode);
 nlohmann::json TrackerSummaryJson(const TrackerSummary& summary);
 
-void AddSegmentFlags(CLI::App* sub, SegmentOptions* options);
-nlohmann::json SegmentOptionsJson(const SegmentOptions& options);
 nlohmann::json SegmentSummaryJson(const SegmentSummary& summary);
 // The robot's surface from --robot-model (tracks/sim/robot_kinematics.h), or null without a model.
 std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, const Episode& episode,

@@ -4,6 +4,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
 #include "core/error.h"
 #include "geometry/episode.h"
@@ -12,40 +13,6 @@
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {
-
-nlohmann::json TrackerOptionsJson(const TrackerOptions& o) {
-  return {{"num_points", o.num_points},
-          {"seed", o.seed},
-          {"foreground_share", o.foreground_share},
-          {"query_frames", o.query_frames},
-          {"min_depth_m", o.min_depth_m},
-          {"max_depth_m", o.max_depth_m},
-          {"edge_jump_rel", o.edge_jump_rel},
-          {"workspace_min_m", o.workspace_min_m},
-          {"workspace_max_m", o.workspace_max_m},
-          {"lk_window_px", o.lk_window_px},
-          {"lk_levels", o.lk_levels},
-          {"max_fb_error_px", o.max_fb_error_px},
-          {"depth_margin_m", o.depth_margin_m},
-          {"depth_margin_rel", o.depth_margin_rel},
-          {"neighbours", o.neighbours},
-          {"max_neighbour_distance_m", o.max_neighbour_distance_m},
-          {"still_px", o.still_px},
-          {"static_background", o.static_background},
-          {"rigidity_tolerance_m", o.rigidity_tolerance_m},
-          {"depth_noise_at_1m_m", o.depth_noise_at_1m_m},
-          {"parts", o.parts},
-          {"flow_points_per_part", o.flow_points_per_part},
-          {"part_depth_gate_m", o.part_depth_gate_m},
-          {"part_inlier_m", o.part_inlier_m},
-          {"min_part_spread_m", o.min_part_spread_m},
-          {"surface_points", o.surface_points},
-          {"surface_max_distance_m", o.surface_max_distance_m},
-          {"surface_iterations", o.surface_iterations},
-          {"templates", o.templates},
-          {"max_template_error", o.max_template_error},
-          {"max_template_shift_px", o.max_template_shift_px}};
-}
 
 nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
   return {{"frames", s.frames},
@@ -106,75 +73,6 @@ std::unique_ptr<PosedBodies> MakePosedBodies(const std::string& robot_model, con
   return std::make_unique<RobotKinematics>(robot_model, episode);
 }
 
-void AddTrackerFlags(CLI::App* sub, TrackerOptions* options) {
-  TrackerOptions& o = *options;
-  sub->add_option("--num-points", o.num_points, "Queries sampled, [1, 100000]")->capture_default_str();
-  sub->add_option("--seed", o.seed, "Seed of the query sampling")->capture_default_str();
-  sub->add_option("--foreground-share", o.foreground_share, "Share of queries on masked pixels, [0, 1]")
-      ->capture_default_str();
-  sub->add_option("--query-frames", o.query_frames,
-                  "Frames at which queries are sampled (the points are split evenly between them)")
-      ->capture_default_str();
-  sub->add_option("--min-depth-m", o.min_depth_m, "Valid depth from, metres")->capture_default_str();
-  sub->add_option("--max-depth-m", o.max_depth_m, "Valid depth up to, metres")->capture_default_str();
-  sub->add_option("--edge-jump-rel", o.edge_jump_rel, "Depth edge: 3x3 depth range above this x depth, > 0")
-      ->capture_default_str();
-  sub->add_option("--workspace-min-m", o.workspace_min_m, "Workspace box minimum x y z, world metres");
-  sub->add_option("--workspace-max-m", o.workspace_max_m, "Workspace box maximum x y z, world metres");
-  sub->add_option("--lk-window-px", o.lk_window_px, "Lucas-Kanade window, odd pixels, [5, 61]")->capture_default_str();
-  sub->add_option("--lk-levels", o.lk_levels, "Pyramid levels, [0, 6]")->capture_default_str();
-  sub->add_option("--max-fb-error-px", o.max_fb_error_px, "Forward-backward error limit, pixels, > 0")
-      ->capture_default_str();
-  sub->add_option("--depth-margin-m", o.depth_margin_m, "Depth consistency margin, metres, >= 0")
-      ->capture_default_str();
-  sub->add_option("--depth-margin-rel", o.depth_margin_rel, "Plus this fraction of the depth, >= 0")
-      ->capture_default_str();
-  sub->add_option("--rigidity-tolerance-m", o.rigidity_tolerance_m,
-                  "Updates off their neighbours' rigid motion by more are replaced by it, metres (0 = off)")
-      ->capture_default_str();
-  sub->add_flag("!--no-static-background", o.static_background,
-                "Track background queries too (by default, with masks and fixed cameras, they stay still)");
-  sub->add_option("--still-px", o.still_px, "Flow below this keeps a point where it was, pixels, >= 0")
-      ->capture_default_str();
-  sub->add_option("--depth-noise-at-1m-m", o.depth_noise_at_1m_m,
-                  "Depth noise sigma at 1 m (grows with depth^2), metres; margins widen by 3 sigma; -1 = estimate")
-      ->capture_default_str();
-  sub->add_option("--parts", o.parts,
-                  "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto (masks when every "
-                  "camera has masks and the episode a masks.yaml)")
-      ->capture_default_str();
-  sub->add_option("--flow-points-per-part", o.flow_points_per_part,
-                  "Points of a rigid part flowed per camera and frame, 0 = all")
-      ->capture_default_str();
-  sub->add_option("--part-depth-gate-m", o.part_depth_gate_m,
-                  "A part's flow result is kept when its depth is within this of the prediction, metres, >= 0")
-      ->capture_default_str();
-  sub->add_option("--part-inlier-m", o.part_inlier_m, "Robust part fit: inlier distance floor, metres, > 0")
-      ->capture_default_str();
-  sub->add_option("--min-part-spread-m", o.min_part_spread_m,
-                  "Parts whose inliers spread less off a line update their translation only, metres, >= 0")
-      ->capture_default_str();
-  sub->add_option("--surface-points", o.surface_points,
-                  "Model points per part registered to its masked depth each frame (0 = flow only), [0, 100000]")
-      ->capture_default_str();
-  sub->add_option("--surface-max-distance-m", o.surface_max_distance_m,
-                  "Registration association distance, metres, > 0")
-      ->capture_default_str();
-  sub->add_option("--surface-iterations", o.surface_iterations, "Registration Gauss-Newton steps, [1, 100]")
-      ->capture_default_str();
-  sub->add_flag("!--no-templates", o.templates, "Do not match points against their query-frame appearance");
-  sub->add_option("--max-template-error", o.max_template_error,
-                  "Template matches with a larger mean absolute grey difference are rejected, grey levels, > 0")
-      ->capture_default_str();
-  sub->add_option("--max-template-shift-px", o.max_template_shift_px,
-                  "Largest correction a template match may make to the flow's result, pixels, > 0")
-      ->capture_default_str();
-  sub->add_option("--neighbours", o.neighbours,
-                  "Points tracked alone: at least this many Delaunay-graph neighbours, [3, 64]")->capture_default_str();
-  sub->add_option("--max-neighbour-distance-m", o.max_neighbour_distance_m,
-                  "Points tracked alone: no neighbour farther than this, metres")->capture_default_str();
-}
-
 namespace {
 
 struct TrackArgs {
@@ -194,7 +92,7 @@ void RunTrackCommand(const TrackArgs& args) {
   ProgressBar progress;
   const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);
   TrackerResult result = RunTrack({episode, queries ? &*queries : nullptr, robot.get()}, args.options, &progress);
-  nlohmann::json options = TrackerOptionsJson(args.options);
+  nlohmann::json options = OptionsJson(args.options);
   options["robot_model"] = args.robot_model;
   options["queries"] = args.queries;
   options["query_pixels"] = args.query_pixels;
@@ -226,7 +124,7 @@ void AddTrackCommand(CLI::App* app) {
   sub->add_option("--query-pixels", args->query_pixels,
                   "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
-  AddTrackerFlags(sub, &args->options);
+  AddOptionFlags(sub, &args->options);
   AddRobotModelFlag(sub, &args->robot_model);
   sub->callback([args] { RunTrackCommand(*args); });
 }

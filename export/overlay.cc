@@ -16,15 +16,6 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
-void OverlayOptions::Check() const {
-  CheckOption(trail_frames >= 0 && trail_frames <= 1000, "OverlayOptions", "trail_frames", trail_frames,
-              "must be in [0, 1000]");
-  CheckOption(max_points >= 1 && max_points <= 100000, "OverlayOptions", "max_points", max_points,
-              "must be in [1, 100000]");
-  CheckOption(fps > 0 && fps <= 240, "OverlayOptions", "fps", fps, "must be in (0, 240]");
-  CheckOption(num_stills >= 0 && num_stills <= 100, "OverlayOptions", "num_stills", num_stills,
-              "must be in [0, 100]");
-}
 
 namespace {
 
@@ -57,7 +48,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   }
   // Evenly spaced track indices.
   std::vector<int> drawn;
-  const int N = tracks.num_points, shown = std::min(N, options.max_points);
+  const int N = tracks.num_points, shown = std::min(N, options.max_drawn_points);
   for (int i = 0; i < shown; ++i) drawn.push_back(static_cast<int>(static_cast<int64_t>(i) * N / shown));
   std::vector<int> still_frames;
   for (int k = 0; k < options.num_stills; ++k) {

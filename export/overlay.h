@@ -16,6 +16,7 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/episode.h"
 #include "tracks/tracks.h"
@@ -23,12 +24,25 @@
 namespace p4d {
 
 struct OverlayOptions {
-  int trail_frames = 10;        // frames of trail behind each point, [0, 1000]
-  int max_points = 400;         // tracks drawn (evenly spaced over the track indices), [1, 100000]
-  double fps = 10;              // video frame rate, (0, 240]
-  int num_stills = 3;           // PNG stills per camera at evenly spaced frames (first and last included), [0, 100]
-  std::vector<std::string> cameras;  // cameras drawn; empty = all
-  void Check() const;
+  int trail_frames = 10;
+  int max_drawn_points = 400;
+  double fps = 10;
+  int num_stills = 3;
+  std::vector<std::string> cameras;  // empty = all
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<int>{"trail_frames", &trail_frames, "Frames of trail behind each point, [0, 1000]", Between(0, 1000)});
+    visit(Field<int>{"max_drawn_points", &max_drawn_points,
+                     "Tracks drawn (evenly spaced over the track indices), [1, 100000]", Between(1, 100000)});
+    visit(Field<double>{"fps", &fps, "Video frame rate, (0, 240]", AboveUpTo(0, 240)});
+    visit(Field<int>{"num_stills", &num_stills,
+                     "PNG stills per camera at evenly spaced frames (first and last included), [0, 100]",
+                     Between(0, 100)});
+    visit(Field<std::vector<std::string>>{"cameras", &cameras, "Cameras drawn (default all)"});
+  }
+  void Check() const { CheckFields(*this, "OverlayOptions"); }
 };
 
 struct OverlaySummary {

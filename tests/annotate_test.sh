@@ -12,7 +12,7 @@ pick=samples/tabletop_pick
 
 # ---- with the ground truth's queries: the tracker's numbers, every output ----
 must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
-must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --json "$tmp/a_eval.json" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --summary "$tmp/a_eval.json" >/dev/null 2>&1
 check "annotate = track on the pick sample: 3D-AJ 82.4, OA 95.2 (the tracker's regression numbers)" \
   "$python" - "$tmp/a_eval.json" <<'PY'
 import json, sys
@@ -34,11 +34,11 @@ assert all(0.2 < v < 1.0 for v in s["overlay"]["visible_drawn_fraction"]), s["ov
 assert os.path.getsize(out + "/tracks.ply") > 100000 and s["track"]["points"] == 1024
 PY
 for points in moving occluded; do
-  must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --points $points --json "$tmp/a_$points.json" \
+  must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --points $points --summary "$tmp/a_$points.json" \
     >/dev/null 2>&1
-  must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --json "$tmp/s_$points.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline static --points $points --summary "$tmp/s_$points.json" >/dev/null 2>&1
 done
-must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline flow --json "$tmp/flow.json" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --baseline flow --summary "$tmp/flow.json" >/dev/null 2>&1
 check "eval --baseline flow: naive single-camera flow chaining scores 3D-AJ 31.8, OA 80.3 on the pick sample" \
   "$python" - "$tmp/flow.json" <<'PY'
 import json, sys
@@ -67,7 +67,7 @@ expect_bad_input "annotate refuses a folder made with other options" "those of a
   annotate "$pick" --queries "$pick/gt_tracks.h5" --lk-levels 2 -o "$tmp/a"
 
 # ---- depth-background masks, sampled queries, an options file ----
-printf '[annotate]\nnum-points = 256\nnum-stills = 1\n' >"$tmp/options.ini"
+printf '[annotate]\nnum-points = 256\noverlay-num-stills = 1\n' >"$tmp/options.ini"
 must "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
 check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
   "$python" - "$tmp/d" <<'PY'
@@ -89,8 +89,8 @@ PY
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
 without_masks "$pick" "$tmp/bare" rig.yaml proprio.csv timestamps.txt
 must "$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
-  --num-stills 0 -o "$tmp/r" >/dev/null 2>&1
-must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --json "$tmp/r_eval.json" >/dev/null 2>&1
+  --overlay-num-stills 0 -o "$tmp/r" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/r/tracks.h5" --summary "$tmp/r_eval.json" >/dev/null 2>&1
 check "annotate --robot-model on an episode without masks: 8 robot bodies segmented and posed by kinematics, 3D-AJ 85.0" \
   "$python" - "$tmp/r" "$tmp/r_eval.json" <<'PY'
 import json, sys
@@ -123,9 +123,9 @@ for cam in rig["cameras"]:
 yaml.safe_dump(rig, open(sys.argv[1] + "/rig.yaml", "w"), sort_keys=False)
 PY
 without_masks samples/synthetic_tabletop "$tmp/moving"  # rig.yaml and pose files written above
-must "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --num-stills 0 -o "$tmp/m" >/dev/null 2>&1
+must "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --overlay-num-stills 0 -o "$tmp/m" >/dev/null 2>&1
 must "$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
-  --json "$tmp/m_eval.json" >/dev/null 2>&1
+  --summary "$tmp/m_eval.json" >/dev/null 2>&1
 check "annotate with every camera moving: OctoMap masks (freed space), 2 rigid parts, 3D-AJ 76.7 (57.0 without masks)" \
   "$python" - "$tmp/m" "$tmp/m_eval.json" <<'PY'
 import json, sys
@@ -160,7 +160,7 @@ np.savez_compressed(sys.argv[3], tracks_XYZ=xyz.astype(np.float32), visibility=v
 np.savez(sys.argv[4], tracks_XYZ=xyz, queries_xyt=q)
 PY
 must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --camera front \
-  --json "$tmp/npz_eval.json" >/dev/null 2>&1
+  --summary "$tmp/npz_eval.json" >/dev/null 2>&1
 check "eval reads a compressed float32 npz (no extrinsics): the front camera's ground truth scores 100" \
   "$python" - "$tmp/npz_eval.json" <<'PY'
 import json, sys
@@ -168,7 +168,7 @@ m = json.load(open(sys.argv[1]))["cameras"]["front"]
 assert m["average_jaccard"] > 0.9999 and m["occlusion_accuracy"] == 1.0, m
 PY
 expect_bad_input "eval: an npz without visibility" "visibility: expected an array, found none" "$tmp/bad_eval.json" -- \
-  eval --gt "$pick/gt_tracks.h5" --pred "$tmp/no_visibility.npz" --pred-camera front --json "$tmp/bad_eval.json"
+  eval --gt "$pick/gt_tracks.h5" --pred "$tmp/no_visibility.npz" --pred-camera front --summary "$tmp/bad_eval.json"
 
 # ---- p4d viz and bad input ----
 must "$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1

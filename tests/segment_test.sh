@@ -22,7 +22,7 @@ for sample in tabletop_pick drawer_open; do
     --robot-model samples/scenes/$sample.xml >/dev/null 2>&1
   for points in all moving; do
     must "$p4d" eval --gt samples/$sample/gt_tracks.h5 --pred "$tmp/auto_$sample.h5" --points $points \
-      --json "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
+      --summary "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
   done
 done
 check "segment --robot-model: robot bodies from the model, objects as instances (pick: cube one rigid instance)" \
@@ -63,12 +63,12 @@ for run in vision robot auto; do
   must "$p4d" track "$episode" --queries "$tmp/held_gt.h5" -o "$tmp/held_$run.h5" "${model[@]}" >/dev/null 2>&1
   for points in all moving; do
     must "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --pred "$tmp/held_$run.h5" --points $points \
-      --json "$tmp/held_${run}_$points.json" >/dev/null 2>&1
+      --summary "$tmp/held_${run}_$points.json" >/dev/null 2>&1
   done
 done
 for baseline in static flow; do
   must "$p4d" eval --gt "$tmp/held_gt.h5" --rig "$tmp/held/rig.yaml" --baseline $baseline --episode "$tmp/held" \
-    --json "$tmp/held_$baseline.json" >/dev/null 2>&1
+    --summary "$tmp/held_$baseline.json" >/dev/null 2>&1
 done
 check "held-out scene: 3D-AJ / APD / OA vision 77.9 / 91.8 / 94.5, robot model 87.7 / 96.8 / 95.8 (moving 74.5), p4d segment + robot model 85.7 / 95.9 / 95.1 (moving 74.7); baselines beaten" \
   "$python" - "$tmp" <<'PY'

@@ -72,9 +72,9 @@ assert np.array_equal(proprio, np.loadtxt(sample + "/proprio.csv", delimiter=","
 PY
 
 # ---- p4d eval: TAPVid-3D metrics on the ground truth ----
-must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --json "$tmp/self.json" \
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --summary "$tmp/self.json" \
   >/dev/null 2>&1
-must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --json "$tmp/static.json" >/dev/null 2>&1
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --summary "$tmp/static.json" >/dev/null 2>&1
 check "eval: the ground truth scores 100 against itself; the frozen baseline 29.8 3D-AJ, 82.7 APD, 38.3 OA" \
   "$python" - "$tmp/self.json" "$tmp/static.json" <<'PY'
 import json, sys
@@ -88,14 +88,14 @@ assert abs(m["occlusion_accuracy"] - 0.3831) < 5e-4, m["occlusion_accuracy"]
 assert set(static["cameras"]) == {"front", "left", "right"}
 PY
 expect_bad_input "eval: prediction of other points" "drawer_open/gt_tracks.h5: shape: expected the ground truth's 60 frames x 1024 points" \
-  "$tmp/e.json" -- eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/drawer_open/gt_tracks.h5 --json "$tmp/e.json"
+  "$tmp/e.json" -- eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/drawer_open/gt_tracks.h5 --summary "$tmp/e.json"
 expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of them, found neither" "$tmp/e.json" -- \
-  eval --gt samples/tabletop_pick/gt_tracks.h5 --json "$tmp/e.json"
+  eval --gt samples/tabletop_pick/gt_tracks.h5 --summary "$tmp/e.json"
 
 # ---- p4d track scored with p4d eval on the ground truth's own query points ----
 for name in tabletop_pick drawer_open; do
   must "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
-  must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --json "$tmp/$name.track.json" >/dev/null 2>&1
+  must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --summary "$tmp/$name.track.json" >/dev/null 2>&1
 done
 check "track: 3D-AJ 82.4 / APD 93.6 / OA 95.2 on the pick sample, 67.1 / 84.1 / 95.4 on the drawer, background still" \
   "$python" - "$tmp" <<'PY'
@@ -118,7 +118,7 @@ for name in tabletop_pick drawer_open; do
     -o "$tmp/$name.kin.h5" >/dev/null 2>&1
   for points in all moving; do
     must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.kin.h5" --points $points \
-      --json "$tmp/$name.kin.$points.json" >/dev/null 2>&1
+      --summary "$tmp/$name.kin.$points.json" >/dev/null 2>&1
   done
 done
 check "track --robot-model: pick 3D-AJ 90.5 / APD 97.8 / OA 96.3 (moving 79.0 / 92.2), drawer 87.9 / 97.1 / 96.9 (moving 83.6 / 94.7)" \
@@ -150,7 +150,7 @@ must "$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pi
   --image-format jpg --jpeg-quality 90 --robot-root-body robot_base --depth-noise-at-1m-m 0.002 \
   --depth-edge-holes-px 1 --color-noise 2 --blur-sigma-px 0.5 --noise-seed 1 >/dev/null 2>&1
 must "$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 -o "$tmp/noisy.h5" >/dev/null 2>&1
-must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --json "$tmp/noisy.json" >/dev/null 2>&1
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --summary "$tmp/noisy.json" >/dev/null 2>&1
 check "track on sensor-like renders: depth noise estimated at 2.0 mm at 1 m, 3D-AJ 77.5 / APD 94.6 / OA 92.8" \
   "$python" - "$tmp" <<'PY'
 import json, sys
@@ -175,7 +175,7 @@ done
 must "$p4d" track "$tmp/wrist" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_tracks.h5" >/dev/null 2>&1
 must "$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_tracks.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
 must "$p4d" eval --gt "$tmp/wrist_gt.h5" --baseline flow --episode "$tmp/wrist" --rig "$tmp/wrist/rig.yaml" \
-  --json "$tmp/wrist_flow.json" >/dev/null 2>&1
+  --summary "$tmp/wrist_flow.json" >/dev/null 2>&1
 check "track with a moving wrist camera: 3D-AJ 74.8 / APD 90.9 / OA 95.6 (naive flow 21.2 / 57.9 / 78.9), background still" \
   "$python" - "$tmp" <<'PY'
 import json, sys, yaml
@@ -193,7 +193,7 @@ PY
 # The wrist episode without masks: p4d segment uses the OctoMap of the static scene for the moving wrist camera and
 # the depth background for the fixed one; with the robot model the tracker then scores 77.4 (84.3 on rendered masks).
 without_masks "$tmp/wrist" "$tmp/wrist_auto" rig.yaml wrist_poses.txt timestamps.txt proprio.csv
-must "$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --segment-min-depth-m 0.02 \
+must "$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --min-depth-m 0.02 \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
 must "$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
@@ -211,7 +211,7 @@ expect_bad_input "segment --foreground depth with a moving camera" "camera 'wris
   "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --foreground depth
 expect_bad_input "segment --robot-model on an episode without proprio.csv" "proprio.csv: file: expected the episode's robot joint positions" \
   "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --robot-model "$tmp/wrist_scenes/tabletop_pick.xml"
-expect_bad_input "segment: an option out of range" "SegmentOptions.cluster_tolerance_m = 0.001 (must be > voxel_m)" \
+expect_bad_input "segment: an option out of range" "SegmentOptions.cluster_tolerance_m = 0.001 (must be > voxel_size_m)" \
   "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --cluster-tolerance-m 0.001
 # User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
 # them; the tracker lifts them, tracks them from their own frames and follows the ground truth.

@@ -14,13 +14,10 @@
 namespace p4d {
 
 void LiftOptions::Check() const {
-  CheckOption(min_depth_m >= 0 && std::isfinite(min_depth_m), "LiftOptions", "min_depth_m", min_depth_m,
-              "must be >= 0");
+  CheckFields(*this, "LiftOptions");
+  CheckOption(std::isfinite(min_depth_m), "LiftOptions", "min_depth_m", min_depth_m, "must be finite");
   CheckOption(max_depth_m > min_depth_m, "LiftOptions", "max_depth_m", max_depth_m, "must be > min_depth_m");
-  CheckOption(flying_pixel_max_jump >= 0 && flying_pixel_max_jump <= 1, "LiftOptions", "flying_pixel_max_jump",
-              flying_pixel_max_jump, "must be in [0, 1]");
-  CheckOption(voxel_size_m >= 0 && std::isfinite(voxel_size_m), "LiftOptions", "voxel_size_m", voxel_size_m,
-              "must be 0 (off) or > 0");
+  CheckOption(std::isfinite(voxel_size_m), "LiftOptions", "voxel_size_m", voxel_size_m, "must be 0 (off) or > 0");
   for (int i = 0; i < 3; ++i) {
     CheckOption(!(crop_min_m[i] >= crop_max_m[i]) && !std::isnan(crop_min_m[i]) && !std::isnan(crop_max_m[i]),
                 "LiftOptions", i == 0 ? "crop_min_m[0]" : i == 1 ? "crop_min_m[1]" : "crop_min_m[2]", crop_min_m[i],

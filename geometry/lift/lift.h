@@ -17,6 +17,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/camera.h"
 #include "geometry/episode.h"
@@ -26,13 +27,11 @@
 namespace p4d {
 
 struct LiftOptions {
-  // Depth range kept, metres. 0 <= min_depth_m < max_depth_m.
   double min_depth_m = 0.1;
   double max_depth_m = 10.0;
   // Flying-pixel filter: a pixel is dropped when a 4-neighbour with depth differs from it by more than this
-  // fraction of its depth. Range [0, 1]; 0 disables the filter.
+  // fraction of its depth.
   double flying_pixel_max_jump = 0.03;
-  // Edge of the voxel grid used to downsample the fused cloud, metres. 0 = no downsampling; otherwise > 0.
   double voxel_size_m = 0.0;
   // Axis-aligned workspace crop box in the world frame, metres; points outside are dropped. The default keeps all.
   std::array<double, 3> crop_min_m = {-std::numeric_limits<double>::infinity(),
@@ -41,11 +40,29 @@ struct LiftOptions {
   std::array<double, 3> crop_max_m = {std::numeric_limits<double>::infinity(),
                                       std::numeric_limits<double>::infinity(),
                                       std::numeric_limits<double>::infinity()};
-  // Names of the cameras to lift; empty = all cameras of the rig.
-  std::vector<std::string> cameras;
-  // Attach the episode's mask values as point labels (when every lifted camera has masks).
+  std::vector<std::string> cameras;  // empty = all cameras of the rig
   bool use_masks = true;
 
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"min_depth_m", &min_depth_m, "Nearest depth kept, metres, >= 0", AtLeast(0)});
+    visit(Field<double>{"max_depth_m", &max_depth_m, "Farthest depth kept, metres, > min_depth_m"});
+    visit(Field<double>{"flying_pixel_max_jump", &flying_pixel_max_jump,
+                        "Drop pixels whose depth differs from a 4-neighbour by more than this fraction of their "
+                        "depth; [0, 1], 0 = off",
+                        Between(0, 1)});
+    visit(Field<double>{"voxel_size_m", &voxel_size_m, "Voxel-grid downsampling edge, metres; 0 = off",
+                        AtLeast(0, "0 = off")});
+    visit(Field<std::array<double, 3>>{"crop_min_m", &crop_min_m,
+                                       "Workspace crop box minimum corner x y z, world metres (default: none)"});
+    visit(Field<std::array<double, 3>>{"crop_max_m", &crop_max_m,
+                                       "Workspace crop box maximum corner x y z, world metres (default: none)"});
+    visit(Field<std::vector<std::string>>{"cameras", &cameras, "Cameras to lift (default: all)"});
+    visit(Field<bool>{"use_masks", &use_masks,
+                      "Attach the episode's mask values as point labels when every lifted camera has masks; --no- "
+                      "leaves them out"});
+  }
   // Throws InputError "LiftOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };

@@ -33,35 +33,10 @@ namespace fs = std::filesystem;
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
 
 void SegmentOptions::Check() const {
-  CheckOption(foreground == "auto" || foreground == "depth" || foreground == "octomap", "SegmentOptions",
-              "foreground", foreground, "must be auto, depth or octomap");
-  CheckOption(background_quantile > 0 && background_quantile <= 1, "SegmentOptions", "background_quantile",
-              background_quantile, "must be in (0, 1]");
-  CheckOption(margin_m >= 0, "SegmentOptions", "margin_m", margin_m, "must be >= 0");
-  CheckOption(margin_rel >= 0, "SegmentOptions", "margin_rel", margin_rel, "must be >= 0");
-  CheckOption(max_model_frames >= 1 && max_model_frames <= 10000, "SegmentOptions", "max_model_frames",
-              max_model_frames, "must be in [1, 10000]");
-  CheckOption(opening_px >= 0 && opening_px <= 10, "SegmentOptions", "opening_px", opening_px, "must be in [0, 10]");
-  CheckOption(min_depth_m >= 0, "SegmentOptions", "min_depth_m", min_depth_m, "must be >= 0");
+  CheckFields(*this, "SegmentOptions");
   CheckOption(max_depth_m > min_depth_m, "SegmentOptions", "max_depth_m", max_depth_m, "must be > min_depth_m");
-  CheckOption(octomap_resolution_m >= 0.002 && octomap_resolution_m <= 0.2, "SegmentOptions", "octomap_resolution_m",
-              octomap_resolution_m, "must be in [0.002, 0.2]");
-  CheckOption(octomap_frames >= 1 && octomap_frames <= 1000, "SegmentOptions", "octomap_frames", octomap_frames,
-              "must be in [1, 1000]");
-  CheckOption(plane_distance_m > 0, "SegmentOptions", "plane_distance_m", plane_distance_m, "must be > 0");
-  CheckOption(min_plane_fraction >= 0 && min_plane_fraction <= 1, "SegmentOptions", "min_plane_fraction",
-              min_plane_fraction, "must be in [0, 1]");
-  CheckOption(voxel_m > 0, "SegmentOptions", "voxel_m", voxel_m, "must be > 0");
-  CheckOption(cluster_tolerance_m > voxel_m, "SegmentOptions", "cluster_tolerance_m", cluster_tolerance_m,
-              "must be > voxel_m");
-  CheckOption(min_cluster_points >= 1, "SegmentOptions", "min_cluster_points", min_cluster_points, "must be >= 1");
-  CheckOption(max_motion_m > 0, "SegmentOptions", "max_motion_m", max_motion_m, "must be > 0");
-  CheckOption(rigid_distance_m > 0, "SegmentOptions", "rigid_distance_m", rigid_distance_m, "must be > 0");
-  CheckOption(min_rigid_overlap >= 0 && min_rigid_overlap <= 1, "SegmentOptions", "min_rigid_overlap",
-              min_rigid_overlap, "must be in [0, 1]");
-  CheckOption(rigid_check_stride >= 1, "SegmentOptions", "rigid_check_stride", rigid_check_stride, "must be >= 1");
-  CheckOption(known_body_distance_m > 0, "SegmentOptions", "known_body_distance_m", known_body_distance_m,
-              "must be > 0");
+  CheckOption(cluster_tolerance_m > voxel_size_m, "SegmentOptions", "cluster_tolerance_m", cluster_tolerance_m,
+              "must be > voxel_size_m");
 }
 
 namespace {
@@ -583,12 +558,13 @@ std::vector<bool> PrepareOutput(const Episode& episode, const SegmentOptions& op
   std::vector<bool> use_octomap(num_cameras, false);
   for (int c = 0; c < num_cameras; ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
-    if (options.foreground == "depth" && camera.is_moving()) {
+    if (options.foreground == ForegroundMethod::kDepth && camera.is_moving()) {
       throw InputError(episode.path, "camera '" + camera.name + "'",
                        "a fixed camera (a depth background model needs one; --foreground octomap segments moving "
                        "cameras)", "a moving camera");
     }
-    use_octomap[c] = options.foreground == "octomap" || (options.foreground == "auto" && camera.is_moving());
+    use_octomap[c] = options.foreground == ForegroundMethod::kOctomap ||
+                     (options.foreground == ForegroundMethod::kAuto && camera.is_moving());
     if (fs::exists(fs::path(out_folder) / camera.name / "mask")) {
       throw InputError((fs::path(out_folder) / camera.name / "mask").string(), "masks",
                        "no masks there yet (existing masks are never overwritten)", "a mask folder");
@@ -625,7 +601,7 @@ void BuildStaticScene(const Episode& episode, const SegmentOptions& options, con
     VoxelCloud grid;
     auto add_static = [&](const std::vector<double>& depth_m, int c, const Eigen::Isometry3d& world_from_camera) {
       ForEachPixelPoint(rays[c], world_from_camera, 2, options, [&](size_t i) { return depth_m[i]; },
-                        [&](int, int, size_t, const Eigen::Vector3d& p) { grid.Add(p, 2 * options.voxel_m); });
+                        [&](int, int, size_t, const Eigen::Vector3d& p) { grid.Add(p, 2 * options.voxel_size_m); });
       if (static_map.tree) InsertDepth(depth_m, rays[c], world_from_camera, options, static_map.tree.get());
     };
     if (need_octomap) static_map.tree = std::make_unique<octomap::OcTree>(options.octomap_resolution_m);
@@ -718,7 +694,7 @@ void LabelInstances(const Episode& episode, const SegmentOptions& options, const
           continue;
         }
         refs.push_back({c, static_cast<int>(i)});
-        grid.voxel_of_pixel.push_back(grid.Add(p, options.voxel_m));
+        grid.voxel_of_pixel.push_back(grid.Add(p, options.voxel_size_m));
       }
     }
   }

@@ -41,43 +41,105 @@
 
 #include <Eigen/Core>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/episode.h"
 #include "geometry/known_bodies.h"
 
 namespace p4d {
 
+// Where the foreground comes from, per camera: kDepth = in front of the per-pixel background depth (fixed
+// cameras), kOctomap = in space the static-scene occupancy map saw free (fixed or moving cameras), kAuto = depth for
+// fixed, octomap for moving cameras.
+enum class ForegroundMethod { kAuto, kDepth, kOctomap };
+
 struct SegmentOptions {
-  std::string foreground = "auto";   // "depth", "octomap" or "auto" (depth for fixed, octomap for moving cameras)
-  double background_quantile = 0.9;  // quantile of a pixel's valid depths taken as its background depth, (0, 1]
-  double margin_m = 0.02;            // foreground: depth in front of the background by more than margin_m ...
-  double margin_rel = 0.01;          // ... + margin_rel x background depth
-  int max_model_frames = 100;        // depth images per camera used for the background model, [1, 10000]
-  int opening_px = 1;                // radius of the morphological opening that removes specks, pixels, [0, 10]
-  double min_depth_m = 0.1;          // valid depth range, metres, 0 <= min < max
+  ForegroundMethod foreground = ForegroundMethod::kAuto;
+  double background_quantile = 0.9;
+  double margin_m = 0.02;  // foreground: depth in front of the background by more than margin_m ...
+  double margin_rel = 0.01;  // ... + margin_rel x background depth
+  int max_model_frames = 100;
+  int opening_px = 1;
+  double min_depth_m = 0.1;
   double max_depth_m = 5.0;
-  double octomap_resolution_m = 0.01;  // voxel edge of the static-scene occupancy map, metres, [0.002, 0.2]
-  int octomap_frames = 5;            // frames per camera inserted when every camera moves, [1, 1000]
+  double octomap_resolution_m = 0.01;
+  int octomap_frames = 5;
   // Occupied static-map space that the octomap cameras later see through (what stood there has moved away) counts
   // as free: a body at rest in the frames the map was built from is foreground there too.
   bool octomap_freed = true;
-  // Instances.
-  bool instances = true;             // false: one foreground value (1), no clustering
-  double plane_distance_m = 0.01;    // table plane: RANSAC inlier distance; foreground within it is dropped, metres, > 0
-  double min_plane_fraction = 0.2;   // the plane is used when it holds at least this share of the static scene, [0, 1]
-  double voxel_m = 0.005;            // foreground clouds are thinned to this voxel edge before clustering, metres, > 0
-  double cluster_tolerance_m = 0.015;  // Euclidean clustering distance, metres, > voxel_m
-  int min_cluster_points = 20;       // smaller clusters (in voxels) are noise and leave the foreground, >= 1
-  double max_motion_m = 0.03;        // a point keeps the identity of the previous frame's nearest point within this, > 0
+  bool instances = true;  // false: one foreground value, no clustering
+  double plane_distance_m = 0.01;
+  double min_plane_fraction = 0.2;
+  double voxel_size_m = 0.005;
+  double cluster_tolerance_m = 0.015;
+  int min_cluster_points = 20;
+  double max_motion_m = 0.03;
   // Rigidity: an instance is rigid when, at every checked frame, at least min_rigid_overlap of its registered
   // points lie within rigid_distance_m of its first frame's cloud.
-  double rigid_distance_m = 0.01;    // metres, > 0
-  double min_rigid_overlap = 0.6;    // [0, 1]
-  int rigid_check_stride = 5;        // frames between checks, >= 1
-  double known_body_distance_m = 0.01;  // a pixel within this of a known body's surface is that body, metres, > 0
-  uint64_t seed = 0;                 // seed of the known bodies' surface samples
+  double rigid_distance_m = 0.01;
+  double min_rigid_overlap = 0.6;
+  int rigid_check_stride = 5;
+  double known_body_distance_m = 0.01;
+  uint64_t seed = 0;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
   void Check() const;
 };
+
+template <typename Visit>
+void SegmentOptions::VisitFields(Visit&& visit) {
+  visit(EnumField<ForegroundMethod>{
+      "foreground", &foreground,
+      "Foreground: depth (per-pixel background of fixed cameras), octomap (static-scene occupancy, also moving "
+      "cameras) or auto (depth for fixed, octomap for moving cameras)",
+      {{"auto", ForegroundMethod::kAuto}, {"depth", ForegroundMethod::kDepth}, {"octomap", ForegroundMethod::kOctomap}}});
+  visit(Field<double>{"background_quantile", &background_quantile,
+                      "Quantile of a pixel's valid depths taken as its background depth, (0, 1]", AboveUpTo(0, 1)});
+  visit(Field<double>{"margin_m", &margin_m, "Foreground: in front of the background by more than this, metres, >= 0",
+                      AtLeast(0)});
+  visit(Field<double>{"margin_rel", &margin_rel, "Plus this fraction of the background depth, >= 0", AtLeast(0)});
+  visit(Field<int>{"max_model_frames", &max_model_frames,
+                   "Depth images per camera used for the background model, [1, 10000]", Between(1, 10000)});
+  visit(Field<int>{"opening_px", &opening_px, "Radius of the speck-removing morphological opening, pixels, [0, 10]",
+                   Between(0, 10)});
+  visit(Field<double>{"min_depth_m", &min_depth_m, "Valid depth from, metres, >= 0", AtLeast(0)});
+  visit(Field<double>{"max_depth_m", &max_depth_m, "Valid depth up to, metres, > min_depth_m"});
+  visit(Field<double>{"octomap_resolution_m", &octomap_resolution_m,
+                      "Voxel edge of the static-scene occupancy map, metres, [0.002, 0.2]", Between(0.002, 0.2)});
+  visit(Field<int>{"octomap_frames", &octomap_frames,
+                   "Frames per camera in the static map when every camera moves, [1, 1000]", Between(1, 1000)});
+  visit(Field<bool>{"octomap_freed", &octomap_freed,
+                    "Static-map space later seen through (a body moved away) counts as free; --no- keeps it occupied"});
+  visit(Field<bool>{"instances", &instances,
+                    "Instances: table plane removal, Euclidean clusters, identities over time, rigidity check; --no- "
+                    "gives one foreground value"});
+  visit(Field<double>{"plane_distance_m", &plane_distance_m,
+                      "Table plane: RANSAC inlier distance; foreground within it is dropped, metres, > 0", Above(0)});
+  visit(Field<double>{"min_plane_fraction", &min_plane_fraction,
+                      "The plane is used when it holds at least this share of the static scene, [0, 1]",
+                      Between(0, 1)});
+  visit(Field<double>{"voxel_size_m", &voxel_size_m,
+                      "Foreground clouds are thinned to this voxel edge before clustering, metres, > 0", Above(0)});
+  visit(Field<double>{"cluster_tolerance_m", &cluster_tolerance_m,
+                      "Euclidean clustering distance, metres, > voxel_size_m"});
+  visit(Field<int>{"min_cluster_points", &min_cluster_points,
+                   "Smaller clusters (in voxels) are noise and leave the foreground, >= 1", AtLeast(1)});
+  visit(Field<double>{"max_motion_m", &max_motion_m,
+                      "A point keeps the identity of the previous frame's nearest point within this, metres, > 0",
+                      Above(0)});
+  visit(Field<double>{"rigid_distance_m", &rigid_distance_m, "Rigidity check: registered point distance, metres, > 0",
+                      Above(0)});
+  visit(Field<double>{"min_rigid_overlap", &min_rigid_overlap, "Rigidity check: mean share within it, [0, 1]",
+                      Between(0, 1)});
+  visit(Field<int>{"rigid_check_stride", &rigid_check_stride, "Rigidity check: every this many frames, >= 1",
+                   AtLeast(1)});
+  visit(Field<double>{"known_body_distance_m", &known_body_distance_m,
+                      "A pixel within this of a known body's surface (the robot) is that body, metres, > 0",
+                      Above(0)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the known bodies' surface samples"});
+}
 
 struct SegmentValue {
   int value = 0;

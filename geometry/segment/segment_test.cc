@@ -195,7 +195,7 @@ TEST(RunSegment, RefusesExistingMasksRedoesAnInterruptedRunAndChecksOptions) {
   EXPECT_EQ(again.values.size(), first.values.size());
   EXPECT_FALSE(fs::exists(folders.bare / ".p4d_segment_incomplete"));
   SegmentOptions bad;
-  bad.cluster_tolerance_m = bad.voxel_m;
+  bad.cluster_tolerance_m = bad.voxel_size_m;
   EXPECT_THROW(bad.Check(), InputError);
 }
 

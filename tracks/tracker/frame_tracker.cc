@@ -216,8 +216,8 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
     held_static_[i] = options_.static_background && (have_masks_ || given_queries_) && !queries_.foreground[i];
   }
   part_of_.assign(n, -1);
-  const bool use_parts = have_masks_ && (options_.parts == "masks" ||
-                                         (options_.parts == "auto" && !episode_.masks_yaml.empty()));
+  const bool use_parts = have_masks_ && (options_.parts == PartsMode::kMasks ||
+                                         (options_.parts == PartsMode::kAuto && !episode_.masks_yaml.empty()));
   if (use_parts) {
     GroupParts();
     JoinHiddenQueries();

@@ -9,45 +9,12 @@
 namespace p4d {
 
 void TrackerOptions::Check() const {
-  CheckOption(num_points >= 1 && num_points <= 100000, "TrackerOptions", "num_points", num_points,
-              "must be in [1, 100000]");
-  CheckOption(foreground_share >= 0 && foreground_share <= 1, "TrackerOptions", "foreground_share", foreground_share,
-              "must be in [0, 1]");
+  CheckFields(*this, "TrackerOptions");
   CheckOption(!query_frames.empty(), "TrackerOptions", "query_frames", "(none)", "must name at least one frame");
-  for (int f : query_frames) CheckOption(f >= 0, "TrackerOptions", "query_frames", f, "must be >= 0");
-  CheckOption(min_depth_m >= 0 && max_depth_m > min_depth_m, "TrackerOptions", "max_depth_m", max_depth_m,
-              "must be > min_depth_m >= 0");
-  CheckOption(edge_jump_rel > 0, "TrackerOptions", "edge_jump_rel", edge_jump_rel, "must be > 0");
-  CheckOption(lk_window_px >= 5 && lk_window_px <= 61 && lk_window_px % 2 == 1, "TrackerOptions", "lk_window_px",
-              lk_window_px, "must be odd, in [5, 61]");
-  CheckOption(lk_levels >= 0 && lk_levels <= 6, "TrackerOptions", "lk_levels", lk_levels, "must be in [0, 6]");
-  CheckOption(max_fb_error_px > 0, "TrackerOptions", "max_fb_error_px", max_fb_error_px, "must be > 0");
-  CheckOption(depth_margin_m >= 0 && depth_margin_rel >= 0, "TrackerOptions", "depth_margin_m", depth_margin_m,
-              "margins must be >= 0");
-  CheckOption(rigidity_tolerance_m >= 0, "TrackerOptions", "rigidity_tolerance_m", rigidity_tolerance_m,
-              "must be >= 0 (0 = off)");
-  CheckOption(still_px >= 0, "TrackerOptions", "still_px", still_px, "must be >= 0");
-  CheckOption(parts == "auto" || parts == "masks" || parts == "none", "TrackerOptions", "parts", parts,
-              "must be auto, masks or none");
-  CheckOption(part_inlier_m > 0, "TrackerOptions", "part_inlier_m", part_inlier_m, "must be > 0");
-  CheckOption(min_part_spread_m >= 0, "TrackerOptions", "min_part_spread_m", min_part_spread_m, "must be >= 0");
-  CheckOption(surface_points >= 0 && surface_points <= 100000, "TrackerOptions", "surface_points", surface_points,
-              "must be in [0, 100000]");
-  CheckOption(surface_max_distance_m > 0, "TrackerOptions", "surface_max_distance_m", surface_max_distance_m,
-              "must be > 0");
-  CheckOption(surface_iterations >= 1 && surface_iterations <= 100, "TrackerOptions", "surface_iterations",
-              surface_iterations, "must be in [1, 100]");
-  CheckOption(flow_points_per_part >= 0, "TrackerOptions", "flow_points_per_part", flow_points_per_part,
-              "must be >= 0 (0 = all)");
+  CheckOption(max_depth_m > min_depth_m, "TrackerOptions", "max_depth_m", max_depth_m, "must be > min_depth_m >= 0");
+  CheckOption(lk_window_px % 2 == 1, "TrackerOptions", "lk_window_px", lk_window_px, "must be odd, in [5, 61]");
   CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m",
-              depth_noise_at_1m_m, "must be >= 0 or -1 (estimate)");
-  CheckOption(part_depth_gate_m >= 0, "TrackerOptions", "part_depth_gate_m", part_depth_gate_m, "must be >= 0");
-  CheckOption(max_template_shift_px > 0, "TrackerOptions", "max_template_shift_px", max_template_shift_px,
-              "must be > 0");
-  CheckOption(max_template_error > 0, "TrackerOptions", "max_template_error", max_template_error, "must be > 0");
-  CheckOption(neighbours >= 3 && neighbours <= 64, "TrackerOptions", "neighbours", neighbours, "must be in [3, 64]");
-  CheckOption(max_neighbour_distance_m > 0, "TrackerOptions", "max_neighbour_distance_m", max_neighbour_distance_m,
-              "must be > 0");
+              depth_noise_at_1m_m, "must be >= 0, or -1 to estimate it");
 }
 
 namespace {

@@ -43,6 +43,7 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/episode.h"
 #include "geometry/known_bodies.h"
@@ -50,67 +51,134 @@
 
 namespace p4d {
 
+// Rigid parts: kMasks = the foreground queries of one mask value move as one rigid body (instance masks: a rendered
+// episode's per-body masks, SAM-like per-object masks); kNone = every point is tracked alone; kAuto = kMasks when
+// every camera has masks and the episode has a masks.yaml naming its mask values, else kNone.
+enum class PartsMode { kAuto, kMasks, kNone };
+
 struct TrackerOptions {
-  int num_points = 1024;             // N_p queries sampled, [1, 100000] (ignored with query tracks)
-  uint64_t seed = 0;                 // seed of the query sampling
-  double foreground_share = 0.75;    // share of queries on masked (foreground) pixels, [0, 1]
-  // Frames at which queries are sampled, each in [0, T); num_points is split evenly between them (so that objects
-  // that appear later get points too). Given queries keep their own query frames.
+  int num_points = 1024;
+  uint64_t seed = 0;
+  double foreground_share = 0.75;
+  // Frames at which queries are sampled; num_points is split evenly between them (so that objects that appear
+  // later get points too). Given queries keep their own query frames.
   std::vector<int> query_frames = {0};
-  double min_depth_m = 0.1;          // valid depth range, metres
+  double min_depth_m = 0.1;
   double max_depth_m = 5.0;
-  double edge_jump_rel = 0.03;       // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
+  double edge_jump_rel = 0.03;
   std::array<double, 3> workspace_min_m = {-std::numeric_limits<double>::infinity(),
                                            -std::numeric_limits<double>::infinity(),
                                            -std::numeric_limits<double>::infinity()};
   std::array<double, 3> workspace_max_m = {std::numeric_limits<double>::infinity(),
                                            std::numeric_limits<double>::infinity(),
                                            std::numeric_limits<double>::infinity()};
-  int lk_window_px = 15;             // Lucas-Kanade window, pixels, odd, [5, 61]
-  int lk_levels = 3;                 // pyramid levels, [0, 6]
-  double max_fb_error_px = 1.0;      // forward-backward error above which a flow step is rejected, pixels, > 0
-  // Depth consistency: |observed - predicted| <= margin + rel x depth. Tight margins matter most for 3D-AJ:
-  // loose ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
-  double depth_margin_m = 0.003;     // metres, >= 0
-  double depth_margin_rel = 0.003;   // fraction of the depth, >= 0
-  // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2 (metres at 1 m); every depth margin above
-  // widens by 3 sigma. -1 = estimate it from the still pixels of the query frame and the next (fixed cameras).
+  int lk_window_px = 15;
+  int lk_levels = 3;
+  double max_fb_error_px = 1.0;
+  // Depth consistency: |observed - predicted| <= margin + rel x depth. Tight margins matter most for 3D-AJ: loose
+  // ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
+  double depth_margin_m = 0.003;
+  double depth_margin_rel = 0.003;
+  // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2; every depth margin widens by 3 sigma.
   double depth_noise_at_1m_m = -1;
-  // Points tracked alone lean on their neighbours in the query points' Delaunay graph (tracks/neighbour_graph.h)
-  // of their class: at least `neighbours` of them (topped up by distance), no edge longer than
-  // max_neighbour_distance_m.
-  int neighbours = 8;                // [3, 64]
-  double max_neighbour_distance_m = 0.05;  // metres, > 0
-  double rigidity_tolerance_m = 0.01;  // an update off its neighbours' rigid motion by more is replaced by it, 0 = off
-  // Background queries (outside the foreground masks) stay where they are in the world (fixed or moving
-  // cameras); only their visibility is tracked. Needs masks (or labelled query tracks).
+  // Points tracked alone lean on their neighbours in the query points' Delaunay graph (neighbour_graph.h) of their
+  // class: at least `neighbours` of them (topped up by distance), no edge longer than max_neighbour_distance_m.
+  int neighbours = 8;
+  double max_neighbour_distance_m = 0.05;
+  double rigidity_tolerance_m = 0.01;
+  // Background queries (outside the foreground masks) stay where they are in the world (fixed or moving cameras);
+  // only their visibility is tracked. Needs masks (or labelled query tracks).
   bool static_background = true;
-  double still_px = 0.5;             // flow below this keeps a camera's point where it was, pixels, >= 0
-  // Rigid parts: "masks" = the foreground queries of one mask value move as one rigid body (instance masks: a
-  // rendered episode's per-body masks, SAM-like per-object masks); "none" = every point is tracked alone; "auto" =
-  // "masks" when every camera has masks and the episode has a masks.yaml naming its mask values, else "none".
-  std::string parts = "auto";
-  int flow_points_per_part = 32;     // points of a part flowed per camera and frame (its pose needs no more), 0 = all
-  // A part's flow result is kept when its depth is within this of the prediction's (or the depth margin, if
-  // larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit do the rest.
-  double part_depth_gate_m = 0.05;   // metres, >= 0
-  double part_inlier_m = 0.005;      // floor of the robust part fit's inlier distance, metres, > 0
-  // Inliers spread less than this off a line update a part's translation only, metres, >= 0.
+  double still_px = 0.5;
+  PartsMode parts = PartsMode::kAuto;
+  int flow_points_per_part = 32;
+  // A part's flow result is kept when its depth is within part_depth_gate_m of the prediction's (or the depth
+  // margin, if larger): a prediction of an accelerating part is centimetres off; the mask check and the robust fit
+  // do the rest.
+  double part_depth_gate_m = 0.05;
+  double part_inlier_m = 0.005;
   double min_part_spread_m = 0.005;
   // Each part is also registered to its masked depth in every camera each frame (point-to-plane, with the flow):
-  // surface_points model points per part from the query frame (0 = flow only), associated within
-  // surface_max_distance_m, surface_iterations Gauss-Newton steps.
-  int surface_points = 400;          // [0, 100000]
-  double surface_max_distance_m = 0.02;  // metres, > 0
-  int surface_iterations = 8;        // [1, 100]
+  // surface_points model points per part from the query frame, associated within surface_max_distance_m,
+  // surface_iterations Gauss-Newton steps.
+  int surface_points = 400;
+  double surface_max_distance_m = 0.02;
+  int surface_iterations = 8;
   // Drift control: every step, each point is also matched (Lucas-Kanade from the predicted pixel) against its
-  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result; a match whose mean
-  // absolute grey difference over the window exceeds max_template_error is rejected.
+  // appearance in the query frame of that camera, starting from the frame-to-frame flow's result.
   bool templates = true;
-  double max_template_error = 25;    // grey levels (0-255), > 0
-  double max_template_shift_px = 3;  // largest correction a template match may make to the flow's result, pixels, > 0
+  double max_template_error = 25;
+  double max_template_shift_px = 3;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
   void Check() const;
 };
+
+template <typename Visit>
+void TrackerOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"num_points", &num_points, "N_p queries sampled (ignored with given queries), [1, 100000]",
+                   Between(1, 100000)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the query sampling"});
+  visit(Field<double>{"foreground_share", &foreground_share, "Share of queries on masked pixels, [0, 1]",
+                      Between(0, 1)});
+  visit(Field<std::vector<int>>{"query_frames", &query_frames,
+                                "Frames at which queries are sampled (the points are split evenly between them)",
+                                AtLeast(0)});
+  visit(Field<double>{"min_depth_m", &min_depth_m, "Valid depth from, metres, >= 0", AtLeast(0)});
+  visit(Field<double>{"max_depth_m", &max_depth_m, "Valid depth up to, metres, > min_depth_m"});
+  visit(Field<double>{"edge_jump_rel", &edge_jump_rel,
+                      "Depth edge: a pixel's 3x3 depth range above this x its depth, > 0", Above(0)});
+  visit(Field<std::array<double, 3>>{"workspace_min_m", &workspace_min_m, "Workspace box minimum x y z, world metres"});
+  visit(Field<std::array<double, 3>>{"workspace_max_m", &workspace_max_m, "Workspace box maximum x y z, world metres"});
+  visit(Field<int>{"lk_window_px", &lk_window_px, "Lucas-Kanade window, odd pixels, [5, 61]", Between(5, 61)});
+  visit(Field<int>{"lk_levels", &lk_levels, "Pyramid levels, [0, 6]", Between(0, 6)});
+  visit(Field<double>{"max_fb_error_px", &max_fb_error_px, "Forward-backward error limit, pixels, > 0", Above(0)});
+  visit(Field<double>{"depth_margin_m", &depth_margin_m, "Depth consistency margin, metres, >= 0", AtLeast(0)});
+  visit(Field<double>{"depth_margin_rel", &depth_margin_rel, "Plus this fraction of the depth, >= 0", AtLeast(0)});
+  visit(Field<double>{"depth_noise_at_1m_m", &depth_noise_at_1m_m,
+                      "Depth noise sigma at 1 m (grows with depth^2), metres; margins widen by 3 sigma; -1 = estimate "
+                      "it from the still pixels of the query frame and the next (fixed cameras)"});
+  visit(Field<int>{"neighbours", &neighbours, "Points tracked alone: at least this many Delaunay-graph neighbours, "
+                                              "[3, 64]", Between(3, 64)});
+  visit(Field<double>{"max_neighbour_distance_m", &max_neighbour_distance_m,
+                      "Points tracked alone: no neighbour farther than this, metres, > 0", Above(0)});
+  visit(Field<double>{"rigidity_tolerance_m", &rigidity_tolerance_m,
+                      "Updates off their neighbours' rigid motion by more are replaced by it, metres (0 = off)",
+                      AtLeast(0, "0 = off")});
+  visit(Field<bool>{"static_background", &static_background,
+                    "Background queries stay still in the world (with masks or labelled queries); --no- tracks them"});
+  visit(Field<double>{"still_px", &still_px, "Flow below this keeps a point where it was, pixels, >= 0", AtLeast(0)});
+  visit(EnumField<PartsMode>{"parts", &parts,
+                             "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto "
+                             "(masks when every camera has masks and the episode a masks.yaml)",
+                             {{"auto", PartsMode::kAuto}, {"masks", PartsMode::kMasks}, {"none", PartsMode::kNone}}});
+  visit(Field<int>{"flow_points_per_part", &flow_points_per_part,
+                   "Points of a rigid part flowed per camera and frame, 0 = all", AtLeast(0, "0 = all")});
+  visit(Field<double>{"part_depth_gate_m", &part_depth_gate_m,
+                      "A part's flow result is kept when its depth is within this of the prediction, metres, >= 0",
+                      AtLeast(0)});
+  visit(Field<double>{"part_inlier_m", &part_inlier_m, "Robust part fit: inlier distance floor, metres, > 0",
+                      Above(0)});
+  visit(Field<double>{"min_part_spread_m", &min_part_spread_m,
+                      "Parts whose inliers spread less off a line update their translation only, metres, >= 0",
+                      AtLeast(0)});
+  visit(Field<int>{"surface_points", &surface_points,
+                   "Model points per part registered to its masked depth each frame (0 = flow only), [0, 100000]",
+                   Between(0, 100000)});
+  visit(Field<double>{"surface_max_distance_m", &surface_max_distance_m,
+                      "Registration association distance, metres, > 0", Above(0)});
+  visit(Field<int>{"surface_iterations", &surface_iterations, "Registration Gauss-Newton steps, [1, 100]",
+                   Between(1, 100)});
+  visit(Field<bool>{"templates", &templates,
+                    "Match points against their query-frame appearance (drift control); --no- turns it off"});
+  visit(Field<double>{"max_template_error", &max_template_error,
+                      "Template matches with a larger mean absolute grey difference are rejected, grey levels, > 0",
+                      Above(0)});
+  visit(Field<double>{"max_template_shift_px", &max_template_shift_px,
+                      "Largest correction a template match may make to the flow's result, pixels, > 0", Above(0)});
+}
 
 struct TrackerSummary {
   int frames = 0;

@@ -43,7 +43,7 @@ TEST(RunTrack, RigidPartsFromInstanceMasksBeatPointsTrackedAlone) {
   const Tracks gt = ReadTracks("samples/tabletop_pick/gt_tracks.h5");
   const TrackerResult parts = RunTrack({episode, &gt}, {}, nullptr);
   TrackerOptions alone;
-  alone.parts = "none";
+  alone.parts = PartsMode::kNone;
   const TrackerResult points = RunTrack({episode, &gt}, alone, nullptr);
   EXPECT_GE(parts.summary.parts, 8);
   EXPECT_EQ(points.summary.parts, 0);
