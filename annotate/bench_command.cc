@@ -8,6 +8,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "geometry/lift/lift.h"
 #include "tracks/sim/synthetic_scene.h"
@@ -340,10 +341,10 @@ void RunBenchTrain(const BenchArgs& args) {
              r.head_gflop, r.head_ms, r.matmul_ms, r.head_to_matmul);
   if (r.windows_per_s > 0) fmt::print("| dataset | {:.0f} windows per second |\n", r.windows_per_s);
   if (!args.json.empty()) {
-    WriteSummary({{"benchmark", "train"}, {"threads", options.threads}, {"step_ms", r.step_ms},
-                  {"backbone_ms", r.backbone_ms}, {"head_ms", r.head_ms}, {"head_share", r.head_share},
-                  {"head_gflop", r.head_gflop}, {"matmul_ms", r.matmul_ms}, {"head_to_matmul", r.head_to_matmul},
-                  {"windows_per_s", r.windows_per_s}},
+    WriteSummary({{"benchmark", "train"}, {"options", OptionsJson(options)}, {"threads", options.threads},
+                  {"step_ms", r.step_ms}, {"backbone_ms", r.backbone_ms}, {"head_ms", r.head_ms},
+                  {"head_share", r.head_share}, {"head_gflop", r.head_gflop}, {"matmul_ms", r.matmul_ms},
+                  {"head_to_matmul", r.head_to_matmul}, {"windows_per_s", r.windows_per_s}},
                  args.json);
   }
 }

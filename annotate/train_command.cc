@@ -7,6 +7,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "train/train.h"
 #include "train/windows.h"
@@ -41,34 +42,17 @@ void AddSourceOptions(CLI::App* sub, SourceArgs* args) {
       ->capture_default_str();
 }
 
-void AddWindowOptions(CLI::App* sub, WindowOptions* o) {
-  sub->add_option("--num-points", o->num_points, "N_p: track identities per episode, [1, 100000]")->capture_default_str();
-  sub->add_option("--horizon", o->horizon, "H: steps of the action chunk and the displacement targets, [1, 1000]")
-      ->capture_default_str();
-  sub->add_option("--window-seed", o->seed, "Seed of the track subset")->capture_default_str();
-  sub->add_option("--point-set", o->point_set, "Tracks used: all, robot or scene")->capture_default_str();
-  sub->add_option("--target", o->target, "steps (per-step displacements) or goal (terminal displacement only)")
-      ->capture_default_str();
-  sub->add_option("--track-2d-camera", o->track_2d_camera, "2D tracks projected into this camera (ablation)");
-  sub->add_flag("--use-hidden-points", o->use_hidden_points, "Count displacements of hidden points too");
-  sub->add_option("--cameras", o->cameras, "Observation cameras (default: all of the first episode)");
-  sub->add_option("--image-width", o->image_width, "Observation image width after resizing, [8, 1024]")
-      ->capture_default_str();
-  sub->add_option("--image-height", o->image_height, "Observation image height, [8, 1024]")->capture_default_str();
-}
+// p4d train takes the windows' flags with this prefix (--window-num-points), p4d windows takes them plain.
+constexpr const char* kWindowFlagPrefix = "window-";
 
 struct TrainArgs {
   SourceArgs sources;
   std::string output;
   TrainOptions options;
-  bool no_point_head = false;
-  bool no_point_input = false;
 };
 
-void RunTrainCommand(TrainArgs& args) {
-  TrainOptions& o = args.options;
-  o.point_head = !args.no_point_head;
-  o.point_input = !args.no_point_input;
+void RunTrainCommand(const TrainArgs& args) {
+  const TrainOptions& o = args.options;
   o.Check();
   KeepLargeAllocations();
   ProgressBar progress;
@@ -116,25 +100,8 @@ void AddTrainCommand(CLI::App* app) {
                "export the inference policy without the head.");
   AddSourceOptions(sub, &args->sources);
   sub->add_option("-o,--output", args->output, "Output folder (resumes from its checkpoint)")->required();
-  TrainOptions& o = args->options;
-  AddWindowOptions(sub, &o.windows);
-  sub->add_option("--hidden-dim", o.hidden_dim, "d, [8, 4096], divisible by --num-heads")->capture_default_str();
-  sub->add_option("--num-layers", o.num_layers, "Transformer blocks, [1, 16]")->capture_default_str();
-  sub->add_option("--num-heads", o.num_heads, "Attention heads, [1, 64]")->capture_default_str();
-  sub->add_flag("--no-point-head", args->no_point_head, "Train the baseline without the point-track head");
-  sub->add_flag("--expert", o.expert, "z_t for the head from the pi-style embedding module (learnable queries)");
-  sub->add_flag("--no-point-input", args->no_point_input, "The head does not see P_t (ablation)");
-  sub->add_option("--steps", o.steps, "Optimiser steps in total, [1, 10^7]")->capture_default_str();
-  sub->add_option("--batch-size", o.batch_size, "Windows per step, [1, 4096]")->capture_default_str();
-  sub->add_option("--learning-rate", o.learning_rate, "AdamW learning rate, (0, 1]")->capture_default_str();
-  sub->add_option("--weight-decay", o.weight_decay, "AdamW weight decay, [0, 1]")->capture_default_str();
-  sub->add_option("--max-grad-norm", o.max_grad_norm, "Gradient clipping norm, > 0")->capture_default_str();
-  sub->add_option("--point-loss-weight", o.point_loss_weight, "omega_pt, >= 0")->capture_default_str();
-  sub->add_option("--point-unit", o.point_unit, "Displacement unit of the head (metres in 3D), > 0")
-      ->capture_default_str();
-  sub->add_option("--seed", o.seed, "Seed of the initial weights and the batches")->capture_default_str();
-  sub->add_option("--checkpoint-every", o.checkpoint_every, "Steps between checkpoints, >= 1")->capture_default_str();
-  sub->add_option("--threads", o.threads, "Torch threads, 0 = torch's default")->capture_default_str();
+  AddOptionFlags(sub, &args->options.windows, kWindowFlagPrefix);
+  AddOptionFlags(sub, &args->options);
   sub->callback([args] { RunTrainCommand(*args); });
 
   auto windows = std::make_shared<WindowsArgs>();
@@ -142,7 +109,7 @@ void AddTrainCommand(CLI::App* app) {
       "windows", "Write the training windows (tracks, targets, masks, actions, proprio) of episodes as HDF5.");
   AddSourceOptions(w, &windows->sources);
   w->add_option("-o,--output", windows->output, "HDF5 file")->required();
-  AddWindowOptions(w, &windows->options);
+  AddOptionFlags(w, &windows->options);
   w->add_option("--windows", windows->windows, "Window indices (episode-major, then frame); default all");
   w->callback([windows] { RunWindowsCommand(*windows); });
 }

@@ -27,8 +27,7 @@ while i < len(args):
     if key == "use_hidden_points":
         o.use_hidden_points = True; i += 1; continue
     value = args[i + 1]
-    if key == "window_seed": o.seed = int(value)
-    elif key in ("num_points", "horizon"): setattr(o, key, int(value))
+    if key in ("num_points", "horizon", "seed"): setattr(o, key, int(value))
     else: setattr(o, key, value)
     i += 2
 ep = p4d_tracks.EpisodeWindows(episode, episode + "/gt_tracks.h5", o)
@@ -42,7 +41,7 @@ with h5py.File(path) as f:
                 sys.exit(f"window {w}: {key} differs (max {np.abs(f[key][w] - item[key]).max()})")
 PY
 }
-windows_match "python windows = p4d windows (defaults, 300 points, seed 5)" --num-points 300 --window-seed 5
+windows_match "python windows = p4d windows (defaults, 300 points, seed 5)" --num-points 300 --seed 5
 windows_match "python windows = p4d windows (goal target, hidden points, scene points)" --num-points 200 \
   --target goal --use-hidden-points --point-set scene --horizon 5
 windows_match "python windows = p4d windows (robot points with repeats: N_p above the robot's tracks)" \
@@ -65,7 +64,7 @@ assert torch.all(batch["targets"][:, :, torch.from_numpy(background)] == 0), "st
 PY
 
 # ---- p4d train: outputs; a resumed run equals an uninterrupted one ----
-small=(--tracks-file gt_tracks.h5 --hidden-dim 32 --num-points 64 --batch-size 4 --seed 3)
+small=(--tracks-file gt_tracks.h5 --hidden-dim 32 --window-num-points 64 --batch-size 4 --seed 3)
 must "$p4d" train "$pick" "${small[@]}" -o "$tmp/straight" --steps 8 --checkpoint-every 100 >/dev/null 2>&1
 check "train writes policy.pt, losses.csv (8 steps), losses.png, checkpoint, summary.json" \
   test -f "$tmp/straight/policy.pt" -a -f "$tmp/straight/losses.png" -a -f "$tmp/straight/checkpoint/model.pt" \
@@ -92,10 +91,14 @@ PY
 
 # ---- bad input ----
 expect_bad_input "train: a checkpoint of another architecture" "config.hidden_dim: expected 64" "" -- \
-  train "$pick" --tracks-file gt_tracks.h5 --hidden-dim 64 --num-points 64 --batch-size 4 --seed 3 \
+  train "$pick" --tracks-file gt_tracks.h5 --hidden-dim 64 --window-num-points 64 --batch-size 4 --seed 3 \
   -o "$tmp/straight" --steps 9
+expect_bad_input "train: a checkpoint of other window options names the field" "options.window_seed: expected 4" "" \
+  -- train "$pick" "${small[@]}" --window-seed 4 -o "$tmp/straight" --steps 9
+expect_bad_input "train: an unknown point set" "expected all|robot|scene, found 'robots'" "$tmp/robots" -- \
+  train "$pick" "${small[@]}" --window-point-set robots -o "$tmp/robots"
 expect_bad_input "train: tracks shorter than the horizon" "at least horizon + 1 = 61 frames, found 60" \
-  "$tmp/short" -- train "$pick" --tracks-file gt_tracks.h5 --horizon 60 -o "$tmp/short"
+  "$tmp/short" -- train "$pick" --tracks-file gt_tracks.h5 --window-horizon 60 -o "$tmp/short"
 expect_bad_input "train: tracks whose frame count differs from the episode" "60 frames (as episode" "$tmp/other" -- \
   train "$pick" --tracks samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/other"
 "$python" - "$pick/gt_tracks.h5" "$tmp/nan.h5" <<'PY'
@@ -109,5 +112,5 @@ PY
 expect_bad_input "train: NaN in the tracks names the episode and frame" "episode $pick: $tmp/nan.h5: points: expected finite coordinates, found NaN at frame 17, point 5" \
   "$tmp/nan_out" -- train "$pick" --tracks "$tmp/nan.h5" -o "$tmp/nan_out"
 expect_bad_input "train: an episode without actions" "actions.csv: file: expected a per-frame table" "$tmp/noact" -- \
-  train samples/synthetic_tabletop --tracks-file gt_tracks.h5 --horizon 4 -o "$tmp/noact"
+  train samples/synthetic_tabletop --tracks-file gt_tracks.h5 --window-horizon 4 -o "$tmp/noact"
 finish

@@ -1,3 +1,4 @@
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -14,7 +15,12 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path Sample(const std::string& name) { return fs::path(std::getenv("P4D_SOURCE_DIR")) / "samples" / name; }
+// The source tree: P4D_SOURCE_DIR (ctest sets it), else the current directory (run from the repository root).
+fs::path SourceDir() {
+  const char* dir = std::getenv("P4D_SOURCE_DIR");
+  return dir != nullptr ? fs::path(dir) : fs::current_path();
+}
+fs::path Sample(const std::string& name) { return SourceDir() / "samples" / name; }
 WindowSource Pick() { return {Sample("tabletop_pick").string(), (Sample("tabletop_pick") / "gt_tracks.h5").string()}; }
 
 // A small architecture, so that the tests run in seconds.

@@ -25,51 +25,38 @@ namespace fs = std::filesystem;
 
 void TrainOptions::Check() const {
   windows.Check();
-  CheckOption(num_heads >= 1 && num_heads <= 64, "TrainOptions", "num_heads", num_heads, "must be in [1, 64]");
-  CheckOption(hidden_dim >= 8 && hidden_dim <= 4096 && hidden_dim % num_heads == 0, "TrainOptions", "hidden_dim",
-              hidden_dim, "must be in [8, 4096] and divisible by num_heads");
-  CheckOption(num_layers >= 1 && num_layers <= 16, "TrainOptions", "num_layers", num_layers, "must be in [1, 16]");
-  CheckOption(steps >= 1 && steps <= 10000000, "TrainOptions", "steps", steps, "must be in [1, 10^7]");
-  CheckOption(batch_size >= 1 && batch_size <= 4096, "TrainOptions", "batch_size", batch_size, "must be in [1, 4096]");
-  CheckOption(learning_rate > 0 && learning_rate <= 1, "TrainOptions", "learning_rate", learning_rate,
-              "must be in (0, 1]");
-  CheckOption(weight_decay >= 0 && weight_decay <= 1, "TrainOptions", "weight_decay", weight_decay,
-              "must be in [0, 1]");
-  CheckOption(max_grad_norm > 0, "TrainOptions", "max_grad_norm", max_grad_norm, "must be > 0");
-  CheckOption(point_loss_weight >= 0, "TrainOptions", "point_loss_weight", point_loss_weight, "must be >= 0");
-  CheckOption(point_unit > 0, "TrainOptions", "point_unit", point_unit, "must be > 0");
-  CheckOption(checkpoint_every >= 1, "TrainOptions", "checkpoint_every", checkpoint_every, "must be >= 1");
-  CheckOption(threads >= 0 && threads <= 256, "TrainOptions", "threads", threads, "must be in [0, 256]");
+  CheckFields(*this, "TrainOptions");
+  const std::string rule = "must be divisible by num_heads = " + std::to_string(num_heads);
+  CheckOption(hidden_dim % num_heads == 0, "TrainOptions", "hidden_dim", hidden_dim, rule.c_str());
 }
 
-void to_json(nlohmann::json& json, const TrainOptions& o) {
-  const WindowOptions& w = o.windows;
-  json = {{"num_points", w.num_points},
-          {"horizon", w.horizon},
-          {"window_seed", w.seed},
-          {"point_set", w.point_set},
-          {"target", w.target},
-          {"track_2d_camera", w.track_2d_camera},
-          {"use_hidden_points", w.use_hidden_points},
-          {"cameras", w.cameras},
-          {"image_width", w.image_width},
-          {"image_height", w.image_height},
-          {"hidden_dim", o.hidden_dim},
-          {"num_layers", o.num_layers},
-          {"num_heads", o.num_heads},
-          {"point_head", o.point_head},
-          {"expert", o.expert},
-          {"point_input", o.point_input},
-          {"steps", o.steps},
-          {"batch_size", o.batch_size},
-          {"learning_rate", o.learning_rate},
-          {"weight_decay", o.weight_decay},
-          {"max_grad_norm", o.max_grad_norm},
-          {"point_loss_weight", o.point_loss_weight},
-          {"point_unit", o.point_unit},
-          {"seed", o.seed},
-          {"checkpoint_every", o.checkpoint_every},
-          {"threads", o.threads}};
+namespace {
+
+constexpr const char* kWindowKeyPrefix = "window_";
+
+// Writes each field as {name: value}, enums as their choice's name, as annotate/option_flags.h's OptionsJson (which
+// belongs to the CLI); a name already in the object gets `clash_prefix`.
+struct FieldJsonWriter {
+  nlohmann::json* json;
+  std::string clash_prefix;
+
+  std::string Key(const char* name) const { return json->contains(name) ? clash_prefix + name : name; }
+  template <typename T>
+  void operator()(const Field<T>& field) const {
+    (*json)[Key(field.name)] = *field.value;
+  }
+  template <typename E>
+  void operator()(const EnumField<E>& field) const {
+    (*json)[Key(field.name)] = ChoiceName(field.choices, *field.value);
+  }
+};
+
+}  // namespace
+
+void to_json(nlohmann::json& json, const TrainOptions& options) {
+  json = nlohmann::json::object();
+  VisitFields(options, FieldJsonWriter{&json, ""});
+  VisitFields(options.windows, FieldJsonWriter{&json, kWindowKeyPrefix});
 }
 
 void to_json(nlohmann::json& json, const TrainSummary& s) {

@@ -21,33 +21,65 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "train/windows.h"
 
 namespace p4d {
 
 struct TrainOptions {
-  WindowOptions windows;
+  WindowOptions windows;  // its own field list (the CLI prefixes its flags with window-)
   // Architecture (train/policy.h).
-  int hidden_dim = 128;     // d, [8, 4096], divisible by num_heads (the head's cost grows with B·H·N_p·d²)
-  int num_layers = 2;       // transformer blocks, [1, 16]
-  int num_heads = 4;        // attention heads, [1, 64]
+  int hidden_dim = 128;     // d, divisible by num_heads (the head's cost grows with B·H·N_p·d²)
+  int num_layers = 2;       // transformer blocks
+  int num_heads = 4;        // attention heads
   bool point_head = true;   // false: train the baseline without the point-track head
   bool expert = false;      // the head's z_t from the π-style embedding module
   bool point_input = true;  // false: the head does not see P_t
   // Optimisation.
-  int steps = 200;               // optimiser steps in total, [1, 10^7]
-  int batch_size = 8;            // windows per step, [1, 4096]
-  double learning_rate = 1e-3;   // AdamW, (0, 1]
-  double weight_decay = 1e-4;    // AdamW, [0, 1]
-  double max_grad_norm = 1.0;    // gradient clipping, > 0
-  double point_loss_weight = 1.0;  // ω_pt, >= 0
-  double point_unit = 0.01;      // displacement unit of the head (metres in 3D: cm; image sides in 2D), > 0
-  uint64_t seed = 0;             // seed of the initial weights and of the batches
-  int checkpoint_every = 50;     // steps between checkpoints, >= 1
-  int threads = 0;               // torch intra-op threads, 0 = torch's default, [0, 256]
+  int steps = 200;                 // optimiser steps in total
+  int batch_size = 8;              // windows per step
+  double learning_rate = 1e-3;     // AdamW
+  double weight_decay = 1e-4;      // AdamW
+  double max_grad_norm = 1.0;      // gradient clipping
+  double point_loss_weight = 1.0;  // ω_pt
+  double point_unit = 0.01;        // displacement unit of the head (metres in 3D: cm; image sides in 2D)
+  uint64_t seed = 0;               // seed of the initial weights and of the batches
+  int checkpoint_every = 50;       // steps between checkpoints
+  int threads = 0;                 // torch intra-op threads, 0 = torch's default
+
+  // The fields but `windows`, with their meaning, unit and range (core/options.h): Check(), the CLI flags and the
+  // JSON.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  // windows.Check(), then InputError "TrainOptions.<field> = <value> (<rule>)" for a value out of range or
+  // hidden_dim not divisible by num_heads.
   void Check() const;
 };
+
+template <typename Visit>
+void TrainOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"hidden_dim", &hidden_dim, "d, [8, 4096], divisible by --num-heads", Between(8, 4096)});
+  visit(Field<int>{"num_layers", &num_layers, "Transformer blocks, [1, 16]", Between(1, 16)});
+  visit(Field<int>{"num_heads", &num_heads, "Attention heads, [1, 64]", Between(1, 64)});
+  visit(Field<bool>{"point_head", &point_head,
+                    "Train the point-track head next to the policy; --no- trains the baseline without it"});
+  visit(Field<bool>{"expert", &expert, "z_t for the head from the pi-style embedding module (learnable queries)"});
+  visit(Field<bool>{"point_input", &point_input, "The head sees P_t; --no- hides it (ablation)"});
+  visit(Field<int>{"steps", &steps, "Optimiser steps in total, [1, 10^7]", Between(1, 1e7)});
+  visit(Field<int>{"batch_size", &batch_size, "Windows per step, [1, 4096]", Between(1, 4096)});
+  visit(Field<double>{"learning_rate", &learning_rate, "AdamW learning rate, (0, 1]", AboveUpTo(0, 1)});
+  visit(Field<double>{"weight_decay", &weight_decay, "AdamW weight decay, [0, 1]", Between(0, 1)});
+  visit(Field<double>{"max_grad_norm", &max_grad_norm, "Gradient clipping norm, > 0", Above(0)});
+  visit(Field<double>{"point_loss_weight", &point_loss_weight, "omega_pt, weight of the point loss, >= 0",
+                      AtLeast(0)});
+  visit(Field<double>{"point_unit", &point_unit,
+                      "Displacement unit of the head (metres in 3D, image sides in 2D), > 0", Above(0)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the initial weights and the batches"});
+  visit(Field<int>{"checkpoint_every", &checkpoint_every, "Steps between checkpoints, >= 1", AtLeast(1)});
+  visit(Field<int>{"threads", &threads, "Torch threads, 0 = torch's default, [0, 256]",
+                   Between(0, 256, "0 = torch's default")});
+}
 
 // Everything a run is judged by; the CLI writes it as summary.json.
 struct TrainSummary {
@@ -64,6 +96,9 @@ struct TrainSummary {
   double ms_per_step = 0;    // this run
 };
 void to_json(nlohmann::json& json, const TrainSummary& summary);
+// One flat object, driven by the field lists (the checkpoint's options_json, summary.json's options): the
+// TrainOptions fields, then the WindowOptions fields under their own names, or window_<name> where TrainOptions has
+// a field of that name (window_seed); enums as their choices' names.
 void to_json(nlohmann::json& json, const TrainOptions& options);
 
 TrainSummary RunTrain(const std::vector<WindowSource>& sources, const std::string& out_folder,
@@ -75,12 +110,30 @@ struct TrainBenchOptions {
   int horizon = 8;        // H
   int num_points = 1024;  // N_p
   int hidden_dim = 256;   // d
-  int repetitions = 5;    // timed repetitions (median reported), >= 1
-  int threads = 1;        // torch intra-op threads, >= 1 (1 = the per-core figure)
+  int repetitions = 5;    // timed repetitions (median reported)
+  int threads = 1;        // torch intra-op threads (1 = the per-core figure)
   uint64_t seed = 0;
   std::vector<WindowSource> sources;  // optional: also time dataset windows per second on these episodes
+
+  // The fields but `sources` (core/options.h): Check() and the JSON.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  // InputError "TrainBenchOptions.<field> = <value> (<rule>)" for a value out of range or hidden_dim not divisible
+  // by the policy's attention heads.
   void Check() const;
 };
+
+template <typename Visit>
+void TrainBenchOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"batch_size", &batch_size, "B, windows per step, >= 1", AtLeast(1)});
+  visit(Field<int>{"horizon", &horizon, "H, steps of the action chunk, >= 1", AtLeast(1)});
+  visit(Field<int>{"num_points", &num_points, "N_p, points per window, >= 1", AtLeast(1)});
+  visit(Field<int>{"hidden_dim", &hidden_dim, "d, >= 8, divisible by the attention heads", AtLeast(8)});
+  visit(Field<int>{"repetitions", &repetitions, "Timed repetitions (the median is reported), >= 1", AtLeast(1)});
+  visit(Field<int>{"threads", &threads, "Torch threads (1 = the per-core figure), [1, 256]", Between(1, 256)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the weights and the random batch"});
+}
+
 struct TrainBenchResult {
   double backbone_ms = 0;      // backbone forward + action loss + its backward, per step
   double head_ms = 0;          // point head forward + loss + backward, per step

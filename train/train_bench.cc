@@ -1,6 +1,7 @@
 // p4d bench train: one training step split into backbone and point head, against a matmul of the head's FLOPs.
 #include <algorithm>
 #include <chrono>
+#include <string>
 #include <vector>
 
 #include <torch/torch.h>
@@ -13,13 +14,10 @@
 namespace p4d {
 
 void TrainBenchOptions::Check() const {
-  CheckOption(batch_size >= 1, "TrainBenchOptions", "batch_size", batch_size, "must be >= 1");
-  CheckOption(horizon >= 1, "TrainBenchOptions", "horizon", horizon, "must be >= 1");
-  CheckOption(num_points >= 1, "TrainBenchOptions", "num_points", num_points, "must be >= 1");
-  CheckOption(hidden_dim >= 8 && hidden_dim % 4 == 0, "TrainBenchOptions", "hidden_dim", hidden_dim,
-              "must be >= 8 and divisible by 4");
-  CheckOption(repetitions >= 1, "TrainBenchOptions", "repetitions", repetitions, "must be >= 1");
-  CheckOption(threads >= 1 && threads <= 256, "TrainBenchOptions", "threads", threads, "must be in [1, 256]");
+  CheckFields(*this, "TrainBenchOptions");
+  const int num_heads = PolicyConfig{}.num_heads;  // the benchmarked policy's
+  const std::string rule = "must be divisible by the policy's num_heads = " + std::to_string(num_heads);
+  CheckOption(hidden_dim % num_heads == 0, "TrainBenchOptions", "hidden_dim", hidden_dim, rule.c_str());
 }
 
 namespace {

@@ -23,18 +23,7 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
-void WindowOptions::Check() const {
-  CheckOption(num_points >= 1 && num_points <= 100000, "WindowOptions", "num_points", num_points,
-              "must be in [1, 100000]");
-  CheckOption(horizon >= 1 && horizon <= 1000, "WindowOptions", "horizon", horizon, "must be in [1, 1000]");
-  CheckOption(point_set == "all" || point_set == "robot" || point_set == "scene", "WindowOptions", "point_set",
-              point_set, "must be all, robot or scene");
-  CheckOption(target == "steps" || target == "goal", "WindowOptions", "target", target, "must be steps or goal");
-  CheckOption(image_width >= 8 && image_width <= 1024, "WindowOptions", "image_width", image_width,
-              "must be in [8, 1024]");
-  CheckOption(image_height >= 8 && image_height <= 1024, "WindowOptions", "image_height", image_height,
-              "must be in [8, 1024]");
-}
+void WindowOptions::Check() const { CheckFields(*this, "WindowOptions"); }
 
 std::vector<int32_t> SelectTrackIds(const std::vector<int32_t>& candidates, int num_points, uint64_t seed) {
   P4D_CHECK(!candidates.empty(), "no candidates");
@@ -94,9 +83,13 @@ std::vector<float> ReadFrameTable(const std::string& path, const std::vector<int
 
 namespace {
 
-bool InPointSet(uint8_t label, const std::string& point_set) {
-  if (point_set == "robot") return label == static_cast<uint8_t>(PointLabel::kRobot);
-  if (point_set == "scene") return label != static_cast<uint8_t>(PointLabel::kRobot);
+bool InPointSet(uint8_t label, PointSet point_set) {
+  const bool robot = label == static_cast<uint8_t>(PointLabel::kRobot);
+  switch (point_set) {
+    case PointSet::kRobot: return robot;
+    case PointSet::kScene: return !robot;
+    case PointSet::kAll: return true;
+  }
   return true;
 }
 
@@ -131,7 +124,8 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
     if (InPointSet(tracks.label[n], options.point_set)) candidates.push_back(n);
   }
   if (candidates.empty()) {
-    throw InputError(out.tracks, "label", "tracks in point set '" + options.point_set + "'", "none");
+    const std::string point_set = ChoiceName(PointSetChoices(), options.point_set);
+    throw InputError(out.tracks, "label", "tracks in point set '" + point_set + "'", "none");
   }
   out.track_ids = SelectTrackIds(candidates, options.num_points, options.seed);
   out.num_distinct_tracks = static_cast<int>(std::set<int32_t>(out.track_ids.begin(), out.track_ids.end()).size());
@@ -267,7 +261,7 @@ void WindowDataset::Get(int i, Window* window) const {
   window->points.assign(point(t, 0), point(t, 0) + static_cast<size_t>(Np) * D);
   window->targets.assign(static_cast<size_t>(H) * Np * D, 0.0f);
   window->target_mask.assign(static_cast<size_t>(H) * Np, 0.0f);
-  if (options_.target == "steps") {
+  if (options_.target == DisplacementTarget::kSteps) {
     for (int k = 0; k < H; ++k) {
       const int tau = t + k;
       if (tau + 1 >= T) break;

@@ -18,38 +18,76 @@
 // in memory: about T × C × 3 × w × h bytes of images plus T × N_p × 4 × 4 bytes of tracks per episode.
 //
 // Windows are a plain function of the files and the options, and the Python reader (python/p4d_tracks) yields
-// the same track windows bit for bit (tests/python_test.sh).
+// the same track windows bit for bit (tests/train_test.sh).
 #pragma once
 
 #include <cstdint>
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "core/progress.h"
 
 namespace p4d {
 
+// Which tracks a window holds: kAll; kRobot (label robot only); kScene (every label but robot: objects, background,
+// unknown) — the paper's robot-only and scene-only ablations.
+enum class PointSet { kAll, kRobot, kScene };
+inline std::vector<Choice<PointSet>> PointSetChoices() {
+  return {{"all", PointSet::kAll}, {"robot", PointSet::kRobot}, {"scene", PointSet::kScene}};
+}
+
+// kSteps: per-step displacements ΔP_τ; kGoal: only the terminal displacement P_{min(t+H, T−1)} − P_t, held in the
+// last horizon slot (the other slots are masked) — the paper's goal-only ablation.
+enum class DisplacementTarget { kSteps, kGoal };
+inline std::vector<Choice<DisplacementTarget>> DisplacementTargetChoices() {
+  return {{"steps", DisplacementTarget::kSteps}, {"goal", DisplacementTarget::kGoal}};
+}
+
 struct WindowOptions {
-  int num_points = 1024;  // N_p, track identities per episode, [1, 100000]
-  int horizon = 8;        // H, steps of the action chunk and of the displacement targets, [1, 1000]
+  int num_points = 1024;  // N_p, track identities per episode
+  int horizon = 8;        // H, steps of the action chunk and of the displacement targets
   uint64_t seed = 0;      // seed of the track subset
-  // Which tracks: "all"; "robot" (label robot only); "scene" (every label but robot: objects, background,
-  // unknown) — the paper's robot-only and scene-only ablations.
-  std::string point_set = "all";
-  // "steps": per-step displacements ΔP_τ; "goal": only the terminal displacement P_{min(t+H, T−1)} − P_t, held
-  // in the last horizon slot (the other slots are masked) — the paper's goal-only ablation.
-  std::string target = "steps";
+  PointSet point_set = PointSet::kAll;
+  DisplacementTarget target = DisplacementTarget::kSteps;
   // Non-empty: 2D tracks projected into this camera of the episode rig (the paper's 2D ablation). Points and
   // displacements are then pixels divided by max(width, height); a point counts where it is visible and projects
   // inside the image (with per-camera visibility when the tracks file has it).
   std::string track_2d_camera;
   bool use_hidden_points = false;  // count displacements of hidden points (their positions are estimates)
   std::vector<std::string> cameras;  // observation cameras, empty = all cameras of the first episode's rig
-  int image_width = 64;              // observation image size after resizing (area interpolation), [8, 1024]
+  int image_width = 64;              // observation image size after resizing (area interpolation)
   int image_height = 48;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  // Throws InputError "WindowOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
   int point_dim() const { return track_2d_camera.empty() ? 3 : 2; }
 };
+
+template <typename Visit>
+void WindowOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"num_points", &num_points, "N_p: track identities per episode, [1, 100000]", Between(1, 100000)});
+  visit(Field<int>{"horizon", &horizon, "H: steps of the action chunk and the displacement targets, [1, 1000]",
+                   Between(1, 1000)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the track subset"});
+  visit(EnumField<PointSet>{"point_set", &point_set,
+                            "Tracks used: all, robot (label robot) or scene (every label but robot)",
+                            PointSetChoices()});
+  visit(EnumField<DisplacementTarget>{"target", &target,
+                                      "steps (per-step displacements) or goal (terminal displacement only)",
+                                      DisplacementTargetChoices()});
+  visit(Field<std::string>{"track_2d_camera", &track_2d_camera, "2D tracks projected into this camera (ablation)"});
+  visit(Field<bool>{"use_hidden_points", &use_hidden_points, "Count displacements of hidden points too"});
+  visit(Field<std::vector<std::string>>{"cameras", &cameras,
+                                        "Observation cameras (default: all of the first episode)"});
+  visit(Field<int>{"image_width", &image_width, "Observation image width after resizing, pixels, [8, 1024]",
+                   Between(8, 1024)});
+  visit(Field<int>{"image_height", &image_height, "Observation image height after resizing, pixels, [8, 1024]",
+                   Between(8, 1024)});
+}
 
 // One episode and its tracks file. `tracks` empty = <episode>/tracks.h5.
 struct WindowSource {

@@ -1,6 +1,7 @@
 #include "train/windows.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -16,7 +17,12 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path Sample(const std::string& name) { return fs::path(std::getenv("P4D_SOURCE_DIR")) / "samples" / name; }
+// The source tree: P4D_SOURCE_DIR (ctest sets it), else the current directory (run from the repository root).
+fs::path SourceDir() {
+  const char* dir = std::getenv("P4D_SOURCE_DIR");
+  return dir != nullptr ? fs::path(dir) : fs::current_path();
+}
+fs::path Sample(const std::string& name) { return SourceDir() / "samples" / name; }
 
 WindowSource Pick() { return {Sample("tabletop_pick").string(), (Sample("tabletop_pick") / "gt_tracks.h5").string()}; }
 
@@ -135,7 +141,7 @@ TEST(WindowDataset, PadsAndMasksPastTheEnd) {
 TEST(WindowDataset, GoalTargetIsTheTerminalDisplacement) {
   WindowOptions options;
   options.num_points = 64;
-  options.target = "goal";
+  options.target = DisplacementTarget::kGoal;
   options.use_hidden_points = true;
   const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
   const Tracks tracks = ReadTracks(Pick().tracks);
@@ -156,7 +162,7 @@ TEST(WindowDataset, GoalTargetIsTheTerminalDisplacement) {
 TEST(WindowDataset, RobotOnlyAndTwoDimensionalTracks) {
   WindowOptions options;
   options.num_points = 100;
-  options.point_set = "robot";
+  options.point_set = PointSet::kRobot;
   options.track_2d_camera = "front";
   const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
   const EpisodeWindows& episode = dataset.episodes()[0];
