@@ -11,6 +11,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "calib/calibrate.h"
 #include "calib/detect.h"
 #include "calib/detect_episode.h"
@@ -30,12 +31,9 @@ struct CalibrateArgs {
   std::string output;
   std::string report;
   std::string given_rig;
-  int world_tag_id = -1;
   double world_tag_size_m = 0;
-  double corner_noise_px = 0;
-  uint64_t noise_seed = 0;
   double report_magnification = 0;  // 0 = auto: the RMS residual drawn 10 px long
-  DetectionOptions detection;
+  EpisodeDetectionOptions detection;
   CalibrationOptions options;
 };
 
@@ -90,25 +88,25 @@ std::vector<CameraSource> CameraSources(const CalibrateArgs& args, std::optional
   return sources;
 }
 
-// The calibration options with --world mapped: "tag" checks its flags and calibrates in the world camera's frame
-// (the tag's frame is applied afterwards); "given" reads the world camera's pose from --given-rig.
+// The calibration options with --world's needs met: "tag" checks its flags (RunCalibration works in the world
+// camera's frame, the tag's frame is applied afterwards); "given" reads the world camera's pose from --given-rig.
 CalibrationOptions WorldOptions(const CalibrateArgs& args, const CalibrationTarget& target,
                                 const std::vector<CameraSource>& sources) {
   CalibrationOptions options = args.options;
-  if (options.world == "tag") {
-    if (args.world_tag_id < 0 || !(args.world_tag_size_m > 0 && args.world_tag_size_m < kMaxWorldTagSizeM)) {
+  const int world_tag_id = args.detection.world_tag_id;
+  if (options.world == WorldFrame::kTag) {
+    if (world_tag_id < 0 || !(args.world_tag_size_m > 0 && args.world_tag_size_m < kMaxWorldTagSizeM)) {
       throw InputError("calibrate: --world tag needs --world-tag-id N and --world-tag-size-m (metres, < 1)");
     }
     if (target.type != CalibrationTarget::Type::kAprilTagGrid) {
       throw InputError("calibrate: --world tag needs an AprilTag target (the world tag is found by the same detector)");
     }
-    if (args.world_tag_id >= target.first_id && args.world_tag_id < target.first_id + target.num_tags()) {
-      throw InputError("calibrate: --world-tag-id " + std::to_string(args.world_tag_id) +
+    if (world_tag_id >= target.first_id && world_tag_id < target.first_id + target.num_tags()) {
+      throw InputError("calibrate: --world-tag-id " + std::to_string(world_tag_id) +
                        " is a tag of the moving target; the world tag must have another id");
     }
-    options.world = "camera";
   }
-  if (options.world == "given") {
+  if (options.world == WorldFrame::kGiven) {
     if (args.given_rig.empty()) throw InputError("calibrate: --world given needs --given-rig RIG naming the pose");
     const Rig given = ReadRig(args.given_rig);
     const std::string name = options.world_camera.empty() ? sources[0].name : options.world_camera;
@@ -144,7 +142,7 @@ Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& op
                          const std::vector<CameraSource>& sources, const std::optional<Rig>& input_rig,
                          Progress* progress, CalibrationInput* input) {
   Detections detections;
-  EpisodeDetector detector(input->target, {args.detection, args.corner_noise_px, args.noise_seed, args.world_tag_id});
+  EpisodeDetector detector(input->target, args.detection);
   for (const CameraSource& source : sources) {
     const std::map<int64_t, std::string> images = ListFrameImages(source.folder.string());
     std::optional<CameraIntrinsics> known_intrinsics;
@@ -219,6 +217,13 @@ nlohmann::json CameraReport(const CameraCalibration& camera, const Detections& d
   return report;
 }
 
+// The options of the run under their field names (core/options.h): the calibration's, and the detection's.
+nlohmann::json OptionsReport(const CalibrationOptions& options, const EpisodeDetectionOptions& detection) {
+  nlohmann::json json = {{"calibration", OptionsJson(options)}, {"detection", OptionsJson(detection.detection)}};
+  json["detection"].update(OptionsJson(detection));
+  return json;
+}
+
 // report.json and the residual images in report_dir.
 void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, const std::string& default_camera,
                  const CalibrationResult& result, const Detections& detections, const std::string& report_dir) {
@@ -230,21 +235,22 @@ void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, c
                                  {"tool_version", P4D_VERSION},
                                  {"target", args.target},
                                  {"rig", args.output},
-                                 {"world", args.options.world == "tag" ? std::string("tag") : options.world},
+                                 {"world", ChoiceName(kWorldFrameChoices, options.world)},
                                  {"world_camera", options.world_camera.empty() ? default_camera : options.world_camera},
                                  {"rms_px", result.rms_px},
                                  {"initial_rms_px", result.initial_rms_px},
                                  {"iterations", result.iterations},
                                  {"covariance_ok", result.covariance_ok},
-                                 {"corner_noise_px", args.corner_noise_px},
+                                 {"corner_noise_px", args.detection.corner_noise_px},
                                  {"detection", detections.json},
+                                 {"options", OptionsReport(options, args.detection)},
                                  {"cameras", cameras}};
   WriteSummary(report, (fs::path(report_dir) / "report.json").string());
 }
 
 void RunCalibrate(const CalibrateArgs& args) {
-  args.detection.Check();  // the calibration options are checked by RunCalibration, after --world tag is mapped
-  CheckOption(args.corner_noise_px >= 0, "calibrate", "corner_noise_px", args.corner_noise_px, "must be >= 0");
+  args.detection.Check();  // before any reading: bad options fail fast
+  args.options.Check();
   CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
               "must be >= 0 (0 = auto)");
   CalibrationInput input;
@@ -256,7 +262,7 @@ void RunCalibrate(const CalibrateArgs& args) {
   ProgressBar progress;
   const Detections detections = DetectCameras(args, options, sources, input_rig, &progress, &input);
   CalibrationResult result = RunCalibration(input, options, &progress);
-  if (args.options.world == "tag") {
+  if (options.world == WorldFrame::kTag) {
     ChangeWorldFrame(LocateWorldTag(result.cameras, detections.world_tag_corners, args.world_tag_size_m).inverse(),
                      &result);
   }
@@ -295,44 +301,11 @@ void AddCalibrateCommand(CLI::App* app) {
   sub->add_option("--report-magnification", args->report_magnification,
                   "Residual vectors are drawn this many times longer, >= 0 (0 = auto: the RMS error as 10 px)")
       ->capture_default_str();
-  DetectionOptions& d = args->detection;
-  sub->add_option("--quad-decimate", d.quad_decimate, "libapriltag decimation, [1, 4] (1 for calibration)")
-      ->capture_default_str();
-  sub->add_option("--max-hamming", d.max_hamming, "Bit errors accepted per tag, [0, 3]")->capture_default_str();
-  sub->add_option("--min-decision-margin", d.min_decision_margin, "Tags decoded below this margin are rejected, >= 0")
-      ->capture_default_str();
-  sub->add_option("--border-margin-px", d.border_margin_px,
-                  "Tags with a corner closer than this to the image border are rejected, pixels, >= 0")
-      ->capture_default_str();
-  sub->add_flag("!--no-refine-corners", d.refine_corners, "Keep libapriltag's corners (no edge refinement)");
-  sub->add_option("--threads", d.threads, "libapriltag threads, [1, 64]")->capture_default_str();
-  sub->add_option("--subpix-window", d.subpix_window, "Chessboard cornerSubPix half window, pixels, [1, 30]")
-      ->capture_default_str();
-  CalibrationOptions& o = args->options;
-  sub->add_flag("--fix-intrinsics", o.fix_intrinsics, "Hold intrinsics at those of INPUT's rig.yaml");
-  sub->add_flag("!--no-k3", o.estimate_k3, "Estimate k1 k2 p1 p2 only (k3 = 0)");
-  sub->add_option("--min-views", o.min_views, "Views with the target needed per camera, >= 1")->capture_default_str();
-  sub->add_option("--min-points-per-view", o.min_points_per_view, "Target points a view needs, >= 4")
-      ->capture_default_str();
-  sub->add_option("--min-view-angle-deg", o.min_view_angle_deg,
-                  "Board orientations per camera must span this, degrees, >= 0")->capture_default_str();
-  sub->add_option("--loss-scale-px", o.loss_scale_px, "Huber loss scale, pixels, > 0")->capture_default_str();
-  sub->add_option("--outlier-threshold-px", o.outlier_threshold_px,
-                  "Observations beyond this error are removed before the final solve, pixels, > 0")
-      ->capture_default_str();
-  sub->add_option("--max-iterations", o.max_iterations, "Ceres iterations per solve, >= 1")->capture_default_str();
-  sub->add_option("--world", o.world, "World frame: camera, board, given or tag")->capture_default_str();
-  sub->add_option("--world-tag-id", args->world_tag_id,
-                  "--world tag: id of a tag fixed in the scene (same family, not on the target)");
+  AddOptionFlags(sub, &args->detection.detection);
+  AddOptionFlags(sub, &args->options);
+  AddOptionFlags(sub, &args->detection);
   sub->add_option("--world-tag-size-m", args->world_tag_size_m, "--world tag: its black square's edge, metres");
-  sub->add_option("--world-camera", o.world_camera, "Camera of --world camera / given (default the first)");
-  sub->add_option("--world-frame", o.world_frame, "Frame of --world board (-1: the frame most cameras see)")
-      ->capture_default_str();
   sub->add_option("--given-rig", args->given_rig, "--world given: rig file with the world camera's world_from_camera");
-  sub->add_option("--corner-noise-px", args->corner_noise_px,
-                  "Add Gaussian noise of this std. dev. to every detected corner (accuracy studies), pixels, >= 0")
-      ->capture_default_str();
-  sub->add_option("--noise-seed", args->noise_seed, "Seed of --corner-noise-px")->capture_default_str();
   sub->callback([args] { RunCalibrate(*args); });
 }
 

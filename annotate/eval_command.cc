@@ -6,6 +6,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "geometry/rig.h"
 #include "export/tapvid_npz.h"
@@ -25,7 +26,7 @@ struct EvalArgs {
   std::string rig;
   std::string pred_camera;
   std::string episode;
-  std::string json;
+  std::string summary;
   EvalOptions options;
 };
 
@@ -99,8 +100,9 @@ void RunEvalCommand(const EvalArgs& args) {
                                   {"gt", args.gt},
                                   {"pred", args.pred.empty() ? "baseline:" + args.baseline : args.pred},
                                   {"rig", rig_path},
-                                  {"scaling", args.options.scaling},
-                                  {"points", args.options.points},
+                                  {"options", OptionsJson(args.options)},
+                                  {"scaling", ChoiceName(kScalingChoices, args.options.scaling)},
+                                  {"points", ChoiceName(kPointSubsetChoices, args.options.points)},
                                   {"points_scored", result.points_scored},
                                   {"short_side_px", args.options.short_side_px},
                                   {"thresholds_px", kTapVidThresholdsPx},
@@ -109,7 +111,7 @@ void RunEvalCommand(const EvalArgs& args) {
                                   {"camera_mean", ToJson(result.camera_mean)},
                                   {"world", ToJson(result.world)}};
   // The default is <pred>.eval.json: <pred>.summary.json is the summary of the command that made the prediction.
-  std::string json_path = args.json;
+  std::string json_path = args.summary;
   if (json_path.empty()) {
     fs::path path(args.pred.empty() ? args.gt + ".baseline" : args.pred);
     path.replace_extension("");
@@ -135,18 +137,8 @@ void AddEvalCommand(CLI::App* app) {
       ->check(CLI::IsMember({"static", "flow"}));
   sub->add_option("--episode", args->episode, "flow baseline: the episode (default: the ground truth's folder)");
   sub->add_option("--rig", args->rig, "Rig of the cameras (default: rig.yaml next to the ground truth)");
-  sub->add_option("--scaling", args->options.scaling, "none (metric depth) or median (TAPVid-3D's default)")
-      ->capture_default_str();
-  sub->add_option("--short-side-px", args->options.short_side_px,
-                  "Intrinsics rescaled to this image short side for the thresholds, > 0")->capture_default_str();
-  sub->add_option("--camera", args->options.cameras, "Cameras scored (repeatable; default all)");
-  sub->add_option("--points", args->options.points,
-                  "Points scored: all, moving (ground truth moves more than --moving-threshold-m) or occluded "
-                  "(hidden in the ground truth at some frame)")
-      ->capture_default_str();
-  sub->add_option("--moving-threshold-m", args->options.moving_threshold_m, "Moving: farther than this from frame 0")
-      ->capture_default_str();
-  sub->add_option("--summary", args->json, "Metrics JSON, the stage's summary (default: <pred>.eval.json)");
+  AddOptionFlags(sub, &args->options);
+  sub->add_option("--summary", args->summary, "Metrics JSON, the stage's summary (default: <pred>.eval.json)");
   sub->callback([args] { RunEvalCommand(*args); });
 }
 

@@ -8,6 +8,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/atomic_file.h"
 #include "geometry/episode.h"
 
@@ -143,9 +144,7 @@ void AddInfoCommand(CLI::App* app) {
   sub->add_option("--depth-frames", args->depth_frames, "Frames sampled (evenly) for depth statistics; 0 = all")
       ->capture_default_str();
   sub->add_option("--json", args->json, "Also write the information as JSON to this file");
-  sub->add_option("--tum-max-time-difference-s", args->episode_options.tum_max_time_difference_s,
-                  "TUM layout: largest RGB/depth/pose time difference for association, seconds")
-      ->capture_default_str();
+  AddOptionFlags(sub, &args->episode_options);
   sub->callback([args] { RunInfo(*args); });
 }
 

@@ -82,9 +82,7 @@ void AddLiftCommand(CLI::App* app) {
   sub->add_option("-o,--output", args->output, "Output PLY file (binary little-endian)")->required();
   sub->add_option("--summary", args->summary, "Summary JSON path (default: <output>.summary.json)");
   AddOptionFlags(sub, &args->options);
-  sub->add_option("--tum-max-time-difference-s", args->episode_options.tum_max_time_difference_s,
-                  "TUM layout: largest RGB/depth/pose time difference for association, seconds")
-      ->capture_default_str();
+  AddOptionFlags(sub, &args->episode_options);
   sub->callback([args] { RunLiftCommand(*args); });
 }
 

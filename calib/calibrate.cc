@@ -17,20 +17,15 @@
 
 namespace p4d {
 
+namespace {
+// Views per camera that calibrateCamera needs to estimate intrinsics (with fixed intrinsics, one is enough).
+constexpr int kMinViewsEstimatingIntrinsics = 3;
+}  // namespace
+
 void CalibrationOptions::Check() const {
-  CheckOption(min_views >= 1, "CalibrationOptions", "min_views", min_views, "must be >= 1");
-  CheckOption(fix_intrinsics || min_views >= 3, "CalibrationOptions", "min_views", min_views,
-              "must be >= 3 when intrinsics are estimated");
-  CheckOption(min_points_per_view >= 4, "CalibrationOptions", "min_points_per_view", min_points_per_view,
-              "must be >= 4");
-  CheckOption(min_view_angle_deg >= 0, "CalibrationOptions", "min_view_angle_deg", min_view_angle_deg,
-              "must be >= 0");
-  CheckOption(loss_scale_px > 0, "CalibrationOptions", "loss_scale_px", loss_scale_px, "must be > 0");
-  CheckOption(outlier_threshold_px > 0, "CalibrationOptions", "outlier_threshold_px", outlier_threshold_px,
-              "must be > 0");
-  CheckOption(max_iterations >= 1, "CalibrationOptions", "max_iterations", max_iterations, "must be >= 1");
-  CheckOption(world == "camera" || world == "board" || world == "given", "CalibrationOptions", "world", world,
-              "must be camera, board or given");
+  CheckFields(*this, "CalibrationOptions");
+  CheckOption(fix_intrinsics || min_views >= kMinViewsEstimatingIntrinsics, "CalibrationOptions", "min_views",
+              min_views, "must be >= 3 when intrinsics are estimated");
 }
 
 namespace {
@@ -368,7 +363,7 @@ void InitialiseCameras(const CalibrationInput& input, const CalibrationOptions& 
     used = SelectViews(camera, options, rig->board_points, &cv_views, &out);
     const OpenCvCalibration calibration = options.fix_intrinsics
                                               ? CalibrateWithKnownIntrinsics(camera, cv_views)
-                                              : CalibrateFromSpreadViews(camera, cv_views, options.estimate_k3);
+                                              : CalibrateFromSpreadViews(camera, cv_views, options.k3);
     rig->intrinsics[c] = ToIntrinsics(calibration);
     for (size_t v = 0; v < used.size(); ++v) {
       used[v].camera_from_board = FromRvecTvec(calibration.rvecs[v], calibration.tvecs[v]);
@@ -475,7 +470,7 @@ int BuildAndSolve(const CalibrationOptions& options, RigProblem* rig) {
     }
     if (options.fix_intrinsics) {
       problem.SetParameterBlockConstant(rig->intrinsics[c].data());
-    } else if (!options.estimate_k3) {
+    } else if (!options.k3) {
       problem.SetManifold(rig->intrinsics[c].data(), new ceres::SubsetManifold(kIntrinsicsSize, {kK3Index}));
     }
   }
@@ -590,7 +585,7 @@ void EstimateStandardDeviations(const CalibrationOptions& options, double rms_px
       for (int i = 0; i < kIntrinsicsSize; ++i) {
         out.intrinsics_std[i] = std::sqrt(std::max(0.0, sigma2 * intrinsics_covariance[kIntrinsicsSize * i + i]));
       }
-      if (!options.estimate_k3) out.intrinsics_std[kK3Index] = 0;
+      if (!options.k3) out.intrinsics_std[kK3Index] = 0;
     }
     if (c != rig->reference) SetPoseStd(*covariance, sigma2, rig->camera_from_ref[c], &out);
   }
@@ -598,12 +593,13 @@ void EstimateStandardDeviations(const CalibrationOptions& options, double rms_px
 
 // ---- 5. The world frame ----
 
-// Step 5: world_from_ref for options.world: identity for "camera", the inverse board pose at options.world_frame
-// (default the frame seen by the most cameras, the first on a tie) for "board", the given pose for "given".
+// Step 5: world_from_ref for options.world: identity for kCamera and kTag, the inverse board pose at
+// options.world_frame (default the frame seen by the most cameras, the first on a tie) for kBoard, the given pose
+// for kGiven.
 // InputError for a world_frame in which no camera sees the target.
 Eigen::Isometry3d WorldFromReference(const CalibrationOptions& options, const RigProblem& rig) {
-  if (options.world == "given") return options.world_from_camera_given;  // the reference camera is world_camera
-  if (options.world != "board") return Eigen::Isometry3d::Identity();
+  if (options.world == WorldFrame::kGiven) return options.world_from_camera_given;  // the reference is world_camera
+  if (options.world != WorldFrame::kBoard) return Eigen::Isometry3d::Identity();
   int64_t frame = options.world_frame;
   if (frame < 0) {
     int best = -1;

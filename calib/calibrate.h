@@ -27,6 +27,7 @@
 
 #include "calib/detect.h"
 #include "calib/target.h"
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/camera.h"
 #include "geometry/rig.h"
@@ -51,25 +52,66 @@ struct CalibrationInput {
   std::vector<CalibrationCameraInput> cameras;
 };
 
+// The world frame of a calibration: kCamera = the frame of CalibrationOptions.world_camera (default the first
+// camera); kBoard = the board frame at frame world_frame; kGiven = world_from_camera_given is the pose of
+// world_camera; kTag = a tag fixed in the scene: RunCalibration works in world_camera's frame as for kCamera and the
+// caller moves the result into the tag's frame (LocateWorldTag, ChangeWorldFrame).
+enum class WorldFrame { kCamera, kBoard, kGiven, kTag };
+
+inline const std::vector<Choice<WorldFrame>> kWorldFrameChoices = {{"camera", WorldFrame::kCamera},
+                                                                   {"board", WorldFrame::kBoard},
+                                                                   {"given", WorldFrame::kGiven},
+                                                                   {"tag", WorldFrame::kTag}};
+
 struct CalibrationOptions {
-  bool fix_intrinsics = false;      // hold every camera's intrinsics at known_intrinsics (sensor-provided)
-  bool estimate_k3 = true;          // estimate k3 (else k1 k2 p1 p2 only, k3 = 0)
-  int min_views = 4;                // views with the target needed per camera, >= 1 (>= 3 unless fix_intrinsics)
-  int min_points_per_view = 8;      // target points a view needs to be used, >= 4
-  double min_view_angle_deg = 10;   // the board orientations a camera sees must span at least this, degrees, >= 0
-  double loss_scale_px = 1.0;       // Huber loss scale, pixels, > 0
-  double outlier_threshold_px = 2.0;  // observations with a larger error are removed before the final solve, > 0
-  int max_iterations = 200;         // Ceres iterations per solve, >= 1
-  bool compute_covariance = true;   // standard deviations of the estimated parameters
-  // World frame: "camera" (the frame of world_camera, default the first camera), "board" (the board frame at
-  // frame world_frame; -1 = the frame seen by the most cameras), or "given" (world_from_camera_given is the pose
-  // of world_camera).
-  std::string world = "camera";
-  std::string world_camera;
+  bool fix_intrinsics = false;  // hold every camera's intrinsics at known_intrinsics (sensor-provided)
+  bool k3 = true;               // estimate k3 (else k1 k2 p1 p2 only, k3 = 0)
+  int min_views = 4;            // >= 3 unless fix_intrinsics
+  int min_points_per_view = 8;
+  double min_view_angle_deg = 10;
+  double loss_scale_px = 1.0;
+  double outlier_threshold_px = 2.0;
+  int max_iterations = 200;
+  bool compute_covariance = true;
+  WorldFrame world = WorldFrame::kCamera;
+  std::string world_camera;  // empty = the first camera
   int64_t world_frame = -1;
+  // kGiven: the pose of world_camera (not a flag: `p4d calibrate` reads it from --given-rig).
   Eigen::Isometry3d world_from_camera_given = Eigen::Isometry3d::Identity();
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON report.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  // Throws InputError "CalibrationOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };
+
+template <typename Visit>
+void CalibrationOptions::VisitFields(Visit&& visit) {
+  visit(Field<bool>{"fix_intrinsics", &fix_intrinsics, "Hold intrinsics at those of INPUT's rig.yaml"});
+  visit(Field<bool>{"k3", &k3, "Estimate distortion k3; --no- estimates k1 k2 p1 p2 only (k3 = 0)"});
+  visit(Field<int>{"min_views", &min_views,
+                   "Views with the target needed per camera, >= 1 (>= 3 unless --fix-intrinsics)", AtLeast(1)});
+  visit(Field<int>{"min_points_per_view", &min_points_per_view, "Target points a view needs to be used, >= 4",
+                   AtLeast(4)});
+  visit(Field<double>{"min_view_angle_deg", &min_view_angle_deg,
+                      "Board orientations per camera must span this, degrees, >= 0", AtLeast(0)});
+  visit(Field<double>{"loss_scale_px", &loss_scale_px, "Huber loss scale, pixels, > 0", Above(0)});
+  visit(Field<double>{"outlier_threshold_px", &outlier_threshold_px,
+                      "Observations beyond this error are removed before the final solve, pixels, > 0", Above(0)});
+  visit(Field<int>{"max_iterations", &max_iterations, "Ceres iterations per solve, >= 1", AtLeast(1)});
+  visit(Field<bool>{"compute_covariance", &compute_covariance,
+                    "Standard deviations of the estimated parameters (Ceres' covariance); --no- skips them"});
+  visit(EnumField<WorldFrame>{
+      "world", &world,
+      "World frame: camera (--world-camera's frame), board (the board at --world-frame), given (--world-camera's "
+      "pose in --given-rig) or tag (a tag fixed in the scene, --world-tag-id, --world-tag-size-m)",
+      kWorldFrameChoices});
+  visit(Field<std::string>{"world_camera", &world_camera,
+                           "Camera of --world camera / given / tag (default the first)"});
+  visit(Field<int64_t>{"world_frame", &world_frame, "Frame of --world board (-1: the frame most cameras see)",
+                       AtLeast(-1, "-1 = the frame most cameras see")});
+}
 
 struct ViewResidual {
   int64_t frame = 0;

@@ -6,6 +6,7 @@
 
 #include "calib/calibrate.h"
 #include "calib/detect.h"
+#include "calib/detect_episode.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "core/test_util.h"
@@ -90,7 +91,7 @@ const BoardEpisode& BoardSample() {
 TEST(RunCalibration, RecoversTheRenderedRigExactly) {
   const BoardEpisode& episode = BoardSample();
   CalibrationOptions options;
-  options.world = "camera";
+  options.world = WorldFrame::kCamera;
   options.world_camera = "cam_left";
   const CalibrationResult result = RunCalibration(episode.input, options, nullptr);
   ASSERT_EQ(result.cameras.size(), 3u);
@@ -226,6 +227,23 @@ TEST(RunCalibration, RefusesInputThatCannotGiveAGoodAnswer) {
   for (CalibrationView& view : lonely.views) view.frame += 1000;
   input.cameras[1] = lonely;
   EXPECT_INPUT_ERROR(RunCalibration(input, {}, nullptr), "camera 'lonely' is not connected to camera 'cam_left'");
+}
+
+TEST(CalibrationOptions, CheckNamesTheFieldAndItsRule) {
+  CalibrationOptions options;
+  options.min_points_per_view = 3;
+  EXPECT_INPUT_ERROR(options.Check(), "CalibrationOptions.min_points_per_view = 3 (must be >= 4)");
+  options = {};
+  options.min_views = 2;  // enough only with fixed intrinsics
+  EXPECT_INPUT_ERROR(options.Check(), "CalibrationOptions.min_views = 2 (must be >= 3 when intrinsics are estimated)");
+  options.fix_intrinsics = true;
+  options.Check();
+  DetectionOptions detection;
+  detection.threads = 0;
+  EXPECT_INPUT_ERROR(detection.Check(), "DetectionOptions.threads = 0 (must be in [1, 64])");
+  EpisodeDetectionOptions episode_detection;
+  episode_detection.corner_noise_px = -1;
+  EXPECT_INPUT_ERROR(episode_detection.Check(), "EpisodeDetectionOptions.corner_noise_px = -1 (must be >= 0");
 }
 
 }  // namespace

@@ -12,19 +12,7 @@
 
 namespace p4d {
 
-void DetectionOptions::Check() const {
-  CheckOption(quad_decimate >= 1 && quad_decimate <= 4, "DetectionOptions", "quad_decimate", quad_decimate,
-              "must be in [1, 4]");
-  CheckOption(quad_sigma >= 0 && quad_sigma <= 5, "DetectionOptions", "quad_sigma", quad_sigma, "must be in [0, 5]");
-  CheckOption(max_hamming >= 0 && max_hamming <= 3, "DetectionOptions", "max_hamming", max_hamming,
-              "must be in [0, 3]");
-  CheckOption(min_decision_margin >= 0, "DetectionOptions", "min_decision_margin", min_decision_margin,
-              "must be >= 0");
-  CheckOption(border_margin_px >= 0, "DetectionOptions", "border_margin_px", border_margin_px, "must be >= 0");
-  CheckOption(threads >= 1 && threads <= 64, "DetectionOptions", "threads", threads, "must be in [1, 64]");
-  CheckOption(subpix_window >= 1 && subpix_window <= 30, "DetectionOptions", "subpix_window", subpix_window,
-              "must be in [1, 30]");
-}
+void DetectionOptions::Check() const { CheckFields(*this, "DetectionOptions"); }
 
 struct AprilTagDetector::Impl {
   TagFamilyPtr family{nullptr, nullptr};

@@ -15,24 +15,49 @@
 #include <Eigen/Core>
 
 #include "calib/target.h"
+#include "core/options.h"
 #include "geometry/image.h"
 
 namespace p4d {
 
 struct DetectionOptions {
   // AprilTag
-  double quad_decimate = 1.0;        // libapriltag's decimation, [1, 4]; 1 for calibration (3.3 biases corners otherwise)
-  double quad_sigma = 0.0;           // Gaussian blur before quad detection, pixels, [0, 5]
-  bool refine_edges = true;          // libapriltag's edge refinement of the quad
-  int max_hamming = 0;               // bit errors accepted in a decoded tag, [0, 3]
-  double min_decision_margin = 20;   // decodes below this margin are rejected, >= 0
-  double border_margin_px = 3;       // tags with a corner closer than this to the image border are rejected, >= 0
-  int threads = 1;                   // libapriltag worker threads, [1, 64]
+  double quad_decimate = 1.0;  // 1 for calibration (libapriltag 3.3 biases corners otherwise)
+  double quad_sigma = 0.0;
+  bool refine_edges = true;
+  int max_hamming = 0;
+  double min_decision_margin = 20;
+  double border_margin_px = 3;
+  int threads = 1;
   // Re-fit each tag's four outer edges to the sub-pixel crossings of the black-white transition along the edge
   // normals and intersect them (libapriltag 3.3's corners are off by up to ~0.2 px even on ideal images).
   bool refine_corners = true;
   // Chessboard
-  int subpix_window = 5;             // cornerSubPix half window, pixels, [1, 30]
+  int subpix_window = 5;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON report.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"quad_decimate", &quad_decimate, "libapriltag decimation, [1, 4] (1 for calibration)",
+                        Between(1, 4)});
+    visit(Field<double>{"quad_sigma", &quad_sigma, "libapriltag Gaussian blur before quad detection, pixels, [0, 5]",
+                        Between(0, 5)});
+    visit(Field<bool>{"refine_edges", &refine_edges,
+                      "libapriltag's edge refinement of the quad; --no- keeps its unrefined quads"});
+    visit(Field<int>{"max_hamming", &max_hamming, "Bit errors accepted per tag, [0, 3]", Between(0, 3)});
+    visit(Field<double>{"min_decision_margin", &min_decision_margin,
+                        "Tags decoded below this margin are rejected, >= 0", AtLeast(0)});
+    visit(Field<double>{"border_margin_px", &border_margin_px,
+                        "Tags with a corner closer than this to the image border are rejected, pixels, >= 0",
+                        AtLeast(0)});
+    visit(Field<int>{"threads", &threads, "libapriltag threads, [1, 64]", Between(1, 64)});
+    visit(Field<bool>{"refine_corners", &refine_corners,
+                      "Re-fit each tag's edges to the sub-pixel black-white transition; --no- keeps libapriltag's "
+                      "corners"});
+    visit(Field<int>{"subpix_window", &subpix_window, "Chessboard cornerSubPix half window, pixels, [1, 30]",
+                     Between(1, 30)});
+  }
+  // Throws InputError "DetectionOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };
 

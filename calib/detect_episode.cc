@@ -29,7 +29,7 @@ void AddCounts(const TargetObservation& o, CameraDetectionCounts* counts) {
 
 void EpisodeDetectionOptions::Check() const {
   detection.Check();
-  CheckOption(corner_noise_px >= 0, "EpisodeDetectionOptions", "corner_noise_px", corner_noise_px, "must be >= 0");
+  CheckFields(*this, "EpisodeDetectionOptions");
 }
 
 std::map<int64_t, std::string> ListFrameImages(const std::string& folder) {

@@ -17,6 +17,7 @@
 #include "calib/calibrate.h"
 #include "calib/detect.h"
 #include "calib/target.h"
+#include "core/options.h"
 #include "core/progress.h"
 #include "core/random.h"
 #include "geometry/image.h"
@@ -24,10 +25,26 @@
 namespace p4d {
 
 struct EpisodeDetectionOptions {
-  DetectionOptions detection;
-  double corner_noise_px = 0;  // std. dev. of Gaussian noise added to every detected point, pixels, >= 0
-  uint64_t noise_seed = 0;     // seed of that noise: one sequence over all cameras, in the order detected
-  int world_tag_id = -1;       // a tag fixed in the scene (not on the target) whose corners are collected; -1: none
+  DetectionOptions detection;  // its own fields: AddOptionFlags / OptionsJson take it separately
+  double corner_noise_px = 0;
+  uint64_t noise_seed = 0;  // one noise sequence over all cameras, in the order detected
+  int world_tag_id = -1;    // a tag fixed in the scene (not on the target) whose corners are collected
+
+  // The fields beyond `detection` with their meaning, unit and range (core/options.h): Check(), the CLI flags and
+  // the JSON report.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"corner_noise_px", &corner_noise_px,
+                        "Add Gaussian noise of this std. dev. to every detected corner (accuracy studies), pixels, "
+                        ">= 0",
+                        AtLeast(0, "0 = off")});
+    visit(Field<uint64_t>{"noise_seed", &noise_seed, "Seed of --corner-noise-px"});
+    visit(Field<int>{"world_tag_id", &world_tag_id,
+                     "--world tag: id of a tag fixed in the scene (same family, not on the target); -1 = none",
+                     AtLeast(-1, "-1 = none")});
+  }
+  // Checks `detection`, then throws InputError "EpisodeDetectionOptions.<field> = <value> (<rule>)" for a value out
+  // of range.
   void Check() const;
 };
 

@@ -241,10 +241,7 @@ void RequireSize(const std::string& path, const char* what, int width, int heigh
 
 }  // namespace
 
-void EpisodeOptions::Check() const {
-  CheckOption(tum_max_time_difference_s > 0 && tum_max_time_difference_s <= 1, "EpisodeOptions",
-              "tum_max_time_difference_s", tum_max_time_difference_s, "must be in (0, 1]");
-}
+void EpisodeOptions::Check() const { CheckFields(*this, "EpisodeOptions"); }
 
 bool Episode::has_masks(int camera) const {
   return !files[camera].empty() && !files[camera].front().mask.empty();

@@ -15,16 +15,25 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
 
 namespace p4d {
 
 struct EpisodeOptions {
-  // TUM layout: largest time difference, seconds, for associating an RGB frame with a depth frame and a
-  // ground-truth pose (the value of TUM's associate.py). Range (0, 1].
+  // TUM layout: largest time difference for associating an RGB frame with a depth frame and a ground-truth pose
+  // (the value of TUM's associate.py).
   double tum_max_time_difference_s = 0.02;
 
+  // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"tum_max_time_difference_s", &tum_max_time_difference_s,
+                        "TUM layout: largest RGB/depth/pose time difference for association, seconds, (0, 1]",
+                        AboveUpTo(0, 1)});
+  }
+  // Throws InputError "EpisodeOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };
 

@@ -161,6 +161,14 @@ TEST(OpenEpisode, ReadsTumLayoutWithNearestTimestampAssociation) {
   EXPECT_EQ(frame.depth.at(10, 10), 5000);
 }
 
+TEST(OpenEpisode, TimeDifferenceOutOfRangeIsInputError) {
+  const fs::path dir = MakeTumFolder();
+  EpisodeOptions options;
+  options.tum_max_time_difference_s = 0;
+  EXPECT_INPUT_ERROR(OpenEpisode(dir.string(), options),
+                     "EpisodeOptions.tum_max_time_difference_s = 0 (must be in (0, 1])");
+}
+
 TEST(OpenEpisode, TumWithoutGroundTruthIsInputError) {
   const fs::path dir = MakeTumFolder();
   fs::remove(dir / "groundtruth.txt");

@@ -159,7 +159,7 @@ assert np.abs(fx * pix[:, 0] / pix[:, 2] + cx - q[:, 0]).max() < 1e-2
 np.savez_compressed(sys.argv[3], tracks_XYZ=xyz.astype(np.float32), visibility=vis, queries_xyt=q)
 np.savez(sys.argv[4], tracks_XYZ=xyz, queries_xyt=q)
 PY
-must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --camera front \
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/front_compressed.npz" --pred-camera front --cameras front \
   --summary "$tmp/npz_eval.json" >/dev/null 2>&1
 check "eval reads a compressed float32 npz (no extrinsics): the front camera's ground truth scores 100" \
   "$python" - "$tmp/npz_eval.json" <<'PY'

@@ -84,6 +84,12 @@ expect_bad_input "cameras without frames in common" "camera 'b' is not connected
 expect_bad_input "too few views" "camera 'a': expected at least 10 views with the target, found 6" "$tmp/x.yaml" -- \
   calibrate "$tmp/sizes" --target samples/scenes/apriltag_board.yaml --min-views 10 -o "$tmp/x.yaml"
 
+expect_bad_input "option out of range, before any detection" \
+  "CalibrationOptions.min_points_per_view = 3 (must be >= 4)" "$tmp/x.yaml" -- \
+  calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --min-points-per-view 3 -o "$tmp/x.yaml"
+expect_bad_input "unknown world frame" "--world: expected camera|board|given|tag, found 'table'" "$tmp/x.yaml" -- \
+  calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world table -o "$tmp/x.yaml"
+
 expect_bad_input "world tag never seen" "the world tag was not seen by any camera" "$tmp/x.yaml" -- \
   calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world tag --world-tag-id 100 \
   --world-tag-size-m 0.04 -o "$tmp/x.yaml"

@@ -7,13 +7,7 @@
 
 namespace p4d {
 
-void EvalOptions::Check() const {
-  CheckOption(scaling == "none" || scaling == "median", "EvalOptions", "scaling", scaling, "must be none or median");
-  CheckOption(short_side_px > 0, "EvalOptions", "short_side_px", short_side_px, "must be > 0");
-  CheckOption(points == "all" || points == "moving" || points == "occluded", "EvalOptions", "points", points,
-              "must be all, moving or occluded");
-  CheckOption(moving_threshold_m > 0, "EvalOptions", "moving_threshold_m", moving_threshold_m, "must be > 0");
-}
+void EvalOptions::Check() const { CheckFields(*this, "EvalOptions"); }
 
 namespace {
 
@@ -71,7 +65,7 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
 
 EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig, const EvalOptions& options) {
   options.Check();
-  if (options.points == "all") {
+  if (options.points == PointSubset::kAll) {
     EvalResult result = RunEvalAllPoints(ground_truth, prediction, rig, options);
     result.points_scored = ground_truth.num_points;
     return result;
@@ -83,13 +77,16 @@ EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const R
   for (int n = 0; n < ground_truth.num_points; ++n) {
     bool in = false;
     for (int t = 0; t < ground_truth.num_frames && !in; ++t) {
-      in = options.points == "moving"
+      in = options.points == PointSubset::kMoving
                ? (ground_truth.point(t, n) - ground_truth.point(0, n)).norm() > options.moving_threshold_m
                : !ground_truth.is_visible(t, n);
     }
     if (in) selected.push_back(n);
   }
-  if (selected.empty()) throw InputError("ground truth", "points", "some " + options.points + " points", "none");
+  if (selected.empty()) {
+    const std::string subset = ChoiceName(kPointSubsetChoices, options.points);
+    throw InputError("ground truth", "points", "some " + subset + " points", "none");
+  }
   EvalResult result =
       RunEvalAllPoints(SelectPoints(ground_truth, selected), SelectPoints(prediction, selected), rig, options);
   result.points_scored = static_cast<int>(selected.size());
@@ -135,7 +132,7 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
       }
     }
     double scale = 1;
-    if (options.scaling == "median") {
+    if (options.scaling == Scaling::kMedian) {
       std::vector<double> gt_norms, pred_norms;
       for (size_t i = 0; i < pairs; ++i) {
         if (!gt_visible[i] || !pred_visible[i]) continue;

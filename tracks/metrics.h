@@ -8,7 +8,7 @@
 //    visible in the ground truth / visible in the ground truth; APD = the mean over δ;
 //  - jaccard_δ = TP / (visible in gt + FP), TP = within, visible in gt and predicted visible, FP = predicted
 //    visible but occluded in gt or not within; 3D-AJ = the mean over δ.
-// Scaling: "none" (our depth is metric) or "median" (predictions scaled by the ratio of the median distances
+// Scaling: none (our depth is metric) or median (predictions scaled by the ratio of the median distances
 // from the camera of ground truth and prediction over pairs visible in both, as TAPVid-3D does for methods
 // without metric depth; for comparison with published numbers).
 // The camera's ground-truth visibility is the tracks' per-camera visibility; the prediction's is its per-camera
@@ -21,20 +21,48 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "geometry/rig.h"
 #include "tracks/tracks.h"
 
 namespace p4d {
 
+// How predictions are scaled before scoring: kNone = as they are (our depth is metric); kMedian = by the ratio of
+// the median distances from the camera of ground truth and prediction (TAPVid-3D's default).
+enum class Scaling { kNone, kMedian };
+
+inline const std::vector<Choice<Scaling>> kScalingChoices = {{"none", Scaling::kNone}, {"median", Scaling::kMedian}};
+
+// Which points are scored: kAll; kMoving = the ground truth moves more than EvalOptions.moving_threshold_m from its
+// position at frame 0 at some frame; kOccluded = hidden in the ground truth (overall visibility) at some frame.
+enum class PointSubset { kAll, kMoving, kOccluded };
+
+inline const std::vector<Choice<PointSubset>> kPointSubsetChoices = {
+    {"all", PointSubset::kAll}, {"moving", PointSubset::kMoving}, {"occluded", PointSubset::kOccluded}};
+
 struct EvalOptions {
-  std::string scaling = "none";        // "none" or "median"
-  int short_side_px = 256;             // intrinsics are rescaled to this short side for the thresholds, > 0
-  std::vector<std::string> cameras;    // cameras scored; empty = every camera of the ground truth's visibility
-  // Which points are scored: "all"; "moving" (the ground truth moves more than moving_threshold_m from its
-  // position at frame 0 at some frame); "occluded" (hidden in the ground truth — overall visibility — at some
-  // frame).
-  std::string points = "all";
-  double moving_threshold_m = 0.01;    // metres, > 0
+  Scaling scaling = Scaling::kNone;
+  int short_side_px = 256;
+  std::vector<std::string> cameras;  // empty = every camera of the ground truth's visibility
+  PointSubset points = PointSubset::kAll;
+  double moving_threshold_m = 0.01;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(EnumField<Scaling>{"scaling", &scaling, "Scaling: none (metric depth) or median (TAPVid-3D's default)",
+                             kScalingChoices});
+    visit(Field<int>{"short_side_px", &short_side_px,
+                     "Intrinsics rescaled to this image short side for the thresholds, pixels, > 0", Above(0)});
+    visit(Field<std::vector<std::string>>{"cameras", &cameras, "Cameras scored (default: all)"});
+    visit(EnumField<PointSubset>{"points", &points,
+                                 "Points scored: all, moving (ground truth moves more than --moving-threshold-m) or "
+                                 "occluded (hidden in the ground truth at some frame)",
+                                 kPointSubsetChoices});
+    visit(Field<double>{"moving_threshold_m", &moving_threshold_m,
+                        "Moving: farther than this from frame 0, metres, > 0", Above(0)});
+  }
+  // Throws InputError "EvalOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };
 

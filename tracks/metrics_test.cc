@@ -63,7 +63,7 @@ TEST(RunEval, MedianScalingUndoesAGlobalScale) {
   for (float& v : pred.points) v *= 0.5f;
   EvalOptions options;
   EXPECT_LT(RunEval(gt, pred, OneCamera(), options).per_camera[0].average_jaccard, 0.01);
-  options.scaling = "median";
+  options.scaling = Scaling::kMedian;
   const TrackMetrics m = RunEval(gt, pred, OneCamera(), options).per_camera[0];
   EXPECT_NEAR(m.scale, 2.0, 1e-6);
   EXPECT_DOUBLE_EQ(m.average_jaccard, 1.0);
@@ -77,8 +77,8 @@ TEST(RunEval, MismatchedTracksAreInputErrors) {
   EvalOptions options;
   options.cameras = {"side"};
   EXPECT_INPUT_ERROR(RunEval(gt, gt, OneCamera(), options), "visibility for camera 'side'");
-  options.scaling = "mean";
-  EXPECT_INPUT_ERROR(RunEval(gt, gt, OneCamera(), options), "EvalOptions.scaling = mean");
+  options.short_side_px = 0;  // an unknown --scaling name is refused by the flag (tests/cli_test.sh)
+  EXPECT_INPUT_ERROR(RunEval(gt, gt, OneCamera(), options), "EvalOptions.short_side_px = 0 (must be > 0)");
 }
 
 }  // namespace
