@@ -26,7 +26,7 @@ double AngleDeg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
 // RMS 0.196334638 px, fx 532.80992189, fy 532.93346422.
 TEST(RunCalibration, ReproducesOpenCvOnItsChessboardSample) {
   const fs::path folder = "../shared/data/opencv_chessboard_left";
-  if (!fs::exists(folder)) GTEST_SKIP() << folder << " is absent";
+  P4D_SKIP_UNLESS_SHARED(folder);
   CalibrationInput input;
   input.target.type = CalibrationTarget::Type::kChessboard;
   input.target.rows = 6;

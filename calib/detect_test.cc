@@ -43,7 +43,7 @@ std::vector<ReferenceTag> ReadReference(const fs::path& path) {
 // corner against the references made with quad_decimate 1, refine_edges 0, 2 bits corrected.
 TEST(AprilTagDetector, MatchesTheReferenceDetectionsOnRealPhotos) {
   const fs::path folder = kShared / "apriltag_photos";
-  if (!fs::exists(folder)) GTEST_SKIP() << folder << " is absent";
+  P4D_SKIP_UNLESS_SHARED(folder);
   DetectionOptions options;
   options.quad_decimate = 1;
   options.refine_edges = false;
@@ -81,7 +81,7 @@ TEST(AprilTagDetector, MatchesTheReferenceDetectionsOnRealPhotos) {
 
 TEST(DetectTarget, FindsTheOpenCvChessboardCorners) {
   const fs::path image_path = kShared / "opencv_chessboard_left" / "left01.jpg";
-  if (!fs::exists(image_path)) GTEST_SKIP() << image_path << " is absent";
+  P4D_SKIP_UNLESS_SHARED(image_path);
   CalibrationTarget target;
   target.type = CalibrationTarget::Type::kChessboard;
   target.rows = 6;
