@@ -1,5 +1,5 @@
-// p4d segment EPISODE -o OUT: foreground and instance masks from depth (geometry/segment.h), with the robot's
-// bodies from its model when given (tracks/robot_kinematics.h).
+// p4d segment EPISODE -o OUT: foreground and instance masks from depth (geometry/segment/segment.h), with the robot's
+// bodies from its model when given (tracks/sim/robot_kinematics.h).
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 

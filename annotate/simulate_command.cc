@@ -6,6 +6,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "tracks/sim/sim_episode.h"
 #include "tracks/sim/sim_model.h"
@@ -24,30 +25,7 @@ struct ModelArgs {
 
 void AddModelOptions(CLI::App* sub, ModelArgs* args) {
   sub->add_option("MODEL", args->model, "MJCF file (.xml) or robomimic HDF5 file (.hdf5, .h5)")->required();
-  sub->add_option("--asset-root", args->options.asset_roots,
-                  "Folder searched for mesh / texture files the model names but that are not there (repeatable)");
-  sub->add_option("--demo", args->options.demo, "robomimic HDF5: demo index N of data/demo_N, >= 0")
-      ->capture_default_str();
-}
-
-void AddFrameOptions(CLI::App* sub, SimFrameOptions* o) {
-  sub->add_option("--first-state", o->first_state, "Index of the first state used, >= 0")->capture_default_str();
-  sub->add_option("--state-stride", o->state_stride, "Use every k-th state, >= 1")->capture_default_str();
-  sub->add_option("--max-frames", o->max_frames, "At most this many frames, 0 = all")->capture_default_str();
-}
-
-void AddRenderOptions(CLI::App* sub, SimRenderOptions* o) {
-  sub->add_option("--width", o->width, "Image width, pixels, [16, 4096]")->capture_default_str();
-  sub->add_option("--height", o->height, "Image height, pixels, [16, 4096]")->capture_default_str();
-  sub->add_option("--geom-groups", o->geom_groups, "MuJoCo geom groups drawn, each in [0, 5]")
-      ->capture_default_str();
-  sub->add_option("--depth-scale-m", o->depth_scale_m, "Metres per unit of the 16-bit depth PNGs, (0, 0.01]")
-      ->capture_default_str();
-}
-
-void AddLabelOptions(CLI::App* sub, SimLabelOptions* o) {
-  sub->add_option("--robot-root-body", o->robot_root_body, "The robot is this body's subtree (name)");
-  sub->add_option("--robot-prefix", o->robot_prefix, "Bodies whose names start with this are robot too");
+  AddOptionFlags(sub, &args->options);
 }
 
 std::unique_ptr<SimModel> LoadModelAndStates(const ModelArgs& model_args, const std::string& states_path,
@@ -117,27 +95,13 @@ struct TracksArgs {
   SimTracksOptions options;
 };
 
-nlohmann::json TracksOptionsJson(const SimTracksOptions& o) {
-  const SimSamplingOptions& s = o.sampling;
-  return {{"robot_root_body", o.labels.robot_root_body}, {"robot_prefix", o.labels.robot_prefix},
-          {"first_state", o.frames.first_state}, {"state_stride", o.frames.state_stride},
-          {"max_frames", o.frames.max_frames}, {"num_points", s.num_points}, {"seed", s.seed},
-          {"cube_center_body", s.cube_center_body}, {"cube_center_m", s.cube_center_m},
-          {"cube_side_m", s.cube_side_m}, {"robot_share", s.robot_share}, {"object_share", s.object_share},
-          {"background_share", s.background_share}, {"candidates_per_point", s.candidates_per_point},
-          {"sample_frame", s.sample_frame}, {"depth_tolerance_m", o.visibility.depth_tolerance_m},
-          {"depth_tolerance_rel", o.visibility.depth_tolerance_rel}, {"width", o.render.width},
-          {"height", o.render.height}, {"geom_groups", o.render.geom_groups},
-          {"depth_scale_m", o.render.depth_scale_m}, {"cameras", o.cameras}};
-}
-
 void RunTracks(const TracksArgs& args) {
   args.options.Check();
   SimStateSequence states;
   std::unique_ptr<SimModel> model = LoadModelAndStates(args.model, args.states, &states);
   ProgressBar progress;
   SimTracksResult result = RunSimulateTracks(model.get(), states, args.options, &progress);
-  const nlohmann::json options = TracksOptionsJson(args.options);
+  const nlohmann::json options = OptionsJson(args.options);
   result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(result.rig), args.model.model};
   WriteTracks(result.tracks, args.output);
   const SimTracksSummary& s = result.summary;
@@ -189,26 +153,7 @@ void AddSimulateCommand(CLI::App* app) {
                     "States: CSV or HDF5 rows [time, qpos, qvel] (robomimic) or qpos rows")->required();
     sub->add_option("-o,--output", args->output, "Output episode folder (new, or one to resume)")->required();
     sub->add_option("--summary", args->summary, "Summary JSON (default: <episode>/render_summary.json)");
-    SimEpisodeOptions& o = args->options;
-    AddRenderOptions(sub, &o.render);
-    AddFrameOptions(sub, &o.frames);
-    AddLabelOptions(sub, &o.labels);
-    sub->add_option("--camera", o.cameras, "Model camera to render (repeatable; default all)");
-    sub->add_option("--image-format", o.image_format, "Colour images: png or jpg")->capture_default_str();
-    sub->add_option("--jpeg-quality", o.jpeg_quality, "JPEG quality, [1, 100]")->capture_default_str();
-    sub->add_option("--depth-noise-at-1m-m", o.sensor.depth_noise_at_1m_m,
-                    "Depth noise std. dev. at 1 m, metres, grows with depth^2, [0, 0.1] (0 = off)")
-        ->capture_default_str();
-    sub->add_option("--depth-edge-holes-px", o.sensor.depth_edge_holes_px,
-                    "Depth removed this many pixels around depth edges, [0, 10] (0 = off)")
-        ->capture_default_str();
-    sub->add_option("--depth-edge-jump-m", o.sensor.depth_edge_jump_m, "Depth step that makes an edge, metres, > 0")
-        ->capture_default_str();
-    sub->add_option("--color-noise", o.sensor.color_noise, "Colour noise std. dev., 8-bit units, [0, 50] (0 = off)")
-        ->capture_default_str();
-    sub->add_option("--blur-sigma-px", o.sensor.blur_sigma_px, "Colour blur sigma, pixels, [0, 5] (0 = off)")
-        ->capture_default_str();
-    sub->add_option("--noise-seed", o.sensor.seed, "Seed of the sensor noise")->capture_default_str();
+    AddOptionFlags(sub, &args->options);
     sub->callback([args] { RunRender(*args); });
   }
   {
@@ -221,33 +166,7 @@ void AddSimulateCommand(CLI::App* app) {
                     "States: CSV or HDF5 rows [time, qpos, qvel] (robomimic) or qpos rows")->required();
     sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
     sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
-    SimTracksOptions& o = args->options;
-    AddRenderOptions(sub, &o.render);
-    AddFrameOptions(sub, &o.frames);
-    AddLabelOptions(sub, &o.labels);
-    sub->add_option("--camera", o.cameras, "Model camera used for visibility (repeatable; default all)");
-    SimSamplingOptions& s = o.sampling;
-    sub->add_option("--num-points", s.num_points, "Query points N_p, [1, 1000000]")->capture_default_str();
-    sub->add_option("--seed", s.seed, "Seed of the point sampling")->capture_default_str();
-    sub->add_option("--cube-center-body", s.cube_center_body, "Sampling cube centred on this body (e.g. robot base)");
-    sub->add_option("--cube-center-m", s.cube_center_m, "Sampling cube centre x y z, world metres (no body given)")
-        ->capture_default_str();
-    sub->add_option("--cube-side-m", s.cube_side_m, "Sampling cube side, metres, > 0")->capture_default_str();
-    sub->add_option("--robot-share", s.robot_share, "Share of points on the robot, >= 0")->capture_default_str();
-    sub->add_option("--object-share", s.object_share, "Share of points on objects, >= 0")->capture_default_str();
-    sub->add_option("--background-share", s.background_share, "Share of points on the background, >= 0")
-        ->capture_default_str();
-    sub->add_option("--candidates-per-point", s.candidates_per_point,
-                    "Area-weighted candidates per point before farthest-point thinning, [1, 1000]")
-        ->capture_default_str();
-    sub->add_option("--sample-frame", s.sample_frame, "Frame at which the points are sampled (query frame), >= 0")
-        ->capture_default_str();
-    sub->add_option("--depth-tolerance-m", o.visibility.depth_tolerance_m,
-                    "Visibility: rendered depth within this of the point's depth, metres, >= 0")
-        ->capture_default_str();
-    sub->add_option("--depth-tolerance-rel", o.visibility.depth_tolerance_rel,
-                    "Visibility: plus this fraction of the depth, >= 0")
-        ->capture_default_str();
+    AddOptionFlags(sub, &args->options);
     sub->callback([args] { RunTracks(*args); });
   }
 }

@@ -6,6 +6,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "tracks/sim/synthetic_scene.h"
@@ -19,12 +20,6 @@ struct SynthArgs {
   std::string output;
   SyntheticSceneOptions options;
 };
-
-nlohmann::json OptionsJson(const SyntheticSceneOptions& o) {
-  return {{"width", o.width}, {"height", o.height}, {"num_frames", o.num_frames}, {"num_cameras", o.num_cameras},
-          {"fov_x_deg", o.fov_x_deg}, {"depth_scale_m", o.depth_scale_m}, {"num_track_points", o.num_track_points},
-          {"seed", o.seed}};
-}
 
 void RunSynth(const SynthArgs& args) {
   args.options.Check();
@@ -73,15 +68,7 @@ void AddSynthCommand(CLI::App* app) {
   CLI::App* sub = app->add_subcommand("synth", "Write the analytic synthetic scene (table, sliding box, moving sphere) "
                                                "as an episode with exact ground-truth tracks (gt_tracks.h5).");
   sub->add_option("OUTPUT", args->output, "Output episode folder (new, or one to resume)")->required();
-  SyntheticSceneOptions& o = args->options;
-  sub->add_option("--width", o.width, "Image width, pixels, [16, 4096]")->capture_default_str();
-  sub->add_option("--height", o.height, "Image height, pixels, [16, 4096]")->capture_default_str();
-  sub->add_option("--frames", o.num_frames, "Number of frames, [1, 10000]")->capture_default_str();
-  sub->add_option("--cameras", o.num_cameras, "Number of fixed cameras, [1, 3]")->capture_default_str();
-  sub->add_option("--fov-x-deg", o.fov_x_deg, "Horizontal field of view, degrees")->capture_default_str();
-  sub->add_option("--depth-scale-m", o.depth_scale_m, "Metres per depth unit in the depth PNGs")->capture_default_str();
-  sub->add_option("--track-points", o.num_track_points, "Ground-truth track points")->capture_default_str();
-  sub->add_option("--seed", o.seed, "Seed of the point sampling and textures")->capture_default_str();
+  AddOptionFlags(sub, &args->options);
   sub->callback([args] { RunSynth(*args); });
 }
 

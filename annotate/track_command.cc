@@ -1,4 +1,4 @@
-// p4d track EPISODE -o tracks.h5: the multi-view 3D point tracker (tracks/tracker.h).
+// p4d track EPISODE -o tracks.h5: the multi-view 3D point tracker (tracks/tracker/tracker.h).
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -115,7 +115,7 @@ void AddTrackCommand(CLI::App* app) {
   CLI::App* sub = app->add_subcommand(
       "track", "Track 3D points through an episode: rigid parts from instance masks followed by optical flow, "
                "query-frame templates and registration to their depth (or the robot's kinematics), points alone "
-               "otherwise; geometric per-camera visibility (tracks/tracker.h).");
+               "otherwise; geometric per-camera visibility (tracks/tracker/tracker.h).");
   sub->add_option("EPISODE", args->episode, "Episode folder")->required();
   sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
   sub->add_option("--queries", args->queries,

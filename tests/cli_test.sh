@@ -90,20 +90,20 @@ check "tracks file reads with h5py" /usr/bin/python3 "$root/tests/check_tracks_h
 
 # ---- the sample regenerates byte-identically ----
 mkdir -p "$tmp/regenerated"
-must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --frames 12 --cameras 2 --track-points 256 \
-  --seed 0 >/dev/null 2>&1
+must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --num-frames 12 --num-cameras 2 \
+  --num-track-points 256 --seed 0 >/dev/null 2>&1
 check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
 
 # ---- resuming an interrupted synth finishes the job without redoing finished frames ----
-must "$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/resume" --num-frames 4 --width 64 --height 48 >/dev/null 2>&1
 rm "$tmp/resume/cam1/depth/000003.png" "$tmp/resume/gt_tracks.h5" "$tmp/resume/rig.yaml"
 touch -d '2000-01-01' "$tmp/resume/cam0/rgb/000000.png"
-must "$p4d" synth "$tmp/resume" --frames 4 --width 64 --height 48 >/dev/null 2>&1
-must "$p4d" synth "$tmp/fresh" --frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/resume" --num-frames 4 --width 64 --height 48 >/dev/null 2>&1
+must "$p4d" synth "$tmp/fresh" --num-frames 4 --width 64 --height 48 >/dev/null 2>&1
 check "resumed synth equals a fresh run" diff -r -x synth_options.json -x gt_tracks.h5 "$tmp/resume" "$tmp/fresh"
 check "resumed synth kept finished frames" test "$(stat -c %Y "$tmp/resume/cam0/rgb/000000.png")" -lt 1000000000
 expect_bad_input "synth refuses a folder made with other options" "synth_options.json: options" "" -- \
-  synth "$tmp/resume" --frames 5 --width 64 --height 48
+  synth "$tmp/resume" --num-frames 5 --width 64 --height 48
 
 # ---- bad input: exit 2, one line naming the file and field, nothing written ----
 out="$tmp/bad.ply"
@@ -117,7 +117,7 @@ ep=$(copy_sample non_rigid); sed -i '0,/      - \[0, 0, 0, 1\]/s//      - [0, 0,
 expect_bad_input "non-rigid world_from_camera" "world_from_camera: expected a rigid 4x4 transform, found last row" "$out" -- lift "$ep" --frame 0 -o "$out"
 ep=$(copy_sample negative_focal); sed -i '0,/    fx: /s//    fx: -/' "$ep/rig.yaml"
 expect_bad_input "negative focal length" "fx: expected a positive focal length in pixels, found -" "$out" -- lift "$ep" --frame 0 -o "$out"
-must "$p4d" synth "$tmp/small" --width 32 --height 24 --frames 1 >/dev/null 2>&1
+must "$p4d" synth "$tmp/small" --width 32 --height 24 --num-frames 1 >/dev/null 2>&1
 ep=$(copy_sample depth_size); cp "$tmp/small/cam0/depth/000000.png" "$ep/cam0/depth/000000.png"
 expect_bad_input "depth of another size than RGB" "cam0/depth/000000.png: depth image size: expected 320x240" "$out" -- lift "$ep" --frame 0 -o "$out"
 ep=$(copy_sample depth_8bit); cp "$ep/cam0/mask/000000.png" "$ep/cam0/depth/000000.png"
@@ -134,5 +134,7 @@ expect_bad_input "neither --frame nor --all" "expected exactly one of them, foun
 expect_bad_input "missing episode folder" "expected an episode folder, found no such folder" "$out" -- info "$tmp/nowhere"
 expect_bad_input "tracks file that is not HDF5" "expected an HDF5 tracks file, found not an HDF5 file" "$tmp/t.ply" -- export "$sample/rig.yaml" -o "$tmp/t.ply"
 expect_bad_input "unparsable option value" "--voxel-size-m" "$out" -- lift "$sample" --frame 0 --voxel-size-m lots -o "$out"
+expect_bad_input "enum option refuses an unknown name" "--scaling: expected none|median, found 'mean'" "$tmp/e.json" -- \
+  eval --gt "$sample/gt_tracks.h5" --baseline static --scaling mean --summary "$tmp/e.json"
 
 finish

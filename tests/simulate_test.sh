@@ -47,7 +47,7 @@ with h5py.File(sys.argv[1], "w") as f:
 PY
 expect_bad_input "robomimic model with assets elsewhere names the roots searched" "asset files not found" \
   "$tmp/robomimic.h5" -- simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 -o "$tmp/robomimic.h5"
-must "$p4d" simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes \
+must "$p4d" simulate tracks "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-roots samples/scenes \
   --robot-root-body robot_base --cube-center-m -0.1 0 0.25 --cube-side-m 1.2 -o "$tmp/robomimic.h5" >/dev/null 2>&1
 check "robomimic demo with --asset-root gives the same tracks" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/robomimic.h5"
@@ -58,8 +58,8 @@ with h5py.File(sys.argv[1], "r+") as f:
     T = f["data/demo_2/states"].shape[0]
     f["data/demo_2/actions"] = np.arange(T * 7, dtype=np.float64).reshape(T, 7) / 8.0
 PY
-must "$p4d" simulate render "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-root samples/scenes --max-frames 5 \
-  --robot-root-body robot_base --camera front -o "$tmp/robomimic_episode" >/dev/null 2>&1
+must "$p4d" simulate render "$tmp/demo.hdf5" "$tmp/demo.hdf5" --demo 2 --asset-roots samples/scenes --max-frames 5 \
+  --robot-root-body robot_base --cameras front -o "$tmp/robomimic_episode" >/dev/null 2>&1
 check "render from a robomimic demo writes its actions as actions.csv and the robot joints as proprio.csv" \
   "$python" - "$tmp/robomimic_episode" samples/tabletop_pick <<'PY'
 import sys, numpy as np
@@ -169,8 +169,8 @@ sed -i 's|            <geom name="wrist_housing"|            <camera name="wrist
 for step in render tracks; do
   if [ $step = render ]; then out=(-o "$tmp/wrist" --image-format jpg --jpeg-quality 90); else
     out=(-o "$tmp/wrist_gt.h5" --cube-center-m -0.1 0 0.25 --cube-side-m 1.2); fi
-  must "$p4d" simulate $step "$tmp/wrist_scenes/tabletop_pick.xml" samples/tabletop_pick/states.csv --camera wrist \
-    --camera left --robot-root-body robot_base "${out[@]}" >/dev/null 2>&1
+  must "$p4d" simulate $step "$tmp/wrist_scenes/tabletop_pick.xml" samples/tabletop_pick/states.csv --cameras wrist \
+    --cameras left --robot-root-body robot_base "${out[@]}" >/dev/null 2>&1
 done
 must "$p4d" track "$tmp/wrist" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_tracks.h5" >/dev/null 2>&1
 must "$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_tracks.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
@@ -294,7 +294,7 @@ PY
 # Memory streams: peak memory of 1200 frames exceeds that of 300 by no more than the tracks arrays grow (900
 # frames x 256 points x 15 bytes = 3.5 MB) plus 8 MB of slack.
 for frames in 300 1200; do
-  must "$p4d" synth "$tmp/long$frames" --width 64 --height 48 --frames $frames --track-points 16 >/dev/null 2>&1
+  must "$p4d" synth "$tmp/long$frames" --width 64 --height 48 --num-frames $frames --num-track-points 16 >/dev/null 2>&1
   must /usr/bin/time -f "%M" -o "$tmp/rss$frames" "$p4d" track "$tmp/long$frames" --num-points 256 -o "$tmp/long$frames.h5" \
     >/dev/null 2>&1
 done
@@ -333,7 +333,7 @@ echo "0.5,1,2,3" >>"$tmp/short.csv"
 expect_bad_input "states row of the wrong width" "line 4: expected 39 values [time, qpos(20), qvel(18)] or 20 qpos values, found 4" \
   "$tmp/x.h5" -- simulate tracks "$scene" "$tmp/short.csv" -o "$tmp/x.h5"
 expect_bad_input "unknown camera" "camera: expected the name of a camera of the model, found 'top'" "$tmp/x.h5" -- \
-  simulate tracks "$scene" "$tmp/states.csv" --camera top -o "$tmp/x.h5"
+  simulate tracks "$scene" "$tmp/states.csv" --cameras top -o "$tmp/x.h5"
 expect_bad_input "unknown robot body" "robot_root_body: expected the name of a body of the model" "$tmp/x.h5" -- \
   simulate tracks "$scene" "$tmp/states.csv" --robot-root-body arm0 -o "$tmp/x.h5"
 expect_bad_input "render into a folder of something else" "not empty and not a rendered episode" "" -- \

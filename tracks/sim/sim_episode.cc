@@ -18,32 +18,18 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
-void SimSensorOptions::Check() const {
-  CheckOption(depth_noise_at_1m_m >= 0 && depth_noise_at_1m_m <= 0.1, "SimSensorOptions", "depth_noise_at_1m_m",
-              depth_noise_at_1m_m, "must be in [0, 0.1]");
-  CheckOption(depth_edge_holes_px >= 0 && depth_edge_holes_px <= 10, "SimSensorOptions", "depth_edge_holes_px",
-              depth_edge_holes_px, "must be in [0, 10]");
-  CheckOption(depth_edge_jump_m > 0, "SimSensorOptions", "depth_edge_jump_m", depth_edge_jump_m, "must be > 0");
-  CheckOption(color_noise >= 0 && color_noise <= 50, "SimSensorOptions", "color_noise", color_noise,
-              "must be in [0, 50]");
-  CheckOption(blur_sigma_px >= 0 && blur_sigma_px <= 5, "SimSensorOptions", "blur_sigma_px", blur_sigma_px,
-              "must be in [0, 5]");
-}
-
+// The nested structs first, so that a field out of range is named by its own struct; then the fields of its own.
 void SimEpisodeOptions::Check() const {
   render.Check();
   frames.Check();
   sensor.Check();
-  CheckOption(image_format == "png" || image_format == "jpg", "SimEpisodeOptions", "image_format", image_format,
-              "must be png or jpg");
-  CheckOption(jpeg_quality >= 1 && jpeg_quality <= 100, "SimEpisodeOptions", "jpeg_quality", jpeg_quality,
-              "must be in [1, 100]");
+  CheckFields(*this, "SimEpisodeOptions");
 }
 
 void ApplySensorModel(const SimSensorOptions& options, int frame, int camera, SimImages* images) {
   if (!options.enabled()) return;
   const int width = images->width, height = images->height;
-  Random random{options.seed ^ (0x9E3779B97F4A7C15ull * (static_cast<uint64_t>(frame) * 64 + camera + 1))};
+  Random random{options.noise_seed ^ (0x9E3779B97F4A7C15ull * (static_cast<uint64_t>(frame) * 64 + camera + 1))};
   if (options.depth_edge_holes_px > 0) {
     std::vector<uint8_t> edge(images->depth_m.size(), 0);
     auto z = [&](int u, int v) { return images->depth_m[static_cast<size_t>(v) * width + u]; };
@@ -81,6 +67,9 @@ void ApplySensorModel(const SimSensorOptions& options, int frame, int camera, Si
 
 namespace {
 
+// "png" or "jpg": the colour images' file extension.
+std::string ImageExtension(SimImageFormat format) { return ChoiceName(kSimImageFormatChoices, format); }
+
 // FNV-1a over bytes: the fingerprint of what an episode folder was rendered from.
 uint64_t Fnv1a(const void* data, size_t size, uint64_t hash) {
   const auto* bytes = static_cast<const uint8_t*>(data);
@@ -97,10 +86,10 @@ std::string Fingerprint(const SimStateSequence& states, const SimEpisodeOptions&
   for (int g : options.render.geom_groups) text << ' ' << g;
   text << "\nframes " << options.frames.first_state << ' ' << options.frames.state_stride << ' '
        << options.frames.max_frames << "\nlabels '" << options.labels.robot_root_body << "' '"
-       << options.labels.robot_prefix << "'\nimages " << options.image_format << ' ' << options.jpeg_quality
-       << "\nsensor " << options.sensor.depth_noise_at_1m_m << ' ' << options.sensor.depth_edge_holes_px << ' '
+       << options.labels.robot_prefix << "'\nimages " << ImageExtension(options.image_format) << ' '
+       << options.jpeg_quality << "\nsensor " << options.sensor.depth_noise_at_1m_m << ' ' << options.sensor.depth_edge_holes_px << ' '
        << options.sensor.depth_edge_jump_m << ' ' << options.sensor.color_noise << ' '
-       << options.sensor.blur_sigma_px << ' ' << options.sensor.seed << "\ncameras";
+       << options.sensor.blur_sigma_px << ' ' << options.sensor.noise_seed << "\ncameras";
   for (const std::string& c : cameras) text << ' ' << c;
   uint64_t hash = 0xCBF29CE484222325ull;
   hash = Fnv1a(states.time_s.data(), states.time_s.size() * sizeof(double), hash);
@@ -199,6 +188,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
     for (const char* kind : {"rgb", "depth", "mask"}) fs::create_directories(fs::path(folder) / name / kind);
   }
   const double max_units = 65535.0;
+  const std::string rgb_extension = ImageExtension(options.image_format);
   double render_seconds = 0;
   int renders = 0;
   ProgressStart(progress, "render", num_frames);
@@ -210,7 +200,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
     for (int k = 0; k < num_cameras; ++k) {
       poses[k].push_back(renderer.WorldFromCamera(cameras[k]));
       const fs::path camera_folder = fs::path(folder) / names[k];
-      const fs::path rgb_path = camera_folder / "rgb" / (std::string(stem) + "." + options.image_format);
+      const fs::path rgb_path = camera_folder / "rgb" / (std::string(stem) + "." + rgb_extension);
       const fs::path depth_path = camera_folder / "depth" / (std::string(stem) + ".png");
       const fs::path mask_path = camera_folder / "mask" / (std::string(stem) + ".png");
       if (fs::exists(rgb_path) && fs::exists(depth_path) && fs::exists(mask_path)) continue;
@@ -242,7 +232,7 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
       }
       valid[k] += static_cast<double>(valid_pixels) / images.depth_m.size();
       ++views[k];
-      if (options.image_format == "jpg") {
+      if (options.image_format == SimImageFormat::kJpg) {
         SaveColorJpeg(images.color, rgb_path.string(), options.jpeg_quality);
       } else {
         SaveColorPng(images.color, rgb_path.string());

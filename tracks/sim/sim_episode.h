@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "tracks/sim/sim_model.h"
 #include "tracks/sim/sim_render.h"
@@ -27,28 +28,70 @@
 namespace p4d {
 
 struct SimSensorOptions {
-  double depth_noise_at_1m_m = 0;  // std. dev. of depth noise at 1 m, metres, scaled by z^2; [0, 0.1], 0 = off
-  int depth_edge_holes_px = 0;     // pixels of depth removed on each side of a depth edge, [0, 10], 0 = off
-  double depth_edge_jump_m = 0.03;  // a depth edge: 4-neighbours differing by more than this, metres, > 0
-  double color_noise = 0;          // std. dev. of additive colour noise, 8-bit units, [0, 50], 0 = off
-  double blur_sigma_px = 0;        // Gaussian blur of the colour image, pixels, [0, 5], 0 = off
-  uint64_t seed = 0;               // seed of the noise
+  double depth_noise_at_1m_m = 0;  // std. dev. of depth noise at 1 m, scaled by z^2
+  int depth_edge_holes_px = 0;     // depth removed on each side of a depth edge
+  double depth_edge_jump_m = 0.03;  // a depth edge: 4-neighbours differing by more than this
+  double color_noise = 0;          // std. dev. of additive colour noise, 8-bit units
+  double blur_sigma_px = 0;        // Gaussian blur of the colour image
+  uint64_t noise_seed = 0;
   bool enabled() const {
     return depth_noise_at_1m_m > 0 || depth_edge_holes_px > 0 || color_noise > 0 || blur_sigma_px > 0;
   }
-  void Check() const;
+
+  // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  void Check() const { CheckFields(*this, "SimSensorOptions"); }
 };
+
+template <typename Visit>
+void SimSensorOptions::VisitFields(Visit&& visit) {
+  visit(Field<double>{"depth_noise_at_1m_m", &depth_noise_at_1m_m,
+                      "Depth noise std. dev. at 1 m, metres, grows with depth^2, [0, 0.1] (0 = off)",
+                      Between(0, 0.1, "0 = off")});
+  visit(Field<int>{"depth_edge_holes_px", &depth_edge_holes_px,
+                   "Depth removed this many pixels around depth edges, [0, 10] (0 = off)", Between(0, 10, "0 = off")});
+  visit(Field<double>{"depth_edge_jump_m", &depth_edge_jump_m, "Depth step that makes an edge, metres, > 0",
+                      Above(0)});
+  visit(Field<double>{"color_noise", &color_noise, "Colour noise std. dev., 8-bit units, [0, 50] (0 = off)",
+                      Between(0, 50, "0 = off")});
+  visit(Field<double>{"blur_sigma_px", &blur_sigma_px, "Colour blur sigma, pixels, [0, 5] (0 = off)",
+                      Between(0, 5, "0 = off")});
+  visit(Field<uint64_t>{"noise_seed", &noise_seed, "Seed of the sensor noise"});
+}
+
+// Colour images of rendered episodes: PNG (lossless) or JPEG (at SimEpisodeOptions::jpeg_quality).
+enum class SimImageFormat { kPng, kJpg };
+// The names are the file extensions.
+inline const std::vector<Choice<SimImageFormat>> kSimImageFormatChoices = {{"png", SimImageFormat::kPng},
+                                                                           {"jpg", SimImageFormat::kJpg}};
 
 struct SimEpisodeOptions {
   SimRenderOptions render;
   SimFrameOptions frames;
   SimLabelOptions labels;            // which bodies are the robot (mask labels)
   std::vector<std::string> cameras;  // model cameras rendered; empty = all
-  std::string image_format = "png";  // colour images: "png" or "jpg"
-  int jpeg_quality = 95;             // for "jpg", [1, 100]
+  SimImageFormat image_format = SimImageFormat::kPng;
+  int jpeg_quality = 95;
   SimSensorOptions sensor;
+
+  // The fields of the nested structs and its own, flat (their names do not collect a prefix): Check() and the CLI
+  // flags.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
   void Check() const;
 };
+
+template <typename Visit>
+void SimEpisodeOptions::VisitFields(Visit&& visit) {
+  render.VisitFields(visit);
+  frames.VisitFields(visit);
+  labels.VisitFields(visit);
+  visit(Field<std::vector<std::string>>{"cameras", &cameras, "Model cameras to render (default all)"});
+  visit(EnumField<SimImageFormat>{"image_format", &image_format, "Colour images: png or jpg", kSimImageFormatChoices});
+  visit(Field<int>{"jpeg_quality", &jpeg_quality, "JPEG quality (for jpg), [1, 100]", Between(1, 100)});
+  sensor.VisitFields(visit);
+}
 
 struct SimEpisodeSummary {
   int num_frames = 0;

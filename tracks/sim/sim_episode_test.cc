@@ -1,6 +1,8 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -155,6 +157,53 @@ TEST(SimEpisode, SensorModelIsSeededAndOffByDefault) {
   }
   EXPECT_GT(holes, 10);
   EXPECT_NEAR(std::sqrt(sum_sq / n), 1.0, 0.15);  // noise of the stated size
+}
+
+// The names of the fields an options struct visits (its flags and JSON keys), in order.
+template <typename Options>
+std::vector<std::string> FieldNames(Options options) {
+  std::vector<std::string> names;
+  options.VisitFields([&](const auto& field) { names.push_back(field.name); });
+  return names;
+}
+
+// gt_tracks.h5 of the bundled samples stores the JSON of SimTracksOptions: its keys must stay these.
+TEST(SimOptions, FlatFieldNamesAreUniqueAndTheStoredKeys) {
+  const std::vector<std::string> tracks = FieldNames(SimTracksOptions{});
+  const std::set<std::string> stored = {
+      "background_share", "cameras", "candidates_per_point", "cube_center_body", "cube_center_m", "cube_side_m",
+      "depth_scale_m", "depth_tolerance_m", "depth_tolerance_rel", "first_state", "geom_groups", "height",
+      "max_frames", "num_points", "object_share", "robot_prefix", "robot_root_body", "robot_share", "sample_frame",
+      "seed", "state_stride", "width"};
+  EXPECT_EQ(std::set<std::string>(tracks.begin(), tracks.end()), stored);
+  EXPECT_EQ(tracks.size(), stored.size());
+  const std::vector<std::string> episode = FieldNames(SimEpisodeOptions{});
+  EXPECT_EQ(std::set<std::string>(episode.begin(), episode.end()).size(), episode.size());
+}
+
+// Each field out of range is named by the struct that holds it, with its rule.
+TEST(SimOptions, ChecksNameTheNestedStruct) {
+  SimEpisodeOptions episode;
+  episode.render.width = 8;
+  EXPECT_INPUT_ERROR(episode.Check(), "SimRenderOptions.width = 8 (must be in [16, 4096])");
+  episode = {};
+  episode.jpeg_quality = 0;
+  EXPECT_INPUT_ERROR(episode.Check(), "SimEpisodeOptions.jpeg_quality = 0 (must be in [1, 100])");
+  episode = {};
+  episode.sensor.blur_sigma_px = 6;
+  EXPECT_INPUT_ERROR(episode.Check(), "SimSensorOptions.blur_sigma_px = 6 (must be in [0, 5] (0 = off))");
+  SimTracksOptions tracks;
+  tracks.render.geom_groups = {0, kSimGeomGroups};
+  EXPECT_INPUT_ERROR(tracks.Check(), "SimRenderOptions.geom_groups = 6 (must be in [0, 5])");
+  tracks = {};
+  tracks.frames.max_frames = -1;
+  EXPECT_INPUT_ERROR(tracks.Check(), "SimFrameOptions.max_frames = -1 (must be >= 0 (0 = all))");
+  tracks = {};
+  tracks.sampling.cube_side_m = std::numeric_limits<double>::infinity();
+  EXPECT_INPUT_ERROR(tracks.Check(), "SimSamplingOptions.cube_side_m = inf (must be finite)");
+  tracks = {};
+  tracks.sampling.robot_share = tracks.sampling.object_share = tracks.sampling.background_share = 0;
+  EXPECT_INPUT_ERROR(tracks.Check(), "SimSamplingOptions.robot_share = 0 (the three shares must not all be 0)");
 }
 
 }  // namespace

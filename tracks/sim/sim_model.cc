@@ -18,10 +18,6 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
-void SimModelOptions::Check() const {
-  CheckOption(demo >= 0, "SimModelOptions", "demo", demo, "must be >= 0");
-}
-
 namespace {
 
 bool IsHdf5Path(const std::string& path) {
@@ -62,7 +58,7 @@ class AssetResolver {
     std::string files;
     for (const std::string& file : missing_) files += (files.empty() ? "" : ", ") + file;
     throw InputError(where_ + ": asset files not found: " + files + " (searched: " + searched +
-                     "; add folders with --asset-root)");
+                     "; add folders with --asset-roots)");
   }
 
  private:
@@ -181,7 +177,7 @@ SimModel::~SimModel() = default;
 std::unique_ptr<SimModel> SimModel::Load(const std::string& path, const SimModelOptions& options) {
   options.Check();
   for (const std::string& root : options.asset_roots) {
-    if (!fs::is_directory(root)) throw InputError(root, "--asset-root", "an existing folder", "no such folder");
+    if (!fs::is_directory(root)) throw InputError(root, "--asset-roots", "an existing folder", "no such folder");
   }
   std::string xml;
   std::string where = path;

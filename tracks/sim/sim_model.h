@@ -7,7 +7,7 @@
 // InputError listing every missing file and every folder searched.
 //
 // MuJoCo 2.2 has no mj_setState: a state is written as qpos, qvel and time, followed by mj_forward. mujoco.h
-// stays in the .cc files (SimModel::Impl, tracks/sim_internal.h).
+// stays in the .cc files (SimModel::Impl, tracks/sim/sim_internal.h).
 #pragma once
 
 #include <memory>
@@ -16,15 +16,26 @@
 
 #include <Eigen/Geometry>
 
+#include "core/options.h"
+
 namespace p4d {
 
 struct SimModelOptions {
   // Folders searched, in order, for asset files that are not where the model says. Empty: only the model's own
   // folder (and its meshdir / texturedir) is used.
   std::vector<std::string> asset_roots;
-  // For robomimic HDF5 input: the demo whose `model_file` attribute holds the MJCF (group data/demo_<demo>), >= 0.
+  // For robomimic HDF5 input: the demo whose `model_file` attribute holds the MJCF (group data/demo_<demo>).
   int demo = 0;
-  void Check() const;
+
+  // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<std::vector<std::string>>{
+        "asset_roots", &asset_roots,
+        "Folders searched, in order, for mesh / texture files the model names but that are not there"});
+    visit(Field<int>{"demo", &demo, "robomimic HDF5: demo index N of data/demo_N, >= 0", AtLeast(0)});
+  }
+  void Check() const { CheckFields(*this, "SimModelOptions"); }
 };
 
 // T states of a model. Time in seconds; qpos [T, nq]; qvel [T, nv] (zeros when the source had positions only).

@@ -12,15 +12,7 @@
 
 namespace p4d {
 
-void SimRenderOptions::Check() const {
-  CheckOption(width >= 16 && width <= 4096, "SimRenderOptions", "width", width, "must be in [16, 4096]");
-  CheckOption(height >= 16 && height <= 4096, "SimRenderOptions", "height", height, "must be in [16, 4096]");
-  CheckOption(depth_scale_m > 0 && depth_scale_m <= 0.01, "SimRenderOptions", "depth_scale_m", depth_scale_m,
-              "must be in (0, 0.01]");
-  for (int group : geom_groups) {
-    CheckOption(group >= 0 && group < mjNGROUP, "SimRenderOptions", "geom_groups", group, "each must be in [0, 5]");
-  }
-}
+static_assert(kSimGeomGroups == mjNGROUP, "SimRenderOptions.geom_groups: MuJoCo's number of geom groups");
 
 namespace {
 

@@ -18,6 +18,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/options.h"
 #include "geometry/camera.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
@@ -25,13 +26,27 @@
 
 namespace p4d {
 
+// MuJoCo's geom groups (mjNGROUP): 0 to kSimGeomGroups - 1.
+constexpr int kSimGeomGroups = 6;
+
 struct SimRenderOptions {
-  int width = 320;   // image width, pixels, [16, 4096]
-  int height = 240;  // image height, pixels, [16, 4096]
-  // Geom groups drawn (MuJoCo's mjvOption.geomgroup), each in [0, 5]. Default: MuJoCo's default groups 0-2.
+  int width = 320;
+  int height = 240;
+  // Geom groups drawn (MuJoCo's mjvOption.geomgroup). Default: MuJoCo's default groups 0-2.
   std::vector<int> geom_groups = {0, 1, 2};
-  double depth_scale_m = 1e-4;  // metres per unit of written 16-bit depth PNGs (and of the rig file), (0, 0.01]
-  void Check() const;
+  double depth_scale_m = 1e-4;  // of written 16-bit depth PNGs and of the rig file
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<int>{"width", &width, "Image width, pixels, [16, 4096]", Between(16, 4096)});
+    visit(Field<int>{"height", &height, "Image height, pixels, [16, 4096]", Between(16, 4096)});
+    visit(Field<std::vector<int>>{"geom_groups", &geom_groups, "MuJoCo geom groups drawn, each in [0, 5]",
+                                  Between(0, kSimGeomGroups - 1)});
+    visit(Field<double>{"depth_scale_m", &depth_scale_m, "Metres per unit of the 16-bit depth PNGs, (0, 0.01]",
+                        AboveUpTo(0, 0.01)});
+  }
+  void Check() const { CheckFields(*this, "SimRenderOptions"); }
 };
 
 struct SimImages {

@@ -11,12 +11,6 @@
 
 namespace p4d {
 
-void SimFrameOptions::Check() const {
-  CheckOption(first_state >= 0, "SimFrameOptions", "first_state", first_state, "must be >= 0");
-  CheckOption(state_stride >= 1, "SimFrameOptions", "state_stride", state_stride, "must be >= 1");
-  CheckOption(max_frames >= 0, "SimFrameOptions", "max_frames", max_frames, "must be >= 0 (0 = all)");
-}
-
 std::vector<int> SimFrameOptions::StateIndices(int num_states) const {
   Check();
   std::vector<int> indices;
@@ -32,34 +26,22 @@ std::vector<int> SimFrameOptions::StateIndices(int num_states) const {
 }
 
 void SimSamplingOptions::Check() const {
-  CheckOption(num_points >= 1 && num_points <= 1000000, "SimSamplingOptions", "num_points", num_points,
-              "must be in [1, 1000000]");
-  CheckOption(cube_side_m > 0 && std::isfinite(cube_side_m), "SimSamplingOptions", "cube_side_m", cube_side_m,
-              "must be > 0");
+  CheckFields(*this, "SimSamplingOptions");
+  CheckOption(std::isfinite(cube_side_m), "SimSamplingOptions", "cube_side_m", cube_side_m, "must be finite");
   for (double c : cube_center_m) {
     CheckOption(std::isfinite(c), "SimSamplingOptions", "cube_center_m", c, "must be finite");
   }
-  CheckOption(robot_share >= 0, "SimSamplingOptions", "robot_share", robot_share, "must be >= 0");
-  CheckOption(object_share >= 0, "SimSamplingOptions", "object_share", object_share, "must be >= 0");
-  CheckOption(background_share >= 0, "SimSamplingOptions", "background_share", background_share, "must be >= 0");
   CheckOption(robot_share + object_share + background_share > 0, "SimSamplingOptions", "robot_share",
               robot_share, "the three shares must not all be 0");
-  CheckOption(candidates_per_point >= 1 && candidates_per_point <= 1000, "SimSamplingOptions",
-              "candidates_per_point", candidates_per_point, "must be in [1, 1000]");
-  CheckOption(sample_frame >= 0, "SimSamplingOptions", "sample_frame", sample_frame, "must be >= 0");
 }
 
-void SimVisibilityOptions::Check() const {
-  CheckOption(depth_tolerance_m >= 0, "SimVisibilityOptions", "depth_tolerance_m", depth_tolerance_m, "must be >= 0");
-  CheckOption(depth_tolerance_rel >= 0, "SimVisibilityOptions", "depth_tolerance_rel", depth_tolerance_rel,
-              "must be >= 0");
-}
-
+// The nested structs first, so that a field out of range is named by its own struct; then the fields of its own.
 void SimTracksOptions::Check() const {
   frames.Check();
   sampling.Check();
   visibility.Check();
   render.Check();
+  CheckFields(*this, "SimTracksOptions");
 }
 
 std::vector<PointLabel> BodyLabels(const SimModel& model, const SimLabelOptions& options) {

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/rig.h"
 #include "tracks/sim/sim_model.h"
@@ -33,6 +34,13 @@ namespace p4d {
 struct SimLabelOptions {
   std::string robot_root_body;  // the robot is this body's subtree (e.g. "robot_base"); empty = none
   std::string robot_prefix;     // bodies whose names start with this are robot too (e.g. "robot0_"); empty = none
+
+  // The fields with their meaning (core/options.h): the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<std::string>{"robot_root_body", &robot_root_body, "The robot is this body's subtree (name)"});
+    visit(Field<std::string>{"robot_prefix", &robot_prefix, "Bodies whose names start with this are robot too"});
+  }
 };
 
 // Label of every body of `model` (PointLabel codes; the world body is background). Throws InputError when
@@ -41,39 +49,79 @@ std::vector<PointLabel> BodyLabels(const SimModel& model, const SimLabelOptions&
 
 // Which states become frames (of rendered episodes and of ground-truth tracks alike).
 struct SimFrameOptions {
-  int first_state = 0;   // index of the first state used, >= 0
-  int state_stride = 1;  // every k-th state, >= 1
-  int max_frames = 0;    // at most this many frames, 0 = all
-  void Check() const;
+  int first_state = 0;
+  int state_stride = 1;
+  int max_frames = 0;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<int>{"first_state", &first_state, "Index of the first state used, >= 0", AtLeast(0)});
+    visit(Field<int>{"state_stride", &state_stride, "Use every k-th state, >= 1", AtLeast(1)});
+    visit(Field<int>{"max_frames", &max_frames, "At most this many frames, 0 = all", AtLeast(0, "0 = all")});
+  }
+  void Check() const { CheckFields(*this, "SimFrameOptions"); }
   // The state indices used, for a sequence of `num_states`. Throws InputError when none is left.
   std::vector<int> StateIndices(int num_states) const;
 };
 
 struct SimSamplingOptions {
-  int num_points = 1024;  // N_p, query points sampled, [1, 1000000]
+  int num_points = 1024;  // N_p
   uint64_t seed = 0;      // seed of the candidate draw and of the first farthest point
   // The cube that crops the scene: centred on `cube_center_body` at the sampling state, or on `cube_center_m`
-  // when the body name is empty; side length in metres, > 0.
+  // when the body name is empty.
   std::string cube_center_body;
   std::array<double, 3> cube_center_m = {0, 0, 0};
   double cube_side_m = 1.5;
-  // Shares of the points per label, each >= 0, summing to > 0 (normalised). A label with no surface inside the
-  // cube gets no points; its share goes to the others.
+  // Shares of the points per label, summing to > 0 (normalised). A label with no surface inside the cube gets no
+  // points; its share goes to the others.
   double robot_share = 0.4;
   double object_share = 0.3;
   double background_share = 0.3;
-  int candidates_per_point = 16;  // candidates drawn per point before farthest-point thinning, [1, 1000]
-  int sample_frame = 0;           // frame (index into the selected frames) at which points are sampled, >= 0
+  int candidates_per_point = 16;
+  int sample_frame = 0;  // index into the selected frames
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
   void Check() const;
 };
+
+template <typename Visit>
+void SimSamplingOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"num_points", &num_points, "Query points N_p, [1, 1000000]", Between(1, 1000000)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the point sampling"});
+  visit(Field<std::string>{"cube_center_body", &cube_center_body,
+                           "Sampling cube centred on this body (e.g. robot base)"});
+  visit(Field<std::array<double, 3>>{"cube_center_m", &cube_center_m,
+                                     "Sampling cube centre x y z, world metres (no body given), finite"});
+  visit(Field<double>{"cube_side_m", &cube_side_m, "Sampling cube side, metres, > 0, finite", Above(0)});
+  visit(Field<double>{"robot_share", &robot_share, "Share of points on the robot, >= 0", AtLeast(0)});
+  visit(Field<double>{"object_share", &object_share, "Share of points on objects, >= 0", AtLeast(0)});
+  visit(Field<double>{"background_share", &background_share, "Share of points on the background, >= 0",
+                      AtLeast(0)});
+  visit(Field<int>{"candidates_per_point", &candidates_per_point,
+                   "Area-weighted candidates per point before farthest-point thinning, [1, 1000]", Between(1, 1000)});
+  visit(Field<int>{"sample_frame", &sample_frame, "Frame at which the points are sampled (query frame), >= 0",
+                   AtLeast(0)});
+}
 
 struct SimVisibilityOptions {
   // A point is visible in a camera when it faces the camera, projects inside the image, the rendered geom at its
   // pixel is its geom, and the rendered depth there matches the depth of the point's tangent plane along that
   // pixel's ray (so that grazing surfaces are judged fairly) within depth_tolerance_m + depth_tolerance_rel * depth.
-  double depth_tolerance_m = 0.002;    // metres, >= 0
-  double depth_tolerance_rel = 0.002;  // fraction of the depth, >= 0
-  void Check() const;
+  double depth_tolerance_m = 0.002;
+  double depth_tolerance_rel = 0.002;
+
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"depth_tolerance_m", &depth_tolerance_m,
+                        "Visibility: rendered depth within this of the point's depth, metres, >= 0", AtLeast(0)});
+    visit(Field<double>{"depth_tolerance_rel", &depth_tolerance_rel,
+                        "Visibility: plus this fraction of the depth, >= 0", AtLeast(0)});
+  }
+  void Check() const { CheckFields(*this, "SimVisibilityOptions"); }
 };
 
 // One sampled surface point.
@@ -93,6 +141,18 @@ struct SimTracksOptions {
   SimVisibilityOptions visibility;
   SimRenderOptions render;            // image size and drawn geom groups of the visibility renders
   std::vector<std::string> cameras;  // model cameras used for visibility; empty = all
+
+  // The fields of the nested structs and its own, flat (their names do not collect a prefix): Check(), the CLI
+  // flags and the JSON of the options (stored in the tracks file, so the bundled samples hold these names).
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    render.VisitFields(visit);
+    frames.VisitFields(visit);
+    labels.VisitFields(visit);
+    visit(Field<std::vector<std::string>>{"cameras", &cameras, "Model cameras used for visibility (default all)"});
+    sampling.VisitFields(visit);
+    visibility.VisitFields(visit);
+  }
   void Check() const;
 };
 

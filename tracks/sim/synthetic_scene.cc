@@ -66,21 +66,6 @@ struct Hit {
 
 }  // namespace
 
-void SyntheticSceneOptions::Check() const {
-  CheckOption(width >= 16 && width <= 4096, "SyntheticSceneOptions", "width", width, "must be in [16, 4096]");
-  CheckOption(height >= 16 && height <= 4096, "SyntheticSceneOptions", "height", height, "must be in [16, 4096]");
-  CheckOption(num_frames >= 1 && num_frames <= 10000, "SyntheticSceneOptions", "num_frames", num_frames,
-              "must be in [1, 10000]");
-  CheckOption(num_cameras >= 1 && num_cameras <= 3, "SyntheticSceneOptions", "num_cameras", num_cameras,
-              "must be in [1, 3]");
-  CheckOption(fov_x_deg > 10 && fov_x_deg < 120, "SyntheticSceneOptions", "fov_x_deg", fov_x_deg,
-              "must be in (10, 120)");
-  CheckOption(depth_scale_m > 0 && depth_scale_m <= 0.01, "SyntheticSceneOptions", "depth_scale_m", depth_scale_m,
-              "must be in (0, 0.01]");
-  CheckOption(num_track_points >= 0 && num_track_points <= 1000000, "SyntheticSceneOptions", "num_track_points",
-              num_track_points, "must be in [0, 1000000]");
-}
-
 struct SyntheticScene::Impl {
   SyntheticSceneOptions options;
   Rig rig;

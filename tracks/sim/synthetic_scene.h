@@ -14,6 +14,7 @@
 
 #include <Eigen/Geometry>
 
+#include "core/options.h"
 #include "core/progress.h"
 #include "geometry/episode.h"
 #include "geometry/rig.h"
@@ -21,17 +22,36 @@
 namespace p4d {
 
 struct SyntheticSceneOptions {
-  int width = 320;                 // image width, pixels, [16, 4096]
-  int height = 240;                // image height, pixels, [16, 4096]
-  int num_frames = 10;             // frames, [1, 10000]
-  int num_cameras = 2;             // fixed cameras, [1, 3]; camera 1 has lens distortion
-  double fov_x_deg = 60.0;         // horizontal field of view, degrees, (10, 120)
-  double depth_scale_m = 1e-4;     // metres per depth unit of the written PNGs, (0, 0.01]
-  int num_track_points = 256;      // ground-truth track points, [0, 1000000]
-  uint64_t seed = 0;               // seed for the point sampling and the textures
+  int width = 320;
+  int height = 240;
+  int num_frames = 10;
+  int num_cameras = 2;  // fixed cameras; camera 1 has lens distortion
+  double fov_x_deg = 60.0;
+  double depth_scale_m = 1e-4;
+  int num_track_points = 256;
+  uint64_t seed = 0;
 
-  void Check() const;
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON of the
+  // options (stored in the episode and its tracks file).
+  template <typename Visit>
+  void VisitFields(Visit&& visit);
+  void Check() const { CheckFields(*this, "SyntheticSceneOptions"); }
 };
+
+template <typename Visit>
+void SyntheticSceneOptions::VisitFields(Visit&& visit) {
+  visit(Field<int>{"width", &width, "Image width, pixels, [16, 4096]", Between(16, 4096)});
+  visit(Field<int>{"height", &height, "Image height, pixels, [16, 4096]", Between(16, 4096)});
+  visit(Field<int>{"num_frames", &num_frames, "Number of frames, [1, 10000]", Between(1, 10000)});
+  visit(Field<int>{"num_cameras", &num_cameras, "Number of fixed cameras (camera 1 with lens distortion), [1, 3]",
+                   Between(1, 3)});
+  visit(Field<double>{"fov_x_deg", &fov_x_deg, "Horizontal field of view, degrees, (10, 120)", Inside(10, 120)});
+  visit(Field<double>{"depth_scale_m", &depth_scale_m, "Metres per depth unit in the depth PNGs, (0, 0.01]",
+                      AboveUpTo(0, 0.01)});
+  visit(Field<int>{"num_track_points", &num_track_points, "Ground-truth track points, [0, 1000000]",
+                   Between(0, 1000000)});
+  visit(Field<uint64_t>{"seed", &seed, "Seed of the point sampling and textures"});
+}
 
 class SyntheticScene {
  public:
