@@ -1,13 +1,25 @@
-# End-to-end CLI and regression tests on samples/: one CTest entry per script (each prints "ok/FAIL/SKIP NAME" per
-# check and "N passed, N failed, N skipped"; tests/lib.sh), with its time limit in seconds.
-foreach(script_and_timeout cli:300 simulate:600 calibrate:300 train:300 annotate:300 segment:600)
-  string(REPLACE ":" ";" parts ${script_and_timeout})
+# End-to-end CLI and regression tests on samples/: one CTest entry per section of each script (`section NAME` in
+# the script; tests/lib.sh). An entry is script:section, with +section for each earlier section whose outputs it
+# uses; CTest names it script.section, so `ctest -R simulate.track` runs that section alone.
+set(P4D_END_TO_END
+  cli:help cli:info cli:lift cli:export+lift cli:h5py cli:regenerate cli:resume cli:bad_input
+  simulate:regenerate simulate:scenes simulate:robomimic simulate:eval simulate:track simulate:segment
+  simulate:bad_input+regenerate
+  calibrate:board calibrate:chessboard calibrate:bad_input
+  train:python_windows train:train train:bad_input+train
+  annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
+  segment:samples segment:held_out)
+foreach(entry ${P4D_END_TO_END})
+  string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)
-  list(GET parts 1 timeout_s)
-  add_test(NAME ${script}_end_to_end
+  list(GET parts 1 sections)
+  string(REPLACE "+" ";" sections ${sections})
+  list(GET sections 0 section)
+  list(JOIN sections "|" selected)
+  add_test(NAME ${script}.${section}
            COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/${script}_test.sh $<TARGET_FILE:p4d>
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-  set_tests_properties(${script}_end_to_end PROPERTIES TIMEOUT ${timeout_s})
+  set_tests_properties(${script}.${section} PROPERTIES ENVIRONMENT "P4D_SECTION=${selected}" TIMEOUT 600)
 endforeach()
 
 # Each room links only the heavy libraries it uses (docs/architecture.md); reads the Ninja build's link lines.

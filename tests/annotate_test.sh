@@ -11,6 +11,7 @@ python=/usr/bin/python3
 pick=samples/tabletop_pick
 
 # ---- with the ground truth's queries: the tracker's numbers, every output ----
+section gt_queries
 must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
 must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/a/tracks.h5" --summary "$tmp/a_eval.json" >/dev/null 2>&1
 check "annotate = track on the pick sample: 3D-AJ 82.4, OA 95.2 (the tracker's regression numbers)" \
@@ -67,6 +68,7 @@ expect_bad_input "annotate refuses a folder made with other options" "those of a
   annotate "$pick" --queries "$pick/gt_tracks.h5" --lk-levels 2 -o "$tmp/a"
 
 # ---- depth-background masks, sampled queries, an options file ----
+section depth_masks
 printf '[annotate]\nnum-points = 256\noverlay-num-stills = 1\n' >"$tmp/options.ini"
 must "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
 check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
@@ -87,6 +89,7 @@ assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
 PY
 
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
+section no_masks
 without_masks "$pick" "$tmp/bare" rig.yaml proprio.csv timestamps.txt
 must "$p4d" annotate "$tmp/bare" --queries "$pick/gt_tracks.h5" --robot-model samples/scenes/tabletop_pick.xml \
   --overlay-num-stills 0 -o "$tmp/r" >/dev/null 2>&1
@@ -105,6 +108,7 @@ PY
 # ---- every camera moving: the synthetic sample with its cameras declared moving (a pose per frame, all equal), no
 # masks. annotate segments through the OctoMap of the first frames (freed space included) and tracks: 3D-AJ 76.7,
 # where tracking without masks scores 57.0 ----
+section moving_cameras
 mkdir -p "$tmp/moving"
 "$python" - "$tmp/moving" <<'PY'
 import sys, yaml
@@ -137,6 +141,7 @@ assert m["average_jaccard"] > 0.762 and m["occlusion_accuracy"] > 0.911, m
 PY
 
 # ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
+section npz
 must "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
   "$python" - "$tmp/front.npz" "$pick/gt_tracks.h5" "$tmp/front_compressed.npz" "$tmp/no_visibility.npz" <<'PY'
@@ -171,6 +176,7 @@ expect_bad_input "eval: an npz without visibility" "visibility: expected an arra
   eval --gt "$pick/gt_tracks.h5" --pred "$tmp/no_visibility.npz" --pred-camera front --summary "$tmp/bad_eval.json"
 
 # ---- p4d viz and bad input ----
+section viz
 must "$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
 check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6
 expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \

@@ -12,6 +12,7 @@ trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 
 # ---- the rendered board: compare with the exact rig ----
+section board
 must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o "$tmp/board/rig.yaml" >/dev/null 2>&1
 check "calibrate the board sample exits 0 and writes the rig" test -f "$tmp/board/rig.yaml"
@@ -46,6 +47,7 @@ for camera in report["cameras"]:
 PY
 
 # ---- OpenCV's chessboard sample (real images) ----
+section chessboard
 if [ -d ../shared/data/opencv_chessboard_left ]; then
   printf 'format_version: 1\ntype: chessboard\nrows: 6\ncols: 9\nsquare_size_m: 1.0\n' >"$tmp/chessboard.yaml"
   must "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/chessboard.yaml" \
@@ -64,6 +66,7 @@ else
 fi
 
 # ---- bad input ----
+section bad_input
 sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$tmp/mm.yaml"
 expect_bad_input "target in millimetres" "millimetres by mistake" "$tmp/x.yaml" -- \
   calibrate samples/apriltag_board --target "$tmp/mm.yaml" -o "$tmp/x.yaml"

@@ -17,12 +17,14 @@ copy_sample() {  # copy_sample NAME: a writable copy of the sample episode
 }
 
 # ---- help ----
+section help
 must "$p4d" --help >"$tmp/help" 2>&1
 check "help lists the subcommands" grep -q "lift" "$tmp/help"
 must "$p4d" lift --help >"$tmp/lift_help" 2>&1
 check "lift help shows units and defaults" grep -q -- "--min-depth-m FLOAT=0.1" "$tmp/lift_help"
 
 # ---- info ----
+section info
 must "$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null
 check "info exits 0" test $? -eq 0
 check "info shows cameras and frames" grep -q "cameras  2" "$tmp/info"
@@ -36,6 +38,7 @@ assert abs(info['cameras'][0]['depth_median_m'] - 0.6) < 0.15, info['cameras'][0
 "
 
 # ---- lift: regression numbers on the sample ----
+section lift
 must "$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
 check "lift exits 0" test $? -eq 0
 check "lift writes a summary" test -f "$tmp/cloud.summary.json"
@@ -62,6 +65,7 @@ assert all(c['cropped'] > 0 for c in s['per_camera'].values()), s
 "
 
 # ---- export, intrinsics ----
+section export
 must "$p4d" export "$sample/gt_tracks.h5" -o "$tmp/tracks.ply" >"$tmp/export_out" 2>&1
 check "export tracks PLY: 256 x 12 vertices, 256 x 11 edges" grep -q "3072 vertices, 2816 edges" "$tmp/export_out"
 must "$p4d" intrinsics "$sample" --camera cam1 --format ros -o "$tmp/cam1_info.yaml" >/dev/null 2>&1
@@ -86,15 +90,18 @@ assert a == b, (a, b)
 "
 
 # ---- tracks file readable by h5py ----
+section h5py
 check "tracks file reads with h5py" /usr/bin/python3 "$root/tests/check_tracks_h5.py" "$sample/gt_tracks.h5"
 
 # ---- the sample regenerates byte-identically ----
+section regenerate
 mkdir -p "$tmp/regenerated"
 must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --num-frames 12 --num-cameras 2 \
   --num-track-points 256 --seed 0 >/dev/null 2>&1
 check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
 
 # ---- resuming an interrupted synth finishes the job without redoing finished frames ----
+section resume
 must "$p4d" synth "$tmp/resume" --num-frames 4 --width 64 --height 48 >/dev/null 2>&1
 rm "$tmp/resume/cam1/depth/000003.png" "$tmp/resume/gt_tracks.h5" "$tmp/resume/rig.yaml"
 touch -d '2000-01-01' "$tmp/resume/cam0/rgb/000000.png"
@@ -106,6 +113,7 @@ expect_bad_input "synth refuses a folder made with other options" "synth_options
   synth "$tmp/resume" --num-frames 5 --width 64 --height 48
 
 # ---- bad input: exit 2, one line naming the file and field, nothing written ----
+section bad_input
 out="$tmp/bad.ply"
 ep=$(copy_sample no_rig); rm "$ep/rig.yaml"
 expect_bad_input "missing rig file" "rig.yaml: rig file: expected an existing rig.yaml" "$out" -- lift "$ep" --frame 0 -o "$out"

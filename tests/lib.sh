@@ -4,11 +4,17 @@
 passed=0
 failed=0
 skipped=0
+# section NAME: what follows belongs to section NAME. P4D_SECTION=REGEX runs only the sections whose names match it
+# whole (tests/CMakeLists.txt registers one CTest entry per section, with the sections it needs): the commands and
+# checks of the other sections are skipped.
+current_section=""
+section() { current_section=$1; }
+in_section() { [ -z "${P4D_SECTION:-}" ] || grep -qE -- "^(${P4D_SECTION})\$" <<<"$current_section"; }
 exec 3>&1  # the test's own stdout, for messages of commands whose output is discarded
 
 ok() { passed=$((passed + 1)); echo "ok   $1" >&3; }
 fail() { failed=$((failed + 1)); echo "FAIL $1" >&3; }
-selected() { [ -z "${P4D_ONLY:-}" ] || grep -qE -- "$P4D_ONLY" <<<"$1"; }
+selected() { in_section && { [ -z "${P4D_ONLY:-}" ] || grep -qE -- "$P4D_ONLY" <<<"$1"; }; }
 check() {  # check NAME COMMAND...: passes when the command succeeds
   local name=$1
   shift
@@ -18,6 +24,7 @@ check() {  # check NAME COMMAND...: passes when the command succeeds
 # must COMMAND...: a command that prepares later checks; its failure is a failure of the script (so that no later
 # check passes on a missing or stale output).
 must() {
+  in_section || return 0
   "$@"
   local rc=$?
   if [ "$rc" -ne 0 ]; then fail "command failed (exit $rc): $*"; fi
@@ -26,6 +33,7 @@ must() {
 # skip NAME REASON: a check that cannot run here. Skipping a check that needs ../shared/data is a failure when
 # ../shared/data is present (CI has it: a skip there means the test lost its data).
 skip() {
+  in_section || return 0
   if [ -d ../shared/data ]; then
     fail "$1 (skipped although ../shared/data is present: $2)"
   else
@@ -75,5 +83,9 @@ expect_bad_input() {
 
 finish() {
   echo "$passed passed, $failed failed, $skipped skipped"
+  if [ $((passed + failed + skipped)) -eq 0 ]; then
+    echo "FAIL no check ran (P4D_SECTION='${P4D_SECTION:-}', P4D_ONLY='${P4D_ONLY:-}')"
+    return 1
+  fi
   [ "$failed" -eq 0 ]
 }

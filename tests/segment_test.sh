@@ -11,6 +11,7 @@ python=/usr/bin/python3  # Debian's, with python3-numpy, python3-h5py and python
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
+section samples
 
 # Instances without external masks: the pick episode's images alone (no masks), segmented by p4d segment
 # (foreground, table plane, Euclidean clusters, identities over time) and, with the robot's model and joint
@@ -48,6 +49,7 @@ PY
 # ---- the held-out scene (samples/scenes/held_out_stack.xml, never used to choose an option) ----
 # The arm stacks a can on a block past a box; new objects, textures, lights and cameras. Rendered here, tracked
 # with the rendered masks (vision only and with the robot model) and with p4d segment's masks and the robot model.
+section held_out
 held=samples/scenes/held_out_stack.xml
 must "$p4d" simulate script $held samples/scenes/held_out_stack_motion.yaml -o "$tmp/held_states.csv" >/dev/null 2>&1
 must "$p4d" simulate render $held "$tmp/held_states.csv" -o "$tmp/held" --image-format jpg --jpeg-quality 90 \

@@ -12,6 +12,7 @@ trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 
 # ---- the samples regenerate byte-identically (the same commands as samples/regenerate.sh) ----
+section regenerate
 scene=samples/scenes/tabletop_pick.xml
 must "$p4d" simulate script "$scene" samples/scenes/tabletop_pick_motion.yaml -o "$tmp/states.csv" 2>/dev/null
 check "script regenerates the pick states exactly" cmp -s "$tmp/states.csv" samples/tabletop_pick/states.csv
@@ -25,6 +26,7 @@ check "tracks regenerates the pick ground truth" \
   "$python" tests/check_sim_sample.py compare samples/tabletop_pick/gt_tracks.h5 "$tmp/gt.h5"
 
 # ---- what the scenes are built for ----
+section scenes
 check "pick: cube carried 0.35-0.5 m and hidden behind the crate from the front camera only" \
   "$python" tests/check_sim_sample.py samples/tabletop_pick tabletop_pick
 check "drawer: the drawer and its ball slide 0.15 m" "$python" tests/check_sim_sample.py samples/drawer_open drawer_open
@@ -36,6 +38,7 @@ must "$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" 2>/dev
 check "target redraws the board texture exactly" cmp -s "$tmp/board.png" samples/scenes/apriltag_board.png
 
 # ---- robomimic HDF5: model_file attribute naming assets of another machine, states [time, qpos, qvel] ----
+section robomimic
 "$python" - "$tmp/demo.hdf5" <<'PY'
 import sys, h5py, numpy as np
 xml = open("samples/scenes/tabletop_pick.xml").read().replace('file="robot_', 'file="/home/someone/assets/robot_')
@@ -72,6 +75,7 @@ assert np.array_equal(proprio, np.loadtxt(sample + "/proprio.csv", delimiter=","
 PY
 
 # ---- p4d eval: TAPVid-3D metrics on the ground truth ----
+section eval
 must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred samples/tabletop_pick/gt_tracks.h5 --summary "$tmp/self.json" \
   >/dev/null 2>&1
 must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --baseline static --summary "$tmp/static.json" >/dev/null 2>&1
@@ -93,6 +97,7 @@ expect_bad_input "eval: neither --pred nor --baseline" "expected exactly one of 
   eval --gt samples/tabletop_pick/gt_tracks.h5 --summary "$tmp/e.json"
 
 # ---- p4d track scored with p4d eval on the ground truth's own query points ----
+section track
 for name in tabletop_pick drawer_open; do
   must "$p4d" track samples/$name --queries samples/$name/gt_tracks.h5 -o "$tmp/$name.track.h5" >/dev/null 2>&1
   must "$p4d" eval --gt samples/$name/gt_tracks.h5 --pred "$tmp/$name.track.h5" --summary "$tmp/$name.track.json" >/dev/null 2>&1
@@ -304,6 +309,7 @@ expect_bad_input "track: queries of another episode" "drawer_open/gt_tracks.h5: 
   "$tmp/q.h5" -- track samples/tabletop_pick --queries samples/drawer_open/gt_tracks.h5 -o "$tmp/q.h5"
 
 # ---- p4d segment: foreground from a per-pixel depth background model, written into a copy of the episode ----
+section segment
 mkdir -p "$tmp/seg"
 cp -r samples/tabletop_pick/rig.yaml samples/tabletop_pick/front samples/tabletop_pick/left samples/tabletop_pick/right "$tmp/seg/"
 rm -rf "$tmp"/seg/*/mask
@@ -327,6 +333,7 @@ PY
 expect_bad_input "segment never overwrites masks" "masks: expected no masks there yet" "" -- segment "$tmp/seg" -o "$tmp/seg"
 
 # ---- bad input ----
+section bad_input
 expect_bad_input "missing model" "no such file" "$tmp/x.h5" -- simulate tracks "$tmp/none.xml" "$tmp/states.csv" -o "$tmp/x.h5"
 head -3 "$tmp/states.csv" >"$tmp/short.csv"
 echo "0.5,1,2,3" >>"$tmp/short.csv"

@@ -13,6 +13,7 @@ export PYTHONPATH=$PWD/python
 pick=samples/tabletop_pick
 
 # ---- the Python reader yields the windows p4d train trains on, bit for bit ----
+section python_windows
 windows_match() {  # windows_match NAME OPTIONS...: p4d windows vs p4d_tracks.EpisodeWindows with the same options
   local name=$1
   shift
@@ -64,6 +65,7 @@ assert torch.all(batch["targets"][:, :, torch.from_numpy(background)] == 0), "st
 PY
 
 # ---- p4d train: outputs; a resumed run equals an uninterrupted one ----
+section train
 small=(--tracks-file gt_tracks.h5 --hidden-dim 32 --window-num-points 64 --batch-size 4 --seed 3)
 must "$p4d" train "$pick" "${small[@]}" -o "$tmp/straight" --steps 8 --checkpoint-every 100 >/dev/null 2>&1
 check "train writes policy.pt, losses.csv (8 steps), losses.png, checkpoint, summary.json" \
@@ -90,6 +92,7 @@ assert actions.shape == (2, 8, 6) and torch.isfinite(actions).all(), actions.sha
 PY
 
 # ---- bad input ----
+section bad_input
 expect_bad_input "train: a checkpoint of another architecture" "config.hidden_dim: expected 64" "" -- \
   train "$pick" --tracks-file gt_tracks.h5 --hidden-dim 64 --window-num-points 64 --batch-size 4 --seed 3 \
   -o "$tmp/straight" --steps 9
