@@ -74,6 +74,10 @@ if(P4D_BUILD_TESTS)
   include(GoogleTest)
 endif()
 
+# Files per unity batch (CMake UNITY_BUILD) for the targets whose files all include the same heavy headers: the
+# tests and the command line. Clean builds parse those headers once per batch instead of once per file.
+set(P4D_UNITY_BATCH 4 CACHE STRING "Files per unity batch of the tests and the CLI (0 = one batch per target)")
+
 # p4d_add_test(NAME SOURCES... LIBS ...): one gtest binary beside the code, registered with CTest.
 function(p4d_add_test name)
   if(NOT P4D_BUILD_TESTS)
@@ -81,6 +85,8 @@ function(p4d_add_test name)
   endif()
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
+  # Test files share their heavy headers (GoogleTest, Eigen, OpenCV): compiled in unity batches of P4D_UNITY_BATCH.
+  set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${P4D_UNITY_BATCH})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} p4d_warnings GTest::gtest GTest::gtest_main)
   gtest_discover_tests(${name} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT "P4D_SOURCE_DIR=${PROJECT_SOURCE_DIR}")

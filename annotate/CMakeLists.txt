@@ -20,5 +20,8 @@ target_link_libraries(p4d_cli
   PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
 target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
+# Every command includes CLI11, fmt and nlohmann-json: unity batches (P4D_UNITY_BATCH, CMakeLists.txt).
+set_target_properties(p4d_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${P4D_UNITY_BATCH})
+
 add_executable(p4d main.cc)
 target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -21,6 +22,15 @@ inline std::filesystem::path TempDir() {
   std::filesystem::create_directories(dir);
   return dir;
 }
+
+// The source tree: P4D_SOURCE_DIR (CTest sets it), else the working directory (run from the repository root).
+inline std::filesystem::path SourceDir() {
+  const char* dir = std::getenv("P4D_SOURCE_DIR");
+  return dir != nullptr ? std::filesystem::path(dir) : std::filesystem::current_path();
+}
+
+// A bundled sample episode (samples/<name>).
+inline std::filesystem::path Sample(const std::string& name) { return SourceDir() / "samples" / name; }
 
 inline void WriteText(const std::filesystem::path& path, const std::string& text) {
   std::filesystem::create_directories(path.parent_path());

@@ -14,7 +14,7 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path Sample(const std::string& name) { return fs::path(std::getenv("P4D_SOURCE_DIR")) / "samples" / name; }
+using testing::Sample;
 
 TEST(TapvidNpz, RoundTripsThroughTheCameraFrame) {
   const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());

@@ -7,6 +7,7 @@
 
 #include "core/error.h"
 #include "core/test_util.h"
+#include "train/test_sources.h"
 #include "train/policy_internal.h"
 #include "train/train.h"
 #include "train/train_internal.h"
@@ -15,13 +16,8 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-// The source tree: P4D_SOURCE_DIR (ctest sets it), else the current directory (run from the repository root).
-fs::path SourceDir() {
-  const char* dir = std::getenv("P4D_SOURCE_DIR");
-  return dir != nullptr ? fs::path(dir) : fs::current_path();
-}
-fs::path Sample(const std::string& name) { return SourceDir() / "samples" / name; }
-WindowSource Pick() { return {Sample("tabletop_pick").string(), (Sample("tabletop_pick") / "gt_tracks.h5").string()}; }
+using testing::PickSource;
+using testing::Sample;
 
 // A small architecture, so that the tests run in seconds.
 TrainOptions SmallOptions() {
@@ -52,12 +48,12 @@ TEST(Policy, ExportedPolicyIsTheBaselineArchitecture) {
   TrainOptions options = SmallOptions();
   options.steps = 3;
   options.checkpoint_every = 2;
-  const TrainSummary summary = RunTrain({Pick()}, out.string(), options, nullptr);
+  const TrainSummary summary = RunTrain({PickSource()}, out.string(), options, nullptr);
   EXPECT_EQ(summary.steps, 3);
   EXPECT_GT(summary.parameters_head, 0);
 
   // The baseline architecture: the same configuration without the head, with other initial weights.
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options.windows, nullptr);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options.windows, nullptr);
   TrainOptions baseline_options = options;
   baseline_options.point_head = false;
   Policy baseline = BuildPolicy(ConfigFor(dataset, baseline_options), 99);
@@ -87,7 +83,7 @@ TEST(Policy, PointLossAloneReachesTheBackbone) {
   for (const bool expert : {false, true}) {
     TrainOptions options = SmallOptions();
     options.expert = expert;
-    const WindowDataset dataset = WindowDataset::Load({Pick()}, options.windows, nullptr);
+    const WindowDataset dataset = WindowDataset::Load({PickSource()}, options.windows, nullptr);
     Policy policy = BuildPolicy(ConfigFor(dataset, options), 0);
     SetNormalisation(dataset, &policy);
     const Batch batch = MakeBatch(dataset, {3, 20, 33, 50}, policy, options.point_unit);
@@ -107,7 +103,7 @@ TEST(Policy, OneBatchOverfitDrivesBothLossesDown) {
   TrainOptions options = SmallOptions();
   options.windows.num_points = 16;
   options.windows.horizon = 4;
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options.windows, nullptr);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options.windows, nullptr);
   Policy policy = BuildPolicy(ConfigFor(dataset, options), 0);
   SetNormalisation(dataset, &policy);
   const Batch batch = MakeBatch(dataset, {5}, policy, options.point_unit);

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/test_util.h"
+#include "train/test_sources.h"
 #include "tracks/tracks.h"
 #include "tracks/tracks_io.h"
 
@@ -17,14 +18,9 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-// The source tree: P4D_SOURCE_DIR (ctest sets it), else the current directory (run from the repository root).
-fs::path SourceDir() {
-  const char* dir = std::getenv("P4D_SOURCE_DIR");
-  return dir != nullptr ? fs::path(dir) : fs::current_path();
-}
-fs::path Sample(const std::string& name) { return SourceDir() / "samples" / name; }
+using testing::PickSource;
+using testing::Sample;
 
-WindowSource Pick() { return {Sample("tabletop_pick").string(), (Sample("tabletop_pick") / "gt_tracks.h5").string()}; }
 
 // An episode folder that links the synthetic sample's rig and images and holds its own actions and tracks.
 fs::path LinkedSynthetic(const fs::path& dir) {
@@ -61,8 +57,8 @@ TEST(SelectTrackIds, FewerCandidatesRepeatAfterAll) {
 TEST(WindowDataset, TargetsAreDisplacementsOfTheTracks) {
   WindowOptions options;
   options.num_points = 256;
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
-  const Tracks tracks = ReadTracks(Pick().tracks);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
+  const Tracks tracks = ReadTracks(PickSource().tracks);
   ASSERT_EQ(dataset.size(), tracks.num_frames);
   EXPECT_EQ(dataset.num_cameras(), 3);
   EXPECT_GT(dataset.action_dim(), 0);
@@ -92,7 +88,7 @@ TEST(WindowDataset, StaticBodyPointsHaveZeroTargets) {
   WindowOptions options;
   options.num_points = 512;
   options.use_hidden_points = true;
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const EpisodeWindows& episode = dataset.episodes()[0];
   Window window;
   double background_abs = 0, robot_abs = 0;
@@ -121,7 +117,7 @@ TEST(WindowDataset, StaticBodyPointsHaveZeroTargets) {
 TEST(WindowDataset, PadsAndMasksPastTheEnd) {
   WindowOptions options;
   options.num_points = 64;
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const int T = dataset.episodes()[0].num_frames, A = dataset.action_dim(), H = options.horizon;
   Window window;
   dataset.Get(T - 3, &window);  // steps T-3, T-2 have targets; actions T-3, T-2, T-1 are real
@@ -143,8 +139,8 @@ TEST(WindowDataset, GoalTargetIsTheTerminalDisplacement) {
   options.num_points = 64;
   options.target = DisplacementTarget::kGoal;
   options.use_hidden_points = true;
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
-  const Tracks tracks = ReadTracks(Pick().tracks);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
+  const Tracks tracks = ReadTracks(PickSource().tracks);
   const EpisodeWindows& episode = dataset.episodes()[0];
   Window window;
   dataset.Get(10, &window);
@@ -164,7 +160,7 @@ TEST(WindowDataset, RobotOnlyAndTwoDimensionalTracks) {
   options.num_points = 100;
   options.point_set = PointSet::kRobot;
   options.track_2d_camera = "front";
-  const WindowDataset dataset = WindowDataset::Load({Pick()}, options, nullptr);
+  const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const EpisodeWindows& episode = dataset.episodes()[0];
   for (uint8_t label : episode.labels) EXPECT_EQ(label, static_cast<uint8_t>(PointLabel::kRobot));
   int inside = 0;

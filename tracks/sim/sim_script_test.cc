@@ -14,10 +14,10 @@ namespace {
 using testing::TempDir;
 using testing::WriteText;
 
-const std::string kModel = "tracks/sim/testdata/gripper_drawer.xml";
+const std::string kScriptModel = "tracks/sim/testdata/gripper_drawer.xml";
 
 TEST(MotionScript, KeyframesAreEasedAndHeld) {
-  auto model = SimModel::Load(kModel, {});
+  auto model = SimModel::Load(kScriptModel, {});
   SimMotionScript script;
   script.fps = 10;
   script.duration_s = 2;
@@ -38,7 +38,7 @@ TEST(MotionScript, KeyframesAreEasedAndHeld) {
 }
 
 TEST(MotionScript, GraspedBodiesFollowTheGripper) {
-  auto model = SimModel::Load(kModel, {});
+  auto model = SimModel::Load(kScriptModel, {});
   SimMotionScript script;
   script.fps = 10;
   script.keyframes = {{0.0, {{"gx", 0.2}, {"gz", -0.25}}}, {1.0, {{"gx", 0.2}, {"gz", -0.25}}},
@@ -74,7 +74,7 @@ TEST(MotionScript, BadScriptsNameTheField) {
             "gripper, from_s: 2, to_s: 1}\n");
   EXPECT_INPUT_ERROR(ReadMotionScript((dir / "c.yaml").string()), "grasps[0].to_s");
   WriteText(dir / "d.yaml", "format_version: 1\nfps: 30\nkeyframes:\n  - {t: 1, joints: {elbow: 0}}\n");
-  auto model = SimModel::Load(kModel, {});
+  auto model = SimModel::Load(kScriptModel, {});
   EXPECT_INPUT_ERROR(RunMotionScript(model.get(), ReadMotionScript((dir / "d.yaml").string())), "'elbow'");
 }
 

@@ -21,11 +21,11 @@
 //    model onto the part's masked depth, from the prediction and from the data's centroid, keeping the candidate
 //    with the most agreeing surface.
 // With the robot's model (TrackerInput::robot) robot parts are instead posed by forward kinematics from the episode's
-// joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, parts = "none") are
-// tracked alone: the mean of their
-// cameras' flow observations, a local-rigidity correction against their neighbours in the query points' Delaunay
-// graph (CGAL), and, when no camera sees them, those neighbours' rigid motion. Background queries (mask 0) stay still in the world, also when cameras move
-// (their per-frame poses are known).
+// joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, --parts none) are
+// tracked alone: the mean of their cameras' flow observations, a local-rigidity correction against their
+// neighbours in the query points' Delaunay graph (CGAL), and, when no camera sees them, those neighbours' rigid
+// motion. Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
+// known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
 // point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
@@ -34,7 +34,10 @@
 // Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
 // Limits: a tracked part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about
 // its axis, a uniform beam sliding along itself) cannot be followed along that motion — for the robot,
-// robot_model removes the problem.
+// the robot model (TrackerInput::robot, --robot-model) removes the problem.
+// Code: RunTrack (tracker.cc) runs one FrameTracker (frame_tracker.h, a member function per stage) per query frame
+// and merges them; queries.h samples the queries, part_fit.h fits and re-finds parts, visibility.h holds the depth
+// margins, the noise estimate and the visibility test, normals.h the depth normals, view.h a camera's frame.
 #pragma once
 
 #include <array>
@@ -195,7 +198,7 @@ struct TrackerSummary {
   int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
   int parts = 0;                  // rigid parts (mask values with foreground queries)
-  int kinematic_parts = 0;        // parts posed by the robot model's kinematics (robot_model)
+  int kinematic_parts = 0;        // parts posed by the robot model's kinematics (TrackerInput::robot)
   int64_t kinematic_part_frames = 0;
   int joined_parts = 0;           // queries hidden at the query frame that move with the nearest part
   int64_t part_fits_rigid = 0;    // (frame, part) poses fitted (flow and depth registration)
