@@ -6,6 +6,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "core/error.h"
 #include "export/ply.h"
 #include "export/tapvid_npz.h"
@@ -64,10 +65,7 @@ void AddExportCommand(CLI::App* app) {
       "camera's frame (--camera).");
   sub->add_option("TRACKS", args->tracks, "Tracks file (HDF5)")->required();
   sub->add_option("-o,--output", args->output, "Output file; the format follows the extension (.ply, .npz)")->required();
-  sub->add_option("--frame-stride", args->ply.frame_stride, "Write every k-th frame, >= 1")->capture_default_str();
-  sub->add_flag("--visible-only", args->ply.visible_only,
-                "Drop hidden frames of each track and break its polyline there")
-      ->capture_default_str();
+  AddOptionFlags(sub, &args->ply);
   sub->add_option("--camera", args->camera, ".npz: the camera whose frame the tracks are written in");
   sub->add_option("--rig", args->rig, ".npz: rig file (default: rig.yaml next to the tracks file)");
   sub->callback([args] { RunExport(*args); });

@@ -154,9 +154,6 @@ PointCloud ReadPointCloudPly(const std::string& path) {
   return cloud;
 }
 
-void TracksPlyOptions::Check() const {
-  CheckOption(frame_stride >= 1, "TracksPlyOptions", "frame_stride", frame_stride, "must be >= 1");
-}
 
 TracksPlySummary WriteTracksPly(const Tracks& tracks, const std::string& path, const TracksPlyOptions& options) {
   options.Check();

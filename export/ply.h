@@ -9,6 +9,7 @@
 
 #include <string>
 
+#include "core/options.h"
 #include "geometry/point_cloud.h"
 #include "tracks/tracks.h"
 
@@ -21,12 +22,17 @@ void WritePointCloudPly(const PointCloud& cloud, const std::string& path);
 PointCloud ReadPointCloudPly(const std::string& path);
 
 struct TracksPlyOptions {
-  // Write every k-th frame only. >= 1.
   int frame_stride = 1;
-  // Drop the vertices of frames where a track is not visible, and break its polyline there.
   bool visible_only = false;
 
-  void Check() const;
+  // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<int>{"frame_stride", &frame_stride, "Write every k-th frame only, >= 1", AtLeast(1)});
+    visit(Field<bool>{"visible_only", &visible_only,
+                      "Drop the vertices of frames where a track is not visible, and break its polyline there"});
+  }
+  void Check() const { CheckFields(*this, "TracksPlyOptions"); }
 };
 
 struct TracksPlySummary {

@@ -8,6 +8,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source tests/lib.sh
 python=/usr/bin/python3
+export PYTHONPATH=$PWD/python  # tracks files are read with python/p4d_tracks, the project's one Python reader
 pick=samples/tabletop_pick
 
 # ---- with the ground truth's queries: the tracker's numbers, every output ----
@@ -73,7 +74,8 @@ printf '[annotate]\nnum-points = 256\noverlay-num-stills = 1\n' >"$tmp/options.i
 must "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
 check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
   "$python" - "$tmp/d" <<'PY'
-import json, os, sys, h5py
+import json, os, sys
+from p4d_tracks import read_tracks
 out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 assert s["masks"] == "depth" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
@@ -83,8 +85,7 @@ rigid = [v for v in s["segment"]["values"] if v["rigid"]]
 assert s["segment"]["plane_found"] and rigid and s["track"]["parts"] >= 1, (s["segment"], s["track"]["parts"])
 assert len(os.listdir(out + "/masks/front/mask")) == 60
 assert s["track"]["points"] == 256 and s["track"]["foreground_points"] == 192, s["track"]
-with h5py.File(out + "/tracks.h5") as f:
-    assert f["points"].shape == (60, 256, 3)
+assert read_tracks(out + "/tracks.h5").points.shape == (60, 256, 3)
 assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
 PY
 
@@ -145,16 +146,16 @@ section npz
 must "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
   "$python" - "$tmp/front.npz" "$pick/gt_tracks.h5" "$tmp/front_compressed.npz" "$tmp/no_visibility.npz" <<'PY'
-import sys, h5py, numpy as np
+import sys, numpy as np
+from p4d_tracks import read_tracks
 z = np.load(sys.argv[1])
 assert sorted(z.files) == ["extrinsics_w2c", "fx_fy_cx_cy", "queries_xyt", "tracks_XYZ", "visibility"], z.files
 xyz, vis, q, w2c = z["tracks_XYZ"], z["visibility"], z["queries_xyt"], z["extrinsics_w2c"]
 assert xyz.dtype == np.float64 and xyz.shape == (60, 1024, 3) and vis.dtype == bool and q.shape == (1024, 3)
-with h5py.File(sys.argv[2]) as f:
-    world = f["points"][()].astype(np.float64)
-    names = [n.decode() if isinstance(n, bytes) else n for n in f["visible_per_camera"].attrs["camera_names"]]
-    assert np.array_equal(vis, f["visible_per_camera"][names.index("front")].astype(bool))
-    assert np.array_equal(q[:, 2], f["query_frame"][()])
+t = read_tracks(sys.argv[2])
+world = t.points.astype(np.float64)
+assert np.array_equal(vis, t.visible_per_camera[t.camera_names.index("front")])
+assert np.array_equal(q[:, 2], t.query_frame)
 cam = np.einsum("tij,tnj->tni", w2c[:, :3, :3], world) + w2c[:, None, :3, 3]
 assert np.abs(cam - xyz).max() < 1e-6, np.abs(cam - xyz).max()
 fx, fy, cx, cy = z["fx_fy_cx_cy"]

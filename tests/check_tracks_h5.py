@@ -1,4 +1,5 @@
-"""Checks that a P4D tracks file reads with plain h5py + numpy (Debian's python3-h5py), as users' training code does.
+"""Checks that a P4D tracks file reads with plain h5py + numpy (Debian's python3-h5py), as users' training code does:
+the file format's own check, so it reads the file without python/p4d_tracks (which every other test uses).
 
 Usage: python3 tests/check_tracks_h5.py TRACKS.h5
 """

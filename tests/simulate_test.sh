@@ -7,6 +7,7 @@ p4d=$1
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 python=/usr/bin/python3  # Debian's, with python3-numpy and python3-h5py
+export PYTHONPATH=$PWD/python  # tracks files are read with python/p4d_tracks, the project's one Python reader
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
@@ -221,8 +222,9 @@ expect_bad_input "segment: an option out of range" "SegmentOptions.cluster_toler
 # User queries (camera, frame, u, v) at two frames: the ground truth's points projected into a camera that sees
 # them; the tracker lifts them, tracks them from their own frames and follows the ground truth.
 "$python" - "$tmp" <<'PY'
-import sys, h5py, numpy as np, yaml
-g = h5py.File("samples/tabletop_pick/gt_tracks.h5"); G = g["points"][()]; V = g["visible_per_camera"][()]
+import sys, numpy as np, yaml
+from p4d_tracks import read_tracks
+g = read_tracks("samples/tabletop_pick/gt_tracks.h5"); G = g.points; V = g.visible_per_camera
 cams = yaml.safe_load(open("samples/tabletop_pick/rig.yaml"))["cameras"]
 rows, ids = ["camera,frame,u,v"], []
 for t, c in ((0, 0), (30, 1)):
@@ -238,17 +240,19 @@ PY
 must "$p4d" track samples/tabletop_pick --query-pixels "$tmp/pixels.csv" -o "$tmp/pixels.h5" >/dev/null 2>&1
 check "track --query-pixels: 64 user queries at frames 0 and 30 follow the ground truth (median 2.3 mm, 90 % under 17 mm)" \
   "$python" - "$tmp" <<'PY'
-import sys, h5py, numpy as np
-G = h5py.File("samples/tabletop_pick/gt_tracks.h5")["points"][()]
-f = h5py.File(sys.argv[1] + "/pixels.h5"); P = f["points"][()]; ids = np.load(sys.argv[1] + "/pixel_ids.npy")
-assert sorted(set(f["query_frame"][()])) == [0, 30] and P.shape == (60, 64, 3)
+import sys, numpy as np
+from p4d_tracks import read_tracks
+G = read_tracks("samples/tabletop_pick/gt_tracks.h5").points
+f = read_tracks(sys.argv[1] + "/pixels.h5"); P = f.points; ids = np.load(sys.argv[1] + "/pixel_ids.npy")
+assert sorted(set(f.query_frame)) == [0, 30] and P.shape == (60, 64, 3)
 e = np.linalg.norm(P - G[:, ids], axis=2)
 assert np.median(e) < 0.003 and np.percentile(e, 90) < 0.02, (np.median(e), np.percentile(e, 90))
 PY
 must "$p4d" track samples/tabletop_pick --query-frames 0 30 --num-points 200 -o "$tmp/frames.h5" >/dev/null 2>&1
 check "track --query-frames 0 30: 100 points sampled at each frame" "$python" - "$tmp/frames.h5" <<'PY'
-import sys, h5py, numpy as np
-q = h5py.File(sys.argv[1])["query_frame"][()]
+import sys, numpy as np
+from p4d_tracks import read_tracks
+q = read_tracks(sys.argv[1]).query_frame
 assert (q == 0).sum() == 100 and (q == 30).sum() == 100, np.bincount(q)
 PY
 # Bad input: each a one-line error naming the file or field, exit 2, no output.
@@ -290,10 +294,11 @@ expect_bad_input "track: a user query of an unknown camera" \
 must "$p4d" track samples/tabletop_pick -o "$tmp/sampled.h5" >/dev/null 2>&1
 check "track: sampled queries, 75 % foreground from the masks, robot and object labels from masks.yaml" \
   "$python" - "$tmp/sampled.h5" <<'PY'
-import sys, h5py, numpy as np
-with h5py.File(sys.argv[1], "r") as f:
-    labels = np.bincount(f["label"][()], minlength=4)
-    assert f["points"].shape == (60, 1024, 3)
+import sys, numpy as np
+from p4d_tracks import read_tracks
+t = read_tracks(sys.argv[1])
+labels = np.bincount(t.label, minlength=4)
+assert t.points.shape == (60, 1024, 3)
 assert labels[1] == 256 and labels[2] > 300 and labels[3] > 100 and labels[2] + labels[3] == 768, labels
 PY
 # Memory streams: peak memory of 1200 frames exceeds that of 300 by no more than the tracks arrays grow (900
@@ -325,9 +330,9 @@ assert min(precision) > 0.99 and min(recall) > 0.15, out
 PY
 must "$p4d" track "$tmp/seg" --num-points 256 -o "$tmp/seg_tracks.h5" >/dev/null 2>&1
 check "segment: the tracker samples its foreground share from the new masks" "$python" - "$tmp/seg_tracks.h5" <<'PY'
-import sys, h5py, numpy as np
-with h5py.File(sys.argv[1], "r") as f:
-    labels = np.bincount(f["label"][()], minlength=4)
+import sys, numpy as np
+from p4d_tracks import read_tracks
+labels = np.bincount(read_tracks(sys.argv[1]).label, minlength=4)
 assert labels[1] == 64 and labels[3] == 192, labels  # no masks.yaml: foreground is "object"
 PY
 expect_bad_input "segment never overwrites masks" "masks: expected no masks there yet" "" -- segment "$tmp/seg" -o "$tmp/seg"
