@@ -37,14 +37,24 @@ struct Range {
   // "must be in [1, 100000]", "must be > 0", "must be >= 0 (0 = off)"
   std::string Rule() const {
     std::ostringstream rule;
+    // Whole bounds as integers ("10000000", not "1e+07").
+    const auto bound = [](double x) {
+      std::ostringstream text;
+      if (x == static_cast<double>(static_cast<long long>(x))) {
+        text << static_cast<long long>(x);
+      } else {
+        text << x;
+      }
+      return text.str();
+    };
     const bool low = min > -std::numeric_limits<double>::infinity();
     const bool high = max < std::numeric_limits<double>::infinity();
     if (low && high) {
-      rule << "must be in " << (min_open ? "(" : "[") << min << ", " << max << (max_open ? ")" : "]");
+      rule << "must be in " << (min_open ? "(" : "[") << bound(min) << ", " << bound(max) << (max_open ? ")" : "]");
     } else if (low) {
-      rule << "must be " << (min_open ? "> " : ">= ") << min;
+      rule << "must be " << (min_open ? "> " : ">= ") << bound(min);
     } else if (high) {
-      rule << "must be " << (max_open ? "< " : "<= ") << max;
+      rule << "must be " << (max_open ? "< " : "<= ") << bound(max);
     } else {
       rule << "any value";
     }
