@@ -71,7 +71,11 @@ void RunInfo(const InfoArgs& args) {
   info["frames"] = n;
   info["first_frame_number"] = episode.frames.front();
   info["last_frame_number"] = episode.frames.back();
-  if (episode.layout == "tum") info["unassociated_frames"] = episode.unassociated_frames;
+  info["intrinsics_source"] = episode.intrinsics_source;
+  if (episode.layout == "tum") {
+    info["unassociated_frames"] = episode.unassociated_frames;
+    info["missing_files"] = episode.missing_files;
+  }
   std::string text = fmt::format("episode  {} ({} layout)\nframes   {} (frame numbers {}..{})", episode.path,
                                  episode.layout, n, episode.frames.front(), episode.frames.back());
   if (!episode.timestamps_s.empty()) {
@@ -79,8 +83,11 @@ void RunInfo(const InfoArgs& args) {
     text += fmt::format(", {:.3f} s, {:.1f} fps", duration, duration > 0 ? (n - 1) / duration : 0.0);
     info["duration_s"] = duration;
   }
-  if (episode.layout == "tum") text += fmt::format(", {} RGB frames without depth or pose dropped", episode.unassociated_frames);
-  text += fmt::format("\ncameras  {}\n", episode.num_cameras());
+  if (episode.layout == "tum") {
+    text += fmt::format(", {} RGB frames without depth or pose and {} with missing files dropped",
+                        episode.unassociated_frames, episode.missing_files);
+  }
+  text += fmt::format("\nintrinsics from {}\ncameras  {}\n", episode.intrinsics_source, episode.num_cameras());
   info["cameras"] = nlohmann::json::array();
   for (int c = 0; c < episode.num_cameras(); ++c) {
     const RigCamera& camera = episode.rig.cameras[c];

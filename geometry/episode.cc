@@ -4,7 +4,9 @@
 #include <cctype>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
+#include <regex>
 #include <sstream>
 
 #include "core/atomic_file.h"
@@ -126,6 +128,7 @@ Episode OpenP4dEpisode(const fs::path& root) {
   }
   if (fs::exists(root / "timestamps.txt")) episode.timestamps_s = ReadTimestamps(root / "timestamps.txt", episode.frames);
   if (fs::exists(root / "masks.yaml")) episode.masks_yaml = (root / "masks.yaml").string();
+  episode.intrinsics_source = "rig.yaml";
   return episode;
 }
 
@@ -172,6 +175,92 @@ int Nearest(const std::vector<Stamped>& rows, double seconds, double tolerance) 
   return best;
 }
 
+// A TUM sequence's published colour calibration (vision.in.tum.de, "File formats"; freiburg3 images are already
+// undistorted).
+struct TumCalibration {
+  int freiburg;
+  CameraIntrinsics intrinsics;
+};
+const TumCalibration kTumCalibrations[] = {
+    {1, {640, 480, 517.306408, 516.469215, 318.643040, 255.313989, DistortionModel::kOpenCv,
+         {0.262383, -0.953104, -0.005358, 0.002628, 1.163314}}},
+    {2, {640, 480, 520.908620, 521.007327, 325.141442, 249.701764, DistortionModel::kOpenCv,
+         {0.231222, -0.784899, -0.003257, -0.000105, 0.917205}}},
+    {3, {640, 480, 535.4, 539.2, 320.1, 247.6, DistortionModel::kNone, {0, 0, 0, 0, 0}}},
+};
+// TUM's recommendation for its pre-registered depth when the sequence is unknown: the ROS defaults.
+const CameraIntrinsics kRosDefaultIntrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5, DistortionModel::kNone,
+                                                {0, 0, 0, 0, 0}};
+
+// The freiburg number a text names ("freiburg3", "fr3"), or 0.
+int FreiburgIn(const std::string& text) {
+  static const std::regex pattern("(freiburg|fr)([123])(\\b|_)");
+  std::smatch match;
+  return std::regex_search(text, match, pattern) ? match[2].str()[0] - '0' : 0;
+}
+
+// The intrinsics of a TUM folder: its intrinsics.yaml, else the published calibration of the sequence that
+// rgb.txt's header ("# file: 'rgbd_dataset_freiburg3_teddy.bag'") or the folder's name identifies, else the ROS
+// defaults. `source` says which.
+CameraIntrinsics TumIntrinsics(const fs::path& root, std::string* source) {
+  if (fs::exists(root / "intrinsics.yaml")) {
+    *source = "intrinsics.yaml";
+    return ReadIntrinsicsFile((root / "intrinsics.yaml").string());
+  }
+  int freiburg = 0;
+  std::ifstream rgb(root / "rgb.txt");
+  for (std::string line; freiburg == 0 && std::getline(rgb, line) && !line.empty() && line[0] == '#';) {
+    freiburg = FreiburgIn(line);
+  }
+  if (freiburg == 0) freiburg = FreiburgIn(fs::absolute(root).lexically_normal().filename().string());
+  for (const TumCalibration& calibration : kTumCalibrations) {
+    if (calibration.freiburg == freiburg) {
+      *source = "TUM freiburg" + std::to_string(freiburg) + " (published calibration)";
+      return calibration.intrinsics;
+    }
+  }
+  *source = "ROS defaults (sequence not identified)";
+  return kRosDefaultIntrinsics;
+}
+
+// A ground-truth row as a pose; InputError naming the file for a malformed field.
+Eigen::Isometry3d TumPose(const fs::path& path, const Stamped& row) {
+  double values[7];
+  for (int i = 0; i < 7; ++i) {
+    try {
+      values[i] = std::stod(row.fields[i]);
+    } catch (const std::exception&) {
+      throw InputError(path.string(), "pose at " + std::to_string(row.seconds),
+                       "'timestamp tx ty tz qx qy qz qw' numbers", "'" + row.fields[i] + "'");
+    }
+  }
+  return IsometryFromTranslationQuaternion({values[0], values[1], values[2]},
+                                           Eigen::Quaterniond(values[6], values[3], values[4], values[5]));
+}
+
+// The camera pose at `seconds`: interpolated between the ground-truth poses around it (translation linearly,
+// rotation by slerp) when they are at most max_pose_gap_s apart, else the nearest within max_time_difference_s.
+// False when neither exists.
+bool TumPoseAt(const fs::path& path, const std::vector<Stamped>& poses, double seconds, const EpisodeOptions& options,
+               Eigen::Isometry3d* pose) {
+  const auto after = std::lower_bound(poses.begin(), poses.end(), seconds,
+                                      [](const Stamped& row, double t) { return row.seconds < t; });
+  if (after != poses.end() && after != poses.begin() &&
+      after->seconds - (after - 1)->seconds <= options.tum_max_pose_gap_s) {
+    const Stamped& before = *(after - 1);
+    const double span = after->seconds - before.seconds;
+    const double w = span > 0 ? (seconds - before.seconds) / span : 0;
+    const Eigen::Isometry3d a = TumPose(path, before), b = TumPose(path, *after);
+    const Eigen::Quaterniond q = Eigen::Quaterniond(a.linear()).slerp(w, Eigen::Quaterniond(b.linear()));
+    *pose = IsometryFromTranslationQuaternion((1 - w) * a.translation() + w * b.translation(), q);
+    return true;
+  }
+  const int nearest = Nearest(poses, seconds, options.tum_max_time_difference_s);
+  if (nearest < 0) return false;
+  *pose = TumPose(path, poses[nearest]);
+  return true;
+}
+
 Episode OpenTumEpisode(const fs::path& root, const EpisodeOptions& options) {
   Episode episode;
   episode.path = root.string();
@@ -187,43 +276,37 @@ Episode OpenTumEpisode(const fs::path& root, const EpisodeOptions& options) {
 
   RigCamera camera;
   camera.name = "rgb";
-  // TUM's recommendation for its pre-registered depth: the ROS default intrinsics, no undistortion. A user's own
-  // calibration can be put next to the lists as intrinsics.yaml (OpenCV or ROS format).
-  camera.intrinsics = {640, 480, 525.0, 525.0, 319.5, 239.5, DistortionModel::kNone, {0, 0, 0, 0, 0}};
-  if (fs::exists(root / "intrinsics.yaml")) camera.intrinsics = ReadIntrinsicsFile((root / "intrinsics.yaml").string());
+  camera.intrinsics = TumIntrinsics(root, &episode.intrinsics_source);
   camera.depth_scale_m = 1.0 / 5000.0;
   camera.poses_file = "groundtruth.txt";
 
   std::vector<FrameFiles> files;
   for (const Stamped& row : rgb) {
     const int d = Nearest(depth, row.seconds, options.tum_max_time_difference_s);
-    const int p = Nearest(poses, row.seconds, options.tum_max_time_difference_s);
-    if (d < 0 || p < 0) {
+    Eigen::Isometry3d pose;
+    if (d < 0 || !TumPoseAt(groundtruth_path, poses, row.seconds, options, &pose)) {
       ++episode.unassociated_frames;
       continue;
     }
-    const std::vector<std::string>& g = poses[p].fields;
-    double values[7];
-    for (int i = 0; i < 7; ++i) {
-      try {
-        values[i] = std::stod(g[i]);
-      } catch (const std::exception&) {
-        throw InputError(groundtruth_path.string(), "pose at " + std::to_string(poses[p].seconds),
-                         "'timestamp tx ty tz qx qy qz qw' numbers", "'" + g[i] + "'");
-      }
+    const FrameFiles frame_files{(root / row.fields[0]).string(), (root / depth[d].fields[0]).string(), ""};
+    if (!fs::exists(frame_files.rgb) || !fs::exists(frame_files.depth)) {
+      ++episode.missing_files;
+      continue;
     }
     const int64_t frame = static_cast<int64_t>(episode.frames.size());
-    camera.world_from_camera_per_frame[frame] = IsometryFromTranslationQuaternion(
-        {values[0], values[1], values[2]}, Eigen::Quaterniond(values[6], values[3], values[4], values[5]));
+    camera.world_from_camera_per_frame[frame] = pose;
     episode.frames.push_back(frame);
     episode.timestamps_s.push_back(row.seconds);
-    files.push_back({(root / row.fields[0]).string(), (root / depth[d].fields[0]).string(), ""});
+    files.push_back(frame_files);
   }
-  if (episode.frames.empty()) {
+  if (episode.num_frames() < options.tum_min_frames) {
     throw InputError((root / "rgb.txt").string(), "frames",
-                     "at least one RGB frame with depth and a pose within " +
+                     "at least " + std::to_string(options.tum_min_frames) +
+                         " RGB frame(s) with their files, depth and a pose within " +
                          std::to_string(options.tum_max_time_difference_s) + " s",
-                     "none of " + std::to_string(rgb.size()));
+                     std::to_string(episode.num_frames()) + " of " + std::to_string(rgb.size()) + " (" +
+                         std::to_string(episode.missing_files) + " with missing files, " +
+                         std::to_string(episode.unassociated_frames) + " without depth or pose)");
   }
   episode.rig.cameras.push_back(std::move(camera));
   episode.files.push_back(std::move(files));

@@ -25,6 +25,11 @@ struct EpisodeOptions {
   // TUM layout: largest time difference for associating an RGB frame with a depth frame and a ground-truth pose
   // (the value of TUM's associate.py).
   double tum_max_time_difference_s = 0.02;
+  // TUM layout: the camera pose at an image's time is interpolated (linear, slerp) between the ground-truth poses
+  // around it when they are at most this far apart; otherwise the nearest pose within tum_max_time_difference_s.
+  double tum_max_pose_gap_s = 0.1;
+  // TUM layout: fewest frames left after dropping entries with missing files or no depth or pose.
+  int tum_min_frames = 1;
 
   // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
   template <typename Visit>
@@ -32,6 +37,14 @@ struct EpisodeOptions {
     visit(Field<double>{"tum_max_time_difference_s", &tum_max_time_difference_s,
                         "TUM layout: largest RGB/depth/pose time difference for association, seconds, (0, 1]",
                         AboveUpTo(0, 1)});
+    visit(Field<double>{"tum_max_pose_gap_s", &tum_max_pose_gap_s,
+                        "TUM layout: poses are interpolated between ground-truth poses at most this far apart, "
+                        "seconds, >= 0 (0 = nearest pose only)",
+                        AtLeast(0, "0 = nearest pose only")});
+    visit(Field<int>{"tum_min_frames", &tum_min_frames,
+                     "TUM layout: fewest frames left after dropping entries with missing files, no depth or no pose, "
+                     ">= 1",
+                     AtLeast(1)});
   }
   // Throws InputError "EpisodeOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
@@ -58,6 +71,11 @@ struct Episode {
   std::string masks_yaml;
   // TUM layout: RGB frames without a depth frame or pose within the time tolerance (dropped, counted here).
   int64_t unassociated_frames = 0;
+  // TUM layout: list entries whose image file is absent (an excerpt, a partial download: dropped, counted here).
+  int64_t missing_files = 0;
+  // Where the intrinsics came from: "rig.yaml", "intrinsics.yaml", "TUM freiburgN (published calibration)" or
+  // "ROS defaults (sequence not identified)".
+  std::string intrinsics_source;
 
   int num_cameras() const { return static_cast<int>(rig.cameras.size()); }
   int num_frames() const { return static_cast<int>(frames.size()); }

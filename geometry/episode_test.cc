@@ -151,14 +151,54 @@ TEST(OpenEpisode, ReadsTumLayoutWithNearestTimestampAssociation) {
   EXPECT_EQ(episode.unassociated_frames, 1);
   const RigCamera& camera = episode.rig.cameras[0];
   EXPECT_DOUBLE_EQ(camera.depth_scale_m, 1.0 / 5000);
-  EXPECT_EQ(camera.intrinsics.fx, 525.0);
+  // The folder's name identifies freiburg1: its published calibration, with distortion.
+  EXPECT_EQ(camera.intrinsics.fx, 517.306408);
+  EXPECT_EQ(camera.intrinsics.distortion_model, DistortionModel::kOpenCv);
+  EXPECT_EQ(episode.intrinsics_source, "TUM freiburg1 (published calibration)");
   EXPECT_TRUE(camera.is_moving());
-  // RGB frame 3 is at t0 + 0.1 s: the nearest pose is the one at t0 + 0.10 s (tx = 0.10).
-  EXPECT_NEAR(camera.WorldFromCamera(2).translation().x(), 0.10, 1e-9);
-  EXPECT_NEAR(camera.WorldFromCamera(1).translation().x(), 0.03, 1e-9);  // t0 + 0.0333 -> pose at t0 + 0.03
+  // Poses interpolated at the image time: RGB frame 3 is at t0 + 0.1 s (tx = 0.10), frame 1 at t0 + 0.0333 s.
+  EXPECT_NEAR(camera.WorldFromCamera(2).translation().x(), 0.10, 1e-6);
+  EXPECT_NEAR(camera.WorldFromCamera(1).translation().x(), 0.01 / 0.3, 1e-6);
   EXPECT_NE(episode.files[0][2].depth.find("depth/"), std::string::npos);
   const RgbdFrame frame = LoadFrame(episode, 0, 0);
   EXPECT_EQ(frame.depth.at(10, 10), 5000);
+}
+
+TEST(OpenEpisode, TumIntrinsicsComeFromTheHeaderTheFolderOrTheRosDefaults) {
+  const fs::path dir = MakeTumFolder();
+  const fs::path renamed = dir.parent_path() / "my_recording";
+  fs::remove_all(renamed);
+  fs::rename(dir, renamed);
+  Episode episode = OpenEpisode(renamed.string());
+  EXPECT_EQ(episode.rig.cameras[0].intrinsics.fx, 525.0);
+  EXPECT_EQ(episode.intrinsics_source, "ROS defaults (sequence not identified)");
+  const std::string lists = ReadFileToString((renamed / "rgb.txt").string());
+  WriteText(renamed / "rgb.txt", "# file: 'rgbd_dataset_freiburg3_teddy.bag'\n" + lists);
+  episode = OpenEpisode(renamed.string());
+  EXPECT_EQ(episode.rig.cameras[0].intrinsics.fx, 535.4);
+  EXPECT_EQ(episode.rig.cameras[0].intrinsics.cy, 247.6);
+  EXPECT_EQ(episode.rig.cameras[0].intrinsics.distortion_model, DistortionModel::kNone);
+}
+
+TEST(OpenEpisode, TumEntriesWithMissingFilesAreSkippedAndCounted) {
+  const fs::path dir = MakeTumFolder();
+  const Episode full = OpenEpisode(dir.string());
+  fs::remove(full.files[0][1].rgb);
+  const Episode excerpt = OpenEpisode(dir.string());
+  EXPECT_EQ(excerpt.num_frames(), 2);
+  EXPECT_EQ(excerpt.missing_files, 1);
+  EpisodeOptions options;
+  options.tum_min_frames = 3;
+  EXPECT_INPUT_ERROR(OpenEpisode(dir.string(), options),
+                     "rgb.txt: frames: expected at least 3 RGB frame(s) with their files, depth and a pose");
+}
+
+TEST(OpenEpisode, TumPosesFallBackToTheNearestAcrossALargeGap) {
+  const fs::path dir = MakeTumFolder();
+  EpisodeOptions options;
+  options.tum_max_pose_gap_s = 0;  // nearest pose only
+  const Episode episode = OpenEpisode(dir.string(), options);
+  EXPECT_NEAR(episode.rig.cameras[0].WorldFromCamera(1).translation().x(), 0.03, 1e-6);  // pose at t0 + 0.03 s
 }
 
 TEST(OpenEpisode, TimeDifferenceOutOfRangeIsInputError) {

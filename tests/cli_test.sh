@@ -145,4 +145,35 @@ expect_bad_input "unparsable option value" "--voxel-size-m" "$out" -- lift "$sam
 expect_bad_input "enum option refuses an unknown name" "--scaling: expected none|median, found 'mean'" "$tmp/e.json" -- \
   eval --gt "$sample/gt_tracks.h5" --baseline static --scaling mean --summary "$tmp/e.json"
 
+# ---- a real TUM RGB-D sequence (../shared/data): its published intrinsics, interpolated poses ----
+section real_tum
+tum=../shared/data/tum_fr3_teddy_part
+if [ -d "$tum" ]; then
+  must "$p4d" info "$tum" --json "$tmp/tum_info.json" >/dev/null 2>&1
+  check "info on the real fr3 sequence: 123 frames, freiburg3's published intrinsics (535.4, 539.2, 320.1, 247.6)" \
+    /usr/bin/python3 -c "
+import json, sys
+i = json.load(open(sys.argv[1]))
+assert i['frames'] == 123 and i['missing_files'] == 0, i
+assert i['intrinsics_source'] == 'TUM freiburg3 (published calibration)', i['intrinsics_source']
+k = i['cameras'][0]
+assert (k['fx'], k['fy'], k['cx'], k['cy']) == (535.4, 539.2, 320.1, 247.6), k
+" "$tmp/tum_info.json"
+  # An excerpt with a frame's image missing (a partial download): that frame is skipped and counted.
+  mkdir -p "$tmp/tum_excerpt"
+  cp "$tum"/*.txt "$tmp/tum_excerpt/"
+  ln -s "$(realpath "$tum/depth")" "$tmp/tum_excerpt/depth"
+  mkdir -p "$tmp/tum_excerpt/rgb"
+  for f in "$tum"/rgb/*.png; do ln -s "$(realpath "$f")" "$tmp/tum_excerpt/rgb/"; done
+  rm "$tmp/tum_excerpt/rgb/$(ls "$tum/rgb" | sed -n 10p)"
+  must "$p4d" info "$tmp/tum_excerpt" --json "$tmp/tum_excerpt.json" >/dev/null 2>&1
+  check "info on an excerpt with one image missing: 122 frames, 1 missing file counted" /usr/bin/python3 -c "
+import json, sys
+i = json.load(open(sys.argv[1]))
+assert i['frames'] == 122 and i['missing_files'] == 1, (i['frames'], i['missing_files'])
+" "$tmp/tum_excerpt.json"
+else
+  skip "info on the real fr3 sequence" "$tum is absent"
+fi
+
 finish
