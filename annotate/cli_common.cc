@@ -9,6 +9,8 @@
 #include <fmt/core.h>
 
 #include "core/atomic_file.h"
+#include "core/error.h"
+#include "geometry/episode.h"
 
 namespace p4d::cli {
 namespace {
@@ -78,6 +80,28 @@ void Log(const std::string& command, const std::string& message) {
 void KeepLargeAllocations() {
   mallopt(M_MMAP_THRESHOLD, 1 << 30);
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
+Rig RigOfTracks(const std::string& tracks_path, const Tracks& tracks, const std::string& rig_flag,
+                std::string* source) {
+  namespace fs = std::filesystem;
+  if (!rig_flag.empty()) {
+    *source = rig_flag;
+    return ReadRig(rig_flag);
+  }
+  const fs::path next_to = fs::path(tracks_path).parent_path() / "rig.yaml";
+  if (fs::exists(next_to)) {
+    *source = next_to.string();
+    return ReadRig(next_to.string());
+  }
+  const std::string& episode = tracks.metadata.episode;
+  if (!episode.empty() && fs::is_directory(episode)) {
+    *source = episode;
+    return OpenEpisode(episode).rig;
+  }
+  throw InputError(tracks_path, "rig",
+                   "--rig, a rig.yaml next to the tracks file, or the episode its metadata names",
+                   episode.empty() ? "none of them" : "none of them (the episode '" + episode + "' is not there)");
 }
 
 }  // namespace p4d::cli

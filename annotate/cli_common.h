@@ -8,6 +8,9 @@
 
 #include "core/progress.h"
 
+#include "geometry/rig.h"
+#include "tracks/tracks.h"
+
 namespace p4d::cli {
 
 // The command line as typed, for the provenance stored in outputs.
@@ -43,6 +46,12 @@ std::string DefaultSummaryPath(const std::string& output_path);
 // and frees activations of hundreds of MB every step, and mmap + page faults for each made steps 1.7x slower
 // (docs/benchmarks.md). Process-wide; called by the commands that train.
 void KeepLargeAllocations();
+
+// The rig of a tracks file's cameras: `rig_flag` (--rig) when given; else the rig.yaml next to the tracks file; else
+// the episode the tracks file names in its metadata, opened in whatever layout it has (a TUM folder, say). `source`
+// says which. InputError naming the tracks file when none is there.
+Rig RigOfTracks(const std::string& tracks_path, const Tracks& tracks, const std::string& rig_flag,
+                std::string* source);
 
 // Logs one line on stderr: "p4d <command>: <message>".
 void Log(const std::string& command, const std::string& message);

@@ -54,13 +54,15 @@ void RunEvalCommand(const EvalArgs& args) {
     throw InputError("eval", "--pred / --baseline", "exactly one of them", args.pred.empty() ? "neither" : "both");
   }
   const Tracks gt = ReadTracks(args.gt);
-  const std::string rig_path = args.rig.empty() ? (fs::path(args.gt).parent_path() / "rig.yaml").string() : args.rig;
-  const Rig rig = ReadRig(rig_path);
+  std::string rig_path;
+  const Rig rig = RigOfTracks(args.gt, gt, args.rig, &rig_path);
   Tracks pred;
   if (args.baseline == "static") {
     pred = StaticBaseline(gt);
   } else if (args.baseline == "flow") {
-    const std::string episode_path = args.episode.empty() ? fs::path(args.gt).parent_path().string() : args.episode;
+    const std::string episode_path = !args.episode.empty()           ? args.episode
+                                     : !gt.metadata.episode.empty() ? gt.metadata.episode
+                                                                    : fs::path(args.gt).parent_path().string();
     ProgressBar progress;
     pred = RunFlowChainingBaseline(OpenEpisode(episode_path), gt, &progress);
   } else if (fs::path(args.pred).extension() == ".npz") {
@@ -135,8 +137,8 @@ void AddEvalCommand(CLI::App* app) {
                   "Score a baseline instead of a prediction: static (every point frozen at its query position, "
                   "always visible) or flow (single-camera LK chaining lifted with depth, on --episode)")
       ->check(CLI::IsMember({"static", "flow"}));
-  sub->add_option("--episode", args->episode, "flow baseline: the episode (default: the ground truth's folder)");
-  sub->add_option("--rig", args->rig, "Rig of the cameras (default: rig.yaml next to the ground truth)");
+  sub->add_option("--episode", args->episode, "flow baseline: the episode (default: the one the ground truth names, else its folder)");
+  sub->add_option("--rig", args->rig, "Rig of the cameras (default: rig.yaml next to the ground truth, else the episode it names)");
   AddOptionFlags(sub, &args->options);
   sub->add_option("--summary", args->summary, "Metrics JSON, the stage's summary (default: <pred>.eval.json)");
   sub->callback([args] { RunEvalCommand(*args); });

@@ -40,9 +40,8 @@ void RunExport(const ExportArgs& args) {
   args.ply.Check();
   const Tracks tracks = ReadTracks(args.tracks);
   if (extension == ".npz") {
-    const std::string rig_path =
-        args.rig.empty() ? (std::filesystem::path(args.tracks).parent_path() / "rig.yaml").string() : args.rig;
-    const Rig rig = ReadRig(rig_path);
+    std::string rig_path;
+    const Rig rig = RigOfTracks(args.tracks, tracks, args.rig, &rig_path);
     const RigCamera* camera = rig.Find(args.camera);
     if (camera == nullptr) {
       throw InputError(rig_path, "cameras", "the camera named by --camera ('" + args.camera + "')", "none");
@@ -67,7 +66,7 @@ void AddExportCommand(CLI::App* app) {
   sub->add_option("-o,--output", args->output, "Output file; the format follows the extension (.ply, .npz)")->required();
   AddOptionFlags(sub, &args->ply);
   sub->add_option("--camera", args->camera, ".npz: the camera whose frame the tracks are written in");
-  sub->add_option("--rig", args->rig, ".npz: rig file (default: rig.yaml next to the tracks file)");
+  sub->add_option("--rig", args->rig, ".npz: rig file (default: rig.yaml next to the tracks file, else the episode the tracks file names)");
   sub->callback([args] { RunExport(*args); });
 }
 

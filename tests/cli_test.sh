@@ -172,6 +172,17 @@ import json, sys
 i = json.load(open(sys.argv[1]))
 assert i['frames'] == 122 and i['missing_files'] == 1, (i['frames'], i['missing_files'])
 " "$tmp/tum_excerpt.json"
+  # Tracks of a TUM episode (no rig.yaml anywhere): export and eval find the rig through the episode the file names.
+  must "$p4d" track "$tum" --num-points 32 -o "$tmp/tum.h5" >/dev/null 2>&1
+  must "$p4d" export "$tmp/tum.h5" --camera rgb -o "$tmp/tum.npz" >/dev/null 2>&1
+  check "export --camera rgb on tracks of a TUM episode writes the npz" test -s "$tmp/tum.npz"
+  must "$p4d" eval --gt "$tmp/tum.h5" --pred "$tmp/tum.npz" --pred-camera rgb --summary "$tmp/tum_eval.json" \
+    >/dev/null 2>&1
+  check "eval of a TUM episode's tracks against their own npz: 3D-AJ 100" /usr/bin/python3 -c "
+import json, sys
+m = json.load(open(sys.argv[1]))['camera_mean']
+assert abs(m['average_jaccard'] - 1) < 1e-9, m
+" "$tmp/tum_eval.json"
 else
   skip "info on the real fr3 sequence" "$tum is absent"
 fi
