@@ -93,6 +93,23 @@ assert a == b, (a, b)
 section h5py
 check "tracks file reads with h5py" /usr/bin/python3 "$root/tests/check_tracks_h5.py" "$sample/gt_tracks.h5"
 
+# A tracks file rewritten by h5py with Python strings (variable-length UTF-8 attributes, h5py's default) still reads.
+/usr/bin/python3 - "$sample/gt_tracks.h5" "$tmp/utf8.h5" <<'PY'
+import shutil, sys, h5py
+shutil.copy(sys.argv[1], sys.argv[2])
+with h5py.File(sys.argv[2], "r+") as f:
+    for key in ("tool_version", "command_line"):
+        value = f.attrs[key]
+        del f.attrs[key]
+        f.attrs[key] = value.decode() if isinstance(value, bytes) else str(value)
+    d = f["visible_per_camera"]
+    names = [n.decode() if isinstance(n, bytes) else str(n) for n in d.attrs["camera_names"]]
+    del d.attrs["camera_names"]
+    d.attrs["camera_names"] = names
+PY
+must "$p4d" eval --gt "$tmp/utf8.h5" --baseline static --summary "$tmp/utf8_eval.json" --rig "$sample/rig.yaml" \
+  >/dev/null 2>&1
+check "a tracks file with h5py's UTF-8 string attributes reads (eval scores it)" test -s "$tmp/utf8_eval.json"
 # ---- the sample regenerates byte-identically ----
 section regenerate
 mkdir -p "$tmp/regenerated"

@@ -1,5 +1,6 @@
 #include "tracks/tracks_io.h"
 
+#include <cstring>
 #include <filesystem>
 
 #include <H5Cpp.h>
@@ -13,6 +14,33 @@ namespace {
 const H5::StrType& StringType() {
   static const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
   return type;
+}
+
+// A list of strings, variable or fixed length, ASCII or UTF-8 (h5py writes Python str as variable-length UTF-8).
+std::vector<std::string> ReadStrings(const H5::Attribute& attribute) {
+  const H5::StrType file_type = attribute.getStrType();
+  hsize_t count = 0;
+  attribute.getSpace().getSimpleExtentDims(&count);
+  std::vector<std::string> strings;
+  if (file_type.isVariableStr()) {
+    H5::StrType memory_type(H5::PredType::C_S1, H5T_VARIABLE);
+    memory_type.setCset(file_type.getCset());
+    std::vector<char*> values(count, nullptr);
+    attribute.read(memory_type, values.data());
+    for (char* value : values) {
+      strings.emplace_back(value != nullptr ? value : "");
+      free(value);
+    }
+  } else {
+    const size_t size = file_type.getSize();
+    std::vector<char> buffer(size * count);
+    attribute.read(file_type, buffer.data());
+    for (hsize_t i = 0; i < count; ++i) {
+      const char* value = buffer.data() + i * size;
+      strings.emplace_back(value, strnlen(value, size));
+    }
+  }
+  return strings;
 }
 
 void WriteStringAttribute(H5::H5Object& object, const char* name, const std::string& value) {
@@ -182,16 +210,8 @@ Tracks ReadTracks(const std::string& path) {
       if (!dataset.attrExists("camera_names")) {
         throw InputError(path, "visible_per_camera", "an attribute camera_names", "none");
       }
-      H5::Attribute attribute = dataset.openAttribute("camera_names");
-      hsize_t c = 0;
-      attribute.getSpace().getSimpleExtentDims(&c);
-      std::vector<char*> names(c, nullptr);
-      attribute.read(StringType(), names.data());
-      for (char* name : names) {
-        tracks.camera_names.emplace_back(name ? name : "");
-        free(name);
-      }
-      reader.RequireDims("visible_per_camera", dims, {c, t, n});
+      tracks.camera_names = ReadStrings(dataset.openAttribute("camera_names"));
+      reader.RequireDims("visible_per_camera", dims, {tracks.camera_names.size(), t, n});
     }
     if (reader.Has("frame_numbers")) {
       tracks.frame_numbers = reader.Read<int64_t>("frame_numbers", H5T_INTEGER, H5::PredType::NATIVE_INT64, &dims, 1);
