@@ -60,9 +60,11 @@ void RunEvalCommand(const EvalArgs& args) {
   if (args.baseline == "static") {
     pred = StaticBaseline(gt);
   } else if (args.baseline == "flow") {
-    const std::string episode_path = !args.episode.empty()           ? args.episode
-                                     : !gt.metadata.episode.empty() ? gt.metadata.episode
-                                                                    : fs::path(args.gt).parent_path().string();
+    // The episode the ground truth names when it is one (simulated ground truth names its model), else its folder.
+    const bool names_episode = !gt.metadata.episode.empty() && fs::is_directory(gt.metadata.episode);
+    const std::string episode_path = !args.episode.empty() ? args.episode
+                                     : names_episode       ? gt.metadata.episode
+                                                           : fs::path(args.gt).parent_path().string();
     ProgressBar progress;
     pred = RunFlowChainingBaseline(OpenEpisode(episode_path), gt, &progress);
   } else if (fs::path(args.pred).extension() == ".npz") {
