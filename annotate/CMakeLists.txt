@@ -3,6 +3,7 @@ add_library(p4d_cli STATIC
   bench_command.cc
   calibrate_command.cc
   eval_command.cc
+  gt_command.cc
   cli_common.cc
   export_command.cc
   info_command.cc

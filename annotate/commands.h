@@ -22,5 +22,6 @@ void AddSegmentCommand(CLI::App* app);
 void AddTrainCommand(CLI::App* app);  // train and windows
 void AddAnnotateCommand(CLI::App* app);  // annotate and viz
 void AddBenchCommand(CLI::App* app);
+void AddGtCommand(CLI::App* app);  // gt static
 
 }  // namespace p4d::cli

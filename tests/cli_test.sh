@@ -200,6 +200,24 @@ import json, sys
 m = json.load(open(sys.argv[1]))['camera_mean']
 assert abs(m['average_jaccard'] - 1) < 1e-9, m
 " "$tmp/tum_eval.json"
+  # Regression numbers on the real sequence (issue 13): the static scene's ground truth from the mocap poses and the
+  # query frame's depth; the tracker with every point held still (the static prior: only visibility is tracked),
+  # the naive flow baseline and the static baseline scored against it.
+  must "$p4d" gt static "$tum" -o "$tmp/tum_gt.h5" >/dev/null 2>&1
+  must "$p4d" track "$tum" --queries "$tmp/tum_gt.h5" -o "$tmp/tum_held.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/tum_gt.h5" --pred "$tmp/tum_held.h5" --summary "$tmp/tum_held.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline flow --summary "$tmp/tum_flow.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline static --summary "$tmp/tum_static.json" >/dev/null 2>&1
+  check "real fr3 sequence: held still 3D-AJ 57.5 / OA 80.0, naive flow 22.1 / 77.6, static 46.1 (gt 46.1 % visible)" \
+    /usr/bin/python3 -c "
+import json, sys
+held, flow, static = (json.load(open(p))['camera_mean'] for p in sys.argv[1:4])
+gt = json.load(open(sys.argv[4]))
+assert 0.44 < gt['visible_fraction'] < 0.48, gt['visible_fraction']
+assert held['average_jaccard'] > 0.565 and held['occlusion_accuracy'] > 0.79, held
+assert flow['average_jaccard'] > 0.21 and held['average_jaccard'] > flow['average_jaccard'] + 0.3, flow
+assert held['average_jaccard'] > static['average_jaccard'] + 0.1, static
+" "$tmp/tum_held.json" "$tmp/tum_flow.json" "$tmp/tum_static.json" "$tmp/tum_gt.summary.json"
 else
   skip "info on the real fr3 sequence" "$tum is absent"
 fi

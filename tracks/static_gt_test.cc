@@ -1,0 +1,58 @@
+#include "tracks/static_gt.h"
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/test_util.h"
+#include "tracks/tracks_io.h"
+
+namespace p4d {
+namespace {
+
+// The analytic sample's table is static and its cameras fixed: for the ground truth's background points, the static
+// ground truth must agree with the exact (ray-cast) visibility of the simulation.
+TEST(RunStaticGroundTruth, AgreesWithTheExactVisibilityOfTheSyntheticTable) {
+  const Episode episode = OpenEpisode(testing::Sample("synthetic_tabletop").string());
+  const Tracks gt = ReadTracks((testing::Sample("synthetic_tabletop") / "gt_tracks.h5").string());
+  std::vector<int> table;
+  for (int i = 0; i < gt.num_points; ++i) {
+    if (gt.label[i] == static_cast<uint8_t>(PointLabel::kBackground)) table.push_back(i);
+  }
+  ASSERT_GT(table.size(), 50u);
+  const Tracks queries = SelectPoints(gt, table);
+  const StaticGroundTruthResult result = RunStaticGroundTruth({episode, &queries}, {}, nullptr);
+  ASSERT_EQ(result.tracks.num_points, queries.num_points);
+  ASSERT_EQ(result.tracks.camera_names, gt.camera_names);
+  int64_t agree = 0;
+  for (size_t k = 0; k < result.tracks.visible_per_camera.size(); ++k) {
+    agree += result.tracks.visible_per_camera[k] == queries.visible_per_camera[k];
+  }
+  const double agreement = static_cast<double>(agree) / result.tracks.visible_per_camera.size();
+  std::printf("static ground truth vs exact visibility on the synthetic table: %.4f agree\n", agreement);
+  EXPECT_GT(agreement, 0.99);  // measured 0.9964
+  EXPECT_EQ(result.tracks.point(5, 3), queries.point(0, 3));  // static points do not move
+}
+
+TEST(RunStaticGroundTruth, SampledQueriesAreSeededAndBadOptionsAreInputErrors) {
+  const Episode episode = OpenEpisode(testing::Sample("synthetic_tabletop").string());
+  StaticGroundTruthOptions options;
+  options.num_points = 40;
+  const StaticGroundTruthResult a = RunStaticGroundTruth({episode}, options, nullptr);
+  EXPECT_EQ(a.summary.points, 40);
+  EXPECT_EQ(a.tracks.points, RunStaticGroundTruth({episode}, options, nullptr).tracks.points);
+  options.seed = 2;
+  EXPECT_NE(a.tracks.points, RunStaticGroundTruth({episode}, options, nullptr).tracks.points);
+  // At the query frame every sampled point is visible in the camera it was sampled in.
+  EXPECT_GT(a.summary.visible_fraction, 0.3);
+  options = {};
+  options.query_frame = 99;
+  EXPECT_INPUT_ERROR((RunStaticGroundTruth({episode}, options, nullptr)),
+                     "StaticGroundTruthOptions.query_frame = 99 (the episode has 12 frames)");
+  options = {};
+  options.depth_tolerance_m = -1;
+  EXPECT_INPUT_ERROR((RunStaticGroundTruth({episode}, options, nullptr)),
+                     "StaticGroundTruthOptions.depth_tolerance_m = -1 (must be >= 0)");
+}
+
+}  // namespace
+}  // namespace p4d
