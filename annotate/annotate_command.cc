@@ -171,9 +171,7 @@ void AddAnnotateCommand(CLI::App* app) {
                   "auto (the episode's masks when every camera has them, else computed: p4d segment's foreground "
                   "and instances), episode, depth (computed) or none")
       ->capture_default_str();
-  sub->add_option("--queries", args->queries, "Track the points of this tracks file instead of sampling");
-  sub->add_option("--query-pixels", args->query_pixels,
-                  "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
+  AddQueryFlags(sub, &args->queries, &args->query_pixels);
   AddOptionFlags(sub, &args->segment, "segment-");
   AddOptionFlags(sub, &args->track);
   AddRobotModelFlag(sub, &args->robot_model);

@@ -94,14 +94,19 @@ Rig RigOfTracks(const std::string& tracks_path, const Tracks& tracks, const std:
     *source = next_to.string();
     return ReadRig(next_to.string());
   }
-  const std::string& episode = tracks.metadata.episode;
-  if (!episode.empty() && fs::is_directory(episode)) {
+  const std::string episode = EpisodeNamedBy(tracks);
+  if (!episode.empty()) {
     *source = episode;
     return OpenEpisode(episode).rig;
   }
-  throw InputError(tracks_path, "rig",
-                   "--rig, a rig.yaml next to the tracks file, or the episode its metadata names",
-                   episode.empty() ? "none of them" : "none of them (the episode '" + episode + "' is not there)");
+  const std::string& named = tracks.metadata.episode;
+  throw InputError(tracks_path, "rig", "--rig, a rig.yaml next to the tracks file, or the episode its metadata names",
+                   named.empty() ? "none of them" : "none of them ('" + named + "' is no episode folder here)");
+}
+
+std::string EpisodeNamedBy(const Tracks& tracks) {
+  const std::string& episode = tracks.metadata.episode;
+  return !episode.empty() && std::filesystem::is_directory(episode) ? episode : "";
 }
 
 }  // namespace p4d::cli

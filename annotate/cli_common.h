@@ -47,6 +47,10 @@ std::string DefaultSummaryPath(const std::string& output_path);
 // (docs/benchmarks.md). Process-wide; called by the commands that train.
 void KeepLargeAllocations();
 
+// The episode folder a tracks file names in its metadata, or "" when it names none or something else (simulated
+// ground truth names its model file).
+std::string EpisodeNamedBy(const Tracks& tracks);
+
 // The rig of a tracks file's cameras: `rig_flag` (--rig) when given; else the rig.yaml next to the tracks file; else
 // the episode the tracks file names in its metadata, opened in whatever layout it has (a TUM folder, say). `source`
 // says which. InputError naming the tracks file when none is there.

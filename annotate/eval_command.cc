@@ -60,10 +60,10 @@ void RunEvalCommand(const EvalArgs& args) {
   if (args.baseline == "static") {
     pred = StaticBaseline(gt);
   } else if (args.baseline == "flow") {
-    // The episode the ground truth names when it is one (simulated ground truth names its model), else its folder.
-    const bool names_episode = !gt.metadata.episode.empty() && fs::is_directory(gt.metadata.episode);
+    // --episode, else the episode the ground truth names, else its folder.
+    const std::string named = EpisodeNamedBy(gt);
     const std::string episode_path = !args.episode.empty() ? args.episode
-                                     : names_episode       ? gt.metadata.episode
+                                     : !named.empty()      ? named
                                                            : fs::path(args.gt).parent_path().string();
     ProgressBar progress;
     pred = RunFlowChainingBaseline(OpenEpisode(episode_path), gt, &progress);

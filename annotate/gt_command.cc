@@ -59,8 +59,7 @@ void AddGtCommand(CLI::App* app) {
                 "visible where the depth agrees (tracks/static_gt.h)");
   sub->add_option("EPISODE", args->episode, "Episode folder (any layout, e.g. a TUM sequence)")->required();
   sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
-  sub->add_option("--queries", args->queries, "The points of this tracks file at their query frames, not sampled");
-  sub->add_option("--query-pixels", args->query_pixels, "The surface at these pixels: CSV rows camera,frame,u,v");
+  AddQueryFlags(sub, &args->queries, &args->query_pixels);
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
   AddOptionFlags(sub, &args->options);
   sub->callback([args] { RunStaticGtCommand(*args); });

@@ -23,6 +23,8 @@ namespace p4d::cli {
 // camera,frame,u,v), or none; both given is an input error.
 std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& queries_path,
                                   const std::string& query_pixels_path);
+// --queries TRACKS.h5 and --query-pixels Q.csv (read by LoadQueries), shared by track, annotate and gt static.
+void AddQueryFlags(CLI::App* sub, std::string* queries, std::string* query_pixels);
 // --robot-model (an MJCF file), shared by track, segment and annotate.
 void AddRobotModelFlag(CLI::App* sub, std::string* robot_model);
 // The robot's bodies posed by --robot-model and the episode's proprio.csv (tracks/sim/robot_kinematics.h), or null

@@ -61,6 +61,14 @@ std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& que
   return queries;
 }
 
+void AddQueryFlags(CLI::App* sub, std::string* queries, std::string* query_pixels) {
+  sub->add_option("--queries", *queries,
+                  "The points of this tracks file at their query frames instead of sampled ones, e.g. the ground "
+                  "truth, so that p4d eval can score the result");
+  sub->add_option("--query-pixels", *query_pixels,
+                  "The surface at these pixels instead of sampled points: CSV rows camera,frame,u,v");
+}
+
 void AddRobotModelFlag(CLI::App* sub, std::string* robot_model) {
   sub->add_option("--robot-model", *robot_model,
                   "Robot model (MJCF) naming the bodies of masks.yaml: those parts are posed by forward kinematics "
@@ -118,11 +126,7 @@ void AddTrackCommand(CLI::App* app) {
                "otherwise; geometric per-camera visibility (tracks/tracker/tracker.h).");
   sub->add_option("EPISODE", args->episode, "Episode folder")->required();
   sub->add_option("-o,--output", args->output, "Output tracks file (HDF5)")->required();
-  sub->add_option("--queries", args->queries,
-                  "Track the points of this tracks file (at its query frame) instead of sampling, e.g. the "
-                  "ground truth, so that p4d eval can score the result");
-  sub->add_option("--query-pixels", args->query_pixels,
-                  "Track the surface at these pixels instead of sampling: CSV rows camera,frame,u,v");
+  AddQueryFlags(sub, &args->queries, &args->query_pixels);
   sub->add_option("--summary", args->summary, "Summary JSON (default: <output>.summary.json)");
   AddOptionFlags(sub, &args->options);
   AddRobotModelFlag(sub, &args->robot_model);

@@ -155,6 +155,10 @@ ep=$(copy_sample empty); rm "$ep"/cam*/*/*.png
 expect_bad_input "empty episode" "frames: expected at least one RGB-D frame, found an empty episode" "$out" -- lift "$ep" --all -o "$out"
 expect_bad_input "unknown frame number" "--frame: expected a frame number in 0..11, found 40" "$out" -- lift "$sample" --frame 40 -o "$out"
 expect_bad_input "option out of range" "LiftOptions.max_depth_m = 0.05 (must be > min_depth_m)" "$out" -- lift "$sample" --frame 0 --max-depth-m 0.05 -o "$out"
+expect_bad_input "gt static: a query frame outside the episode" \
+  "StaticGroundTruthOptions.query_frame = 99 (the episode has 12 frames)" "$out" -- gt static "$sample" --query-frame 99 -o "$out"
+expect_bad_input "gt static: queries of another episode" "frames: expected 12 frames like the episode, found 60" "$out" -- \
+  gt static "$sample" --queries samples/tabletop_pick/gt_tracks.h5 -o "$out"
 expect_bad_input "neither --frame nor --all" "expected exactly one of them, found neither" "$out" -- lift "$sample" -o "$out"
 expect_bad_input "missing episode folder" "expected an episode folder, found no such folder" "$out" -- info "$tmp/nowhere"
 expect_bad_input "tracks file that is not HDF5" "expected an HDF5 tracks file, found not an HDF5 file" "$tmp/t.ply" -- export "$sample/rig.yaml" -o "$tmp/t.ply"
