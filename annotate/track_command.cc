@@ -40,6 +40,7 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"template_rejected", s.template_rejected},
           {"off_segment", s.off_segment},
           {"depth_noise_at_1m_m", s.depth_noise_at_1m_m},
+          {"depth_noise_floor_m", s.depth_noise_floor_m},
           {"background_drift_m", s.background_drift_m}};
 }
 

@@ -108,6 +108,7 @@ StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input
   for (int i = 0; i < n; ++i) world[i] = queries.point(queries.query_frame[i], i).cast<double>();
   ProgressStart(progress, "static ground truth", num_frames);
   std::vector<int64_t> seen(num_cameras, 0);
+  StaticGroundTruthSummary::Hidden& hidden = result.summary.hidden;
   for (int t = 0; t < num_frames; ++t) {
     for (int c = 0; c < num_cameras; ++c) {
       const RigCamera& camera = episode.rig.cameras[c];
@@ -115,13 +116,23 @@ StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input
       const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
       for (int i = 0; i < n; ++i) {
         const Vec3 p = camera_from_world * world[i];
-        if (p.z() <= 0) continue;
-        const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
+        Eigen::Vector2d pixel(-1, -1);
+        if (p.z() > 0) pixel = camera.intrinsics.Project(p);
         const int u = static_cast<int>(std::lround(pixel.x())), v = static_cast<int>(std::lround(pixel.y()));
-        if (u < 0 || v < 0 || u >= depth.width || v >= depth.height) continue;
+        if (p.z() <= 0 || u < 0 || v < 0 || u >= depth.width || v >= depth.height) {
+          ++hidden.outside_image;
+          continue;
+        }
         const double observed = depth.at(u, v) * camera.depth_scale_m;
         const double tolerance = options.depth_tolerance_m + options.depth_tolerance_rel * p.z();
-        if (observed <= 0 || std::abs(observed - p.z()) > tolerance) continue;
+        if (observed <= 0) {
+          ++hidden.no_depth;
+          continue;
+        }
+        if (std::abs(observed - p.z()) > tolerance) {
+          ++(observed < p.z() ? hidden.nearer : hidden.farther);
+          continue;
+        }
         tracks.visible_per_camera[(static_cast<size_t>(c) * num_frames + t) * n + i] = 1;
         tracks.visible[static_cast<size_t>(t) * n + i] = 1;
         ++seen[c];

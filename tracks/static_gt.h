@@ -58,6 +58,13 @@ struct StaticGroundTruthSummary {
   int points = 0;
   std::vector<double> visible_fraction_per_camera;
   double visible_fraction = 0;
+  // Why a (camera, frame, point) was not visible, counted over all of them.
+  struct Hidden {
+    int64_t outside_image = 0;  // behind the camera or projected outside the image
+    int64_t no_depth = 0;       // onto a sensor hole (no depth at the pixel)
+    int64_t nearer = 0;         // onto depth nearer than the point's by more than the tolerance (occluded)
+    int64_t farther = 0;        // onto depth farther than the point's by more than the tolerance
+  } hidden;
 };
 
 struct StaticGroundTruthResult {

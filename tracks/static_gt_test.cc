@@ -1,5 +1,7 @@
 #include "tracks/static_gt.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -31,6 +33,14 @@ TEST(RunStaticGroundTruth, AgreesWithTheExactVisibilityOfTheSyntheticTable) {
   std::printf("static ground truth vs exact visibility on the synthetic table: %.4f agree\n", agreement);
   EXPECT_GT(agreement, 0.99);  // measured 0.9964
   EXPECT_EQ(result.tracks.point(5, 3), queries.point(0, 3));  // static points do not move
+  // Every (camera, frame, point) not visible is counted under one reason; the table's points are hidden by the box
+  // and the sphere (nearer depth), none falls on a sensor hole of the clean render.
+  const StaticGroundTruthSummary::Hidden& h = result.summary.hidden;
+  const int64_t visible = std::count(result.tracks.visible_per_camera.begin(), result.tracks.visible_per_camera.end(), 1);
+  EXPECT_EQ(h.outside_image + h.no_depth + h.nearer + h.farther + visible,
+            static_cast<int64_t>(result.tracks.visible_per_camera.size()));
+  EXPECT_GT(h.nearer, 0);
+  EXPECT_EQ(h.no_depth, 0);
 }
 
 TEST(RunStaticGroundTruth, SampledQueriesAreSeededAndBadOptionsAreInputErrors) {

@@ -69,9 +69,12 @@ void FrameTracker::SetUpQueries(int num_points, const Tracks* queries) {
   given_queries_ = queries != nullptr;
   views_.resize(num_cameras_);
   for (int c = 0; c < num_cameras_; ++c) views_[c] = LoadView(episode_, c, query_frame_);
-  double noise_1m = options_.depth_noise_at_1m_m;
-  if (noise_1m < 0) noise_1m = EstimateDepthNoise(episode_, views_, query_frame_);
-  margin_ = {options_.depth_margin_m, options_.depth_margin_rel, noise_1m};
+  DepthNoise noise{std::max(options_.depth_noise_floor_m, 0.0), options_.depth_noise_at_1m_m};
+  if (options_.depth_noise_at_1m_m < 0) {
+    noise = EstimateDepthNoise(episode_, views_, query_frame_);
+    if (options_.depth_noise_floor_m >= 0) noise.floor_m = options_.depth_noise_floor_m;
+  }
+  margin_ = {options_.depth_margin_m, options_.depth_margin_rel, noise};
   queries_ = queries != nullptr
                  ? GivenQueries(*queries, query_frame_)
                  : SampleQueries(episode_, views_, options_, context_.mask_values, query_frame_, num_points);
@@ -164,7 +167,7 @@ void FrameTracker::BuildModels() {
   for (const Part& part : parts_) values.insert(part.mask_value);
   Random model_random{options_.seed ^ kModelSeedMix};
   std::map<int, PartModel> models = BuildPartModels(Cameras(views_), values, options_.edge_jump_rel,
-                                                    margin_.noise_at_1m_m, options_.surface_points, &model_random);
+                                                    margin_.noise, options_.surface_points, &model_random);
   for (Part& part : parts_) part.model = std::move(models[part.mask_value]);
 }
 
@@ -224,7 +227,8 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
   }
   result_.summary.parts = static_cast<int>(parts_.size());
   PoseKinematicParts();
-  result_.summary.depth_noise_at_1m_m = margin_.noise_at_1m_m;
+  result_.summary.depth_noise_at_1m_m = margin_.noise.at_1m_m;
+  result_.summary.depth_noise_floor_m = margin_.noise.floor_m;
   BuildModels();
   StartVisibilityAndTemplates();
 

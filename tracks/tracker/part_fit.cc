@@ -93,7 +93,7 @@ RobustFit FitRigidRobust(const std::vector<Vec3>& from, const std::vector<Vec3>&
 }
 
 std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& views, const std::set<int>& values,
-                                         double edge_jump_rel, double noise_1m, int max_points, Random* random) {
+                                         double edge_jump_rel, const DepthNoise& noise, int max_points, Random* random) {
   std::map<int, PartModel> models;
   for (const RegistrationView& r : views) {
     const View& view = *r.view;
@@ -112,7 +112,7 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
         Vec3 p, right, down, normal = Vec3::Zero();
         if (!LiftPixel(r, u, v, &p)) continue;
         const double z = view.depth.at(u, v) * view.depth_scale_m;
-        if (noise_1m < kCleanDepthNoiseAt1m_m) {
+        if (noise.clean()) {
           // Clean depth: the difference normal of the pixel and its right and lower neighbours.
           if (!LiftPixel(r, u + 1, v, &right) || !LiftPixel(r, u, v + 1, &down)) continue;
           normal = (right - p).cross(down - p);
@@ -120,7 +120,7 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
           normal.normalize();
           if (normal.dot(p - view.world_from_camera.translation()) > 0) normal = -normal;
         } else if (!PlaneNormal(r, u, v, kPlaneHalfWindowPx, kPlaneBand_m,
-                                kNormalTolerance_m + kNoiseSigmas * noise_1m * z * z, m, &normal)) {
+                                kNormalTolerance_m + kNoiseSigmas * noise.Sigma(z), m, &normal)) {
           continue;  // noisy depth: a plane over 5 x 5 pixels
         }
         models[m].point.push_back(p);

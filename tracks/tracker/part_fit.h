@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/random.h"
+#include "tracks/tracker/normals.h"
 #include "tracks/tracker/view.h"
 
 namespace p4d::tracker {
@@ -39,7 +40,7 @@ struct PartModel {
 // part's mask away from depth edges whose right and lower neighbours are on the same part (for the normal), at most
 // max_points per part (a seeded random subset).
 std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& views, const std::set<int>& values,
-                                         double edge_jump_rel, double noise_1m, int max_points, Random* random);
+                                         double edge_jump_rel, const DepthNoise& noise, int max_points, Random* random);
 
 struct Refinement {
   Eigen::Isometry3d pose;

@@ -108,7 +108,7 @@ TEST(PartFit, RegistrationToMaskedDepthRecoversAMovedHollow) {
   const View after = testing::MakeView(k, hollow(motion), 1);
   Random random{5};
   const std::map<int, PartModel> models =
-      BuildPartModels({{&before, &k, &rays}}, {1}, 0.03, 0, 400, &random);
+      BuildPartModels({{&before, &k, &rays}}, {1}, 0.03, DepthNoise{}, 400, &random);
   ASSERT_EQ(models.count(1), 1u);
   ASSERT_GE(models.at(1).point.size(), 250u);  // measured 300
   const Refinement refined =

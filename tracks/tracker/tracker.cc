@@ -15,6 +15,8 @@ void TrackerOptions::Check() const {
   CheckOption(lk_window_px % 2 == 1, "TrackerOptions", "lk_window_px", lk_window_px, "must be odd, in [5, 61]");
   CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m",
               depth_noise_at_1m_m, "must be >= 0, or -1 to estimate it");
+  CheckOption(depth_noise_floor_m >= 0 || depth_noise_floor_m == -1, "TrackerOptions", "depth_noise_floor_m",
+              depth_noise_floor_m, "must be >= 0, or -1 to estimate it");
 }
 
 namespace {
@@ -40,6 +42,7 @@ void MergeCounts(const TrackerSummary& g, TrackerSummary* s) {
   s->template_rejected += g.template_rejected;
   s->off_segment += g.off_segment;
   s->depth_noise_at_1m_m = g.depth_noise_at_1m_m;
+  s->depth_noise_floor_m = g.depth_noise_floor_m;
 }
 
 // The merged summary's visibility and drift, from the merged tracks (background = not robot or object).

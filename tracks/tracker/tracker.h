@@ -29,7 +29,8 @@
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
 // point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
-// sigma is the sensor's depth noise (given, or estimated from still pixels). A pixel without depth (a sensor hole)
+// sigma(z) is the depth noise, floor and z^2 term (given, or estimated from still surfaces of fixed and moving
+// cameras: visibility.h). A pixel without depth (a sensor hole)
 // keeps the camera's previous verdict. This is also how a point is re-acquired after an occlusion.
 // Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
 // Limits: a tracked part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about
@@ -82,8 +83,10 @@ struct TrackerOptions {
   // ones call points on hidden faces visible (tuned on the MuJoCo samples: 3 mm + 0.3 %).
   double depth_margin_m = 0.003;
   double depth_margin_rel = 0.003;
-  // Depth noise of the sensor, sigma = depth_noise_at_1m_m x z^2; every depth margin widens by 3 sigma.
+  // Depth noise of the sensor, sigma(z) = sqrt(floor^2 + (at_1m x z^2)^2) (visibility.h); every depth margin widens
+  // by 3 sigma. Estimated from the still surfaces of the query frame and other frames unless given.
   double depth_noise_at_1m_m = -1;
+  double depth_noise_floor_m = -1;
   // Points tracked alone lean on their neighbours in the query points' Delaunay graph (neighbour_graph.h) of their
   // class: at least `neighbours` of them (topped up by distance), no edge longer than max_neighbour_distance_m.
   int neighbours = 8;
@@ -141,8 +144,12 @@ void TrackerOptions::VisitFields(Visit&& visit) {
   visit(Field<double>{"depth_margin_m", &depth_margin_m, "Depth consistency margin, metres, >= 0", AtLeast(0)});
   visit(Field<double>{"depth_margin_rel", &depth_margin_rel, "Plus this fraction of the depth, >= 0", AtLeast(0)});
   visit(Field<double>{"depth_noise_at_1m_m", &depth_noise_at_1m_m,
-                      "Depth noise sigma at 1 m (grows with depth^2), metres; margins widen by 3 sigma; -1 = estimate "
-                      "it from the still pixels of the query frame and the next (fixed cameras)"});
+                      "Depth noise sigma at 1 m (the term growing with depth^2), metres; margins widen by 3 sigma; "
+                      "-1 = estimate it from still surfaces (the query frame against the next and four spread frames, "
+                      "moving cameras through their poses)"});
+  visit(Field<double>{"depth_noise_floor_m", &depth_noise_floor_m,
+                      "Depth noise floor (the term that does not shrink near the camera, e.g. pose error), metres; "
+                      "-1 = estimated with depth_noise_at_1m_m (0 when that is given)"});
   visit(Field<int>{"neighbours", &neighbours, "Points tracked alone: at least this many Delaunay-graph neighbours, "
                                               "[3, 64]", Between(3, 64)});
   visit(Field<double>{"max_neighbour_distance_m", &max_neighbour_distance_m,
@@ -210,6 +217,7 @@ struct TrackerSummary {
   int64_t template_rejected = 0;  // ... rejected (LK failure or appearance error)
   int64_t off_segment = 0;        // flow results that landed on another mask value
   double depth_noise_at_1m_m = 0;  // the depth noise used (estimated or given), metres at 1 m
+  double depth_noise_floor_m = 0;  // ... and its floor, metres
   double background_drift_m = 0;  // mean distance of background queries (mask 0) from their start, last frame
 };
 

@@ -10,21 +10,34 @@
 
 namespace p4d::tracker {
 
-// Depth consistency: |observed - expected| <= margin_m + margin_rel x z + kNoiseSigmas x sigma(z), with the
-// sensor's depth noise sigma(z) = noise_at_1m_m x z^2.
+// Depth consistency: |observed - expected| <= margin_m + margin_rel x z + kNoiseSigmas x sigma(z).
 struct DepthMargin {
-  double margin_m = 0;       // metres
-  double margin_rel = 0;     // fraction of the depth
-  double noise_at_1m_m = 0;  // sigma at 1 m, metres
+  double margin_m = 0;    // metres
+  double margin_rel = 0;  // fraction of the depth
+  DepthNoise noise;
 
-  double Noise(double z_m) const { return noise_at_1m_m * z_m * z_m; }
+  double Noise(double z_m) const { return noise.Sigma(z_m); }
   double At(double z_m) const { return margin_m + margin_rel * z_m + kNoiseSigmas * Noise(z_m); }
 };
 
-// The depth noise at 1 m (metres) from how the depth of still pixels (off the masks) changes between the query
-// frame's `views` and the next frame (the previous for the last): the median of |dz| / z^2, scaled to one frame's
-// standard deviation. 0 with a moving camera, a single frame, or too few still pixels.
-double EstimateDepthNoise(const Episode& episode, const std::vector<View>& views, int query_frame);
+// One still pixel's depth (metres) and its change between two frames (metres).
+struct StillChange {
+  float depth_m;
+  float change_m;
+};
+
+// The noise model fitted to still pixels' changes between two frames: sigma(z)^2 = floor^2 + (at_1m z^2)^2 through
+// the median change of each 25 cm depth bin (of at least 100 changes; each bin weighted alike, by its relative error),
+// both terms >= 0, scaled from a frame difference's median to one frame's deviation (x 1.4826 / sqrt(2)). With fewer
+// than two bins, or bins less than 1.5 x apart in depth, the z^2 term alone (the median of |dz| / z^2).
+DepthNoise FitDepthNoise(std::vector<StillChange> changes);
+
+// The depth noise from how the depth of still surfaces (off the masks) changes between the query frame's `views` and
+// the next frame (the previous for the last) and four frames spread over the episode. A fixed camera compares pixel
+// with pixel; a moving one moves each pixel with the two poses and compares it with the depth where it lands, so
+// the poses' error counts as noise too; changes above 5 % of the depth (moving things, edges) are not noise, holes
+// are skipped; FitDepthNoise gives the model. Zero with a single frame or too few still pixels.
+DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views, int query_frame);
 
 // Where a world point projects in `view` and the depth there (DepthNear the predicted depth): false when it lies
 // behind the camera, projects outside the image or finds no depth.
