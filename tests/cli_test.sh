@@ -212,7 +212,7 @@ assert abs(m['average_jaccard'] - 1) < 1e-9, m
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --pred "$tmp/tum_held.h5" --summary "$tmp/tum_held.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline flow --summary "$tmp/tum_flow.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline static --summary "$tmp/tum_static.json" >/dev/null 2>&1
-  check "real fr3 sequence: held still 3D-AJ 85.3 / OA 92.5 (noise estimated 2.5 mm at 1 m + 2.1 mm floor), naive flow 22.1 / 77.6, static 46.1 (gt 46.1 % visible)" \
+  check "real fr3 sequence: held still 3D-AJ 85.0 / OA 92.3 (noise estimated 2.5 mm at 1 m + 2.0 mm floor), naive flow 22.1 / 77.6, static 46.1 (gt 46.1 % visible)" \
     /usr/bin/python3 -c "
 import json, sys
 held, flow, static = (json.load(open(p))['camera_mean'] for p in sys.argv[1:4])
@@ -221,7 +221,7 @@ track = json.load(open(sys.argv[5]))
 assert 0.44 < gt['visible_fraction'] < 0.48, gt['visible_fraction']
 h = gt['hidden']
 assert h['outside_image'] + h['no_depth'] + h['nearer'] + h['farther'] == round(123 * 256 * (1 - gt['visible_fraction'])), h
-assert abs(track['depth_noise_at_1m_m'] - 0.0025) < 0.0003 and abs(track['depth_noise_floor_m'] - 0.0021) < 0.0003, track
+assert abs(track['depth_noise_at_1m_m'] - 0.0025) < 0.0003 and abs(track['depth_noise_floor_m'] - 0.002) < 0.0003, track
 assert held['average_jaccard'] > 0.845 and held['occlusion_accuracy'] > 0.92, held
 assert flow['average_jaccard'] > 0.21 and held['average_jaccard'] > flow['average_jaccard'] + 0.3, flow
 assert held['average_jaccard'] > static['average_jaccard'] + 0.1, static

@@ -157,13 +157,13 @@ must "$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pi
   --depth-edge-holes-px 1 --color-noise 2 --blur-sigma-px 0.5 --noise-seed 1 >/dev/null 2>&1
 must "$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 -o "$tmp/noisy.h5" >/dev/null 2>&1
 must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --summary "$tmp/noisy.json" >/dev/null 2>&1
-check "track on sensor-like renders: depth noise estimated at 1.9 mm at 1 m (+ 0.6 mm floor), 3D-AJ 77.6 / APD 94.6 / OA 92.8" \
+check "track on sensor-like renders: depth noise estimated at 2.0 mm at 1 m (+ 0.2 mm floor), 3D-AJ 77.5 / APD 94.6 / OA 92.8" \
   "$python" - "$tmp" <<'PY'
 import json, sys
 m = json.load(open(f"{sys.argv[1]}/noisy.json"))["camera_mean"]
 s = json.load(open(f"{sys.argv[1]}/noisy.summary.json"))
-assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002 and s["depth_noise_floor_m"] < 0.001, s
-assert abs(m["average_jaccard"] - 0.7761) < 0.005, m
+assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002 and s["depth_noise_floor_m"] < 0.0005, s
+assert abs(m["average_jaccard"] - 0.7752) < 0.005, m
 assert abs(m["average_pts_within"] - 0.9455) < 0.005 and abs(m["occlusion_accuracy"] - 0.9276) < 0.005, m
 PY
 # A moving camera: the pick scene with a camera on the robot's wrist (looking down past the gripper), rendered with

@@ -31,7 +31,7 @@ constexpr uint64_t kModelSeedMix = 0x9e3779b97f4a7c15ULL;  // the parts' model s
 constexpr uint64_t kDataSeedStep = 0x51ed27ULL;            // a lost part's data subset: seed + this x (frame + 1) ...
 constexpr uint64_t kPartSeedStep = 0x9e37ULL;              // ... + this x part
 constexpr size_t kMinRigidityNeighbours = 4;  // the local-rigidity check needs this many seen neighbours
-constexpr size_t kMinRigidNeighbours = 3;     // an unseen point takes its neighbours' rigid motion from this many
+constexpr double kFlowSigmaPx = 0.5;          // a flow result's error across the ray (besides the poses'), pixels
 
 }  // namespace
 
@@ -45,6 +45,7 @@ FrameTracker::FrameTracker(const Episode& episode, const TrackerOptions& options
       num_cameras_(episode.num_cameras()),
       num_frames_(episode.num_frames()) {
   for (int c = 0; c < num_cameras_; ++c) have_masks_ = have_masks_ && episode.has_masks(c);
+  filter_noise_.acceleration_m = options.point_acceleration_m;
 }
 
 std::vector<RegistrationView> FrameTracker::Cameras(const std::vector<View>& frame_views) const {
@@ -182,6 +183,7 @@ void FrameTracker::StartVisibilityAndTemplates() {
   }
   position_ = queries_.point;
   velocity_.assign(n, Vec3::Zero());
+  filters_ = std::vector<PointFilter>(position_.begin(), position_.end());
   for (int c = 0; c < num_cameras_; ++c) {
     for (int i = 0; i < n; ++i) {
       Visible(c, query_frame_, i) =
@@ -204,6 +206,7 @@ void FrameTracker::StartVisibilityAndTemplates() {
       template_pixel_[c][i] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
     }
   }
+  pixel_ = template_pixel_;
 }
 
 TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress* progress) {
@@ -240,7 +243,9 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
     ProgressAdvance(progress);
   }
   position_ = queries_.point;
+  pixel_ = template_pixel_;
   std::fill(velocity_.begin(), velocity_.end(), Vec3::Zero());
+  filters_ = std::vector<PointFilter>(position_.begin(), position_.end());
   for (Part& part : parts_) part.pose = part.previous = Eigen::Isometry3d::Identity();
   current = std::move(views_);
   for (int t = query_frame_; t > 0; --t) {
@@ -257,6 +262,9 @@ void FrameTracker::Step(int t, int next, std::vector<View>* current) {
   // Constant-velocity predictions: of each part's pose, and of every point.
   std::vector<Eigen::Isometry3d> guess(parts_.size());
   for (size_t p = 0; p < parts_.size(); ++p) guess[p] = parts_[p].pose * parts_[p].previous.inverse() * parts_[p].pose;
+  for (int i = 0; i < queries_.size(); ++i) {
+    if (!held_static_[i] && part_of_[i] < 0) filters_[i].Predict(filter_noise_);
+  }
   const std::vector<Vec3> predicted = PredictPoints(guess);
   Observations observed(queries_.size());
   for (int c = 0; c < num_cameras_; ++c) FlowCamera(c, t, (*current)[c], upcoming[c], predicted, &observed);
@@ -274,7 +282,7 @@ std::vector<Vec3> FrameTracker::PredictPoints(const std::vector<Eigen::Isometry3
     } else if (part_of_[i] >= 0) {
       predicted[i] = guess[part_of_[i]] * queries_.point[i];
     } else {
-      predicted[i] = position_[i] + velocity_[i];
+      predicted[i] = filters_[i].position();
     }
   }
   return predicted;
@@ -282,13 +290,13 @@ std::vector<Vec3> FrameTracker::PredictPoints(const std::vector<Eigen::Isometry3
 
 // One flow result: lifted if it lands inside, on depth consistent with the prediction and on the point's own
 // segment.
-void FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
-                           const cv::Point2f& from, const cv::Point2f& to, Observations* observed) {
+bool FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
+                           const cv::Point2f& to, Observations* observed) {
   TrackerSummary& summary = result_.summary;
   const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
   if (!view.inside(u, v)) {
     ++summary.flow_rejected;
-    return;
+    return false;
   }
   const double expected = (view.camera_from_world * predicted[i]).z();
   const double depth = DepthNear(view, u, v, expected, options_.edge_jump_rel, nullptr);
@@ -299,26 +307,35 @@ void FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, c
                                                          : margin_.At(expected);
   if (depth <= 0 || depth < expected - margin) {
     ++summary.occluded;
-    return;
+    return false;
   }
   if (depth > expected + margin) {
     ++summary.slipped;
-    return;
+    return false;
   }
   const int m = MaskAt(view, to.x, to.y);
   if (segment >= 0 && m >= 0 && m != segment) {
     ++summary.off_segment;
-    return;
+    return false;
   }
-  // A point tracked alone that did not move in the image (and whose depth agrees) keeps its position: re-lifting
-  // it every frame would random-walk it along slanted surfaces by the flow's sub-pixel noise.
-  if (part_of_[i] < 0 && std::hypot(to.x - from.x, to.y - from.y) < options_.still_px) {
-    (*observed)[i].push_back(position_[i]);
-    return;
+  // A point tracked alone that did not move in the world — its flow result lands within still_px of where its
+  // current position projects in the upcoming view (and its depth agrees) — keeps its position: re-lifting it every
+  // frame would random-walk it along surfaces by the flow's sub-pixel error and the depth noise.
+  if (part_of_[i] < 0) {
+    const Vec3 still = view.camera_from_world * position_[i];
+    const Eigen::Vector2d still_px = still.z() > 0 ? k.Project(still) : Eigen::Vector2d(-1e9, -1e9);
+    if (std::hypot(to.x - still_px.x(), to.y - still_px.y()) < options_.still_px) {
+      (*observed)[i].push_back({position_[i], Vec3::UnitZ(), 0, 0});
+      return true;
+    }
   }
   Vec3 ray;
-  if (!k.PixelToRay(Eigen::Vector2d(to.x, to.y), &ray)) return;
-  (*observed)[i].push_back(view.world_from_camera * (depth * ray));
+  if (!k.PixelToRay(Eigen::Vector2d(to.x, to.y), &ray)) return false;
+  // Noise: the depth's along the ray; across it the flow's error and the poses' (the noise floor).
+  const double across = std::hypot(margin_.noise.floor_m, kFlowSigmaPx * depth / k.fx);
+  (*observed)[i].push_back({view.world_from_camera * (depth * ray), view.world_from_camera.linear() * ray,
+                            margin_.Noise(depth), across});
+  return true;
 }
 
 // Frame-to-frame flow of camera c's visible points from a constant-velocity prediction, with a forward-backward
@@ -345,7 +362,9 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
     const Vec3 p = current.camera_from_world * position_[i];
     const Vec3 ahead = view.camera_from_world * predicted[i];
     if (p.z() <= 0 || ahead.z() <= 0) continue;
-    const Eigen::Vector2d px = k.Project(p), guess_px = k.Project(ahead);
+    Eigen::Vector2d px = k.Project(p);
+    const Eigen::Vector2d guess_px = k.Project(ahead);
+    if (part_of_[i] < 0 && pixel_[c][i].x > kNoPixelBelow) px = {pixel_[c][i].x, pixel_[c][i].y};
     from.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
     to.emplace_back(static_cast<float>(guess_px.x()), static_cast<float>(guess_px.y()));
     which.push_back(i);
@@ -373,22 +392,23 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
         ++summary.flow_rejected;
         continue;
       }
-      Observe(which[j], view, k, predicted, from[j], to[j], observed);
-      tracked[which[j]] = to[j];
+      if (Observe(which[j], view, k, predicted, to[j], observed)) tracked[which[j]] = to[j];
     }
   }
   // Drift control: the same points matched against their query-frame appearance, starting from where the
   // frame-to-frame flow put them (else the prediction); a match may move the point by at most
   // max_template_shift_px — a correction of drift, not a jump to another period of a repetitive texture.
-  if (template_from.empty()) return;
+  std::vector<cv::Point2f> found = tracked;  // the image positions in the upcoming frame: flow, or template match
   std::vector<uchar> status;
   std::vector<float> error;
   for (size_t j = 0; j < template_which.size(); ++j) {
     if (tracked[template_which[j]].x > kNoPixelBelow) template_to[j] = tracked[template_which[j]];
   }
   const std::vector<cv::Point2f> start = template_to;
-  cv::calcOpticalFlowPyrLK(template_image_[c], view.grey, template_from, template_to, status, error, window,
-                           options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  if (!template_from.empty()) {
+    cv::calcOpticalFlowPyrLK(template_image_[c], view.grey, template_from, template_to, status, error, window,
+                             options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  }
   for (size_t j = 0; j < template_which.size(); ++j) {
     if (!status[j] || error[j] > options_.max_template_error ||
         std::hypot(template_to[j].x - start[j].x, template_to[j].y - start[j].y) > options_.max_template_shift_px) {
@@ -396,7 +416,10 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
       continue;
     }
     ++summary.template_matched;
-    Observe(template_which[j], view, k, predicted, kNoPixel, template_to[j], observed);
+    if (Observe(template_which[j], view, k, predicted, template_to[j], observed)) found[template_which[j]] = template_to[j];
+  }
+  for (int i = 0; i < n; ++i) {
+    if (part_of_[i] < 0) pixel_[c][i] = found[i];
   }
 }
 
@@ -429,9 +452,9 @@ void FrameTracker::FitPart(size_t p, int next, const std::vector<RegistrationVie
   TrackerSummary& summary = result_.summary;
   std::vector<Vec3> from, to;
   for (int i : part.members) {
-    for (const Vec3& w : observed[i]) {
+    for (const PointObservation& o : observed[i]) {
       from.push_back(queries_.point[i]);
-      to.push_back(w);
+      to.push_back(o.world);
     }
   }
   part.previous = part.pose;
@@ -506,15 +529,25 @@ void FrameTracker::UpdatePoints(const Observations& observed) {
       updated[i] = parts_[part_of_[i]].pose * queries_.point[i];
       seen[i] = true;
     } else if (!observed[i].empty()) {
-      Vec3 sum = Vec3::Zero();
-      for (const Vec3& w : observed[i]) sum += w;
-      updated[i] = sum / static_cast<double>(observed[i].size());
+      for (const PointObservation& o : observed[i]) {
+        if (!filters_[i].Update(o)) ++result_.summary.filter_restarts;
+      }
+      updated[i] = filters_[i].position();
       seen[i] = true;
     }
   }
   if (options_.rigidity_tolerance_m > 0) CorrectByNeighbours(seen, &updated);
-  PropagateUnseen(seen, &updated);
-  for (int i = 0; i < n; ++i) velocity_[i] = updated[i] - position_[i];
+  // A point alone that no camera observed stays where it was. (Moving it with its seen neighbours' motion was
+  // measured worse everywhere: on real depth their steps are noise and it random-walked, real sequence with the
+  // static prior off 3D-AJ 25.3 against 31.1 held; also on renders, points alone: pick 57.2 / 57.6, drawer 46.1 /
+  // 46.8, sensor-like pick 54.4 / 56.1.)
+  for (int i = 0; i < n; ++i) result_.summary.unseen_held += seen[i] ? 0 : 1;
+  for (int i = 0; i < n; ++i) {
+    velocity_[i] = updated[i] - position_[i];
+    if (!held_static_[i] && part_of_[i] < 0 && (updated[i] - filters_[i].position()).norm() > 0) {
+      filters_[i].Reset(updated[i], velocity_[i]);  // moved by its neighbours
+    }
+  }
   position_ = updated;
 }
 
@@ -535,37 +568,13 @@ void FrameTracker::CorrectByNeighbours(const std::vector<bool>& seen, std::vecto
     const Vec3 fitted = FitRigid(from, to) * position_[i];
     if ((fitted - (*updated)[i]).norm() > options_.rigidity_tolerance_m) {
       consensus[i] = fitted;
+      for (std::vector<cv::Point2f>& pixels : pixel_) pixels[i] = kNoPixel;  // the image position was wrong
       ++result_.summary.rigidity_corrected;
     }
   }
   *updated = consensus;
 }
 
-// Points no camera observed move with their seen neighbours: their rigid motion, or their mean shift when fewer
-// than kMinRigidNeighbours are seen.
-void FrameTracker::PropagateUnseen(const std::vector<bool>& seen, std::vector<Vec3>* updated) {
-  for (int i = 0; i < queries_.size(); ++i) {
-    if (seen[i]) continue;
-    std::vector<Vec3> from, to;
-    for (int j : neighbours_[i]) {
-      if (seen[j]) {
-        from.push_back(position_[j]);
-        to.push_back((*updated)[j]);
-      }
-    }
-    if (from.size() >= kMinRigidNeighbours) {
-      (*updated)[i] = FitRigid(from, to) * position_[i];
-    } else if (!from.empty()) {
-      Vec3 shift = Vec3::Zero();
-      for (size_t j = 0; j < from.size(); ++j) shift += to[j] - from[j];
-      (*updated)[i] = position_[i] + shift / static_cast<double>(from.size());
-    }
-    ++result_.summary.propagated;
-  }
-}
-
-// Visibility in every camera from the new positions: this is also how a point is re-acquired after an occlusion
-// or after leaving the image. A sensor hole keeps the previous verdict.
 void FrameTracker::UpdateVisibility(int t, int next, const std::vector<View>& upcoming) {
   const std::vector<RegistrationView> cameras = Cameras(upcoming);
   const int n = queries_.size();

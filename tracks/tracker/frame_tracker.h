@@ -10,6 +10,7 @@
 
 #include "geometry/camera.h"
 #include "tracks/tracker/part_fit.h"
+#include "tracks/tracker/point_filter.h"
 #include "tracks/tracker/queries.h"
 #include "tracks/tracker/tracker.h"
 #include "tracks/tracker/view.h"
@@ -43,8 +44,8 @@ class FrameTracker {
     Eigen::Isometry3d previous = Eigen::Isometry3d::Identity();  // the pose one step earlier
     PartModel model;
   };
-  // Per query: the world points its cameras' flow results lift to in the next frame.
-  using Observations = std::vector<std::vector<Vec3>>;
+  // Per query: the world points its cameras' flow results lift to in the next frame, with their noise.
+  using Observations = std::vector<std::vector<PointObservation>>;
 
   // ---- before the first step ----
   void SetUpQueries(int num_points, const Tracks* queries);
@@ -59,8 +60,9 @@ class FrameTracker {
   std::vector<Vec3> PredictPoints(const std::vector<Eigen::Isometry3d>& guess) const;
   void FlowCamera(int c, int t, const View& current, const View& upcoming, const std::vector<Vec3>& predicted,
                   Observations* observed);
-  void Observe(int i, const View& upcoming, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
-               const cv::Point2f& from, const cv::Point2f& to, Observations* observed);
+  // Lifts flow result `to` of query i in the upcoming view, if its depth and mask agree; false when rejected.
+  bool Observe(int i, const View& upcoming, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
+               const cv::Point2f& to, Observations* observed);
   void FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,
                 const Observations& observed);
   void FitPart(size_t p, int next, const std::vector<RegistrationView>& registration,
@@ -69,7 +71,6 @@ class FrameTracker {
                           const Eigen::Isometry3d& guess, Eigen::Isometry3d* pose);
   void UpdatePoints(const Observations& observed);
   void CorrectByNeighbours(const std::vector<bool>& seen, std::vector<Vec3>* updated);
-  void PropagateUnseen(const std::vector<bool>& seen, std::vector<Vec3>* updated);
   void UpdateVisibility(int t, int next, const std::vector<View>& upcoming);
 
   std::vector<RegistrationView> Cameras(const std::vector<View>& frame_views) const;
@@ -96,8 +97,14 @@ class FrameTracker {
   std::vector<int> kinematic_bodies_;         // per part, -1 = tracked
   std::vector<Vec3> query_normal_;
   std::vector<Vec3> position_, velocity_;     // current positions, and their last step (the flow's prediction)
+  std::vector<PointFilter> filters_;          // per query tracked alone: its position filtered over the frames
+  PointFilterNoise filter_noise_;
   std::vector<cv::Mat> template_image_;       // per camera: the query frame's grey image
   std::vector<std::vector<cv::Point2f>> template_pixel_;  // per camera and query; (-1, -1) = not visible there
+  // Per camera and query tracked alone: where the flow found it in the current frame's image, (-1, -1) = unknown.
+  // The next frame's flow starts there, not at the projection of its world position: with a moving camera the
+  // poses' error (pixels on real recordings) would otherwise slide the point along the surface every frame.
+  std::vector<std::vector<cv::Point2f>> pixel_;
   TrackerResult result_;
 };
 

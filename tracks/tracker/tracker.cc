@@ -28,8 +28,9 @@ void MergeCounts(const TrackerSummary& g, TrackerSummary* s) {
   s->occluded += g.occluded;
   s->slipped += g.slipped;
   s->reacquired += g.reacquired;
-  s->propagated += g.propagated;
+  s->unseen_held += g.unseen_held;
   s->rigidity_corrected += g.rigidity_corrected;
+  s->filter_restarts += g.filter_restarts;
   s->parts = std::max(s->parts, g.parts);
   s->kinematic_parts = std::max(s->kinematic_parts, g.kinematic_parts);
   s->kinematic_part_frames += g.kinematic_part_frames;

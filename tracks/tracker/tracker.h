@@ -22,9 +22,11 @@
 //    with the most agreeing surface.
 // With the robot's model (TrackerInput::robot) robot parts are instead posed by forward kinematics from the episode's
 // joint positions (proprio.csv). Points without a part (no masks, masks that merge bodies, --parts none) are
-// tracked alone: the mean of their cameras' flow observations, a local-rigidity correction against their
-// neighbours in the query points' Delaunay graph (CGAL), and, when no camera sees them, those neighbours' rigid
-// motion. Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
+// tracked alone: each camera's flow continues from where it found the point in its own image (not from the world
+// position's projection, which the poses' error would shift), is lifted with the depth and fused by a
+// constant-velocity Kalman filter per point that averages the depth noise (point_filter.h); a local-rigidity
+// correction against their neighbours in the query points' Delaunay graph (CGAL); when no camera sees them they
+// stay where they were. Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
 // known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
@@ -96,6 +98,9 @@ struct TrackerOptions {
   // only their visibility is tracked. Needs masks (or labelled query tracks).
   bool static_background = true;
   double still_px = 0.5;
+  // Points tracked alone: a constant-velocity Kalman filter per point averages the noise of its per-frame lifts
+  // (point_filter.h); its process noise, the velocity change a point may make per frame, metres per frame.
+  double point_acceleration_m = 0.002;
   PartsMode parts = PartsMode::kAuto;
   int flow_points_per_part = 32;
   // A part's flow result is kept when its depth is within part_depth_gate_m of the prediction's (or the depth
@@ -160,6 +165,10 @@ void TrackerOptions::VisitFields(Visit&& visit) {
   visit(Field<bool>{"static_background", &static_background,
                     "Background queries stay still in the world (with masks or labelled queries); --no- tracks them"});
   visit(Field<double>{"still_px", &still_px, "Flow below this keeps a point where it was, pixels, >= 0", AtLeast(0)});
+  visit(Field<double>{"point_acceleration_m", &point_acceleration_m,
+                      "Points tracked alone: the velocity change a point may make per frame (the filter's process "
+                      "noise; smaller averages the depth noise more, larger follows sudden motion sooner), metres per "
+                      "frame, > 0", Above(0)});
   visit(EnumField<PartsMode>{"parts", &parts,
                              "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto "
                              "(masks when every camera has masks and the episode a masks.yaml)",
@@ -202,8 +211,9 @@ struct TrackerSummary {
   int64_t occluded = 0;           // observed depth in front of the prediction
   int64_t slipped = 0;            // observed depth behind the prediction
   int64_t reacquired = 0;         // (camera, point) pairs seen again after being lost
-  int64_t propagated = 0;         // (frame, point) pairs placed by their neighbours' motion
+  int64_t unseen_held = 0;        // (frame, point) pairs of points alone no camera observed: kept where they were
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
+  int64_t filter_restarts = 0;    // (frame, point) observations of points alone outside their filter's gate
   int parts = 0;                  // rigid parts (mask values with foreground queries)
   int kinematic_parts = 0;        // parts posed by the robot model's kinematics (TrackerInput::robot)
   int64_t kinematic_part_frames = 0;
