@@ -206,7 +206,14 @@ void FrameTracker::StartVisibilityAndTemplates() {
       template_pixel_[c][i] = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
     }
   }
+  StartKeyframes();
+}
+
+void FrameTracker::StartKeyframes() {
   pixel_ = template_pixel_;
+  keyframe_pixel_ = template_pixel_;
+  keyframe_image_ = template_image_;
+  keyframe_frame_.assign(num_cameras_, query_frame_);
 }
 
 TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress* progress) {
@@ -243,7 +250,7 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
     ProgressAdvance(progress);
   }
   position_ = queries_.point;
-  pixel_ = template_pixel_;
+  StartKeyframes();
   std::fill(velocity_.begin(), velocity_.end(), Vec3::Zero());
   filters_ = std::vector<PointFilter>(position_.begin(), position_.end());
   for (Part& part : parts_) part.pose = part.previous = Eigen::Isometry3d::Identity();
@@ -267,7 +274,10 @@ void FrameTracker::Step(int t, int next, std::vector<View>* current) {
   }
   const std::vector<Vec3> predicted = PredictPoints(guess);
   Observations observed(queries_.size());
-  for (int c = 0; c < num_cameras_; ++c) FlowCamera(c, t, (*current)[c], upcoming[c], predicted, &observed);
+  for (int c = 0; c < num_cameras_; ++c) {
+    FlowCamera(c, t, (*current)[c], upcoming[c], predicted, &observed);
+    UpdateKeyframe(c, next, upcoming[c]);
+  }
   FitParts(next, upcoming, guess, observed);
   UpdatePoints(observed);
   UpdateVisibility(t, next, upcoming);
@@ -324,7 +334,9 @@ bool FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, c
   if (part_of_[i] < 0) {
     const Vec3 still = view.camera_from_world * position_[i];
     const Eigen::Vector2d still_px = still.z() > 0 ? k.Project(still) : Eigen::Vector2d(-1e9, -1e9);
-    if (std::hypot(to.x - still_px.x(), to.y - still_px.y()) < options_.still_px) {
+    // Within the poses' noise (3 sigma of the floor, in pixels at the point's depth) a point has not moved either.
+    const double still_limit_px = std::max(options_.still_px, kNoiseSigmas * margin_.noise.floor_m * k.fx / depth);
+    if (std::hypot(to.x - still_px.x(), to.y - still_px.y()) < still_limit_px) {
       (*observed)[i].push_back({position_[i], Vec3::UnitZ(), 0, 0});
       return true;
     }
@@ -344,11 +356,9 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
                               Observations* observed) {
   const CameraIntrinsics& k = episode_.rig.cameras[c].intrinsics;
   const int n = queries_.size();
-  TrackerSummary& summary = result_.summary;
-  const cv::Size window(options_.lk_window_px, options_.lk_window_px);
-  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kLkIterations, kLkEpsilonPx);
-  std::vector<cv::Point2f> from, to, back, template_from, template_to;
-  std::vector<int> which, template_which;
+  // Per group (points of parts, points alone: each with its LK window): the queries flowed, from where, and guesses.
+  std::vector<cv::Point2f> from[2], guess[2];
+  std::vector<int> which[2];
   // A part's pose needs only some of its points: at most flow_points_per_part of them per camera are flowed (in
   // query order, which is farthest-point order for sampled queries, so spread over the part).
   std::vector<int> flowed(parts_.size(), 0);
@@ -365,66 +375,125 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
     Eigen::Vector2d px = k.Project(p);
     const Eigen::Vector2d guess_px = k.Project(ahead);
     if (part_of_[i] < 0 && pixel_[c][i].x > kNoPixelBelow) px = {pixel_[c][i].x, pixel_[c][i].y};
-    from.emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
-    to.emplace_back(static_cast<float>(guess_px.x()), static_cast<float>(guess_px.y()));
-    which.push_back(i);
-    if (options_.templates && template_pixel_[c][i].x >= 0 && t != query_frame_) {
-      template_from.push_back(template_pixel_[c][i]);
-      template_to.push_back(to.back());
-      template_which.push_back(i);
-    }
+    const int g = part_of_[i] < 0 ? 1 : 0;
+    from[g].emplace_back(static_cast<float>(px.x()), static_cast<float>(px.y()));
+    guess[g].emplace_back(static_cast<float>(guess_px.x()), static_cast<float>(guess_px.y()));
+    which[g].push_back(i);
   }
-  std::vector<cv::Point2f> tracked(n, kNoPixel);  // frame-to-frame flow results
-  if (!from.empty()) {
-    std::vector<uchar> status, back_status;
-    std::vector<float> error;
-    const std::vector<cv::Point2f> guessed = to;
-    cv::calcOpticalFlowPyrLK(current.grey, view.grey, from, to, status, error, window, options_.lk_levels, criteria,
-                             cv::OPTFLOW_USE_INITIAL_FLOW);
-    // The backward check starts from the same prediction, reversed: to minus the predicted motion.
-    back.resize(to.size());
-    for (size_t j = 0; j < to.size(); ++j) back[j] = to[j] - (guessed[j] - from[j]);
-    cv::calcOpticalFlowPyrLK(view.grey, current.grey, to, back, back_status, error, window, options_.lk_levels,
-                             criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-    for (size_t j = 0; j < which.size(); ++j) {
-      const double fb = std::hypot(back[j].x - from[j].x, back[j].y - from[j].y);
-      if (!status[j] || !back_status[j] || fb > options_.max_fb_error_px) {
-        ++summary.flow_rejected;
-        continue;
+  const int windows[2] = {options_.lk_window_px, options_.point_lk_window_px};
+  // Frame-to-frame flow; a part's results are observed at once (the template matches start where they landed).
+  std::vector<cv::Point2f> tracked(n, kNoPixel), starts(n, kNoPixel);
+  for (int g = 0; g < 2; ++g) {
+    FlowPoints(current.grey, view.grey, from[g], guess[g], which[g], windows[g], &tracked);
+    for (size_t j = 0; j < which[g].size(); ++j) {
+      const int i = which[g][j];
+      if (g == 0 && tracked[i].x > kNoPixelBelow && !Observe(i, view, k, predicted, tracked[i], observed)) {
+        tracked[i] = kNoPixel;
       }
-      if (Observe(which[j], view, k, predicted, to[j], observed)) tracked[which[j]] = to[j];
+      starts[i] = tracked[i].x > kNoPixelBelow ? tracked[i] : guess[g][j];
     }
   }
-  // Drift control: the same points matched against their query-frame appearance, starting from where the
-  // frame-to-frame flow put them (else the prediction); a match may move the point by at most
-  // max_template_shift_px — a correction of drift, not a jump to another period of a repetitive texture.
-  std::vector<cv::Point2f> found = tracked;  // the image positions in the upcoming frame: flow, or template match
-  std::vector<uchar> status;
-  std::vector<float> error;
-  for (size_t j = 0; j < template_which.size(); ++j) {
-    if (tracked[template_which[j]].x > kNoPixelBelow) template_to[j] = tracked[template_which[j]];
-  }
-  const std::vector<cv::Point2f> start = template_to;
-  if (!template_from.empty()) {
-    cv::calcOpticalFlowPyrLK(template_image_[c], view.grey, template_from, template_to, status, error, window,
-                             options_.lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
-  }
-  for (size_t j = 0; j < template_which.size(); ++j) {
-    if (!status[j] || error[j] > options_.max_template_error ||
-        std::hypot(template_to[j].x - start[j].x, template_to[j].y - start[j].y) > options_.max_template_shift_px) {
-      ++summary.template_rejected;
-      continue;
+  // Drift control: the same points matched against their query-frame appearance and, for points alone, against
+  // their appearance at the camera's last keyframe (a shorter baseline, so a similar view), starting from where
+  // the flow put them; a match may move the point by at most max_template_shift_px — a correction of drift, not a
+  // jump to another period of a repetitive texture.
+  const bool templates = options_.templates && t != query_frame_;
+  const bool keyframe = templates && keyframe_frame_[c] != query_frame_;
+  std::vector<cv::Point2f> query_match(n, kNoPixel), keyframe_match(n, kNoPixel);
+  for (int g = 0; g < 2 && templates; ++g) {
+    MatchTemplates(template_image_[c], template_pixel_[c], view.grey, which[g], starts, windows[g], &query_match);
+    if (g == 1 && keyframe) {
+      MatchTemplates(keyframe_image_[c], keyframe_pixel_[c], view.grey, which[g], starts, windows[g],
+                     &keyframe_match);
     }
-    ++summary.template_matched;
-    if (Observe(template_which[j], view, k, predicted, template_to[j], observed)) found[template_which[j]] = template_to[j];
+  }
+  for (int i : which[0]) {
+    if (query_match[i].x > kNoPixelBelow) Observe(i, view, k, predicted, query_match[i], observed);
+  }
+  for (int i : which[1]) {
+    // A point alone: one observation per camera, from the best of its image positions.
+    pixel_[c][i] = kNoPixel;
+    for (const cv::Point2f& candidate : {query_match[i], keyframe_match[i], tracked[i]}) {
+      if (candidate.x > kNoPixelBelow && Observe(i, view, k, predicted, candidate, observed)) {
+        pixel_[c][i] = candidate;
+        break;
+      }
+    }
   }
   for (int i = 0; i < n; ++i) {
-    if (part_of_[i] < 0) pixel_[c][i] = found[i];
+    if (part_of_[i] < 0 && !Visible(c, t, i)) pixel_[c][i] = kNoPixel;
   }
 }
 
-// Rigid parts: one robust pose per part from all its observations, refined against the part's depth; robot parts
-// from the kinematics.
+void FrameTracker::FlowPoints(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
+                              const std::vector<cv::Point2f>& guess, const std::vector<int>& which, int window_px,
+                              std::vector<cv::Point2f>* tracked) {
+  if (from.empty()) return;
+  const cv::Size window(window_px, window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kLkIterations, kLkEpsilonPx);
+  std::vector<uchar> status, back_status;
+  std::vector<float> error;
+  std::vector<cv::Point2f> to = guess;
+  cv::calcOpticalFlowPyrLK(current, upcoming, from, to, status, error, window, options_.lk_levels, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  // The backward check starts from the same prediction, reversed: to minus the predicted motion.
+  std::vector<cv::Point2f> back(to.size());
+  for (size_t j = 0; j < to.size(); ++j) back[j] = to[j] - (guess[j] - from[j]);
+  cv::calcOpticalFlowPyrLK(upcoming, current, to, back, back_status, error, window, options_.lk_levels, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t j = 0; j < which.size(); ++j) {
+    const double fb = std::hypot(back[j].x - from[j].x, back[j].y - from[j].y);
+    if (!status[j] || !back_status[j] || fb > options_.max_fb_error_px) {
+      ++result_.summary.flow_rejected;
+      continue;
+    }
+    (*tracked)[which[j]] = to[j];
+  }
+}
+
+void FrameTracker::MatchTemplates(const cv::Mat& image, const std::vector<cv::Point2f>& pixels,
+                                  const cv::Mat& upcoming, const std::vector<int>& which,
+                                  const std::vector<cv::Point2f>& starts, int window_px,
+                                  std::vector<cv::Point2f>* matched) {
+  std::vector<cv::Point2f> from, to;
+  std::vector<int> matching;
+  for (int i : which) {
+    if (pixels[i].x < 0) continue;
+    from.push_back(pixels[i]);
+    to.push_back(starts[i]);
+    matching.push_back(i);
+  }
+  if (from.empty()) return;
+  const cv::Size window(window_px, window_px);
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kLkIterations, kLkEpsilonPx);
+  std::vector<uchar> status;
+  std::vector<float> error;
+  cv::calcOpticalFlowPyrLK(image, upcoming, from, to, status, error, window, options_.lk_levels, criteria,
+                           cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t j = 0; j < matching.size(); ++j) {
+    const cv::Point2f& start = starts[matching[j]];
+    if (!status[j] || error[j] > options_.max_template_error ||
+        std::hypot(to[j].x - start.x, to[j].y - start.y) > options_.max_template_shift_px) {
+      ++result_.summary.template_rejected;
+      continue;
+    }
+    ++result_.summary.template_matched;
+    (*matched)[matching[j]] = to[j];
+  }
+}
+
+// A new keyframe for camera c at frame `next` every keyframe_interval frames: its image and where the points alone
+// were found in it.
+void FrameTracker::UpdateKeyframe(int c, int next, const View& upcoming) {
+  if (options_.keyframe_interval <= 0 || std::abs(next - keyframe_frame_[c]) < options_.keyframe_interval) return;
+  keyframe_frame_[c] = next;
+  keyframe_image_[c] = upcoming.grey;
+  keyframe_pixel_[c] = pixel_[c];
+  for (cv::Point2f& pixel : keyframe_pixel_[c]) {
+    if (pixel.x <= kNoPixelBelow) pixel = cv::Point2f(-1, -1);
+  }
+}
+
 void FrameTracker::FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,
                             const Observations& observed) {
   const std::vector<RegistrationView> registration = Cameras(upcoming);

@@ -63,6 +63,18 @@ class FrameTracker {
   // Lifts flow result `to` of query i in the upcoming view, if its depth and mask agree; false when rejected.
   bool Observe(int i, const View& upcoming, const CameraIntrinsics& k, const std::vector<Vec3>& predicted,
                const cv::Point2f& to, Observations* observed);
+  // LK from `from` (current image) to the upcoming one, starting at `guess`, with a window_px window,
+  // forward-backward checked: the results into `tracked` (per query; rejected ones are left as they were).
+  void FlowPoints(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
+                  const std::vector<cv::Point2f>& guess, const std::vector<int>& which, int window_px,
+                  std::vector<cv::Point2f>* tracked);
+  // The queries `which` matched from their `pixels` in a template image (x < 0: none) into the upcoming image,
+  // starting at `starts`: the accepted matches into `matched` (rejected: error or shift too large).
+  void MatchTemplates(const cv::Mat& image, const std::vector<cv::Point2f>& pixels, const cv::Mat& upcoming,
+                      const std::vector<int>& which, const std::vector<cv::Point2f>& starts, int window_px,
+                      std::vector<cv::Point2f>* matched);
+  void StartKeyframes();
+  void UpdateKeyframe(int c, int next, const View& upcoming);
   void FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,
                 const Observations& observed);
   void FitPart(size_t p, int next, const std::vector<RegistrationView>& registration,
@@ -105,6 +117,10 @@ class FrameTracker {
   // The next frame's flow starts there, not at the projection of its world position: with a moving camera the
   // poses' error (pixels on real recordings) would otherwise slide the point along the surface every frame.
   std::vector<std::vector<cv::Point2f>> pixel_;
+  // Per camera: the last keyframe (its frame index, grey image, and where the points alone were found in it).
+  std::vector<int> keyframe_frame_;
+  std::vector<cv::Mat> keyframe_image_;
+  std::vector<std::vector<cv::Point2f>> keyframe_pixel_;
   TrackerResult result_;
 };
 

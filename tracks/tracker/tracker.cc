@@ -13,6 +13,8 @@ void TrackerOptions::Check() const {
   CheckOption(!query_frames.empty(), "TrackerOptions", "query_frames", "(none)", "must name at least one frame");
   CheckOption(max_depth_m > min_depth_m, "TrackerOptions", "max_depth_m", max_depth_m, "must be > min_depth_m >= 0");
   CheckOption(lk_window_px % 2 == 1, "TrackerOptions", "lk_window_px", lk_window_px, "must be odd, in [5, 61]");
+  CheckOption(point_lk_window_px % 2 == 1, "TrackerOptions", "point_lk_window_px", point_lk_window_px,
+              "must be odd, in [5, 61]");
   CheckOption(depth_noise_at_1m_m >= 0 || depth_noise_at_1m_m == -1, "TrackerOptions", "depth_noise_at_1m_m",
               depth_noise_at_1m_m, "must be >= 0, or -1 to estimate it");
   CheckOption(depth_noise_floor_m >= 0 || depth_noise_floor_m == -1, "TrackerOptions", "depth_noise_floor_m",

@@ -101,6 +101,13 @@ struct TrackerOptions {
   // Points tracked alone: a constant-velocity Kalman filter per point averages the noise of its per-frame lifts
   // (point_filter.h); its process noise, the velocity change a point may make per frame, metres per frame.
   double point_acceleration_m = 0.002;
+  // Points tracked alone are also matched against their appearance at the camera's last keyframe, one every
+  // keyframe_interval frames (0 = the query frame's templates only).
+  int keyframe_interval = 10;
+  // LK window of points tracked alone, pixels, odd: smaller than the parts' — a point's neighbourhood on another
+  // surface moves differently when the camera moves (measured: real sequence 36.9 -> 43.1 3D-AJ from 15 to 9 px,
+  // render points alone pick 57.7 -> 62.6; parts lose with it, 82.4 -> 82.0 on the pick).
+  int point_lk_window_px = 9;
   PartsMode parts = PartsMode::kAuto;
   int flow_points_per_part = 32;
   // A part's flow result is kept when its depth is within part_depth_gate_m of the prediction's (or the depth
@@ -165,6 +172,13 @@ void TrackerOptions::VisitFields(Visit&& visit) {
   visit(Field<bool>{"static_background", &static_background,
                     "Background queries stay still in the world (with masks or labelled queries); --no- tracks them"});
   visit(Field<double>{"still_px", &still_px, "Flow below this keeps a point where it was, pixels, >= 0", AtLeast(0)});
+  visit(Field<int>{"point_lk_window_px", &point_lk_window_px,
+                   "LK window of points tracked alone (the parts' is lk_window_px), pixels, odd, [5, 61]",
+                   Between(5, 61)});
+  visit(Field<int>{"keyframe_interval", &keyframe_interval,
+                   "Points tracked alone: a keyframe every this many frames, whose appearance they are matched "
+                   "against besides the query frame's (drift control; 0 = none), frames, [0, 1000]",
+                   Between(0, 1000)});
   visit(Field<double>{"point_acceleration_m", &point_acceleration_m,
                       "Points tracked alone: the velocity change a point may make per frame (the filter's process "
                       "noise; smaller averages the depth noise more, larger follows sudden motion sooner), metres per "
