@@ -210,6 +210,8 @@ assert abs(m['average_jaccard'] - 1) < 1e-9, m
   must "$p4d" gt static "$tum" -o "$tmp/tum_gt.h5" >/dev/null 2>&1
   must "$p4d" track "$tum" --queries "$tmp/tum_gt.h5" -o "$tmp/tum_held.h5" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --pred "$tmp/tum_held.h5" --summary "$tmp/tum_held.json" >/dev/null 2>&1
+  must "$p4d" track "$tum" --queries "$tmp/tum_gt.h5" --no-static-background -o "$tmp/tum_off.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/tum_gt.h5" --pred "$tmp/tum_off.h5" --summary "$tmp/tum_off.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline flow --summary "$tmp/tum_flow.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/tum_gt.h5" --baseline static --summary "$tmp/tum_static.json" >/dev/null 2>&1
   check "real fr3 sequence: held still 3D-AJ 85.0 / OA 92.3 (noise estimated 2.5 mm at 1 m + 2.0 mm floor), naive flow 22.1 / 77.6, static 46.1 (gt 46.1 % visible)" \
@@ -227,6 +229,14 @@ assert flow['average_jaccard'] > 0.21 and held['average_jaccard'] > flow['averag
 assert held['average_jaccard'] > static['average_jaccard'] + 0.1, static
 " "$tmp/tum_held.json" "$tmp/tum_flow.json" "$tmp/tum_static.json" "$tmp/tum_gt.summary.json" \
     "$tmp/tum_held.summary.json"
+  # The static prior off (every point followed by flow and depth): issue 13's goal 3D-AJ >= naive flow + 20.
+  check "real fr3 sequence, static prior off (--no-static-background): 3D-AJ 43.1 / OA 87.1, naive flow + 21" \
+    /usr/bin/python3 -c "
+import json, sys
+off, flow = (json.load(open(p))['camera_mean'] for p in sys.argv[1:3])
+assert off['average_jaccard'] > 0.42 and off['average_jaccard'] > flow['average_jaccard'] + 0.2, (off, flow)
+assert off['occlusion_accuracy'] > 0.86, off
+" "$tmp/tum_off.json" "$tmp/tum_flow.json"
 else
   skip "info on the real fr3 sequence" "$tum is absent"
 fi
