@@ -1,6 +1,7 @@
 # Cameras, rigs, episodes, images, masks.yaml: the base every stage builds on (OpenCV and yaml-cpp, PRIVATE).
 add_library(p4d_geometry
   camera.cc
+  depth_noise.cc
   episode.cc
   image.cc
   rig.cc
@@ -14,7 +15,7 @@ target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test
-  SOURCES camera_test.cc rig_test.cc episode_test.cc masks_file_test.cc
+  SOURCES camera_test.cc depth_noise_test.cc rig_test.cc episode_test.cc masks_file_test.cc
   LIBS p4d_geometry p4d_synthetic)
 
 add_subdirectory(lift)

@@ -22,7 +22,11 @@ TEST(MasksFile, WritesWhatItReadsBack) {
   const fs::path dir = testing::TempDir();
   MasksFile masks;
   masks.comment = "a test";
-  masks.values.push_back({2, MaskLabel::kRobot, "arm"});
+  MaskValueInfo arm;
+  arm.value = 2;
+  arm.label = MaskLabel::kRobot;
+  arm.body = "arm";
+  masks.values.push_back(arm);
   MaskValueInfo box;
   box.value = 5;
   box.rigid = false;

@@ -3,9 +3,12 @@
 
 #include <cmath>
 
+#include "geometry/depth_noise.h"
 #include "tracks/tracker/view.h"
 
 namespace p4d::tracker {
+
+using p4d::DepthNoise;
 
 // Depth noise (sigma at 1 m, metres) below which depth counts as clean (exact renders): normals come from pixel
 // differences there, from a plane fit over a window on noisier depth.
@@ -20,16 +23,8 @@ constexpr double kCleanNormalToleranceRel = 0.001;
 // Every depth comparison widens by this many standard deviations of the depth noise.
 constexpr double kNoiseSigmas = 3;
 
-// The depth noise of a camera: sigma(z) = sqrt(floor_m^2 + (at_1m_m z^2)^2). The z^2 term is the sensor's
-// (structured light and stereo: disparity noise and quantisation); the floor holds what does not shrink near the
-// camera, as the error of a moving camera's poses.
-struct DepthNoise {
-  double floor_m = 0;  // metres
-  double at_1m_m = 0;  // sigma of the z^2 term at 1 m, metres
-
-  double Sigma(double z_m) const { return std::hypot(floor_m, at_1m_m * z_m * z_m); }
-  bool clean() const { return Sigma(1.0) < kCleanDepthNoiseAt1m_m; }
-};
+// Depth that counts as clean (exact renders): difference normals instead of plane fits.
+inline bool IsClean(const DepthNoise& noise) { return noise.Sigma(1.0) < kCleanDepthNoiseAt1m_m; }
 
 // Surface normal at pixel (u, v): the least-squares plane of the lifted points of the (2 half + 1)^2 window that lie
 // within band_m of the centre point (and, when mask_value >= 0, carry that mask value); at least 60 % of the

@@ -112,7 +112,7 @@ std::map<int, PartModel> BuildPartModels(const std::vector<RegistrationView>& vi
         Vec3 p, right, down, normal = Vec3::Zero();
         if (!LiftPixel(r, u, v, &p)) continue;
         const double z = view.depth.at(u, v) * view.depth_scale_m;
-        if (noise.clean()) {
+        if (IsClean(noise)) {
           // Clean depth: the difference normal of the pixel and its right and lower neighbours.
           if (!LiftPixel(r, u + 1, v, &right) || !LiftPixel(r, u, v + 1, &down)) continue;
           normal = (right - p).cross(down - p);

@@ -20,18 +20,6 @@ struct DepthMargin {
   double At(double z_m) const { return margin_m + margin_rel * z_m + kNoiseSigmas * Noise(z_m); }
 };
 
-// One still pixel's depth (metres) and its change between two frames (metres).
-struct StillChange {
-  float depth_m;
-  float change_m;
-};
-
-// The noise model fitted to still pixels' changes between two frames: sigma(z)^2 = floor^2 + (at_1m z^2)^2 through
-// the median change of each 25 cm depth bin (of at least 100 changes; each bin weighted alike, by its relative error),
-// both terms >= 0, scaled from a frame difference's median to one frame's deviation (x 1.4826 / sqrt(2)). With fewer
-// than two bins, or bins less than 1.5 x apart in depth, the z^2 term alone (the median of |dz| / z^2).
-DepthNoise FitDepthNoise(std::vector<StillChange> changes);
-
 // The depth noise from how the depth of still surfaces (off the masks) changes between the query frame's `views` and
 // the next frame (the previous for the last) and four frames spread over the episode. A fixed camera compares pixel
 // with pixel; a moving one moves each pixel with the two poses and compares it with the depth where it lands, so
