@@ -17,14 +17,16 @@ nlohmann::json SegmentSummaryJson(const SegmentSummary& s) {
   nlohmann::json values = nlohmann::json::array();
   for (const SegmentValue& v : s.values) {
     values.push_back({{"value", v.value}, {"label", v.label}, {"body", v.body}, {"rigid", v.rigid}, {"rigid_overlap", v.rigid_overlap},
-                      {"first_frame", v.first_frame}, {"pixels", v.pixels}});
+                      {"first_frame", v.first_frame}, {"frames", v.frames}, {"pixels", v.pixels}});
   }
   return {{"frames", s.frames}, {"model_frames", s.model_frames}, {"cameras", s.cameras},
           {"foreground_method", s.foreground_method}, {"foreground_fraction", s.foreground_fraction},
           {"background_valid_fraction", s.background_valid_fraction}, {"plane_found", s.plane_found},
           {"plane", s.plane}, {"octomap_voxels", s.octomap_voxels},
-          {"octomap_freed_voxels", s.octomap_freed_voxels}, {"values", values},
-          {"dropped_small_clusters", s.dropped_small_clusters}, {"dropped_plane", s.dropped_plane}};
+          {"octomap_freed_voxels", s.octomap_freed_voxels}, {"depth_noise_at_1m_m", s.depth_noise_at_1m_m},
+          {"depth_noise_floor_m", s.depth_noise_floor_m}, {"values", values},
+          {"dropped_small_clusters", s.dropped_small_clusters}, {"dropped_plane", s.dropped_plane},
+          {"dropped_short_instances", s.dropped_short_instances}};
 }
 
 std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, const Episode& episode,

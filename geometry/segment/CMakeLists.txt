@@ -1,6 +1,7 @@
 # Segmentation (`p4d segment`): foreground, table plane, instances, known bodies. The only room that links PCL and
 # OctoMap.
 add_library(p4d_segment
+  moving_background.cc
   segment.cc
 )
 target_link_libraries(p4d_segment

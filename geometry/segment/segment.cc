@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 #include <unordered_map>
 #include <unordered_set>
 #include <limits>
@@ -27,6 +28,7 @@
 #include "geometry/camera.h"
 #include "geometry/image.h"
 #include "geometry/masks_file.h"
+#include "geometry/segment/moving_background.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -41,6 +43,7 @@ void SegmentOptions::Check() const {
 
 namespace {
 
+constexpr double kForegroundNoiseSigmas = 3;  // a moving camera's foreground margin widens by this many sigma
 constexpr double kEdgeJumpRel = 0.03;  // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
 
 // Per pixel, the quantile of its valid depths over evenly sampled frames; 0 where it never had depth.
@@ -538,6 +541,7 @@ void FillDepthHoles(const DepthImage& depth_image, LabelImage* mask) {
 // static scene (cameras segmented through it), and the table plane.
 struct StaticScene {
   std::vector<bool> use_octomap;                 // per camera
+  std::vector<std::unique_ptr<MovingBackground>> moving;  // per moving camera segmented by depth, else null
   std::vector<std::vector<double>> background_m;  // per fixed camera: background depth per pixel, metres, 0 = none
   StaticMap map;
   bool plane_found = false;
@@ -558,13 +562,7 @@ std::vector<bool> PrepareOutput(const Episode& episode, const SegmentOptions& op
   std::vector<bool> use_octomap(num_cameras, false);
   for (int c = 0; c < num_cameras; ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
-    if (options.foreground == ForegroundMethod::kDepth && camera.is_moving()) {
-      throw InputError(episode.path, "camera '" + camera.name + "'",
-                       "a fixed camera (a depth background model needs one; --foreground octomap segments moving "
-                       "cameras)", "a moving camera");
-    }
-    use_octomap[c] = options.foreground == ForegroundMethod::kOctomap ||
-                     (options.foreground == ForegroundMethod::kAuto && camera.is_moving());
+    use_octomap[c] = options.foreground == ForegroundMethod::kOctomap;
     if (fs::exists(fs::path(out_folder) / camera.name / "mask")) {
       throw InputError((fs::path(out_folder) / camera.name / "mask").string(), "masks",
                        "no masks there yet (existing masks are never overwritten)", "a mask folder");
@@ -590,10 +588,20 @@ void BuildStaticScene(const Episode& episode, const SegmentOptions& options, con
   std::vector<std::vector<double>>& background_m = scene->background_m;
   StaticMap& static_map = scene->map;
   background_m.resize(num_cameras);
+  scene->moving.resize(num_cameras);
   for (int c = 0; c < num_cameras; ++c) {
     if (!episode.rig.cameras[c].is_moving()) {
       background_m[c] = BackgroundDepth(episode, c, options, model_frames, progress);
+    } else if (!use_octomap[c]) {
+      const MovingBackgroundOptions moving{options.moving_reference_frames, options.moving_quantile,
+                                           options.moving_window_px, options.min_depth_m, options.max_depth_m};
+      scene->moving[c] = std::make_unique<MovingBackground>(episode, c, rays[c], moving);
+      summary->depth_noise_at_1m_m.push_back(scene->moving[c]->noise().at_1m_m);
+      summary->depth_noise_floor_m.push_back(scene->moving[c]->noise().floor_m);
+      continue;
     }
+    summary->depth_noise_at_1m_m.push_back(0);
+    summary->depth_noise_floor_m.push_back(0);
   }
   Cloud::Ptr static_cloud(new Cloud);
   Eigen::Vector3d camera_centroid = Eigen::Vector3d::Zero();
@@ -638,6 +646,24 @@ void BuildStaticScene(const Episode& episode, const SegmentOptions& options, con
   if (scene->plane_found) summary->plane = {scene->plane[0], scene->plane[1], scene->plane[2], scene->plane[3]};
 }
 
+// A moving camera's foreground at frame f: pixels in front of the background its reference frames give, by more
+// than margin_m + margin_rel x depth + 3 sigma of the depth noise measured against that background.
+void MovingForeground(const MovingBackground& moving, const SegmentOptions& options, int f, const DepthImage& depth,
+                      double depth_scale_m, cv::Mat* foreground) {
+  const cv::Mat background = moving.At(f);
+  for (int v = 0; v < depth.height; ++v) {
+    for (int u = 0; u < depth.width; ++u) {
+      const double z = depth.at(u, v) * depth_scale_m;
+      if (z < options.min_depth_m || z > options.max_depth_m) continue;
+      const double b = background.at<float>(v / 2, u / 2);
+      if (b <= 0) continue;  // no reference saw that part of the scene: unknown, not foreground
+      const double limit =
+          b - options.margin_m - options.margin_rel * b - kForegroundNoiseSigmas * moving.noise().Sigma(b);
+      if (z < limit) foreground->at<uint8_t>(v, u) = 1;
+    }
+  }
+}
+
 // Camera c's foreground at frame f: pixels in front of the background depth, or in space the occupancy map saw
 // free; opened by opening_px.
 cv::Mat Foreground(const Episode& episode, const SegmentOptions& options, const StaticScene& scene,
@@ -647,6 +673,11 @@ cv::Mat Foreground(const Episode& episode, const SegmentOptions& options, const 
   const size_t pixels = static_cast<size_t>(width) * height;
   const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
   cv::Mat m(height, width, CV_8UC1, cv::Scalar(0));
+  if (scene.moving[c] != nullptr) {
+    MovingForeground(*scene.moving[c], options, f, depth, camera.depth_scale_m, &m);
+    if (options.opening_px > 0) cv::morphologyEx(m, m, cv::MORPH_OPEN, kernel);
+    return m;
+  }
   for (size_t i = 0; i < pixels; ++i) {
     if (depth.data[i] == 0) continue;
     const double z = depth.data[i] * camera.depth_scale_m;
@@ -710,12 +741,21 @@ void LabelInstances(const Episode& episode, const SegmentOptions& options, const
 
 // Counts each value's pixels (and first frame) in frame f's masks and writes them under the cameras' temporary
 // folders.
+std::string MaskName(const Episode& episode, int f) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
+  return name;
+}
+
 void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& masks,
                   const std::vector<fs::path>& temp_folders, std::map<int, SegmentValue>* values,
-                  std::vector<int64_t>* foreground_pixels) {
+                  std::vector<int64_t>* foreground_pixels, std::map<int, std::set<int>>* frames_seen_out) {
+  std::map<int, std::set<int>>& frames_seen = *frames_seen_out;
   for (int c = 0; c < episode.num_cameras(); ++c) {
+    std::set<uint16_t> seen;
     for (uint16_t value : masks[c].data) {
       if (value == 0) continue;
+      seen.insert(value);
       ++(*foreground_pixels)[c];
       auto it = values->find(value);
       if (it == values->end()) {  // the single foreground value (no instances)
@@ -728,10 +768,39 @@ void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& 
       ++it->second.pixels;
       if (it->second.first_frame < 0) it->second.first_frame = f;
     }
-    char name[32];
-    std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
-    SaveLabelPng(masks[c], (temp_folders[c] / name).string());
+    for (uint16_t value : seen) frames_seen[value].insert(f);
+    SaveLabelPng(masks[c], (temp_folders[c] / MaskName(episode, f)).string());
   }
+  for (auto& [value, frames] : frames_seen) (*values)[value].frames = static_cast<int>(frames.size());
+}
+
+// Instances seen in fewer than min_instance_frames frames are noise: their pixels return to the background (the
+// saved masks are rewritten) and they leave the values.
+void DropShortInstances(const Episode& episode, const SegmentOptions& options, const std::vector<fs::path>& temp_folders,
+                        std::map<int, SegmentValue>* values, std::vector<int64_t>* foreground_pixels,
+                        SegmentSummary* summary) {
+  std::set<int> dropped;
+  for (const auto& [value, v] : *values) {
+    if (v.label == "object" && v.pixels > 0 && v.frames < options.min_instance_frames) dropped.insert(value);
+  }
+  if (dropped.empty()) return;
+  for (int f = 0; f < episode.num_frames(); ++f) {
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      const std::string path = (temp_folders[c] / MaskName(episode, f)).string();
+      LabelImage mask = LoadLabelImage(path);
+      bool changed = false;
+      for (uint16_t& value : mask.data) {
+        if (value != 0 && dropped.count(value)) {
+          value = 0;
+          --(*foreground_pixels)[c];
+          changed = true;
+        }
+      }
+      if (changed) SaveLabelPng(mask, path);
+    }
+  }
+  for (int value : dropped) values->erase(value);
+  summary->dropped_short_instances = static_cast<int>(dropped.size());
 }
 
 // The finished output: masks.yaml last, after the mask folders, so that a complete output has both; the renames
@@ -809,13 +878,16 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     summary.cameras.push_back(camera.name);
   }
   for (int c = 0; c < num_cameras; ++c) {
-    summary.foreground_method.push_back(scene.use_octomap[c] ? "octomap" : "depth");
+    summary.foreground_method.push_back(scene.use_octomap[c]            ? "octomap"
+                                        : scene.moving[c] != nullptr ? "moving depth"
+                                                                     : "depth");
     int64_t with_background = 0;
     for (double z : scene.background_m[c]) with_background += z > 0;
     summary.background_valid_fraction.push_back(
         scene.background_m[c].empty() ? 0 : static_cast<double>(with_background) / scene.background_m[c].size());
   }
   std::vector<int64_t> foreground_pixels(num_cameras, 0);
+  std::map<int, std::set<int>> frames_seen;  // per value, the frames it appears in
   const cv::Mat kernel = cv::getStructuringElement(
       cv::MORPH_ELLIPSE, cv::Size(2 * options.opening_px + 1, 2 * options.opening_px + 1));
   for (int f = 0; f < frames; ++f) {
@@ -843,10 +915,11 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
       LabelInstances(episode, options, scene, rays, f, depths, foreground, &instances, &values, &masks, &summary);
     }
     for (int c = 0; c < num_cameras; ++c) FillDepthHoles(depths[c], &masks[c]);
-    CountAndSave(episode, f, masks, temp_folders, &values, &foreground_pixels);
+    CountAndSave(episode, f, masks, temp_folders, &values, &foreground_pixels, &frames_seen);
     ProgressAdvance(progress);
   }
   instances.Finish(options, &values);
+  if (options.instances) DropShortInstances(episode, options, temp_folders, &values, &foreground_pixels, &summary);
   WriteOutput(episode, options, values, temp_folders, foreground_pixels, out_folder, incomplete, &summary);
   ProgressFinish(progress);
   return summary;

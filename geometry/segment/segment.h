@@ -59,6 +59,9 @@ struct SegmentOptions {
   double margin_m = 0.02;  // foreground: depth in front of the background by more than margin_m ...
   double margin_rel = 0.01;  // ... + margin_rel x background depth
   int max_model_frames = 100;
+  int moving_reference_frames = 8;  // a moving camera's background: reference frames spread over the episode
+  int moving_window_px = 6;         // ... the nearest of its depths within this radius, pixels
+  double moving_quantile = 0.25;    // ... per cell this quantile of the references' depths
   int opening_px = 1;
   double min_depth_m = 0.1;
   double max_depth_m = 5.0;
@@ -73,6 +76,7 @@ struct SegmentOptions {
   double voxel_size_m = 0.005;
   double cluster_tolerance_m = 0.015;
   int min_cluster_points = 20;
+  int min_instance_frames = 3;  // instances seen in fewer frames are noise (a speck, a hole's rim): background
   double max_motion_m = 0.03;
   // Rigidity: an instance is rigid when, at every checked frame, at least min_rigid_overlap of its registered
   // points lie within rigid_distance_m of its first frame's cloud.
@@ -102,6 +106,16 @@ void SegmentOptions::VisitFields(Visit&& visit) {
   visit(Field<double>{"margin_rel", &margin_rel, "Plus this fraction of the background depth, >= 0", AtLeast(0)});
   visit(Field<int>{"max_model_frames", &max_model_frames,
                    "Depth images per camera used for the background model, [1, 10000]", Between(1, 10000)});
+  visit(Field<int>{"moving_reference_frames", &moving_reference_frames,
+                   "A moving camera's background: its frames spread over the episode projected into each view, "
+                   "[1, 100]", Between(1, 100)});
+  visit(Field<double>{"moving_quantile", &moving_quantile,
+                      "A moving camera's background: per pixel this quantile of its references' depths (low: other "
+                      "viewpoints see past near surfaces; a body that moved through a few references is skipped), "
+                      "[0, 1]", Between(0, 1)});
+  visit(Field<int>{"moving_window_px", &moving_window_px,
+                   "A moving camera's background: the nearest within this radius (the poses' error), pixels, [1, 50]",
+                   Between(1, 50)});
   visit(Field<int>{"opening_px", &opening_px, "Radius of the speck-removing morphological opening, pixels, [0, 10]",
                    Between(0, 10)});
   visit(Field<double>{"min_depth_m", &min_depth_m, "Valid depth from, metres, >= 0", AtLeast(0)});
@@ -126,6 +140,9 @@ void SegmentOptions::VisitFields(Visit&& visit) {
                       "Euclidean clustering distance, metres, > voxel_size_m"});
   visit(Field<int>{"min_cluster_points", &min_cluster_points,
                    "Smaller clusters (in voxels) are noise and leave the foreground, >= 1", AtLeast(1)});
+  visit(Field<int>{"min_instance_frames", &min_instance_frames,
+                   "Instances seen in fewer frames are noise (their pixels return to the background), >= 1",
+                   AtLeast(1)});
   visit(Field<double>{"max_motion_m", &max_motion_m,
                       "A point keeps the identity of the previous frame's nearest point within this, metres, > 0",
                       Above(0)});
@@ -148,12 +165,13 @@ struct SegmentValue {
   bool rigid = true;
   int first_frame = 0;      // frame index where it first appears
   int64_t pixels = 0;       // over all cameras and frames
+  int frames = 0;           // frames it appears in
   double rigid_overlap = 1; // instances: the rigidity check's mean overlap (1 when never checked)
 };
 
 struct SegmentSummary {
   std::vector<std::string> cameras;
-  std::vector<std::string> foreground_method;     // per camera: "depth" or "octomap"
+  std::vector<std::string> foreground_method;     // per camera: "depth", "moving depth" or "octomap"
   std::vector<double> foreground_fraction;        // per camera, over all frames and pixels
   std::vector<double> background_valid_fraction;  // per camera: pixels with a background depth ("depth" only)
   int frames = 0;
@@ -162,13 +180,16 @@ struct SegmentSummary {
   std::vector<double> plane;  // a, b, c, d with a x + b y + c z + d = 0, unit normal towards the cameras
   int64_t octomap_voxels = 0; // occupied leaves of the static map (0 when not built)
   int64_t octomap_freed_voxels = 0;  // occupied voxels later seen through (octomap_freed)
+  // Per camera: the depth noise a moving camera's frames show against their background (0 otherwise), metres.
+  std::vector<double> depth_noise_at_1m_m, depth_noise_floor_m;
   std::vector<SegmentValue> values;
   int64_t dropped_small_clusters = 0;  // voxels of clusters under min_cluster_points
   int64_t dropped_plane = 0;           // foreground voxels on the table plane
+  int dropped_short_instances = 0;     // instances seen in fewer than min_instance_frames frames
 };
 
 // Writes the masks and masks.yaml under `out_folder`; `known` may be null. Throws InputError when the episode
-// already has masks in `out_folder` (they are never overwritten), or for "depth" with a moving camera.
+// already has masks in `out_folder` (they are never overwritten).
 SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options, KnownBodies* known,
                           const std::string& out_folder, Progress* progress);
 
