@@ -48,7 +48,8 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
     all_have = all_have && episode->has_masks(c);
   }
   std::string source = args.masks;
-  if (source == "auto") source = all_have ? "episode" : "depth";
+  if (source == "depth") source = "segment";  // the earlier name of computed masks
+  if (source == "auto") source = all_have ? "episode" : "segment";
   if (source == "episode" && !all_have) {
     throw InputError(episode->path, "mask", "masks for every camera (--masks episode)", "cameras without masks");
   }
@@ -57,7 +58,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
       for (FrameFiles& files : camera_files) files.mask.clear();
     }
   }
-  if (source != "depth") return source;
+  if (source != "segment") return source;
   const fs::path folder = fs::path(args.output) / "masks", staging = fs::path(args.output) / "masks.tmp";
   if (!fs::exists(folder)) {
     fs::remove_all(staging);
@@ -65,6 +66,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
     const SegmentSummary s = RunSegment(*episode, args.segment, known.get(), staging.string(), progress);
     fs::rename(staging, folder);
     (*summary)["segment"] = SegmentSummaryJson(s);
+    (*summary)["segment_foreground"] = s.foreground_method;
   } else {
     (*summary)["segment"] = "kept from an earlier run";
   }
@@ -82,8 +84,9 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   args.segment.Check();
   args.track.Check();
   args.overlay.Check();
-  if (args.masks != "auto" && args.masks != "episode" && args.masks != "depth" && args.masks != "none") {
-    throw InputError("annotate", "--masks", "auto, episode, depth or none", args.masks);
+  if (args.masks != "auto" && args.masks != "episode" && args.masks != "segment" && args.masks != "depth" &&
+      args.masks != "none") {
+    throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
   Episode episode = OpenEpisode(args.episode);
   fs::create_directories(args.output);
@@ -169,7 +172,7 @@ void AddAnnotateCommand(CLI::App* app) {
   sub->add_option("-o,--output", args->output, "Output folder")->required();
   sub->add_option("--masks", args->masks,
                   "auto (the episode's masks when every camera has them, else computed: p4d segment's foreground "
-                  "and instances), episode, depth (computed) or none")
+                  "and instances), episode, segment (computed; `depth`, its earlier name, is accepted) or none")
       ->capture_default_str();
   AddQueryFlags(sub, &args->queries, &args->query_pixels);
   AddOptionFlags(sub, &args->segment, "segment-");

@@ -71,14 +71,14 @@ expect_bad_input "annotate refuses a folder made with other options" "those of a
 # ---- depth-background masks, sampled queries, an options file ----
 section depth_masks
 printf '[annotate]\nnum-points = 256\noverlay-num-stills = 1\n' >"$tmp/options.ini"
-must "$p4d" annotate "$pick" --masks depth --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
-check "annotate --masks depth segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
+must "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" -o "$tmp/d" >/dev/null 2>&1
+check "annotate --masks segment segments (instances as rigid parts), samples 256 queries (options file) with 3/4 on the foreground" \
   "$python" - "$tmp/d" <<'PY'
 import json, os, sys
 from p4d_tracks import read_tracks
 out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
-assert s["masks"] == "depth" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
+assert s["masks"] == "segment" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
 assert sorted(os.listdir(out + "/masks")) == ["front", "left", "masks.yaml", "right"]
 # Instances: the segmentation's rigid values are the tracker's parts.
 rigid = [v for v in s["segment"]["values"] if v["rigid"]]
@@ -99,7 +99,7 @@ check "annotate --robot-model on an episode without masks: 8 robot bodies segmen
   "$python" - "$tmp/r" "$tmp/r_eval.json" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1] + "/summary.json"))
-assert s["masks"] == "depth", s["masks"]
+assert s["masks"] == "segment", s["masks"]
 robot = [v for v in s["segment"]["values"] if v["label"] == "robot"]
 assert len(robot) == 8 and s["track"]["kinematic_parts"] == 8, (robot, s["track"]["kinematic_parts"])
 m = json.load(open(sys.argv[2]))["camera_mean"]
@@ -107,8 +107,9 @@ assert m["average_jaccard"] > 0.845 and m["occlusion_accuracy"] > 0.941, m
 PY
 
 # ---- every camera moving: the synthetic sample with its cameras declared moving (a pose per frame, all equal), no
-# masks. annotate segments through the OctoMap of the first frames (freed space included) and tracks: 3D-AJ 76.7,
-# where tracking without masks scores 57.0 ----
+# masks. annotate segments through the OctoMap of the first frames (freed space included; --segment-foreground
+# octomap: the default reprojected depth background scores 55.7 here, as the box and the sphere stand in most of its
+# reference frames) and tracks: 3D-AJ 76.7, where tracking without masks scores 57.0 ----
 section moving_cameras
 mkdir -p "$tmp/moving"
 "$python" - "$tmp/moving" <<'PY'
@@ -128,7 +129,8 @@ for cam in rig["cameras"]:
 yaml.safe_dump(rig, open(sys.argv[1] + "/rig.yaml", "w"), sort_keys=False)
 PY
 without_masks samples/synthetic_tabletop "$tmp/moving"  # rig.yaml and pose files written above
-must "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --overlay-num-stills 0 -o "$tmp/m" >/dev/null 2>&1
+must "$p4d" annotate "$tmp/moving" --queries samples/synthetic_tabletop/gt_tracks.h5 --overlay-num-stills 0 \
+  --segment-foreground octomap -o "$tmp/m" >/dev/null 2>&1
 must "$p4d" eval --gt samples/synthetic_tabletop/gt_tracks.h5 --pred "$tmp/m/tracks.h5" --rig "$tmp/moving/rig.yaml" \
   --summary "$tmp/m_eval.json" >/dev/null 2>&1
 check "annotate with every camera moving: OctoMap masks (freed space), 2 rigid parts, 3D-AJ 76.7 (57.0 without masks)" \

@@ -196,25 +196,24 @@ assert abs(m["average_pts_within"] - 0.9091) < 0.005 and abs(m["occlusion_accura
 assert all(m[k] > f[k] for k in ("average_jaccard", "average_pts_within", "occlusion_accuracy")), f
 assert s["background_drift_m"] == 0.0 and s["parts"] >= 8, s
 PY
-# The wrist episode without masks: p4d segment uses the OctoMap of the static scene for the moving wrist camera and
-# the depth background for the fixed one; with the robot model the tracker then scores 77.4 (84.3 on rendered masks).
+# The wrist episode without masks: p4d segment uses the reprojected depth background of its reference frames for the
+# moving wrist camera (81.7 through OctoMap, twice as slow) and the depth background for the fixed one; with the robot
+# model the tracker then scores 81.3.
 without_masks "$tmp/wrist" "$tmp/wrist_auto" rig.yaml wrist_poses.txt timestamps.txt proprio.csv
 must "$p4d" segment "$tmp/wrist_auto" -o "$tmp/wrist_auto" --min-depth-m 0.02 \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
 must "$p4d" track "$tmp/wrist_auto" --queries "$tmp/wrist_gt.h5" -o "$tmp/wrist_auto.h5" \
   --robot-model "$tmp/wrist_scenes/tabletop_pick.xml" >/dev/null 2>&1
 must "$p4d" eval --gt "$tmp/wrist_gt.h5" --pred "$tmp/wrist_auto.h5" --rig "$tmp/wrist/rig.yaml" >/dev/null 2>&1
-check "segment a moving camera (OctoMap) and track with the robot model: 3D-AJ 77.4 / APD 91.3 / OA 95.6" \
+check "segment a moving camera (reprojected depth background) and track with the robot model: 3D-AJ 81.3 / APD 94.6 / OA 95.9" \
   "$python" - "$tmp" <<'PY'
 import json, sys
 s = json.load(open(sys.argv[1] + "/wrist_auto/segment_summary.json"))
-assert s["foreground_method"] == ["octomap", "depth"] and s["octomap_voxels"] > 0, s["foreground_method"]
+assert s["foreground_method"] == ["moving depth", "depth"] and s["octomap_voxels"] == 0, s["foreground_method"]
 m = json.load(open(sys.argv[1] + "/wrist_auto.eval.json"))["camera_mean"]
-assert m["average_jaccard"] > 0.7687 and m["average_pts_within"] > 0.9082 and m["occlusion_accuracy"] > 0.9511, m
+assert m["average_jaccard"] > 0.808 and m["average_pts_within"] > 0.941 and m["occlusion_accuracy"] > 0.953, m
 PY
 without_masks "$tmp/wrist" "$tmp/wrist_bad" rig.yaml wrist_poses.txt  # no proprio.csv
-expect_bad_input "segment --foreground depth with a moving camera" "camera 'wrist': expected a fixed camera" \
-  "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --foreground depth
 expect_bad_input "segment --robot-model on an episode without proprio.csv" "proprio.csv: file: expected the episode's robot joint positions" \
   "$tmp/wrist_bad/wrist/mask" -- segment "$tmp/wrist_bad" -o "$tmp/wrist_bad" --robot-model "$tmp/wrist_scenes/tabletop_pick.xml"
 expect_bad_input "segment: an option out of range" "SegmentOptions.cluster_tolerance_m = 0.001 (must be > voxel_size_m)" \

@@ -159,6 +159,7 @@ TEST(RunSegment, OctoMapOfMovingCamerasCountsFreedSpaceAsFree) {
   }
   WriteRig(rig, (folders.bare / "rig.yaml").string());
   SegmentOptions options;
+  options.foreground = ForegroundMethod::kOctomap;
   options.octomap_freed = false;
   const SegmentSummary without = RunSegment(OpenEpisode(folders.bare.string()), options, nullptr,
                                             folders.bare.string(), nullptr);
@@ -166,7 +167,8 @@ TEST(RunSegment, OctoMapOfMovingCamerasCountsFreedSpaceAsFree) {
   const auto counts_without = Confusion(truth, OpenEpisode(folders.bare.string()));
   for (const RigCamera& camera : rig.cameras) fs::remove_all(folders.bare / camera.name / "mask");
   fs::remove(folders.bare / "masks.yaml");
-  const SegmentSummary with = RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr,
+  options.octomap_freed = true;
+  const SegmentSummary with = RunSegment(OpenEpisode(folders.bare.string()), options, nullptr,
                                          folders.bare.string(), nullptr);
   EXPECT_GT(with.octomap_freed_voxels, 100);
   const auto counts_with = Confusion(truth, OpenEpisode(folders.bare.string()));
