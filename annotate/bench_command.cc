@@ -2,6 +2,8 @@
 #include <cstdio>
 #include <filesystem>
 
+#include <unistd.h>
+
 #include <benchmark/benchmark.h>
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -20,6 +22,7 @@
 #include "tracks/sim/sim_render.h"
 #include "tracks/sim/sim_script.h"
 #include "train/train.h"
+#include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
 #include "geometry/episode.h"
 #include <opencv2/core.hpp>
@@ -321,6 +324,47 @@ void RunBenchTrack(const BenchArgs& args) {
   }
 }
 
+// p4d bench segment: p4d segment on an episode (default the 640x480 board sample, fixed cameras; a TUM folder for a
+// moving camera) against the tracker on the same episode, both one thread, median of the repetitions: the issue's
+// goal is segmentation at most the tracking cost per camera-frame (fixed cameras) and 50 ms per frame (moving).
+void RunBenchSegment(const BenchArgs& args) {
+  cv::setNumThreads(1);
+  const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;
+  const Episode episode = OpenEpisode(path);
+  using Clock = std::chrono::steady_clock;
+  std::vector<double> segment_s, track_s;
+  const std::filesystem::path out = std::filesystem::temp_directory_path() /
+                                    ("p4d_bench_segment_" + std::to_string(static_cast<long long>(getpid())));
+  for (int r = 0; r < args.repetitions; ++r) {
+    std::filesystem::remove_all(out);
+    auto t0 = Clock::now();
+    const SegmentSummary summary = RunSegment(episode, SegmentOptions{}, nullptr, out.string(), nullptr);
+    benchmark::DoNotOptimize(summary.frames);
+    auto t1 = Clock::now();
+    const TrackerResult result = RunTrack({episode}, TrackerOptions{}, nullptr);
+    benchmark::DoNotOptimize(result.tracks.points.data());
+    auto t2 = Clock::now();
+    segment_s.push_back(std::chrono::duration<double>(t1 - t0).count());
+    track_s.push_back(std::chrono::duration<double>(t2 - t1).count());
+  }
+  std::filesystem::remove_all(out);
+  std::sort(segment_s.begin(), segment_s.end());
+  std::sort(track_s.begin(), track_s.end());
+  const double segment = segment_s[segment_s.size() / 2], track = track_s[track_s.size() / 2];
+  const int views = episode.num_cameras() * episode.num_frames();
+  const RigCamera& camera = episode.rig.cameras[0];
+  fmt::print("segmenting {} ({} cameras x {} frames, {}x{}), 1 thread, median of {}:\n", path, episode.num_cameras(),
+             episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height, args.repetitions);
+  fmt::print("| segment | {:.1f} ms per camera-frame | track (1024 points) {:.1f} ms per camera-frame | ratio {:.2f} |\n",
+             1000 * segment / views, 1000 * track / views, segment / track);
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "segment"}, {"episode", path}, {"segment_s", segment}, {"track_s", track},
+                  {"segment_ms_per_camera_frame", 1000 * segment / views},
+                  {"track_ms_per_camera_frame", 1000 * track / views}, {"ratio", segment / track}},
+                 args.json);
+  }
+}
+
 // p4d bench train: one training step at B = 32, H = 8, N_p = 1024, d = 256 split into backbone and point head; the
 // head against one matmul of its FLOPs; dataset windows per second on the pick and drawer samples.
 void RunBenchTrain(const BenchArgs& args) {
@@ -354,13 +398,13 @@ void RunBenchTrain(const BenchArgs& args) {
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track or train")
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment or train")
       ->required()
-      ->check(CLI::IsMember({"lift", "calib", "track", "train"}));
+      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train"}));
   sub->add_option("--threads", args->threads, "train: torch threads (1 = per core)")->capture_default_str();
   sub->add_option("--scene", args->scene,
-                  "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml); track: the episode "
-                  "(default samples/apriltag_board)");
+                  "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml); track, segment: the "
+                  "episode (default samples/apriltag_board)");
   sub->add_option("--width", args->width, "Frame width, pixels")->capture_default_str();
   sub->add_option("--height", args->height, "Frame height, pixels")->capture_default_str();
   sub->add_option("--min-time-s", args->min_time_s, "Minimum time per repetition, seconds")->capture_default_str();
@@ -371,6 +415,8 @@ void AddBenchCommand(CLI::App* app) {
       RunBenchCalib(*args);
     } else if (args->what == "track") {
       RunBenchTrack(*args);
+    } else if (args->what == "segment") {
+      RunBenchSegment(*args);
     } else if (args->what == "train") {
       RunBenchTrain(*args);
     } else {

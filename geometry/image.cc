@@ -60,10 +60,9 @@ std::vector<T> CopyPixels(const cv::Mat& image) {
   return data;
 }
 
-void Save(const cv::Mat& image, const std::string& path) {
+void Save(const cv::Mat& image, const std::string& path, int compression = kPngCompressionSmallest) {
   std::vector<uchar> bytes;
-  // Compression level 9 keeps the committed samples small; PNG is lossless either way.
-  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, 9})) {
+  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, compression})) {
     throw InputError(path, "image", "an encodable image", DescribeMat(image));
   }
   WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
@@ -151,16 +150,16 @@ void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality
   WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
-void SaveLabelPng(const LabelImage& image, const std::string& path) {
+void SaveLabelPng(const LabelImage& image, const std::string& path, int compression) {
   const cv::Mat labels(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data()));
   double max_label = 0;
   if (!image.data.empty()) cv::minMaxLoc(labels, nullptr, &max_label);
   if (max_label < 256) {  // 8-bit when the labels fit: smaller files, and what most mask tools write
     cv::Mat labels8;
     labels.convertTo(labels8, CV_8U);
-    Save(labels8, path);
+    Save(labels8, path, compression);
   } else {
-    Save(labels, path);
+    Save(labels, path, compression);
   }
 }
 

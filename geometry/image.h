@@ -8,6 +8,11 @@
 
 namespace p4d {
 
+// PNG compression levels (zlib, lossless either way): 9 keeps the committed samples small; 1 writes per-frame outputs
+// (segmentation masks) several times faster at a slightly larger size.
+constexpr int kPngCompressionSmallest = 9;
+constexpr int kPngCompressionFast = 1;
+
 // 16-bit depth in sensor units (multiply by the camera's depth_scale_m for metres); 0 means no depth.
 struct DepthImage {
   int width = 0;
@@ -47,7 +52,7 @@ GreyImage LoadGreyImage(const std::string& path);    // any 8-bit image as luma 
 // Writers (PNG, atomically via AtomicFile). Used by the sample generator and by tests.
 void SaveDepthPng(const DepthImage& image, const std::string& path);
 void SaveColorPng(const ColorImage& image, const std::string& path);
-void SaveLabelPng(const LabelImage& image, const std::string& path);
+void SaveLabelPng(const LabelImage& image, const std::string& path, int compression = kPngCompressionSmallest);
 // Baseline JPEG at `quality` in [1, 100] (OpenCV's libjpeg: the same bytes for the same input).
 void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality);
 

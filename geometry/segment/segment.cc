@@ -13,6 +13,7 @@
 
 #include <octomap/OcTree.h>
 #include <opencv2/imgproc.hpp>
+#include <pcl/common/transforms.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -44,6 +45,7 @@ void SegmentOptions::Check() const {
 namespace {
 
 constexpr double kForegroundNoiseSigmas = 3;  // a moving camera's foreground margin widens by this many sigma
+constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
 constexpr double kEdgeJumpRel = 0.03;  // a pixel is on a depth edge when its 3 x 3 depth range exceeds this x depth
 
 // Per pixel, the quantile of its valid depths over evenly sampled frames; 0 where it never had depth.
@@ -310,13 +312,22 @@ Eigen::Vector3f Centroid(const Cloud& cloud) {
 double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double distance,
                     Eigen::Matrix4f* first_from_current) {
   pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-  icp.setInputSource(current);
+  // The pose needs no more than kMaxIcpPoints of the current cloud (an even subset); the overlap uses all of it.
+  Cloud::Ptr source = current;
+  if (current->size() > kMaxIcpPoints) {
+    source.reset(new Cloud);
+    const size_t step = (current->size() + kMaxIcpPoints - 1) / kMaxIcpPoints;
+    for (size_t i = 0; i < current->size(); i += step) source->push_back((*current)[i]);
+  }
+  icp.setInputSource(source);
   icp.setInputTarget(first);
   icp.setMaxCorrespondenceDistance(4 * distance);
   icp.setMaximumIterations(30);
-  Cloud aligned;
-  icp.align(aligned, *first_from_current);
+  Cloud subset_aligned;
+  icp.align(subset_aligned, *first_from_current);
   *first_from_current = icp.getFinalTransformation();
+  Cloud aligned;
+  pcl::transformPointCloud(*current, aligned, *first_from_current);
   // Either way round: a rigid body that comes into view (a drawer opening) or goes out of view (a gripper closing
   // on a cube) still overlaps in one direction; an articulated one in neither.
   auto share_near = [distance](const Cloud::Ptr& from, const Cloud::Ptr& to) {
@@ -501,10 +512,15 @@ void FillDepthHoles(const DepthImage& depth_image, LabelImage* mask) {
   auto has_depth = [&](int x, int y) {
     return x >= 0 && y >= 0 && x < width && y < height && depth[static_cast<size_t>(y) * width + x] != 0;
   };
+  // Only holes with a labelled pixel within reach can change (a vote among background pixels keeps 0).
+  cv::Mat labelled_near(height, width, CV_8UC1);
+  for (size_t i = 0; i < labelled.size(); ++i) labelled_near.data[i] = labelled[i] != 0 ? 1 : 0;
+  cv::dilate(labelled_near, labelled_near,
+             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kHoleReach + 1, 2 * kHoleReach + 1)));
   for (int v = 0; v < height; ++v) {
     for (int u = 0; u < width; ++u) {
       const size_t i = static_cast<size_t>(v) * width + u;
-      if (depth[i] != 0) continue;
+      if (depth[i] != 0 || !labelled_near.data[i]) continue;
       bool enclosed = false;
       for (const auto& [dx, dy] : {std::pair{1, 0}, std::pair{0, 1}, std::pair{1, 1}, std::pair{1, -1}}) {
         bool plus = false, minus = false;
@@ -769,7 +785,7 @@ void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& 
       if (it->second.first_frame < 0) it->second.first_frame = f;
     }
     for (uint16_t value : seen) frames_seen[value].insert(f);
-    SaveLabelPng(masks[c], (temp_folders[c] / MaskName(episode, f)).string());
+    SaveLabelPng(masks[c], (temp_folders[c] / MaskName(episode, f)).string(), kPngCompressionFast);
   }
   for (auto& [value, frames] : frames_seen) (*values)[value].frames = static_cast<int>(frames.size());
 }
@@ -796,7 +812,7 @@ void DropShortInstances(const Episode& episode, const SegmentOptions& options, c
           changed = true;
         }
       }
-      if (changed) SaveLabelPng(mask, path);
+      if (changed) SaveLabelPng(mask, path, kPngCompressionFast);
     }
   }
   for (int value : dropped) values->erase(value);
