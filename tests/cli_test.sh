@@ -237,6 +237,30 @@ off, flow = (json.load(open(p))['camera_mean'] for p in sys.argv[1:3])
 assert off['average_jaccard'] > 0.42 and off['average_jaccard'] > flow['average_jaccard'] + 0.2, (off, flow)
 assert off['occlusion_accuracy'] > 0.86, off
 " "$tmp/tum_off.json" "$tmp/tum_flow.json"
+  # Segmentation of the real sequence (issue 13, item 5): a static scene, so nothing should be foreground; the moving
+  # camera's depth background reprojected from its reference frames, instances seen in under 3 frames dropped.
+  must "$p4d" segment "$tum" -o "$tmp/tum_seg" >/dev/null 2>&1
+  check "segment the real fr3 sequence (static scene): at most 3 instances (1: a speck beside the teddy's foot), foreground < 0.01 %" \
+    /usr/bin/python3 -c "
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s['foreground_method'] == ['moving depth'], s['foreground_method']
+assert len(s['values']) <= 3 and s['foreground_fraction'][0] < 1e-4, (s['values'], s['foreground_fraction'])
+assert s['dropped_short_instances'] > 0 and 0.002 < s['depth_noise_at_1m_m'][0] < 0.005, s
+" "$tmp/tum_seg/segment_summary.json"
+  # No library prints: 12 frames through OctoMap (whose instances' ICP had PCL report "Not enough correspondences").
+  mkdir -p "$tmp/tum12"
+  head -15 "$tum/rgb.txt" >"$tmp/tum12/rgb.txt"
+  cp "$tum/depth.txt" "$tum/groundtruth.txt" "$tmp/tum12/"
+  ln -s "$(realpath "$tum/rgb")" "$(realpath "$tum/depth")" "$tmp/tum12/"
+  "$p4d" segment "$tmp/tum12" --foreground octomap -o "$tmp/tum12_seg" >"$tmp/tum12_seg.out" 2>&1
+  check "segment prints only its own lines (PCL's console silenced)" \
+    /usr/bin/python3 -c "
+import sys
+lines = [l for l in open(sys.argv[1]).read().splitlines() if l.strip()]
+foreign = [l for l in lines if not l.startswith(('p4d segment:', '[segment]', 'summary:', 'wrote'))]
+assert lines and not foreign, foreign[:5]
+" "$tmp/tum12_seg.out"
 else
   skip "info on the real fr3 sequence" "$tum is absent"
 fi

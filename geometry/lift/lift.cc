@@ -5,6 +5,7 @@
 #include <cmath>
 #include <unordered_map>
 
+#include <pcl/console/print.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -186,6 +187,7 @@ PointCloud VoxelDownsample(const PointCloud& cloud, double voxel_size_m) {
                      " (too small for a cloud extent of " + std::to_string((high - low).maxCoeff()) +
                      " m: more than 2^31 voxels; use a larger voxel or a crop box)");
   }
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);  // library code never prints (PCL warns on large grids)
   pcl::VoxelGrid<pcl::PointXYZRGB> grid;
   grid.setInputCloud(input);
   const float leaf = static_cast<float>(voxel_size_m);

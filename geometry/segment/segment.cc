@@ -14,6 +14,7 @@
 #include <octomap/OcTree.h>
 #include <opencv2/imgproc.hpp>
 #include <pcl/common/transforms.h>
+#include <pcl/console/print.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
@@ -856,6 +857,9 @@ void WriteOutput(const Episode& episode, const SegmentOptions& options, const st
 SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options, KnownBodies* known,
                           const std::string& out_folder, Progress* progress) {
   options.Check();
+  // Library code never prints: PCL's registration and segmentation report to the console ("Not enough
+  // correspondences") for outcomes this stage counts itself.
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   const int num_cameras = episode.num_cameras(), frames = episode.num_frames();
   const fs::path incomplete = fs::path(out_folder) / ".p4d_segment_incomplete";
   StaticScene scene;
