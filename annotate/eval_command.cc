@@ -25,6 +25,7 @@ struct EvalArgs {
   std::string baseline;
   std::string rig;
   std::string pred_camera;
+  std::string gt_camera;
   std::string episode;
   std::string summary;
   EvalOptions options;
@@ -42,6 +43,32 @@ Tracks StaticBaseline(const Tracks& gt) {
   return pred;
 }
 
+// The ground truth: a tracks file (HDF5) with the rig next to it or named; or a TAPVid-3D .npz in the frame of
+// --gt-camera of --rig (the rig then holds that camera alone, and the npz's visibility is that camera's).
+Tracks ReadGroundTruth(const EvalArgs& args, Rig* rig, std::string* rig_path) {
+  if (fs::path(args.gt).extension() != ".npz") {
+    Tracks gt = ReadTracks(args.gt);
+    *rig = RigOfTracks(args.gt, gt, args.rig, rig_path);
+    return gt;
+  }
+  if (args.rig.empty() || args.gt_camera.empty()) {
+    throw InputError(args.gt, "--rig / --gt-camera", "the rig and the camera whose frame the .npz ground truth is in",
+                     args.rig.empty() ? "no --rig" : "no --gt-camera");
+  }
+  *rig_path = args.rig;
+  const Rig full = ReadRig(args.rig);
+  const RigCamera* camera = full.Find(args.gt_camera);
+  if (camera == nullptr) {
+    throw InputError(args.rig, "cameras", "the camera of the .npz ground truth (--gt-camera '" + args.gt_camera + "')",
+                     "none");
+  }
+  rig->cameras = {*camera};
+  Tracks gt = ReadTapvidNpz(args.gt, *camera, {});
+  gt.camera_names = {camera->name};
+  gt.visible_per_camera = gt.visible;
+  return gt;
+}
+
 nlohmann::json ToJson(const TrackMetrics& m) {
   return {{"occlusion_accuracy", m.occlusion_accuracy}, {"pts_within", m.pts_within}, {"jaccard", m.jaccard},
           {"average_pts_within", m.average_pts_within}, {"average_jaccard", m.average_jaccard},
@@ -53,9 +80,9 @@ void RunEvalCommand(const EvalArgs& args) {
   if (args.pred.empty() == args.baseline.empty()) {
     throw InputError("eval", "--pred / --baseline", "exactly one of them", args.pred.empty() ? "neither" : "both");
   }
-  const Tracks gt = ReadTracks(args.gt);
   std::string rig_path;
-  const Rig rig = RigOfTracks(args.gt, gt, args.rig, &rig_path);
+  Rig rig;
+  const Tracks gt = ReadGroundTruth(args, &rig, &rig_path);
   Tracks pred;
   if (args.baseline == "static") {
     pred = StaticBaseline(gt);
@@ -131,7 +158,9 @@ void AddEvalCommand(CLI::App* app) {
   CLI::App* sub = app->add_subcommand(
       "eval", "Score predicted tracks against ground truth: TAPVid-3D metrics (3D-AJ, APD, OA) in each camera's "
               "frame, and fixed world thresholds of 1-16 cm.");
-  sub->add_option("--gt", args->gt, "Ground-truth tracks (HDF5, with per-camera visibility)")->required();
+  sub->add_option("--gt", args->gt, "Ground-truth tracks (HDF5, with per-camera visibility; or a TAPVid-3D .npz with "
+                                    "--gt-camera and --rig)")->required();
+  sub->add_option("--gt-camera", args->gt_camera, "The camera of --rig whose frame a .npz ground truth is in");
   sub->add_option("--pred", args->pred, "Predicted tracks (HDF5, or TAPVid-3D .npz with --pred-camera; the same "
                                         "points and frames)");
   sub->add_option("--pred-camera", args->pred_camera, "The camera whose frame a .npz prediction is in");

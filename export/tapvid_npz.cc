@@ -210,8 +210,12 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
   if (xyz.shape[2] != 3) throw InputError(path, "tracks_XYZ", "shape [T, N, 3]", "last dimension " + std::to_string(xyz.shape[2]));
   if (visibility.shape != std::vector<size_t>{T, N}) throw InputError(path, "visibility", "shape [T, N] of tracks_XYZ", "another shape");
   if (queries.shape != std::vector<size_t>{N, 3}) throw InputError(path, "queries_xyt", "shape [N, 3]", "another shape");
-  if (frame_numbers.size() != T) {
-    throw InputError(path, "tracks_XYZ", std::to_string(frame_numbers.size()) + " frames (as the episode)", std::to_string(T));
+  std::vector<int64_t> frames = frame_numbers;
+  if (frames.empty()) {  // frame numbers 0 .. T-1
+    for (size_t t = 0; t < T; ++t) frames.push_back(static_cast<int64_t>(t));
+  }
+  if (frames.size() != T) {
+    throw InputError(path, "tracks_XYZ", std::to_string(frames.size()) + " frames (as the episode)", std::to_string(T));
   }
   const NpyArray* extrinsics = nullptr;
   if (arrays.count("extrinsics_w2c")) {
@@ -219,9 +223,9 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
     if (extrinsics->shape != std::vector<size_t>{T, 4, 4}) throw InputError(path, "extrinsics_w2c", "shape [T, 4, 4]", "another shape");
   }
   Tracks tracks = Tracks::Zeros(static_cast<int>(T), static_cast<int>(N));
-  tracks.frame_numbers = frame_numbers;
+  tracks.frame_numbers = frames;
   for (size_t t = 0; t < T; ++t) {
-    Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(frame_numbers[t]);
+    Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(frames[t]);
     if (extrinsics != nullptr) {
       Eigen::Matrix4d m;
       for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = Element(*extrinsics, 16 * t + i);

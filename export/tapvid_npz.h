@@ -23,7 +23,8 @@ namespace p4d {
 void WriteTapvidNpz(const Tracks& tracks, const RigCamera& camera, const std::vector<int64_t>& frame_numbers,
                     const std::string& path);
 
-// Reads an npz into world tracks (query_frame from queries_xyt's t, labels unknown, no per-camera visibility).
+// Reads an npz into world tracks (query_frame from queries_xyt's t, labels unknown, no per-camera visibility) at
+// episode frames `frame_numbers` ([T]; empty: 0 .. T-1).
 // Throws InputError naming the file and array for a missing array, another dtype, Fortran order, or shapes that
 // do not agree.
 Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std::vector<int64_t>& frame_numbers);

@@ -146,6 +146,22 @@ PY
 # ---- TAPVid-3D npz: written for numpy, read back from numpy's compressed files ----
 section npz
 must "$p4d" export "$pick/gt_tracks.h5" --camera front -o "$tmp/front.npz" >/dev/null 2>&1
+# The ground truth as a TAPVid-3D npz: scoring a prediction against it gives the front camera's scores of the HDF5
+# ground truth exactly.
+must "$p4d" track "$pick" --num-points 64 --queries "$pick/gt_tracks.h5" -o "$tmp/npz_pred.h5" >/dev/null 2>&1
+must "$p4d" eval --gt "$tmp/front.npz" --gt-camera front --rig "$pick/rig.yaml" --pred "$tmp/npz_pred.h5" \
+  --summary "$tmp/npz_gt.json" >/dev/null 2>&1
+must "$p4d" eval --gt "$pick/gt_tracks.h5" --pred "$tmp/npz_pred.h5" --summary "$tmp/h5_gt.json" >/dev/null 2>&1
+check "eval --gt a TAPVid-3D npz: the front camera's 3D-AJ / APD / OA of the HDF5 ground truth, exactly" \
+  "$python" - "$tmp/npz_gt.json" "$tmp/h5_gt.json" <<'PY'
+import json, sys
+npz, h5 = (json.load(open(p))["cameras"] for p in sys.argv[1:3])
+assert list(npz) == ["front"], list(npz)
+for k in ("average_jaccard", "average_pts_within", "occlusion_accuracy"):
+    assert abs(npz["front"][k] - h5["front"][k]) < 1e-9, (k, npz["front"][k], h5["front"][k])
+PY
+expect_bad_input "eval --gt an npz without --gt-camera" "expected the rig and the camera whose frame the .npz ground truth is in" \
+  "$tmp/npz_bad.json" -- eval --gt "$tmp/front.npz" --rig "$pick/rig.yaml" --pred "$tmp/npz_pred.h5" --summary "$tmp/npz_bad.json"
 check "export .npz: TAPVid-3D arrays in the front camera's frame, as numpy reads them" \
   "$python" - "$tmp/front.npz" "$pick/gt_tracks.h5" "$tmp/front_compressed.npz" "$tmp/no_visibility.npz" <<'PY'
 import sys, numpy as np
