@@ -20,7 +20,55 @@ double Median(std::vector<float>* values) {
   return (*values)[values->size() / 2];
 }
 
+// Depth (metres) at sub-pixel (x, y), bilinear over the 2 x 2 pixels around it; 0 when one of them has no depth or
+// they straddle a depth change above kMaxStillChangeRel (an edge: interpolation would invent a surface).
+double BilinearDepth(const DepthImage& depth, double scale_m, double x, double y) {
+  const int u = static_cast<int>(std::floor(x)), v = static_cast<int>(std::floor(y));
+  if (u < 0 || v < 0 || u + 1 >= depth.width || v + 1 >= depth.height) return 0;
+  const double z00 = depth.at(u, v) * scale_m, z10 = depth.at(u + 1, v) * scale_m, z01 = depth.at(u, v + 1) * scale_m,
+               z11 = depth.at(u + 1, v + 1) * scale_m;
+  const double low = std::min({z00, z10, z01, z11}), high = std::max({z00, z10, z01, z11});
+  if (low <= 0 || high - low > kMaxStillChangeRel * low) return 0;
+  const double a = x - u, b = y - v;
+  return (1 - b) * ((1 - a) * z00 + a * z10) + b * ((1 - a) * z01 + a * z11);
+}
+
+bool Masked(const LabelImage* mask, size_t k) { return mask != nullptr && mask->data[k] != 0; }
+
 }  // namespace
+
+void AppendStillChanges(const StillFrame& first, const StillFrame& second, const RigCamera& camera,
+                        const RayTable& rays, int stride, std::vector<StillChange>* changes) {
+  const bool fixed = !camera.is_moving();
+  const double scale = camera.depth_scale_m;
+  const Eigen::Isometry3d second_from_first = second.world_from_camera.inverse() * first.world_from_camera;
+  const DepthImage& a_image = *first.depth;
+  const int width = a_image.width;
+  for (size_t k = 0; k < a_image.data.size(); k += stride) {
+    if (Masked(first.mask, k) || Masked(second.mask, k)) continue;
+    const double a = a_image.data[k] * scale;
+    if (a <= 0) continue;
+    double b = 0, expected = a;
+    if (fixed) {
+      b = second.depth->data[k] * scale;
+    } else {
+      const int u = static_cast<int>(k % width), v = static_cast<int>(k / width);
+      if (!std::isfinite(rays.x(u, v))) continue;
+      const Eigen::Vector3d p = second_from_first * Eigen::Vector3d(rays.x(u, v) * a, rays.y(u, v) * a, a);
+      if (p.z() <= 0) continue;
+      const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
+      b = BilinearDepth(*second.depth, scale, pixel.x(), pixel.y());
+      const int mu = static_cast<int>(std::lround(pixel.x())), mv = static_cast<int>(std::lround(pixel.y()));
+      if (second.mask != nullptr &&
+          (mu < 0 || mv < 0 || mu >= width || mv >= a_image.height || second.mask->data[mv * width + mu] != 0)) {
+        continue;
+      }
+      expected = p.z();
+    }
+    if (b <= 0 || std::abs(b - expected) > kMaxStillChangeRel * expected) continue;
+    changes->push_back({static_cast<float>(expected), static_cast<float>(std::abs(b - expected))});
+  }
+}
 
 DepthNoise FitDepthNoise(std::vector<StillChange> changes) {
   if (changes.empty()) return {};

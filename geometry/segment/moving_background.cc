@@ -12,7 +12,6 @@ namespace p4d {
 namespace {
 
 constexpr int kStride = 2;                   // references lifted at every second pixel and row; cells are 2 x 2
-constexpr double kMaxStillChangeRel = 0.05;  // larger differences from the background are not noise
 constexpr int kNoiseFrames = 2;              // frames whose differences from their background fit the noise
 constexpr float kNoDepth = std::numeric_limits<float>::infinity();
 
