@@ -4,6 +4,7 @@ add_library(p4d_cli STATIC
   calibrate_command.cc
   eval_command.cc
   gt_command.cc
+  sensor_command.cc
   cli_common.cc
   export_command.cc
   info_command.cc

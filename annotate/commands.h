@@ -23,5 +23,6 @@ void AddTrainCommand(CLI::App* app);  // train and windows
 void AddAnnotateCommand(CLI::App* app);  // annotate and viz
 void AddBenchCommand(CLI::App* app);
 void AddGtCommand(CLI::App* app);  // gt static
+void AddSensorCommand(CLI::App* app);
 
 }  // namespace p4d::cli

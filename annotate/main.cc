@@ -36,6 +36,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddAnnotateCommand(&app);  // annotate and viz
   p4d::cli::AddBenchCommand(&app);
   p4d::cli::AddGtCommand(&app);
+  p4d::cli::AddSensorCommand(&app);
   std::vector<std::string> args = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

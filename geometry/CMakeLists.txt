@@ -7,6 +7,7 @@ add_library(p4d_geometry
   rig.cc
   rigid.cc
   masks_file.cc
+  sensor_fit.cc
 )
 target_link_libraries(p4d_geometry
   PUBLIC p4d_core Eigen3::Eigen

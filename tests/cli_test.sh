@@ -248,6 +248,17 @@ assert s['foreground_method'] == ['moving depth'], s['foreground_method']
 assert len(s['values']) <= 3 and s['foreground_fraction'][0] < 1e-4, (s['values'], s['foreground_fraction'])
 assert s['dropped_short_instances'] > 0 and 0.002 < s['depth_noise_at_1m_m'][0] < 0.005, s
 " "$tmp/tum_seg/segment_summary.json"
+  # The sensor (issue 13, item 6): a Kinect v1 quantises disparity, 1/8 px at f 580 px and a 7.5 cm baseline, a depth
+  # step of 2.87 mm x z^2; measured 2.98 from the depth values the sequence holds (0.8 to 6.3 m).
+  must "$p4d" sensor "$tum" --summary "$tmp/tum_sensor.json" >/dev/null 2>&1
+  check "p4d sensor on the real Kinect sequence: disparity quantisation 2.98 mm x z^2, noise 1.6 mm x z^2 + 1.9 mm, holes 22 %" \
+    /usr/bin/python3 -c "
+import json, sys
+c = json.load(open(sys.argv[1]))['cameras'][0]
+assert abs(c['quantisation_at_1m_m'] - 0.00298) < 0.0002, c['quantisation_at_1m_m']
+assert 0.001 < c['depth_noise_at_1m_m'] < 0.002 and 0.0015 < c['depth_noise_floor_m'] < 0.0025, c
+assert 0.2 < c['holes'] < 0.25 and abs(c['holes'] - c['edge_holes'] - c['dark_holes'] - c['other_holes']) < 1e-9, c
+" "$tmp/tum_sensor.json"
   # No library prints: 12 frames through OctoMap (whose instances' ICP had PCL report "Not enough correspondences").
   mkdir -p "$tmp/tum12"
   head -15 "$tum/rgb.txt" >"$tmp/tum12/rgb.txt"

@@ -166,6 +166,13 @@ assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002 and s["depth_noise_floor_m
 assert abs(m["average_jaccard"] - 0.7752) < 0.005, m
 assert abs(m["average_pts_within"] - 0.9455) < 0.005 and abs(m["occlusion_accuracy"] - 0.9276) < 0.005, m
 PY
+must "$p4d" sensor "$tmp/noisy" --summary "$tmp/noisy_sensor.json" >/dev/null 2>&1
+check "p4d sensor on the sensor-like renders finds the 2 mm x z^2 of depth noise they were given" \
+  "$python" - "$tmp/noisy_sensor.json" <<'PY'
+import json, sys
+for c in json.load(open(sys.argv[1]))["cameras"]:
+    assert abs(c["depth_noise_at_1m_m"] - 0.002) < 0.0002 and c["depth_noise_floor_m"] < 0.0005, c
+PY
 # A moving camera: the pick scene with a camera on the robot's wrist (looking down past the gripper), rendered with
 # the left camera; the rig stores the wrist camera's pose per frame. Tracked the same way; background points stay
 # still in the world while the camera moves.
