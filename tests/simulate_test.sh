@@ -173,6 +173,17 @@ import json, sys
 for c in json.load(open(sys.argv[1]))["cameras"]:
     assert abs(c["depth_noise_at_1m_m"] - 0.002) < 0.0002 and c["depth_noise_floor_m"] < 0.0005, c
 PY
+# Disparity quantisation (a Kinect v1's 2.98 mm x z^2, as p4d sensor measured it on the real TUM sequence): rendered
+# with it, p4d sensor measures it back from the depth values.
+must "$p4d" simulate render samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv -o "$tmp/quantised" \
+  --max-frames 4 --robot-root-body robot_base --image-format jpg --depth-quantisation-at-1m-m 0.00298 >/dev/null 2>&1
+must "$p4d" sensor "$tmp/quantised" --summary "$tmp/quantised_sensor.json" >/dev/null 2>&1
+check "render --depth-quantisation-at-1m-m 0.00298: p4d sensor measures 3.0 mm x z^2 in every camera" \
+  "$python" - "$tmp/quantised_sensor.json" <<'PY'
+import json, sys
+for c in json.load(open(sys.argv[1]))["cameras"]:
+    assert abs(c["quantisation_at_1m_m"] - 0.00298) < 0.0001, c["quantisation_at_1m_m"]
+PY
 # A moving camera: the pick scene with a camera on the robot's wrist (looking down past the gripper), rendered with
 # the left camera; the rig stores the wrist camera's pose per frame. Tracked the same way; background points stay
 # still in the world while the camera moves.

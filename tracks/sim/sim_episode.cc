@@ -54,6 +54,12 @@ void ApplySensorModel(const SimSensorOptions& options, int frame, int camera, Si
       if (z > 0) z = std::max(0.0f, static_cast<float>(z + options.depth_noise_at_1m_m * z * z * random.Normal()));
     }
   }
+  if (options.depth_quantisation_at_1m_m > 0) {  // after the noise: the sensor reports quantised disparities
+    const double c = options.depth_quantisation_at_1m_m;
+    for (float& z : images->depth_m) {
+      if (z > 0) z = static_cast<float>(1.0 / (c * std::max(1.0, std::round(1.0 / (c * z)))));
+    }
+  }
   if (options.blur_sigma_px > 0) {
     cv::Mat rgb(height, width, CV_8UC3, images->color.rgb.data());
     cv::GaussianBlur(rgb, rgb, cv::Size(0, 0), options.blur_sigma_px);
@@ -89,7 +95,10 @@ std::string Fingerprint(const SimStateSequence& states, const SimEpisodeOptions&
        << options.labels.robot_prefix << "'\nimages " << ImageExtension(options.image_format) << ' '
        << options.jpeg_quality << "\nsensor " << options.sensor.depth_noise_at_1m_m << ' ' << options.sensor.depth_edge_holes_px << ' '
        << options.sensor.depth_edge_jump_m << ' ' << options.sensor.color_noise << ' '
-       << options.sensor.blur_sigma_px << ' ' << options.sensor.noise_seed << "\ncameras";
+       << options.sensor.blur_sigma_px << ' ' << options.sensor.noise_seed;
+  // Options added later enter the fingerprint only when used, so folders rendered before them still resume.
+  if (options.sensor.depth_quantisation_at_1m_m > 0) text << " quantisation " << options.sensor.depth_quantisation_at_1m_m;
+  text << "\ncameras";
   for (const std::string& c : cameras) text << ' ' << c;
   uint64_t hash = 0xCBF29CE484222325ull;
   hash = Fnv1a(states.time_s.data(), states.time_s.size() * sizeof(double), hash);

@@ -29,13 +29,17 @@ namespace p4d {
 
 struct SimSensorOptions {
   double depth_noise_at_1m_m = 0;  // std. dev. of depth noise at 1 m, scaled by z^2
+  // Disparity quantisation (structured light, stereo): depth takes the values 1 / (c k), k integer, so the step at
+  // depth z is c z^2 (c in metres at 1 m; a Kinect v1: 2.87 mm, measured 2.98 by `p4d sensor` on a TUM sequence).
+  double depth_quantisation_at_1m_m = 0;
   int depth_edge_holes_px = 0;     // depth removed on each side of a depth edge
   double depth_edge_jump_m = 0.03;  // a depth edge: 4-neighbours differing by more than this
   double color_noise = 0;          // std. dev. of additive colour noise, 8-bit units
   double blur_sigma_px = 0;        // Gaussian blur of the colour image
   uint64_t noise_seed = 0;
   bool enabled() const {
-    return depth_noise_at_1m_m > 0 || depth_edge_holes_px > 0 || color_noise > 0 || blur_sigma_px > 0;
+    return depth_noise_at_1m_m > 0 || depth_quantisation_at_1m_m > 0 || depth_edge_holes_px > 0 || color_noise > 0 ||
+           blur_sigma_px > 0;
   }
 
   // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
@@ -49,6 +53,9 @@ void SimSensorOptions::VisitFields(Visit&& visit) {
   visit(Field<double>{"depth_noise_at_1m_m", &depth_noise_at_1m_m,
                       "Depth noise std. dev. at 1 m, metres, grows with depth^2, [0, 0.1] (0 = off)",
                       Between(0, 0.1, "0 = off")});
+  visit(Field<double>{"depth_quantisation_at_1m_m", &depth_quantisation_at_1m_m,
+                      "Disparity quantisation: the depth step at 1 m, metres, grows with depth^2 (a Kinect v1: "
+                      "0.0029), [0, 0.1] (0 = off)", Between(0, 0.1, "0 = off")});
   visit(Field<int>{"depth_edge_holes_px", &depth_edge_holes_px,
                    "Depth removed this many pixels around depth edges, [0, 10] (0 = off)", Between(0, 10, "0 = off")});
   visit(Field<double>{"depth_edge_jump_m", &depth_edge_jump_m, "Depth step that makes an edge, metres, > 0",
