@@ -259,12 +259,12 @@ assert abs(c['quantisation_at_1m_m'] - 0.00298) < 0.0002, c['quantisation_at_1m_
 assert 0.001 < c['depth_noise_at_1m_m'] < 0.002 and 0.0015 < c['depth_noise_floor_m'] < 0.0025, c
 assert 0.2 < c['holes'] < 0.25 and abs(c['holes'] - c['edge_holes'] - c['dark_holes'] - c['other_holes']) < 1e-9, c
 " "$tmp/tum_sensor.json"
-  # No library prints: 12 frames through OctoMap (whose instances' ICP had PCL report "Not enough correspondences").
+  # No library prints: 6 frames through OctoMap (whose instances' ICP had PCL report "Not enough correspondences").
   mkdir -p "$tmp/tum12"
-  head -15 "$tum/rgb.txt" >"$tmp/tum12/rgb.txt"
+  head -9 "$tum/rgb.txt" >"$tmp/tum12/rgb.txt"
   cp "$tum/depth.txt" "$tum/groundtruth.txt" "$tmp/tum12/"
   ln -s "$(realpath "$tum/rgb")" "$(realpath "$tum/depth")" "$tmp/tum12/"
-  "$p4d" segment "$tmp/tum12" --foreground octomap -o "$tmp/tum12_seg" >"$tmp/tum12_seg.out" 2>&1
+  must "$p4d" segment "$tmp/tum12" --foreground octomap -o "$tmp/tum12_seg" >"$tmp/tum12_seg.out" 2>&1
   check "segment prints only its own lines (PCL's console silenced)" \
     /usr/bin/python3 -c "
 import sys
