@@ -1,5 +1,6 @@
 add_library(p4d_cli STATIC
   annotate_command.cc
+  batch_command.cc
   bench_command.cc
   calibrate_command.cc
   eval_command.cc

@@ -24,5 +24,6 @@ void AddAnnotateCommand(CLI::App* app);  // annotate and viz
 void AddBenchCommand(CLI::App* app);
 void AddGtCommand(CLI::App* app);  // gt static
 void AddSensorCommand(CLI::App* app);
+void AddBatchCommand(CLI::App* app);  // annotate over a dataset
 
 }  // namespace p4d::cli

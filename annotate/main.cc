@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddBenchCommand(&app);
   p4d::cli::AddGtCommand(&app);
   p4d::cli::AddSensorCommand(&app);
+  p4d::cli::AddBatchCommand(&app);
   std::vector<std::string> args = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -1,0 +1,71 @@
+#!/usr/bin/env bash
+# End-to-end tests of p4d batch (annotate over a dataset): a folder of episodes and a CSV manifest, a failing entry
+# recorded and the rest done, a rerun that redoes only what is missing, parallel workers matching one at a time.
+# Usage: tests/batch_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$1
+root=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+source "$root/tests/lib.sh"
+python=/usr/bin/python3
+
+section folder
+# Three copies of the synthetic sample; one has a depth image missing (annotate refuses it: exit 2).
+mkdir -p "$tmp/data"
+for name in ep_a ep_b ep_bad; do cp -r samples/synthetic_tabletop "$tmp/data/$name"; done
+chmod -R u+w "$tmp/data"
+rm "$tmp/data/ep_bad/cam0/depth/000003.png"
+printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\n' >"$tmp/annotate.ini"
+rc=0
+if in_section; then
+  "$p4d" batch "$tmp/data" -o "$tmp/out" --jobs 2 --annotate-options "$tmp/annotate.ini" >/dev/null 2>"$tmp/batch.err"
+  rc=$?
+fi
+check "batch: exit 3 when an entry failed, the others done" test "$rc" -eq 3
+check "batch index: 2 done (12 frames, 128 points each), ep_bad failed with annotate's one-line error" \
+  "$python" - "$tmp/out/index.json" <<'PY'
+import json, sys
+i = json.load(open(sys.argv[1]))
+e = {x["key"]: x for x in i["entries"]}
+assert (i["done"], i["failed"], i["pending"]) == (2, 1, 0), i
+assert all(e[k]["status"] == "done" and e[k]["frames"] == 12 and e[k]["points"] == 128 for k in ("ep_a", "ep_b")), e
+assert e["ep_bad"]["status"] == "failed" and "ep_bad/cam0/depth" in e["ep_bad"]["error"], e["ep_bad"]
+PY
+# The same entry run by p4d annotate itself gives the same tracks.
+must "$p4d" annotate "$tmp/data/ep_a" -o "$tmp/direct" --options "$tmp/annotate.ini" >/dev/null 2>&1
+check "batch entry's tracks equal p4d annotate's on the same episode" "$python" - "$tmp/out/ep_a/tracks.h5" \
+  "$tmp/direct/tracks.h5" <<'PY'
+import h5py, numpy as np, sys
+a, b = (h5py.File(p) for p in sys.argv[1:3])
+assert all(np.array_equal(a[k][()], b[k][()]) for k in ("points", "visible", "visible_per_camera")), "tracks differ"
+PY
+# Rerun after the bad entry is fixed: the finished entries are kept (not rewritten), the failed one is done.
+cp samples/synthetic_tabletop/cam0/depth/000003.png "$tmp/data/ep_bad/cam0/depth/"
+stamp=$(stat -c %Y "$tmp/out/ep_a/tracks.h5")
+sleep 1
+must "$p4d" batch "$tmp/data" -o "$tmp/out" --jobs 2 --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
+check "batch rerun: finished entries kept as they were, the fixed one done" "$python" - "$tmp/out/index.json" \
+  "$(stat -c %Y "$tmp/out/ep_a/tracks.h5")" "$stamp" <<'PY'
+import json, sys
+i = json.load(open(sys.argv[1]))
+e = {x["key"]: x["status"] for x in i["entries"]}
+assert e == {"ep_a": "kept", "ep_b": "kept", "ep_bad": "done"} and i["failed"] == 0, e
+assert sys.argv[2] == sys.argv[3], "ep_a was rewritten"
+PY
+
+section manifest
+mkdir -p "$tmp/m"
+cp -r samples/synthetic_tabletop "$tmp/m/one"
+printf 'path,key\n# the sample twice, under two keys\none,first\n%s,second\n' "$tmp/m/one" >"$tmp/m/list.csv"
+must "$p4d" batch "$tmp/m/list.csv" -o "$tmp/mout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
+check "batch over a CSV manifest: relative and absolute paths, keys as output folders" \
+  test -s "$tmp/mout/first/tracks.h5" -a -s "$tmp/mout/second/tracks.h5"
+printf 'one,../escape\n' >"$tmp/m/bad.csv"
+expect_bad_input "batch: a manifest key that is no folder name" "key: expected a folder name" "$tmp/mbad" -- \
+  batch "$tmp/m/bad.csv" -o "$tmp/mbad"
+printf 'one,a\none,a\n' >"$tmp/m/twice.csv"
+expect_bad_input "batch: a key twice" "expected one entry per key, found 'a' twice" "$tmp/mbad" -- \
+  batch "$tmp/m/twice.csv" -o "$tmp/mbad"
+
+finish
