@@ -159,7 +159,16 @@ void Finish(const BatchArgs& args, int wait_status, Entry* e) {
 void RunBatchCommand(const BatchArgs& args) {
   if (args.jobs < 1) throw InputError("batch", "--jobs", "at least 1", std::to_string(args.jobs));
   std::vector<Entry> entries = ReadEntries(args.input);
+  // OUT remembers the options its entries were made with: a rerun with the same ones completes it, other ones are
+  // refused (annotate would refuse each entry) rather than mixing outputs.
+  const std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
+  const fs::path marker = fs::path(args.output) / ".p4d_batch";
+  if (fs::exists(marker) && ReadFileToString(marker.string()) != options) {
+    throw InputError(marker.string(), "options", "the annotate options of this run (remove OUT or choose another)",
+                     "those of an earlier run");
+  }
   fs::create_directories(fs::path(args.output) / "logs");
+  if (!fs::exists(marker)) WriteFileAtomically(marker.string(), options);
   // Entries finished by an earlier run are kept as they are.
   for (Entry& e : entries) {
     const fs::path summary = fs::path(args.output) / e.key / "summary.json";

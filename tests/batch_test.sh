@@ -41,18 +41,46 @@ a, b = (h5py.File(p) for p in sys.argv[1:3])
 assert all(np.array_equal(a[k][()], b[k][()]) for k in ("points", "visible", "visible_per_camera")), "tracks differ"
 PY
 # Rerun after the bad entry is fixed: the finished entries are kept (not rewritten), the failed one is done.
-cp samples/synthetic_tabletop/cam0/depth/000003.png "$tmp/data/ep_bad/cam0/depth/"
-stamp=$(stat -c %Y "$tmp/out/ep_a/tracks.h5")
-sleep 1
+stamp=""
+if in_section; then
+  cp samples/synthetic_tabletop/cam0/depth/000003.png "$tmp/data/ep_bad/cam0/depth/"
+  stamp=$(stat -c %Y "$tmp/out/ep_a/tracks.h5")
+  sleep 1  # a rewrite would change the modification time
+fi
 must "$p4d" batch "$tmp/data" -o "$tmp/out" --jobs 2 --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
 check "batch rerun: finished entries kept as they were, the fixed one done" "$python" - "$tmp/out/index.json" \
-  "$(stat -c %Y "$tmp/out/ep_a/tracks.h5")" "$stamp" <<'PY'
+  "$(stat -c %Y "$tmp/out/ep_a/tracks.h5" 2>/dev/null)" "$stamp" <<'PY'
 import json, sys
 i = json.load(open(sys.argv[1]))
 e = {x["key"]: x["status"] for x in i["entries"]}
 assert e == {"ep_a": "kept", "ep_b": "kept", "ep_bad": "done"} and i["failed"] == 0, e
 assert sys.argv[2] == sys.argv[3], "ep_a was rewritten"
 PY
+
+printf '[annotate]\noverlay-num-stills = 0\nnum-points = 64\n' >"$tmp/other.ini"
+expect_bad_input "batch rerun with other annotate options: refused, nothing touched" \
+  "expected the annotate options of this run" "" -- batch "$tmp/data" -o "$tmp/out" --annotate-options "$tmp/other.ini"
+
+section kill
+# kill -9 of the batch and its workers while it runs, then a rerun: only the rest is done, and every entry's outputs
+# are byte-identical to an uninterrupted run's into the same folder.
+mkdir -p "$tmp/kdata"
+for name in k1 k2 k3; do cp -r samples/synthetic_tabletop "$tmp/kdata/$name"; done
+chmod -R u+w "$tmp/kdata"
+must "$p4d" batch "$tmp/kdata" -o "$tmp/kout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
+if in_section; then
+  mv "$tmp/kout" "$tmp/kref"
+  setsid "$p4d" batch "$tmp/kdata" -o "$tmp/kout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1 &
+  batch_pid=$!
+  for _ in $(seq 200); do [ -f "$tmp/kout/k1/summary.json" ] && break; sleep 0.05; done
+  kill -9 -- "-$batch_pid" 2>/dev/null
+  wait "$batch_pid" 2>/dev/null
+fi
+check "batch killed (kill -9) after its first entry: that entry complete, not all" \
+  "$python" -c "import json, sys; i = json.load(open(sys.argv[1])); assert i['done'] < 3, i" "$tmp/kout/index.json"
+must "$p4d" batch "$tmp/kdata" -o "$tmp/kout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>"$tmp/krerun.err"
+check "batch rerun after kill -9: k1 kept, every output byte-identical to the uninterrupted run" \
+  bash -c 'grep -q "3 of 3 entries done" "$1/krerun.err" && python3 -c "import json,sys; e={x[\"key\"]: x[\"status\"] for x in json.load(open(sys.argv[1]))[\"entries\"]}; assert e[\"k1\"] == \"kept\", e" "$1/kout/index.json" && for k in k1 k2 k3; do for f in tracks.h5 tracks.ply summary.json; do cmp -s "$1/kref/$k/$f" "$1/kout/$k/$f" || { echo "$k/$f differs"; exit 1; }; done; done' _ "$tmp"
 
 section manifest
 mkdir -p "$tmp/m"
