@@ -8,6 +8,7 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "train/train.h"
 #include "train/windows.h"
@@ -22,6 +23,29 @@ struct SourceArgs {
   std::string tracks_file = "tracks.h5";  // otherwise this file inside each episode
 };
 
+// A dataset index written by p4d batch (OUT/index.json): its finished entries' episodes and tracks files.
+std::vector<WindowSource> IndexSources(const std::string& path) {
+  nlohmann::json index;
+  try {
+    index = nlohmann::json::parse(ReadFileToString(path));
+  } catch (const nlohmann::json::exception&) {
+    throw InputError(path, "index", "a p4d batch index (JSON)", "something else");
+  }
+  if (!index.contains("entries") || !index["entries"].is_array()) {
+    throw InputError(path, "entries", "a p4d batch index's list of entries", "none");
+  }
+  std::vector<WindowSource> sources;
+  for (const nlohmann::json& e : index["entries"]) {
+    const std::string status = e.value("status", "");
+    if (status != "done" && status != "kept") continue;
+    sources.push_back({e.value("episode", ""), (fs::path(path).parent_path() / e.value("tracks", "")).string()});
+  }
+  if (sources.empty()) throw InputError(path, "entries", "at least one finished entry", "none");
+  return sources;
+}
+
+bool IsIndex(const std::string& path) { return fs::path(path).filename() == "index.json" && fs::is_regular_file(path); }
+
 std::vector<WindowSource> Sources(const SourceArgs& args) {
   if (!args.tracks.empty() && args.tracks.size() != args.episodes.size()) {
     throw InputError("train", "--tracks", std::to_string(args.episodes.size()) + " files (one per episode)",
@@ -29,6 +53,13 @@ std::vector<WindowSource> Sources(const SourceArgs& args) {
   }
   std::vector<WindowSource> sources;
   for (size_t e = 0; e < args.episodes.size(); ++e) {
+    if (IsIndex(args.episodes[e])) {
+      if (!args.tracks.empty()) {
+        throw InputError(args.episodes[e], "--tracks", "no --tracks with a dataset index (it names them)", "--tracks");
+      }
+      for (WindowSource& s : IndexSources(args.episodes[e])) sources.push_back(std::move(s));
+      continue;
+    }
     sources.push_back({args.episodes[e], args.tracks.empty() ? (fs::path(args.episodes[e]) / args.tracks_file).string()
                                                              : args.tracks[e]});
   }
@@ -36,7 +67,10 @@ std::vector<WindowSource> Sources(const SourceArgs& args) {
 }
 
 void AddSourceOptions(CLI::App* sub, SourceArgs* args) {
-  sub->add_option("EPISODE", args->episodes, "Episode folders (with actions.csv; proprio.csv optional)")->required();
+  sub->add_option("EPISODE", args->episodes,
+                  "Episode folders (with actions.csv; proprio.csv optional), or a p4d batch dataset index "
+                  "(OUT/index.json: its finished entries and their tracks)")
+      ->required();
   sub->add_option("--tracks", args->tracks, "Tracks file of each episode, in episode order");
   sub->add_option("--tracks-file", args->tracks_file, "Otherwise: the tracks file's name inside each episode")
       ->capture_default_str();

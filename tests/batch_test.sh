@@ -10,13 +10,14 @@ trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 python=/usr/bin/python3
 
+printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\n' >"$tmp/annotate.ini"
+
 section folder
 # Three copies of the synthetic sample; one has a depth image missing (annotate refuses it: exit 2).
 mkdir -p "$tmp/data"
 for name in ep_a ep_b ep_bad; do cp -r samples/synthetic_tabletop "$tmp/data/$name"; done
 chmod -R u+w "$tmp/data"
 rm "$tmp/data/ep_bad/cam0/depth/000003.png"
-printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\n' >"$tmp/annotate.ini"
 rc=0
 if in_section; then
   "$p4d" batch "$tmp/data" -o "$tmp/out" --jobs 2 --annotate-options "$tmp/annotate.ini" >/dev/null 2>"$tmp/batch.err"
@@ -81,6 +82,17 @@ check "batch killed (kill -9) after its first entry: that entry complete, not al
 must "$p4d" batch "$tmp/kdata" -o "$tmp/kout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>"$tmp/krerun.err"
 check "batch rerun after kill -9: k1 kept, every output byte-identical to the uninterrupted run" \
   bash -c 'grep -q "3 of 3 entries done" "$1/krerun.err" && python3 -c "import json,sys; e={x[\"key\"]: x[\"status\"] for x in json.load(open(sys.argv[1]))[\"entries\"]}; assert e[\"k1\"] == \"kept\", e" "$1/kout/index.json" && for k in k1 k2 k3; do for f in tracks.h5 tracks.ply summary.json; do cmp -s "$1/kref/$k/$f" "$1/kout/$k/$f" || { echo "$k/$f differs"; exit 1; }; done; done' _ "$tmp"
+
+section train
+# The training side takes the dataset index: its finished entries' episodes and tracks.
+mkdir -p "$tmp/pdata"
+for name in p1 p2; do cp -r samples/tabletop_pick "$tmp/pdata/$name"; done
+chmod -R u+w "$tmp/pdata"
+must "$p4d" batch "$tmp/pdata" -o "$tmp/pout" --jobs 2 --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
+must "$p4d" windows "$tmp/pout/index.json" -o "$tmp/pw.h5" >"$tmp/pw.out" 2>&1
+must "$p4d" windows "$tmp/pdata/p1" --tracks "$tmp/pout/p1/tracks.h5" -o "$tmp/pw1.h5" >"$tmp/pw1.out" 2>&1
+check "p4d windows on a batch index: both entries' windows (120 = 2 x 60 of one episode)" \
+  bash -c 'grep -q "120 windows" "$1" && grep -q " 60 windows" "$2"' _ "$tmp/pw.out" "$tmp/pw1.out"
 
 section manifest
 mkdir -p "$tmp/m"
