@@ -93,6 +93,19 @@ must "$p4d" windows "$tmp/pout/index.json" -o "$tmp/pw.h5" >"$tmp/pw.out" 2>&1
 must "$p4d" windows "$tmp/pdata/p1" --tracks "$tmp/pout/p1/tracks.h5" -o "$tmp/pw1.h5" >"$tmp/pw1.out" 2>&1
 check "p4d windows on a batch index: both entries' windows (120 = 2 x 60 of one episode)" \
   bash -c 'grep -q "120 windows" "$1" && grep -q " 60 windows" "$2"' _ "$tmp/pw.out" "$tmp/pw1.out"
+check "python: p4d_tracks.read_index and TrackWindowDataset.from_index read the same 2 entries, 120 windows" \
+  env PYTHONPATH="$root/python" "$python" - "$tmp/pout/index.json" "$tmp/pw.h5" <<'PY'
+import sys, h5py, p4d_tracks
+entries = p4d_tracks.read_index(sys.argv[1])
+assert [e.rsplit("/", 1)[1] for e, _ in entries] == ["p1", "p2"] and all(t.endswith("tracks.h5") for _, t in entries), entries
+windows = sum(len(p4d_tracks.EpisodeWindows(e, t, p4d_tracks.WindowOptions())) for e, t in entries)
+assert windows == 120, windows
+try:
+    from p4d_tracks import TrackWindowDataset
+    assert len(TrackWindowDataset.from_index(sys.argv[1])) == 120
+except ImportError:
+    pass  # torch absent: the numpy reader alone
+PY
 
 section manifest
 mkdir -p "$tmp/m"

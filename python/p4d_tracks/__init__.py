@@ -5,10 +5,11 @@ The windows are the same, bit for bit, as the ones `p4d train` trains on (docs/t
 episode and frame index, so existing PyTorch training code (openpi, OpenVLA-OFT, LeRobot) can join the point
 tracks to its own samples.
 """
+from .dataset_index import read_index
 from .tracks import Tracks, read_tracks
 from .windows import EpisodeWindows, WindowOptions, read_frame_table, select_track_ids, SplitMix64
 
-__all__ = ["Tracks", "read_tracks", "EpisodeWindows", "WindowOptions", "read_frame_table", "select_track_ids",
+__all__ = ["read_index", "Tracks", "read_tracks", "EpisodeWindows", "WindowOptions", "read_frame_table", "select_track_ids",
            "SplitMix64", "TrackWindowDataset"]
 
 

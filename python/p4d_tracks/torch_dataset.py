@@ -25,6 +25,13 @@ class TrackWindowDataset(Dataset):
         self.episodes: List[EpisodeWindows] = [EpisodeWindows(e, t, options) for e, t in zip(episodes, tracks)]
         self.index = [(e, t) for e, ep in enumerate(self.episodes) for t in range(len(ep))]
 
+    @classmethod
+    def from_index(cls, path: str, options: Optional[WindowOptions] = None) -> "TrackWindowDataset":
+        """The finished entries of a `p4d batch` dataset index (OUT/index.json), as `p4d train` reads it."""
+        from .dataset_index import read_index
+        entries = read_index(path)
+        return cls([e for e, _ in entries], [t for _, t in entries], options)
+
     def __len__(self) -> int:
         return len(self.index)
 
