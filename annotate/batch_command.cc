@@ -134,14 +134,19 @@ pid_t StartWorker(const BatchArgs& args, const Entry& e) {
   _exit(1);
 }
 
+// The track summary annotate wrote for the entry (frames, points, visible_fraction).
+nlohmann::json TrackSummary(const fs::path& summary) {
+  const nlohmann::json track = nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
+  return track.is_object() ? track : nlohmann::json::object();
+}
+
 // What a finished worker left: its status, the last line of its log as the error, annotate's track summary.
 void Finish(const BatchArgs& args, int wait_status, Entry* e) {
   const bool ok = WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0;
   const fs::path summary = fs::path(args.output) / e->key / "summary.json";
   if (ok && fs::exists(summary)) {
     e->status = "done";
-    e->track = nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
-    if (!e->track.is_object()) e->track = nlohmann::json::object();
+    e->track = TrackSummary(summary);
     return;
   }
   e->status = "failed";
@@ -174,8 +179,7 @@ void RunBatchCommand(const BatchArgs& args) {
     const fs::path summary = fs::path(args.output) / e.key / "summary.json";
     if (!fs::exists(summary)) continue;
     e.status = "kept";
-    e.track = nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
-    if (!e.track.is_object()) e.track = nlohmann::json::object();
+    e.track = TrackSummary(summary);
   }
   WriteIndex(args, entries);
   ProgressBar progress;

@@ -19,7 +19,8 @@ constexpr int kNoiseStride = 3;         // every third pixel for the noise
 constexpr double kRegularStep = 0.7;    // quantised steps: the lower quartile at least this x the median
 constexpr size_t kMinQuantisedBins = 3; // c is fitted when at least this many bins are quantised
 
-std::vector<int> Spread(int frames, int count, int last) {
+// `count` frame indices spread evenly over [0, last].
+std::vector<int> Spread(int count, int last) {
   std::vector<int> chosen;
   const int n = std::min(count, last + 1);
   for (int k = 0; k < n; ++k) chosen.push_back(n == 1 ? 0 : static_cast<int>(std::lround(double(k) * last / (n - 1))));
@@ -67,8 +68,8 @@ SensorModel RunSensorFit(const Episode& episode, const SensorFitOptions& options
   const int frames = episode.num_frames();
   if (frames < 2) throw InputError(episode.path, "frames", "at least 2 (the noise compares frames)", std::to_string(frames));
   SensorModel model;
-  const std::vector<int> pairs = Spread(frames, options.frame_pairs, frames - 2);
-  const std::vector<int> hole_frames = Spread(frames, options.hole_frames, frames - 1);
+  const std::vector<int> pairs = Spread(options.frame_pairs, frames - 2);
+  const std::vector<int> hole_frames = Spread(options.hole_frames, frames - 1);
   ProgressStart(progress, "sensor fit", episode.num_cameras() * static_cast<int64_t>(pairs.size() + hole_frames.size()));
   const cv::Mat window = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * options.edge_px + 1, 2 * options.edge_px + 1));
   for (int c = 0; c < episode.num_cameras(); ++c) {

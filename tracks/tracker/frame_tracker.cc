@@ -72,7 +72,7 @@ void FrameTracker::SetUpQueries(int num_points, const Tracks* queries) {
   for (int c = 0; c < num_cameras_; ++c) views_[c] = LoadView(episode_, c, query_frame_);
   DepthNoise noise{std::max(options_.depth_noise_floor_m, 0.0), options_.depth_noise_at_1m_m};
   if (options_.depth_noise_at_1m_m < 0) {
-    noise = EstimateDepthNoise(episode_, views_, query_frame_);
+    noise = EstimateDepthNoise(episode_, views_, context_.rays, query_frame_);
     if (options_.depth_noise_floor_m >= 0) noise.floor_m = options_.depth_noise_floor_m;
   }
   margin_ = {options_.depth_margin_m, options_.depth_margin_rel, noise};
@@ -182,7 +182,6 @@ void FrameTracker::StartVisibilityAndTemplates() {
     query_normal_[i] = QueryNormal(cameras, queries_.point[i], margin_, options_.edge_jump_rel);
   }
   position_ = queries_.point;
-  velocity_.assign(n, Vec3::Zero());
   filters_ = std::vector<PointFilter>(position_.begin(), position_.end());
   for (int c = 0; c < num_cameras_; ++c) {
     for (int i = 0; i < n; ++i) {
@@ -251,7 +250,6 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
   }
   position_ = queries_.point;
   StartKeyframes();
-  std::fill(velocity_.begin(), velocity_.end(), Vec3::Zero());
   filters_ = std::vector<PointFilter>(position_.begin(), position_.end());
   for (Part& part : parts_) part.pose = part.previous = Eigen::Isometry3d::Identity();
   current = std::move(views_);
@@ -612,9 +610,8 @@ void FrameTracker::UpdatePoints(const Observations& observed) {
   // 46.8, sensor-like pick 54.4 / 56.1.)
   for (int i = 0; i < n; ++i) result_.summary.unseen_held += seen[i] ? 0 : 1;
   for (int i = 0; i < n; ++i) {
-    velocity_[i] = updated[i] - position_[i];
     if (!held_static_[i] && part_of_[i] < 0 && (updated[i] - filters_[i].position()).norm() > 0) {
-      filters_[i].Reset(updated[i], velocity_[i]);  // moved by its neighbours
+      filters_[i].Reset(updated[i], updated[i] - position_[i]);  // moved by its neighbours
     }
   }
   position_ = updated;

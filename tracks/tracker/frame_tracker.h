@@ -108,7 +108,7 @@ class FrameTracker {
   PosedBodies* kinematics_ = nullptr;         // robot_ when there are parts to pose
   std::vector<int> kinematic_bodies_;         // per part, -1 = tracked
   std::vector<Vec3> query_normal_;
-  std::vector<Vec3> position_, velocity_;     // current positions, and their last step (the flow's prediction)
+  std::vector<Vec3> position_;                // current positions
   std::vector<PointFilter> filters_;          // per query tracked alone: its position filtered over the frames
   PointFilterNoise filter_noise_;
   std::vector<cv::Mat> template_image_;       // per camera: the query frame's grey image

@@ -20,7 +20,8 @@ constexpr double kMinRayCosine = 0.05;
 }  // namespace
 
 
-DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views, int query_frame) {
+DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views,
+                              const std::vector<RayTable>& rays, int query_frame) {
   const int num_frames = episode.num_frames();
   if (num_frames < 2) return {};
   // The next frame (the sensor's own noise), and frames spread over the episode (with a moving camera, the poses'
@@ -33,13 +34,12 @@ DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& v
   std::vector<StillChange> changes;
   for (int c = 0; c < episode.num_cameras(); ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
-    const RayTable rays = camera.is_moving() ? RayTable::Compute(camera.intrinsics) : RayTable{};
     for (int other : others) {
       const View second = LoadView(episode, c, other);
       const View& first = views[c];
       AppendStillChanges({&first.depth, first.mask.data.empty() ? nullptr : &first.mask, first.world_from_camera},
                          {&second.depth, second.mask.data.empty() ? nullptr : &second.mask, second.world_from_camera},
-                         camera, rays, kNoisePixelStride, &changes);
+                         camera, rays[c], kNoisePixelStride, &changes);
     }
   }
   if (changes.size() < kMinNoiseSamples) return {};

@@ -25,7 +25,8 @@ struct DepthMargin {
 // with pixel; a moving one moves each pixel with the two poses and compares it with the depth where it lands, so
 // the poses' error counts as noise too; changes above 5 % of the depth (moving things, edges) are not noise, holes
 // are skipped; FitDepthNoise gives the model. Zero with a single frame or too few still pixels.
-DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views, int query_frame);
+DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views,
+                              const std::vector<RayTable>& rays, int query_frame);
 
 // Where a world point projects in `view` and the depth there (DepthNear the predicted depth): false when it lies
 // behind the camera, projects outside the image or finds no depth.
