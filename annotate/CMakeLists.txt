@@ -1,6 +1,7 @@
 add_library(p4d_cli STATIC
   annotate_command.cc
   batch_command.cc
+  batch_plan.cc
   bench_command.cc
   calibrate_command.cc
   eval_command.cc
@@ -20,7 +21,7 @@ add_library(p4d_cli STATIC
 )
 target_link_libraries(p4d_cli
   PUBLIC p4d_export p4d_train p4d_calib p4d_lift p4d_segment p4d_sim p4d_synthetic p4d_tracker nlohmann_json::nlohmann_json
-  PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
+  PRIVATE p4d_warnings p4d_hdf5 CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
 target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Every command includes CLI11, fmt and nlohmann-json: unity batches (P4D_UNITY_BATCH, CMakeLists.txt).
@@ -28,3 +29,5 @@ set_target_properties(p4d_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE $
 
 add_executable(p4d main.cc)
 target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)
+
+p4d_add_test(batch_plan_test SOURCES batch_plan_test.cc LIBS p4d_cli p4d_hdf5)

@@ -1,22 +1,26 @@
-// p4d batch INPUT -o OUT: `p4d annotate` over a dataset — a folder of episodes or a CSV manifest — one worker process
-// per entry (a crash stays in its entry), up to --jobs at once, resumable: an entry whose output is complete is
-// kept, an interrupted one is completed by annotate's own resume, a failing one is recorded with its error and the
-// batch goes on. OUT/index.json lists every entry (status, frames, points, visible share, seconds, error), rewritten
-// atomically after each one. Exit 0 when every entry is done, 3 when some failed, 2 for bad input.
+// p4d batch INPUT -o OUT: `p4d annotate` over a dataset (annotate/batch_plan.h says what the entries are) — one
+// worker process per entry (a crash stays in its entry), up to --jobs at once, resumable: an entry whose output is
+// complete is kept, an interrupted one is completed by annotate's own resume, a failing one is recorded with its
+// error and the batch goes on. Each finished entry leaves a record OUT/logs/<key>.json; OUT/index.json lists every
+// entry (status, frames, points, visible share, seconds, peak memory, error), rewritten atomically after each one.
+// --shard i/n runs one deterministic shard (several may run at once on one OUT), --merge only writes the index,
+// --slurm submits the shards as a Slurm job array and the merge as a job after it.
+// Exit 0 when every entry is done, 3 when some failed, 2 for bad input.
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <map>
-#include <regex>
 #include <sstream>
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include "annotate/batch_plan.h"
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/atomic_file.h"
@@ -27,6 +31,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kSomeFailedExitCode = 3;  // the batch ran, some entries failed (their errors are in index.json)
+constexpr double kKilobytesPerMegabyte = 1024.0;  // ru_maxrss is in kilobytes on Linux
 
 struct BatchArgs {
   std::string input;
@@ -34,94 +39,98 @@ struct BatchArgs {
   int jobs = 1;
   int max_failures = -1;
   std::string annotate_options;
+  std::string shard;  // "i/n", empty = all entries
+  bool merge = false;
+  bool slurm = false;
+  bool slurm_dry_run = false;
+  int slurm_shards = 4;
+  int slurm_cpus_per_task = 1;
+  std::string slurm_partition;
+  std::string slurm_time;
+  std::string slurm_memory;
+  std::string sbatch = "sbatch";
 };
 
-struct Entry {
-  std::string key;   // the output folder's name under OUT
-  std::string path;  // the episode
+// An entry and what is known of it.
+struct EntryState {
+  BatchEntry entry;
   std::string status = "pending";  // pending, done, kept (done by an earlier run), failed
   std::string error;
   double seconds = 0;
+  double peak_memory_mb = 0;  // the worker's peak resident memory
   nlohmann::json track = nlohmann::json::object();  // frames, points, visible_fraction from annotate's summary
 };
 
-bool IsEpisode(const fs::path& folder) {
-  return fs::exists(folder / "rig.yaml") || (fs::exists(folder / "rgb.txt") && fs::exists(folder / "depth.txt"));
+fs::path SummaryPath(const BatchArgs& args, const BatchEntry& e) { return fs::path(args.output) / e.key / "summary.json"; }
+fs::path LogPath(const BatchArgs& args, const BatchEntry& e) { return fs::path(args.output) / "logs" / (e.key + ".log"); }
+fs::path RecordPath(const BatchArgs& args, const BatchEntry& e) {
+  return fs::path(args.output) / "logs" / (e.key + ".json");
 }
 
-void CheckKey(const std::string& where, const std::string& key) {
-  static const std::regex kKey("[A-Za-z0-9_][A-Za-z0-9_.-]*");
-  if (!std::regex_match(key, kKey)) {
-    throw InputError(where, "key", "a folder name of letters, digits, '_', '.', '-' (not starting with '.')", "'" + key + "'");
-  }
+// The track summary annotate wrote for the entry (frames, points, visible_fraction).
+nlohmann::json TrackSummary(const fs::path& summary) {
+  const nlohmann::json track =
+      nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
+  return track.is_object() ? track : nlohmann::json::object();
 }
 
-// The entries: every episode folder directly under INPUT (sorted by name), or the rows of a CSV manifest
-// ("path[,key]"; '#' comments, a "path,key" header allowed; relative paths from the manifest's folder; the key
-// defaults to the path's last folder name).
-std::vector<Entry> ReadEntries(const std::string& input) {
-  std::vector<Entry> entries;
-  const fs::path in(input);
-  if (fs::is_directory(in)) {
-    for (const fs::directory_entry& d : fs::directory_iterator(in)) {
-      if (!d.is_directory() || !IsEpisode(d.path())) continue;
-      Entry e;
-      e.key = d.path().filename().string();
-      e.path = d.path().string();
-      entries.push_back(e);
-    }
-    std::sort(entries.begin(), entries.end(), [](const Entry& a, const Entry& b) { return a.key < b.key; });
-    if (entries.empty()) throw InputError(input, "folder", "episode folders (with rig.yaml, or TUM's rgb.txt and depth.txt)", "none");
-  } else {
-    if (in.extension() != ".csv") throw InputError(input, "input", "a folder of episodes or a .csv manifest", "another file");
-    const std::string text = ReadFileToString(input);
-    std::istringstream lines(text);
-    std::string line;
-    int number = 0;
-    while (std::getline(lines, line)) {
-      ++number;
-      if (line.empty() || line[0] == '#' || line.rfind("path", 0) == 0) continue;
-      const size_t comma = line.find(',');
-      Entry e;
-      fs::path path = line.substr(0, comma);
-      if (path.is_relative()) path = in.parent_path() / path;
-      e.path = path.lexically_normal().string();
-      e.key = comma == std::string::npos ? path.lexically_normal().filename().string() : line.substr(comma + 1);
-      CheckKey(input + ": line " + std::to_string(number), e.key);
-      if (!IsEpisode(path)) throw InputError(input, "line " + std::to_string(number), "an episode folder", "'" + e.path + "'");
-      entries.push_back(e);
-    }
-    if (entries.empty()) throw InputError(input, "entries", "at least one 'path[,key]' row", "none");
+// The entry as OUT holds it now: done when annotate's summary is there, failed when its last record says so, else
+// pending; seconds and memory from its record.
+EntryState StateOnDisk(const BatchArgs& args, const BatchEntry& e) {
+  EntryState state;
+  state.entry = e;
+  const fs::path record_path = RecordPath(args, e);
+  nlohmann::json record = nlohmann::json::object();
+  if (fs::exists(record_path)) record = nlohmann::json::parse(ReadFileToString(record_path.string()));
+  state.seconds = record.value("seconds", 0.0);
+  state.peak_memory_mb = record.value("peak_memory_mb", 0.0);
+  if (fs::exists(SummaryPath(args, e))) {
+    state.status = "done";
+    state.track = TrackSummary(SummaryPath(args, e));
+  } else if (record.value("status", "") == "failed") {
+    state.status = "failed";
+    state.error = record.value("error", "");
   }
-  std::map<std::string, int> seen;
-  for (const Entry& e : entries) {
-    if (++seen[e.key] > 1) throw InputError(input, "key", "one entry per key", "'" + e.key + "' twice");
-  }
-  return entries;
+  return state;
 }
 
-void WriteIndex(const BatchArgs& args, const std::vector<Entry>& entries) {
+void WriteRecord(const BatchArgs& args, const EntryState& s) {
+  WriteFileAtomically(RecordPath(args, s.entry).string(),
+                      nlohmann::json({{"status", s.status}, {"error", s.error}, {"seconds", s.seconds},
+                                      {"peak_memory_mb", s.peak_memory_mb}})
+                              .dump(2) +
+                          "\n");
+}
+
+// OUT/index.json: `states` for the entries this run owns (`owned`), the others as OUT holds them now (other shards
+// may be running).
+void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, const std::vector<bool>& owned) {
   nlohmann::json list = nlohmann::json::array();
   int done = 0, failed = 0;
-  for (const Entry& e : entries) {
-    list.push_back({{"key", e.key}, {"episode", e.path}, {"status", e.status}, {"error", e.error},
-                    {"seconds", e.seconds}, {"tracks", e.status == "done" || e.status == "kept" ? e.key + "/tracks.h5" : ""},
-                    {"frames", e.track.value("frames", 0)}, {"points", e.track.value("points", 0)},
-                    {"visible_fraction", e.track.value("visible_fraction", 0.0)}});
-    done += e.status == "done" || e.status == "kept";
-    failed += e.status == "failed";
+  for (size_t i = 0; i < states.size(); ++i) {
+    const EntryState s = owned[i] ? states[i] : StateOnDisk(args, states[i].entry);
+    const bool finished = s.status == "done" || s.status == "kept";
+    nlohmann::json item = {{"key", s.entry.key}, {"episode", s.entry.episode}, {"status", s.status},
+                           {"error", s.error}, {"seconds", s.seconds}, {"peak_memory_mb", s.peak_memory_mb},
+                           {"tracks", finished ? s.entry.key + "/tracks.h5" : ""},
+                           {"frames", s.track.value("frames", 0)}, {"points", s.track.value("points", 0)},
+                           {"visible_fraction", s.track.value("visible_fraction", 0.0)}};
+    list.push_back(item);
+    done += finished;
+    failed += s.status == "failed";
   }
   WriteFileAtomically((fs::path(args.output) / "index.json").string(),
                       nlohmann::json({{"input", args.input}, {"entries", list}, {"done", done}, {"failed", failed},
-                                      {"pending", static_cast<int>(entries.size()) - done - failed}})
+                                      {"pending", static_cast<int>(states.size()) - done - failed}})
                               .dump(2) +
                           "\n");
 }
 
 // Starts `p4d annotate` for the entry; its output goes to OUT/logs/KEY.log.
-pid_t StartWorker(const BatchArgs& args, const Entry& e) {
-  const std::string log = (fs::path(args.output) / "logs" / (e.key + ".log")).string();
-  std::vector<std::string> argv = {"/proc/self/exe", "annotate", e.path, "-o", (fs::path(args.output) / e.key).string()};
+pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
+  const std::string log = LogPath(args, e).string();
+  fs::create_directories(LogPath(args, e).parent_path());
+  std::vector<std::string> argv = {"/proc/self/exe", "annotate", e.episode, "-o", (fs::path(args.output) / e.key).string()};
   if (!args.annotate_options.empty()) argv.insert(argv.end(), {"--options", args.annotate_options});
   const pid_t pid = fork();
   if (pid != 0) return pid;
@@ -134,91 +143,163 @@ pid_t StartWorker(const BatchArgs& args, const Entry& e) {
   _exit(1);
 }
 
-// The track summary annotate wrote for the entry (frames, points, visible_fraction).
-nlohmann::json TrackSummary(const fs::path& summary) {
-  const nlohmann::json track = nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
-  return track.is_object() ? track : nlohmann::json::object();
-}
-
-// What a finished worker left: its status, the last line of its log as the error, annotate's track summary.
-void Finish(const BatchArgs& args, int wait_status, Entry* e) {
+// What a finished worker left: its status, the last error line of its log as the error, annotate's track summary.
+void Finish(const BatchArgs& args, int wait_status, EntryState* s) {
   const bool ok = WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0;
-  const fs::path summary = fs::path(args.output) / e->key / "summary.json";
-  if (ok && fs::exists(summary)) {
-    e->status = "done";
-    e->track = TrackSummary(summary);
+  if (ok && fs::exists(SummaryPath(args, s->entry))) {
+    s->status = "done";
+    s->track = TrackSummary(SummaryPath(args, s->entry));
     return;
   }
-  e->status = "failed";
-  std::istringstream log(ReadFileToString((fs::path(args.output) / "logs" / (e->key + ".log")).string()));
-  std::string line;
-  while (std::getline(log, line)) {
-    if (line.find("error") != std::string::npos) e->error = line;
+  s->status = "failed";
+  std::istringstream log(ReadFileToString(LogPath(args, s->entry).string()));
+  for (std::string line; std::getline(log, line);) {
+    if (line.find("error") != std::string::npos) s->error = line;
   }
-  if (e->error.empty()) {
-    e->error = WIFSIGNALED(wait_status) ? fmt::format("killed by signal {}", WTERMSIG(wait_status))
+  if (s->error.empty()) {
+    s->error = WIFSIGNALED(wait_status) ? fmt::format("killed by signal {}", WTERMSIG(wait_status))
                                         : fmt::format("exit {}", WEXITSTATUS(wait_status));
   }
 }
 
-void RunBatchCommand(const BatchArgs& args) {
-  if (args.jobs < 1) throw InputError("batch", "--jobs", "at least 1", std::to_string(args.jobs));
-  std::vector<Entry> entries = ReadEntries(args.input);
-  // OUT remembers the options its entries were made with: a rerun with the same ones completes it, other ones are
-  // refused (annotate would refuse each entry) rather than mixing outputs.
+// One line per finished entry: where the dataset stands and, from this run's pace, when it will be done.
+void ReportProgress(const EntryState& s, int finished, int total, int left, double elapsed_s, int run_here) {
+  const double eta_s = run_here > 0 ? elapsed_s / run_here * left : 0;
+  Log("batch", fmt::format("[{}/{}] {} {} in {:.1f} s; {} left, elapsed {:.0f} s, ETA {:.0f} s", finished, total,
+                           s.entry.key, s.status, s.seconds, left, elapsed_s, eta_s));
+}
+
+// Runs the pending entries among `mine` (indices into `states`), --jobs at once. Returns the failures.
+int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std::vector<bool>& owned,
+               std::vector<EntryState>* states) {
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point start = Clock::now();
+  std::map<pid_t, std::pair<size_t, Clock::time_point>> running;
+  int failures = 0, finished = 0, run_here = 0, left = 0;
+  for (size_t i : mine) left += (*states)[i].status != "kept";
+  finished = static_cast<int>(mine.size()) - left;
+  auto stop = [&] { return args.max_failures >= 0 && failures > args.max_failures; };
+  size_t next = 0;
+  while (next < mine.size() || !running.empty()) {
+    while (next < mine.size() && static_cast<int>(running.size()) < args.jobs && !stop()) {
+      const size_t i = mine[next++];
+      if ((*states)[i].status != "kept") running[StartWorker(args, (*states)[i].entry)] = {i, Clock::now()};
+    }
+    if (running.empty()) break;
+    int wait_status = 0;
+    rusage usage{};
+    const pid_t pid = wait4(-1, &wait_status, 0, &usage);
+    const auto it = running.find(pid);
+    if (it == running.end()) continue;
+    EntryState& s = (*states)[it->second.first];
+    s.seconds = std::chrono::duration<double>(Clock::now() - it->second.second).count();
+    s.peak_memory_mb = static_cast<double>(usage.ru_maxrss) / kKilobytesPerMegabyte;
+    Finish(args, wait_status, &s);
+    WriteRecord(args, s);
+    failures += s.status == "failed";
+    running.erase(it);
+    WriteIndex(args, *states, owned);
+    ReportProgress(s, ++finished, static_cast<int>(mine.size()), --left,
+                   std::chrono::duration<double>(Clock::now() - start).count(), ++run_here);
+  }
+  if (stop()) Log("batch", "stopped starting entries after --max-failures");
+  return failures;
+}
+
+// OUT remembers the options its entries were made with: a rerun with the same ones completes it, other ones are
+// refused (annotate would refuse each entry) rather than mixing outputs.
+void CheckOptionsMarker(const BatchArgs& args, bool create) {
   const std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
   const fs::path marker = fs::path(args.output) / ".p4d_batch";
   if (fs::exists(marker) && ReadFileToString(marker.string()) != options) {
     throw InputError(marker.string(), "options", "the annotate options of this run (remove OUT or choose another)",
                      "those of an earlier run");
   }
+  if (!create) return;
   fs::create_directories(fs::path(args.output) / "logs");
   if (!fs::exists(marker)) WriteFileAtomically(marker.string(), options);
-  // Entries finished by an earlier run are kept as they are.
-  for (Entry& e : entries) {
-    const fs::path summary = fs::path(args.output) / e.key / "summary.json";
-    if (!fs::exists(summary)) continue;
-    e.status = "kept";
-    e.track = TrackSummary(summary);
+}
+
+// Writes OUT/slurm/array.sh and merge.sh and submits them (the merge after the array, whatever its tasks' states);
+// with --slurm-dry-run prints them instead and writes nothing.
+void SubmitSlurm(const BatchArgs& args, size_t num_entries) {
+  if (args.slurm_shards < 1) throw InputError("batch", "--slurm-shards", "at least 1", std::to_string(args.slurm_shards));
+  if (args.slurm_cpus_per_task < 1) {
+    throw InputError("batch", "--slurm-cpus-per-task", "at least 1", std::to_string(args.slurm_cpus_per_task));
   }
-  WriteIndex(args, entries);
-  ProgressBar progress;
-  ProgressStart(&progress, "batch", static_cast<int64_t>(entries.size()));
-  using Clock = std::chrono::steady_clock;
-  std::map<pid_t, std::pair<size_t, Clock::time_point>> running;
-  size_t next = 0;
-  int failures = 0;
-  auto stop = [&] { return args.max_failures >= 0 && failures > args.max_failures; };
-  while (next < entries.size() || !running.empty()) {
-    while (next < entries.size() && static_cast<int>(running.size()) < args.jobs && !stop()) {
-      if (entries[next].status == "kept") {
-        ProgressAdvance(&progress);
-        ++next;
-        continue;
-      }
-      running[StartWorker(args, entries[next])] = {next, Clock::now()};
-      ++next;
+  SlurmJob job;
+  job.p4d = fs::read_symlink("/proc/self/exe").string();
+  job.input = fs::absolute(args.input).lexically_normal().string();
+  job.output = fs::absolute(args.output).lexically_normal().string();
+  if (!args.annotate_options.empty()) {
+    job.batch_flags = {"--annotate-options", fs::absolute(args.annotate_options).lexically_normal().string()};
+  }
+  if (args.max_failures >= 0) job.batch_flags.insert(job.batch_flags.end(), {"--max-failures", std::to_string(args.max_failures)});
+  job.shards = std::min<int>(args.slurm_shards, static_cast<int>(num_entries));
+  job.cpus_per_task = args.slurm_cpus_per_task;
+  job.partition = args.slurm_partition;
+  job.time_limit = args.slurm_time;
+  job.memory = args.slurm_memory;
+  const SlurmScripts scripts = MakeSlurmScripts(job);
+  if (args.slurm_dry_run) {
+    std::fputs(fmt::format("# {}/slurm/array.sh\n{}\n# {}/slurm/merge.sh\n{}", job.output, scripts.array, job.output,
+                           scripts.merge)
+                   .c_str(),
+               stdout);
+    return;
+  }
+  CheckOptionsMarker(args, true);
+  const fs::path folder = fs::path(job.output) / "slurm";
+  fs::create_directories(folder);
+  WriteFileAtomically((folder / "array.sh").string(), scripts.array);
+  WriteFileAtomically((folder / "merge.sh").string(), scripts.merge);
+  auto submit = [&](const std::string& flags, const fs::path& script) {
+    const std::string command = ShellQuote(args.sbatch) + " --parsable " + flags + ShellQuote(script.string());
+    std::FILE* pipe = popen(command.c_str(), "r");
+    if (pipe == nullptr) throw InputError("batch", "--sbatch", "a runnable sbatch", "'" + args.sbatch + "'");
+    char buffer[256] = {};
+    const std::string reply = std::fgets(buffer, sizeof(buffer), pipe) ? buffer : "";
+    const int rc = pclose(pipe);
+    const std::string id = reply.substr(0, reply.find_first_of(";\n"));
+    if (rc != 0 || id.empty()) {
+      throw InputError(script.string(), "sbatch", "a job id from sbatch --parsable", fmt::format("exit {}", rc));
     }
-    if (running.empty()) break;
-    int wait_status = 0;
-    const pid_t pid = waitpid(-1, &wait_status, 0);
-    const auto it = running.find(pid);
-    if (it == running.end()) continue;
-    Entry& e = entries[it->second.first];
-    e.seconds = std::chrono::duration<double>(Clock::now() - it->second.second).count();
-    Finish(args, wait_status, &e);
-    failures += e.status == "failed";
-    running.erase(it);
-    WriteIndex(args, entries);
-    ProgressAdvance(&progress);
+    return id;
+  };
+  const std::string array_id = submit("", folder / "array.sh");
+  const std::string merge_id = submit("--dependency=afterany:" + array_id + " ", folder / "merge.sh");
+  std::fputs(fmt::format("{} {}\n", array_id, merge_id).c_str(), stdout);
+  Log("batch", fmt::format("submitted {} shards as job array {}, merge job {} (index: {}/index.json)", job.shards,
+                           array_id, merge_id, job.output));
+}
+
+void RunBatchCommand(const BatchArgs& args) {
+  if (args.jobs < 1) throw InputError("batch", "--jobs", "at least 1", std::to_string(args.jobs));
+  const Shard shard = args.shard.empty() ? Shard{} : ParseShard(args.shard, "--shard");
+  const std::vector<BatchEntry> entries = ReadBatchEntries(args.input);
+  if (args.slurm || args.slurm_dry_run) return SubmitSlurm(args, entries.size());
+  CheckOptionsMarker(args, true);
+  std::vector<EntryState> states;
+  for (const BatchEntry& e : entries) states.push_back(StateOnDisk(args, e));
+  const std::vector<size_t> mine = args.merge ? std::vector<size_t>{} : ShardEntries(entries.size(), shard);
+  std::vector<bool> owned(entries.size(), args.merge);
+  for (size_t i : mine) {
+    owned[i] = true;
+    if (states[i].status == "done") states[i].status = "kept";
   }
-  ProgressFinish(&progress);
-  int done = 0;
-  for (const Entry& e : entries) done += e.status == "done" || e.status == "kept";
-  Log("batch", fmt::format("{} of {} entries done, {} failed{}; index: {}", done, entries.size(), failures,
-                           stop() ? " (stopped after --max-failures)" : "",
+  WriteIndex(args, states, owned);
+  const int failures = RunEntries(args, mine, owned, &states);
+  int done = 0, failed = 0;
+  for (size_t i = 0; i < states.size(); ++i) {
+    if (!owned[i]) continue;
+    done += states[i].status == "done" || states[i].status == "kept";
+    failed += states[i].status == "failed";
+  }
+  const int total = static_cast<int>(args.merge ? entries.size() : mine.size());
+  Log("batch", fmt::format("{} of {} entries done, {} failed{}; index: {}", done, total, failed,
+                           args.shard.empty() ? "" : " (shard " + args.shard + ")",
                            (fs::path(args.output) / "index.json").string()));
-  if (failures > 0) std::exit(kSomeFailedExitCode);
+  if (failures > 0 || failed > 0) std::exit(kSomeFailedExitCode);
 }
 
 }  // namespace
@@ -226,9 +307,11 @@ void RunBatchCommand(const BatchArgs& args) {
 void AddBatchCommand(CLI::App* app) {
   auto args = std::make_shared<BatchArgs>();
   CLI::App* sub = app->add_subcommand(
-      "batch", "p4d annotate over a dataset (a folder of episodes or a CSV manifest of 'path[,key]' rows): one worker "
-               "process per entry, resumable, failures recorded in OUT/index.json (exit 3 when some failed)");
-  sub->add_option("INPUT", args->input, "A folder of episode folders, or a .csv manifest")->required();
+      "batch", "p4d annotate over a dataset (a folder of episodes, a CSV or YAML manifest, a robomimic HDF5 file): one "
+               "worker process per entry, resumable, shards, Slurm arrays; failures recorded in OUT/index.json (exit 3 "
+               "when some failed)");
+  sub->add_option("INPUT", args->input, "A folder of episode folders, a .csv or .yaml manifest, or an HDF5 file")
+      ->required();
   sub->add_option("-o,--output", args->output, "Output folder: OUT/<key>/ per entry, OUT/index.json, OUT/logs/")
       ->required();
   sub->add_option("--jobs", args->jobs, "Worker processes at once, >= 1")->capture_default_str();
@@ -237,6 +320,19 @@ void AddBatchCommand(CLI::App* app) {
       ->capture_default_str();
   sub->add_option("--annotate-options", args->annotate_options,
                   "Options file for every entry's p4d annotate (TOML/INI with an [annotate] section)");
+  sub->add_option("--shard", args->shard, "Run only shard i of n (i/n, 0 <= i < n): every n-th entry from the i-th");
+  sub->add_flag("--merge", args->merge, "Run nothing: write OUT/index.json from what every shard left");
+  sub->add_flag("--slurm", args->slurm, "Submit the shards as a Slurm job array and a merge job after it");
+  sub->add_flag("--slurm-dry-run", args->slurm_dry_run, "Print the Slurm scripts --slurm would submit; write nothing");
+  sub->add_option("--slurm-shards", args->slurm_shards, "Array tasks (shards), >= 1 (at most one per entry)")
+      ->capture_default_str();
+  sub->add_option("--slurm-cpus-per-task", args->slurm_cpus_per_task,
+                  "CPUs per array task, >= 1; also its worker processes (--jobs)")
+      ->capture_default_str();
+  sub->add_option("--slurm-partition", args->slurm_partition, "Partition (empty = the cluster's default)");
+  sub->add_option("--slurm-time", args->slurm_time, "Time limit per task, e.g. 04:00:00 (empty = the partition's)");
+  sub->add_option("--slurm-mem", args->slurm_memory, "Memory per task, e.g. 8G (empty = the partition's default)");
+  sub->add_option("--sbatch", args->sbatch, "The sbatch command")->capture_default_str();
   sub->callback([args] { RunBatchCommand(*args); });
 }
 

@@ -18,7 +18,10 @@ AtomicFile::AtomicFile(std::string final_path) : final_path_(std::move(final_pat
   if (!parent.empty() && !fs::is_directory(parent)) {
     throw InputError(final_path_, "output directory", "an existing directory", "'" + parent.string() + "' missing");
   }
-  temp_path_ = final_path_ + ".tmp." + std::to_string(::getpid());
+  // Unique per process and host: shards of one batch on several nodes may write the same file of a shared folder.
+  char host[64] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  temp_path_ = final_path_ + ".tmp." + host + "." + std::to_string(::getpid());
 }
 
 AtomicFile::~AtomicFile() {

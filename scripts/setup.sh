@@ -19,6 +19,8 @@ PACKAGES=(
   # Python readers of the project's formats and the PyTorch Dataset (python/), used by the test suite; GNU time
   # for the memory checks
   python3 python3-numpy python3-h5py python3-torch time
+  # a real single-node Slurm cluster for the tests of p4d batch --slurm (tests/slurm_cluster.sh)
+  slurmctld slurmd slurm-client munge
 )
 
 missing=()
