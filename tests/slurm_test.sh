@@ -13,14 +13,13 @@ trap 'slurm_stop; rm -rf "$tmp"' EXIT
 python=/usr/bin/python3
 
 printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\n' >"$tmp/annotate.ini"
-# Eight entries: copies of a 40-frame synthetic episode (about a second each), ep_3 with a depth image missing.
-must "$p4d" synth "$tmp/proto" --num-frames 40 >/dev/null 2>&1
-if in_section; then
-  mkdir -p "$tmp/data"
-  for i in $(seq 0 7); do cp -r "$tmp/proto" "$tmp/data/ep_$i"; done
-  rm "$tmp/data/ep_3/cam0/depth/000005.png"
-fi
-must slurm_start
+# Eight entries: copies of a 40-frame synthetic episode (about a second each), ep_3 with a depth image missing. Every
+# section needs them and the cluster: made outside `must` (which runs only inside a selected section).
+"$p4d" synth "$tmp/proto" --num-frames 40 >/dev/null 2>&1 || fail "p4d synth failed"
+mkdir -p "$tmp/data"
+for i in $(seq 0 7); do cp -r "$tmp/proto" "$tmp/data/ep_$i"; done
+rm "$tmp/data/ep_3/cam0/depth/000005.png"
+slurm_start || fail "the single-node Slurm cluster did not start (tests/slurm_cluster.sh; logs in $slurm_dir/log)"
 export -f slurm_states  # for the checks run by bash -c
 
 # The merged index: 7 entries done, ep_3 failed with annotate's error, `pending` of them left.
