@@ -35,6 +35,7 @@ struct AnnotateArgs {
   std::string queries;
   std::string query_pixels;
   std::string robot_model;
+  EpisodeOptions episode_options;
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -88,7 +89,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       args.masks != "none") {
     throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
-  Episode episode = OpenEpisode(args.episode);
+  Episode episode = OpenEpisode(args.episode, args.episode_options);
   fs::create_directories(args.output);
   const fs::path out(args.output);
 
@@ -101,6 +102,9 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
                             {"track", OptionsJson(args.track)},
                             {"overlay", OptionsJson(args.overlay)}};
   options["track"]["robot_model"] = args.robot_model;
+  // Only options that differ from the defaults (a robomimic z-buffer's clip planes, say): folders made before
+  // these options existed keep their fingerprint.
+  if (OptionsJson(args.episode_options) != OptionsJson(EpisodeOptions{})) options["episode_options"] = OptionsJson(args.episode_options);
   options["episode"] = fs::absolute(args.episode).lexically_normal().string();
   const fs::path marker = out / ".p4d_annotate";
   if (fs::exists(marker)) {
@@ -168,13 +172,14 @@ void AddAnnotateCommand(CLI::App* app) {
   CLI::App* sub = app->add_subcommand(
       "annotate", "Annotate an episode end to end: foreground masks -> query sampling -> multi-view tracking -> "
                   "tracks.h5, tracks.ply, overlay videos and stills, summary.json. Resumes an interrupted run.");
-  sub->add_option("EPISODE", args->episode, "Episode folder")->required();
+  sub->add_option("EPISODE", args->episode, "Episode folder, or FILE.hdf5#demo_N (a robomimic demo)")->required();
   sub->add_option("-o,--output", args->output, "Output folder")->required();
   sub->add_option("--masks", args->masks,
                   "auto (the episode's masks when every camera has them, else computed: p4d segment's foreground "
                   "and instances), episode, segment (computed; `depth`, its earlier name, is accepted) or none")
       ->capture_default_str();
   AddQueryFlags(sub, &args->queries, &args->query_pixels);
+  AddOptionFlags(sub, &args->episode_options);
   AddOptionFlags(sub, &args->segment, "segment-");
   AddOptionFlags(sub, &args->track);
   AddRobotModelFlag(sub, &args->robot_model);

@@ -25,6 +25,7 @@
 #include "annotate/commands.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "tracks/tracks_io.h"
 
 namespace p4d::cli {
 namespace fs = std::filesystem;
@@ -102,13 +103,42 @@ void WriteRecord(const BatchArgs& args, const EntryState& s) {
                           "\n");
 }
 
+// For every HDF5 file of the dataset whose demos are all done: OUT/<file key>/tracks.h5 with each demo's tracks as
+// group data/<demo> (written once; a rerun keeps it). Returns the files' index entries.
+nlohmann::json GatherHdf5Files(const BatchArgs& args, const std::vector<EntryState>& states, bool write) {
+  std::map<std::string, std::vector<const EntryState*>> files;
+  std::vector<std::string> order;
+  for (const EntryState& s : states) {
+    if (s.entry.file_key.empty()) continue;
+    if (files.find(s.entry.file_key) == files.end()) order.push_back(s.entry.file_key);
+    files[s.entry.file_key].push_back(&s);
+  }
+  nlohmann::json list = nlohmann::json::array();
+  for (const std::string& key : order) {
+    std::vector<std::pair<std::string, std::string>> groups;
+    for (const EntryState* s : files[key]) {
+      if (s->status != "done" && s->status != "kept") continue;
+      groups.emplace_back("data/" + s->entry.demo, (fs::path(args.output) / s->entry.key / "tracks.h5").string());
+    }
+    const bool complete = groups.size() == files[key].size();
+    const fs::path gathered = fs::path(args.output) / key / "tracks.h5";
+    if (write && complete && !fs::exists(gathered)) GatherTracksFiles(groups, gathered.string());
+    const std::string episode = files[key].front()->entry.episode;
+    list.push_back({{"key", key}, {"input", episode.substr(0, episode.rfind('#'))},
+                    {"demos", files[key].size()}, {"done", groups.size()},
+                    {"tracks", fs::exists(gathered) ? key + "/tracks.h5" : ""}});
+  }
+  return list;
+}
+
 // OUT/index.json: `states` for the entries this run owns (`owned`), the others as OUT holds them now (other shards
 // may be running).
 void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, const std::vector<bool>& owned) {
   nlohmann::json list = nlohmann::json::array();
   int done = 0, failed = 0;
-  for (size_t i = 0; i < states.size(); ++i) {
-    const EntryState s = owned[i] ? states[i] : StateOnDisk(args, states[i].entry);
+  std::vector<EntryState> now;
+  for (size_t i = 0; i < states.size(); ++i) now.push_back(owned[i] ? states[i] : StateOnDisk(args, states[i].entry));
+  for (const EntryState& s : now) {
     const bool finished = s.status == "done" || s.status == "kept";
     nlohmann::json item = {{"key", s.entry.key}, {"episode", s.entry.episode}, {"status", s.status},
                            {"error", s.error}, {"seconds", s.seconds}, {"peak_memory_mb", s.peak_memory_mb},
@@ -121,7 +151,8 @@ void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, co
   }
   WriteFileAtomically((fs::path(args.output) / "index.json").string(),
                       nlohmann::json({{"input", args.input}, {"entries", list}, {"done", done}, {"failed", failed},
-                                      {"pending", static_cast<int>(states.size()) - done - failed}})
+                                      {"pending", static_cast<int>(states.size()) - done - failed},
+                                      {"files", GatherHdf5Files(args, now, false)}})
                               .dump(2) +
                           "\n");
 }
@@ -289,6 +320,13 @@ void RunBatchCommand(const BatchArgs& args) {
   }
   WriteIndex(args, states, owned);
   const int failures = RunEntries(args, mine, owned, &states);
+  if (args.shard.empty()) {  // a shard sees only its own entries: the merge gathers
+    for (size_t i = 0; i < states.size(); ++i) {
+      if (!owned[i]) states[i] = StateOnDisk(args, states[i].entry);
+    }
+    GatherHdf5Files(args, states, true);
+    WriteIndex(args, states, std::vector<bool>(states.size(), true));
+  }
   int done = 0, failed = 0;
   for (size_t i = 0; i < states.size(); ++i) {
     if (!owned[i]) continue;

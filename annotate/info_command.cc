@@ -87,7 +87,16 @@ void RunInfo(const InfoArgs& args) {
     text += fmt::format(", {} RGB frames without depth or pose and {} with missing files dropped",
                         episode.unassociated_frames, episode.missing_files);
   }
-  text += fmt::format("\nintrinsics from {}\ncameras  {}\n", episode.intrinsics_source, episode.num_cameras());
+  text += fmt::format("\nintrinsics from {}", episode.intrinsics_source);
+  if (episode.layout == "robomimic") {
+    info["depth_source"] = episode.depth_source;
+    info["skipped_cameras"] = episode.skipped_cameras;
+    text += fmt::format("\ndepth    {}", episode.depth_source);
+    for (const std::string& name : episode.skipped_cameras) {
+      text += fmt::format("\nskipped  {} (eye-in-hand: camera_info gives its pose relative to the gripper only)", name);
+    }
+  }
+  text += fmt::format("\ncameras  {}\n", episode.num_cameras());
   info["cameras"] = nlohmann::json::array();
   for (int c = 0; c < episode.num_cameras(); ++c) {
     const RigCamera& camera = episode.rig.cameras[c];

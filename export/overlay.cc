@@ -109,7 +109,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     if (!writer.isOpened()) throw InputError(video_path, "file", "a writable MJPEG video", "cannot open");
     double visible_sum = 0, inside_sum = 0;
     for (int t = 0; t < T; ++t) {
-      ColorImage color = LoadColorImage(episode.files[c][t].rgb);
+      ColorImage color = LoadFrameColor(episode, c, t);
       cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), image;
       cv::cvtColor(rgb, image, cv::COLOR_RGB2BGR);
       int visible_count = 0, inside_count = 0;

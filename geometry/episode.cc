@@ -9,9 +9,12 @@
 #include <regex>
 #include <sstream>
 
+#include <opencv2/imgproc.hpp>
+
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
+#include "geometry/robomimic_episode.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -332,6 +335,17 @@ bool Episode::has_masks(int camera) const {
 
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
+  const size_t hash = path.rfind('#');
+  const std::string extension = fs::path(path.substr(0, hash)).extension().string();
+  if (extension == ".hdf5" || extension == ".h5") {
+    if (hash == std::string::npos) {
+      throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
+    }
+    if (!fs::is_regular_file(path.substr(0, hash))) {
+      throw InputError(path.substr(0, hash), "file", "a robomimic HDF5 file", "no such file");
+    }
+    return OpenRobomimicEpisode(path.substr(0, hash), path.substr(hash + 1), options);
+  }
   const fs::path root(path);
   if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
   if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") && !fs::exists(root / "rig.yaml")) {
@@ -341,20 +355,53 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
 }
 
 RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
-  P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
-  P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
-  const RigCamera& rig_camera = episode.rig.cameras[camera];
-  const FrameFiles& files = episode.files[camera][frame_index];
   RgbdFrame frame;
-  frame.depth = LoadDepthImage(files.depth);
-  RequireSize(files.depth, "depth image size", frame.depth.width, frame.depth.height, rig_camera);
-  frame.color = LoadColorImage(files.rgb);
-  RequireSize(files.rgb, "colour image size", frame.color.width, frame.color.height, rig_camera);
+  frame.depth = LoadFrameDepth(episode, camera, frame_index);
+  frame.color = LoadFrameColor(episode, camera, frame_index);
+  const FrameFiles& files = episode.files[camera][frame_index];
   if (!files.mask.empty()) {
     frame.mask = LoadLabelImage(files.mask);
-    RequireSize(files.mask, "mask image size", frame.mask.width, frame.mask.height, rig_camera);
+    RequireSize(files.mask, "mask image size", frame.mask.width, frame.mask.height, episode.rig.cameras[camera]);
   }
   return frame;
+}
+
+DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index) {
+  P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
+  P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
+  if (episode.layout == "robomimic") return LoadRobomimicFrame(episode, camera, frame_index, false, true).depth;
+  const std::string& path = episode.files[camera][frame_index].depth;
+  DepthImage depth = LoadDepthImage(path);
+  RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
+  return depth;
+}
+
+ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index) {
+  P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
+  P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
+  if (episode.layout == "robomimic") return LoadRobomimicFrame(episode, camera, frame_index, true, false).color;
+  const std::string& path = episode.files[camera][frame_index].rgb;
+  ColorImage color = LoadColorImage(path);
+  RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
+  return color;
+}
+
+GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index) {
+  if (episode.layout != "robomimic") return LoadGreyImage(episode.files[camera][frame_index].rgb);
+  ColorImage color = LoadFrameColor(episode, camera, frame_index);
+  GreyImage grey;
+  grey.width = color.width;
+  grey.height = color.height;
+  grey.data.resize(static_cast<size_t>(color.width) * color.height);
+  const cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data());
+  cv::Mat out(grey.height, grey.width, CV_8UC1, grey.data.data());
+  cv::cvtColor(rgb, out, cv::COLOR_RGB2GRAY);
+  return grey;
+}
+
+std::string FrameDepthName(const Episode& episode, int camera, int frame_index) {
+  if (episode.layout != "robomimic") return episode.files[camera][frame_index].depth;
+  return episode.hdf5_file + ": " + episode.hdf5_cameras[camera].depth_dataset + "[" + std::to_string(frame_index) + "]";
 }
 
 }  // namespace p4d

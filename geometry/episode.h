@@ -5,7 +5,13 @@
 //    `<name>/depth/<frame>.png` (16-bit, 0 = no depth) and optionally `<name>/mask/<frame>.png`; optional
 //    `timestamps.txt` ("frame seconds" per line);
 //  - the TUM RGB-D layout (`rgb.txt`, `depth.txt`, `groundtruth.txt`), read as a one-camera episode named "rgb"
-//    with moving poses, depth factor 5000 and nearest-timestamp association.
+//    with moving poses, depth factor 5000 and nearest-timestamp association;
+//  - a demo of a robomimic HDF5 file, "FILE.hdf5#demo_N": per camera `obs/<cam>_image` [T, H, W, 3] uint8 and
+//    `obs/<cam>_depth` [T, H, W(, 1)] float, with the demo's `camera_info` attribute (JSON, per camera `intrinsics` K
+//    and `extrinsics` world_from_camera as robosuite computes them). The depth is metric and top-down as robomimic's
+//    `dataset_states_to_obs.py --depth` stores it, or robosuite's raw normalised z-buffer, bottom-up
+//    (z = near / (1 - d (1 - near / far))): detected from the values (EpisodeOptions::robomimic_depth), said in
+//    Episode::depth_source. Eye-in-hand cameras (extrinsics relative to the gripper) are left out and counted.
 //
 // OpenEpisode only lists and checks the files; images are decoded on demand by LoadFrame so that memory does not
 // grow with episode length.
@@ -21,6 +27,13 @@
 
 namespace p4d {
 
+// robomimic layout: how depth datasets are encoded.
+enum class Hdf5Depth {
+  kAuto,     // a z-buffer when every value of the first frame is in [0, 1] and their median is above 0.9, else metric
+  kMetric,   // metres, rows top-down (robomimic's dataset_states_to_obs.py --depth)
+  kZBuffer,  // robosuite's normalised depth buffer, rows bottom-up (the images too)
+};
+
 struct EpisodeOptions {
   // TUM layout: largest time difference for associating an RGB frame with a depth frame and a ground-truth pose
   // (the value of TUM's associate.py).
@@ -30,6 +43,12 @@ struct EpisodeOptions {
   double tum_max_pose_gap_s = 0.1;
   // TUM layout: fewest frames left after dropping entries with missing files or no depth or pose.
   int tum_min_frames = 1;
+  // robomimic layout: how the depth datasets are encoded (Hdf5Depth).
+  Hdf5Depth robomimic_depth = Hdf5Depth::kAuto;
+  // robomimic layout, z-buffer depth: the near and far clip planes, metres (MuJoCo: znear and zfar × the model's
+  // extent); 0 = not known (a z-buffer file is refused then).
+  double robomimic_znear_m = 0;
+  double robomimic_zfar_m = 0;
 
   // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
   template <typename Visit>
@@ -45,6 +64,14 @@ struct EpisodeOptions {
                      "TUM layout: fewest frames left after dropping entries with missing files, no depth or no pose, "
                      ">= 1",
                      AtLeast(1)});
+    visit(EnumField<Hdf5Depth>{"robomimic_depth", &robomimic_depth,
+                               "robomimic layout: depth encoding: auto, metric (top-down) or zbuffer (bottom-up)",
+                               {{"auto", Hdf5Depth::kAuto}, {"metric", Hdf5Depth::kMetric},
+                                {"zbuffer", Hdf5Depth::kZBuffer}}});
+    visit(Field<double>{"robomimic_znear_m", &robomimic_znear_m,
+                        "robomimic layout, z-buffer depth: near clip plane, metres, >= 0 (0 = unknown)", AtLeast(0)});
+    visit(Field<double>{"robomimic_zfar_m", &robomimic_zfar_m,
+                        "robomimic layout, z-buffer depth: far clip plane, metres, >= 0 (0 = unknown)", AtLeast(0)});
   }
   // Throws InputError "EpisodeOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
@@ -56,9 +83,19 @@ struct FrameFiles {
   std::string mask;   // path of the mask image, empty when the camera has none for this frame
 };
 
+// robomimic layout: where one camera's frames are in the HDF5 file and how to read them.
+struct Hdf5Camera {
+  std::string image_dataset;  // e.g. "data/demo_0/obs/agentview_image"
+  std::string depth_dataset;  // e.g. "data/demo_0/obs/agentview_depth"
+  bool zbuffer = false;       // depth is robosuite's normalised z-buffer (else metres)
+  bool bottom_up = false;     // rows are stored bottom-up (raw robosuite) and are flipped when read
+  double znear_m = 0;         // z-buffer: near and far clip planes
+  double zfar_m = 0;
+};
+
 struct Episode {
-  std::string path;    // the folder that was opened
-  std::string layout;  // "p4d" or "tum"
+  std::string path;    // the folder that was opened, or "FILE.hdf5#demo_N"
+  std::string layout;  // "p4d", "tum" or "robomimic"
   Rig rig;
   // Frame numbers shared by all cameras, ascending. Frame index i (0-based) refers to frames[i].
   std::vector<int64_t> frames;
@@ -76,13 +113,20 @@ struct Episode {
   // Where the intrinsics came from: "rig.yaml", "intrinsics.yaml", "TUM freiburgN (published calibration)" or
   // "ROS defaults (sequence not identified)".
   std::string intrinsics_source;
+  // robomimic layout: the HDF5 file, and per camera (rig order) its datasets; empty otherwise.
+  std::string hdf5_file;
+  std::vector<Hdf5Camera> hdf5_cameras;
+  // robomimic layout: how the depth was read ("metric, top-down (robomimic --depth)" or "normalised z-buffer ...");
+  // and the eye-in-hand cameras left out.
+  std::string depth_source;
+  std::vector<std::string> skipped_cameras;
 
   int num_cameras() const { return static_cast<int>(rig.cameras.size()); }
   int num_frames() const { return static_cast<int>(frames.size()); }
   bool has_masks(int camera) const;
 };
 
-// Opens and checks an episode. Throws InputError for: a missing rig file, an empty episode, a camera folder or
+// Opens and checks an episode (a folder, or "FILE.hdf5#demo_N"). Throws InputError for: a missing rig file, an empty episode, a camera folder or
 // image folder missing, image files whose names are not frame numbers, frames present in one camera (or in rgb/)
 // but missing in another (or in depth/), a moving camera without a pose for a frame, malformed TUM lists.
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {});
@@ -96,5 +140,13 @@ struct RgbdFrame {
 // Decodes one camera's frame and checks it: depth, colour and mask must have the rig camera's size. Throws
 // InputError naming the image file otherwise.
 RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index);
+
+// One part of a frame, without decoding the others (checked like LoadFrame).
+DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index);
+ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index);
+GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index);  // luma (JPEG: the decoded Y)
+
+// The frame's depth for error messages: its depth file, or "FILE.hdf5: DATASET[frame]".
+std::string FrameDepthName(const Episode& episode, int camera, int frame_index);
 
 }  // namespace p4d

@@ -29,3 +29,9 @@ if(CMAKE_GENERATOR STREQUAL "Ninja")
   add_test(NAME link_lines COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_lines_test.sh ${CMAKE_MAKE_PROGRAM}
            ${CMAKE_BINARY_DIR} WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 endif()
+
+# Writes robomimic-layout HDF5 demos from the samples for the tests (tests/annotate_test.sh, section robomimic).
+if(P4D_BUILD_TESTS)
+  add_executable(make_robomimic_file make_robomimic_file.cc)
+  target_link_libraries(make_robomimic_file PRIVATE p4d_geometry p4d_hdf5 nlohmann_json::nlohmann_json p4d_warnings)
+endif()

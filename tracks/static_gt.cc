@@ -36,7 +36,7 @@ Tracks SampleStaticQueries(const Episode& episode, const StaticGroundTruthOption
   std::vector<Candidate> candidates;
   std::vector<DepthImage> depths;
   for (int c = 0; c < episode.num_cameras(); ++c) {
-    depths.push_back(LoadDepthImage(episode.files[c][options.query_frame].depth));
+    depths.push_back(LoadFrameDepth(episode, c, options.query_frame));
     const DepthImage& depth = depths.back();
     for (int v = 1; v + 1 < depth.height; ++v) {
       for (int u = 1; u + 1 < depth.width; ++u) {
@@ -112,7 +112,7 @@ StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input
   for (int t = 0; t < num_frames; ++t) {
     for (int c = 0; c < num_cameras; ++c) {
       const RigCamera& camera = episode.rig.cameras[c];
-      const DepthImage depth = LoadDepthImage(episode.files[c][t].depth);
+      const DepthImage depth = LoadFrameDepth(episode, c, t);
       const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
       for (int i = 0; i < n; ++i) {
         const Vec3 p = camera_from_world * world[i];

@@ -233,4 +233,28 @@ Tracks ReadTracks(const std::string& path) {
   return tracks;
 }
 
+void GatherTracksFiles(const std::vector<std::pair<std::string, std::string>>& groups, const std::string& path) {
+  H5::Exception::dontPrint();
+  AtomicFile output(path);
+  try {
+    H5::H5File file(output.temp_path(), H5F_ACC_TRUNC);
+    H5::LinkCreatPropList intermediate;
+    H5Pset_create_intermediate_group(intermediate.getId(), 1);
+    for (const auto& [group, source_path] : groups) {
+      try {
+        const H5::H5File source(source_path, H5F_ACC_RDONLY);
+        // The source's root group, its datasets and attributes, becomes `group`.
+        if (H5Ocopy(source.getId(), "/", file.getId(), group.c_str(), H5P_DEFAULT, intermediate.getId()) < 0) {
+          throw InputError(source_path, "HDF5", "a tracks file to copy", "a copy error");
+        }
+      } catch (const H5::Exception& error) {
+        throw InputError(source_path, "HDF5", "a readable tracks file", error.getDetailMsg());
+      }
+    }
+  } catch (const H5::Exception& error) {
+    throw InputError(path, "HDF5", "a writable file", error.getDetailMsg());
+  }
+  output.Commit();
+}
+
 }  // namespace p4d

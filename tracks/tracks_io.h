@@ -10,6 +10,8 @@
 #pragma once
 
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "tracks/tracks.h"
 
@@ -21,5 +23,10 @@ void WriteTracks(const Tracks& tracks, const std::string& path);
 // Reads and checks a tracks file. Throws InputError naming the file and dataset for a missing file, a file that is
 // not HDF5, a missing dataset, a wrong element type or shape, an unsupported format_version, or bad values.
 Tracks ReadTracks(const std::string& path);
+
+// Gathers tracks files into one, atomically: file `groups[i].second` becomes group `groups[i].first` (e.g.
+// "data/demo_0", the key robomimic trainers use) with its datasets and attributes copied as they are. The sources
+// are read, not checked beyond being HDF5 files.
+void GatherTracksFiles(const std::vector<std::pair<std::string, std::string>>& groups, const std::string& path);
 
 }  // namespace p4d

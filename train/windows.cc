@@ -193,8 +193,7 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
   out.images.resize(static_cast<size_t>(T) * C * 3 * w * h);
   for (int t = 0; t < T; ++t) {
     for (int c = 0; c < C; ++c) {
-      const std::string& path = episode.files[camera_index[c]][t].rgb;
-      ColorImage color = LoadColorImage(path);
+      ColorImage color = LoadFrameColor(episode, camera_index[c], t);
       cv::Mat full(color.height, color.width, CV_8UC3, color.rgb.data()), small;
       cv::resize(full, small, cv::Size(w, h), 0, 0, cv::INTER_AREA);
       uint8_t* dst = &out.images[(static_cast<size_t>(t) * C + c) * 3 * w * h];

@@ -29,7 +29,7 @@ MovingBackground::MovingBackground(const Episode& episode, int camera, const Ray
                                 : static_cast<int>(std::lround(static_cast<double>(k) * (frames - 1) / (count - 1))));
   }
   for (int f : chosen) {
-    const DepthImage depth = LoadDepthImage(episode.files[camera][f].depth);
+    const DepthImage depth = LoadFrameDepth(episode, camera, f);
     const Eigen::Isometry3d world_from_camera = rig_camera.WorldFromCamera(episode.frames[f]);
     std::vector<Eigen::Vector3f> points;
     for (int v = 0; v < depth.height; v += kStride) {
@@ -49,7 +49,7 @@ MovingBackground::MovingBackground(const Episode& episode, int camera, const Ray
     const int f = (chosen[k] + chosen[k + 1]) / 2;
     if (f == chosen[k]) continue;
     const cv::Mat background = At(f, /*nearest_in_window=*/false);
-    const DepthImage depth = LoadDepthImage(episode.files[camera][f].depth);
+    const DepthImage depth = LoadFrameDepth(episode, camera, f);
     for (int v = 0; v < depth.height; ++v) {
       for (int u = 0; u < depth.width; ++u) {
         const double z = depth.at(u, v) * rig_camera.depth_scale_m, b = background.at<float>(v / kStride, u / kStride);

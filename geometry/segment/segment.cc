@@ -58,7 +58,7 @@ std::vector<double> BackgroundDepth(const Episode& episode, int c, const Segment
   std::vector<std::vector<uint16_t>> samples(model_frames);
   for (int k = 0; k < model_frames; ++k) {
     const int f = static_cast<int>(static_cast<int64_t>(k) * frames / model_frames);
-    samples[k] = LoadDepthImage(episode.files[c][f].depth).data;
+    samples[k] = LoadFrameDepth(episode, c, f).data;
     ProgressAdvance(progress);
   }
   std::vector<double> background_m(pixels, 0);
@@ -206,7 +206,7 @@ void FindFreedSpace(const Episode& episode, const std::vector<RayTable>& rays, c
     for (int c = 0; c < episode.num_cameras(); ++c) {
       if (!use_octomap[c]) continue;
       const RigCamera& camera = episode.rig.cameras[c];
-      const DepthImage depth = LoadDepthImage(episode.files[c][f].depth);
+      const DepthImage depth = LoadFrameDepth(episode, c, f);
       const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
       const Eigen::Vector3d origin = world_from_camera.translation();
       ForEachPixelPoint(
@@ -639,7 +639,7 @@ void BuildStaticScene(const Episode& episode, const SegmentOptions& options, con
       }
       // Every camera moves: the first frames of all of them are the static scene.
       for (int f = 0; f < std::min(frames, options.octomap_frames); ++f) {
-        const DepthImage depth = LoadDepthImage(episode.files[c][f].depth);
+        const DepthImage depth = LoadFrameDepth(episode, c, f);
         std::vector<double> depth_m(depth.data.size());
         for (size_t i = 0; i < depth_m.size(); ++i) depth_m[i] = depth.data[i] * camera.depth_scale_m;
         add_static(depth_m, c, camera.WorldFromCamera(episode.frames[f]));
@@ -916,7 +916,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
     std::vector<cv::Mat> foreground(num_cameras);
     for (int c = 0; c < num_cameras; ++c) {
       const CameraIntrinsics& k = episode.rig.cameras[c].intrinsics;
-      depths[c] = LoadDepthImage(episode.files[c][f].depth);
+      depths[c] = LoadFrameDepth(episode, c, f);
       foreground[c] = Foreground(episode, options, scene, rays[c], c, f, depths[c], kernel);
       masks[c].width = k.width;
       masks[c].height = k.height;

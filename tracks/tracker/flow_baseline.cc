@@ -19,9 +19,9 @@ struct View {
 
 View Load(const Episode& episode, int camera, int t) {
   View view;
-  GreyImage grey = LoadGreyImage(episode.files[camera][t].rgb);
+  GreyImage grey = LoadFrameGrey(episode, camera, t);
   view.grey = cv::Mat(grey.height, grey.width, CV_8UC1, grey.data.data()).clone();
-  view.depth = LoadDepthImage(episode.files[camera][t].depth);
+  view.depth = LoadFrameDepth(episode, camera, t);
   return view;
 }
 

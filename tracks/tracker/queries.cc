@@ -242,7 +242,7 @@ Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery
     const double z = frame.depth.at(u, v) * rig_camera.depth_scale_m;
     Vec3 ray;
     if (z <= 0 || !k.PixelToRay(Eigen::Vector2d(q.u, q.v), &ray)) {
-      throw InputError(episode.files[camera][q.frame].depth, "depth at (" + std::to_string(u) + ", " +
+      throw InputError(FrameDepthName(episode, camera, q.frame), "depth at (" + std::to_string(u) + ", " +
                                                                  std::to_string(v) + ")",
                        "a valid depth for " + where, "no depth");
     }

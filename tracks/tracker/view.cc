@@ -12,7 +12,7 @@ namespace p4d::tracker {
 View LoadView(const Episode& episode, int camera, int frame_index) {
   RgbdFrame frame = LoadFrame(episode, camera, frame_index);
   if (std::none_of(frame.depth.data.begin(), frame.depth.data.end(), [](uint16_t d) { return d != 0; })) {
-    throw InputError(episode.files[camera][frame_index].depth, "depth", "some valid (non-zero) depth", "all zero");
+    throw InputError(FrameDepthName(episode, camera, frame_index), "depth", "some valid (non-zero) depth", "all zero");
   }
   View view;
   cv::Mat rgb(frame.color.height, frame.color.width, CV_8UC3, frame.color.rgb.data());
