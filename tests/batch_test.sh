@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # End-to-end tests of p4d batch (annotate over a dataset): a folder of episodes and a CSV manifest, a failing entry
-# recorded and the rest done, a rerun that redoes only what is missing, parallel workers matching one at a time.
+# recorded and the rest done, a rerun that redoes only what is missing, parallel workers matching one at a time;
+# robomimic HDF5 demos as episodes (made from the pick sample by tests/make_robomimic_file.cc), a batch over such a
+# file gathering its demos' tracks, and the tracks joined to a LeRobot-style dataset by (episode, frame).
 # Usage: tests/batch_test.sh PATH_TO_P4D
 set -uo pipefail
 p4d=$1
@@ -120,5 +122,87 @@ expect_bad_input "batch: a manifest key that is no folder name" "key: expected a
 printf 'one,a\none,a\n' >"$tmp/m/twice.csv"
 expect_bad_input "batch: a key twice" "expected one entry per key, found 'a' twice" "$tmp/mbad" -- \
   batch "$tmp/m/twice.csv" -o "$tmp/mbad"
+
+section robomimic
+# The pick sample as a robomimic demo: metric depth top-down (robomimic's --depth conversion) and raw robosuite's
+# z-buffer bottom-up (near 0.02 m, far 100 m); a second demo copied from the first.
+make_file=$(dirname "$p4d")/../tests/make_robomimic_file
+must "$make_file" samples/tabletop_pick "$tmp/pick.hdf5" demo_0 metric
+must "$make_file" samples/tabletop_pick "$tmp/pickz.hdf5" demo_0 zbuffer 0.02 100
+must "$python" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'a'); f.copy('data/demo_0', 'data/demo_1')" "$tmp/pick.hdf5"
+printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\nmasks = segment\n' >"$tmp/robo.ini"
+must "$p4d" annotate samples/tabletop_pick -o "$tmp/rfolder" --options "$tmp/robo.ini" >/dev/null 2>&1
+must "$p4d" annotate "$tmp/pick.hdf5#demo_0" -o "$tmp/rmetric" --options "$tmp/robo.ini" >/dev/null 2>&1
+must "$p4d" annotate "$tmp/pickz.hdf5#demo_0" -o "$tmp/rz" --options "$tmp/robo.ini" --robomimic-znear-m 0.02 \
+  --robomimic-zfar-m 100 >/dev/null 2>&1
+same_tracks() {
+  "$python" - "$@" <<'PY'
+import h5py, numpy as np, sys
+a, b = h5py.File(sys.argv[1]), h5py.File(sys.argv[2])
+a, b = (a[sys.argv[3]] if len(sys.argv) > 3 else a), b
+for k in ("points", "visible", "visible_per_camera"):
+    assert np.array_equal(a[k][()], b[k][()]), k + " differs"
+PY
+}
+export -f same_tracks
+export python
+check "robomimic demo (metric depth, top-down) annotated straight from the HDF5: the episode folder's tracks exactly" \
+  same_tracks "$tmp/rmetric/tracks.h5" "$tmp/rfolder/tracks.h5"
+check "robomimic demo (raw z-buffer, bottom-up, near/far given): the episode folder's tracks exactly" \
+  same_tracks "$tmp/rz/tracks.h5" "$tmp/rfolder/tracks.h5"
+check "p4d info says which depth encoding it detected" bash -c \
+  '"$1" info "$2#demo_0" 2>/dev/null | grep -q "depth    metric, top-down (robomimic dataset_states_to_obs --depth; detected)" &&
+   "$1" info "$3#demo_0" --robomimic-znear-m 0.02 --robomimic-zfar-m 100 2>/dev/null | grep -q "normalised z-buffer, bottom-up"' \
+  _ "$p4d" "$tmp/pick.hdf5" "$tmp/pickz.hdf5"
+expect_bad_input "robomimic z-buffer without its clip planes: refused, naming them" \
+  "expected metric depth, or --robomimic-znear-m and --robomimic-zfar-m" "$tmp/rzbad" -- \
+  annotate "$tmp/pickz.hdf5#demo_0" -o "$tmp/rzbad"
+expect_bad_input "robomimic file without a demo named" "expected FILE.hdf5#demo_N" "$tmp/rzbad" -- \
+  annotate "$tmp/pick.hdf5" -o "$tmp/rzbad"
+must "$p4d" batch "$tmp/pick.hdf5" -o "$tmp/rout" --jobs 2 --annotate-options "$tmp/robo.ini" >/dev/null 2>&1
+check "batch over a robomimic file: both demos done, gathered into pick/tracks.h5 as data/demo_0, data/demo_1" \
+  bash -c 'python3 -c "
+import json, sys
+i = json.load(open(sys.argv[1]))
+assert [e[\"key\"] for e in i[\"entries\"]] == [\"pick/demo_0\", \"pick/demo_1\"] and i[\"done\"] == 2, i
+assert i[\"files\"] == [{\"key\": \"pick\", \"input\": sys.argv[2], \"demos\": 2, \"done\": 2, \"tracks\": \"pick/tracks.h5\"}], i[\"files\"]
+" "$1/rout/index.json" "$1/pick.hdf5" && for d in demo_0 demo_1; do
+    same_tracks "$1/rout/pick/tracks.h5" "$1/rfolder/tracks.h5" data/$d || exit 1; done' _ "$tmp"
+must "$p4d" windows "$tmp/rout/index.json" -o "$tmp/rw.h5" >"$tmp/rw.out" 2>&1
+check "p4d windows on the robomimic batch: 120 windows, actions from the demos' actions datasets" \
+  grep -q "120 windows" "$tmp/rw.out"
+check "python: PointTrackJoin adds the point windows to a LeRobot-style dataset by (episode_index, frame_index)" \
+  env PYTHONPATH="$root/python" "$python" - "$tmp/rout/index.json" "$tmp/rw.h5" "$tmp/rout/pick/tracks.h5" <<'PY'
+import sys, h5py, numpy as np, torch
+from p4d_tracks import PointTrackJoin
+
+
+class FakeLeRobot(torch.utils.data.Dataset):  # items as LeRobotDataset yields them, frames shuffled
+    def __init__(self):
+        self.rows = [(e, f) for e in (1, 0) for f in range(59, -1, -1)]
+    def __len__(self):
+        return len(self.rows)
+    def __getitem__(self, i):
+        e, f = self.rows[i]
+        return {"episode_index": torch.tensor(e), "frame_index": torch.tensor(f), "observation.state": torch.zeros(6)}
+
+
+windows = h5py.File(sys.argv[2])
+for tracks in (sys.argv[1], {e: (sys.argv[3], f"data/demo_{e}") for e in (0, 1)}):
+    joined = PointTrackJoin(FakeLeRobot(), tracks)
+    assert len(joined) == 120
+    for i in range(0, 120, 7):
+        item = joined[i]
+        e, f = int(item["episode_index"]), int(item["frame_index"])
+        w = e * 60 + f  # p4d windows: episode-major, then frame
+        for k in ("points", "targets", "target_mask"):
+            assert np.array_equal(item["track_" + k].numpy(), windows[k][w]), (k, e, f)
+        assert item["observation.state"].shape == (6,)
+try:
+    PointTrackJoin(FakeLeRobot(), {0: sys.argv[1]})[0]
+    raise AssertionError("episode 1 has no tracks: expected KeyError")
+except KeyError as error:
+    assert "episode 1" in str(error)
+PY
 
 finish

@@ -7,6 +7,9 @@
 #include <H5Cpp.h>
 
 #include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <utility>
 #include <string>
 #include <vector>
 
@@ -68,6 +71,23 @@ int main(int argc, char** argv) {
     for (int r = 0; r < 4; ++r) extrinsics.push_back({pose(r, 0), pose(r, 1), pose(r, 2), pose(r, 3)});
     camera_info[camera.name] = {{"intrinsics", {{k.fx, 0, k.cx + 0.5}, {0, k.fy, k.cy + 0.5}, {0, 0, 1}}},
                                 {"extrinsics", extrinsics}};
+  }
+  // The episode's per-frame tables as robomimic's `actions` and `obs/robot0_joint_pos` (the frame column dropped).
+  for (const auto& [csv, dataset] : {std::pair<std::string, std::string>{"actions.csv", "actions"},
+                                     {"proprio.csv", "obs/robot0_joint_pos"}}) {
+    std::ifstream in(std::string(argv[1]) + "/" + csv);
+    std::vector<float> values;
+    hsize_t rows = 0, width = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream cells(line);
+      std::vector<float> row;
+      for (std::string cell; std::getline(cells, cell, ',');) row.push_back(std::stof(cell));
+      values.insert(values.end(), row.begin() + 1, row.end());
+      width = row.size() - 1;
+      ++rows;
+    }
+    if (rows > 0) WriteDataset(demo, dataset, {rows, width}, values.data(), H5::PredType::NATIVE_FLOAT);
   }
   const std::string text = camera_info.dump(4);
   const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);

@@ -81,6 +81,45 @@ std::vector<float> ReadFrameTable(const std::string& path, const std::vector<int
   return table;
 }
 
+// robomimic episodes ("FILE.hdf5#demo_N"): a [T, width] dataset of the demo (`actions`, `obs/robot0_joint_pos`) as
+// a per-frame table; empty with width 0 when `optional` and absent.
+std::vector<float> ReadDemoTable(const std::string& episode, const std::string& dataset_name, int num_frames,
+                                 bool optional, int* width) {
+  const size_t hash = episode.rfind('#');
+  const std::string file = episode.substr(0, hash), name = "data/" + episode.substr(hash + 1) + "/" + dataset_name;
+  *width = 0;
+  H5::Exception::dontPrint();
+  try {
+    const H5::H5File h5(file, H5F_ACC_RDONLY);
+    if (!h5.nameExists(name)) {
+      if (optional) return {};
+      throw InputError(file, name, "the demo's per-step table", "none");
+    }
+    const H5::DataSet dataset = h5.openDataSet(name);
+    const H5::DataSpace space = dataset.getSpace();
+    hsize_t dims[2] = {0, 0};
+    if (space.getSimpleExtentNdims() != 2) throw InputError(file, name, "shape [T, width]", "another rank");
+    space.getSimpleExtentDims(dims);
+    if (dims[0] != static_cast<hsize_t>(num_frames)) {
+      throw InputError(file, name, std::to_string(num_frames) + " rows (one per frame)", std::to_string(dims[0]));
+    }
+    std::vector<float> table(dims[0] * dims[1]);
+    dataset.read(table.data(), H5::PredType::NATIVE_FLOAT);
+    for (float v : table) {
+      if (!std::isfinite(v)) throw InputError(file, name, "finite values", std::to_string(v));
+    }
+    *width = static_cast<int>(dims[1]);
+    return table;
+  } catch (const H5::Exception& error) {
+    throw InputError(file, name, "a readable dataset", error.getDetailMsg());
+  }
+}
+
+bool IsDemoEpisode(const std::string& episode) {
+  const std::string extension = fs::path(episode.substr(0, episode.rfind('#'))).extension().string();
+  return episode.find('#') != std::string::npos && (extension == ".hdf5" || extension == ".h5");
+}
+
 namespace {
 
 bool InPointSet(uint8_t label, PointSet point_set) {
@@ -221,9 +260,14 @@ WindowDataset WindowDataset::Load(const std::vector<WindowSource>& sources, cons
     EpisodeWindows episode = LoadEpisode(sources[e], options, &dataset.options_.cameras);
     const fs::path folder(sources[e].episode);
     int action_dim = 0, proprio_dim = 0;
-    episode.actions = ReadFrameTable((folder / "actions.csv").string(), episode.frame_numbers, &action_dim);
-    if (fs::exists(folder / "proprio.csv")) {
-      episode.proprio = ReadFrameTable((folder / "proprio.csv").string(), episode.frame_numbers, &proprio_dim);
+    if (IsDemoEpisode(sources[e].episode)) {
+      episode.actions = ReadDemoTable(sources[e].episode, "actions", episode.num_frames, false, &action_dim);
+      episode.proprio = ReadDemoTable(sources[e].episode, "obs/robot0_joint_pos", episode.num_frames, true, &proprio_dim);
+    } else {
+      episode.actions = ReadFrameTable((folder / "actions.csv").string(), episode.frame_numbers, &action_dim);
+      if (fs::exists(folder / "proprio.csv")) {
+        episode.proprio = ReadFrameTable((folder / "proprio.csv").string(), episode.frame_numbers, &proprio_dim);
+      }
     }
     if (e == 0) {
       dataset.action_dim_ = action_dim;

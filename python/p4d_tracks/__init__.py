@@ -5,11 +5,11 @@ The windows are the same, bit for bit, as the ones `p4d train` trains on (docs/t
 episode and frame index, so existing PyTorch training code (openpi, OpenVLA-OFT, LeRobot) can join the point
 tracks to its own samples.
 """
-from .dataset_index import read_index
+from .dataset_index import episode_index_of_key, read_index, tracks_by_episode
 from .tracks import Tracks, read_tracks
-from .windows import EpisodeWindows, WindowOptions, read_frame_table, select_track_ids, SplitMix64
+from .windows import EpisodeWindows, PointWindows, WindowOptions, read_frame_table, select_track_ids, SplitMix64
 
-__all__ = ["read_index", "Tracks", "read_tracks", "EpisodeWindows", "WindowOptions", "read_frame_table", "select_track_ids",
+__all__ = ["read_index", "tracks_by_episode", "episode_index_of_key", "PointWindows", "PointTrackJoin", "Tracks", "read_tracks", "EpisodeWindows", "WindowOptions", "read_frame_table", "select_track_ids",
            "SplitMix64", "TrackWindowDataset"]
 
 
@@ -18,4 +18,7 @@ def __getattr__(name):
     if name == "TrackWindowDataset":
         from .torch_dataset import TrackWindowDataset
         return TrackWindowDataset
+    if name == "PointTrackJoin":
+        from .join import PointTrackJoin
+        return PointTrackJoin
     raise AttributeError(name)

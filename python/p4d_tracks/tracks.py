@@ -29,9 +29,15 @@ class Tracks:
         return self.points.shape[1]
 
 
-def read_tracks(path: str) -> Tracks:
-    """Reads and checks a tracks file; raises ValueError naming the file, dataset, frame and point on bad values."""
-    with h5py.File(path, "r") as f:
+def read_tracks(path: str, group: Optional[str] = None) -> Tracks:
+    """Reads and checks a tracks file (or `group` of a gathered one, e.g. "data/demo_0"); raises ValueError naming
+    the file, dataset, frame and point on bad values."""
+    with h5py.File(path, "r") as root:
+        if group is not None and group not in root:
+            raise ValueError(f"{path}: {group}: expected a group of tracks, found none")
+        f = root[group] if group is not None else root
+        if group is not None:
+            path = f"{path}: {group}"
         for name in ("points", "visible", "query_frame", "label"):
             if name not in f:
                 raise ValueError(f"{path}: {name}: expected a dataset, found none")

@@ -81,21 +81,19 @@ class WindowOptions:
     use_hidden_points: bool = False
 
 
-@dataclass
-class EpisodeWindows:
-    """The windows of one episode. `episode` is the episode folder, `tracks_path` its tracks file."""
-    episode: str
-    tracks_path: Optional[str] = None
-    options: WindowOptions = field(default_factory=WindowOptions)
+class PointWindows:
+    """The point part of the windows of one tracks file: for frame index t, P_t, ΔP targets and their mask (the
+    module docstring), without the episode's actions. `tracks` is a path (or a Tracks), `group` a group of a
+    gathered file (`data/demo_N` in the OUT/<file>/tracks.h5 of a p4d batch over a robomimic file)."""
 
-    def __post_init__(self):
-        o = self.options
-        self.tracks_path = self.tracks_path or os.path.join(self.episode, "tracks.h5")
-        tracks = read_tracks(self.tracks_path)
+    def __init__(self, tracks, options: Optional[WindowOptions] = None, group: Optional[str] = None,
+                 name: Optional[str] = None):
+        o = self.options = options or WindowOptions()
+        self.name = name or (tracks if isinstance(tracks, str) else "tracks")
+        tracks = read_tracks(tracks, group) if isinstance(tracks, str) else tracks
         T = tracks.num_frames
         if T < o.horizon + 1:
-            raise ValueError(f"{self.tracks_path}: points: expected at least horizon + 1 = {o.horizon + 1} frames, "
-                             f"found {T}")
+            raise ValueError(f"{self.name}: points: expected at least horizon + 1 = {o.horizon + 1} frames, found {T}")
         label = tracks.label
         if o.point_set == "robot":
             keep = label == 2
@@ -112,13 +110,16 @@ class EpisodeWindows:
             else tracks.visible[:, self.track_ids]
         self.frame_numbers = tracks.frame_numbers
         self.num_frames = T
-        self.actions = read_frame_table(os.path.join(self.episode, "actions.csv"), self.frame_numbers)
-        proprio = os.path.join(self.episode, "proprio.csv")
-        self.proprio = read_frame_table(proprio, self.frame_numbers) if os.path.exists(proprio) \
-            else np.zeros((T, 0), dtype=np.float32)
+        self._index_of_frame = {int(f): i for i, f in enumerate(self.frame_numbers)}
 
     def __len__(self) -> int:
         return self.num_frames
+
+    def index_of_frame(self, frame_number: int) -> int:
+        """The frame index of an episode frame number; KeyError when the tracks do not have that frame."""
+        if int(frame_number) not in self._index_of_frame:
+            raise KeyError(f"{self.name}: frame_numbers: expected frame {int(frame_number)}, found none")
+        return self._index_of_frame[int(frame_number)]
 
     def __getitem__(self, t: int) -> dict:
         if not 0 <= t < self.num_frames:
@@ -141,14 +142,42 @@ class EpisodeWindows:
                 counts = self.usable[t] & self.usable[end]
                 mask[H - 1] = counts
                 targets[H - 1][counts] = self.points[end][counts] - self.points[t][counts]
+        return {"points": self.points[t].copy(), "targets": targets, "target_mask": mask}
+
+
+@dataclass
+class EpisodeWindows:
+    """The windows of one episode. `episode` is the episode folder, `tracks_path` its tracks file."""
+    episode: str
+    tracks_path: Optional[str] = None
+    options: WindowOptions = field(default_factory=WindowOptions)
+
+    def __post_init__(self):
+        self.tracks_path = self.tracks_path or os.path.join(self.episode, "tracks.h5")
+        self.point_windows = PointWindows(self.tracks_path, self.options)
+        self.track_ids = self.point_windows.track_ids
+        self.labels = self.point_windows.labels
+        self.points = self.point_windows.points
+        self.frame_numbers = self.point_windows.frame_numbers
+        self.num_frames = T = self.point_windows.num_frames
+        self.actions = read_frame_table(os.path.join(self.episode, "actions.csv"), self.frame_numbers)
+        proprio = os.path.join(self.episode, "proprio.csv")
+        self.proprio = read_frame_table(proprio, self.frame_numbers) if os.path.exists(proprio) \
+            else np.zeros((T, 0), dtype=np.float32)
+
+    def __len__(self) -> int:
+        return self.num_frames
+
+    def __getitem__(self, t: int) -> dict:
+        if not 0 <= t < self.num_frames:
+            raise IndexError(t)
+        T, H = self.num_frames, self.options.horizon
         steps = np.minimum(np.arange(t, t + H), T - 1)
         return {
             "episode": self.episode,
             "frame_index": t,
             "frame_number": int(self.frame_numbers[t]),
-            "points": self.points[t].copy(),
-            "targets": targets,
-            "target_mask": mask,
+            **self.point_windows[t],
             "actions": self.actions[steps],
             "action_mask": (np.arange(t, t + H) < T).astype(np.float32),
             "proprio": self.proprio[t].copy(),
