@@ -28,6 +28,9 @@
 #include <opencv2/core.hpp>
 #include <chrono>
 #include <algorithm>
+#include <cstdlib>
+
+#include "core/atomic_file.h"
 
 namespace p4d::cli {
 namespace {
@@ -41,6 +44,9 @@ struct BenchArgs {
   std::string json;
   std::string scene;
   int threads = 1;
+  int entries = 4;              // batch: episodes of the throughput dataset (copies of --scene)
+  int short_frames = 200;       // batch: frames of the short episode of the memory check
+  int long_frames = 2000;       // batch: frames of the long one
 };
 
 // Collects the median of each benchmark while the console reporter prints the usual table.
@@ -393,14 +399,125 @@ void RunBenchTrain(const BenchArgs& args) {
   }
 }
 
+
+// A dataset for p4d bench batch under `root`: `copies` links to `episode` (data/e0, e1, ...).
+std::string LinkedDataset(const std::filesystem::path& root, const std::string& episode, int copies) {
+  namespace fs = std::filesystem;
+  const fs::path data = root / "data";
+  fs::create_directories(data);
+  for (int i = 0; i < copies; ++i) fs::create_directory_symlink(fs::absolute(episode), data / fmt::format("e{}", i));
+  return data.string();
+}
+
+// An episode of `frames` frames made of `episode`'s frames over and over (P4D layout, files linked): the memory
+// check's long and short episodes, with the same content per frame.
+void CyclicEpisode(const Episode& episode, int frames, const std::filesystem::path& out) {
+  namespace fs = std::filesystem;
+  fs::create_directories(out);
+  fs::copy_file(fs::path(episode.path) / "rig.yaml", out / "rig.yaml");
+  if (fs::exists(fs::path(episode.path) / "masks.yaml")) fs::copy_file(fs::path(episode.path) / "masks.yaml", out / "masks.yaml");
+  for (int c = 0; c < episode.num_cameras(); ++c) {
+    for (int t = 0; t < frames; ++t) {
+      const FrameFiles& files = episode.files[c][t % episode.num_frames()];
+      for (const auto& [kind, source] : {std::pair<const char*, std::string>{"rgb", files.rgb}, {"depth", files.depth},
+                                         {"mask", files.mask}}) {
+        if (source.empty()) continue;
+        const fs::path folder = out / episode.rig.cameras[c].name / kind;
+        fs::create_directories(folder);
+        fs::create_symlink(fs::absolute(source), folder / fmt::format("{:06d}{}", t, fs::path(source).extension().string()));
+      }
+    }
+  }
+}
+
+// Runs `p4d batch DATA -o OUT --jobs J` as a child process; returns its wall time, seconds.
+double TimedBatch(const std::string& data, const std::string& out, int jobs, const std::string& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::string command = fmt::format("/proc/self/exe batch '{}' -o '{}' --jobs {} --annotate-options '{}' >/dev/null 2>&1",
+                                          data, out, jobs, options);
+  if (std::system(command.c_str()) != 0) throw InputError(data, "batch", "every entry done", "a failure (" + command + ")");
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+double PeakMemoryMb(const std::string& out) {
+  const nlohmann::json index = nlohmann::json::parse(ReadFileToString(out + "/index.json"));
+  return index["entries"][0].value("peak_memory_mb", 0.0);
+}
+
+// p4d bench batch: the dataset throughput end to end (segment, track, write; no overlay videos) of --entries copies
+// of an episode (default the 640x480 board sample, 3 cameras x 61 frames) with 1 and with 2 worker processes,
+// against a decode-only floor (every frame read once, one thread); the peak memory of one worker on a 200- and a
+// 2000-frame episode (the synthetic sample's frames over and over); wall-time projections for LIBERO- and DROID-size
+// datasets on 32 and 100 cores from the per-core rate and the 2-worker scaling.
+void RunBenchBatch(const BenchArgs& args) {
+  namespace fs = std::filesystem;
+  const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;
+  const Episode episode = OpenEpisode(path);
+  const fs::path root = fs::temp_directory_path() / fmt::format("p4d_bench_batch_{}", static_cast<long long>(getpid()));
+  fs::remove_all(root);
+  const std::string data = LinkedDataset(root, path, args.entries);
+  const std::string options = (root / "annotate.ini").string();
+  WriteFileAtomically(options, "[annotate]\nmasks = segment\noverlay-num-stills = 0\n");
+  auto t0 = std::chrono::steady_clock::now();
+  int64_t bytes = 0;
+  for (int e = 0; e < args.entries; ++e) {
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
+    }
+  }
+  benchmark::DoNotOptimize(bytes);
+  const double decode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double one_s = TimedBatch(data, (root / "out1").string(), 1, options);
+  const double two_s = TimedBatch(data, (root / "out2").string(), 2, options);
+  const double camera_frames = static_cast<double>(args.entries) * episode.num_cameras() * episode.num_frames();
+  const double per_core = camera_frames / one_s, scaling = one_s / two_s;
+  // Memory: one worker on a short and a long episode of the same frames.
+  const Episode synthetic = OpenEpisode("samples/synthetic_tabletop");
+  std::vector<double> peak_mb;
+  for (int frames : {args.short_frames, args.long_frames}) {
+    const fs::path folder = root / fmt::format("memory_{}", frames);
+    CyclicEpisode(synthetic, frames, folder / "data" / "episode");
+    TimedBatch((folder / "data").string(), (folder / "out").string(), 1, options);
+    peak_mb.push_back(PeakMemoryMb((folder / "out").string()));
+  }
+  fs::remove_all(root);
+  // Projections: the per-core rate times the cores, at the 2-worker scaling efficiency (scaling / 2) per core.
+  const double efficiency = scaling / 2;
+  const double libero = 270e3 * 2, droid = 57e6;
+  auto hours = [&](double frames, int cores) { return frames / (per_core * cores * efficiency) / 3600; };
+  const RigCamera& camera = episode.rig.cameras[0];
+  fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write:\n", args.entries,
+             path, episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height);
+  fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s | ratio {:.1f} |\n",
+             one_s, per_core, decode_s, one_s / decode_s);
+  fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) |\n", two_s, scaling);
+  fmt::print("| peak memory per worker | {} frames {:.0f} MB | {} frames {:.0f} MB | ratio {:.2f} (goal <= 1.2) |\n",
+             args.short_frames, peak_mb[0], args.long_frames, peak_mb[1], peak_mb[1] / peak_mb[0]);
+  fmt::print("| projected wall time | LIBERO ({:.0f}k camera-frames) {:.1f} h on 32 cores, {:.1f} h on 100 | DROID "
+             "({:.0f}M) {:.0f} h on 32, {:.0f} h on 100 |\n",
+             libero / 1e3, hours(libero, 32), hours(libero, 100), droid / 1e6, hours(droid, 32), hours(droid, 100));
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"one_worker_s", one_s},
+                  {"two_workers_s", two_s}, {"decode_s", decode_s}, {"camera_frames_per_s_per_core", per_core},
+                  {"scaling", scaling}, {"peak_memory_mb", peak_mb}, {"memory_ratio", peak_mb[1] / peak_mb[0]},
+                  {"libero_hours_32_cores", hours(libero, 32)}, {"libero_hours_100_cores", hours(libero, 100)},
+                  {"droid_hours_32_cores", hours(droid, 32)}, {"droid_hours_100_cores", hours(droid, 100)}},
+                 args.json);
+  }
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment or train")
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment, train or batch")
       ->required()
-      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train"}));
+      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch"}));
+  sub->add_option("--entries", args->entries, "batch: episodes of the throughput dataset, >= 1")->capture_default_str();
+  sub->add_option("--short-frames", args->short_frames, "batch: frames of the memory check's short episode")
+      ->capture_default_str();
+  sub->add_option("--long-frames", args->long_frames, "batch: frames of its long episode")->capture_default_str();
   sub->add_option("--threads", args->threads, "train: torch threads (1 = per core)")->capture_default_str();
   sub->add_option("--scene", args->scene,
                   "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml); track, segment: the "
@@ -419,6 +536,8 @@ void AddBenchCommand(CLI::App* app) {
       RunBenchSegment(*args);
     } else if (args->what == "train") {
       RunBenchTrain(*args);
+    } else if (args->what == "batch") {
+      RunBenchBatch(*args);
     } else {
       RunBenchLift(*args);
     }

@@ -93,7 +93,7 @@ void RunInfo(const InfoArgs& args) {
     info["skipped_cameras"] = episode.skipped_cameras;
     text += fmt::format("\ndepth    {}", episode.depth_source);
     for (const std::string& name : episode.skipped_cameras) {
-      text += fmt::format("\nskipped  {} (eye-in-hand: camera_info gives its pose relative to the gripper only)", name);
+      text += fmt::format("\nskipped  {}", name);
     }
   }
   text += fmt::format("\ncameras  {}\n", episode.num_cameras());

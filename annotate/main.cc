@@ -10,9 +10,11 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/error.h"
+#include "geometry/robomimic_episode.h"
 
 int main(int argc, char** argv) {
   p4d::cli::SetCommandLine(argc, argv);
+  p4d::RegisterRobomimicEpisodes();  // FILE.hdf5#demo_N episodes for every command
   CLI::App app{"P4D: 3D point tracks from calibrated RGB-D robot demonstrations.\n"
                "Units are in option names (_m metres, _px pixels, _s seconds); world frame z up."};
   app.set_version_flag("--version", P4D_VERSION);

@@ -1,20 +1,23 @@
-# Cameras, rigs, episodes, images, masks.yaml: the base every stage builds on (OpenCV, yaml-cpp and HDF5 for
-# robomimic episodes, PRIVATE).
+# Cameras, rigs, episodes, images, masks.yaml: the base every stage builds on (OpenCV and yaml-cpp, PRIVATE).
 add_library(p4d_geometry
   camera.cc
   depth_noise.cc
   episode.cc
   image.cc
   rig.cc
-  robomimic_episode.cc
   rigid.cc
   masks_file.cc
   sensor_fit.cc
 )
 target_link_libraries(p4d_geometry
   PUBLIC p4d_core Eigen3::Eigen
-  PRIVATE p4d_warnings p4d_hdf5 nlohmann_json::nlohmann_json ${OpenCV_LIBS} yaml-cpp)
+  PRIVATE p4d_warnings ${OpenCV_LIBS} yaml-cpp)
 target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+
+# robomimic HDF5 demos as episodes (FILE.hdf5#demo_N): its own room so that geometry links no HDF5.
+add_library(p4d_robomimic robomimic_episode.cc)
+target_link_libraries(p4d_robomimic PUBLIC p4d_geometry PRIVATE p4d_warnings p4d_hdf5 nlohmann_json::nlohmann_json)
+p4d_add_test(robomimic_episode_test SOURCES robomimic_episode_test.cc LIBS p4d_robomimic p4d_hdf5)
 
 # The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test

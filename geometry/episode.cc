@@ -14,7 +14,6 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
-#include "geometry/robomimic_episode.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -333,6 +332,12 @@ bool Episode::has_masks(int camera) const {
   return !files[camera].empty() && !files[camera].front().mask.empty();
 }
 
+namespace {
+Hdf5EpisodeOpener g_hdf5_opener = nullptr;
+}  // namespace
+
+void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener) { g_hdf5_opener = opener; }
+
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
   const size_t hash = path.rfind('#');
@@ -344,7 +349,8 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
     if (!fs::is_regular_file(path.substr(0, hash))) {
       throw InputError(path.substr(0, hash), "file", "a robomimic HDF5 file", "no such file");
     }
-    return OpenRobomimicEpisode(path.substr(0, hash), path.substr(hash + 1), options);
+    P4D_CHECK(g_hdf5_opener != nullptr, "no HDF5 episode opener registered (RegisterRobomimicEpisodes)");
+    return g_hdf5_opener(path.substr(0, hash), path.substr(hash + 1), options);
   }
   const fs::path root(path);
   if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
@@ -369,7 +375,7 @@ RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
 DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
-  if (episode.layout == "robomimic") return LoadRobomimicFrame(episode, camera, frame_index, false, true).depth;
+  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, false, true).depth;
   const std::string& path = episode.files[camera][frame_index].depth;
   DepthImage depth = LoadDepthImage(path);
   RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
@@ -379,7 +385,7 @@ DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index) {
 ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
-  if (episode.layout == "robomimic") return LoadRobomimicFrame(episode, camera, frame_index, true, false).color;
+  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, true, false).color;
   const std::string& path = episode.files[camera][frame_index].rgb;
   ColorImage color = LoadColorImage(path);
   RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
@@ -387,7 +393,7 @@ ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index) {
 }
 
 GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index) {
-  if (episode.layout != "robomimic") return LoadGreyImage(episode.files[camera][frame_index].rgb);
+  if (!episode.frame_source) return LoadGreyImage(episode.files[camera][frame_index].rgb);
   ColorImage color = LoadFrameColor(episode, camera, frame_index);
   GreyImage grey;
   grey.width = color.width;
@@ -400,8 +406,8 @@ GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index) {
 }
 
 std::string FrameDepthName(const Episode& episode, int camera, int frame_index) {
-  if (episode.layout != "robomimic") return episode.files[camera][frame_index].depth;
-  return episode.hdf5_file + ": " + episode.hdf5_cameras[camera].depth_dataset + "[" + std::to_string(frame_index) + "]";
+  if (!episode.frame_source) return episode.files[camera][frame_index].depth;
+  return episode.frame_source->DepthName(camera, frame_index);
 }
 
 }  // namespace p4d

@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -83,14 +84,18 @@ struct FrameFiles {
   std::string mask;   // path of the mask image, empty when the camera has none for this frame
 };
 
-// robomimic layout: where one camera's frames are in the HDF5 file and how to read them.
-struct Hdf5Camera {
-  std::string image_dataset;  // e.g. "data/demo_0/obs/agentview_image"
-  std::string depth_dataset;  // e.g. "data/demo_0/obs/agentview_depth"
-  bool zbuffer = false;       // depth is robosuite's normalised z-buffer (else metres)
-  bool bottom_up = false;     // rows are stored bottom-up (raw robosuite) and are flipped when read
-  double znear_m = 0;         // z-buffer: near and far clip planes
-  double zfar_m = 0;
+struct RgbdFrame;
+struct Episode;
+
+// Where the frames of an episode that is not a folder of image files come from (a robomimic HDF5 demo:
+// geometry/robomimic_episode.h). Set by the opener of such episodes; LoadFrame and friends go through it.
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  // Camera `camera`'s frame `frame_index`: its colour when `color`, its depth when `depth` (the other left empty).
+  virtual RgbdFrame Load(const Episode& episode, int camera, int frame_index, bool color, bool depth) const = 0;
+  // The frame's depth for error messages, e.g. "FILE.hdf5: DATASET[frame]".
+  virtual std::string DepthName(int camera, int frame_index) const = 0;
 };
 
 struct Episode {
@@ -113,11 +118,10 @@ struct Episode {
   // Where the intrinsics came from: "rig.yaml", "intrinsics.yaml", "TUM freiburgN (published calibration)" or
   // "ROS defaults (sequence not identified)".
   std::string intrinsics_source;
-  // robomimic layout: the HDF5 file, and per camera (rig order) its datasets; empty otherwise.
-  std::string hdf5_file;
-  std::vector<Hdf5Camera> hdf5_cameras;
-  // robomimic layout: how the depth was read ("metric, top-down (robomimic --depth)" or "normalised z-buffer ...");
-  // and the eye-in-hand cameras left out.
+  // Episodes that are no folder of image files (robomimic demos): where their frames come from; null otherwise.
+  std::shared_ptr<const FrameSource> frame_source;
+  // robomimic layout: how the depth was read ("metric, top-down (…)" or "normalised z-buffer, …"), and the cameras
+  // left out (eye-in-hand) with the reason.
   std::string depth_source;
   std::vector<std::string> skipped_cameras;
 
@@ -130,6 +134,12 @@ struct Episode {
 // image folder missing, image files whose names are not frame numbers, frames present in one camera (or in rgb/)
 // but missing in another (or in depth/), a moving camera without a pose for a frame, malformed TUM lists.
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {});
+
+// Opens "FILE#PART" episodes of HDF5 files (.hdf5, .h5): FILE, PART ("demo_N") and the options. The geometry
+// library reads no HDF5 itself: the program registers the opener it links (RegisterRobomimicEpisodes(),
+// geometry/robomimic_episode.h, in the p4d binary), so that only the programs that read such files link HDF5.
+using Hdf5EpisodeOpener = Episode (*)(const std::string& file, const std::string& part, const EpisodeOptions& options);
+void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener);
 
 struct RgbdFrame {
   DepthImage depth;

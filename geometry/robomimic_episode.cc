@@ -24,6 +24,26 @@ constexpr double kZBufferMedianMin = 0.9;
 constexpr double kPixelCentreShift = 0.5;
 constexpr double kRotationTolerance = 1e-4;
 
+// Where one camera's frames are in the file and how to read them.
+struct Hdf5Camera {
+  std::string image_dataset;  // e.g. "data/demo_0/obs/agentview_image"
+  std::string depth_dataset;  // e.g. "data/demo_0/obs/agentview_depth"
+  bool zbuffer = false;       // depth is robosuite's normalised z-buffer (else metres)
+  bool bottom_up = false;     // rows are stored bottom-up (raw robosuite) and are flipped when read
+  double znear_m = 0;         // z-buffer: near and far clip planes
+  double zfar_m = 0;
+};
+
+class RobomimicSource : public FrameSource {
+ public:
+  std::string file;
+  std::vector<Hdf5Camera> cameras;  // rig order
+  RgbdFrame Load(const Episode& episode, int camera, int frame_index, bool color, bool depth) const override;
+  std::string DepthName(int camera, int frame_index) const override {
+    return file + ": " + cameras[static_cast<size_t>(camera)].depth_dataset + "[" + std::to_string(frame_index) + "]";
+  }
+};
+
 struct Shape {
   hsize_t frames = 0, height = 0, width = 0, channels = 1;
 };
@@ -106,25 +126,26 @@ CameraIntrinsics IntrinsicsFrom(const nlohmann::json& k, const Shape& shape, con
 
 // Adds camera `name` of the demo to the episode: its rig entry and datasets.
 void AddCamera(const H5::H5File& h5, const std::string& group, const std::string& name, const nlohmann::json& info,
-               Episode* episode) {
-  const std::string where = episode->hdf5_file + ": " + group + ": camera_info." + name;
+               RobomimicSource* source, Episode* episode) {
+  const std::string& file = source->file;
+  const std::string where = file + ": " + group + ": camera_info." + name;
   Hdf5Camera camera;
   camera.image_dataset = group + "/obs/" + name + "_image";
   camera.depth_dataset = group + "/obs/" + name + "_depth";
   for (const std::string* dataset : {&camera.image_dataset, &camera.depth_dataset}) {
-    if (!h5.nameExists(*dataset)) throw InputError(episode->hdf5_file, *dataset, "a dataset", "none");
+    if (!h5.nameExists(*dataset)) throw InputError(file, *dataset, "a dataset", "none");
   }
-  const Shape image = ShapeOf(h5.openDataSet(camera.image_dataset), episode->hdf5_file + ": " + camera.image_dataset, true);
-  const Shape depth = ShapeOf(h5.openDataSet(camera.depth_dataset), episode->hdf5_file + ": " + camera.depth_dataset, false);
+  const Shape image = ShapeOf(h5.openDataSet(camera.image_dataset), file + ": " + camera.image_dataset, true);
+  const Shape depth = ShapeOf(h5.openDataSet(camera.depth_dataset), file + ": " + camera.depth_dataset, false);
   if (image.frames != depth.frames || image.height != depth.height || image.width != depth.width) {
-    throw InputError(episode->hdf5_file, camera.depth_dataset, "the shape of " + camera.image_dataset,
+    throw InputError(file, camera.depth_dataset, "the shape of " + camera.image_dataset,
                      std::to_string(depth.frames) + "x" + std::to_string(depth.height) + "x" + std::to_string(depth.width));
   }
   if (!episode->frames.empty() && episode->frames.size() != image.frames) {
-    throw InputError(episode->hdf5_file, camera.image_dataset, std::to_string(episode->frames.size()) + " frames",
+    throw InputError(file, camera.image_dataset, std::to_string(episode->frames.size()) + " frames",
                      std::to_string(image.frames));
   }
-  if (image.frames == 0) throw InputError(episode->hdf5_file, camera.image_dataset, "at least one frame", "0");
+  if (image.frames == 0) throw InputError(file, camera.image_dataset, "at least one frame", "0");
   RigCamera rig_camera;
   rig_camera.name = name;
   try {
@@ -135,7 +156,7 @@ void AddCamera(const H5::H5File& h5, const std::string& group, const std::string
   }
   rig_camera.depth_scale_m = kDepthScaleM;
   episode->rig.cameras.push_back(rig_camera);
-  episode->hdf5_cameras.push_back(camera);
+  source->cameras.push_back(camera);
   episode->files.emplace_back(static_cast<size_t>(image.frames));
   if (episode->frames.empty()) {
     for (hsize_t f = 0; f < image.frames; ++f) episode->frames.push_back(static_cast<int64_t>(f));
@@ -143,11 +164,12 @@ void AddCamera(const H5::H5File& h5, const std::string& group, const std::string
 }
 
 // Decides the depth encoding (the option, or from the first camera's first frame) and sets it on every camera.
-void SetDepthEncoding(const H5::H5File& h5, const EpisodeOptions& options, Episode* episode) {
+void SetDepthEncoding(const H5::H5File& h5, const EpisodeOptions& options, RobomimicSource* source,
+                      Episode* episode) {
   bool zbuffer = options.robomimic_depth == Hdf5Depth::kZBuffer;
   if (options.robomimic_depth == Hdf5Depth::kAuto) {
     std::vector<float> values;
-    ReadFrame(h5.openDataSet(episode->hdf5_cameras[0].depth_dataset), H5::PredType::NATIVE_FLOAT, 0, &values);
+    ReadFrame(h5.openDataSet(source->cameras[0].depth_dataset), H5::PredType::NATIVE_FLOAT, 0, &values);
     zbuffer = LooksLikeZBuffer(values);
   }
   const char* how = options.robomimic_depth == Hdf5Depth::kAuto ? "detected" : "--robomimic-depth";
@@ -157,7 +179,7 @@ void SetDepthEncoding(const H5::H5File& h5, const EpisodeOptions& options, Episo
                      "(MuJoCo: znear and zfar x the model's extent)",
                      std::string("a z-buffer (") + how + ") without them");
   }
-  for (Hdf5Camera& camera : episode->hdf5_cameras) {
+  for (Hdf5Camera& camera : source->cameras) {
     camera.zbuffer = zbuffer;
     camera.bottom_up = zbuffer;
     camera.znear_m = options.robomimic_znear_m;
@@ -173,7 +195,8 @@ Episode OpenRobomimicEpisode(const std::string& file, const std::string& demo, c
   Episode episode;
   episode.path = file + "#" + demo;
   episode.layout = "robomimic";
-  episode.hdf5_file = file;
+  auto source = std::make_shared<RobomimicSource>();
+  source->file = file;
   episode.intrinsics_source = "camera_info (robomimic)";
   const std::string group = "data/" + demo;
   H5::Exception::dontPrint();
@@ -188,34 +211,38 @@ Episode OpenRobomimicEpisode(const std::string& file, const std::string& demo, c
     }
     for (const auto& [name, camera_info] : info.items()) {
       if (name.find("eye_in_hand") != std::string::npos) {
-        episode.skipped_cameras.push_back(name);
+        episode.skipped_cameras.push_back(name + " (eye-in-hand: camera_info gives its pose relative to the gripper only)");
         continue;
       }
-      AddCamera(h5, group, name, camera_info, &episode);
+      AddCamera(h5, group, name, camera_info, source.get(), &episode);
     }
-    if (episode.hdf5_cameras.empty()) {
+    if (source->cameras.empty()) {
       throw InputError(file + ": " + group, "camera_info", "at least one fixed camera with image and depth", "none");
     }
-    SetDepthEncoding(h5, options, &episode);
+    SetDepthEncoding(h5, options, source.get(), &episode);
+    episode.frame_source = source;
   } catch (const H5::Exception& error) {
     throw InputError(file, "HDF5", "a readable robomimic HDF5 file", error.getDetailMsg());
   }
   return episode;
 }
 
-RgbdFrame LoadRobomimicFrame(const Episode& episode, int camera, int frame_index, bool color, bool depth_wanted) {
-  const Hdf5Camera& source = episode.hdf5_cameras[static_cast<size_t>(camera)];
+void RegisterRobomimicEpisodes() { RegisterHdf5EpisodeOpener(&OpenRobomimicEpisode); }
+
+RgbdFrame RobomimicSource::Load(const Episode& episode, int camera, int frame_index, bool color,
+                                bool depth_wanted) const {
+  const Hdf5Camera& source = cameras[static_cast<size_t>(camera)];
   const CameraIntrinsics& intrinsics = episode.rig.cameras[static_cast<size_t>(camera)].intrinsics;
   const int width = intrinsics.width, height = intrinsics.height;
   std::vector<uint8_t> rgb;
   std::vector<float> depth;
   try {
-    const H5::H5File h5(episode.hdf5_file, H5F_ACC_RDONLY);
+    const H5::H5File h5(file, H5F_ACC_RDONLY);
     const hsize_t f = static_cast<hsize_t>(frame_index);
     if (color) ReadFrame(h5.openDataSet(source.image_dataset), H5::PredType::NATIVE_UINT8, f, &rgb);
     if (depth_wanted) ReadFrame(h5.openDataSet(source.depth_dataset), H5::PredType::NATIVE_FLOAT, f, &depth);
   } catch (const H5::Exception& error) {
-    throw InputError(episode.hdf5_file, source.image_dataset, "readable frames", error.getDetailMsg());
+    throw InputError(file, source.image_dataset, "readable frames", error.getDetailMsg());
   }
   RgbdFrame frame;
   if (color) {
