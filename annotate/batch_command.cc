@@ -40,6 +40,8 @@ struct BatchArgs {
   int jobs = 1;
   int max_failures = -1;
   std::string annotate_options;
+  std::string mode = "annotate";  // annotate (the real pipeline) or replay (simulation ground truth of HDF5 demos)
+  std::string replay_options;
   std::string shard;  // "i/n", empty = all entries
   bool merge = false;
   bool slurm = false;
@@ -68,10 +70,11 @@ fs::path RecordPath(const BatchArgs& args, const BatchEntry& e) {
   return fs::path(args.output) / "logs" / (e.key + ".json");
 }
 
-// The track summary annotate wrote for the entry (frames, points, visible_fraction).
+// The track summary the worker wrote for the entry (frames, points, visible_fraction): annotate's `track` object,
+// or simulate tracks' top-level fields.
 nlohmann::json TrackSummary(const fs::path& summary) {
-  const nlohmann::json track =
-      nlohmann::json::parse(ReadFileToString(summary.string())).value("track", nlohmann::json::object());
+  const nlohmann::json json = nlohmann::json::parse(ReadFileToString(summary.string()));
+  const nlohmann::json track = json.value("track", json);
   return track.is_object() ? track : nlohmann::json::object();
 }
 
@@ -157,12 +160,29 @@ void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, co
                           "\n");
 }
 
-// Starts `p4d annotate` for the entry; its output goes to OUT/logs/KEY.log.
+// The worker's command line: `p4d annotate EPISODE -o OUT/KEY`, or for replay `p4d simulate tracks FILE FILE --demo N
+// -o OUT/KEY/tracks.h5 --summary OUT/KEY/summary.json`.
+std::vector<std::string> WorkerCommand(const BatchArgs& args, const BatchEntry& e) {
+  const fs::path out = fs::path(args.output) / e.key;
+  std::vector<std::string> argv;
+  if (args.mode == "replay") {
+    const std::string file = e.episode.substr(0, e.episode.rfind('#'));
+    argv = {"/proc/self/exe", "simulate", "tracks", file, file, "--demo", e.demo.substr(e.demo.find('_') + 1),
+            "-o", (out / "tracks.h5").string(), "--summary", (out / "summary.json").string()};
+    if (!args.replay_options.empty()) argv.insert(argv.end(), {"--options", args.replay_options});
+  } else {
+    argv = {"/proc/self/exe", "annotate", e.episode, "-o", out.string()};
+    if (!args.annotate_options.empty()) argv.insert(argv.end(), {"--options", args.annotate_options});
+  }
+  return argv;
+}
+
+// Starts the entry's worker; its output goes to OUT/logs/KEY.log.
 pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   const std::string log = LogPath(args, e).string();
   fs::create_directories(LogPath(args, e).parent_path());
-  std::vector<std::string> argv = {"/proc/self/exe", "annotate", e.episode, "-o", (fs::path(args.output) / e.key).string()};
-  if (!args.annotate_options.empty()) argv.insert(argv.end(), {"--options", args.annotate_options});
+  fs::create_directories(fs::path(args.output) / e.key);
+  std::vector<std::string> argv = WorkerCommand(args, e);
   const pid_t pid = fork();
   if (pid != 0) return pid;
   std::FILE* out = std::freopen(log.c_str(), "w", stdout);
@@ -240,7 +260,10 @@ int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std
 // OUT remembers the options its entries were made with: a rerun with the same ones completes it, other ones are
 // refused (annotate would refuse each entry) rather than mixing outputs.
 void CheckOptionsMarker(const BatchArgs& args, bool create) {
-  const std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
+  std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
+  if (args.mode == "replay") {
+    options = "mode replay\n" + (args.replay_options.empty() ? "" : ReadFileToString(args.replay_options));
+  }
   const fs::path marker = fs::path(args.output) / ".p4d_batch";
   if (fs::exists(marker) && ReadFileToString(marker.string()) != options) {
     throw InputError(marker.string(), "options", "the annotate options of this run (remove OUT or choose another)",
@@ -264,6 +287,11 @@ void SubmitSlurm(const BatchArgs& args, size_t num_entries) {
   job.output = fs::absolute(args.output).lexically_normal().string();
   if (!args.annotate_options.empty()) {
     job.batch_flags = {"--annotate-options", fs::absolute(args.annotate_options).lexically_normal().string()};
+  }
+  if (args.mode != "annotate") job.batch_flags.insert(job.batch_flags.end(), {"--mode", args.mode});
+  if (!args.replay_options.empty()) {
+    job.batch_flags.insert(job.batch_flags.end(),
+                           {"--replay-options", fs::absolute(args.replay_options).lexically_normal().string()});
   }
   if (args.max_failures >= 0) job.batch_flags.insert(job.batch_flags.end(), {"--max-failures", std::to_string(args.max_failures)});
   job.shards = std::min<int>(args.slurm_shards, static_cast<int>(num_entries));
@@ -308,6 +336,15 @@ void RunBatchCommand(const BatchArgs& args) {
   if (args.jobs < 1) throw InputError("batch", "--jobs", "at least 1", std::to_string(args.jobs));
   const Shard shard = args.shard.empty() ? Shard{} : ParseShard(args.shard, "--shard");
   const std::vector<BatchEntry> entries = ReadBatchEntries(args.input);
+  if (args.mode != "annotate" && args.mode != "replay") {
+    throw InputError("batch", "--mode", "annotate or replay", "'" + args.mode + "'");
+  }
+  for (const BatchEntry& e : entries) {
+    if (args.mode == "replay" && e.demo.empty()) {
+      throw InputError(e.episode, "--mode replay", "a demo of an HDF5 file (replay needs its model and states)",
+                       "an episode folder");
+    }
+  }
   if (args.slurm || args.slurm_dry_run) return SubmitSlurm(args, entries.size());
   CheckOptionsMarker(args, true);
   std::vector<EntryState> states;
@@ -358,6 +395,12 @@ void AddBatchCommand(CLI::App* app) {
       ->capture_default_str();
   sub->add_option("--annotate-options", args->annotate_options,
                   "Options file for every entry's p4d annotate (TOML/INI with an [annotate] section)");
+  sub->add_option("--mode", args->mode,
+                  "annotate (the real pipeline on each episode) or replay (ground truth of simulated HDF5 demos by "
+                  "p4d simulate tracks, from their model_file and states)")
+      ->capture_default_str();
+  sub->add_option("--replay-options", args->replay_options,
+                  "Options file for every replayed demo's p4d simulate tracks (a [simulate.tracks] section)");
   sub->add_option("--shard", args->shard, "Run only shard i of n (i/n, 0 <= i < n): every n-th entry from the i-th");
   sub->add_flag("--merge", args->merge, "Run nothing: write OUT/index.json from what every shard left");
   sub->add_flag("--slurm", args->slurm, "Submit the shards as a Slurm job array and a merge job after it");

@@ -433,8 +433,10 @@ void CyclicEpisode(const Episode& episode, int frames, const std::filesystem::pa
 // Runs `p4d batch DATA -o OUT --jobs J` as a child process; returns its wall time, seconds.
 double TimedBatch(const std::string& data, const std::string& out, int jobs, const std::string& options) {
   const auto t0 = std::chrono::steady_clock::now();
-  const std::string command = fmt::format("/proc/self/exe batch '{}' -o '{}' --jobs {} --annotate-options '{}' >/dev/null 2>&1",
-                                          data, out, jobs, options);
+  // The shell's own /proc/self/exe is the shell: this program's path is resolved here.
+  const std::string command = fmt::format("'{}' batch '{}' -o '{}' --jobs {} --annotate-options '{}' >/dev/null 2>&1",
+                                          std::filesystem::read_symlink("/proc/self/exe").string(), data, out, jobs,
+                                          options);
   if (std::system(command.c_str()) != 0) throw InputError(data, "batch", "every entry done", "a failure (" + command + ")");
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }

@@ -9,7 +9,7 @@ set(P4D_END_TO_END
   train:python_windows train:train train:bad_input+train
   annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
   segment:samples segment:held_out
-  batch:folder batch:kill batch:train batch:manifest batch:robomimic
+  batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
   slurm:array slurm:cancel)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})

@@ -205,4 +205,29 @@ except KeyError as error:
     assert "episode 1" in str(error)
 PY
 
+section replay
+# Simulation ground truth by replay: the pick sample as a robomimic demo with its model (model_file) and states,
+# twice; p4d batch --mode replay runs p4d simulate tracks on each demo.
+make_file=$(dirname "$p4d")/../tests/make_robomimic_file
+must "$make_file" samples/tabletop_pick "$tmp/sim.hdf5" demo_0 metric --model samples/scenes/tabletop_pick.xml
+must "$python" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'a'); f.copy('data/demo_0', 'data/demo_1')" "$tmp/sim.hdf5"
+printf '[simulate.tracks]\nasset-roots = %s/samples/scenes\nnum-points = 256\nrobot-root-body = robot_base\n' "$root" \
+  >"$tmp/replay.ini"
+must "$p4d" batch "$tmp/sim.hdf5" -o "$tmp/rpout" --mode replay --replay-options "$tmp/replay.ini" --jobs 2 \
+  >/dev/null 2>&1
+must "$p4d" simulate tracks samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv \
+  --options "$tmp/replay.ini" -o "$tmp/rpdirect.h5" >/dev/null 2>&1
+check "batch --mode replay: both demos' ground truth (60 frames, 256 points), equal to simulate tracks on the sample" \
+  "$python" - "$tmp/rpout/index.json" "$tmp/rpout/sim/tracks.h5" "$tmp/rpdirect.h5" <<'PY'
+import json, sys, h5py, numpy as np
+i = json.load(open(sys.argv[1]))
+assert i["done"] == 2 and all(e["frames"] == 60 and e["points"] == 256 for e in i["entries"]), i
+gathered, direct = h5py.File(sys.argv[2]), h5py.File(sys.argv[3])
+for demo in ("demo_0", "demo_1"):
+    for k in ("points", "visible", "label"):
+        assert np.array_equal(gathered["data/" + demo][k][()], direct[k][()]), (demo, k)
+PY
+expect_bad_input "batch --mode replay over episode folders: refused (replay needs a model and states)" \
+  "expected a demo of an HDF5 file" "$tmp/rpbad" -- batch samples -o "$tmp/rpbad" --mode replay
+
 finish

@@ -3,11 +3,14 @@
 // "zbuffer" (raw robosuite: normalised z-buffer with the given near and far planes, rows bottom-up); with the
 // demo's camera_info attribute (K with robosuite's W / 2 principal point, world_from_camera) and, when the episode
 // has them, its states.csv rows as `states`.
-// Usage: make_robomimic_file EPISODE OUT.hdf5 DEMO metric|zbuffer [NEAR_M FAR_M]
+// With --model XML, also the model as the demo's `model_file` attribute (robomimic keeps the MJCF text there) and the
+// episode's states.csv rows [time, qpos, qvel] as `states`: what `p4d batch --mode replay` replays.
+// Usage: make_robomimic_file EPISODE OUT.hdf5 DEMO metric|zbuffer [NEAR_M FAR_M] [--model XML]
 #include <H5Cpp.h>
 
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <utility>
 #include <string>
@@ -40,7 +43,8 @@ int main(int argc, char** argv) {
   }
   const p4d::Episode episode = p4d::OpenEpisode(argv[1]);
   const bool zbuffer = std::string(argv[4]) == "zbuffer";
-  const double near_m = argc > 6 ? std::stod(argv[5]) : 0, far_m = argc > 6 ? std::stod(argv[6]) : 0;
+  const bool clip_planes = argc > 6 && std::string(argv[5]) != "--model";
+  const double near_m = clip_planes ? std::stod(argv[5]) : 0, far_m = clip_planes ? std::stod(argv[6]) : 0;
   H5::H5File file(argv[2], H5F_ACC_TRUNC);
   H5::Group demo = file.createGroup("data").createGroup(argv[3]);
   H5::Group obs = demo.createGroup("obs");
@@ -92,5 +96,24 @@ int main(int argc, char** argv) {
   const std::string text = camera_info.dump(4);
   const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
   demo.createAttribute("camera_info", type, H5::DataSpace(H5S_SCALAR)).write(type, text);
+  for (int i = 5; i + 1 < argc; ++i) {
+    if (std::string(argv[i]) != "--model") continue;
+    std::ifstream model(argv[i + 1]);
+    const std::string xml((std::istreambuf_iterator<char>(model)), std::istreambuf_iterator<char>());
+    demo.createAttribute("model_file", type, H5::DataSpace(H5S_SCALAR)).write(type, xml);
+    std::ifstream states(std::string(argv[1]) + "/states.csv");
+    std::vector<double> values;
+    hsize_t rows = 0, width = 0;
+    for (std::string line; std::getline(states, line);) {
+      if (line.empty() || line[0] == '#') continue;
+      std::istringstream cells(line);
+      width = 0;
+      for (std::string cell; std::getline(cells, cell, ','); ++width) values.push_back(std::stod(cell));
+      ++rows;
+    }
+    const hsize_t dims[2] = {rows, width};
+    demo.createDataSet("states", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, dims))
+        .write(values.data(), H5::PredType::NATIVE_DOUBLE);
+  }
   return 0;
 }
