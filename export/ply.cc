@@ -155,34 +155,23 @@ PointCloud ReadPointCloudPly(const std::string& path) {
 }
 
 
+// The polylines are written as they are produced (two passes over the tracks: vertices, then edges), so memory
+// does not grow with episode length beyond the tracks themselves. A track's vertices are consecutive, so an edge
+// joins vertex v - 1 and v whenever both of its frames are kept.
 TracksPlySummary WriteTracksPly(const Tracks& tracks, const std::string& path, const TracksPlyOptions& options) {
   options.Check();
   tracks.Check(path);
   std::vector<int> frames;
   for (int t = 0; t < tracks.num_frames; t += options.frame_stride) frames.push_back(t);
-  // Vertex index of (kept frame k, track n), or -1 when dropped.
-  std::vector<int64_t> vertex_of(frames.size() * tracks.num_points, -1);
-  std::string vertices, edges;
+  auto kept = [&](int t, int n) { return !options.visible_only || tracks.is_visible(t, n); };
   TracksPlySummary summary;
-  const double last = std::max(1, tracks.num_frames - 1);
   for (int n = 0; n < tracks.num_points; ++n) {
-    for (size_t k = 0; k < frames.size(); ++k) {
-      const int t = frames[k];
-      if (options.visible_only && !tracks.is_visible(t, n)) continue;
-      const auto p = tracks.point(t, n);
-      Put(&vertices, p.x());
-      Put(&vertices, p.y());
-      Put(&vertices, p.z());
-      const std::array<uint8_t, 3> color = TurboColor(t / last);
-      vertices.append(reinterpret_cast<const char*>(color.data()), 3);
-      Put(&vertices, static_cast<float>(t));
-      Put(&vertices, static_cast<int32_t>(n));
-      vertex_of[k * tracks.num_points + n] = summary.vertices++;
-      if (k > 0 && vertex_of[(k - 1) * tracks.num_points + n] >= 0) {
-        Put(&edges, static_cast<int32_t>(vertex_of[(k - 1) * tracks.num_points + n]));
-        Put(&edges, static_cast<int32_t>(summary.vertices - 1));
-        ++summary.edges;
-      }
+    bool previous = false;
+    for (int t : frames) {
+      const bool keep = kept(t, n);
+      summary.vertices += keep;
+      summary.edges += keep && previous;
+      previous = keep;
     }
   }
   if (summary.vertices > std::numeric_limits<int32_t>::max()) {
@@ -197,7 +186,48 @@ TracksPlySummary WriteTracksPly(const Tracks& tracks, const std::string& path, c
          << "property uchar red\nproperty uchar green\nproperty uchar blue\n"
          << "property float time\nproperty int track\n"
          << "element edge " << summary.edges << "\nproperty int vertex1\nproperty int vertex2\nend_header\n";
-  WriteFileAtomically(path, header.str() + vertices + edges);
+  AtomicFile file(path);
+  std::ofstream out(file.temp_path(), std::ios::binary);
+  constexpr size_t kFlushBytes = 1 << 20;
+  std::string buffer = header.str();
+  auto flush = [&](bool always) {
+    if (!always && buffer.size() < kFlushBytes) return;
+    out.write(buffer.data(), static_cast<std::streamsize>(buffer.size()));
+    buffer.clear();
+  };
+  const double last = std::max(1, tracks.num_frames - 1);
+  for (int n = 0; n < tracks.num_points; ++n) {
+    for (int t : frames) {
+      if (!kept(t, n)) continue;
+      const auto p = tracks.point(t, n);
+      Put(&buffer, p.x());
+      Put(&buffer, p.y());
+      Put(&buffer, p.z());
+      const std::array<uint8_t, 3> color = TurboColor(t / last);
+      buffer.append(reinterpret_cast<const char*>(color.data()), 3);
+      Put(&buffer, static_cast<float>(t));
+      Put(&buffer, static_cast<int32_t>(n));
+      flush(false);
+    }
+  }
+  int32_t vertex = 0;
+  for (int n = 0; n < tracks.num_points; ++n) {
+    bool previous = false;
+    for (int t : frames) {
+      const bool keep = kept(t, n);
+      if (keep && previous) {
+        Put(&buffer, vertex - 1);
+        Put(&buffer, vertex);
+        flush(false);
+      }
+      vertex += keep;
+      previous = keep;
+    }
+  }
+  flush(true);
+  out.close();
+  if (!out) throw InputError(path, "output", "a writable file", "write failure");
+  file.Commit();
   return summary;
 }
 

@@ -122,10 +122,26 @@ TrackerResult RunTrack(const TrackerInput& input, const TrackerOptions& options,
     result.summary.query_frames.push_back(frame);
     groups.emplace_back(indices, std::move(group.tracks));
   }
+  Tracks& merged = result.tracks;
+  if (groups.size() == 1 && groups.front().second.num_points == static_cast<int>(groups.front().first.size()) &&
+      std::is_sorted(groups.front().first.begin(), groups.front().first.end()) &&
+      (groups.front().first.empty() || groups.front().first.back() + 1 == static_cast<int>(groups.front().first.size()))) {
+    // One query frame with points 0 … N-1 in order: its tracks are the result (no second copy of [T, N] arrays).
+    merged = std::move(groups.front().second);
+    merged.frame_numbers = episode.frames;
+    merged.timestamps_s = episode.timestamps_s;
+    const size_t cameras = merged.camera_names.size(), pairs = static_cast<size_t>(num_frames) * merged.num_points;
+    for (size_t i = 0; i < pairs; ++i) {
+      uint8_t any = 0;
+      for (size_t c = 0; c < cameras; ++c) any |= merged.visible_per_camera[c * pairs + i];
+      merged.visible[i] = any;
+    }
+    SummariseTracks(merged, &result.summary);
+    return result;
+  }
   // Merge: every group's points back in their place (sampled groups may come out smaller than asked).
   int total = 0;
   for (const auto& [indices, tracks] : groups) total += tracks.num_points;
-  Tracks& merged = result.tracks;
   merged = Tracks::Zeros(num_frames, total);
   merged.camera_names = groups.front().second.camera_names;
   merged.frame_numbers = episode.frames;
