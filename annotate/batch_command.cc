@@ -41,7 +41,7 @@ struct BatchArgs {
   int max_failures = -1;
   std::string annotate_options;
   std::string mode = "annotate";  // annotate (the real pipeline) or replay (simulation ground truth of HDF5 demos)
-  std::string replay_options;
+  std::string simulate_options;
   std::string shard;  // "i/n", empty = all entries
   bool merge = false;
   bool slurm = false;
@@ -106,6 +106,12 @@ void WriteRecord(const BatchArgs& args, const EntryState& s) {
                           "\n");
 }
 
+// A demo without depth (LIBERO) is annotated on an episode rendered from its states: OUT/KEY/episode.
+bool RendersFirst(const BatchArgs& args, const BatchEntry& e) { return args.mode == "annotate" && !e.render_cameras.empty(); }
+fs::path RenderedEpisode(const BatchArgs& args, const BatchEntry& e) {
+  return fs::absolute(fs::path(args.output) / e.key / "episode").lexically_normal();
+}
+
 // For every HDF5 file of the dataset whose demos are all done: OUT/<file key>/tracks.h5 with each demo's tracks as
 // group data/<demo> (written once; a rerun keeps it). Returns the files' index entries.
 nlohmann::json GatherHdf5Files(const BatchArgs& args, const std::vector<EntryState>& states, bool write) {
@@ -143,7 +149,8 @@ void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, co
   for (size_t i = 0; i < states.size(); ++i) now.push_back(owned[i] ? states[i] : StateOnDisk(args, states[i].entry));
   for (const EntryState& s : now) {
     const bool finished = s.status == "done" || s.status == "kept";
-    nlohmann::json item = {{"key", s.entry.key}, {"episode", s.entry.episode}, {"status", s.status},
+    const std::string episode = RendersFirst(args, s.entry) ? RenderedEpisode(args, s.entry).string() : s.entry.episode;
+    nlohmann::json item = {{"key", s.entry.key}, {"episode", episode}, {"source", s.entry.episode}, {"status", s.status},
                            {"error", s.error}, {"seconds", s.seconds}, {"peak_memory_mb", s.peak_memory_mb},
                            {"tracks", finished ? s.entry.key + "/tracks.h5" : ""},
                            {"frames", s.track.value("frames", 0)}, {"points", s.track.value("points", 0)},
@@ -160,8 +167,20 @@ void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, co
                           "\n");
 }
 
-// The worker's command line: `p4d annotate EPISODE -o OUT/KEY`, or for replay `p4d simulate tracks FILE FILE --demo N
-// -o OUT/KEY/tracks.h5 --summary OUT/KEY/summary.json`.
+// `p4d simulate render FILE FILE --demo N --cameras … --width W --height H -o OUT/KEY/episode`.
+std::vector<std::string> RenderCommand(const BatchArgs& args, const BatchEntry& e) {
+  const std::string file = e.episode.substr(0, e.episode.rfind('#'));
+  std::vector<std::string> argv = {"/proc/self/exe", "simulate", "render", file, file, "--demo",
+                                   e.demo.substr(e.demo.find('_') + 1), "--cameras"};
+  argv.insert(argv.end(), e.render_cameras.begin(), e.render_cameras.end());
+  argv.insert(argv.end(), {"--width", std::to_string(e.render_width), "--height", std::to_string(e.render_height), "-o",
+                           RenderedEpisode(args, e).string()});
+  if (!args.simulate_options.empty()) argv.insert(argv.end(), {"--options", args.simulate_options});
+  return argv;
+}
+
+// The worker's command line: `p4d annotate EPISODE -o OUT/KEY` (EPISODE rendered first for demos without depth),
+// or for replay `p4d simulate tracks FILE FILE --demo N -o OUT/KEY/tracks.h5 --summary OUT/KEY/summary.json`.
 std::vector<std::string> WorkerCommand(const BatchArgs& args, const BatchEntry& e) {
   const fs::path out = fs::path(args.output) / e.key;
   std::vector<std::string> argv;
@@ -169,9 +188,10 @@ std::vector<std::string> WorkerCommand(const BatchArgs& args, const BatchEntry& 
     const std::string file = e.episode.substr(0, e.episode.rfind('#'));
     argv = {"/proc/self/exe", "simulate", "tracks", file, file, "--demo", e.demo.substr(e.demo.find('_') + 1),
             "-o", (out / "tracks.h5").string(), "--summary", (out / "summary.json").string()};
-    if (!args.replay_options.empty()) argv.insert(argv.end(), {"--options", args.replay_options});
+    if (!args.simulate_options.empty()) argv.insert(argv.end(), {"--options", args.simulate_options});
   } else {
-    argv = {"/proc/self/exe", "annotate", e.episode, "-o", out.string()};
+    argv = {"/proc/self/exe", "annotate", RendersFirst(args, e) ? RenderedEpisode(args, e).string() : e.episode, "-o",
+            out.string()};
     if (!args.annotate_options.empty()) argv.insert(argv.end(), {"--options", args.annotate_options});
   }
   return argv;
@@ -183,15 +203,27 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   fs::create_directories(LogPath(args, e).parent_path());
   fs::create_directories(fs::path(args.output) / e.key);
   std::vector<std::string> argv = WorkerCommand(args, e);
+  std::vector<std::string> render = RendersFirst(args, e) ? RenderCommand(args, e) : std::vector<std::string>{};
   const pid_t pid = fork();
   if (pid != 0) return pid;
   std::FILE* out = std::freopen(log.c_str(), "w", stdout);
   if (out == nullptr || dup2(fileno(stdout), fileno(stderr)) < 0) _exit(1);
-  std::vector<char*> c_argv;
-  for (std::string& a : argv) c_argv.push_back(a.data());
-  c_argv.push_back(nullptr);
-  execv(c_argv[0], c_argv.data());
-  _exit(1);
+  auto exec = [](std::vector<std::string>& words) {
+    std::vector<char*> c_argv;
+    for (std::string& a : words) c_argv.push_back(a.data());
+    c_argv.push_back(nullptr);
+    execv(c_argv[0], c_argv.data());
+    _exit(1);
+  };
+  if (!render.empty()) {  // the rendering first, in its own process; the worker's exit status is its failure
+    const pid_t child = fork();
+    if (child == 0) exec(render);
+    int status = 0;
+    if (child < 0 || waitpid(child, &status, 0) != child) _exit(1);
+    if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) _exit(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+  }
+  exec(argv);
+  return pid;
 }
 
 // What a finished worker left: its status, the last error line of its log as the error, annotate's track summary.
@@ -262,7 +294,7 @@ int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std
 void CheckOptionsMarker(const BatchArgs& args, bool create) {
   std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
   if (args.mode == "replay") {
-    options = "mode replay\n" + (args.replay_options.empty() ? "" : ReadFileToString(args.replay_options));
+    options = "mode replay\n" + (args.simulate_options.empty() ? "" : ReadFileToString(args.simulate_options));
   }
   const fs::path marker = fs::path(args.output) / ".p4d_batch";
   if (fs::exists(marker) && ReadFileToString(marker.string()) != options) {
@@ -289,9 +321,9 @@ void SubmitSlurm(const BatchArgs& args, size_t num_entries) {
     job.batch_flags = {"--annotate-options", fs::absolute(args.annotate_options).lexically_normal().string()};
   }
   if (args.mode != "annotate") job.batch_flags.insert(job.batch_flags.end(), {"--mode", args.mode});
-  if (!args.replay_options.empty()) {
+  if (!args.simulate_options.empty()) {
     job.batch_flags.insert(job.batch_flags.end(),
-                           {"--replay-options", fs::absolute(args.replay_options).lexically_normal().string()});
+                           {"--simulate-options", fs::absolute(args.simulate_options).lexically_normal().string()});
   }
   if (args.max_failures >= 0) job.batch_flags.insert(job.batch_flags.end(), {"--max-failures", std::to_string(args.max_failures)});
   job.shards = std::min<int>(args.slurm_shards, static_cast<int>(num_entries));
@@ -399,8 +431,9 @@ void AddBatchCommand(CLI::App* app) {
                   "annotate (the real pipeline on each episode) or replay (ground truth of simulated HDF5 demos by "
                   "p4d simulate tracks, from their model_file and states)")
       ->capture_default_str();
-  sub->add_option("--replay-options", args->replay_options,
-                  "Options file for every replayed demo's p4d simulate tracks (a [simulate.tracks] section)");
+  sub->add_option("--simulate-options", args->simulate_options,
+                  "Options file for the simulation steps: p4d simulate tracks of --mode replay ([simulate.tracks]), "
+                  "p4d simulate render of demos without depth ([simulate.render]; e.g. asset-roots)");
   sub->add_option("--shard", args->shard, "Run only shard i of n (i/n, 0 <= i < n): every n-th entry from the i-th");
   sub->add_flag("--merge", args->merge, "Run nothing: write OUT/index.json from what every shard left");
   sub->add_flag("--slurm", args->slurm, "Submit the shards as a Slurm job array and a merge job after it");

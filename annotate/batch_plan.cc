@@ -66,7 +66,11 @@ void AppendSource(const Source& source, std::vector<BatchEntry>* entries) {
     }
     chosen.push_back(demo);
   }
-  for (const std::string& demo : chosen) entries->push_back({key + "/" + demo, path.string() + "#" + demo, key, demo});
+  for (const std::string& demo : chosen) {
+    BatchEntry entry{key + "/" + demo, path.string() + "#" + demo, key, demo, {}, 0, 0};
+    PlanHdf5Demo(path.string(), &entry);
+    entries->push_back(entry);
+  }
 }
 
 std::vector<int> ParseDemoNumbers(const std::string& where, const std::string& text) {
@@ -125,7 +129,61 @@ std::vector<Source> ReadYamlManifest(const fs::path& manifest) {
   return sources;
 }
 
+// The model camera an image observation `prefix` (agentview of agentview_rgb) comes from: a camera named so in the
+// model's MJCF, or robot0_<prefix> (robosuite names the wrist camera robot0_eye_in_hand); empty when neither.
+std::string ModelCamera(const std::string& xml, const std::string& prefix) {
+  for (const std::string& name : {prefix, "robot0_" + prefix}) {
+    const std::regex camera("<camera[^>]*\\sname=\"" + name + "\"");
+    if (std::regex_search(xml, camera)) return name;
+  }
+  return "";
+}
+
 }  // namespace
+
+void PlanHdf5Demo(const std::string& path, BatchEntry* entry) {
+  H5::Exception::dontPrint();
+  try {
+    const H5::H5File file(path, H5F_ACC_RDONLY);
+    const std::string group = "data/" + entry->demo;
+    const H5::Group demo = file.openGroup(group);
+    if (demo.attrExists("camera_info") || !demo.attrExists("model_file") || !file.nameExists(group + "/states") ||
+        !file.nameExists(group + "/obs")) {
+      return;  // read straight from the file (or refused there, naming what is missing)
+    }
+    const H5::Group obs = file.openGroup(group + "/obs");
+    std::string xml;
+    const H5::Attribute model = demo.openAttribute("model_file");
+    model.read(model.getStrType(), xml);
+    static const std::regex kImage("(.+)_(rgb|image)");
+    for (hsize_t i = 0; i < obs.getNumObjs(); ++i) {
+      const std::string name = obs.getObjnameByIdx(i);
+      std::smatch match;
+      if (!std::regex_match(name, match, kImage)) continue;
+      if (obs.nameExists(match[1].str() + "_depth")) return;  // depth in the file: no rendering
+      const H5::DataSpace space = obs.openDataSet(name).getSpace();
+      hsize_t dims[4] = {0, 0, 0, 0};
+      if (space.getSimpleExtentNdims() != 4) continue;
+      space.getSimpleExtentDims(dims);
+      const std::string camera = ModelCamera(xml, match[1].str());
+      if (camera.empty()) {
+        throw InputError(path, group + "/obs/" + name, "images of a camera of the demo's model (" + match[1].str() +
+                         " or robot0_" + match[1].str() + ")", "no such camera in model_file");
+      }
+      if (!entry->render_cameras.empty() &&
+          (static_cast<int>(dims[2]) != entry->render_width || static_cast<int>(dims[1]) != entry->render_height)) {
+        throw InputError(path, group + "/obs/" + name,
+                         fmt::format("{}x{} images like the demo's other cameras", entry->render_width, entry->render_height),
+                         fmt::format("{}x{}", dims[2], dims[1]));
+      }
+      entry->render_cameras.push_back(camera);
+      entry->render_width = static_cast<int>(dims[2]);
+      entry->render_height = static_cast<int>(dims[1]);
+    }
+  } catch (const H5::Exception& error) {
+    throw InputError(path, entry->demo, "a readable demo", error.getDetailMsg());
+  }
+}
 
 std::vector<std::string> ListHdf5Demos(const std::string& path) {
   std::vector<std::pair<int, std::string>> demos;

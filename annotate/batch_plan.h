@@ -20,6 +20,11 @@ struct BatchEntry {
   std::string file_key;
   // HDF5 demos: "demo_N"; empty for episode folders.
   std::string demo;
+  // HDF5 demos with images but no depth (LIBERO): the model cameras and resolution to render the demo at from its
+  // model_file and states (p4d simulate render) before annotating; empty when the file has depth (robomimic).
+  std::vector<std::string> render_cameras;
+  int render_width = 0;
+  int render_height = 0;
 };
 
 // The entries of INPUT, in a deterministic order:
@@ -32,6 +37,12 @@ struct BatchEntry {
 // files). Throws InputError naming the manifest and line or field for a bad key, a key twice, a path that is
 // neither an episode folder nor an HDF5 file, a demo the file does not have, or no entries.
 std::vector<BatchEntry> ReadBatchEntries(const std::string& input);
+
+// How a demo of an HDF5 file is annotated: straight from the file when it has depth (`<cam>_depth` and camera_info),
+// else — images only (LIBERO's `<cam>_rgb`, robomimic's `<cam>_image`) with model_file and states — rendered at the
+// images' cameras (the obs key's prefix, or robot0_<prefix>, as a camera of the model) and resolution. Sets the
+// entry's render fields; throws InputError naming the dataset for images of another size or a camera the model lacks.
+void PlanHdf5Demo(const std::string& path, BatchEntry* entry);
 
 // The demos of a robomimic HDF5 file ("demo_N" groups under data/), sorted by N. Throws InputError naming the file
 // when it is no HDF5 file or has no data/demo_N group.

@@ -84,6 +84,41 @@ TEST(BatchPlanTest, BadManifestsNameTheLineOrField) {
   EXPECT_NE(error_of("g.csv", "lift.hdf5,,x\n").find("demos: expected demo numbers, found 'x'"), std::string::npos);
 }
 
+// A LIBERO-like demo: images only, the model's XML and states.
+void MakeLiberoDemo(const fs::path& path, int eye_width) {
+  H5::H5File file(path.string(), H5F_ACC_TRUNC);
+  H5::Group demo = file.createGroup("data").createGroup("demo_0");
+  H5::Group obs = demo.createGroup("obs");
+  const hsize_t agent[4] = {2, 4, 6, 3}, eye[4] = {2, 4, static_cast<hsize_t>(eye_width), 3}, states[2] = {2, 3};
+  obs.createDataSet("agentview_rgb", H5::PredType::NATIVE_UINT8, H5::DataSpace(4, agent));
+  obs.createDataSet("eye_in_hand_rgb", H5::PredType::NATIVE_UINT8, H5::DataSpace(4, eye));
+  demo.createDataSet("states", H5::PredType::NATIVE_DOUBLE, H5::DataSpace(2, states));
+  const std::string xml = R"(<mujoco><worldbody><camera name="agentview"/><body><camera mode="fixed" )"
+                          R"(name="robot0_eye_in_hand"/></body></worldbody></mujoco>)";
+  const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
+  demo.createAttribute("model_file", type, H5::DataSpace(H5S_SCALAR)).write(type, xml);
+}
+
+TEST(BatchPlanTest, DemosWithoutDepthAreRenderedAtTheirCamerasAndResolution) {
+  const fs::path dir = testing::TempDir();
+  MakeLiberoDemo(dir / "libero.hdf5", 6);
+  const std::vector<BatchEntry> entries = ReadBatchEntries((dir / "libero.hdf5").string());
+  ASSERT_EQ(entries.size(), 1u);
+  EXPECT_EQ(entries[0].render_cameras, (std::vector<std::string>{"agentview", "robot0_eye_in_hand"}));
+  EXPECT_EQ(entries[0].render_width, 6);
+  EXPECT_EQ(entries[0].render_height, 4);
+  MakeDemoFile(dir / "robomimic.hdf5", {0});  // no model_file: read straight from the file
+  EXPECT_TRUE(ReadBatchEntries((dir / "robomimic.hdf5").string())[0].render_cameras.empty());
+  MakeLiberoDemo(dir / "mixed.hdf5", 8);
+  try {
+    ReadBatchEntries((dir / "mixed.hdf5").string());
+    FAIL() << "expected an error for images of two sizes";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("eye_in_hand_rgb: expected 6x4 images like the demo's other cameras, found 8x4"),
+              std::string::npos) << e.what();
+  }
+}
+
 TEST(BatchPlanTest, ShardsPartitionTheEntriesEvenly) {
   std::vector<int> seen(10, 0);
   for (int i = 0; i < 4; ++i) {
@@ -100,7 +135,8 @@ TEST(BatchPlanTest, ShardsPartitionTheEntriesEvenly) {
 }
 
 TEST(BatchPlanTest, SlurmScriptsRunTheShardsThenMerge) {
-  SlurmJob job{"/opt/p4d", "/data/in put", "/out", {"--annotate-options", "/o.ini"}, 4, 2, "gpu", "01:00:00", "8G"};
+  const SlurmJob job{"/opt/p4d", "/data/in put", "/out", {"--annotate-options", "/o.ini"}, 4, 2, "gpu", "01:00:00",
+                     "8G"};
   const SlurmScripts scripts = MakeSlurmScripts(job);
   EXPECT_NE(scripts.array.find("#SBATCH --array=0-3\n"), std::string::npos);
   EXPECT_NE(scripts.array.find("#SBATCH --cpus-per-task=2\n#SBATCH --mem=8G\n#SBATCH --partition=gpu\n"

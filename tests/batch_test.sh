@@ -116,6 +116,15 @@ printf 'path,key\n# the sample twice, under two keys\none,first\n%s,second\n' "$
 must "$p4d" batch "$tmp/m/list.csv" -o "$tmp/mout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
 check "batch over a CSV manifest: relative and absolute paths, keys as output folders" \
   test -s "$tmp/mout/first/tracks.h5" -a -s "$tmp/mout/second/tracks.h5"
+printf 'entries:\n  - path: one\n    key: from_yaml\n' >"$tmp/m/list.yaml"
+must "$p4d" batch "$tmp/m/list.yaml" -o "$tmp/myout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
+check "batch over a YAML manifest: its key as the output folder" test -s "$tmp/myout/from_yaml/tracks.h5"
+must "$p4d" batch "$tmp/m/list.csv" -o "$tmp/dry" --slurm-dry-run --slurm-shards 2 --slurm-mem 4G \
+  --slurm-time 01:00:00 --annotate-options "$tmp/annotate.ini" >"$tmp/dry.out" 2>&1
+check "batch --slurm-dry-run: prints the array (2 shards, memory, time) and merge scripts, writes nothing" \
+  bash -c 'grep -q "^#SBATCH --array=0-1$" "$1" && grep -q "^#SBATCH --mem=4G$" "$1" && grep -q "^#SBATCH --time=01:00:00$" "$1" &&
+    grep -q -- "--shard \"\$SLURM_ARRAY_TASK_ID/2\" --jobs 1$" "$1" && grep -q -- " --merge$" "$1" && test ! -e "$2"' \
+  _ "$tmp/dry.out" "$tmp/dry"
 printf 'one,../escape\n' >"$tmp/m/bad.csv"
 expect_bad_input "batch: a manifest key that is no folder name" "key: expected a folder name" "$tmp/mbad" -- \
   batch "$tmp/m/bad.csv" -o "$tmp/mbad"
@@ -213,7 +222,8 @@ must "$make_file" samples/tabletop_pick "$tmp/sim.hdf5" demo_0 metric --model sa
 must "$python" -c "import h5py, sys; f = h5py.File(sys.argv[1], 'a'); f.copy('data/demo_0', 'data/demo_1')" "$tmp/sim.hdf5"
 printf '[simulate.tracks]\nasset-roots = %s/samples/scenes\nnum-points = 256\nrobot-root-body = robot_base\n' "$root" \
   >"$tmp/replay.ini"
-must "$p4d" batch "$tmp/sim.hdf5" -o "$tmp/rpout" --mode replay --replay-options "$tmp/replay.ini" --jobs 2 \
+printf '[simulate.render]\nasset-roots = %s/samples/scenes\nrobot-root-body = robot_base\n' "$root" >>"$tmp/replay.ini"
+must "$p4d" batch "$tmp/sim.hdf5" -o "$tmp/rpout" --mode replay --simulate-options "$tmp/replay.ini" --jobs 2 \
   >/dev/null 2>&1
 must "$p4d" simulate tracks samples/scenes/tabletop_pick.xml samples/tabletop_pick/states.csv \
   --options "$tmp/replay.ini" -o "$tmp/rpdirect.h5" >/dev/null 2>&1
@@ -229,5 +239,22 @@ for demo in ("demo_0", "demo_1"):
 PY
 expect_bad_input "batch --mode replay over episode folders: refused (replay needs a model and states)" \
   "expected a demo of an HDF5 file" "$tmp/rpbad" -- batch samples -o "$tmp/rpbad" --mode replay
+# LIBERO's layout (images bottom-up, no depth, no camera_info): each demo rendered from its states at the images'
+# cameras and resolution (p4d simulate render), then annotated.
+must "$make_file" samples/tabletop_pick "$tmp/libero.hdf5" demo_0 libero --model samples/scenes/tabletop_pick.xml
+printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\nmasks = segment\n' >"$tmp/libero.ini"
+must "$p4d" batch "$tmp/libero.hdf5" -o "$tmp/lbout" --annotate-options "$tmp/libero.ini" \
+  --simulate-options "$tmp/replay.ini" >/dev/null 2>&1
+check "batch over a LIBERO-layout file: the demo rendered at its cameras (front, left, right) and 320x240, the sample's depth exactly, then annotated" \
+  bash -c 'for c in front left right; do cmp -s "samples/tabletop_pick/$c/depth/000030.png" \
+    "$1/lbout/libero/demo_0/episode/$c/depth/000030.png" || { echo "$c depth differs"; exit 1; }; done &&
+    python3 -c "
+import json, sys
+e = json.load(open(sys.argv[1]))[\"entries\"][0]
+assert e[\"status\"] == \"done\" and e[\"frames\"] == 60 and e[\"episode\"].endswith(\"libero/demo_0/episode\"), e
+assert e[\"source\"].endswith(\"libero.hdf5#demo_0\"), e
+" "$1/lbout/index.json"' _ "$tmp"
+must "$p4d" windows "$tmp/lbout/index.json" -o "$tmp/lbw.h5" >"$tmp/lbw.out" 2>&1
+check "p4d windows on the LIBERO batch index: the rendered episode's 60 windows" grep -q " 60 windows" "$tmp/lbw.out"
 
 finish

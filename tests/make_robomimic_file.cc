@@ -5,7 +5,8 @@
 // has them, its states.csv rows as `states`.
 // With --model XML, also the model as the demo's `model_file` attribute (robomimic keeps the MJCF text there) and the
 // episode's states.csv rows [time, qpos, qvel] as `states`: what `p4d batch --mode replay` replays.
-// Usage: make_robomimic_file EPISODE OUT.hdf5 DEMO metric|zbuffer [NEAR_M FAR_M] [--model XML]
+// "libero": LIBERO's layout, `<cam>_rgb` images bottom-up, no depth and no camera_info (give --model).
+// Usage: make_robomimic_file EPISODE OUT.hdf5 DEMO metric|zbuffer|libero [NEAR_M FAR_M] [--model XML]
 #include <H5Cpp.h>
 
 #include <cstdio>
@@ -42,7 +43,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   const p4d::Episode episode = p4d::OpenEpisode(argv[1]);
+  const bool libero = std::string(argv[4]) == "libero";
   const bool zbuffer = std::string(argv[4]) == "zbuffer";
+  const bool bottom_up = zbuffer || libero;
   const bool clip_planes = argc > 6 && std::string(argv[5]) != "--model";
   const double near_m = clip_planes ? std::stod(argv[5]) : 0, far_m = clip_planes ? std::stod(argv[6]) : 0;
   H5::H5File file(argv[2], H5F_ACC_TRUNC);
@@ -58,7 +61,7 @@ int main(int argc, char** argv) {
     for (int f = 0; f < episode.num_frames(); ++f) {
       const p4d::RgbdFrame frame = p4d::LoadFrame(episode, c, f);
       for (int v = 0; v < h; ++v) {
-        const int row = zbuffer ? h - 1 - v : v;  // raw robosuite stores rows bottom-up
+        const int row = bottom_up ? h - 1 - v : v;  // raw robosuite and LIBERO store rows bottom-up
         rgb.insert(rgb.end(), frame.color.rgb.begin() + row * w * 3, frame.color.rgb.begin() + (row + 1) * w * 3);
         for (int u = 0; u < w; ++u) {
           const double z = frame.depth.at(u, row) * camera.depth_scale_m;
@@ -67,7 +70,9 @@ int main(int argc, char** argv) {
         }
       }
     }
-    WriteDataset(obs, camera.name + "_image", {frames, hsize_t(h), hsize_t(w), 3}, rgb.data(), H5::PredType::NATIVE_UINT8);
+    WriteDataset(obs, camera.name + (libero ? "_rgb" : "_image"), {frames, hsize_t(h), hsize_t(w), 3}, rgb.data(),
+                 H5::PredType::NATIVE_UINT8);
+    if (libero) continue;
     WriteDataset(obs, camera.name + "_depth", {frames, hsize_t(h), hsize_t(w), 1}, depth.data(), H5::PredType::NATIVE_FLOAT);
     const p4d::CameraIntrinsics& k = camera.intrinsics;
     const Eigen::Matrix4d pose = camera.WorldFromCamera(episode.frames[0]).matrix();
@@ -95,7 +100,7 @@ int main(int argc, char** argv) {
   }
   const std::string text = camera_info.dump(4);
   const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  demo.createAttribute("camera_info", type, H5::DataSpace(H5S_SCALAR)).write(type, text);
+  if (!libero) demo.createAttribute("camera_info", type, H5::DataSpace(H5S_SCALAR)).write(type, text);
   for (int i = 5; i + 1 < argc; ++i) {
     if (std::string(argv[i]) != "--model") continue;
     std::ifstream model(argv[i + 1]);
