@@ -293,8 +293,11 @@ int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std
 // refused (annotate would refuse each entry) rather than mixing outputs.
 void CheckOptionsMarker(const BatchArgs& args, bool create) {
   std::string options = args.annotate_options.empty() ? "" : ReadFileToString(args.annotate_options);
+  const std::string simulate = args.simulate_options.empty() ? "" : ReadFileToString(args.simulate_options);
   if (args.mode == "replay") {
-    options = "mode replay\n" + (args.simulate_options.empty() ? "" : ReadFileToString(args.simulate_options));
+    options = "mode replay\n" + simulate;
+  } else if (!simulate.empty()) {  // demos rendered first: their render options too (absent: as before)
+    options += "\nsimulate options\n" + simulate;
   }
   const fs::path marker = fs::path(args.output) / ".p4d_batch";
   if (fs::exists(marker) && ReadFileToString(marker.string()) != options) {

@@ -485,7 +485,9 @@ void RunBenchBatch(const BenchArgs& args) {
   fs::remove_all(root);
   // Projections: the per-core rate times the cores, at the 2-worker scaling efficiency (scaling / 2) per core.
   const double efficiency = scaling / 2;
-  const double libero = 270e3 * 2, droid = 57e6;
+  constexpr double kLiberoCameraFrames = 270e3 * 2;  // 4 suites x 10 tasks x 50 demos, ~270k frames x 2 cameras
+  constexpr double kDroidCameraFrames = 57e6;         // DROID, as the issue sizes it
+  const double libero = kLiberoCameraFrames, droid = kDroidCameraFrames;
   auto hours = [&](double frames, int cores) { return frames / (per_core * cores * efficiency) / 3600; };
   const RigCamera& camera = episode.rig.cameras[0];
   fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write:\n", args.entries,
