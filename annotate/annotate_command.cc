@@ -25,7 +25,8 @@ namespace fs = std::filesystem;
 
 nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
   return {{"files", s.files}, {"files_written", s.files_written}, {"cameras_drawn", s.cameras},
-          {"visible_drawn_fraction", s.visible_drawn_fraction}, {"inside_fraction", s.inside_fraction}};
+          {"visible_drawn_fraction", s.visible_drawn_fraction}, {"inside_fraction", s.inside_fraction},
+          {"codec", s.codec}, {"codec_fallback", s.fallback}};
 }
 
 struct AnnotateArgs {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <memory>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -16,24 +17,154 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
-
 namespace {
 
+constexpr int kPaletteLevels = 256;
+constexpr double kBehindCameraM = 1e-6;  // points closer than this in front of the camera are not drawn
+const cv::Scalar kHiddenGrey(160, 160, 160);
+const cv::Scalar kLegendBackground(30, 30, 30);
+const cv::Scalar kLegendText(235, 235, 235);
+constexpr int kProbeSizePx = 64;  // the H.264 probe video's width and height
+
 struct Projection {
-  cv::Point2f pixel;
+  cv::Point2f pixel;    // in the scaled image
   bool inside = false;  // in front of the camera and within the image
 };
 
-}  // namespace
+// One drawn camera: its projections, files and running shares.
+struct CameraDrawing {
+  int camera = 0;
+  int camera_in_tracks = -1;  // index in tracks.camera_names, -1 = none
+  int scale = 1;
+  std::vector<Projection> projections;  // [T, shown]
+  std::string video_path;
+  std::vector<std::string> still_paths;
+  bool complete = false;  // video and stills already there
+  double visible_sum = 0, inside_sum = 0;
+};
 
-OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,
-                          const std::string& out_folder, Progress* progress) {
-  options.Check();
-  const int T = episode.num_frames();
-  if (tracks.num_frames != T) {
-    throw InputError(episode.path, "frames", std::to_string(tracks.num_frames) + " frames (as the tracks)",
-                     std::to_string(T));
+// Writes a video under a temporary name, renamed into place by Finish().
+class VideoOut {
+ public:
+  VideoOut(const std::string& path, VideoCodec codec, double fps, cv::Size size)
+      : file_(path), temp_(file_.temp_path() + (codec == VideoCodec::kH264 ? ".mp4" : ".avi")) {
+    // OpenCV picks the container by the extension.
+    const int fourcc = codec == VideoCodec::kH264 ? cv::VideoWriter::fourcc('a', 'v', 'c', '1')
+                                                  : cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+    writer_.open(temp_, cv::CAP_FFMPEG, fourcc, fps, size);
+    if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
+  void Write(const cv::Mat& image) { writer_.write(image); }
+  void Finish() {
+    writer_.release();
+    fs::rename(temp_, file_.temp_path());
+    file_.Commit();
+  }
+
+ private:
+  AtomicFile file_;
+  std::string temp_;
+  cv::VideoWriter writer_;
+};
+
+// The codec used: H.264 when asked for and a probe video opens, else MJPEG with the reason.
+VideoCodec ChooseCodec(const OverlayOptions& options, const std::string& out_folder, std::string* fallback) {
+  if (options.codec == VideoCodec::kMjpeg) return VideoCodec::kMjpeg;
+  const std::string probe = (fs::path(out_folder) / ".h264_probe.mp4").string();
+  cv::VideoWriter writer(probe, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.fps,
+                         cv::Size(kProbeSizePx, kProbeSizePx));
+  const bool ok = writer.isOpened();
+  writer.release();
+  std::error_code ignored;
+  fs::remove(probe, ignored);
+  if (ok) return VideoCodec::kH264;
+  *fallback = "OpenCV's FFmpeg backend could not open an H.264 (avc1) MP4 writer";
+  return VideoCodec::kMjpeg;
+}
+
+// Projections of the drawn tracks at every frame into the scaled image (small: T x shown).
+std::vector<Projection> ProjectTracks(const Episode& episode, const Tracks& tracks, const RigCamera& camera,
+                                      const std::vector<int>& drawn, int scale) {
+  const int T = episode.num_frames(), shown = static_cast<int>(drawn.size());
+  const int width = camera.intrinsics.width, height = camera.intrinsics.height;
+  std::vector<Projection> projections(static_cast<size_t>(T) * shown);
+  for (int t = 0; t < T; ++t) {
+    const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
+    for (int i = 0; i < shown; ++i) {
+      const Eigen::Vector3d p = camera_from_world * tracks.point(t, drawn[i]).cast<double>();
+      Projection& q = projections[static_cast<size_t>(t) * shown + i];
+      if (p.z() <= kBehindCameraM) continue;
+      const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
+      // Pixel centres: x in the camera image is (x + 0.5) scale - 0.5 in the scaled one.
+      q.pixel = cv::Point2f(static_cast<float>((pixel.x() + 0.5) * scale - 0.5),
+                            static_cast<float>((pixel.y() + 0.5) * scale - 0.5));
+      q.inside = pixel.x() >= -0.5 && pixel.y() >= -0.5 && pixel.x() < width - 0.5 && pixel.y() < height - 0.5;
+    }
+  }
+  return projections;
+}
+
+cv::Scalar PaletteColour(const cv::Mat& palette, int level) {
+  const cv::Vec3b colour = palette.at<cv::Vec3b>(0, level);
+  return cv::Scalar(colour[0], colour[1], colour[2]);
+}
+
+// Draws frame t's trails, dots (visible) and grey squares (hidden) of one camera; counts the drawn points inside
+// the image and the visible ones among them.
+template <typename Visible>
+void DrawTracks(const CameraDrawing& d, int t, int shown, const std::vector<int>& drawn, const OverlayOptions& options,
+                const cv::Mat& palette, const Visible& visible, cv::Mat* image, int* inside_count, int* visible_count) {
+  const int radius = 1 + d.scale, half = 1 + d.scale;
+  for (int i = 0; i < shown; ++i) {
+    const Projection& now = d.projections[static_cast<size_t>(t) * shown + i];
+    const int first = std::max(0, t - options.trail_frames);
+    for (int s = first + 1; s <= t; ++s) {
+      const Projection& a = d.projections[static_cast<size_t>(s - 1) * shown + i];
+      const Projection& b = d.projections[static_cast<size_t>(s) * shown + i];
+      if (!a.inside || !b.inside) continue;
+      const int level = options.trail_frames > 0 ? (kPaletteLevels - 1) * (s - first) / std::max(1, t - first)
+                                                 : kPaletteLevels - 1;
+      cv::line(*image, a.pixel, b.pixel, PaletteColour(palette, level), d.scale, cv::LINE_AA);
+    }
+    if (!now.inside) continue;
+    ++*inside_count;
+    if (visible(t, drawn[i])) {
+      ++*visible_count;
+      cv::circle(*image, now.pixel, radius, PaletteColour(palette, kPaletteLevels - 1), cv::FILLED, cv::LINE_AA);
+    } else {
+      cv::rectangle(*image, now.pixel - cv::Point2f(half, half), now.pixel + cv::Point2f(half, half), kHiddenGrey, 1);
+    }
+  }
+}
+
+// The legend in the top-left corner: a visible dot, a hidden square, the trail's colour ramp from older to now.
+void DrawLegend(const OverlayOptions& options, const cv::Mat& palette, int scale, cv::Mat* image) {
+  const double font = 0.35 * scale;
+  const int line = 14 * scale, pad = 4 * scale, ramp = 60 * scale;
+  const cv::Rect box(0, 0, std::min(image->cols, 150 * scale), std::min(image->rows, 3 * line + 2 * pad));
+  cv::Mat roi = (*image)(box);
+  cv::addWeighted(roi, 0.35, cv::Mat(roi.size(), roi.type(), kLegendBackground), 0.65, 0, roi);
+  const int x = pad + 4 * scale;
+  cv::circle(*image, cv::Point(x, pad + line / 2), 1 + scale, PaletteColour(palette, kPaletteLevels - 1), cv::FILLED,
+             cv::LINE_AA);
+  cv::putText(*image, "visible", cv::Point(x + 8 * scale, pad + line * 3 / 4), cv::FONT_HERSHEY_SIMPLEX, font,
+              kLegendText, 1, cv::LINE_AA);
+  cv::rectangle(*image, cv::Point(x - 1 - scale, pad + line * 3 / 2 - 1 - scale),
+                cv::Point(x + 1 + scale, pad + line * 3 / 2 + 1 + scale), kHiddenGrey, 1);
+  cv::putText(*image, "hidden", cv::Point(x + 8 * scale, pad + line * 7 / 4), cv::FONT_HERSHEY_SIMPLEX, font,
+              kLegendText, 1, cv::LINE_AA);
+  for (int k = 0; k < ramp; ++k) {
+    const int y = pad + line * 5 / 2;
+    cv::line(*image, cv::Point(x - 2 + k, y - 2 * scale), cv::Point(x - 2 + k, y + 2 * scale),
+             PaletteColour(palette, (kPaletteLevels - 1) * k / std::max(1, ramp - 1)), 1);
+  }
+  cv::putText(*image, "trail " + std::to_string(options.trail_frames) + " fr",
+              cv::Point(x + ramp + 2 * scale, pad + line * 11 / 4), cv::FONT_HERSHEY_SIMPLEX, font, kLegendText, 1,
+              cv::LINE_AA);
+}
+
+// The drawn cameras: every camera, or the named ones. Throws InputError for a name the rig lacks.
+std::vector<int> DrawnCameras(const Episode& episode, const OverlayOptions& options) {
   std::vector<int> cameras;
   if (options.cameras.empty()) {
     for (int c = 0; c < episode.num_cameras(); ++c) cameras.push_back(c);
@@ -46,114 +177,132 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     if (index < 0) throw InputError(episode.path + "/rig.yaml", "cameras", "a camera named '" + name + "'", "none");
     cameras.push_back(index);
   }
-  // Evenly spaced track indices.
-  std::vector<int> drawn;
+  return cameras;
+}
+
+// Images tiled left to right, each resized to the tallest one's height.
+cv::Mat SideBySide(const std::vector<cv::Mat>& images) {
+  int height = 0;
+  for (const cv::Mat& image : images) height = std::max(height, image.rows);
+  std::vector<cv::Mat> row;
+  for (const cv::Mat& image : images) {
+    cv::Mat resized;
+    const int width = static_cast<int>(std::lround(static_cast<double>(image.cols) * height / image.rows));
+    cv::resize(image, resized, cv::Size(width + width % 2, height));  // H.264 wants even sizes
+    row.push_back(resized);
+  }
+  cv::Mat tiled;
+  cv::hconcat(row, tiled);
+  return tiled;
+}
+
+}  // namespace
+
+OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,
+                          const std::string& out_folder, Progress* progress) {
+  options.Check();
+  const int T = episode.num_frames();
+  if (tracks.num_frames != T) {
+    throw InputError(episode.path, "frames", std::to_string(tracks.num_frames) + " frames (as the tracks)",
+                     std::to_string(T));
+  }
+  const std::vector<int> cameras = DrawnCameras(episode, options);
+  std::vector<int> drawn;  // evenly spaced track indices
   const int N = tracks.num_points, shown = std::min(N, options.max_drawn_points);
   for (int i = 0; i < shown; ++i) drawn.push_back(static_cast<int>(static_cast<int64_t>(i) * N / shown));
   std::vector<int> still_frames;
   for (int k = 0; k < options.num_stills; ++k) {
     still_frames.push_back(options.num_stills == 1 ? 0 : static_cast<int>(std::lround(k * (T - 1.0) / (options.num_stills - 1))));
   }
-
   fs::create_directories(out_folder);
   OverlaySummary summary;
-  ProgressStart(progress, "overlay", static_cast<int64_t>(cameras.size()) * T);
+  const VideoCodec codec = ChooseCodec(options, out_folder, &summary.fallback);
+  summary.codec = codec == VideoCodec::kH264 ? "h264" : "mjpeg";
+  const std::string extension = codec == VideoCodec::kH264 ? ".mp4" : ".avi";
+  std::vector<CameraDrawing> drawings;
   for (int c : cameras) {
     const RigCamera& camera = episode.rig.cameras[c];
-    const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-    int camera_in_tracks = -1;
+    CameraDrawing d;
+    d.camera = c;
+    d.scale = options.scale > 0 ? options.scale : (camera.intrinsics.width < kAutoScaleBelowPx ? 2 : 1);
     for (size_t k = 0; k < tracks.camera_names.size(); ++k) {
-      if (tracks.camera_names[k] == camera.name) camera_in_tracks = static_cast<int>(k);
+      if (tracks.camera_names[k] == camera.name) d.camera_in_tracks = static_cast<int>(k);
     }
-    auto visible = [&](int t, int n) {
-      return camera_in_tracks >= 0
-                 ? tracks.visible_per_camera[(static_cast<size_t>(camera_in_tracks) * T + t) * N + n] != 0
-                 : tracks.is_visible(t, n);
-    };
-    const std::string video_path = (fs::path(out_folder) / (camera.name + ".avi")).string();
-    std::vector<std::string> still_paths;
+    d.video_path = (fs::path(out_folder) / (camera.name + extension)).string();
     for (int t : still_frames) {
-      still_paths.push_back((fs::path(out_folder) / (camera.name + "_" + std::to_string(episode.frames[t]) + ".png")).string());
+      d.still_paths.push_back((fs::path(out_folder) / (camera.name + "_" + std::to_string(episode.frames[t]) + ".png")).string());
     }
-    summary.files.push_back(video_path);
-    summary.files.insert(summary.files.end(), still_paths.begin(), still_paths.end());
-    bool complete = fs::exists(video_path);
-    for (const std::string& p : still_paths) complete = complete && fs::exists(p);
-    if (complete) {
-      ProgressAdvance(progress, T);
-      continue;
-    }
+    summary.files.push_back(d.video_path);
+    summary.files.insert(summary.files.end(), d.still_paths.begin(), d.still_paths.end());
+    d.complete = fs::exists(d.video_path);
+    for (const std::string& p : d.still_paths) d.complete = d.complete && fs::exists(p);
+    drawings.push_back(std::move(d));
+  }
+  const std::string all_path = (fs::path(out_folder) / ("all" + extension)).string();
+  const bool side_by_side = options.side_by_side && !fs::exists(all_path);
+  if (options.side_by_side) summary.files.push_back(all_path);
 
-    // Projections of the drawn tracks at every frame (small: T x shown).
-    std::vector<Projection> projections(static_cast<size_t>(T) * shown);
-    for (int t = 0; t < T; ++t) {
-      const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
-      for (int i = 0; i < shown; ++i) {
-        const Eigen::Vector3d p = camera_from_world * tracks.point(t, drawn[i]).cast<double>();
-        Projection& q = projections[static_cast<size_t>(t) * shown + i];
-        if (p.z() <= 1e-6) continue;
-        const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
-        q.pixel = cv::Point2f(static_cast<float>(pixel.x()), static_cast<float>(pixel.y()));
-        q.inside = pixel.x() >= -0.5 && pixel.y() >= -0.5 && pixel.x() < width - 0.5 && pixel.y() < height - 0.5;
-      }
-    }
-    cv::Mat ramp(1, 256, CV_8UC1);
-    for (int v = 0; v < 256; ++v) ramp.at<uint8_t>(0, v) = static_cast<uint8_t>(v);
-    cv::Mat palette;
-    cv::applyColorMap(ramp, palette, cv::COLORMAP_PLASMA);
-
-    AtomicFile video_file(video_path);
-    const std::string video_temp = video_file.temp_path() + ".avi";  // OpenCV picks the container by extension
-    cv::VideoWriter writer(video_temp, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), options.fps,
-                           cv::Size(width, height));
-    if (!writer.isOpened()) throw InputError(video_path, "file", "a writable MJPEG video", "cannot open");
-    double visible_sum = 0, inside_sum = 0;
-    for (int t = 0; t < T; ++t) {
-      ColorImage color = LoadFrameColor(episode, c, t);
-      cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), image;
-      cv::cvtColor(rgb, image, cv::COLOR_RGB2BGR);
-      int visible_count = 0, inside_count = 0;
-      for (int i = 0; i < shown; ++i) {
-        const Projection& now = projections[static_cast<size_t>(t) * shown + i];
-        const int first = std::max(0, t - options.trail_frames);
-        for (int s = first + 1; s <= t; ++s) {
-          const Projection& a = projections[static_cast<size_t>(s - 1) * shown + i];
-          const Projection& b = projections[static_cast<size_t>(s) * shown + i];
-          if (!a.inside || !b.inside) continue;
-          const int level = options.trail_frames > 0 ? 255 * (s - first) / std::max(1, t - first) : 255;
-          const cv::Vec3b colour = palette.at<cv::Vec3b>(0, level);
-          cv::line(image, a.pixel, b.pixel, cv::Scalar(colour[0], colour[1], colour[2]), 1, cv::LINE_AA);
-        }
-        if (!now.inside) continue;
-        ++inside_count;
-        if (visible(t, drawn[i])) {
-          ++visible_count;
-          const cv::Vec3b colour = palette.at<cv::Vec3b>(0, 255);
-          cv::circle(image, now.pixel, 2, cv::Scalar(colour[0], colour[1], colour[2]), cv::FILLED, cv::LINE_AA);
-        } else {
-          cv::rectangle(image, now.pixel - cv::Point2f(2, 2), now.pixel + cv::Point2f(2, 2),
-                        cv::Scalar(160, 160, 160), 1);
-        }
-      }
-      visible_sum += inside_count > 0 ? static_cast<double>(visible_count) / inside_count : 0;
-      inside_sum += static_cast<double>(inside_count) / shown;
-      writer.write(image);
-      for (size_t k = 0; k < still_frames.size(); ++k) {
-        if (still_frames[k] != t || fs::exists(still_paths[k])) continue;
+  cv::Mat ramp(1, kPaletteLevels, CV_8UC1);
+  for (int v = 0; v < kPaletteLevels; ++v) ramp.at<uint8_t>(0, v) = static_cast<uint8_t>(v);
+  cv::Mat palette;
+  cv::applyColorMap(ramp, palette, cv::COLORMAP_PLASMA);
+  std::vector<std::unique_ptr<VideoOut>> videos(drawings.size());
+  std::unique_ptr<VideoOut> all_video;
+  for (CameraDrawing& d : drawings) {
+    if (!d.complete || side_by_side) d.projections = ProjectTracks(episode, tracks, episode.rig.cameras[d.camera], drawn, d.scale);
+  }
+  ProgressStart(progress, "overlay", static_cast<int64_t>(drawings.size()) * T);
+  for (int t = 0; t < T; ++t) {
+    std::vector<cv::Mat> images;
+    for (size_t k = 0; k < drawings.size(); ++k) {
+      CameraDrawing& d = drawings[k];
+      if (d.complete && !side_by_side) continue;
+      const RigCamera& camera = episode.rig.cameras[d.camera];
+      ColorImage color = LoadFrameColor(episode, d.camera, t);
+      cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), bgr, image;
+      cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
+      cv::resize(bgr, image, cv::Size(camera.intrinsics.width * d.scale, camera.intrinsics.height * d.scale), 0, 0,
+                 d.scale > 1 ? cv::INTER_CUBIC : cv::INTER_LINEAR);
+      auto visible = [&](int frame, int n) {
+        return d.camera_in_tracks >= 0
+                   ? tracks.visible_per_camera[(static_cast<size_t>(d.camera_in_tracks) * T + frame) * N + n] != 0
+                   : tracks.is_visible(frame, n);
+      };
+      int inside_count = 0, visible_count = 0;
+      DrawTracks(d, t, shown, drawn, options, palette, visible, &image, &inside_count, &visible_count);
+      if (options.legend) DrawLegend(options, palette, d.scale, &image);
+      d.visible_sum += inside_count > 0 ? static_cast<double>(visible_count) / inside_count : 0;
+      d.inside_sum += static_cast<double>(inside_count) / std::max(1, shown);
+      if (side_by_side) images.push_back(image);
+      ProgressAdvance(progress);
+      if (d.complete) continue;
+      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options.fps, image.size());
+      videos[k]->Write(image);
+      for (size_t s = 0; s < still_frames.size(); ++s) {
+        if (still_frames[s] != t || fs::exists(d.still_paths[s])) continue;
         std::vector<uint8_t> png;
         cv::imencode(".png", image, png);
-        WriteFileAtomically(still_paths[k], std::string(png.begin(), png.end()));
+        WriteFileAtomically(d.still_paths[s], std::string(png.begin(), png.end()));
         ++summary.files_written;
       }
-      ProgressAdvance(progress);
     }
-    writer.release();
-    fs::rename(video_temp, video_file.temp_path());
-    video_file.Commit();
+    if (side_by_side && !images.empty()) {
+      const cv::Mat tiled = SideBySide(images);
+      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options.fps, tiled.size());
+      all_video->Write(tiled);
+    }
+  }
+  for (size_t k = 0; k < drawings.size(); ++k) {
+    if (!videos[k]) continue;
+    videos[k]->Finish();
     ++summary.files_written;
-    summary.cameras.push_back(camera.name);
-    summary.visible_drawn_fraction.push_back(visible_sum / T);
-    summary.inside_fraction.push_back(inside_sum / T);
+    summary.cameras.push_back(episode.rig.cameras[drawings[k].camera].name);
+    summary.visible_drawn_fraction.push_back(drawings[k].visible_sum / T);
+    summary.inside_fraction.push_back(drawings[k].inside_sum / T);
+  }
+  if (all_video) {
+    all_video->Finish();
+    ++summary.files_written;
   }
   ProgressFinish(progress);
   return summary;

@@ -1,7 +1,9 @@
 // Overlay videos and stills of tracks drawn over an episode's colour frames (`p4d viz`, `p4d annotate`).
 //
-// Per camera: an MJPEG AVI (<out>/<camera>.avi, one video frame per episode frame) and PNG stills at chosen frames
-// (<out>/<camera>_<frame number>.png). Each track is drawn where its world position projects into the camera
+// Per camera: an H.264 MP4 (<out>/<camera>.mp4, one video frame per episode frame; MJPEG <camera>.avi when this
+// OpenCV cannot write H.264, or when asked: the summary names the codec and why) and PNG stills at chosen frames
+// (<out>/<camera>_<frame number>.png), both at the camera's resolution times `scale` (small cameras doubled), with a
+// legend; optionally all cameras side by side in one more video (<out>/all.mp4). Each track is drawn where its world position projects into the camera
 // (through the rig's intrinsics and world_from_camera at that frame): a trail over the last `trail_frames` frames
 // coloured by time (OpenCV's plasma map over the trail: purple = older, yellow = now), a filled dot where the point
 // is visible at the frame, and a small hollow grey square where it is hidden (its estimated position). Visibility
@@ -23,12 +25,21 @@
 
 namespace p4d {
 
+enum class VideoCodec {
+  kH264,   // MP4 (fourcc avc1: OpenCV's FFmpeg backend with libx264), MJPEG when that cannot be opened
+  kMjpeg,  // AVI
+};
+
 struct OverlayOptions {
   int trail_frames = 10;
   int max_drawn_points = 400;
   double fps = 10;
   int num_stills = 3;
   std::vector<std::string> cameras;  // empty = all
+  VideoCodec codec = VideoCodec::kH264;
+  int scale = 0;             // image scale factor, 0 = auto (2 for cameras narrower than kAutoScaleBelowPx, else 1)
+  bool side_by_side = false;  // also one video of all drawn cameras side by side
+  bool legend = true;         // draw the legend (visible, hidden, trail time scale)
 
   // The fields with their meaning, unit and range (core/options.h): Check(), the CLI flags and the JSON summary.
   template <typename Visit>
@@ -41,6 +52,12 @@ struct OverlayOptions {
                      "PNG stills per camera at evenly spaced frames (first and last included), [0, 100]",
                      Between(0, 100)});
     visit(Field<std::vector<std::string>>{"cameras", &cameras, "Cameras drawn (default all)"});
+    visit(EnumField<VideoCodec>{"codec", &codec, "Video codec: h264 (MP4; MJPEG when unavailable) or mjpeg (AVI)",
+                                {{"h264", VideoCodec::kH264}, {"mjpeg", VideoCodec::kMjpeg}}});
+    visit(Field<int>{"scale", &scale, "Image scale of videos and stills, [0, 4] (0 = 2 for cameras under 640 px wide)",
+                     Between(0, 4)});
+    visit(Field<bool>{"side_by_side", &side_by_side, "Also one video of all drawn cameras side by side (all.mp4)"});
+    visit(Field<bool>{"legend", &legend, "Draw the legend: visible, hidden, trail time scale"});
   }
   void Check() const { CheckFields(*this, "OverlayOptions"); }
 };
@@ -53,7 +70,12 @@ struct OverlaySummary {
   std::vector<std::string> cameras;
   std::vector<double> visible_drawn_fraction;
   std::vector<double> inside_fraction;
+  std::string codec;     // "h264" or "mjpeg"
+  std::string fallback;  // why MJPEG was used although H.264 was asked for; empty otherwise
 };
+
+// Cameras narrower than this are drawn at twice their size when OverlayOptions::scale is 0.
+constexpr int kAutoScaleBelowPx = 640;
 
 // Throws InputError when the tracks' frame count differs from the episode's or a camera is not in the rig.
 OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,

@@ -17,6 +17,8 @@ namespace fs = std::filesystem;
 
 using testing::Sample;
 
+constexpr int kLegendWidthPx = 300, kLegendHeightPx = 100;  // the legend's box at scale 2
+
 TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
   const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());
   const Tracks tracks = ReadTracks((Sample("synthetic_tabletop") / "gt_tracks.h5").string());
@@ -28,14 +30,15 @@ TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
   EXPECT_EQ(summary.files_written, 8);
   for (const std::string& file : summary.files) EXPECT_TRUE(fs::exists(file)) << file;
 
-  cv::VideoCapture video((out / "cam0.avi").string());
+  EXPECT_EQ(summary.codec, "h264") << summary.fallback;
+  cv::VideoCapture video((out / "cam0.mp4").string());
   ASSERT_TRUE(video.isOpened());
   cv::Mat frame;
   int frames = 0;
   while (video.read(frame)) {
     ++frames;
-    EXPECT_EQ(frame.cols, 320);
-    EXPECT_EQ(frame.rows, 240);
+    EXPECT_EQ(frame.cols, 640);  // 320 x 240 doubled (scale 0 = auto)
+    EXPECT_EQ(frame.rows, 480);
   }
   EXPECT_EQ(frames, episode.num_frames());
 
@@ -47,7 +50,9 @@ TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
   int checked = 0, matching = 0;
   for (int n = 0; n < tracks.num_points; ++n) {
     if (!tracks.visible_per_camera[(0 * tracks.num_frames + 11) * tracks.num_points + n]) continue;
-    const Eigen::Vector2d pixel = camera.intrinsics.Project(camera_from_world * tracks.point(11, n).cast<double>());
+    const Eigen::Vector2d pixel =
+        (camera.intrinsics.Project(camera_from_world * tracks.point(11, n).cast<double>()).array() + 0.5) * 2 - 0.5;
+    if (pixel.x() < kLegendWidthPx && pixel.y() < kLegendHeightPx) continue;  // under the legend
     const cv::Vec3b bgr = still.at<cv::Vec3b>(static_cast<int>(std::lround(pixel.y())), static_cast<int>(std::lround(pixel.x())));
     ++checked;
     matching += std::abs(bgr[0] - 33) < 40 && std::abs(bgr[1] - 249) < 40 && std::abs(bgr[2] - 240) < 40;
@@ -61,6 +66,28 @@ TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
 
   // Started again: nothing is redone.
   EXPECT_EQ(RunOverlay(episode, tracks, options, out.string(), nullptr).files_written, 0);
+}
+
+TEST(RunOverlay, MjpegOnRequestScaleOneAndAllCamerasSideBySide) {
+  const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());
+  const Tracks tracks = ReadTracks((Sample("synthetic_tabletop") / "gt_tracks.h5").string());
+  const fs::path out = testing::TempDir();
+  OverlayOptions options;
+  options.codec = VideoCodec::kMjpeg;
+  options.scale = 1;
+  options.num_stills = 0;
+  options.side_by_side = true;
+  const OverlaySummary summary = RunOverlay(episode, tracks, options, out.string(), nullptr);
+  EXPECT_EQ(summary.codec, "mjpeg");
+  EXPECT_TRUE(summary.fallback.empty());
+  EXPECT_EQ(summary.files_written, 3);  // two cameras and all.avi
+  cv::VideoCapture one((out / "cam0.avi").string()), all((out / "all.avi").string());
+  cv::Mat frame;
+  ASSERT_TRUE(one.read(frame));
+  EXPECT_EQ(frame.cols, 320);
+  ASSERT_TRUE(all.read(frame));
+  EXPECT_EQ(frame.cols, 640);  // two 320 x 240 cameras side by side
+  EXPECT_EQ(frame.rows, 240);
 }
 
 TEST(RunOverlay, RejectsTracksOfAnotherLength) {

@@ -28,7 +28,7 @@ out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 assert s["masks"] == "episode", s["masks"]
 names = sorted(os.listdir(out + "/overlay"))
-expected = sorted([f"{c}.avi" for c in ("front", "left", "right")] +
+expected = sorted([f"{c}.mp4" for c in ("front", "left", "right")] +
                   [f"{c}_{f}.png" for c in ("front", "left", "right") for f in (0, 30, 59)])
 assert names == expected, names
 assert s["overlay"]["files_written"] == 12
@@ -197,7 +197,19 @@ expect_bad_input "eval: an npz without visibility" "visibility: expected an arra
 # ---- p4d viz and bad input ----
 section viz
 must "$p4d" viz samples/synthetic_tabletop samples/synthetic_tabletop/gt_tracks.h5 -o "$tmp/v" --num-stills 2 >/dev/null 2>&1
-check "viz writes a video and 2 stills per camera" test "$(ls "$tmp/v" | grep -c -E '\.(avi|png)$')" -eq 6
+check "viz writes an H.264 video and 2 stills (doubled: 640x480) per camera" "$python" - "$tmp/v" <<'PY'
+import json, os, struct, sys
+out = sys.argv[1]
+names = sorted(n for n in os.listdir(out) if n.endswith((".mp4", ".png")))
+assert names == ["cam0.mp4", "cam0_0.png", "cam0_11.png", "cam1.mp4", "cam1_0.png", "cam1_11.png"], names
+assert json.load(open(out + "/viz_summary.json"))["codec"] == "h264"
+with open(out + "/cam0_11.png", "rb") as f:
+    width, height = struct.unpack(">II", f.read(24)[16:24])  # the PNG header's IHDR size
+assert (width, height) == (640, 480), (width, height)
+with open(out + "/cam0.mp4", "rb") as f:
+    head = f.read(4096)
+assert b"ftyp" in head[:16] and b"avc1" in open(out + "/cam0.mp4", "rb").read(), "not an H.264 MP4"
+PY
 expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \
   viz samples/synthetic_tabletop "$pick/gt_tracks.h5" -o "$tmp/vbad"
 without_masks samples/synthetic_tabletop "$tmp/nomask_episode" rig.yaml
