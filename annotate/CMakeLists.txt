@@ -17,6 +17,7 @@ add_library(p4d_cli STATIC
   synth_command.cc
   track_command.cc
   train_command.cc
+  view_command.cc
   target_command.cc
 )
 target_link_libraries(p4d_cli
@@ -25,9 +26,13 @@ target_link_libraries(p4d_cli
 target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # Every command includes CLI11, fmt and nlohmann-json: unity batches (P4D_UNITY_BATCH, CMakeLists.txt).
+target_compile_definitions(p4d_cli PRIVATE P4D_VIEWER_BUNDLE="${P4D_VIEWER_BUNDLE}")
 set_target_properties(p4d_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${P4D_UNITY_BATCH})
 
 add_executable(p4d main.cc)
 target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)
+if(TARGET p4d_viewer)
+  add_dependencies(p4d p4d_viewer)
+endif()
 
 p4d_add_test(batch_plan_test SOURCES batch_plan_test.cc LIBS p4d_cli p4d_hdf5)

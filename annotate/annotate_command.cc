@@ -10,10 +10,12 @@
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
+#include "annotate/view_page.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "export/overlay.h"
 #include "export/ply.h"
+#include "export/view.h"
 #include "geometry/episode.h"
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
@@ -37,6 +39,7 @@ struct AnnotateArgs {
   std::string query_pixels;
   std::string robot_model;
   EpisodeOptions episode_options;
+  bool view = true;  // write OUT/view.html
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -106,6 +109,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   // Only options that differ from the defaults (a robomimic z-buffer's clip planes, say): folders made before
   // these options existed keep their fingerprint.
   if (OptionsJson(args.episode_options) != OptionsJson(EpisodeOptions{})) options["episode_options"] = OptionsJson(args.episode_options);
+  if (!args.view) options["view"] = false;
   options["episode"] = fs::absolute(args.episode).lexically_normal().string();
   const fs::path marker = out / ".p4d_annotate";
   if (fs::exists(marker)) {
@@ -139,13 +143,19 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   if (!fs::exists(ply_path)) WriteTracksPly(tracks, ply_path, TracksPlyOptions{});
   summary["overlay"] =
       OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
+  const fs::path view_path = out / "view.html";
+  if (args.view && !fs::exists(view_path)) {
+    summary["view"] = ViewSummaryJson(RunView(episode, {{"tracks", &tracks}}, ViewOptions{}, ViewerScript(""),
+                                              view_path.string(), &progress));
+  }
   WriteSummary(summary, (out / "summary.json").string());
 
   Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
                               tracks.num_points, tracks.num_frames,
                               100.0 * std::count(tracks.visible.begin(), tracks.visible.end(), 1) /
                                   std::max<size_t>(1, tracks.visible.size())));
-  fmt::print("wrote {}: tracks.h5, tracks.ply, overlay/ (videos and stills per camera), summary.json\n", args.output);
+  fmt::print("wrote {}: tracks.h5, tracks.ply, overlay/ (videos and stills per camera), {}summary.json\n", args.output,
+             args.view ? "view.html, " : "");
 }
 
 struct VizArgs {
@@ -172,7 +182,7 @@ void AddAnnotateCommand(CLI::App* app) {
   auto args = std::make_shared<AnnotateArgs>();
   CLI::App* sub = app->add_subcommand(
       "annotate", "Annotate an episode end to end: foreground masks -> query sampling -> multi-view tracking -> "
-                  "tracks.h5, tracks.ply, overlay videos and stills, summary.json. Resumes an interrupted run.");
+                  "tracks.h5, tracks.ply, overlay videos and stills, view.html, summary.json. Resumes an interrupted run.");
   sub->add_option("EPISODE", args->episode, "Episode folder, or FILE.hdf5#demo_N (a robomimic demo)")->required();
   sub->add_option("-o,--output", args->output, "Output folder")->required();
   sub->add_option("--masks", args->masks,
@@ -185,6 +195,8 @@ void AddAnnotateCommand(CLI::App* app) {
   AddOptionFlags(sub, &args->track);
   AddRobotModelFlag(sub, &args->robot_model);
   AddOptionFlags(sub, &args->overlay, "overlay-");
+  sub->add_flag("--view,!--no-view", args->view, "Write OUT/view.html, the offline 4D viewer (p4d view)")
+      ->capture_default_str();
   sub->callback([args] { RunAnnotateCommand(*args); });
 
   auto viz = std::make_shared<VizArgs>();

@@ -25,5 +25,6 @@ void AddBenchCommand(CLI::App* app);
 void AddGtCommand(CLI::App* app);  // gt static
 void AddSensorCommand(CLI::App* app);
 void AddBatchCommand(CLI::App* app);  // annotate over a dataset
+void AddViewCommand(CLI::App* app);  // the offline 4D viewer page
 
 }  // namespace p4d::cli

@@ -26,6 +26,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddInfoCommand(&app);
   p4d::cli::AddLiftCommand(&app);
   p4d::cli::AddExportCommand(&app);
+  p4d::cli::AddViewCommand(&app);
   p4d::cli::AddIntrinsicsCommand(&app);
   p4d::cli::AddSynthCommand(&app);
   p4d::cli::AddSimulateCommand(&app);

@@ -21,6 +21,9 @@ PACKAGES=(
   python3 python3-numpy python3-h5py python3-torch time
   # a real single-node Slurm cluster for the tests of p4d batch --slurm (tests/slurm_cluster.sh)
   slurmctld slurmd slurm-client munge
+  # the viewer page's browser test (tests/view_test.sh): headless chromium with software WebGL (SwiftShader); node
+  # and npm (for three.js and esbuild, viewer/) come with the machine
+  chromium
 )
 
 missing=()

@@ -10,7 +10,8 @@ set(P4D_END_TO_END
   annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
   segment:samples segment:held_out
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
-  slurm:array slurm:cancel)
+  slurm:array slurm:cancel
+  view:page view:moving view:annotate)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)
@@ -34,4 +35,8 @@ endif()
 if(P4D_BUILD_TESTS)
   add_executable(make_robomimic_file make_robomimic_file.cc)
   target_link_libraries(make_robomimic_file PRIVATE p4d_geometry p4d_hdf5 nlohmann_json::nlohmann_json p4d_warnings)
+  # Screenshot statistics for the viewer's browser test (tests/view_test.sh).
+  add_executable(image_compare image_compare.cc)
+  target_link_libraries(image_compare PRIVATE ${OpenCV_LIBS} p4d_warnings)
+  target_include_directories(image_compare SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 endif()
