@@ -33,6 +33,7 @@ struct CalibrateArgs {
   std::string given_rig;
   double world_tag_size_m = 0;
   double report_magnification = 0;  // 0 = auto: the RMS residual drawn 10 px long
+  int report_views = 4;             // views drawn per camera (the worst first)
   EpisodeDetectionOptions detection;
   CalibrationOptions options;
 };
@@ -125,6 +126,7 @@ CalibrationOptions WorldOptions(const CalibrateArgs& args, const CalibrationTarg
 struct Detections {
   nlohmann::json json = nlohmann::json::array();  // per camera: the detection counts
   std::map<std::string, GreyImage> backgrounds;   // per camera: the image with the most target points
+  std::map<std::string, std::map<int64_t, std::string>> images;  // per camera: its image per frame number
   std::vector<std::vector<std::array<Eigen::Vector2d, 4>>> world_tag_corners;  // per camera
 };
 
@@ -158,6 +160,7 @@ Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& op
     found.camera.known_intrinsics = known_intrinsics;
     detections.json.push_back(DetectionJson(source.name, found.counts));
     if (found.best_image) detections.backgrounds[source.name] = std::move(*found.best_image);
+    detections.images[source.name] = images;
     input->cameras.push_back(std::move(found.camera));
     detections.world_tag_corners.push_back(std::move(found.world_tag_corners));
   }
@@ -174,9 +177,65 @@ Rig WithInputDepthScales(const Rig& calibrated, const std::optional<Rig>& input_
   return rig;
 }
 
-// One camera's entry in report.json; also writes its residual image into report_dir when it has a background.
-nlohmann::json CameraReport(const CameraCalibration& camera, const Detections& detections, double magnification_arg,
-                            const std::string& report_dir) {
+// A camera's pose relative to the world camera: the baseline (metres) and rotation angle (degrees) with standard
+// deviations from both cameras' pose deviations (taken as independent; the world camera's are 0 when it is the
+// world frame).
+nlohmann::json RelativePose(const CameraCalibration& camera, const CameraCalibration& world_camera) {
+  const Eigen::Isometry3d relative = world_camera.world_from_camera.inverse() * camera.world_from_camera;
+  const Eigen::Vector3d baseline = camera.world_from_camera.translation() - world_camera.world_from_camera.translation();
+  const Eigen::Vector3d direction = baseline.norm() > 0 ? baseline.normalized() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d position_var =
+      camera.position_std_m.cwiseAbs2() + world_camera.position_std_m.cwiseAbs2();
+  const double rotation_var = camera.rotation_std_deg.squaredNorm() + world_camera.rotation_std_deg.squaredNorm();
+  return {{"to", world_camera.name}, {"baseline_m", baseline.norm()},
+          {"baseline_std_m", std::sqrt(direction.cwiseAbs2().dot(position_var))},
+          {"rotation_deg", Eigen::AngleAxisd(relative.rotation()).angle() * 180 / M_PI},
+          {"rotation_std_deg", std::sqrt(rotation_var)}};
+}
+
+// The pictures of one camera in report_dir (its worst and evenly spaced views, histogram, coverage) and its row of
+// the summary page; their file names and the coverage go into `report`.
+SummaryRow CameraPictures(const CameraCalibration& camera, const Detections& detections, const CalibrateArgs& args,
+                          const std::string& report_dir, nlohmann::json* report) {
+  SummaryRow row;
+  const double magnification =
+      args.report_magnification > 0
+          ? args.report_magnification
+          : std::max(kMinAutoMagnification,
+                     std::round(kAutoResidualLengthPx / std::max(camera.rms_px, kMinAutoMagnificationRmsPx)));
+  const fs::path dir(report_dir);
+  nlohmann::json view_images = nlohmann::json::array();
+  const auto& images = detections.images.at(camera.name);
+  for (int v : ReportViews(camera, args.report_views)) {
+    const ViewResidual& view = camera.views[v];
+    const auto image = images.find(view.frame);
+    if (image == images.end()) continue;
+    const ColorImage picture = DrawViewResiduals(LoadGreyImage(image->second), camera, view, magnification);
+    const std::string name = fmt::format("{}_view_{}.png", camera.name, view.frame);
+    SaveColorPng(picture, (dir / name).string());
+    view_images.push_back(name);
+    if (row.worst_view.width == 0) row.worst_view = picture;
+  }
+  row.histogram = DrawErrorHistogram(camera);
+  SaveColorPng(row.histogram, (dir / (camera.name + "_histogram.png")).string());
+  (*report)["view_images"] = view_images;
+  (*report)["histogram_image"] = camera.name + "_histogram.png";
+  (*report)["residual_magnification"] = magnification;
+  const auto background = detections.backgrounds.find(camera.name);
+  if (background != detections.backgrounds.end()) {
+    const Coverage coverage = DrawCoverage(background->second, camera);
+    SaveColorPng(coverage.image, (dir / (camera.name + "_coverage.png")).string());
+    (*report)["coverage_image"] = camera.name + "_coverage.png";
+    (*report)["coverage_fraction"] = coverage.fraction;
+    row.coverage = coverage.image;
+  }
+  return row;
+}
+
+// One camera's entry in report.json (its pictures written into report_dir).
+nlohmann::json CameraReport(const CameraCalibration& camera, const CameraCalibration& world_camera,
+                            const Detections& detections, const CalibrateArgs& args, const std::string& report_dir,
+                            SummaryRow* row) {
   const Eigen::Matrix4d pose = camera.world_from_camera.matrix();
   std::vector<std::vector<double>> rows(4, std::vector<double>(4));
   for (int r = 0; r < 4; ++r) {
@@ -188,7 +247,7 @@ nlohmann::json CameraReport(const CameraCalibration& camera, const Detections& d
   }
   const CameraIntrinsics& k = camera.intrinsics;
   const auto& s = camera.intrinsics_std;
-  const nlohmann::json report = {
+  nlohmann::json report = {
       {"name", camera.name},
       {"rms_px", camera.rms_px},
       {"views_used", camera.views_used},
@@ -202,18 +261,22 @@ nlohmann::json CameraReport(const CameraCalibration& camera, const Detections& d
       {"world_from_camera", rows},
       {"rotation_std_deg", {camera.rotation_std_deg.x(), camera.rotation_std_deg.y(), camera.rotation_std_deg.z()}},
       {"position_std_m", {camera.position_std_m.x(), camera.position_std_m.y(), camera.position_std_m.z()}},
-      {"residual_image", camera.name + "_residuals.png"},
+      {"relative_to_world_camera", RelativePose(camera, world_camera)},
       {"views", views}};
-  const auto background = detections.backgrounds.find(camera.name);
-  if (background != detections.backgrounds.end()) {
-    const double magnification =
-        magnification_arg > 0
-            ? magnification_arg
-            : std::max(kMinAutoMagnification,
-                       std::round(kAutoResidualLengthPx / std::max(camera.rms_px, kMinAutoMagnificationRmsPx)));
-    SaveColorPng(DrawResiduals(background->second, camera, magnification),
-                 (fs::path(report_dir) / (camera.name + "_residuals.png")).string());
-  }
+  *row = CameraPictures(camera, detections, args, report_dir, &report);
+  const nlohmann::json& relative = report["relative_to_world_camera"];
+  row->lines = {camera.name,
+                fmt::format("RMS {:.3f} px over {} corners, {} views, {} outliers", camera.rms_px, camera.observations,
+                            camera.views_used, camera.outliers),
+                fmt::format("fx {:.2f} +- {:.2f}  fy {:.2f} +- {:.2f} px", k.fx, s[0], k.fy, s[1]),
+                fmt::format("cx {:.2f} +- {:.2f}  cy {:.2f} +- {:.2f} px", k.cx, s[2], k.cy, s[3]),
+                fmt::format("image covered: {:.0f} % of {}x{} cells", 100 * report.value("coverage_fraction", 0.0),
+                            kCoverageColumns, kCoverageRows),
+                fmt::format("to {}: baseline {:.4f} +- {:.4f} m", world_camera.name,
+                            relative["baseline_m"].get<double>(), relative["baseline_std_m"].get<double>()),
+                fmt::format("  rotation {:.3f} +- {:.3f} deg", relative["rotation_deg"].get<double>(),
+                            relative["rotation_std_deg"].get<double>()),
+                fmt::format("residuals drawn x{:g}", report["residual_magnification"].get<double>())};
   return report;
 }
 
@@ -227,16 +290,29 @@ nlohmann::json OptionsReport(const CalibrationOptions& options, const EpisodeDet
 // report.json and the residual images in report_dir.
 void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, const std::string& default_camera,
                  const CalibrationResult& result, const Detections& detections, const std::string& report_dir) {
-  nlohmann::json cameras = nlohmann::json::array();
+  const std::string world_camera_name = options.world_camera.empty() ? default_camera : options.world_camera;
+  const CameraCalibration* world_camera = &result.cameras.front();
   for (const CameraCalibration& camera : result.cameras) {
-    cameras.push_back(CameraReport(camera, detections, args.report_magnification, report_dir));
+    if (camera.name == world_camera_name) world_camera = &camera;
   }
+  nlohmann::json cameras = nlohmann::json::array();
+  std::vector<SummaryRow> rows;
+  for (const CameraCalibration& camera : result.cameras) {
+    rows.emplace_back();
+    cameras.push_back(CameraReport(camera, *world_camera, detections, args, report_dir, &rows.back()));
+  }
+  SaveColorPng(DrawSummaryPage(fmt::format("p4d calibrate: {} cameras, RMS {:.3f} px (initial {:.3f}), world: {}",
+                                           result.cameras.size(), result.rms_px, result.initial_rms_px,
+                                           ChoiceName(kWorldFrameChoices, options.world)),
+                               rows),
+               (fs::path(report_dir) / "summary.png").string());
   const nlohmann::json report = {{"command", CommandLine()},
                                  {"tool_version", P4D_VERSION},
                                  {"target", args.target},
                                  {"rig", args.output},
                                  {"world", ChoiceName(kWorldFrameChoices, options.world)},
-                                 {"world_camera", options.world_camera.empty() ? default_camera : options.world_camera},
+                                 {"world_camera", world_camera_name},
+                                 {"summary_image", "summary.png"},
                                  {"rms_px", result.rms_px},
                                  {"initial_rms_px", result.initial_rms_px},
                                  {"iterations", result.iterations},
@@ -253,6 +329,7 @@ void RunCalibrate(const CalibrateArgs& args) {
   args.options.Check();
   CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
               "must be >= 0 (0 = auto)");
+  CheckOption(args.report_views >= 0, "calibrate", "report_views", args.report_views, "must be >= 0");
   CalibrationInput input;
   input.target = ReadTarget(args.target);
   std::optional<Rig> input_rig;
@@ -290,7 +367,8 @@ void AddCalibrateCommand(CLI::App* app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app->add_subcommand(
       "calibrate", "Calibrate a fixed multi-camera rig from images of an AprilTag grid or a chessboard: detection, "
-                   "Ceres bundle adjustment, rig file and a report (JSON and a residual image per camera).");
+                   "Ceres bundle adjustment, rig file and a report (JSON, per camera its views' residuals, an error "
+                   "histogram and a coverage map, and a one-page summary.png).");
   sub->add_option("INPUT", args->input,
                   "An episode (rig.yaml + <camera>/rgb/) or a folder with one folder of images per camera; images "
                   "with the same frame number were taken at the same time");
@@ -300,6 +378,9 @@ void AddCalibrateCommand(CLI::App* app) {
   sub->add_option("--report", args->report, "Report folder (default: <output stem>_report next to the rig)");
   sub->add_option("--report-magnification", args->report_magnification,
                   "Residual vectors are drawn this many times longer, >= 0 (0 = auto: the RMS error as 10 px)")
+      ->capture_default_str();
+  sub->add_option("--report-views", args->report_views,
+                  "Views drawn per camera with their own corners, >= 0 (the worst first, then evenly spaced)")
       ->capture_default_str();
   AddOptionFlags(sub, &args->detection.detection);
   AddOptionFlags(sub, &args->options);

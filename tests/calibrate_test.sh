@@ -16,8 +16,19 @@ section board
 must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o "$tmp/board/rig.yaml" >/dev/null 2>&1
 check "calibrate the board sample exits 0 and writes the rig" test -f "$tmp/board/rig.yaml"
-check "report: JSON and a residual image per camera" test -f "$tmp/board/rig_report/report.json" -a \
-  -f "$tmp/board/rig_report/cam_left_residuals.png" -a -f "$tmp/board/rig_report/cam_right_residuals.png"
+check "report: JSON, summary.png, per camera 4 views with their own corners, an error histogram and a coverage map" \
+  "$python" - "$tmp/board/rig_report" <<'PY'
+import json, os, sys
+folder = sys.argv[1]
+report = json.load(open(folder + "/report.json"))
+assert report["summary_image"] == "summary.png" and os.path.getsize(folder + "/summary.png") > 10000
+for c in report["cameras"]:
+    files = c["view_images"] + [c["histogram_image"], c["coverage_image"]]
+    assert len(c["view_images"]) == 4 and all(os.path.getsize(os.path.join(folder, f)) > 1000 for f in files), c["name"]
+    worst = max(c["views"], key=lambda v: v["rms_px"])["frame"]
+    assert c["view_images"][0] == f"{c['name']}_view_{worst}.png", (c["view_images"], worst)  # the worst view first
+    assert 0.2 < c["coverage_fraction"] < 0.9, c["coverage_fraction"]
+PY
 must "$p4d" info samples/apriltag_board >/dev/null 2>&1
 check "rig matches the rendered truth (1 mm, 0.05 deg, 0.1 % focal) and the report's numbers" "$python" - \
   "$tmp/board/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
@@ -44,6 +55,12 @@ for camera in report["cameras"]:
     df = abs(camera["intrinsics"]["fx"] / fx - 1)
     assert dt < 0.001 and dr < 0.05 and df < 0.001, (camera["name"], dt, dr, df)
     assert camera["intrinsics_std"]["fx"] > 0 and camera["outliers"] == 0
+    # The report's pose relative to the world camera: the true baseline and rotation angle, with deviations.
+    relative = camera["relative_to_world_camera"]
+    true_angle = np.degrees(np.arccos(np.clip((np.trace(expected[:3, :3]) - 1) / 2, -1, 1)))
+    assert relative["to"] == "cam_left" and abs(relative["baseline_m"] - np.linalg.norm(expected[:3, 3])) < 0.001, relative
+    assert abs(relative["rotation_deg"] - true_angle) < 0.05, (relative, true_angle)
+    assert camera["name"] == "cam_left" or 0 < relative["baseline_std_m"] < 0.001 and 0 < relative["rotation_std_deg"] < 0.1, relative
 PY
 
 # ---- OpenCV's chessboard sample (real images) ----
