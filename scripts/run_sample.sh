@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample (samples/tabletop_pick): installs and builds as needed, then describes the
-# episode, annotates it end to end (masks -> 1024 sampled queries -> multi-view tracks -> tracks.h5, PLY, overlay
-# videos and stills), lifts its first frame to a fused world point cloud, and exports its ground-truth tracks as
+# episode, annotates it end to end (masks -> 1024 sampled queries -> multi-view tracks -> tracks.h5, PLY, the
+# offline viewer page view.html, H.264 overlay videos and stills), lifts its first frame to a fused world point cloud, and exports its ground-truth tracks as
 # polylines. Outputs: out/sample/.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -20,3 +20,4 @@ echo
 echo "outputs in $out:"
 ls -1 "$out" | sed 's/^/  /'
 echo "  annotate/overlay: $(ls "$out/annotate/overlay" | tr '\n' ' ')"
+echo "  annotate/view.html: the 4D viewer, open it in a browser (file://$out/annotate/view.html)"
