@@ -60,6 +60,20 @@ check "view: another frame (the slider's value) changes the picture (over 1 % of
 check "view: frame 30 matches the committed reference screenshot (mean difference < 4, < 3 % of pixels changed)" \
   "$python" -c "import sys; w = sys.argv[1].split(); assert float(w[3]) < 4 and float(w[5]) < 0.03, w" \
   "$(stat_of "$tmp/pick_30.png" "$root/tests/reference/view_pick_30.png")"
+# Driven like a user (puppeteer-core, installed with the viewer's npm packages): click the slider, press play.
+modules=$(dirname "$p4d")/../viewer/node_modules
+if in_section; then
+  NODE_PATH="$modules" timeout 120 node "$root/tests/view_ui.cjs" "$tmp/pick.html" "$tmp/ui_a.png" "$tmp/ui_b.png" \
+    >"$tmp/ui.json" 2>"$tmp/ui.err"
+fi
+check "view in puppeteer: no page or console error; a click at 60 % of the slider shows frame 35 and changes the picture; play advances" \
+  "$python" - "$tmp/ui.json" "$(stat_of "$tmp/ui_a.png" "$tmp/ui_b.png")" <<'PY'
+import json, sys
+r = json.loads(open(sys.argv[1]).read().strip().splitlines()[-1])
+assert r["ready"] and not r["errors"], r
+assert abs(r["clicked"] - 35) <= 1 and r["played"] != r["clicked"], r
+assert float(sys.argv[2].split()[5]) > 0.01, sys.argv[2]
+PY
 if in_section; then
   sed 's|<script id="p4d-meta" type="application/json">{|&{|' "$tmp/pick.html" >"$tmp/broken.html"
   shoot "$tmp/broken.html" 0 "$tmp/broken.png"
