@@ -94,6 +94,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
   Episode episode = OpenEpisode(args.episode, args.episode_options);
+  CheckOutputFolder("-o", args.output, {EpisodeInputs(episode).front()});
   fs::create_directories(args.output);
   const fs::path out(args.output);
 

@@ -73,6 +73,69 @@ std::string DefaultSummaryPath(const std::string& output_path) {
   return path.string() + ".summary.json";
 }
 
+namespace {
+
+// The canonical path of `path`, or of its nearest existing ancestor joined with the rest (weakly_canonical).
+std::filesystem::path Canonical(const std::string& path) {
+  std::error_code error;
+  const std::filesystem::path canonical = std::filesystem::weakly_canonical(path, error);
+  return error ? std::filesystem::absolute(path).lexically_normal() : canonical;
+}
+
+void CheckNotAnInput(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+  const std::filesystem::path out = Canonical(path);
+  for (const std::string& input : inputs) {
+    if (Canonical(input) == out) {
+      throw InputError(path, flag, "an output path that is not one of the command's inputs", "'" + input + "'");
+    }
+  }
+}
+
+}  // namespace
+
+void CheckOutputFile(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  if (fs::is_directory(path)) throw InputError(path, flag, "an output file", "an existing folder");
+  const fs::path parent = fs::absolute(path).parent_path();
+  std::error_code error;
+  for (fs::path p = parent; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
+    if (fs::exists(p, error) && !fs::is_directory(p, error)) {
+      throw InputError(path, flag, "an output file in a folder", "'" + p.string() + "' is a file");
+    }
+  }
+  CheckNotAnInput(flag, path, inputs);
+}
+
+void CheckOutputFolder(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  for (fs::path p = fs::absolute(path); !p.empty() && p != p.parent_path(); p = p.parent_path()) {
+    if (fs::exists(p, error) && !fs::is_directory(p, error)) {
+      throw InputError(path, flag, "an output folder", "'" + p.string() + "' is a file");
+    }
+  }
+  CheckNotAnInput(flag, path, inputs);
+}
+
+std::vector<std::string> EpisodeInputs(const Episode& episode) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> inputs;
+  const std::string folder = episode.layout == "robomimic" ? episode.path.substr(0, episode.path.rfind('#')) : episode.path;
+  inputs.push_back(folder);
+  for (const char* name : {"rig.yaml", "masks.yaml", "intrinsics.yaml", "timestamps.txt", "rgb.txt", "depth.txt",
+                           "groundtruth.txt", "actions.csv", "proprio.csv"}) {
+    if (fs::exists(fs::path(folder) / name)) inputs.push_back((fs::path(folder) / name).string());
+  }
+  for (const auto& camera : episode.files) {
+    for (const FrameFiles& files : camera) {
+      for (const std::string* file : {&files.rgb, &files.depth, &files.mask}) {
+        if (!file->empty()) inputs.push_back(*file);
+      }
+    }
+  }
+  return inputs;
+}
+
 void Log(const std::string& command, const std::string& message) {
   std::fputs(fmt::format("p4d {}: {}\n", command, message).c_str(), stderr);
 }

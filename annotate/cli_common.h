@@ -3,11 +3,13 @@
 
 #include <chrono>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "core/progress.h"
 
+#include "geometry/episode.h"
 #include "geometry/rig.h"
 #include "tracks/tracks.h"
 
@@ -56,6 +58,15 @@ std::string EpisodeNamedBy(const Tracks& tracks);
 // says which. InputError naming the tracks file when none is there.
 Rig RigOfTracks(const std::string& tracks_path, const Tracks& tracks, const std::string& rig_flag,
                 std::string* source);
+
+// Output paths, checked before any work (InputError naming the flag): an output file must not be an existing folder
+// nor one of `inputs` (compared as canonical paths, through symlinks), and its folder must be creatable; an output
+// folder must not be an existing file nor one of `inputs`.
+void CheckOutputFile(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs);
+void CheckOutputFolder(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs);
+
+// The files and folder an episode is read from (its folder, rig, lists, masks.yaml, every frame's images).
+std::vector<std::string> EpisodeInputs(const Episode& episode);
 
 // Logs one line on stderr: "p4d <command>: <message>".
 void Log(const std::string& command, const std::string& message);

@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
+#include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "geometry/episode.h"
@@ -26,6 +27,9 @@ void RunIntrinsics(const IntrinsicsArgs& args) {
     throw InputError("p4d intrinsics: --format: expected opencv or ros, found '" + args.format + "'");
   }
   const Rig rig = std::filesystem::is_directory(args.input) ? OpenEpisode(args.input).rig : ReadRig(args.input);
+  CheckOutputFile("-o", args.output,
+                  {args.input, (std::filesystem::path(args.input) / "rig.yaml").string(),
+                   (std::filesystem::path(args.input) / "intrinsics.yaml").string()});
   const RigCamera* camera = args.camera.empty() ? &rig.cameras.front() : rig.Find(args.camera);
   if (camera == nullptr) throw InputError(args.input, "--camera", "a camera of the rig", "'" + args.camera + "'");
   if (args.format == "opencv") {

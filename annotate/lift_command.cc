@@ -38,6 +38,7 @@ void RunLiftCommand(LiftArgs& args) {
   }
   args.options.Check();  // before any reading: bad options fail fast
   const Episode episode = OpenEpisode(args.episode, args.episode_options);
+  CheckOutputFile("-o", args.output, EpisodeInputs(episode));
   LiftInput input;
   input.episode = &episode;
   if (args.all) {

@@ -7,6 +7,7 @@
 #include <apriltag/apriltag.h>
 
 #include "calib/apriltag_family.h"
+#include "geometry/camera.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
 
@@ -134,6 +135,15 @@ int WholePixels(double length_m, double pixels_per_m, const char* what) {
 
 ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
   if (!(pixels_per_m > 0)) throw InputError("DrawTarget.pixels_per_m = " + std::to_string(pixels_per_m) + " (must be > 0)");
+  // The drawing's size is checked before anything is allocated.
+  const Eigen::Vector2d drawn_px = target.DrawnSize() * pixels_per_m;
+  if (!(drawn_px.maxCoeff() <= kMaxImageSidePx)) {
+    throw InputError("target", "--pixels-per-m",
+                     "a drawing of at most " + std::to_string(kMaxImageSidePx) + " px per side",
+                     std::to_string(static_cast<int64_t>(drawn_px.x())) + "x" +
+                         std::to_string(static_cast<int64_t>(drawn_px.y())) + " px at " + std::to_string(pixels_per_m) +
+                         " px/m");
+  }
   const int margin = WholePixels(target.margin_m, pixels_per_m, "margin_m");
   ColorImage image;
   auto fill = [&](int x0, int y0, int w, int h, uint8_t value) {

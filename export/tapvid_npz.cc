@@ -71,9 +71,28 @@ NpyArray ParseNpy(const std::string& bytes, const std::string& where) {
   std::istringstream dims(header.substr(open + 1, close - open - 1));
   std::string token;
   while (std::getline(dims, token, ',')) {
-    if (token.find_first_not_of(" ") != std::string::npos) array.shape.push_back(std::stoull(token));
+    if (token.find_first_not_of(" ") == std::string::npos) continue;
+    const size_t first = token.find_first_not_of(" "), last = token.find_last_not_of(" ");
+    const std::string digits = token.substr(first, last - first + 1);
+    if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) {
+      throw InputError(where, "shape", "dimensions as whole numbers below 10^18", "'" + digits + "'");
+    }
+    array.shape.push_back(std::stoull(digits));
   }
   array.data = bytes.substr(offset + header_length);
+  // The declared size must fit the bytes there are: checked without overflow before anything uses it.
+  const size_t item = array.descr.size() >= 3 && array.descr[2] >= '1' && array.descr[2] <= '8'
+                          ? static_cast<size_t>(array.descr[2] - '0') : 1;
+  const size_t capacity = array.data.size() / item;
+  size_t count = 1;
+  for (size_t d : array.shape) {
+    if (d != 0 && count > capacity / d) {
+      throw InputError(where, "shape",
+                       "a shape whose size fits the file's " + std::to_string(array.data.size()) + " data bytes",
+                       "a larger one");
+    }
+    count *= d;
+  }
   return array;
 }
 

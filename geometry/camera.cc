@@ -53,10 +53,12 @@ bool ParseDistortionModel(const std::string& name, DistortionModel* model) {
 }
 
 void CameraIntrinsics::Check(const std::string& where) const {
-  if (width <= 0) throw InputError(where, "width", "a positive number of pixels", Num(width));
-  if (height <= 0) throw InputError(where, "height", "a positive number of pixels", Num(height));
-  if (!(fx > 0) || !std::isfinite(fx)) throw InputError(where, "fx", "a positive focal length in pixels", Num(fx));
-  if (!(fy > 0) || !std::isfinite(fy)) throw InputError(where, "fy", "a positive focal length in pixels", Num(fy));
+  const std::string sides = "a number of pixels in [1, " + std::to_string(kMaxImageSidePx) + "]";
+  if (width <= 0 || width > kMaxImageSidePx) throw InputError(where, "width", sides, Num(width));
+  if (height <= 0 || height > kMaxImageSidePx) throw InputError(where, "height", sides, Num(height));
+  const std::string focal = "a focal length of at least " + Num(kMinFocalPx) + " pixel";
+  if (!(fx >= kMinFocalPx) || !std::isfinite(fx)) throw InputError(where, "fx", focal, Num(fx));
+  if (!(fy >= kMinFocalPx) || !std::isfinite(fy)) throw InputError(where, "fy", focal, Num(fy));
   if (!(cx >= -0.5 && cx <= width - 0.5)) {
     throw InputError(where, "cx", "a principal point inside [-0.5, " + Num(width - 0.5) + "] px", Num(cx));
   }

@@ -25,6 +25,11 @@ enum class DistortionModel {
 const char* DistortionModelName(DistortionModel model);
 bool ParseDistortionModel(const std::string& name, DistortionModel* model);
 
+// Limits of CameraIntrinsics::Check: image sides (larger would overflow image buffers) and the smallest focal length
+// (a focal length below a pixel is no camera).
+constexpr int kMaxImageSidePx = 32768;
+constexpr double kMinFocalPx = 1.0;
+
 struct CameraIntrinsics {
   int width = 0;    // image width, pixels, > 0
   int height = 0;   // image height, pixels, > 0

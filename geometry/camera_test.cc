@@ -81,7 +81,7 @@ TEST(CameraIntrinsics, CheckRejectsNegativeFocalLength) {
     k.Check("rig.yaml: cameras[0]");
     FAIL();
   } catch (const InputError& e) {
-    EXPECT_STREQ(e.what(), "rig.yaml: cameras[0]: fx: expected a positive focal length in pixels, found -500");
+    EXPECT_STREQ(e.what(), "rig.yaml: cameras[0]: fx: expected a focal length of at least 1 pixel, found -500");
   }
 }
 

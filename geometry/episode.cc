@@ -25,6 +25,9 @@ bool IsImageExtension(std::string extension) {
   return extension == ".png" || extension == ".jpg" || extension == ".jpeg";
 }
 
+// Frame numbers have at most this many digits (they must fit an int64).
+constexpr size_t kMaxFrameDigits = 18;
+
 // Frame number -> path of the images in `folder`, whose stems must be frame numbers ("000042.png").
 std::map<int64_t, std::string> ListFrames(const fs::path& folder, bool required) {
   std::map<int64_t, std::string> frames;
@@ -37,6 +40,10 @@ std::map<int64_t, std::string> ListFrames(const fs::path& folder, bool required)
     const std::string stem = entry.path().stem().string();
     if (stem.empty() || !std::all_of(stem.begin(), stem.end(), [](unsigned char c) { return std::isdigit(c); })) {
       throw InputError(entry.path().string(), "file name", "a frame number such as 000042.png", "'" + stem + "'");
+    }
+    if (stem.size() > kMaxFrameDigits) {
+      throw InputError(entry.path().string(), "file name",
+                       "a frame number of at most " + std::to_string(kMaxFrameDigits) + " digits", "'" + stem + "'");
     }
     const int64_t frame = std::stoll(stem);
     auto [it, inserted] = frames.emplace(frame, entry.path().string());

@@ -21,27 +21,54 @@ std::string DescribeMat(const cv::Mat& image) {
          "x" + std::to_string(image.rows);
 }
 
+// Images larger than this are refused before decoding (OpenCV's own limit is 2^30 pixels and would abort).
+constexpr int64_t kMaxImagePixels = int64_t{1} << 28;
+constexpr size_t kPngHeaderBytes = 24;     // signature (8) + IHDR length and type (8) + width and height (8)
+constexpr size_t kJpegEndSearchBytes = 4096;  // a JPEG's end marker is accepted this close to the file's end
+
+uint32_t BigEndian32(const std::string& bytes, size_t at) {
+  uint32_t value = 0;
+  for (size_t i = 0; i < 4; ++i) value = (value << 8) | static_cast<uint8_t>(bytes[at + i]);
+  return value;
+}
+
 cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(path, "image", "an existing image file", "no such file");
   }
   // imdecode from our own buffer rather than imread, so an unreadable file and a corrupt one are told apart.
   const std::string bytes = ReadFileToString(path);
-  // A complete PNG ends with its IEND chunk and a complete JPEG with the EOI marker. Checking first gives the
-  // user a clear answer and keeps libpng / libjpeg from printing their own warnings for a truncated file.
+  if (bytes.empty()) throw InputError(path, "image", "a PNG or JPEG file", "an empty file (0 bytes)");
+  // A complete PNG ends with its IEND chunk and a complete JPEG with the EOI marker (trailing bytes after it are
+  // tolerated, as decoders do). Checking first gives the user a clear answer and keeps libpng / libjpeg from
+  // printing their own warnings for a truncated file.
   static const std::string kPngSignature("\x89PNG\r\n\x1a\n", 8), kPngEnd("IEND\xae\x42\x60\x82", 8);
+  static const std::string kJpegEnd("\xff\xd9", 2);
   const bool png = bytes.compare(0, 8, kPngSignature) == 0;
   const bool jpeg = bytes.size() >= 2 && static_cast<uint8_t>(bytes[0]) == 0xFF && static_cast<uint8_t>(bytes[1]) == 0xD8;
+  const size_t jpeg_end = jpeg ? bytes.rfind(kJpegEnd) : std::string::npos;
   const bool complete = png ? bytes.size() >= 20 && bytes.compare(bytes.size() - 8, 8, kPngEnd) == 0
-                            : jpeg ? static_cast<uint8_t>(bytes[bytes.size() - 2]) == 0xFF &&
-                                         static_cast<uint8_t>(bytes[bytes.size() - 1]) == 0xD9
+                            : jpeg ? jpeg_end != std::string::npos && jpeg_end > 2 &&
+                                         bytes.size() - jpeg_end <= kJpegEndSearchBytes
                                    : true;
   if (!complete) {
     throw InputError(path, "image", "a decodable PNG or JPEG",
                      "a truncated file (" + std::to_string(bytes.size()) + " bytes, no end marker)");
   }
+  if (png && bytes.size() >= kPngHeaderBytes) {
+    const int64_t width = BigEndian32(bytes, 16), height = BigEndian32(bytes, 20);
+    if (width * height > kMaxImagePixels) {
+      throw InputError(path, "image size", "at most " + std::to_string(kMaxImagePixels) + " pixels",
+                       std::to_string(width) + "x" + std::to_string(height) + " in its header");
+    }
+  }
   cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
-  cv::Mat image = cv::imdecode(buffer, flags);
+  cv::Mat image;
+  try {
+    image = cv::imdecode(buffer, flags);
+  } catch (const cv::Exception& error) {
+    throw InputError(path, "image", "a decodable PNG or JPEG", "a file OpenCV refuses (" + error.err + ")");
+  }
   if (image.empty()) {
     throw InputError(path, "image", "a decodable PNG or JPEG",
                      "a truncated or corrupt file (" + std::to_string(bytes.size()) + " bytes)");

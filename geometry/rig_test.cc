@@ -121,7 +121,7 @@ TEST(ReadRig, ReflectionIsRejected) {
 TEST(ReadRig, NegativeFocalLengthIsRejected) {
   const auto dir = TempDir();
   WriteText(dir / "rig.yaml", Replace(kValidCamera, "fx: 500", "fx: -500"));
-  EXPECT_INPUT_ERROR(ReadRig((dir / "rig.yaml").string()), "fx: expected a positive focal length in pixels, found -500");
+  EXPECT_INPUT_ERROR(ReadRig((dir / "rig.yaml").string()), "fx: expected a focal length of at least 1 pixel, found -500");
 }
 
 TEST(ReadRig, UnknownFormatVersionIsRejected) {

@@ -11,7 +11,11 @@ set(P4D_END_TO_END
   segment:samples segment:held_out
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
   slurm:array slurm:cancel
-  view:page view:moving view:annotate)
+  view:page view:moving view:annotate
+  bad_input:image_empty bad_input:image_huge_header bad_input:frame_name_digits bad_input:rig_huge_size
+  bad_input:rig_tiny_focal bad_input:target_huge_drawing bad_input:annotate_output_file
+  bad_input:annotate_output_episode bad_input:lift_output_input bad_input:lift_output_input_symlink
+  bad_input:intrinsics_output_input bad_input:npz_huge_shape bad_input:tracks_huge_dims bad_input:jpeg_trailing_bytes)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)

@@ -141,7 +141,7 @@ expect_bad_input "rig field wrongly typed" "cameras[0].width: expected an intege
 ep=$(copy_sample non_rigid); sed -i '0,/      - \[0, 0, 0, 1\]/s//      - [0, 0, 0.5, 1]/' "$ep/rig.yaml"
 expect_bad_input "non-rigid world_from_camera" "world_from_camera: expected a rigid 4x4 transform, found last row" "$out" -- lift "$ep" --frame 0 -o "$out"
 ep=$(copy_sample negative_focal); sed -i '0,/    fx: /s//    fx: -/' "$ep/rig.yaml"
-expect_bad_input "negative focal length" "fx: expected a positive focal length in pixels, found -" "$out" -- lift "$ep" --frame 0 -o "$out"
+expect_bad_input "negative focal length" "fx: expected a focal length of at least 1 pixel, found -" "$out" -- lift "$ep" --frame 0 -o "$out"
 must "$p4d" synth "$tmp/small" --width 32 --height 24 --num-frames 1 >/dev/null 2>&1
 ep=$(copy_sample depth_size); cp "$tmp/small/cam0/depth/000000.png" "$ep/cam0/depth/000000.png"
 expect_bad_input "depth of another size than RGB" "cam0/depth/000000.png: depth image size: expected 320x240" "$out" -- lift "$ep" --frame 0 -o "$out"

@@ -81,6 +81,9 @@ class Reader {
 
   bool Has(const char* name) const { return H5Lexists(file_.getId(), name, H5P_DEFAULT) > 0; }
 
+  // 2^31 values: 2^31 / 3 point coordinates, e.g. 100k points x 7000 frames (8.6 GB as float).
+  static constexpr hsize_t kMaxDatasetValues = hsize_t{1} << 31;
+
   // Reads dataset `name`, which must have class `type_class` and the given shape (-1 = any extent, returned in dims).
   template <typename T>
   std::vector<T> Read(const char* name, H5T_class_t type_class, const H5::PredType& memory_type,
@@ -98,8 +101,15 @@ class Reader {
     if (static_cast<size_t>(actual_rank) != rank) {
       throw InputError(path_, name, "a " + std::to_string(rank) + "-dimensional dataset", "shape " + ShapeText(*dims));
     }
+    // The declared size is checked before anything is allocated (a small file can declare a huge dataset).
     hsize_t total = 1;
-    for (hsize_t d : *dims) total *= d;
+    for (hsize_t d : *dims) {
+      if (d != 0 && total > kMaxDatasetValues / d) {
+        throw InputError(path_, name, "at most " + std::to_string(kMaxDatasetValues) + " values (tracks of T x N)",
+                         "shape " + ShapeText(*dims));
+      }
+      total *= d;
+    }
     std::vector<T> data(total);
     if (total > 0) dataset.read(data.data(), memory_type);
     return data;
