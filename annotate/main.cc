@@ -1,7 +1,9 @@
 // p4d: the P4D command line. Exit codes: 0 success, 2 bad input (one line naming file, field, expected and found),
 // 1 internal error.
 #include <cstdio>
+#include <algorithm>
 #include <exception>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,62 @@
 #include "annotate/commands.h"
 #include "core/error.h"
 #include "geometry/robomimic_episode.h"
+
+namespace {
+
+size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<size_t> row(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    size_t diagonal = row[0];
+    row[0] = i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      const size_t above = row[j];
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      diagonal = above;
+    }
+  }
+  return row[b.size()];
+}
+
+// "FILE: SECTION.KEY: expected an option of p4d SECTION (closest: NAME), found an unknown key" for an options-file
+// key CLI11 could not place; empty when `message` is not that error.
+std::string UnknownOptionKey(CLI::App& app, const std::string& options_file, const std::string& message) {
+  static const std::string kPrefix = "INI was not able to parse ";
+  if (message.rfind(kPrefix, 0) != 0) return "";
+  std::string item = message.substr(kPrefix.size());
+  for (char& c : item) {
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';  // one printable line
+  }
+  const size_t dot = item.rfind('.');
+  const std::string key = dot == std::string::npos ? item : item.substr(dot + 1);
+  CLI::App* sub = &app;
+  std::string section;
+  std::istringstream parts(dot == std::string::npos ? "" : item.substr(0, dot));
+  for (std::string part; std::getline(parts, part, '.');) {
+    try {
+      sub = sub->get_subcommand(part);
+      section += (section.empty() ? "" : " ") + part;
+    } catch (const CLI::OptionNotFound&) {
+      break;
+    }
+  }
+  std::string closest;
+  size_t best = std::string::npos;
+  for (const CLI::Option* option : sub->get_options()) {
+    for (const std::string& name : option->get_lnames()) {
+      const size_t d = EditDistance(name, key);
+      if (d < best) best = d, closest = name;
+    }
+  }
+  if (section.empty()) {
+    return options_file + ": " + item + ": expected 'name = value' lines under a [command] section, found another line";
+  }
+  return options_file + ": " + item + ": expected an option of p4d " + section +
+         (closest.empty() ? "" : " (closest: " + closest + ")") + ", found an unknown key";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   p4d::cli::SetCommandLine(argc, argv);
@@ -23,6 +81,8 @@ int main(int argc, char** argv) {
   // names). CLI11 reads config files at the top level only, so `--options FILE` is accepted anywhere on the line
   // and moved to the front.
   app.set_config("--options", "", "Options file (TOML/INI): [annotate] then num-points = 512, one flag per line");
+  // An options file key no flag of its section knows is an error (a misspelt option would otherwise never apply).
+  app.allow_config_extras(CLI::config_extras_mode::error);
   p4d::cli::AddInfoCommand(&app);
   p4d::cli::AddLiftCommand(&app);
   p4d::cli::AddExportCommand(&app);
@@ -60,6 +120,16 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app.exit(e);
+    std::string options_file;
+    for (size_t i = 0; i + 1 < args.size(); ++i) {
+      if (args[i] == "--options") options_file = args[i + 1];
+      if (args[i].rfind("--options=", 0) == 0) options_file = args[i].substr(10);
+    }
+    const std::string unknown = UnknownOptionKey(app, options_file, e.what());
+    if (!unknown.empty()) {
+      std::fprintf(stderr, "p4d: error: %s\n", unknown.c_str());
+      return 2;
+    }
     std::fprintf(stderr, "p4d: error: %s (run with --help for the options)\n", e.what());
     return 2;
   } catch (const p4d::InputError& e) {

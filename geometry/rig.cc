@@ -160,8 +160,10 @@ Rig ReadRig(const std::string& path) {
     if (!node.IsMap()) throw InputError(path, fields.Name(""), "a camera mapping", Describe(node));
     RigCamera camera;
     camera.name = fields.Get<std::string>(node, "name", "a camera name");
-    if (camera.name.empty() || camera.name.find('/') != std::string::npos) {
-      throw InputError(path, fields.Name("name"), "a non-empty name without '/'", "'" + camera.name + "'");
+    // The name is a folder name in episodes and outputs: '.', '..' or a path would lead outside them.
+    if (camera.name.empty() || camera.name.find_first_of("/\\") != std::string::npos || camera.name == "." ||
+        camera.name == ".." || camera.name[0] == '.') {
+      throw InputError(path, fields.Name("name"), "a folder name (no '/', not starting with '.')", "'" + camera.name + "'");
     }
     if (!names.insert(camera.name).second) {
       throw InputError(path, fields.Name("name"), "a unique camera name", "'" + camera.name + "' twice");

@@ -133,6 +133,24 @@ fi
 bad_case "a 4 kB tracks file declaring points [1e5, 1e5, 3]" "huge.h5: points: expected at most 2147483648 values" -- \
   export huge.h5 -o huge.ply
 
+section options_unknown_key
+if in_section; then fresh; printf '[lift]\nvoxel-size-mm = 5\n' >"$tmp/w/options.ini"; fi
+bad_case "an options file with a misspelt key" "options.ini: lift.voxel-size-mm: expected an option of p4d lift (closest: voxel-size-m)" -- \
+  lift ep --frame 0 -o cloud.ply --options options.ini
+
+section options_random_bytes
+if in_section; then
+  fresh
+  "$python" -c "import random, sys; r = random.Random(7); open(sys.argv[1], 'wb').write(bytes(r.randrange(1, 256) for _ in range(256)))" \
+    "$tmp/w/options.ini"
+fi
+bad_case "an options file of (seeded) random bytes" "options.ini: " -- lift ep --frame 0 -o cloud.ply --options options.ini
+
+section camera_name_dotdot
+if in_section; then fresh; sed -i '0,/name: cam0/s//name: ".."/' "$tmp/w/ep/rig.yaml"; fi
+bad_case "a rig camera named '..' (its folder would be outside the output)" "name: expected a folder name (no '/', not starting with '.'), found '..'" -- \
+  segment ep -o seg
+
 section jpeg_trailing_bytes
 # Not bad input: a complete JPEG followed by 16 bytes (some cameras append them) is read.
 if in_section; then
