@@ -233,6 +233,9 @@ CameraIntrinsics TumIntrinsics(const fs::path& root, std::string* source) {
 }
 
 // A ground-truth row as a pose; InputError naming the file for a malformed field.
+// Quaternions shorter than this are no rotation (a zero quaternion would normalise to NaN).
+constexpr double kMinQuaternionNorm = 1e-6;
+
 Eigen::Isometry3d TumPose(const fs::path& path, const Stamped& row) {
   double values[7];
   for (int i = 0; i < 7; ++i) {
@@ -243,8 +246,14 @@ Eigen::Isometry3d TumPose(const fs::path& path, const Stamped& row) {
                        "'timestamp tx ty tz qx qy qz qw' numbers", "'" + row.fields[i] + "'");
     }
   }
-  return IsometryFromTranslationQuaternion({values[0], values[1], values[2]},
-                                           Eigen::Quaterniond(values[6], values[3], values[4], values[5]));
+  const Eigen::Quaterniond rotation(values[6], values[3], values[4], values[5]);
+  bool finite = true;
+  for (double v : values) finite = finite && std::isfinite(v);
+  if (!finite || !(rotation.norm() > kMinQuaternionNorm)) {
+    throw InputError(path.string(), "pose at " + std::to_string(row.seconds),
+                     "finite values and a non-zero quaternion", finite ? "a zero quaternion" : "NaN or infinity");
+  }
+  return IsometryFromTranslationQuaternion({values[0], values[1], values[2]}, rotation);
 }
 
 // The camera pose at `seconds`: interpolated between the ground-truth poses around it (translation linearly,

@@ -16,7 +16,8 @@ set(P4D_END_TO_END
   bad_input:rig_tiny_focal bad_input:target_huge_drawing bad_input:annotate_output_file
   bad_input:annotate_output_episode bad_input:lift_output_input bad_input:lift_output_input_symlink
   bad_input:intrinsics_output_input bad_input:npz_huge_shape bad_input:tracks_huge_dims bad_input:jpeg_trailing_bytes
-  bad_input:options_unknown_key bad_input:options_random_bytes bad_input:camera_name_dotdot)
+  bad_input:options_unknown_key bad_input:options_random_bytes bad_input:camera_name_dotdot
+  bad_input:tum_nan_quaternion bad_input:tum_zero_quaternion bad_input:query_pixel_overflow)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)

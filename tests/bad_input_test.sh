@@ -151,6 +151,39 @@ if in_section; then fresh; sed -i '0,/name: cam0/s//name: ".."/' "$tmp/w/ep/rig.
 bad_case "a rig camera named '..' (its folder would be outside the output)" "name: expected a folder name (no '/', not starting with '.'), found '..'" -- \
   segment ep -o seg
 
+section tum_nan_quaternion
+if in_section; then
+  fresh
+  mkdir -p "$tmp/w/tum/rgb" "$tmp/w/tum/depth"
+  for f in 0 1 2; do
+    cp "$tmp/w/ep/cam0/rgb/00000$f.png" "$tmp/w/tum/rgb/$f.png"
+    cp "$tmp/w/ep/cam0/depth/00000$f.png" "$tmp/w/tum/depth/$f.png"
+    echo "1.$f rgb/$f.png" >>"$tmp/w/tum/rgb.txt"
+    echo "1.$f depth/$f.png" >>"$tmp/w/tum/depth.txt"
+    echo "1.$f 0 0 1 nan 0 0 1" >>"$tmp/w/tum/groundtruth.txt"
+  done
+fi
+bad_case "a TUM groundtruth.txt with qx = nan" "groundtruth.txt: pose at 1.000000: expected finite values and a non-zero quaternion, found NaN" -- \
+  info tum
+
+section tum_zero_quaternion
+if in_section; then
+  fresh
+  mkdir -p "$tmp/w/tum/rgb" "$tmp/w/tum/depth"
+  cp "$tmp/w/ep/cam0/rgb/000000.png" "$tmp/w/tum/rgb/0.png"
+  cp "$tmp/w/ep/cam0/depth/000000.png" "$tmp/w/tum/depth/0.png"
+  echo "1.0 rgb/0.png" >"$tmp/w/tum/rgb.txt"
+  echo "1.0 depth/0.png" >"$tmp/w/tum/depth.txt"
+  echo "1.0 0 0 1 0 0 0 0" >"$tmp/w/tum/groundtruth.txt"
+fi
+bad_case "a TUM groundtruth.txt with a zero quaternion" "expected finite values and a non-zero quaternion, found a zero quaternion" -- \
+  info tum
+
+section query_pixel_overflow
+if in_section; then fresh; printf 'camera,frame,u,v\ncam0,0,4294967456,10\n' >"$tmp/w/queries.csv"; fi
+bad_case "a query pixel u = 4294967456 (would wrap into the image)" "query 1: u, v: expected a pixel inside the 320 x 240 image" -- \
+  track ep --query-pixels queries.csv -o tracks.h5
+
 section jpeg_trailing_bytes
 # Not bad input: a complete JPEG followed by 16 bytes (some cameras append them) is read.
 if in_section; then

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "core/random.h"
@@ -201,6 +202,10 @@ std::vector<PixelQuery> ReadPixelQueries(const std::string& path) {
     if (numbers.size() != 3 || numbers[0] != std::floor(numbers[0])) {
       throw InputError(where, "row", "camera,frame,u,v with an integer frame", line);
     }
+    // Ranges as numbers first: a huge value would wrap when made an int.
+    if (!(numbers[0] >= 0 && numbers[0] <= std::numeric_limits<int>::max())) {
+      throw InputError(where, "frame", "a frame index >= 0", line);
+    }
     query.frame = static_cast<int>(numbers[0]);
     query.u = numbers[1];
     query.v = numbers[2];
@@ -229,7 +234,8 @@ Tracks PixelQueriesToTracks(const Episode& episode, const std::vector<PixelQuery
     }
     const RigCamera& rig_camera = episode.rig.cameras[camera];
     const CameraIntrinsics& k = rig_camera.intrinsics;
-    const int u = static_cast<int>(std::lround(q.u)), v = static_cast<int>(std::lround(q.v));
+    const bool inside = q.u >= -0.5 && q.v >= -0.5 && q.u < k.width - 0.5 && q.v < k.height - 0.5;
+    const int u = inside ? static_cast<int>(std::lround(q.u)) : -1, v = inside ? static_cast<int>(std::lround(q.v)) : -1;
     if (u < 0 || v < 0 || u >= k.width || v >= k.height) {
       throw InputError(where, "u, v",
                        "a pixel inside the " + std::to_string(k.width) + " x " + std::to_string(k.height) +
