@@ -106,6 +106,9 @@ void WriteRecord(const BatchArgs& args, const EntryState& s) {
                           "\n");
 }
 
+// "N" of an HDF5 entry's demo_N: the --demo of the simulate commands.
+std::string DemoNumber(const BatchEntry& e) { return e.demo.substr(e.demo.find('_') + 1); }
+
 // A demo without depth (LIBERO) is annotated on an episode rendered from its states: OUT/KEY/episode.
 bool RendersFirst(const BatchArgs& args, const BatchEntry& e) { return args.mode == "annotate" && !e.render_cameras.empty(); }
 fs::path RenderedEpisode(const BatchArgs& args, const BatchEntry& e) {
@@ -133,7 +136,7 @@ nlohmann::json GatherHdf5Files(const BatchArgs& args, const std::vector<EntrySta
     const fs::path gathered = fs::path(args.output) / key / "tracks.h5";
     if (write && complete && !fs::exists(gathered)) GatherTracksFiles(groups, gathered.string());
     const std::string episode = files[key].front()->entry.episode;
-    list.push_back({{"key", key}, {"input", episode.substr(0, episode.rfind('#'))},
+    list.push_back({{"key", key}, {"input", ParseDemoPath(episode)->file},
                     {"demos", files[key].size()}, {"done", groups.size()},
                     {"tracks", fs::exists(gathered) ? key + "/tracks.h5" : ""}});
   }
@@ -169,9 +172,9 @@ void WriteIndex(const BatchArgs& args, const std::vector<EntryState>& states, co
 
 // `p4d simulate render FILE FILE --demo N --cameras … --width W --height H -o OUT/KEY/episode`.
 std::vector<std::string> RenderCommand(const BatchArgs& args, const BatchEntry& e) {
-  const std::string file = e.episode.substr(0, e.episode.rfind('#'));
-  std::vector<std::string> argv = {"/proc/self/exe", "simulate", "render", file, file, "--demo",
-                                   e.demo.substr(e.demo.find('_') + 1), "--cameras"};
+  const std::string file = ParseDemoPath(e.episode)->file;
+  std::vector<std::string> argv = {"/proc/self/exe", "simulate", "render", file, file, "--demo", DemoNumber(e),
+                                   "--cameras"};
   argv.insert(argv.end(), e.render_cameras.begin(), e.render_cameras.end());
   argv.insert(argv.end(), {"--width", std::to_string(e.render_width), "--height", std::to_string(e.render_height), "-o",
                            RenderedEpisode(args, e).string()});
@@ -185,8 +188,8 @@ std::vector<std::string> WorkerCommand(const BatchArgs& args, const BatchEntry& 
   const fs::path out = fs::path(args.output) / e.key;
   std::vector<std::string> argv;
   if (args.mode == "replay") {
-    const std::string file = e.episode.substr(0, e.episode.rfind('#'));
-    argv = {"/proc/self/exe", "simulate", "tracks", file, file, "--demo", e.demo.substr(e.demo.find('_') + 1),
+    const std::string file = ParseDemoPath(e.episode)->file;
+    argv = {"/proc/self/exe", "simulate", "tracks", file, file, "--demo", DemoNumber(e),
             "-o", (out / "tracks.h5").string(), "--summary", (out / "summary.json").string()};
     if (!args.simulate_options.empty()) argv.insert(argv.end(), {"--options", args.simulate_options});
   } else {

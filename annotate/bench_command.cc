@@ -485,9 +485,8 @@ void RunBenchBatch(const BenchArgs& args) {
   fs::remove_all(root);
   // Projections: the per-core rate times the cores, at the 2-worker scaling efficiency (scaling / 2) per core.
   const double efficiency = scaling / 2;
-  constexpr double kLiberoCameraFrames = 270e3 * 2;  // 4 suites x 10 tasks x 50 demos, ~270k frames x 2 cameras
-  constexpr double kDroidCameraFrames = 57e6;         // DROID, as the issue sizes it
-  const double libero = kLiberoCameraFrames, droid = kDroidCameraFrames;
+  constexpr double libero = 270e3 * 2;  // camera-frames of LIBERO: 4 suites x 10 tasks x 50 demos, ~270k frames x 2
+  constexpr double droid = 57e6;         // camera-frames of DROID, as the issue sizes it
   auto hours = [&](double frames, int cores) { return frames / (per_core * cores * efficiency) / 3600; };
   const RigCamera& camera = episode.rig.cameras[0];
   fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write:\n", args.entries,

@@ -120,7 +120,8 @@ void CheckOutputFolder(const std::string& flag, const std::string& path, const s
 std::vector<std::string> EpisodeInputs(const Episode& episode) {
   namespace fs = std::filesystem;
   std::vector<std::string> inputs;
-  const std::string folder = episode.layout == "robomimic" ? episode.path.substr(0, episode.path.rfind('#')) : episode.path;
+  const std::optional<DemoPath> demo = ParseDemoPath(episode.path);
+  const std::string folder = demo ? demo->file : episode.path;
   inputs.push_back(folder);
   for (const char* name : {"rig.yaml", "masks.yaml", "intrinsics.yaml", "timestamps.txt", "rgb.txt", "depth.txt",
                            "groundtruth.txt", "actions.csv", "proprio.csv"}) {

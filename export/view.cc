@@ -87,11 +87,16 @@ std::vector<int> DrawnPoints(const Tracks& tracks, int max_points) {
   return drawn;
 }
 
-nlohmann::json AddTracks(const NamedTracks& set, const std::vector<int>& drawn, Blob* blob) {
+// The set's drawn tracks into the blob, quantised over their own extent, which also widens `scene`.
+nlohmann::json AddTracks(const NamedTracks& set, const std::vector<int>& drawn, Blob* blob, Bounds* scene) {
   const Tracks& t = *set.tracks;
   Bounds bounds;
   for (int f = 0; f < t.num_frames; ++f) {
     for (int n : drawn) bounds.Add(t.point(f, n).cast<double>());
+  }
+  if (!bounds.empty()) {
+    scene->Add(bounds.low);
+    scene->Add(bounds.high);
   }
   if (bounds.empty()) bounds.Add(Eigen::Vector3d::Zero());
   const Quantiser q(bounds.low, bounds.high);
@@ -211,11 +216,8 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
                        std::to_string(episode.num_frames()));
     }
     const std::vector<int> drawn = DrawnPoints(*set.tracks, options.max_points);
-    for (int f = 0; f < set.tracks->num_frames; ++f) {
-      for (int n : drawn) bounds.Add(set.tracks->point(f, n).cast<double>());
-    }
     const size_t before = blob.data().size();
-    sets.push_back(AddTracks(set, drawn, &blob));
+    sets.push_back(AddTracks(set, drawn, &blob, &bounds));
     summary.part_bytes["tracks " + set.name] = static_cast<int64_t>(blob.data().size() - before);
     summary.tracks_drawn.push_back(static_cast<int>(drawn.size()));
   }

@@ -354,20 +354,29 @@ Hdf5EpisodeOpener g_hdf5_opener = nullptr;
 
 void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener) { g_hdf5_opener = opener; }
 
+namespace {
+
+bool IsHdf5FileName(const std::string& path) {
+  const std::string extension = fs::path(path).extension().string();
+  return extension == ".hdf5" || extension == ".h5";
+}
+
+}  // namespace
+
+std::optional<DemoPath> ParseDemoPath(const std::string& episode) {
+  const size_t hash = episode.rfind('#');
+  if (hash == std::string::npos || !IsHdf5FileName(episode.substr(0, hash))) return std::nullopt;
+  return DemoPath{episode.substr(0, hash), episode.substr(hash + 1)};
+}
+
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
-  const size_t hash = path.rfind('#');
-  const std::string extension = fs::path(path.substr(0, hash)).extension().string();
-  if (extension == ".hdf5" || extension == ".h5") {
-    if (hash == std::string::npos) {
-      throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
-    }
-    if (!fs::is_regular_file(path.substr(0, hash))) {
-      throw InputError(path.substr(0, hash), "file", "a robomimic HDF5 file", "no such file");
-    }
+  if (const std::optional<DemoPath> demo = ParseDemoPath(path)) {
+    if (!fs::is_regular_file(demo->file)) throw InputError(demo->file, "file", "a robomimic HDF5 file", "no such file");
     P4D_CHECK(g_hdf5_opener != nullptr, "no HDF5 episode opener registered (RegisterRobomimicEpisodes)");
-    return g_hdf5_opener(path.substr(0, hash), path.substr(hash + 1), options);
+    return g_hdf5_opener(demo->file, demo->demo, options);
   }
+  if (IsHdf5FileName(path)) throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
   const fs::path root(path);
   if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
   if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") && !fs::exists(root / "rig.yaml")) {

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -129,6 +130,15 @@ struct Episode {
   int num_frames() const { return static_cast<int>(frames.size()); }
   bool has_masks(int camera) const;
 };
+
+// An episode path naming a demo of an HDF5 file: "FILE.hdf5#demo_N" (or .h5).
+struct DemoPath {
+  std::string file;  // FILE.hdf5
+  std::string demo;  // demo_N
+};
+
+// The file and demo `episode` names; nullopt for anything else (a folder).
+std::optional<DemoPath> ParseDemoPath(const std::string& episode);
 
 // Opens and checks an episode (a folder, or "FILE.hdf5#demo_N"). Throws InputError for: a missing rig file, an empty episode, a camera folder or
 // image folder missing, image files whose names are not frame numbers, frames present in one camera (or in rgb/)

@@ -45,7 +45,7 @@ class RobomimicSource : public FrameSource {
 };
 
 struct Shape {
-  hsize_t frames = 0, height = 0, width = 0, channels = 1;
+  hsize_t frames = 0, height = 0, width = 0;
 };
 
 Shape ShapeOf(const H5::DataSet& dataset, const std::string& where, bool image) {
@@ -58,7 +58,7 @@ Shape ShapeOf(const H5::DataSet& dataset, const std::string& where, bool image) 
     throw InputError(where, "shape", image ? "[T, H, W, 3]" : "[T, H, W] or [T, H, W, 1]",
                      "rank " + std::to_string(rank));
   }
-  return {dims[0], dims[1], dims[2], rank == 4 ? dims[3] : 1};
+  return {dims[0], dims[1], dims[2]};
 }
 
 std::string StringAttribute(const H5::Group& group, const std::string& where, const char* name) {

@@ -85,8 +85,9 @@ std::vector<float> ReadFrameTable(const std::string& path, const std::vector<int
 // a per-frame table; empty with width 0 when `optional` and absent.
 std::vector<float> ReadDemoTable(const std::string& episode, const std::string& dataset_name, int num_frames,
                                  bool optional, int* width) {
-  const size_t hash = episode.rfind('#');
-  const std::string file = episode.substr(0, hash), name = "data/" + episode.substr(hash + 1) + "/" + dataset_name;
+  const DemoPath demo = *ParseDemoPath(episode);
+  const std::string& file = demo.file;
+  const std::string name = "data/" + demo.demo + "/" + dataset_name;
   *width = 0;
   H5::Exception::dontPrint();
   try {
@@ -113,11 +114,6 @@ std::vector<float> ReadDemoTable(const std::string& episode, const std::string& 
   } catch (const H5::Exception& error) {
     throw InputError(file, name, "a readable dataset", error.getDetailMsg());
   }
-}
-
-bool IsDemoEpisode(const std::string& episode) {
-  const std::string extension = fs::path(episode.substr(0, episode.rfind('#'))).extension().string();
-  return episode.find('#') != std::string::npos && (extension == ".hdf5" || extension == ".h5");
 }
 
 namespace {
@@ -260,7 +256,7 @@ WindowDataset WindowDataset::Load(const std::vector<WindowSource>& sources, cons
     EpisodeWindows episode = LoadEpisode(sources[e], options, &dataset.options_.cameras);
     const fs::path folder(sources[e].episode);
     int action_dim = 0, proprio_dim = 0;
-    if (IsDemoEpisode(sources[e].episode)) {
+    if (ParseDemoPath(sources[e].episode)) {
       episode.actions = ReadDemoTable(sources[e].episode, "actions", episode.num_frames, false, &action_dim);
       episode.proprio = ReadDemoTable(sources[e].episode, "obs/robot0_joint_pos", episode.num_frames, true, &proprio_dim);
     } else {
