@@ -18,6 +18,21 @@ endif()
 
 option(P4D_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(P4D_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+# The sanitizer job (scripts/sanitize.sh): everything built with AddressSanitizer + UndefinedBehaviorSanitizer in its
+# own build folder; P4D_FUZZ adds the libFuzzer harnesses (fuzz/, clang only) and coverage instrumentation.
+option(P4D_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(P4D_FUZZ "Build the libFuzzer harnesses of the readers (clang; implies P4D_SANITIZE)" OFF)
+if(P4D_FUZZ)
+  set(P4D_SANITIZE ON)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "P4D_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+if(P4D_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 # ---- Dependencies: all from Debian 12 packages (scripts/setup.sh installs them). ----
 # The whole design card is found here so that a missing package fails at configure time, not in a later issue.
@@ -104,4 +119,7 @@ add_subdirectory(train)
 add_subdirectory(annotate)
 if(P4D_BUILD_TESTS)
   add_subdirectory(tests)
+endif()
+if(P4D_FUZZ)
+  add_subdirectory(fuzz)
 endif()

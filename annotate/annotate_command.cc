@@ -31,6 +31,16 @@ nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
           {"codec", s.codec}, {"codec_fallback", s.fallback}};
 }
 
+// Each stage's numbers, kept beside its output so that a resumed run's summary.json has them too.
+constexpr const char* kStageSummary = "stage_summary.json";
+
+// The stage summary `path` when it and the stage's `output` exist (a kill between the two writes leaves the output
+// without it: the stage runs again); nullopt otherwise.
+std::optional<nlohmann::json> KeptStage(const fs::path& output, const fs::path& path) {
+  if (!fs::exists(output) || !fs::exists(path)) return std::nullopt;
+  return nlohmann::json::parse(ReadFileToString(path.string()));
+}
+
 struct AnnotateArgs {
   std::string episode;
   std::string output;
@@ -69,12 +79,12 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
     fs::remove_all(staging);
     const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.robot_model, *episode, args.segment);
     const SegmentSummary s = RunSegment(*episode, args.segment, known.get(), staging.string(), progress);
+    // The stage's numbers travel with its output (renamed together): a resumed run reports them unchanged.
+    const nlohmann::json stage = {{"segment", SegmentSummaryJson(s)}, {"segment_foreground", s.foreground_method}};
+    WriteFileAtomically((staging / kStageSummary).string(), stage.dump(2) + "\n");
     fs::rename(staging, folder);
-    (*summary)["segment"] = SegmentSummaryJson(s);
-    (*summary)["segment_foreground"] = s.foreground_method;
-  } else {
-    (*summary)["segment"] = "kept from an earlier run";
   }
+  summary->update(nlohmann::json::parse(ReadFileToString((folder / kStageSummary).string())));
   for (int c = 0; c < episode->num_cameras(); ++c) {
     for (int t = 0; t < episode->num_frames(); ++t) {
       episode->files[c][t].mask =
@@ -94,7 +104,22 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
   Episode episode = OpenEpisode(args.episode, args.episode_options);
-  CheckOutputFolder("-o", args.output, {EpisodeInputs(episode).front()});
+  std::vector<std::string> inputs = EpisodeInputs(episode);
+  for (const std::string* input : {&args.queries, &args.query_pixels, &args.robot_model}) {
+    if (!input->empty()) inputs.push_back(*input);
+  }
+  CheckOutputFolder("-o", args.output, inputs);
+  // Everything that can be refused before work is, before OUT exists: the queries and the mask source.
+  const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
+  if (args.masks == "episode") {
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      if (!episode.has_masks(c)) {
+        throw InputError(episode.path, "mask", "masks for every camera (--masks episode)", "cameras without masks");
+      }
+    }
+  }
+  // A run that creates OUT and fails removes it: nothing is left that a user could take for a result.
+  RemoveOnFailure created(fs::exists(args.output) ? "" : args.output);
   fs::create_directories(args.output);
   const fs::path out(args.output);
 
@@ -113,7 +138,12 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   if (!args.view) options["view"] = false;
   options["episode"] = fs::absolute(args.episode).lexically_normal().string();
   const fs::path marker = out / ".p4d_annotate";
-  if (fs::exists(marker)) {
+  // A marker beside no output (a first run killed at once) holds nothing back: this run's options replace it.
+  bool produced = false;
+  for (const char* name : {"masks", "tracks.h5", "tracks.ply", "overlay", "view.html", "summary.json"}) {
+    produced = produced || fs::exists(out / name);
+  }
+  if (fs::exists(marker) && produced) {
     if (ReadFileToString(marker.string()) != options.dump()) {
       throw InputError(marker.string(), "options", "the options of this run (remove the folder or choose another)",
                        "those of an earlier run");
@@ -127,29 +157,35 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   summary["masks"] = PrepareMasks(args, &episode, &progress, &summary);
 
   const std::string tracks_path = (out / "tracks.h5").string();
+  const fs::path track_stage = out / "tracks.stage_summary.json";
   Tracks tracks;
-  if (fs::exists(tracks_path)) {
+  if (const std::optional<nlohmann::json> kept = KeptStage(tracks_path, track_stage)) {
     tracks = ReadTracks(tracks_path);
-    summary["track"] = "kept from an earlier run";
+    summary["track"] = *kept;
   } else {
-    const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
     const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);
     TrackerResult result = RunTrack({episode, queries ? &*queries : nullptr, robot.get()}, args.track, &progress);
     result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(episode.rig), args.episode};
-    WriteTracks(result.tracks, tracks_path);
     summary["track"] = TrackerSummaryJson(result.summary);
+    WriteFileAtomically(track_stage.string(), summary["track"].dump(2) + "\n");  // before the output it describes
+    WriteTracks(result.tracks, tracks_path);
     tracks = std::move(result.tracks);
   }
   const std::string ply_path = (out / "tracks.ply").string();
   if (!fs::exists(ply_path)) WriteTracksPly(tracks, ply_path, TracksPlyOptions{});
   summary["overlay"] =
       OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
-  const fs::path view_path = out / "view.html";
-  if (args.view && !fs::exists(view_path)) {
+  const fs::path view_path = out / "view.html", view_stage = out / "view.stage_summary.json";
+  if (!args.view) {
+  } else if (const std::optional<nlohmann::json> kept = KeptStage(view_path, view_stage)) {
+    summary["view"] = *kept;
+  } else {
     summary["view"] = ViewSummaryJson(RunView(episode, {{"tracks", &tracks}}, ViewOptions{}, ViewerScript(""),
                                               view_path.string(), &progress));
+    WriteFileAtomically(view_stage.string(), summary["view"].dump(2) + "\n");
   }
   WriteSummary(summary, (out / "summary.json").string());
+  created.Keep();
 
   Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
                               tracks.num_points, tracks.num_frames,
@@ -170,6 +206,7 @@ void RunVizCommand(const VizArgs& args) {
   args.overlay.Check();
   const Episode episode = OpenEpisode(args.episode);
   const Tracks tracks = ReadTracks(args.tracks);
+  RequireTracksOfEpisode(args.tracks, tracks, episode);
   ProgressBar progress;
   const OverlaySummary s = RunOverlay(episode, tracks, args.overlay, args.output, &progress);
   WriteSummary(OverlaySummaryJson(s), (fs::path(args.output) / "viz_summary.json").string());

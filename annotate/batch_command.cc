@@ -292,6 +292,27 @@ int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std
   return failures;
 }
 
+// The --annotate-options file as p4d annotate reads it (unknown keys, values of the wrong type): checked once
+// before any entry runs, so that a bad file is one exit 2, not a failure of every entry. p4d reads its options file
+// before handling --help, so `p4d --options FILE annotate --help` reports the file's errors and does nothing else.
+void CheckAnnotateOptionsFile(const std::string& path) {
+  if (path.empty()) return;
+  const std::string command = ShellQuote(fs::read_symlink("/proc/self/exe").string()) + " --options " +
+                              ShellQuote(path) + " annotate --help 2>&1 >/dev/null";
+  std::FILE* pipe = popen(command.c_str(), "r");
+  if (pipe == nullptr) throw InputError(path, "--annotate-options", "a file p4d annotate can read", "no reader");
+  std::string reply;
+  char buffer[1024];
+  while (std::fgets(buffer, sizeof(buffer), pipe) != nullptr) reply += buffer;
+  const int status = pclose(pipe);
+  if (status != 0) {
+    static const std::string kPrefix = "p4d: error: ";
+    std::string message = reply.substr(0, reply.find('\n'));
+    if (message.rfind(kPrefix, 0) == 0) message = message.substr(kPrefix.size());
+    throw InputError(message.empty() ? path + ": --annotate-options: expected options of p4d annotate" : message);
+  }
+}
+
 // OUT remembers the options its entries were made with: a rerun with the same ones completes it, other ones are
 // refused (annotate would refuse each entry) rather than mixing outputs.
 void CheckOptionsMarker(const BatchArgs& args, bool create) {
@@ -383,6 +404,13 @@ void RunBatchCommand(const BatchArgs& args) {
                        "an episode folder");
     }
   }
+  std::vector<std::string> inputs = {args.input};
+  for (const BatchEntry& e : entries) {
+    const std::optional<DemoPath> demo = ParseDemoPath(e.episode);
+    inputs.push_back(demo ? demo->file : e.episode);
+  }
+  CheckOutputFolder("-o", args.output, inputs);
+  CheckAnnotateOptionsFile(args.annotate_options);
   if (args.slurm || args.slurm_dry_run) return SubmitSlurm(args, entries.size());
   CheckOptionsMarker(args, true);
   std::vector<EntryState> states;

@@ -53,7 +53,10 @@ void AppendSource(const Source& source, std::vector<BatchEntry>* entries) {
   CheckKey(source.where, key);
   if (!hdf5) {
     if (!source.demos.empty()) throw InputError(source.where, "demos", "demos only for HDF5 files", "an episode folder");
-    entries->push_back({key, path.string(), "", ""});
+    BatchEntry entry;
+    entry.key = key;
+    entry.episode = path.string();
+    entries->push_back(std::move(entry));
     return;
   }
   const std::vector<std::string> demos = ListHdf5Demos(path.string());

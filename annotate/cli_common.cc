@@ -1,9 +1,12 @@
 #include "annotate/cli_common.h"
 
+#include <fcntl.h>
 #include <malloc.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 
 #include <fmt/core.h>
@@ -93,28 +96,93 @@ void CheckNotAnInput(const std::string& flag, const std::string& path, const std
 
 }  // namespace
 
-void CheckOutputFile(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+namespace {
+
+// The longest name of one path component (NAME_MAX on Linux file systems).
+constexpr size_t kMaxNameBytes = 255;
+
+// Every component of `path` fits kMaxNameBytes, and no existing part of it is a symlink loop or a file where a
+// folder must be.
+void CheckPathParts(const std::string& flag, const std::string& path, const char* expected) {
   namespace fs = std::filesystem;
-  if (fs::is_directory(path)) throw InputError(path, flag, "an output file", "an existing folder");
-  const fs::path parent = fs::absolute(path).parent_path();
-  std::error_code error;
-  for (fs::path p = parent; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
-    if (fs::exists(p, error) && !fs::is_directory(p, error)) {
-      throw InputError(path, flag, "an output file in a folder", "'" + p.string() + "' is a file");
+  for (const fs::path& part : fs::path(path)) {
+    if (part.string().size() > kMaxNameBytes) {
+      throw InputError(path, flag, "names of at most " + std::to_string(kMaxNameBytes) + " bytes per folder or file",
+                       "one of " + std::to_string(part.string().size()));
     }
   }
+  const fs::path absolute = fs::absolute(path);
+  for (fs::path p = absolute; !p.empty() && p != p.parent_path(); p = p.parent_path()) {
+    std::error_code error;
+    const fs::file_status status = fs::status(p, error);
+    if (error && error != std::errc::no_such_file_or_directory) {
+      throw InputError(path, flag, expected, "'" + p.string() + "': " + error.message());
+    }
+    if (p != absolute && fs::exists(status) && !fs::is_directory(status)) {
+      throw InputError(path, flag, expected, "'" + p.string() + "' is a file");
+    }
+  }
+}
+
+// The folder takes new files: one is created and removed (permissions alone do not tell, e.g. for root or a
+// read-only mount).
+void CheckWritable(const std::string& flag, const std::string& path, const std::filesystem::path& folder) {
+  const std::string probe = (folder / (".p4d_write_check." + std::to_string(::getpid()))).string();
+  const int fd = ::open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0600);
+  if (fd < 0) {
+    throw InputError(path, flag, "an output in a writable folder", "'" + folder.string() + "': " + std::strerror(errno));
+  }
+  ::close(fd);
+  ::unlink(probe.c_str());
+}
+
+}  // namespace
+
+void CheckOutputFile(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  CheckPathParts(flag, path, "an output file in a folder");
+  std::error_code error;
+  if (fs::is_directory(path, error)) throw InputError(path, flag, "an output file", "an existing folder");
+  const fs::path parent = fs::absolute(path).parent_path();
+  if (!fs::is_directory(parent, error)) {
+    throw InputError(path, flag, "an output file in an existing folder", "no folder '" + parent.string() + "'");
+  }
   CheckNotAnInput(flag, path, inputs);
+  CheckWritable(flag, path, parent);
 }
 
 void CheckOutputFolder(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
   namespace fs = std::filesystem;
+  CheckPathParts(flag, path, "an output folder");
   std::error_code error;
-  for (fs::path p = fs::absolute(path); !p.empty() && p != p.parent_path(); p = p.parent_path()) {
-    if (fs::exists(p, error) && !fs::is_directory(p, error)) {
-      throw InputError(path, flag, "an output folder", "'" + p.string() + "' is a file");
-    }
+  if (fs::exists(path, error) && !fs::is_directory(path, error)) {
+    throw InputError(path, flag, "an output folder", "an existing file");
   }
   CheckNotAnInput(flag, path, inputs);
+  fs::path existing = fs::absolute(path);
+  while (!existing.empty() && !fs::exists(existing, error)) existing = existing.parent_path();
+  if (!existing.empty()) CheckWritable(flag, path, existing);
+}
+
+void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks, const Episode& episode) {
+  const int frames = episode.num_frames();
+  if (tracks.num_frames != frames) {
+    throw InputError(tracks_path, "frames", fmt::format("{} frame{} (as episode {})", frames, frames == 1 ? "" : "s",
+                                                        episode.path),
+                     std::to_string(tracks.num_frames));
+  }
+  if (!tracks.frame_numbers.empty() && tracks.frame_numbers != episode.frames) {
+    throw InputError(tracks_path, "frame_numbers",
+                     fmt::format("the frame numbers of episode {} ({}..{})", episode.path, episode.frames.front(),
+                                 episode.frames.back()),
+                     fmt::format("{}..{}", tracks.frame_numbers.front(), tracks.frame_numbers.back()));
+  }
+}
+
+RemoveOnFailure::~RemoveOnFailure() {
+  if (folder_.empty()) return;
+  std::error_code ignored;
+  std::filesystem::remove_all(folder_, ignored);
 }
 
 std::vector<std::string> EpisodeInputs(const Episode& episode) {

@@ -80,6 +80,18 @@ void RunEvalCommand(const EvalArgs& args) {
   if (args.pred.empty() == args.baseline.empty()) {
     throw InputError("eval", "--pred / --baseline", "exactly one of them", args.pred.empty() ? "neither" : "both");
   }
+  // The default is <pred>.eval.json: <pred>.summary.json is the summary of the command that made the prediction.
+  std::string json_path = args.summary;
+  if (json_path.empty()) {
+    fs::path path(args.pred.empty() ? args.gt + ".baseline" : args.pred);
+    path.replace_extension("");
+    json_path = path.string() + ".eval.json";
+  }
+  std::vector<std::string> inputs = {args.gt};
+  for (const std::string* input : {&args.pred, &args.rig, &args.episode}) {
+    if (!input->empty()) inputs.push_back(*input);
+  }
+  CheckOutputFile("--summary", json_path, inputs);
   std::string rig_path;
   Rig rig;
   const Tracks gt = ReadGroundTruth(args, &rig, &rig_path);
@@ -93,7 +105,9 @@ void RunEvalCommand(const EvalArgs& args) {
                                      : !named.empty()      ? named
                                                            : fs::path(args.gt).parent_path().string();
     ProgressBar progress;
-    pred = RunFlowChainingBaseline(OpenEpisode(episode_path), gt, &progress);
+    const Episode episode = OpenEpisode(episode_path);
+    if (gt.num_frames != episode.num_frames()) RequireTracksOfEpisode(args.gt, gt, episode);
+    pred = RunFlowChainingBaseline(episode, gt, &progress);
   } else if (fs::path(args.pred).extension() == ".npz") {
     const RigCamera* camera = rig.Find(args.pred_camera);
     if (camera == nullptr) {
@@ -113,6 +127,15 @@ void RunEvalCommand(const EvalArgs& args) {
         args.pred, "shape",
         fmt::format("the ground truth's {} frames x {} points ({})", gt.num_frames, gt.num_points, args.gt),
         fmt::format("{} x {}", pred.num_frames, pred.num_points));
+  }
+  // The cameras scored (--cameras, else those of the ground truth's per-camera visibility) must be the rig's.
+  for (const std::string& name : args.options.cameras.empty() ? gt.camera_names : args.options.cameras) {
+    if (rig.Find(name) == nullptr) {
+      throw InputError(rig_path.empty() ? "rig" : rig_path, "cameras",
+                       "a camera '" + name + "' (scored: named by --cameras or the per-camera visibility of " +
+                           args.gt + ")",
+                       "none");
+    }
   }
   const EvalResult result = RunEval(gt, pred, rig, args.options);
 
@@ -141,13 +164,6 @@ void RunEvalCommand(const EvalArgs& args) {
                                   {"cameras", cameras},
                                   {"camera_mean", ToJson(result.camera_mean)},
                                   {"world", ToJson(result.world)}};
-  // The default is <pred>.eval.json: <pred>.summary.json is the summary of the command that made the prediction.
-  std::string json_path = args.summary;
-  if (json_path.empty()) {
-    fs::path path(args.pred.empty() ? args.gt + ".baseline" : args.pred);
-    path.replace_extension("");
-    json_path = path.string() + ".eval.json";
-  }
   WriteSummary(summary, json_path);
 }
 

@@ -46,7 +46,15 @@ void RunExport(const ExportArgs& args) {
     if (camera == nullptr) {
       throw InputError(rig_path, "cameras", "the camera named by --camera ('" + args.camera + "')", "none");
     }
-    WriteTapvidNpz(tracks, *camera, FrameNumbers(tracks), args.output);
+    const std::vector<int64_t> frames = FrameNumbers(tracks);
+    for (const int64_t frame : frames) {
+      if (camera->is_moving() && !camera->world_from_camera_per_frame.count(frame)) {
+        throw InputError(args.tracks, "frame_numbers",
+                         "frames camera '" + camera->name + "' of " + rig_path + " has poses for",
+                         "frame " + std::to_string(frame));
+      }
+    }
+    WriteTapvidNpz(tracks, *camera, frames, args.output);
     fmt::print("wrote {} ({} tracks x {} frames in camera {})\n", args.output, tracks.num_points, tracks.num_frames,
                args.camera);
     return;

@@ -38,7 +38,9 @@ void RunLiftCommand(LiftArgs& args) {
   }
   args.options.Check();  // before any reading: bad options fail fast
   const Episode episode = OpenEpisode(args.episode, args.episode_options);
-  CheckOutputFile("-o", args.output, EpisodeInputs(episode));
+  const std::vector<std::string> inputs = EpisodeInputs(episode);
+  CheckOutputFile("-o", args.output, inputs);
+  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
   LiftInput input;
   input.episode = &episode;
   if (args.all) {

@@ -1,8 +1,11 @@
 // p4d: the P4D command line. Exit codes: 0 success, 2 bad input (one line naming file, field, expected and found),
 // 1 internal error.
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <exception>
+#include <filesystem>
+#include <fstream>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -68,6 +71,49 @@ std::string UnknownOptionKey(CLI::App& app, const std::string& options_file, con
          (closest.empty() ? "" : " (closest: " + closest + ")") + ", found an unknown key";
 }
 
+// "FILE: SECTION.KEY: expected a value of --KEY's type (see p4d SECTION --help), found 'VALUE'" when CLI11 could not
+// convert a value that the options file gave (CLI11 names only the flag); empty otherwise.
+std::string BadOptionValue(const std::string& options_file, const std::string& message) {
+  static const std::regex pattern("^Could not convert: --([A-Za-z0-9-]+) = (.*)$");
+  std::smatch match;
+  if (options_file.empty() || !std::regex_match(message, match, pattern)) return "";
+  std::ifstream in(options_file);
+  std::string section;
+  for (std::string line; std::getline(in, line);) {
+    const size_t start = line.find_first_not_of(" \t");
+    if (start == std::string::npos) continue;
+    if (line[start] == '[') {
+      section = line.substr(start + 1, line.find(']') - start - 1);
+      continue;
+    }
+    const size_t equals = line.find('=');
+    if (equals == std::string::npos) continue;
+    std::string key = line.substr(start, equals - start);
+    key.erase(key.find_last_not_of(" \t") + 1);
+    if (key == match[1].str()) {
+      return options_file + ": " + section + "." + key + ": expected a value of --" + key + "'s type (see p4d " +
+             section + " --help), found '" + match[2].str() + "'";
+    }
+  }
+  return "";
+}
+
+// `message` with control bytes written as \xNN: one printable line whatever bytes a file held.
+std::string Printable(const std::string& message) {
+  std::string out;
+  for (const char ch : message) {
+    const unsigned char byte = static_cast<unsigned char>(ch);
+    if (byte < 0x20 || byte == 0x7F) {
+      char escaped[8];
+      std::snprintf(escaped, sizeof(escaped), "\\x%02x", byte);
+      out += escaped;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -125,15 +171,21 @@ int main(int argc, char** argv) {
       if (args[i] == "--options") options_file = args[i + 1];
       if (args[i].rfind("--options=", 0) == 0) options_file = args[i].substr(10);
     }
-    const std::string unknown = UnknownOptionKey(app, options_file, e.what());
+    std::string unknown = UnknownOptionKey(app, options_file, e.what());
+    if (unknown.empty()) unknown = BadOptionValue(options_file, e.what());
     if (!unknown.empty()) {
-      std::fprintf(stderr, "p4d: error: %s\n", unknown.c_str());
+      std::fprintf(stderr, "p4d: error: %s\n", Printable(unknown).c_str());
       return 2;
     }
-    std::fprintf(stderr, "p4d: error: %s (run with --help for the options)\n", e.what());
+    std::fprintf(stderr, "p4d: error: %s (run with --help for the options)\n", Printable(e.what()).c_str());
     return 2;
   } catch (const p4d::InputError& e) {
-    std::fprintf(stderr, "p4d: error: %s\n", e.what());
+    std::fprintf(stderr, "p4d: error: %s\n", Printable(e.what()).c_str());
+    return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // The file system refused a path the user gave (a symlink loop, a name too long, no permission): bad input.
+    std::fprintf(stderr, "p4d: error: %s: file system: expected an accessible path, found %s\n",
+                 Printable(e.path1().string()).c_str(), Printable(e.code().message()).c_str());
     return 2;
   } catch (const p4d::InternalError& e) {
     std::fprintf(stderr, "p4d: internal error (a bug, please report it): %s\n", e.what());

@@ -32,12 +32,14 @@ struct FlagAdder {
   void operator()(const Field<T>& field) const {
     const std::string flag = prefix + Dashed(field.name);
     if constexpr (std::is_same_v<T, bool>) {
+      RegisterOptionFlag(field.value, (*field.value ? "--no-" : "--") + flag);
       if (*field.value) {
         sub->add_flag("!--no-" + flag, *field.value, field.help);
       } else {
         sub->add_flag("--" + flag, *field.value, field.help);
       }
     } else {
+      RegisterOptionFlag(field.value, "--" + flag);
       CLI::Option* option = sub->add_option("--" + flag, *field.value, field.help);
       if constexpr (std::is_same_v<T, std::vector<std::string>>) {
         option->delimiter(',');  // names: "a,b" or "a b"

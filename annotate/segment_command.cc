@@ -1,5 +1,7 @@
 // p4d segment EPISODE -o OUT: foreground and instance masks from depth (geometry/segment/segment.h), with the robot's
 // bodies from its model when given (tracks/sim/robot_kinematics.h).
+#include <filesystem>
+
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
@@ -50,6 +52,13 @@ struct SegmentArgs {
 void RunSegmentCommand(const SegmentArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
+  // -o may be the episode itself (its masks are written beside its images), never one of its files.
+  std::vector<std::string> inputs = EpisodeInputs(episode);
+  if (!args.robot_model.empty()) inputs.push_back(args.robot_model);
+  CheckOutputFolder("-o", args.output, std::vector<std::string>(inputs.begin() + 1, inputs.end()));
+  const std::string summary_path = args.summary.empty() ? args.output + "/segment_summary.json" : args.summary;
+  if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, inputs);
+  RemoveOnFailure created(std::filesystem::exists(args.output) ? "" : args.output);
   ProgressBar progress;
   const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.robot_model, episode, args.options);
   const SegmentSummary s = RunSegment(episode, args.options, known.get(), args.output, &progress);
@@ -59,7 +68,8 @@ void RunSegmentCommand(const SegmentArgs& args) {
   summary["masks"] = args.output;
   summary["robot_model"] = args.robot_model;
   summary["options"] = OptionsJson(args.options);
-  WriteSummary(summary, args.summary.empty() ? args.output + "/segment_summary.json" : args.summary);
+  WriteSummary(summary, summary_path);
+  created.Keep();
   for (size_t c = 0; c < s.cameras.size(); ++c) {
     Log("segment", fmt::format("{} ({}): foreground {:.1f} % of pixels", s.cameras[c], s.foreground_method[c],
                                100 * s.foreground_fraction[c]));

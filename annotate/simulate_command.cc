@@ -44,6 +44,7 @@ struct ScriptArgs {
 };
 
 void RunScript(const ScriptArgs& args) {
+  CheckOutputFile("-o", args.output, {args.model.model, args.script});
   std::unique_ptr<SimModel> model = SimModel::Load(args.model.model, args.model.options);
   const SimMotionScript script = ReadMotionScript(args.script);
   const SimStateSequence states = RunMotionScript(model.get(), script);
@@ -64,6 +65,8 @@ struct RenderArgs {
 
 void RunRender(const RenderArgs& args) {
   args.options.Check();
+  CheckOutputFolder("-o", args.output, {args.model.model, args.states});
+  if (!args.summary.empty()) CheckOutputFile("--summary", args.summary, {args.model.model, args.states});
   SimStateSequence states;
   std::unique_ptr<SimModel> model = LoadModelAndStates(args.model, args.states, &states);
   ProgressBar progress;
@@ -97,6 +100,9 @@ struct TracksArgs {
 
 void RunTracks(const TracksArgs& args) {
   args.options.Check();
+  CheckOutputFile("-o", args.output, {args.model.model, args.states});
+  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary,
+                  {args.model.model, args.states});
   SimStateSequence states;
   std::unique_ptr<SimModel> model = LoadModelAndStates(args.model, args.states, &states);
   ProgressBar progress;

@@ -19,6 +19,7 @@ struct TargetArgs {
 
 void RunTarget(const TargetArgs& args) {
   const CalibrationTarget target = ReadTarget(args.target);
+  CheckOutputFile("-o", args.output, {args.target});
   const ColorImage image = DrawTarget(target, args.pixels_per_m);
   SaveColorPng(image, args.output);
   const Eigen::Vector2d size = target.DrawnSize();

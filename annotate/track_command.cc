@@ -98,6 +98,12 @@ struct TrackArgs {
 void RunTrackCommand(const TrackArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
+  std::vector<std::string> inputs = EpisodeInputs(episode);
+  for (const std::string* input : {&args.queries, &args.query_pixels, &args.robot_model}) {
+    if (!input->empty()) inputs.push_back(*input);
+  }
+  CheckOutputFile("-o", args.output, inputs);
+  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
   const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
   ProgressBar progress;
   const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);

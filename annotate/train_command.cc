@@ -46,9 +46,12 @@ std::vector<WindowSource> IndexSources(const std::string& path) {
 
 bool IsIndex(const std::string& path) { return fs::path(path).filename() == "index.json" && fs::is_regular_file(path); }
 
-std::vector<WindowSource> Sources(const SourceArgs& args) {
+// The sources of `p4d <command>` (train or windows).
+std::vector<WindowSource> Sources(const SourceArgs& args, const char* command) {
   if (!args.tracks.empty() && args.tracks.size() != args.episodes.size()) {
-    throw InputError("train", "--tracks", std::to_string(args.episodes.size()) + " files (one per episode)",
+    const size_t count = args.episodes.size();
+    throw InputError(command, "--tracks",
+                     std::to_string(count) + (count == 1 ? " file" : " files") + " (one per episode)",
                      std::to_string(args.tracks.size()));
   }
   std::vector<WindowSource> sources;
@@ -90,7 +93,7 @@ void RunTrainCommand(const TrainArgs& args) {
   o.Check();
   KeepLargeAllocations();
   ProgressBar progress;
-  const TrainSummary s = RunTrain(Sources(args.sources), args.output, o, &progress);
+  const TrainSummary s = RunTrain(Sources(args.sources, "train"), args.output, o, &progress);
   nlohmann::json options = o;
   WriteSummary({{"command", CommandLine()}, {"episodes", args.sources.episodes}, {"output", args.output},
                 {"options", options}, {"summary", s}},
@@ -115,7 +118,7 @@ struct WindowsArgs {
 
 void RunWindowsCommand(const WindowsArgs& args) {
   args.options.Check();
-  const WindowDataset dataset = WindowDataset::Load(Sources(args.sources), args.options, nullptr);
+  const WindowDataset dataset = WindowDataset::Load(Sources(args.sources, "windows"), args.options, nullptr);
   std::vector<int> indices = args.windows;
   if (indices.empty()) {
     for (int i = 0; i < dataset.size(); ++i) indices.push_back(i);

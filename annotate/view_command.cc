@@ -45,11 +45,19 @@ struct ViewArgs {
 void RunViewCommand(const ViewArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
+  std::vector<std::string> inputs = EpisodeInputs(episode);
+  inputs.push_back(args.tracks);
+  if (!args.gt.empty()) inputs.push_back(args.gt);
+  if (!args.viewer_script.empty()) inputs.push_back(args.viewer_script);
+  CheckOutputFile("-o", args.output, inputs);
+  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
   const Tracks tracks = ReadTracks(args.tracks);
+  RequireTracksOfEpisode(args.tracks, tracks, episode);
   std::vector<NamedTracks> sets = {{"tracks", &tracks}};
   Tracks gt;
   if (!args.gt.empty()) {
     gt = ReadTracks(args.gt);
+    RequireTracksOfEpisode(args.gt, gt, episode);
     sets.push_back({"ground truth", &gt});
   }
   ProgressBar progress;

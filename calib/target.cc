@@ -60,61 +60,62 @@ void CheckLength(const std::string& path, const std::string& field, double value
 }  // namespace
 
 CalibrationTarget ReadTarget(const std::string& path) {
-  const YAML::Node root = LoadYaml(path);
-  const Fields fields(path, "");
-  if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
-  const int version = fields.Get<int>(root, "format_version", "an integer");
-  if (version != kTargetFormatVersion) throw InputError(path, "format_version", "1", std::to_string(version));
-  CalibrationTarget target;
-  const std::string type = fields.Get<std::string>(root, "type", "apriltag_grid or chessboard");
-  std::set<std::string> known = {"format_version", "type", "rows", "cols", "margin_m"};
-  if (type == "apriltag_grid") {
-    target.type = CalibrationTarget::Type::kAprilTagGrid;
-    target.tag_size_m = fields.Get<double>(root, "tag_size_m", "a length in metres");
-    target.tag_spacing_m = fields.Get<double>(root, "tag_spacing_m", "a length in metres");
-    if (root["family"]) target.family = fields.Get<std::string>(root, "family", "a tag family name");
-    if (root["first_id"]) target.first_id = fields.Get<int>(root, "first_id", "an integer");
-    CheckLength(path, "tag_size_m", target.tag_size_m, false);
-    CheckLength(path, "tag_spacing_m", target.tag_spacing_m, true);
-    if (target.tag_spacing_m == 0) {
-      throw InputError(path, "tag_spacing_m", "white space between tags (> 0; libapriltag 3.3 cannot decode "
-                       "Kalibr AprilGrids whose tags touch)", "0");
+  return ReadYaml(path, [&](const YAML::Node& root) -> CalibrationTarget {
+    const Fields fields(path, "");
+    if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
+    const int version = fields.Get<int>(root, "format_version", "an integer");
+    if (version != kTargetFormatVersion) throw InputError(path, "format_version", "1", std::to_string(version));
+    CalibrationTarget target;
+    const std::string type = fields.Get<std::string>(root, "type", "apriltag_grid or chessboard");
+    std::set<std::string> known = {"format_version", "type", "rows", "cols", "margin_m"};
+    if (type == "apriltag_grid") {
+      target.type = CalibrationTarget::Type::kAprilTagGrid;
+      target.tag_size_m = fields.Get<double>(root, "tag_size_m", "a length in metres");
+      target.tag_spacing_m = fields.Get<double>(root, "tag_spacing_m", "a length in metres");
+      if (root["family"]) target.family = fields.Get<std::string>(root, "family", "a tag family name");
+      if (root["first_id"]) target.first_id = fields.Get<int>(root, "first_id", "an integer");
+      CheckLength(path, "tag_size_m", target.tag_size_m, false);
+      CheckLength(path, "tag_spacing_m", target.tag_spacing_m, true);
+      if (target.tag_spacing_m == 0) {
+        throw InputError(path, "tag_spacing_m", "white space between tags (> 0; libapriltag 3.3 cannot decode "
+                         "Kalibr AprilGrids whose tags touch)", "0");
+      }
+      if (!IsSupportedTagFamily(target.family)) {
+        throw InputError(path, "family", SupportedTagFamilies(), "'" + target.family + "'");
+      }
+      known.insert({"tag_size_m", "tag_spacing_m", "family", "first_id"});
+    } else if (type == "chessboard") {
+      target.type = CalibrationTarget::Type::kChessboard;
+      target.square_size_m = fields.Get<double>(root, "square_size_m", "a length in metres");
+      CheckLength(path, "square_size_m", target.square_size_m, false);
+      known.insert("square_size_m");
+    } else {
+      throw InputError(path, "type", "apriltag_grid or chessboard", "'" + type + "'");
     }
-    if (!IsSupportedTagFamily(target.family)) {
-      throw InputError(path, "family", SupportedTagFamilies(), "'" + target.family + "'");
+    target.rows = fields.Get<int>(root, "rows", "a positive integer");
+    target.cols = fields.Get<int>(root, "cols", "a positive integer");
+    const int minimum = target.type == CalibrationTarget::Type::kChessboard ? 2 : 1;
+    if (target.rows < minimum || target.rows > 100) {
+      throw InputError(path, "rows", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.rows));
     }
-    known.insert({"tag_size_m", "tag_spacing_m", "family", "first_id"});
-  } else if (type == "chessboard") {
-    target.type = CalibrationTarget::Type::kChessboard;
-    target.square_size_m = fields.Get<double>(root, "square_size_m", "a length in metres");
-    CheckLength(path, "square_size_m", target.square_size_m, false);
-    known.insert("square_size_m");
-  } else {
-    throw InputError(path, "type", "apriltag_grid or chessboard", "'" + type + "'");
-  }
-  target.rows = fields.Get<int>(root, "rows", "a positive integer");
-  target.cols = fields.Get<int>(root, "cols", "a positive integer");
-  const int minimum = target.type == CalibrationTarget::Type::kChessboard ? 2 : 1;
-  if (target.rows < minimum || target.rows > 100) {
-    throw InputError(path, "rows", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.rows));
-  }
-  if (target.cols < minimum || target.cols > 100) {
-    throw InputError(path, "cols", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.cols));
-  }
-  if (root["margin_m"]) target.margin_m = fields.Get<double>(root, "margin_m", "a length in metres");
-  CheckLength(path, "margin_m", target.margin_m, true);
-  for (const auto& entry : root) {
-    const std::string key = entry.first.as<std::string>();
-    if (!known.count(key)) throw InputError(path, key, "a field of a " + type + " target", "an unknown field");
-  }
-  if (target.type == CalibrationTarget::Type::kAprilTagGrid) {
-    const int ids = TagFamilyCodes(target.family);
-    if (target.first_id < 0 || target.first_id + target.num_tags() > ids) {
-      throw InputError(path, "first_id", "ids first_id .. first_id + rows * cols - 1 within the family's " +
-                       std::to_string(ids) + " codes", std::to_string(target.first_id));
+    if (target.cols < minimum || target.cols > 100) {
+      throw InputError(path, "cols", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.cols));
     }
-  }
-  return target;
+    if (root["margin_m"]) target.margin_m = fields.Get<double>(root, "margin_m", "a length in metres");
+    CheckLength(path, "margin_m", target.margin_m, true);
+    for (const auto& entry : root) {
+      const std::string key = entry.first.as<std::string>();
+      if (!known.count(key)) throw InputError(path, key, "a field of a " + type + " target", "an unknown field");
+    }
+    if (target.type == CalibrationTarget::Type::kAprilTagGrid) {
+      const int ids = TagFamilyCodes(target.family);
+      if (target.first_id < 0 || target.first_id + target.num_tags() > ids) {
+        throw InputError(path, "first_id", "ids first_id .. first_id + rows * cols - 1 within the family's " +
+                         std::to_string(ids) + " codes", std::to_string(target.first_id));
+      }
+    }
+    return target;
+  });
 }
 
 namespace {

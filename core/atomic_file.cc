@@ -1,7 +1,9 @@
 #include "core/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -13,15 +15,69 @@
 namespace p4d {
 namespace fs = std::filesystem;
 
+namespace {
+
+// The longest file name a folder takes (POSIX NAME_MAX on Linux file systems).
+constexpr size_t kMaxNameBytes = 255;
+
+std::string HostName() {
+  char host[64] = {};
+  ::gethostname(host, sizeof(host) - 1);
+  return host;
+}
+
+// "<name>.tmp.<host>.": the start of every temporary name of `name` on this host, with <name> cut so that a
+// temporary name (this and a process id) stays within kMaxNameBytes.
+std::string TempPrefix(const std::string& name, const std::string& host) {
+  constexpr size_t kPidDigits = 10;
+  const std::string suffix = ".tmp." + host + ".";
+  const size_t room = kMaxNameBytes - std::min(kMaxNameBytes, suffix.size() + kPidDigits);
+  return name.substr(0, room) + suffix;
+}
+
+// Removes the temporary files of `prefix` in `folder` left by processes of this host that are gone (killed before
+// they committed or cleaned up). A live process's file, or another host's, is left alone.
+void RemoveStaleTemporaries(const fs::path& folder, const std::string& prefix) {
+  std::error_code error;
+  for (fs::directory_iterator it(folder.empty() ? fs::path(".") : folder, error), end; !error && it != end;
+       it.increment(error)) {
+    const std::string name = it->path().filename().string();
+    if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string pid_text = name.substr(prefix.size());
+    if (pid_text.find_first_not_of("0123456789") != std::string::npos || pid_text.size() > 9) continue;
+    const pid_t pid = static_cast<pid_t>(std::stol(pid_text));
+    if (::kill(pid, 0) != 0 && errno == ESRCH) {
+      std::error_code ignored;
+      fs::remove_all(it->path(), ignored);
+    }
+  }
+}
+
+}  // namespace
+
 AtomicFile::AtomicFile(std::string final_path) : final_path_(std::move(final_path)) {
-  fs::path parent = fs::path(final_path_).parent_path();
-  if (!parent.empty() && !fs::is_directory(parent)) {
+  const fs::path parent = fs::path(final_path_).parent_path();
+  const std::string name = fs::path(final_path_).filename().string();
+  if (name.size() > kMaxNameBytes) {
+    throw InputError(final_path_, "file name", "at most " + std::to_string(kMaxNameBytes) + " bytes",
+                     std::to_string(name.size()) + " bytes");
+  }
+  std::error_code error;
+  if (!parent.empty() && !fs::is_directory(parent, error)) {
     throw InputError(final_path_, "output directory", "an existing directory", "'" + parent.string() + "' missing");
   }
   // Unique per process and host: shards of one batch on several nodes may write the same file of a shared folder.
-  char host[64] = {};
-  ::gethostname(host, sizeof(host) - 1);
-  temp_path_ = final_path_ + ".tmp." + host + "." + std::to_string(::getpid());
+  const std::string prefix = TempPrefix(name, HostName());
+  RemoveStaleTemporaries(parent, prefix);
+  temp_path_ = (parent / (prefix + std::to_string(::getpid()))).string();
+}
+
+std::string TemporaryPrefix(const std::string& final_path) {
+  return TempPrefix(fs::path(final_path).filename().string(), HostName());
+}
+
+void RemoveStaleTemporaries(const std::string& final_path) {
+  RemoveStaleTemporaries(fs::path(final_path).parent_path(), TemporaryPrefix(final_path));
 }
 
 AtomicFile::~AtomicFile() {
@@ -46,8 +102,9 @@ void WriteFileAtomically(const std::string& path, const std::string& contents) {
   {
     std::ofstream out(file.temp_path(), std::ios::binary);
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    if (!out) throw InputError(path, "output", "a writable file", std::strerror(errno));
     out.close();
-    if (!out) throw InputError(path, "output", "a writable file", "write failure");
+    if (!out) throw InputError(path, "output", "a completely written file", std::strerror(errno));
   }
   file.Commit();
 }

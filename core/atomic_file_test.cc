@@ -1,11 +1,15 @@
 #include "core/atomic_file.h"
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/test_util.h"
 
 namespace p4d {
 namespace {
@@ -57,6 +61,41 @@ TEST(AtomicFile, KeepsOldOutputUntilCommit) {
 
 TEST(AtomicFile, MissingDirectoryIsInputError) {
   EXPECT_THROW(AtomicFile("/nonexistent_p4d_dir/out.txt"), InputError);
+}
+
+// The process id of a child that has exited (and been reaped): no process has it for now.
+pid_t DeadPid() {
+  const pid_t child = fork();
+  if (child == 0) _exit(0);
+  waitpid(child, nullptr, 0);
+  return child;
+}
+
+TEST(AtomicFile, RemovesTemporariesOfDeadProcessesOnly) {
+  const fs::path dir = TempDir("stale");
+  const std::string path = (dir / "tracks.h5").string();
+  const std::string prefix = TemporaryPrefix(path);
+  const fs::path dead = dir / (prefix + std::to_string(DeadPid()));
+  const fs::path alive = dir / (prefix + "1");  // init: always running
+  const fs::path other = dir / "tracks.h5.tmp.otherhost.12345";
+  for (const fs::path& p : {dead, alive, other}) std::ofstream(p) << "partial";
+  WriteFileAtomically(path, "complete");
+  EXPECT_FALSE(fs::exists(dead));
+  EXPECT_TRUE(fs::exists(alive));
+  EXPECT_TRUE(fs::exists(other));
+  EXPECT_EQ(ReadFileToString(path), "complete");
+}
+
+TEST(AtomicFile, TemporaryNameOfALongNameFitsNameMax) {
+  const fs::path dir = TempDir("long");
+  const std::string name(250, 'b');
+  AtomicFile file((dir / name).string());
+  EXPECT_LE(fs::path(file.temp_path()).filename().string().size(), 255u);
+  std::ofstream(file.temp_path()) << "x";
+  file.Commit();
+  EXPECT_TRUE(fs::exists(dir / name));
+  EXPECT_INPUT_ERROR(AtomicFile((dir / std::string(256, 'c')).string()),
+                     "file name: expected at most 255 bytes, found 256");
 }
 
 TEST(ReadFileToString, MissingFileNamesPath) {

@@ -31,12 +31,19 @@ class InternalError : public std::logic_error {
   explicit InternalError(const std::string& message) : std::logic_error(message) {}
 };
 
+// The command-line flag bound to an option field, by the field's address: the CLI (annotate/option_flags.h)
+// registers each flag it adds, so that an out-of-range message names what the user typed. Null when none is.
+void RegisterOptionFlag(const void* field, const std::string& flag);
+const std::string* OptionFlag(const void* field);
+
 // Throws InputError for an option field out of range, with the message "Struct.field = value (must be ...)",
-// e.g. `LiftOptions.max_depth_m = -1 (must be > min_depth_m)`.
+// e.g. `LiftOptions.max_depth_m = -1 (must be > min_depth_m)`, preceded by the field's flag when it has one
+// (`--max-depth-m: LiftOptions.max_depth_m = -1 (must be > min_depth_m)`).
 template <typename T>
 void CheckOption(bool ok, const char* struct_name, const char* field, const T& value, const char* rule) {
   if (ok) return;
   std::ostringstream message;
+  if (const std::string* flag = OptionFlag(&value)) message << *flag << ": ";
   message << struct_name << "." << field << " = " << value << " (" << rule << ")";
   throw InputError(message.str());
 }

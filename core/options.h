@@ -119,8 +119,10 @@ struct FieldChecker {
   template <typename T>
   void operator()(const Field<T>& field) const {
     if constexpr (std::is_arithmetic_v<T> && !std::is_same_v<T, bool>) {
-      CheckOption(field.range.Contains(static_cast<double>(*field.value)), struct_name, field.name, *field.value,
-                  field.range.Rule().c_str());
+      const double value = static_cast<double>(*field.value);
+      // NaN is inside no range, Any() included: say what it must be.
+      CheckOption(field.range.Contains(value), struct_name, field.name, *field.value,
+                  value != value ? "must be a finite number" : field.range.Rule().c_str());
     } else if constexpr (IsList<T>::value) {
       if constexpr (std::is_arithmetic_v<typename T::value_type>) {
         for (const auto& element : *field.value) {

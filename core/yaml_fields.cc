@@ -26,4 +26,9 @@ YAML::Node LoadYaml(const std::string& path) {
   }
 }
 
+void ThrowLayoutError(const std::string& path, const YAML::Exception& error, int line_offset) {
+  throw InputError(path, error.mark.is_null() ? std::string("YAML") : "line " + std::to_string(error.mark.line + 1 + line_offset),
+                   "the layout of its format (docs/formats.md)", error.msg);
+}
+
 }  // namespace p4d

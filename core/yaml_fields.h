@@ -22,6 +22,9 @@ class Fields {
   std::string Name(const std::string& field) const { return prefix_.empty() ? field : prefix_ + "." + field; }
 
   YAML::Node Require(const YAML::Node& map, const std::string& field) const {
+    if (map.IsScalar() || map.IsSequence()) {
+      throw InputError(path_, prefix_.empty() ? "document" : prefix_, "a mapping with '" + field + "'", Describe(map));
+    }
     YAML::Node node = map[field];
     if (!node.IsDefined()) throw InputError(path_, Name(field), "a value", "nothing (field missing)");
     return node;
@@ -61,5 +64,21 @@ class Fields {
 
 // Loads a YAML file; InputError for a missing file or a syntax error (with its line).
 YAML::Node LoadYaml(const std::string& path);
+
+// The InputError of a yaml-cpp exception while reading a file's nodes: "PATH: line N: expected the layout of its
+// format (docs/formats.md), found MESSAGE"; `line_offset` lines precede the parsed text in the file.
+[[noreturn]] void ThrowLayoutError(const std::string& path, const YAML::Exception& error, int line_offset);
+
+// Loads a YAML file and returns read(root). A yaml-cpp exception that escapes `read` (a node of an unexpected
+// kind: a subscript of a scalar, a key that is no string) becomes an InputError naming the file and line.
+template <typename Read>
+auto ReadYaml(const std::string& path, Read&& read) -> decltype(read(YAML::Node())) {
+  const YAML::Node root = LoadYaml(path);
+  try {
+    return read(root);
+  } catch (const YAML::Exception& e) {
+    ThrowLayoutError(path, e, 0);
+  }
+}
 
 }  // namespace p4d

@@ -96,6 +96,10 @@ NpyArray ParseNpy(const std::string& bytes, const std::string& where) {
   return array;
 }
 
+// The largest .npy entry read: 2^31 float64 values (the tracks files' limit, e.g. 100k points x 7000 frames x 3).
+constexpr uint64_t kMaxEntryBytes = (uint64_t{1} << 31) * 8;
+constexpr size_t kReadPieceBytes = size_t{1} << 20;
+
 struct ZipCloser {
   void operator()(zip_t* archive) const { zip_discard(archive); }
 };
@@ -108,17 +112,30 @@ std::map<std::string, NpyArray> ReadNpz(const std::string& path) {
   const zip_int64_t entries = zip_get_num_entries(archive.get(), 0);
   for (zip_int64_t i = 0; i < entries; ++i) {
     zip_stat_t stat;
-    zip_stat_index(archive.get(), i, 0, &stat);
+    zip_stat_init(&stat);
+    if (zip_stat_index(archive.get(), i, 0, &stat) != 0 || !(stat.valid & ZIP_STAT_NAME) || stat.name == nullptr) {
+      throw InputError(path, "entry " + std::to_string(i), "a readable zip entry", "an unreadable one");
+    }
     std::string name = stat.name;
     if (name.size() < 4 || name.compare(name.size() - 4, 4, ".npy") != 0) continue;
-    zip_file_t* file = zip_fopen_index(archive.get(), i, 0);
-    if (file == nullptr) throw InputError(path, name, "a readable entry", "an unreadable one");
-    std::string bytes(stat.size, '\0');
-    const zip_int64_t read = zip_fread(file, bytes.data(), stat.size);
-    zip_fclose(file);
-    if (read != static_cast<zip_int64_t>(stat.size)) throw InputError(path, name, "a readable entry", "a short read");
+    if ((stat.valid & ZIP_STAT_SIZE) && stat.size > kMaxEntryBytes) {
+      throw InputError(path, name, "an entry of at most " + std::to_string(kMaxEntryBytes) + " bytes",
+                       std::to_string(stat.size) + " bytes");
+    }
+    std::unique_ptr<zip_file_t, decltype(&zip_fclose)> file(zip_fopen_index(archive.get(), i, 0), &zip_fclose);
+    if (!file) throw InputError(path, name, "a readable entry", "an unreadable one");
+    // Read in pieces: memory grows with the bytes that are there, not with the size the entry declares.
+    std::string bytes;
+    std::vector<char> piece(kReadPieceBytes);
+    for (zip_int64_t read; (read = zip_fread(file.get(), piece.data(), piece.size())) != 0;) {
+      if (read < 0) throw InputError(path, name, "a readable entry", zip_file_strerror(file.get()));
+      if (bytes.size() + read > kMaxEntryBytes) {
+        throw InputError(path, name, "an entry of at most " + std::to_string(kMaxEntryBytes) + " bytes", "more");
+      }
+      bytes.append(piece.data(), read);
+    }
     name.resize(name.size() - 4);
-    arrays[name] = ParseNpy(bytes, path + ":" + name);
+    arrays[name] = ParseNpy(bytes, path + ": " + name);
   }
   return arrays;
 }
@@ -141,6 +158,31 @@ const NpyArray& Require(const std::map<std::string, NpyArray>& arrays, const std
     throw InputError(path, name, "data for its shape", "fewer bytes");
   }
   return it->second;
+}
+
+std::string ShapeText(const std::vector<size_t>& shape) {
+  std::string text = "[";
+  for (size_t i = 0; i < shape.size(); ++i) text += (i ? ", " : "") + std::to_string(shape[i]);
+  return text + "]";
+}
+
+// T and N of an npz: both fit the tracks' int indices.
+constexpr size_t kMaxFramesOrPoints = size_t{1} << 30;
+// How far from a rotation (|R^T R - I|, max element) and from [0 0 0 1] an extrinsics matrix may be (float32
+// files round at 1e-7).
+constexpr double kRigidTolerance = 1e-4;
+
+// extrinsics_w2c[t] must be a rigid transform: an orthonormal rotation with determinant +1 and a last row
+// [0 0 0 1] (all zeros, or a projection matrix, would give NaN or distorted tracks).
+void RequireRigid(const Eigen::Matrix4d& m, const std::string& path, size_t t) {
+  const Eigen::Matrix3d r = m.topLeftCorner<3, 3>();
+  const double orthogonality = (r.transpose() * r - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  const double last_row = (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).cwiseAbs().maxCoeff();
+  if (!m.allFinite() || !(orthogonality <= kRigidTolerance) || !(last_row <= kRigidTolerance) || r.determinant() < 0) {
+    throw InputError(path, "extrinsics_w2c[" + std::to_string(t) + "]",
+                     "a rigid transform (orthonormal rotation, last row 0 0 0 1)",
+                     m.allFinite() ? "another matrix" : "NaN or infinity");
+  }
 }
 
 double Element(const NpyArray& array, size_t i) {
@@ -226,9 +268,17 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
   const NpyArray& visibility = Require(arrays, path, "visibility", {"|b1", "|u1"}, 2);
   const NpyArray& queries = Require(arrays, path, "queries_xyt", {"<f4", "<f8"}, 2);
   const size_t T = xyz.shape[0], N = xyz.shape[1];
+  if (T == 0 || N == 0 || T > kMaxFramesOrPoints || N > kMaxFramesOrPoints) {
+    throw InputError(path, "tracks_XYZ", "a shape [T, N, 3] with T and N in [1, " +
+                     std::to_string(kMaxFramesOrPoints) + "]", "[" + std::to_string(T) + ", " + std::to_string(N) + ", ...]");
+  }
   if (xyz.shape[2] != 3) throw InputError(path, "tracks_XYZ", "shape [T, N, 3]", "last dimension " + std::to_string(xyz.shape[2]));
-  if (visibility.shape != std::vector<size_t>{T, N}) throw InputError(path, "visibility", "shape [T, N] of tracks_XYZ", "another shape");
-  if (queries.shape != std::vector<size_t>{N, 3}) throw InputError(path, "queries_xyt", "shape [N, 3]", "another shape");
+  if (visibility.shape != std::vector<size_t>{T, N}) {
+    throw InputError(path, "visibility", "shape " + ShapeText({T, N}) + " (T, N of tracks_XYZ)", "shape " + ShapeText(visibility.shape));
+  }
+  if (queries.shape != std::vector<size_t>{N, 3}) {
+    throw InputError(path, "queries_xyt", "shape " + ShapeText({N, 3}), "shape " + ShapeText(queries.shape));
+  }
   std::vector<int64_t> frames = frame_numbers;
   if (frames.empty()) {  // frame numbers 0 .. T-1
     for (size_t t = 0; t < T; ++t) frames.push_back(static_cast<int64_t>(t));
@@ -239,7 +289,9 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
   const NpyArray* extrinsics = nullptr;
   if (arrays.count("extrinsics_w2c")) {
     extrinsics = &Require(arrays, path, "extrinsics_w2c", {"<f8", "<f4"}, 3);
-    if (extrinsics->shape != std::vector<size_t>{T, 4, 4}) throw InputError(path, "extrinsics_w2c", "shape [T, 4, 4]", "another shape");
+    if (extrinsics->shape != std::vector<size_t>{T, 4, 4}) {
+      throw InputError(path, "extrinsics_w2c", "shape " + ShapeText({T, 4, 4}), "shape " + ShapeText(extrinsics->shape));
+    }
   }
   Tracks tracks = Tracks::Zeros(static_cast<int>(T), static_cast<int>(N));
   tracks.frame_numbers = frames;
@@ -248,6 +300,7 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
     if (extrinsics != nullptr) {
       Eigen::Matrix4d m;
       for (int i = 0; i < 16; ++i) m(i / 4, i % 4) = Element(*extrinsics, 16 * t + i);
+      RequireRigid(m, path, t);
       world_from_camera = Eigen::Isometry3d(m).inverse();
     }
     for (size_t n = 0; n < N; ++n) {

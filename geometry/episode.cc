@@ -71,6 +71,13 @@ void RequireSameFrames(const std::map<int64_t, std::string>& reference, const st
   }
 }
 
+// Seconds as the shortest text that reads back the same ("5", "0.0667").
+std::string Seconds(double seconds) {
+  std::ostringstream text;
+  text << seconds;
+  return text.str();
+}
+
 std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64_t>& frames) {
   std::map<int64_t, double> by_frame;
   ForEachDataLine(path.string(), [&](int line_number, const std::string& line) {
@@ -87,6 +94,11 @@ std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64
     auto it = by_frame.find(frame);
     if (it == by_frame.end()) {
       throw InputError(path.string(), "frame " + std::to_string(frame), "a timestamp for every frame", "none");
+    }
+    if (!timestamps.empty() && !(it->second > timestamps.back())) {
+      throw InputError(path.string(), "frame " + std::to_string(frame),
+                       "a time after the previous frame's (" + Seconds(timestamps.back()) + " s)",
+                       Seconds(it->second) + " s");
     }
     timestamps.push_back(it->second);
   }
@@ -144,6 +156,7 @@ Episode OpenP4dEpisode(const fs::path& root) {
 struct Stamped {
   double seconds;
   std::vector<std::string> fields;
+  int line_number = 0;
 };
 
 // Reads a TUM list: "timestamp field..." per line, '#' comments. Sorted by time.
@@ -152,6 +165,7 @@ std::vector<Stamped> ReadTumList(const fs::path& path, size_t field_count) {
   ForEachDataLine(path.string(), [&](int line_number, const std::string& line) {
     std::istringstream fields(line);
     Stamped row;
+    row.line_number = line_number;
     std::string field;
     if (!(fields >> row.seconds)) {
       throw InputError(path.string(), "line " + std::to_string(line_number), "'timestamp ...'", "'" + line + "'");
@@ -164,6 +178,15 @@ std::vector<Stamped> ReadTumList(const fs::path& path, size_t field_count) {
     rows.push_back(std::move(row));
   });
   std::stable_sort(rows.begin(), rows.end(), [](const Stamped& a, const Stamped& b) { return a.seconds < b.seconds; });
+  // Two rows at one time would make the association (and the interpolated pose) depend on the file's order.
+  for (size_t i = 1; i < rows.size(); ++i) {
+    if (rows[i].seconds == rows[i - 1].seconds) {
+      const int line = std::max(rows[i].line_number, rows[i - 1].line_number);
+      throw InputError(path.string(), "line " + std::to_string(line),
+                       field_count == 7 ? "one pose per timestamp" : "one entry per timestamp",
+                       Seconds(rows[i].seconds) + " twice");
+    }
+  }
   return rows;
 }
 
@@ -373,6 +396,11 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
   if (const std::optional<DemoPath> demo = ParseDemoPath(path)) {
     if (!fs::is_regular_file(demo->file)) throw InputError(demo->file, "file", "a robomimic HDF5 file", "no such file");
+    const bool numbered = demo->demo.rfind("demo_", 0) == 0 && demo->demo.size() > 5 &&
+                          demo->demo.find_first_not_of("0123456789", 5) == std::string::npos;
+    if (!numbered) {
+      throw InputError(path, "episode", "FILE.hdf5#demo_N (N a number)", "'" + demo->demo + "'");
+    }
     P4D_CHECK(g_hdf5_opener != nullptr, "no HDF5 episode opener registered (RegisterRobomimicEpisodes)");
     return g_hdf5_opener(demo->file, demo->demo, options);
   }

@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <limits>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -32,6 +33,25 @@ uint32_t BigEndian32(const std::string& bytes, size_t at) {
   return value;
 }
 
+// The width and height a JPEG's frame header (SOF0..SOF15 but DHT, JPG, DAC) declares; false when none is found
+// in the marker segments before the scan.
+bool JpegSize(const std::string& bytes, uint64_t* width, uint64_t* height) {
+  size_t at = 2;  // after SOI
+  while (at + 4 <= bytes.size() && static_cast<uint8_t>(bytes[at]) == 0xFF) {
+    const uint8_t marker = static_cast<uint8_t>(bytes[at + 1]);
+    const size_t length = (static_cast<uint8_t>(bytes[at + 2]) << 8) | static_cast<uint8_t>(bytes[at + 3]);
+    const bool frame_header = marker >= 0xC0 && marker <= 0xCF && marker != 0xC4 && marker != 0xC8 && marker != 0xCC;
+    if (frame_header && at + 9 <= bytes.size()) {
+      *height = (static_cast<uint8_t>(bytes[at + 5]) << 8) | static_cast<uint8_t>(bytes[at + 6]);
+      *width = (static_cast<uint8_t>(bytes[at + 7]) << 8) | static_cast<uint8_t>(bytes[at + 8]);
+      return true;
+    }
+    if (marker == 0xDA || length < 2) return false;  // start of scan, or a malformed segment
+    at += 2 + length;
+  }
+  return false;
+}
+
 cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(path, "image", "an existing image file", "no such file");
@@ -39,6 +59,9 @@ cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
   // imdecode from our own buffer rather than imread, so an unreadable file and a corrupt one are told apart.
   const std::string bytes = ReadFileToString(path);
   if (bytes.empty()) throw InputError(path, "image", "a PNG or JPEG file", "an empty file (0 bytes)");
+  if (bytes.size() > static_cast<size_t>(std::numeric_limits<int>::max())) {
+    throw InputError(path, "image", "a file of less than 2 GiB", std::to_string(bytes.size()) + " bytes");
+  }
   // A complete PNG ends with its IEND chunk and a complete JPEG with the EOI marker (trailing bytes after it are
   // tolerated, as decoders do). Checking first gives the user a clear answer and keeps libpng / libjpeg from
   // printing their own warnings for a truncated file.
@@ -55,9 +78,16 @@ cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
     throw InputError(path, "image", "a decodable PNG or JPEG",
                      "a truncated file (" + std::to_string(bytes.size()) + " bytes, no end marker)");
   }
-  if (png && bytes.size() >= kPngHeaderBytes) {
-    const int64_t width = BigEndian32(bytes, 16), height = BigEndian32(bytes, 20);
-    if (width * height > kMaxImagePixels) {
+  if (!png && !jpeg) {
+    // OpenCV would try its other decoders (TIFF, EXR, ...) on anything else; episodes hold PNG and JPEG only.
+    throw InputError(path, "image", "a PNG or JPEG file", "another format (no PNG or JPEG signature)");
+  }
+  uint64_t width = 0, height = 0;
+  const bool sized = png ? bytes.size() >= kPngHeaderBytes : JpegSize(bytes, &width, &height);
+  if (png && sized) width = BigEndian32(bytes, 16), height = BigEndian32(bytes, 20);
+  if (sized) {
+    // Each side is below 2^32 (PNG) or 2^16 (JPEG): the product fits 64 unsigned bits.
+    if (width * height > static_cast<uint64_t>(kMaxImagePixels)) {
       throw InputError(path, "image size", "at most " + std::to_string(kMaxImagePixels) + " pixels",
                        std::to_string(width) + "x" + std::to_string(height) + " in its header");
     }

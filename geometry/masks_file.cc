@@ -14,6 +14,9 @@ namespace {
 // Overlaps are written to this many significant digits.
 constexpr int kOverlapPrecision = 3;
 
+// Mask images are 8- or 16-bit: no value above this can be drawn.
+constexpr int kMaxMaskValue = 65535;
+
 std::string Line(const YAML::Node& node) { return "line " + std::to_string(node.Mark().line + 1); }
 
 MaskValueInfo ReadValue(const std::string& path, const YAML::Node& node, size_t index) {
@@ -21,10 +24,10 @@ MaskValueInfo ReadValue(const std::string& path, const YAML::Node& node, size_t 
   const Fields fields(path, where);
   if (!node.IsMap()) throw InputError(path, where + " (" + Line(node) + ")", "a map", Describe(node));
   MaskValueInfo info;
-  info.value = fields.Get<int>(node, "value", "a mask value >= 1");
-  if (info.value < 1) {
-    throw InputError(path, fields.Name("value") + " (" + Line(node) + ")", "a mask value >= 1",
-                     std::to_string(info.value));
+  info.value = fields.Get<int>(node, "value", "a mask value in [1, 65535]");
+  if (info.value < 1 || info.value > kMaxMaskValue) {
+    throw InputError(path, fields.Name("value") + " (" + Line(node) + ")",
+                     "a mask value in [1, " + std::to_string(kMaxMaskValue) + "]", std::to_string(info.value));
   }
   const std::string label = fields.Get<std::string>(node, "label", "robot or object");
   if (label == MaskLabelName(MaskLabel::kRobot)) {
@@ -55,29 +58,33 @@ const MaskValueInfo* MasksFile::Find(int value) const {
 }
 
 MasksFile ReadMasksFile(const std::string& path) {
-  const YAML::Node root = LoadYaml(path);
-  const std::string expected_version = std::to_string(kMasksFormatVersion);
-  const YAML::Node version = root.IsMap() ? root["format_version"] : YAML::Node();
-  if (!version.IsDefined()) throw InputError(path, "format_version", expected_version, "nothing (field missing)");
-  if (!version.IsScalar() || version.as<std::string>() != expected_version) {
-    throw InputError(path, "format_version", expected_version, Describe(version));
-  }
-  const YAML::Node values = root["values"];
-  if (!values.IsDefined() || !values.IsSequence()) {
-    throw InputError(path, "values", "a list of {value, label, body, rigid}",
-                     values.IsDefined() ? Describe(values) : "nothing (field missing)");
-  }
-  MasksFile masks;
-  std::set<int> seen;
-  for (size_t i = 0; i < values.size(); ++i) {
-    MaskValueInfo info = ReadValue(path, values[i], i);
-    if (!seen.insert(info.value).second) {
-      throw InputError(path, "values[" + std::to_string(i) + "].value (" + Line(values[i]) + ")",
-                       "each mask value listed once", std::to_string(info.value) + " again");
+  return ReadYaml(path, [&](const YAML::Node& root) -> MasksFile {
+    const std::string expected_version = std::to_string(kMasksFormatVersion);
+    if (!root.IsMap()) {
+      throw InputError(path, "document", "a mapping with format_version and values", Describe(root));
     }
-    masks.values.push_back(std::move(info));
-  }
-  return masks;
+    const YAML::Node version = root.IsMap() ? root["format_version"] : YAML::Node();
+    if (!version.IsDefined()) throw InputError(path, "format_version", expected_version, "nothing (field missing)");
+    if (!version.IsScalar() || version.as<std::string>() != expected_version) {
+      throw InputError(path, "format_version", expected_version, Describe(version));
+    }
+    const YAML::Node values = root["values"];
+    if (!values.IsDefined() || !values.IsSequence()) {
+      throw InputError(path, "values", "a list of {value, label, body, rigid}",
+                       values.IsDefined() ? Describe(values) : "nothing (field missing)");
+    }
+    MasksFile masks;
+    std::set<int> seen;
+    for (size_t i = 0; i < values.size(); ++i) {
+      MaskValueInfo info = ReadValue(path, values[i], i);
+      if (!seen.insert(info.value).second) {
+        throw InputError(path, "values[" + std::to_string(i) + "].value (" + Line(values[i]) + ")",
+                         "each mask value listed once", std::to_string(info.value) + " again");
+      }
+      masks.values.push_back(std::move(info));
+    }
+    return masks;
+  });
 }
 
 void WriteMasksFile(const MasksFile& masks, const std::string& path) {

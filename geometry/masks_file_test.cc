@@ -65,7 +65,7 @@ TEST(MasksFile, BadFilesAreInputErrorsNamingFieldAndLine) {
                                  "objetc}\n")),
       "values[1].label (line 4): expected robot or object, found 'objetc'");
   EXPECT_INPUT_ERROR(ReadMasksFile(Written(p, "format_version: 1\nvalues:\n  - {value: 0, label: robot}\n")),
-                     "values[0].value (line 3): expected a mask value >= 1, found 0");
+                     "values[0].value (line 3): expected a mask value in [1, 65535], found 0");
   EXPECT_INPUT_ERROR(
       ReadMasksFile(Written(p, "format_version: 1\nvalues:\n  - {value: 1, label: robot}\n  - {value: 1, label: "
                                  "object}\n")),

@@ -1,10 +1,12 @@
 #include "geometry/rig.h"
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <vector>
 
 #include <opencv2/core.hpp>
 #include <yaml-cpp/yaml.h>
@@ -126,7 +128,8 @@ Eigen::Isometry3d RigCamera::WorldFromCamera(int64_t frame) const {
   if (static_world_from_camera) return *static_world_from_camera;
   auto it = world_from_camera_per_frame.find(frame);
   if (it == world_from_camera_per_frame.end()) {
-    throw InputError(poses_file.empty() ? name : poses_file, "frame " + std::to_string(frame),
+    throw InputError(!poses_path.empty() ? poses_path : poses_file.empty() ? name : poses_file,
+                     "frame " + std::to_string(frame),
                      "a world_from_camera pose for every frame of camera '" + name + "'", "no pose");
   }
   return it->second;
@@ -140,61 +143,63 @@ const RigCamera* Rig::Find(const std::string& name) const {
 }
 
 Rig ReadRig(const std::string& path) {
-  const YAML::Node root = LoadYaml(path);
-  const Fields top(path, "");
-  if (!root.IsMap()) throw InputError(path, "top level", "a YAML mapping", Describe(root));
-  const int version = top.Get<int>(root, "format_version", "an integer");
-  if (version != kRigFormatVersion) {
-    throw InputError(path, "format_version", std::to_string(kRigFormatVersion), std::to_string(version));
-  }
-  const YAML::Node cameras = top.Require(root, "cameras");
-  if (!cameras.IsSequence() || cameras.size() == 0) {
-    throw InputError(path, "cameras", "a non-empty list of cameras", Describe(cameras));
-  }
-  const fs::path folder = fs::path(path).parent_path();
-  Rig rig;
-  std::set<std::string> names;
-  for (size_t i = 0; i < cameras.size(); ++i) {
-    const YAML::Node node = cameras[i];
-    const Fields fields(path, "cameras[" + std::to_string(i) + "]");
-    if (!node.IsMap()) throw InputError(path, fields.Name(""), "a camera mapping", Describe(node));
-    RigCamera camera;
-    camera.name = fields.Get<std::string>(node, "name", "a camera name");
-    // The name is a folder name in episodes and outputs: '.', '..' or a path would lead outside them.
-    if (camera.name.empty() || camera.name.find_first_of("/\\") != std::string::npos || camera.name == "." ||
-        camera.name == ".." || camera.name[0] == '.') {
-      throw InputError(path, fields.Name("name"), "a folder name (no '/', not starting with '.')", "'" + camera.name + "'");
+  return ReadYaml(path, [&](const YAML::Node& root) -> Rig {
+    const Fields top(path, "");
+    if (!root.IsMap()) throw InputError(path, "top level", "a YAML mapping", Describe(root));
+    const int version = top.Get<int>(root, "format_version", "an integer");
+    if (version != kRigFormatVersion) {
+      throw InputError(path, "format_version", std::to_string(kRigFormatVersion), std::to_string(version));
     }
-    if (!names.insert(camera.name).second) {
-      throw InputError(path, fields.Name("name"), "a unique camera name", "'" + camera.name + "' twice");
+    const YAML::Node cameras = top.Require(root, "cameras");
+    if (!cameras.IsSequence() || cameras.size() == 0) {
+      throw InputError(path, "cameras", "a non-empty list of cameras", Describe(cameras));
     }
-    if (node["intrinsics_file"]) {
-      const std::string file = fields.Get<std::string>(node, "intrinsics_file", "a path");
-      camera.intrinsics = ReadIntrinsicsFile((folder / file).string());
-    } else {
-      ParseInlineIntrinsics(node, fields, &camera.intrinsics);
+    const fs::path folder = fs::path(path).parent_path();
+    Rig rig;
+    std::set<std::string> names;
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const YAML::Node node = cameras[i];
+      const Fields fields(path, "cameras[" + std::to_string(i) + "]");
+      if (!node.IsMap()) throw InputError(path, fields.Name(""), "a camera mapping", Describe(node));
+      RigCamera camera;
+      camera.name = fields.Get<std::string>(node, "name", "a camera name");
+      // The name is a folder name in episodes and outputs: '.', '..' or a path would lead outside them.
+      if (camera.name.empty() || camera.name.find_first_of("/\\") != std::string::npos || camera.name == "." ||
+          camera.name == ".." || camera.name[0] == '.') {
+        throw InputError(path, fields.Name("name"), "a folder name (no '/', not starting with '.')", "'" + camera.name + "'");
+      }
+      if (!names.insert(camera.name).second) {
+        throw InputError(path, fields.Name("name"), "a unique camera name", "'" + camera.name + "' twice");
+      }
+      if (node["intrinsics_file"]) {
+        const std::string file = fields.Get<std::string>(node, "intrinsics_file", "a path");
+        camera.intrinsics = ReadIntrinsicsFile((folder / file).string());
+      } else {
+        ParseInlineIntrinsics(node, fields, &camera.intrinsics);
+      }
+      camera.intrinsics.Check(path + ": " + fields.Name("intrinsics"));
+      camera.depth_scale_m = fields.Get<double>(node, "depth_scale_m", "a number (metres per depth unit)");
+      if (!(camera.depth_scale_m > 0) || !std::isfinite(camera.depth_scale_m)) {
+        throw InputError(path, fields.Name("depth_scale_m"), "a positive number of metres per depth unit",
+                         FormatDouble(camera.depth_scale_m));
+      }
+      const bool has_static = static_cast<bool>(node["world_from_camera"]);
+      const bool has_file = static_cast<bool>(node["world_from_camera_file"]);
+      if (has_static == has_file) {
+        throw InputError(path, fields.Name("world_from_camera"),
+                         "exactly one of world_from_camera and world_from_camera_file", has_static ? "both" : "neither");
+      }
+      if (has_static) {
+        camera.static_world_from_camera = ParseTransform(node["world_from_camera"], fields, "world_from_camera");
+      } else {
+        camera.poses_file = fields.Get<std::string>(node, "world_from_camera_file", "a path");
+        camera.poses_path = (folder / camera.poses_file).string();
+        camera.world_from_camera_per_frame = ReadPoseFile(camera.poses_path);
+      }
+      rig.cameras.push_back(std::move(camera));
     }
-    camera.intrinsics.Check(path + ": " + fields.Name("intrinsics"));
-    camera.depth_scale_m = fields.Get<double>(node, "depth_scale_m", "a number (metres per depth unit)");
-    if (!(camera.depth_scale_m > 0) || !std::isfinite(camera.depth_scale_m)) {
-      throw InputError(path, fields.Name("depth_scale_m"), "a positive number of metres per depth unit",
-                       FormatDouble(camera.depth_scale_m));
-    }
-    const bool has_static = static_cast<bool>(node["world_from_camera"]);
-    const bool has_file = static_cast<bool>(node["world_from_camera_file"]);
-    if (has_static == has_file) {
-      throw InputError(path, fields.Name("world_from_camera"),
-                       "exactly one of world_from_camera and world_from_camera_file", has_static ? "both" : "neither");
-    }
-    if (has_static) {
-      camera.static_world_from_camera = ParseTransform(node["world_from_camera"], fields, "world_from_camera");
-    } else {
-      camera.poses_file = fields.Get<std::string>(node, "world_from_camera_file", "a path");
-      camera.world_from_camera_per_frame = ReadPoseFile((folder / camera.poses_file).string());
-    }
-    rig.cameras.push_back(std::move(camera));
-  }
-  return rig;
+    return rig;
+  });
 }
 
 std::string RigToYaml(const Rig& rig) { return Emit(RigNode(rig)); }
@@ -214,13 +219,27 @@ std::map<int64_t, Eigen::Isometry3d> ReadPoseFile(const std::string& path) {
   std::map<int64_t, Eigen::Isometry3d> poses;
   ForEachDataLine(path, [&](int line_number, const std::string& line) {
     std::istringstream all(line);
-    int64_t frame;
-    double t[3], q[4];
-    std::string extra;
+    std::vector<std::string> tokens;
+    for (std::string token; all >> token;) tokens.push_back(token);
     const std::string where = "line " + std::to_string(line_number);
-    if (!(all >> frame >> t[0] >> t[1] >> t[2] >> q[0] >> q[1] >> q[2] >> q[3]) || (all >> extra)) {
-      throw InputError(path, where, "'frame tx ty tz qx qy qz qw'", "'" + line + "'");
+    if (tokens.size() != 8) {
+      throw InputError(path, where, "'frame tx ty tz qx qy qz qw' (8 fields)", std::to_string(tokens.size()) + " fields");
     }
+    if (tokens[0].size() > 18 || tokens[0].find_first_not_of("-0123456789") != std::string::npos) {
+      throw InputError(path, where + ": frame", "a frame number", "'" + tokens[0] + "'");
+    }
+    const int64_t frame = std::stoll(tokens[0]);
+    static const char* const kNames[] = {"tx", "ty", "tz", "qx", "qy", "qz", "qw"};
+    double values[7];
+    for (int i = 0; i < 7; ++i) {
+      char* end = nullptr;
+      values[i] = std::strtod(tokens[i + 1].c_str(), &end);
+      if (end == tokens[i + 1].c_str() || *end != '\0' || !std::isfinite(values[i])) {
+        throw InputError(path, where + ": " + kNames[i], "a finite number", "'" + tokens[i + 1] + "'");
+      }
+    }
+    const double* t = values;
+    const double* q = values + 3;
     const Eigen::Quaterniond rotation(q[3], q[0], q[1], q[2]);
     if (std::abs(rotation.norm() - 1.0) > 1e-3) {
       throw InputError(path, where, "a unit quaternion", "norm " + FormatDouble(rotation.norm()));
@@ -246,76 +265,104 @@ void WritePoseFile(const std::map<int64_t, Eigen::Isometry3d>& world_from_camera
   WriteFileAtomically(path, out.str());
 }
 
+namespace {
+
+// The distortion models OpenCV writes: 4, 5, 8, 12 or 14 coefficients (k1 k2 p1 p2 [k3 [k4 k5 k6 [s1..s4 [tx ty]]]]).
+bool IsOpenCvDistortionCount(size_t count) {
+  return count == 0 || count == 4 || count == 5 || count == 8 || count == 12 || count == 14;
+}
+
+// The data of an !!opencv-matrix node whose rows x cols must be `count` (or, count 0, any of OpenCV's distortion
+// counts).
+std::vector<double> OpenCvMatrixData(const Fields& fields, const YAML::Node& root, const std::string& name,
+                                     size_t count) {
+  const YAML::Node node = fields.Require(root, name);
+  const int rows = fields.Get<int>(node, "rows", "an integer"), cols = fields.Get<int>(node, "cols", "an integer");
+  const YAML::Node data = fields.Require(node, "data");
+  const int64_t declared = int64_t{rows} * cols;
+  const bool fits = rows >= 0 && cols >= 0 && data.IsSequence() && static_cast<int64_t>(data.size()) == declared &&
+                    (count > 0 ? data.size() == count : IsOpenCvDistortionCount(data.size()));
+  if (!fits) {
+    throw InputError(fields.path(), name, count > 0 ? "a " + std::to_string(count) + "-value matrix with rows x cols values"
+                                                    : "4, 5, 8, 12 or 14 coefficients, rows x cols of them",
+                     std::to_string(rows) + " x " + std::to_string(cols) + " and " + Describe(data));
+  }
+  return fields.Numbers(data, name + ".data", data.size());
+}
+
+// An OpenCV FileStorage intrinsics file (the layout of OpenCV's calibration sample). Read by yaml-cpp once the
+// "%YAML:1.0" directive line (OpenCV's own, not YAML 1.2) is dropped: OpenCV's parser throws std::length_error and
+// allocates what a malformed matrix declares on bad files, yaml-cpp reports them.
+CameraIntrinsics ReadOpenCvIntrinsics(const std::string& path, const std::string& text) {
+  const size_t first_line_end = text.find('\n');
+  YAML::Node root;
+  try {
+    root = YAML::Load(first_line_end == std::string::npos ? std::string() : text.substr(first_line_end + 1));
+  } catch (const YAML::Exception& e) {
+    throw InputError(path, "YAML syntax", "an OpenCV FileStorage YAML file",
+                     "an error at line " + std::to_string(e.mark.line + 2) + ": " + e.msg);
+  }
+  const Fields fields(path, "");
+  CameraIntrinsics k;
+  k.width = fields.Get<int>(root, "image_width", "an integer number of pixels");
+  k.height = fields.Get<int>(root, "image_height", "an integer number of pixels");
+  const std::vector<double> m = OpenCvMatrixData(fields, root, "camera_matrix", 9);
+  k.fx = m[0];
+  k.fy = m[4];
+  k.cx = m[2];
+  k.cy = m[5];
+  if (root.IsMap() && root["distortion_coefficients"]) {
+    const std::vector<double> d = OpenCvMatrixData(fields, root, "distortion_coefficients", 0);
+    for (size_t i = 5; i < d.size(); ++i) {
+      if (d[i] != 0) {
+        throw InputError(path, "distortion_coefficients", "only k1 k2 p1 p2 k3 non-zero (rational and prism "
+                         "models are not supported)", "coefficient " + std::to_string(i) + " non-zero");
+      }
+    }
+    for (size_t i = 0; i < std::min<size_t>(d.size(), 5); ++i) k.distortion[i] = d[i];
+    k.distortion_model = d.empty() ? DistortionModel::kNone : DistortionModel::kOpenCv;
+  }
+  return k;
+}
+
+}  // namespace
+
 CameraIntrinsics ReadIntrinsicsFile(const std::string& path) {
   const std::string text = ReadFileToString(path);
   CameraIntrinsics k;
   if (text.rfind("%YAML:1.0", 0) == 0 || text.rfind("%YAML 1.0", 0) == 0) {
-    cv::FileStorage storage;
     try {
-      storage.open(text, cv::FileStorage::READ | cv::FileStorage::MEMORY | cv::FileStorage::FORMAT_YAML);
-    } catch (const cv::Exception& e) {
-      throw InputError(path, "OpenCV FileStorage", "a valid OpenCV YAML file", e.msg);
-    }
-    auto require = [&](const char* field) {
-      cv::FileNode node = storage[field];
-      if (node.empty()) throw InputError(path, field, "a value", "nothing (field missing)");
-      return node;
-    };
-    k.width = static_cast<int>(require("image_width"));
-    k.height = static_cast<int>(require("image_height"));
-    cv::Mat camera_matrix, distortion;
-    require("camera_matrix") >> camera_matrix;
-    if (camera_matrix.rows != 3 || camera_matrix.cols != 3) {
-      throw InputError(path, "camera_matrix", "a 3x3 matrix",
-                       std::to_string(camera_matrix.rows) + "x" + std::to_string(camera_matrix.cols));
-    }
-    camera_matrix.convertTo(camera_matrix, CV_64F);
-    k.fx = camera_matrix.at<double>(0, 0);
-    k.fy = camera_matrix.at<double>(1, 1);
-    k.cx = camera_matrix.at<double>(0, 2);
-    k.cy = camera_matrix.at<double>(1, 2);
-    if (!storage["distortion_coefficients"].empty()) {
-      storage["distortion_coefficients"] >> distortion;
-      distortion.convertTo(distortion, CV_64F);
-      const int count = static_cast<int>(distortion.total());
-      if (count != 0 && count != 4 && count != 5 && count != 8 && count != 12 && count != 14) {
-        throw InputError(path, "distortion_coefficients", "4, 5, 8, 12 or 14 coefficients", std::to_string(count));
-      }
-      for (int i = 5; i < count; ++i) {
-        if (distortion.at<double>(i) != 0) {
-          throw InputError(path, "distortion_coefficients", "only k1 k2 p1 p2 k3 non-zero (rational and prism "
-                           "models are not supported)", "coefficient " + std::to_string(i) + " non-zero");
-        }
-      }
-      for (int i = 0; i < std::min(count, 5); ++i) k.distortion[i] = distortion.at<double>(i);
-      k.distortion_model = count > 0 ? DistortionModel::kOpenCv : DistortionModel::kNone;
+      k = ReadOpenCvIntrinsics(path, text);
+    } catch (const YAML::Exception& e) {
+      ThrowLayoutError(path, e, 1);  // after the directive line
     }
   } else {
-    const YAML::Node root = LoadYaml(path);
-    const Fields fields(path, "");
-    k.width = fields.Get<int>(root, "image_width", "an integer number of pixels");
-    k.height = fields.Get<int>(root, "image_height", "an integer number of pixels");
-    const YAML::Node matrix = fields.Require(root, "camera_matrix");
-    std::vector<double> m = fields.Numbers(fields.Require(matrix, "data"), "camera_matrix.data", 9);
-    k.fx = m[0];
-    k.fy = m[4];
-    k.cx = m[2];
-    k.cy = m[5];
-    const std::string model = root["distortion_model"]
-                                  ? fields.Get<std::string>(root, "distortion_model", "plumb_bob")
-                                  : std::string("plumb_bob");
-    if (model != "plumb_bob") {
-      throw InputError(path, "distortion_model", "plumb_bob (OpenCV k1 k2 p1 p2 k3)", "'" + model + "'");
-    }
-    if (root["distortion_coefficients"]) {
-      const YAML::Node data = fields.Require(root["distortion_coefficients"], "data");
-      if (!data.IsSequence() || data.size() > 5) {
-        throw InputError(path, "distortion_coefficients.data", "a list of up to 5 numbers", Describe(data));
+    ReadYaml(path, [&](const YAML::Node& root) {
+      const Fields fields(path, "");
+      k.width = fields.Get<int>(root, "image_width", "an integer number of pixels");
+      k.height = fields.Get<int>(root, "image_height", "an integer number of pixels");
+      const YAML::Node matrix = fields.Require(root, "camera_matrix");
+      std::vector<double> m = fields.Numbers(fields.Require(matrix, "data"), "camera_matrix.data", 9);
+      k.fx = m[0];
+      k.fy = m[4];
+      k.cx = m[2];
+      k.cy = m[5];
+      const std::string model = root["distortion_model"]
+                                    ? fields.Get<std::string>(root, "distortion_model", "plumb_bob")
+                                    : std::string("plumb_bob");
+      if (model != "plumb_bob") {
+        throw InputError(path, "distortion_model", "plumb_bob (OpenCV k1 k2 p1 p2 k3)", "'" + model + "'");
       }
-      std::vector<double> d = fields.Numbers(data, "distortion_coefficients.data", data.size());
-      for (size_t i = 0; i < d.size(); ++i) k.distortion[i] = d[i];
-      k.distortion_model = d.empty() ? DistortionModel::kNone : DistortionModel::kOpenCv;
-    }
+      if (root["distortion_coefficients"]) {
+        const YAML::Node data = fields.Require(root["distortion_coefficients"], "data");
+        if (!data.IsSequence() || data.size() > 5) {
+          throw InputError(path, "distortion_coefficients.data", "a list of up to 5 numbers", Describe(data));
+        }
+        std::vector<double> d = fields.Numbers(data, "distortion_coefficients.data", data.size());
+        for (size_t i = 0; i < d.size(); ++i) k.distortion[i] = d[i];
+        k.distortion_model = d.empty() ? DistortionModel::kNone : DistortionModel::kOpenCv;
+      }
+    });
   }
   k.Check(path);
   return k;

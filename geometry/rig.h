@@ -29,6 +29,8 @@ struct RigCamera {
   std::map<int64_t, Eigen::Isometry3d> world_from_camera_per_frame;
   // Where the per-frame poses live, relative to the rig file's folder (written back by WriteRig).
   std::string poses_file;
+  // The pose file's path as ReadRig opened it (for messages; empty for rigs made in memory).
+  std::string poses_path;
 
   bool is_moving() const { return !static_world_from_camera.has_value(); }
   // The camera pose at `frame`. Throws InputError naming the poses file when a moving camera has no pose there.

@@ -202,7 +202,10 @@ Episode OpenRobomimicEpisode(const std::string& file, const std::string& demo, c
   H5::Exception::dontPrint();
   try {
     const H5::H5File h5(file, H5F_ACC_RDONLY);
-    if (!h5.nameExists("data") || !h5.nameExists(group)) throw InputError(file, group, "a robomimic demo group", "none");
+    if (!h5.nameExists("data")) {
+      throw InputError(file, "data", "robomimic's group of demos (data/demo_N)", "none (not a robomimic file)");
+    }
+    if (!h5.nameExists(group)) throw InputError(file, group, "a robomimic demo group", "none");
     nlohmann::json info;
     try {
       info = nlohmann::json::parse(StringAttribute(h5.openGroup(group), file + ": " + group, "camera_info"));

@@ -6,6 +6,8 @@ set -euo pipefail
 PACKAGES=(
   # toolchain
   build-essential cmake ninja-build pkg-config ccache git
+  # the sanitizer and fuzzing job (scripts/sanitize.sh): clang with its AddressSanitizer, UBSan and libFuzzer runtimes
+  clang libclang-rt-14-dev
   # libraries of the design card
   libeigen3-dev libopencv-dev libceres-dev libpcl-dev libcgal-dev liboctomap-dev libapriltag-dev
   libhdf5-dev libmujoco-dev libtorch-dev libcli11-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev

@@ -58,11 +58,14 @@ for points, count, ours, static in (("moving", 331, 0.5626, 0.1053), ("occluded"
     assert abs(s["camera_mean"]["average_jaccard"] - static) < 0.0005, (points, s["camera_mean"])
 PY
 cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
+cp "$tmp/a/summary.json" "$tmp/a_summary.json"
 must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
-check "annotate started again keeps the tracks and the overlays (nothing redone)" "$python" - "$tmp/a" <<'PY'
+check "annotate started again keeps the tracks, the viewer and the overlays (nothing redone), its summary keeps their numbers" \
+  "$python" - "$tmp/a" "$tmp/a_summary.json" <<'PY'
 import json, sys
-s = json.load(open(sys.argv[1] + "/summary.json"))
-assert s["track"] == "kept from an earlier run" and s["overlay"]["files_written"] == 0, (s["track"], s["overlay"])
+s, first = json.load(open(sys.argv[1] + "/summary.json")), json.load(open(sys.argv[2]))
+assert s["track"] == first["track"] and s["view"] == first["view"], (s["track"], first["track"])
+assert s["overlay"]["files_written"] == 0, s["overlay"]
 PY
 check "... and the kept tracks file is byte-identical" cmp -s "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
 expect_bad_input "annotate refuses a folder made with other options" "those of an earlier run" "" -- \
@@ -210,7 +213,7 @@ with open(out + "/cam0.mp4", "rb") as f:
     head = f.read(4096)
 assert b"ftyp" in head[:16] and b"avc1" in open(out + "/cam0.mp4", "rb").read(), "not an H.264 MP4"
 PY
-expect_bad_input "viz: tracks of another episode" "expected 60 frames (as the tracks), found 12" "$tmp/vbad" -- \
+expect_bad_input "viz: tracks of another episode" "gt_tracks.h5: frames: expected 12 frames (as episode samples/synthetic_tabletop), found 60" "$tmp/vbad" -- \
   viz samples/synthetic_tabletop "$pick/gt_tracks.h5" -o "$tmp/vbad"
 without_masks samples/synthetic_tabletop "$tmp/nomask_episode" rig.yaml
 expect_bad_input "annotate --masks episode on an episode without masks" "masks for every camera" "" -- \

@@ -52,6 +52,14 @@ void Tracks::Check(const std::string& where) const {
                 "[C, T, N] with C=" + std::to_string(camera_names.size()) + ", " + t_n);
   }
   if (!frame_numbers.empty()) RequireSize(where, "frame_numbers", frame_numbers.size(), num_frames, "[T]");
+  for (size_t t = 1; t < frame_numbers.size(); ++t) {
+    if (frame_numbers[t] <= frame_numbers[t - 1]) {
+      throw InputError(where, "frame_numbers", "increasing frame numbers",
+                       frame_numbers[t] == frame_numbers[t - 1] ? std::to_string(frame_numbers[t]) + " twice"
+                                                                : std::to_string(frame_numbers[t]) + " after " +
+                                                                      std::to_string(frame_numbers[t - 1]));
+    }
+  }
   if (!timestamps_s.empty()) RequireSize(where, "timestamps_s", timestamps_s.size(), num_frames, "[T]");
   for (size_t i = 0; i < points.size(); ++i) {
     if (!std::isfinite(points[i])) {

@@ -2,6 +2,7 @@
 
 #include <cstring>
 #include <filesystem>
+#include <memory>
 
 #include <H5Cpp.h>
 
@@ -191,13 +192,24 @@ Tracks ReadTracks(const std::string& path) {
   if (H5::H5File::isHdf5(path) <= 0) throw InputError(path, "file", "an HDF5 tracks file", "not an HDF5 file");
   Tracks tracks;
   try {
-    H5::H5File file(path, H5F_ACC_RDONLY);
+    std::unique_ptr<H5::H5File> opened;
+    try {
+      opened = std::make_unique<H5::H5File>(path, H5F_ACC_RDONLY);
+    } catch (const H5::Exception&) {
+      throw InputError(path, "file", "an HDF5 tracks file", "a truncated or corrupt HDF5 file (the library cannot open it)");
+    }
+    H5::H5File& file = *opened;
     const Reader reader(path, file);
     if (!file.attrExists("format_version")) {
       throw InputError(path, "attribute format_version", "an integer attribute", "none");
     }
     int version = 0;
-    file.openAttribute("format_version").read(H5::PredType::NATIVE_INT, &version);
+    const H5::Attribute version_attribute = file.openAttribute("format_version");
+    if (version_attribute.getTypeClass() != H5T_INTEGER) {
+      throw InputError(path, "attribute format_version", "an integer attribute",
+                       version_attribute.getTypeClass() == H5T_STRING ? "a string" : "another type");
+    }
+    version_attribute.read(H5::PredType::NATIVE_INT, &version);
     if (version != kTracksFormatVersion) {
       throw InputError(path, "attribute format_version", std::to_string(kTracksFormatVersion), std::to_string(version));
     }

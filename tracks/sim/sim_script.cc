@@ -11,63 +11,94 @@
 
 namespace p4d {
 
-SimMotionScript ReadMotionScript(const std::string& path) {
-  const YAML::Node root = LoadYaml(path);
-  const Fields fields(path, "");
-  if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
-  const std::set<std::string> known = {"format_version", "fps", "duration_s", "keyframes", "grasps"};
-  for (const auto& entry : root) {
+namespace {
+
+// A script runs at most this many states (fps x duration_s): 10^7 is 46 hours at 60 fps.
+constexpr double kMaxStates = 1e7;
+
+// Every key of `node` is one of `known` (listed in the message).
+void RequireKnownKeys(const std::string& path, const Fields& fields, const YAML::Node& node,
+                      const std::vector<std::string>& known) {
+  if (!node.IsMap()) return;
+  std::string list;
+  for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+  for (const auto& entry : node) {
     const std::string key = entry.first.as<std::string>();
-    if (!known.count(key)) throw InputError(path, key, "one of format_version, fps, duration_s, keyframes, grasps",
-                                            "an unknown field");
-  }
-  const int version = fields.Get<int>(root, "format_version", "an integer");
-  if (version != 1) throw InputError(path, "format_version", "1", std::to_string(version));
-  SimMotionScript script;
-  script.fps = fields.Get<double>(root, "fps", "a number of frames per second");
-  if (!(script.fps > 0 && script.fps <= 1000)) {
-    throw InputError(path, "fps", "a frame rate in (0, 1000]", std::to_string(script.fps));
-  }
-  if (root["duration_s"]) script.duration_s = fields.Get<double>(root, "duration_s", "seconds");
-  const YAML::Node keyframes = fields.Require(root, "keyframes");
-  if (!keyframes.IsSequence() || keyframes.size() == 0) {
-    throw InputError(path, "keyframes", "a non-empty list", Describe(keyframes));
-  }
-  for (size_t i = 0; i < keyframes.size(); ++i) {
-    const Fields item(path, "keyframes[" + std::to_string(i) + "]");
-    SimKeyframe keyframe;
-    keyframe.time_s = item.Get<double>(keyframes[i], "t", "a time in seconds");
-    if (i > 0 && !(keyframe.time_s > script.keyframes.back().time_s)) {
-      throw InputError(path, item.Name("t"), "a time after the previous keyframe's",
-                       std::to_string(keyframe.time_s));
+    if (std::find(known.begin(), known.end(), key) == known.end()) {
+      throw InputError(path, fields.Name(key), "one of " + list, "an unknown field");
     }
-    const YAML::Node joints = item.Require(keyframes[i], "joints");
-    if (!joints.IsMap()) throw InputError(path, item.Name("joints"), "a mapping joint: value", Describe(joints));
-    for (const auto& entry : joints) {
-      const std::string joint = entry.first.as<std::string>();
-      keyframe.joints.emplace_back(joint, item.As<double>(entry.second, "joints." + joint, "a number"));
-    }
-    script.keyframes.push_back(keyframe);
   }
-  if (const YAML::Node grasps = root["grasps"]) {
-    if (!grasps.IsSequence()) throw InputError(path, "grasps", "a list", Describe(grasps));
-    for (size_t i = 0; i < grasps.size(); ++i) {
-      const Fields item(path, "grasps[" + std::to_string(i) + "]");
-      SimGrasp grasp;
-      grasp.body = item.Get<std::string>(grasps[i], "body", "a body name");
-      grasp.gripper = item.Get<std::string>(grasps[i], "gripper", "a body name");
-      grasp.from_s = item.Get<double>(grasps[i], "from_s", "a time in seconds");
-      grasp.to_s = item.Get<double>(grasps[i], "to_s", "a time in seconds");
-      if (!(grasp.to_s > grasp.from_s)) {
-        throw InputError(path, item.Name("to_s"), "a time after from_s (" + std::to_string(grasp.from_s) + ")",
-                         std::to_string(grasp.to_s));
+}
+
+}  // namespace
+
+SimMotionScript ReadMotionScript(const std::string& path) {
+  return ReadYaml(path, [&](const YAML::Node& root) -> SimMotionScript {
+    const Fields fields(path, "");
+    if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
+    RequireKnownKeys(path, fields, root, {"format_version", "fps", "duration_s", "keyframes", "grasps"});
+    const int version = fields.Get<int>(root, "format_version", "an integer");
+    if (version != 1) throw InputError(path, "format_version", "1", std::to_string(version));
+    SimMotionScript script;
+    script.fps = fields.Get<double>(root, "fps", "a number of frames per second");
+    if (!(script.fps > 0 && script.fps <= 1000)) {
+      throw InputError(path, "fps", "a frame rate in (0, 1000]", std::to_string(script.fps));
+    }
+    if (root["duration_s"]) {
+      script.duration_s = fields.Get<double>(root, "duration_s", "seconds");
+      if (!(script.duration_s > 0 && script.duration_s * script.fps <= kMaxStates)) {
+        throw InputError(path, "duration_s",
+                         "a positive duration of at most " + std::to_string(static_cast<int64_t>(kMaxStates)) +
+                             " states (duration_s x fps)",
+                         fields.As<std::string>(root["duration_s"], "duration_s", "seconds"));
       }
-      script.grasps.push_back(grasp);
     }
-  }
-  if (script.duration_s == 0) script.duration_s = script.keyframes.back().time_s;
-  if (!(script.duration_s > 0)) throw InputError(path, "duration_s", "a positive duration", "0");
-  return script;
+    const YAML::Node keyframes = fields.Require(root, "keyframes");
+    if (!keyframes.IsSequence() || keyframes.size() == 0) {
+      throw InputError(path, "keyframes", "a non-empty list", Describe(keyframes));
+    }
+    for (size_t i = 0; i < keyframes.size(); ++i) {
+      const Fields item(path, "keyframes[" + std::to_string(i) + "]");
+      RequireKnownKeys(path, item, keyframes[i], {"t", "joints"});
+      SimKeyframe keyframe;
+      keyframe.time_s = item.Get<double>(keyframes[i], "t", "a time in seconds");
+      if (i > 0 && !(keyframe.time_s > script.keyframes.back().time_s)) {
+        throw InputError(path, item.Name("t"), "a time after the previous keyframe's",
+                         std::to_string(keyframe.time_s));
+      }
+      const YAML::Node joints = item.Require(keyframes[i], "joints");
+      if (!joints.IsMap()) throw InputError(path, item.Name("joints"), "a mapping joint: value", Describe(joints));
+      for (const auto& entry : joints) {
+        const std::string joint = entry.first.as<std::string>();
+        keyframe.joints.emplace_back(joint, item.As<double>(entry.second, "joints." + joint, "a number"));
+      }
+      script.keyframes.push_back(keyframe);
+    }
+    if (const YAML::Node grasps = root["grasps"]) {
+      if (!grasps.IsSequence()) throw InputError(path, "grasps", "a list", Describe(grasps));
+      for (size_t i = 0; i < grasps.size(); ++i) {
+        const Fields item(path, "grasps[" + std::to_string(i) + "]");
+        RequireKnownKeys(path, item, grasps[i], {"body", "gripper", "from_s", "to_s"});
+        SimGrasp grasp;
+        grasp.body = item.Get<std::string>(grasps[i], "body", "a body name");
+        grasp.gripper = item.Get<std::string>(grasps[i], "gripper", "a body name");
+        grasp.from_s = item.Get<double>(grasps[i], "from_s", "a time in seconds");
+        grasp.to_s = item.Get<double>(grasps[i], "to_s", "a time in seconds");
+        if (!(grasp.to_s > grasp.from_s)) {
+          throw InputError(path, item.Name("to_s"), "a time after from_s (" + std::to_string(grasp.from_s) + ")",
+                           std::to_string(grasp.to_s));
+        }
+        script.grasps.push_back(grasp);
+      }
+    }
+    if (script.duration_s == 0) script.duration_s = script.keyframes.back().time_s;
+    if (!(script.duration_s > 0 && script.duration_s * script.fps <= kMaxStates)) {
+      throw InputError(path, "keyframes", "a last keyframe time in (0, " +
+                       std::to_string(static_cast<int64_t>(kMaxStates)) + " / fps] s (the script's duration)",
+                       std::to_string(script.duration_s));
+    }
+    return script;
+  });
 }
 
 namespace {

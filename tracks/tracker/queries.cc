@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <sstream>
 #include <limits>
 
 #include "core/error.h"
@@ -188,24 +190,39 @@ using tracker::ReadMaskValues;
 using tracker::Vec3;
 
 std::vector<PixelQuery> ReadPixelQueries(const std::string& path) {
+  static const char* const kColumns[] = {"camera", "frame", "u", "v"};
   std::vector<PixelQuery> pixel_queries;
   ForEachDataLine(path, [&](int line_number, const std::string& line) {
-    const std::string where = path + ":" + std::to_string(line_number);
-    const size_t comma = line.find(',');
-    if (comma == std::string::npos) {
-      throw InputError(where, "row", "camera,frame,u,v (camera name, frame index, pixel x, pixel y)", line);
+    const std::string where = "line " + std::to_string(line_number);
+    std::vector<std::string> fields;
+    std::istringstream row(line);
+    for (std::string field; std::getline(row, field, ',');) fields.push_back(Trim(field));
+    if (!line.empty() && line.back() == ',') fields.push_back("");
+    if (fields.size() != 4) {
+      throw InputError(path, where, "4 fields camera,frame,u,v", std::to_string(fields.size()));
     }
-    PixelQuery query;
-    query.camera = Trim(line.substr(0, comma));
-    if (query.camera == "camera") return;  // the header row
-    const std::vector<double> numbers = ParseNumbers(path, line_number, line.substr(comma + 1));
-    if (numbers.size() != 3 || numbers[0] != std::floor(numbers[0])) {
-      throw InputError(where, "row", "camera,frame,u,v with an integer frame", line);
+    // A header row: the first line naming the columns, in this order.
+    if (pixel_queries.empty() && std::find(fields.begin(), fields.end(), "camera") != fields.end()) {
+      if (fields != std::vector<std::string>{"camera", "frame", "u", "v"}) {
+        throw InputError(path, where + ": header", "camera,frame,u,v", "'" + line + "'");
+      }
+      return;
+    }
+    double numbers[3];
+    for (int i = 0; i < 3; ++i) {
+      char* end = nullptr;
+      numbers[i] = std::strtod(fields[i + 1].c_str(), &end);
+      if (fields[i + 1].empty() || *end != '\0' || !std::isfinite(numbers[i])) {
+        throw InputError(path, where + ": " + kColumns[i + 1], "a number", "'" + fields[i + 1] + "'");
+      }
     }
     // Ranges as numbers first: a huge value would wrap when made an int.
-    if (!(numbers[0] >= 0 && numbers[0] <= std::numeric_limits<int>::max())) {
-      throw InputError(where, "frame", "a frame index >= 0", line);
+    if (!(numbers[0] >= 0 && numbers[0] <= std::numeric_limits<int>::max() && numbers[0] == std::floor(numbers[0]))) {
+      throw InputError(path, "query " + std::to_string(pixel_queries.size() + 1) + ": frame",
+                       "a whole frame index >= 0", "'" + fields[1] + "'");
     }
+    PixelQuery query;
+    query.camera = fields[0];
     query.frame = static_cast<int>(numbers[0]);
     query.u = numbers[1];
     query.v = numbers[2];
