@@ -232,6 +232,7 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
 // What a finished worker left: its status, the last error line of its log as the error, annotate's track summary.
 void Finish(const BatchArgs& args, int wait_status, EntryState* s) {
   const bool ok = WIFEXITED(wait_status) && WEXITSTATUS(wait_status) == 0;
+  s->error.clear();  // an earlier attempt's error (a rerun of a failed or killed entry) is not this one's
   if (ok && fs::exists(SummaryPath(args, s->entry))) {
     s->status = "done";
     s->track = TrackSummary(SummaryPath(args, s->entry));

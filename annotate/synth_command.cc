@@ -28,6 +28,8 @@ void RunSynth(const SynthArgs& args) {
   const fs::path stamp = folder / "synth_options.json";
   // Resuming: a folder started with the same options keeps its finished images; other options are refused so that
   // two scenes are never mixed.
+  // A run killed while writing the stamp leaves only its temporary file: removed, the folder counts as empty.
+  if (fs::exists(folder)) RemoveStaleTemporaries(stamp.string());
   if (fs::exists(stamp)) {
     const nlohmann::json previous = nlohmann::json::parse(ReadFileToString(stamp.string()), nullptr, false);
     if (previous != options) {

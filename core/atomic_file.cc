@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cerrno>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -43,8 +45,12 @@ void RemoveStaleTemporaries(const fs::path& folder, const std::string& prefix) {
        it.increment(error)) {
     const std::string name = it->path().filename().string();
     if (name.size() <= prefix.size() || name.compare(0, prefix.size(), prefix) != 0) continue;
-    const std::string pid_text = name.substr(prefix.size());
-    if (pid_text.find_first_not_of("0123456789") != std::string::npos || pid_text.size() > 9) continue;
+    // The process id, maybe followed by an extension (a temporary file written by a library that picks the format
+    // by the name, e.g. "overlay.avi.tmp.host.123.avi").
+    const std::string rest = name.substr(prefix.size());
+    const size_t digits = rest.find_first_not_of("0123456789");
+    const std::string pid_text = rest.substr(0, digits);
+    if (pid_text.empty() || pid_text.size() > 9 || (digits != std::string::npos && rest[digits] != '.')) continue;
     const pid_t pid = static_cast<pid_t>(std::stol(pid_text));
     if (::kill(pid, 0) != 0 && errno == ESRCH) {
       std::error_code ignored;
@@ -52,6 +58,20 @@ void RemoveStaleTemporaries(const fs::path& folder, const std::string& prefix) {
     }
   }
 }
+
+// The interruption tests' fault injection (tests/interrupt_test.sh): P4D_KILL_AT_COMMIT=N kills this process with
+// SIGKILL at its N-th commit, after the temporary file is complete and before the rename;
+// P4D_KILL_AFTER_COMMIT=N right after the N-th rename. Unset (always, outside those tests): no effect.
+int64_t CommitFaultAt(const char* variable) {
+  const char* value = std::getenv(variable);
+  return value != nullptr ? std::atoll(value) : 0;
+}
+
+void MaybeKill(int64_t at, int64_t commit) {
+  if (at > 0 && commit == at) ::kill(::getpid(), SIGKILL);
+}
+
+std::atomic<int64_t> g_commits{0};
 
 }  // namespace
 
@@ -91,10 +111,15 @@ void AtomicFile::Commit() {
   if (!fs::exists(temp_path_)) {
     throw InputError(final_path_, "output", "a written temporary file", "none at '" + temp_path_ + "'");
   }
+  static const int64_t kill_at = CommitFaultAt("P4D_KILL_AT_COMMIT");
+  static const int64_t kill_after = CommitFaultAt("P4D_KILL_AFTER_COMMIT");
+  const int64_t commit = ++g_commits;
+  MaybeKill(kill_at, commit);
   if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0) {
     throw InputError(final_path_, "output", "a successful rename", std::strerror(errno));
   }
   committed_ = true;
+  MaybeKill(kill_after, commit);
 }
 
 void WriteFileAtomically(const std::string& path, const std::string& contents) {

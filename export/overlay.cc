@@ -8,6 +8,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <nlohmann/json.hpp>
 #include <opencv2/videoio.hpp>
 
 #include "core/atomic_file.h"
@@ -39,7 +40,8 @@ struct CameraDrawing {
   std::vector<Projection> projections;  // [T, shown]
   std::string video_path;
   std::vector<std::string> still_paths;
-  bool complete = false;  // video and stills already there
+  std::string stats_path;  // the camera's drawn shares, written before its video: a resumed run reports them
+  bool complete = false;  // video, stills and stats already there
   double visible_sum = 0, inside_sum = 0;
 };
 
@@ -234,7 +236,8 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     }
     summary.files.push_back(d.video_path);
     summary.files.insert(summary.files.end(), d.still_paths.begin(), d.still_paths.end());
-    d.complete = fs::exists(d.video_path);
+    d.stats_path = (fs::path(out_folder) / (camera.name + ".stats.json")).string();
+    d.complete = fs::exists(d.video_path) && fs::exists(d.stats_path);
     for (const std::string& p : d.still_paths) d.complete = d.complete && fs::exists(p);
     drawings.push_back(std::move(d));
   }
@@ -293,12 +296,21 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     }
   }
   for (size_t k = 0; k < drawings.size(); ++k) {
-    if (!videos[k]) continue;
-    videos[k]->Finish();
-    ++summary.files_written;
-    summary.cameras.push_back(episode.rig.cameras[drawings[k].camera].name);
-    summary.visible_drawn_fraction.push_back(drawings[k].visible_sum / T);
-    summary.inside_fraction.push_back(drawings[k].inside_sum / T);
+    const CameraDrawing& d = drawings[k];
+    nlohmann::json stats;
+    if (videos[k]) {
+      stats = {{"visible_drawn_fraction", d.visible_sum / T}, {"inside_fraction", d.inside_sum / T}};
+      WriteFileAtomically(d.stats_path, stats.dump() + "\n");  // before the video it describes
+      videos[k]->Finish();
+      ++summary.files_written;
+    } else if (d.complete) {
+      stats = nlohmann::json::parse(ReadFileToString(d.stats_path));
+    } else {
+      continue;
+    }
+    summary.cameras.push_back(episode.rig.cameras[d.camera].name);
+    summary.visible_drawn_fraction.push_back(stats["visible_drawn_fraction"].get<double>());
+    summary.inside_fraction.push_back(stats["inside_fraction"].get<double>());
   }
   if (all_video) {
     all_video->Finish();

@@ -12,6 +12,8 @@ set(P4D_END_TO_END
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
   slurm:array slurm:cancel
   view:page view:moving view:annotate
+  interrupt:annotate interrupt:segment interrupt:track interrupt:render interrupt:synth interrupt:calibrate
+  interrupt:train interrupt:batch
   bad_input:image_empty bad_input:image_huge_header bad_input:frame_name_digits bad_input:rig_huge_size
   bad_input:rig_tiny_focal bad_input:target_huge_drawing bad_input:annotate_output_file
   bad_input:annotate_output_episode bad_input:lift_output_input bad_input:lift_output_input_symlink

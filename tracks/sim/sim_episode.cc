@@ -1,5 +1,6 @@
 #include "tracks/sim/sim_episode.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -174,6 +175,8 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   fs::create_directories(folder);
   const fs::path marker = fs::path(folder) / ".p4d_render";
   const std::string fingerprint = Fingerprint(states, options, names);
+  // A run killed while writing the marker leaves only its temporary file: removed, the folder counts as empty.
+  RemoveStaleTemporaries(marker.string());
   if (fs::exists(marker)) {
     if (ReadFileToString(marker.string()) != fingerprint) {
       throw InputError(folder + ": holds an episode rendered from other states or options (" + marker.string() +
@@ -212,7 +215,14 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
       const fs::path rgb_path = camera_folder / "rgb" / (std::string(stem) + "." + rgb_extension);
       const fs::path depth_path = camera_folder / "depth" / (std::string(stem) + ".png");
       const fs::path mask_path = camera_folder / "mask" / (std::string(stem) + ".png");
-      if (fs::exists(rgb_path) && fs::exists(depth_path) && fs::exists(mask_path)) continue;
+      if (fs::exists(rgb_path) && fs::exists(depth_path) && fs::exists(mask_path)) {
+        // Kept from an interrupted run: its depth still counts in the summary, as if rendered now.
+        const DepthImage kept = LoadDepthImage(depth_path.string());
+        valid[k] += static_cast<double>(std::count_if(kept.data.begin(), kept.data.end(),
+                                                      [](uint16_t units) { return units != 0; })) / kept.data.size();
+        ++views[k];
+        continue;
+      }
       const auto start = std::chrono::steady_clock::now();
       SimImages images = renderer.Render(cameras[k]);
       render_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,0 +1,125 @@
+#!/usr/bin/env bash
+# Interruption (issue 18): each long command is killed with SIGKILL at chosen points — by fault injection exactly
+# between a temporary file's completion and its rename (P4D_KILL_AT_COMMIT=N, core/atomic_file.cc) and right after
+# a rename (P4D_KILL_AFTER_COMMIT=N) — then run again with the same arguments. The outputs must equal those of an
+# uninterrupted run: the same files (no temporary file or other leftover), byte-identical except the JSON fields
+# docs/reliability.md lists as timing. One section per command. Usage: tests/interrupt_test.sh PATH_TO_P4D
+set -uo pipefail
+p4d=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
+root=$(cd "$(dirname "$0")/.." && pwd)
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+source "$root/tests/lib.sh"
+python=/usr/bin/python3
+cd "$root"
+
+# same_outputs REFERENCE FOLDER: the same file list, every file byte-identical, JSON files equal once the timing
+# fields (docs/reliability.md) are dropped.
+same_outputs() {
+  "$python" - "$1" "$2" <<'PY'
+import json, os, sys
+# Timing, and fields that describe the run rather than its outputs (what this run wrote, where it started).
+TIMING = {"seconds", "wall_s", "elapsed_s", "peak_memory_mb", "frames_per_second", "steps_per_second",
+          "train_seconds", "seconds_per_step", "ms_per_step", "ms_per_render", "files_written", "frames_rendered",
+          "start_step"}
+# libtorch writes its optimizer archive with bytes that differ between two uninterrupted runs too: compared by
+# the training it resumes (losses.csv, model.pt, policy.pt), not byte for byte.
+# A batch's logs/KEY.log is the worker's own account of its run (a resumed entry logs fewer stages).
+UNSTABLE = {"checkpoint/optimizer.pt", "logs/ep_a.log", "logs/ep_b.log"}
+def files(root):
+    out = {}
+    for folder, _, names in os.walk(root):
+        for name in names:
+            path = os.path.join(folder, name)
+            out[os.path.relpath(path, root)] = path
+    return out
+def strip(value):
+    if isinstance(value, dict):
+        return {k: strip(v) for k, v in value.items() if k not in TIMING}
+    if isinstance(value, list):
+        return [strip(v) for v in value]
+    return value
+a, b = files(sys.argv[1]), files(sys.argv[2])
+if sorted(a) != sorted(b):
+    sys.exit("file lists differ: only in the reference %s, only after the kill %s"
+             % (sorted(set(a) - set(b)), sorted(set(b) - set(a))))
+for name in sorted(a):
+    x, y = open(a[name], "rb").read(), open(b[name], "rb").read()
+    if x == y or name in UNSTABLE:
+        continue
+    if name.endswith(".json") and strip(json.loads(x)) == strip(json.loads(y)):
+        continue
+    sys.exit("%s differs" % name)
+PY
+}
+
+# interrupted NAME OUTPUT POINTS -- ARGS...: the command p4d ARGS (@OUT@ standing for OUTPUT, a folder) run
+# uninterrupted (then moved to OUTPUT.ref), then for each point ("at:N" or "after:N") killed there and run again; OUTPUT must then equal the
+# reference. A point past the command's last commit is a run that completes: then the check is plain determinism.
+interrupted() {
+  local name=$1 output=$2 points=$3
+  shift 4
+  in_section || return 0
+  local args=("${@//@OUT@/$output}")
+  # The reference at the same path (outputs record their command line), then moved aside.
+  rm -rf "$output" "$output.ref"
+  case " ${args[*]} " in *" $output/"*) mkdir -p "$output" ;; esac
+  must "$p4d" "${args[@]}" >/dev/null 2>&1
+  mv "$output" "$output.ref"
+  local point variable count rc
+  for point in $points; do
+    variable=P4D_KILL_AT_COMMIT
+    [ "${point%%:*}" = after ] && variable=P4D_KILL_AFTER_COMMIT
+    count=${point#*:}
+    rm -rf "$output"
+    case " ${args[*]} " in *" $output/"*) mkdir -p "$output" ;; esac  # a file inside OUTPUT: the folder exists
+    env "$variable=$count" "$p4d" "${args[@]}" >/dev/null 2>&1
+    rc=$?
+    # batch: its workers inherit the variable; a killed worker is a failed entry (exit 3), the batch itself goes on.
+    check "$name: killed at $point (exit 137 = SIGKILL; batch: a worker killed, exit 3)" test "$rc" -eq 137 -o "$rc" -eq 3
+    must "$p4d" "${args[@]}" >/dev/null 2>&1
+    check "$name: killed at $point, run again: the outputs of an uninterrupted run" same_outputs "$output.ref" "$output"
+  done
+}
+
+section annotate
+interrupted "annotate" "$tmp/annotate" "at:1 after:1 at:3 at:8 at:11" -- \
+  annotate samples/synthetic_tabletop -o @OUT@ --num-points 64 --overlay-num-stills 1 --overlay-codec mjpeg
+
+section segment
+# Killed before its masks are moved into place (its last step; existing masks are never overwritten).
+interrupted "segment" "$tmp/segment" "at:1 at:7 at:20" -- segment samples/synthetic_tabletop -o @OUT@
+
+section track
+# One tracks file and its summary, in the output folder.
+interrupted "track" "$tmp/track" "at:1 after:1 at:2" -- \
+  track samples/synthetic_tabletop -o @OUT@/tracks.h5 --num-points 64
+
+section render
+if in_section; then head -n 7 samples/tabletop_pick/states.csv >"$tmp/states.csv"; fi
+interrupted "simulate render" "$tmp/render" "at:1 after:1 at:4 at:12" -- \
+  simulate render samples/scenes/tabletop_pick.xml "$tmp/states.csv" -o @OUT@ --image-format jpg --width 160 \
+  --height 120
+
+section synth
+interrupted "synth" "$tmp/synth" "at:1 after:1 at:9" -- synth @OUT@ --width 64 --height 48 --num-frames 4
+
+section calibrate
+interrupted "calibrate" "$tmp/calibrate" "at:1 after:1" -- \
+  calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+  -o @OUT@/rig.yaml --report-views 1
+
+section train
+interrupted "train" "$tmp/train" "at:1 at:3 after:4 at:6" -- \
+  train samples/tabletop_pick --tracks-file gt_tracks.h5 --hidden-dim 32 --window-num-points 64 --batch-size 4 \
+  --seed 3 -o @OUT@ --steps 6 --checkpoint-every 2
+
+section batch
+if in_section; then
+  mkdir -p "$tmp/data"
+  for name in ep_a ep_b; do cp -r samples/synthetic_tabletop "$tmp/data/$name"; done
+  printf '[annotate]\noverlay-num-stills = 0\nnum-points = 64\noverlay-codec = mjpeg\nno-view = true\n' >"$tmp/a.ini"
+fi
+interrupted "batch" "$tmp/batch" "at:1 after:2 at:5 at:9" -- batch "$tmp/data" -o @OUT@ --annotate-options "$tmp/a.ini"
+
+finish
