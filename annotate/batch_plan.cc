@@ -80,7 +80,7 @@ std::vector<int> ParseDemoNumbers(const std::string& where, const std::string& t
   std::vector<int> numbers;
   std::istringstream words(text);
   std::string word;
-  static const std::regex kNumber("[0-9]+");
+  static const std::regex kNumber("[0-9]{1,9}");  // fits an int
   while (words >> word) {
     if (!std::regex_match(word, kNumber)) throw InputError(where, "demos", "demo numbers", "'" + word + "'");
     numbers.push_back(std::stoi(word));
@@ -195,7 +195,7 @@ std::vector<std::string> ListHdf5Demos(const std::string& path) {
     H5::H5File file(path, H5F_ACC_RDONLY);
     if (file.nameExists("data")) {
       const H5::Group data = file.openGroup("data");
-      static const std::regex kDemo("demo_([0-9]+)");
+      static const std::regex kDemo("demo_([0-9]{1,9})");  // fits an int
       for (hsize_t i = 0; i < data.getNumObjs(); ++i) {
         const std::string name = data.getObjnameByIdx(i);
         std::smatch match;
@@ -248,7 +248,7 @@ std::vector<BatchEntry> ReadBatchEntries(const std::string& input) {
 }
 
 Shard ParseShard(const std::string& text, const std::string& flag) {
-  static const std::regex kShard("([0-9]+)/([0-9]+)");
+  static const std::regex kShard("([0-9]{1,9})/([0-9]{1,9})");  // each fits an int
   std::smatch match;
   if (std::regex_match(text, match, kShard)) {
     const Shard shard{std::stoi(match[1]), std::stoi(match[2])};

@@ -254,6 +254,7 @@ nlohmann::json CameraReport(const CameraCalibration& camera, const CameraCalibra
       {"views_without_target", camera.views_without_target},
       {"observations", camera.observations},
       {"outliers", camera.outliers},
+      {"outlier_threshold_px", camera.outlier_threshold_px},
       {"intrinsics", {{"fx", k.fx}, {"fy", k.fy}, {"cx", k.cx}, {"cy", k.cy},
                       {"distortion_k1_k2_p1_p2_k3", k.distortion}}},
       {"intrinsics_std", {{"fx", s[0]}, {"fy", s[1]}, {"cx", s[2]}, {"cy", s[3]},
@@ -301,8 +302,8 @@ void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, c
     rows.emplace_back();
     cameras.push_back(CameraReport(camera, *world_camera, detections, args, report_dir, &rows.back()));
   }
-  SaveColorPng(DrawSummaryPage(fmt::format("p4d calibrate: {} cameras, RMS {:.3f} px (initial {:.3f}), world: {}",
-                                           result.cameras.size(), result.rms_px, result.initial_rms_px,
+  SaveColorPng(DrawSummaryPage(fmt::format("p4d calibrate: {}, RMS {:.3f} px (initial {:.3f}), world: {}",
+                                           Count(result.cameras.size(), "camera"), result.rms_px, result.initial_rms_px,
                                            ChoiceName(kWorldFrameChoices, options.world)),
                                rows),
                (fs::path(report_dir) / "summary.png").string());
@@ -357,7 +358,7 @@ void RunCalibrate(const CalibrateArgs& args) {
                                  camera.intrinsics_std[0], camera.intrinsics.fy, camera.intrinsics_std[1],
                                  camera.outliers));
   }
-  fmt::print("wrote {} ({} cameras, RMS {:.3f} px) and the report in {}\n", args.output, rig.cameras.size(),
+  fmt::print("wrote {} ({}, RMS {:.3f} px) and the report in {}\n", args.output, Count(rig.cameras.size(), "camera"),
              result.rms_px, report_dir);
 }
 

@@ -205,6 +205,10 @@ std::vector<std::string> EpisodeInputs(const Episode& episode) {
   return inputs;
 }
 
+std::string Count(size_t count, const std::string& noun) {
+  return std::to_string(count) + " " + noun + (count == 1 ? "" : "s");
+}
+
 void Log(const std::string& command, const std::string& message) {
   std::fputs(fmt::format("p4d {}: {}\n", command, message).c_str(), stderr);
 }

@@ -86,6 +86,9 @@ class RemoveOnFailure {
 // The files and folder an episode is read from (its folder, rig, lists, masks.yaml, every frame's images).
 std::vector<std::string> EpisodeInputs(const Episode& episode);
 
+// "1 camera", "3 cameras": a count and its noun, singular or plural.
+std::string Count(size_t count, const std::string& noun);
+
 // Logs one line on stderr: "p4d <command>: <message>".
 void Log(const std::string& command, const std::string& message);
 

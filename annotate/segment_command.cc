@@ -82,7 +82,7 @@ void RunSegmentCommand(const SegmentArgs& args) {
   Log("segment", fmt::format("{} values: {} robot bodies, {} rigid and {} other instances; table plane {}",
                              s.values.size(), robot, rigid, s.values.size() - robot - rigid,
                              s.plane_found ? "found" : "not found"));
-  fmt::print("wrote masks for {} cameras x {} frames and masks.yaml under {}\n", s.cameras.size(), s.frames,
+  fmt::print("wrote masks for {} x {} and masks.yaml under {}\n", Count(s.cameras.size(), "camera"), Count(s.frames, "frame"),
              args.output);
 }
 

@@ -83,9 +83,9 @@ void RunRender(const RenderArgs& args) {
                          {"ms_per_render", summary.ms_per_render},
                          {"sensor_model", args.options.sensor.enabled()}};
   WriteSummary(json, args.summary.empty() ? (fs::path(args.output) / "render_summary.json").string() : args.summary);
-  fmt::print("wrote episode {} ({} cameras x {} frames, {}x{}; {} frames rendered now, {:.1f} ms per view)\n",
-             args.output, summary.cameras.size(), summary.num_frames, args.options.render.width,
-             args.options.render.height, summary.frames_rendered, summary.ms_per_render);
+  fmt::print("wrote episode {} ({} x {}, {}x{}; {} rendered now, {:.1f} ms per view)\n",
+             args.output, Count(summary.cameras.size(), "camera"), Count(summary.num_frames, "frame"), args.options.render.width,
+             args.options.render.height, Count(summary.frames_rendered, "frame"), summary.ms_per_render);
 }
 
 // ---- tracks ----

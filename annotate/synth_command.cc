@@ -58,8 +58,8 @@ void RunSynth(const SynthArgs& args) {
   }
   tracks.metadata = {P4D_VERSION, "p4d synth", options.dump(), RigToYaml(scene.rig()), folder.filename().string()};
   WriteTracks(tracks, (folder / "gt_tracks.h5").string());
-  fmt::print("wrote {} ({} cameras x {} frames, {}x{}) and {} ({} ground-truth tracks)\n", folder.string(),
-             scene.rig().cameras.size(), scene.num_frames(), args.options.width, args.options.height,
+  fmt::print("wrote {} ({} x {}, {}x{}) and {} ({} ground-truth tracks)\n", folder.string(),
+             Count(scene.rig().cameras.size(), "camera"), Count(scene.num_frames(), "frame"), args.options.width, args.options.height,
              (folder / "gt_tracks.h5").string(), tracks.num_points);
 }
 

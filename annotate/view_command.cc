@@ -63,8 +63,8 @@ void RunViewCommand(const ViewArgs& args) {
   ProgressBar progress;
   const ViewSummary s = RunView(episode, sets, args.options, ViewerScript(args.viewer_script), args.output, &progress);
   WriteSummary(ViewSummaryJson(s), args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
-  fmt::print("wrote {} ({:.1f} MB: {} frames, {} cameras, {} cloud points)\n", args.output, s.bytes / 1e6, s.frames,
-             s.cameras, s.cloud_points);
+  fmt::print("wrote {} ({:.1f} MB: {}, {}, {} cloud points)\n", args.output, s.bytes / 1e6, Count(s.frames, "frame"),
+             Count(s.cameras, "camera"), s.cloud_points);
 }
 
 }  // namespace

@@ -20,6 +20,11 @@ namespace p4d {
 namespace {
 // Views per camera that calibrateCamera needs to estimate intrinsics (with fixed intrinsics, one is enough).
 constexpr int kMinViewsEstimatingIntrinsics = 3;
+// The least spread of board orientations with which intrinsics are estimated, whatever min_view_angle_deg says:
+// below it the views are copies of one (focal length and distance cannot be told apart).
+constexpr double kMinSpreadEstimatingIntrinsicsDeg = 2.0;
+// MAD to standard deviation of a normal distribution.
+constexpr double kMadToSigma = 1.4826;
 }  // namespace
 
 void CalibrationOptions::Check() const {
@@ -368,7 +373,10 @@ void InitialiseCameras(const CalibrationInput& input, const CalibrationOptions& 
     for (size_t v = 0; v < used.size(); ++v) {
       used[v].camera_from_board = FromRvecTvec(calibration.rvecs[v], calibration.tvecs[v]);
     }
-    CheckViewSpread(camera.name, used, options.min_view_angle_deg);
+    // Estimated intrinsics need some spread whatever --min-view-angle-deg says (13 copies of one image are one view).
+    CheckViewSpread(camera.name, used,
+                    options.fix_intrinsics ? options.min_view_angle_deg
+                                           : std::max(options.min_view_angle_deg, kMinSpreadEstimatingIntrinsicsDeg));
     ProgressAdvance(progress);
   }
   ProgressFinish(progress);
@@ -487,13 +495,34 @@ int BuildAndSolve(const CalibrationOptions& options, RigProblem* rig) {
   return static_cast<int>(summary.iterations.size());
 }
 
-// Marks every observation whose reprojection error exceeds outlier_threshold_px as an outlier; returns how many.
-int RejectOutliers(double outlier_threshold_px, RigProblem* rig) {
+// A camera's outlier threshold: median + outlier_mad_scale x 1.4826 x MAD of its reprojection error norms, at least
+// outlier_threshold_px (so that clean data keeps every point and noisy data is not cut into its own distribution).
+double OutlierThresholdPx(const CalibrationOptions& options, const RigProblem& rig, int c) {
+  std::vector<double> errors;
+  for (size_t v = 0; v < rig.used[c].size(); ++v) {
+    for (size_t i = 0; i < rig.inlier[c][v].size(); ++i) errors.push_back(rig.ResidualPx(c, v, i).norm());
+  }
+  if (errors.empty() || options.outlier_mad_scale <= 0) return options.outlier_threshold_px;
+  auto median = [](std::vector<double> values) {
+    std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+    return values[values.size() / 2];
+  };
+  const double centre = median(errors);
+  std::vector<double> deviations;
+  for (double e : errors) deviations.push_back(std::abs(e - centre));
+  return std::max(options.outlier_threshold_px, centre + options.outlier_mad_scale * kMadToSigma * median(deviations));
+}
+
+// Marks every observation whose reprojection error exceeds its camera's outlier threshold as an outlier (the
+// thresholds into `result`); returns how many.
+int RejectOutliers(const CalibrationOptions& options, RigProblem* rig, CalibrationResult* result) {
   int removed = 0;
   for (int c = 0; c < rig->num_cameras(); ++c) {
+    const double threshold_px = OutlierThresholdPx(options, *rig, c);
+    result->cameras[c].outlier_threshold_px = threshold_px;
     for (size_t v = 0; v < rig->used[c].size(); ++v) {
       for (size_t i = 0; i < rig->inlier[c][v].size(); ++i) {
-        if (rig->ResidualPx(c, v, i).norm() > outlier_threshold_px) {
+        if (rig->ResidualPx(c, v, i).norm() > threshold_px) {
           rig->inlier[c][v][i] = false;
           ++removed;
         }
@@ -511,7 +540,7 @@ void SolveJointly(const CalibrationOptions& options, RigProblem* rig, Calibratio
   ProgressStart(progress, "solve", kSolveSteps);
   result->iterations += BuildAndSolve(options, rig);
   ProgressAdvance(progress);
-  if (RejectOutliers(options.outlier_threshold_px, rig) > 0) result->iterations += BuildAndSolve(options, rig);
+  if (RejectOutliers(options, rig, result) > 0) result->iterations += BuildAndSolve(options, rig);
   ProgressAdvance(progress);
 }
 

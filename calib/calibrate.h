@@ -71,6 +71,7 @@ struct CalibrationOptions {
   double min_view_angle_deg = 10;
   double loss_scale_px = 1.0;
   double outlier_threshold_px = 2.0;
+  double outlier_mad_scale = 5.0;
   int max_iterations = 200;
   bool compute_covariance = true;
   WorldFrame world = WorldFrame::kCamera;
@@ -98,7 +99,13 @@ void CalibrationOptions::VisitFields(Visit&& visit) {
                       "Board orientations per camera must span this, degrees, >= 0", AtLeast(0)});
   visit(Field<double>{"loss_scale_px", &loss_scale_px, "Huber loss scale, pixels, > 0", Above(0)});
   visit(Field<double>{"outlier_threshold_px", &outlier_threshold_px,
-                      "Observations beyond this error are removed before the final solve, pixels, > 0", Above(0)});
+                      "Observations beyond this error (or beyond the robust threshold, if larger) are removed before "
+                      "the final solve, pixels, > 0",
+                      Above(0)});
+  visit(Field<double>{"outlier_mad_scale", &outlier_mad_scale,
+                      "Robust outlier threshold per camera: median + this x 1.4826 x MAD of the reprojection errors "
+                      "(at least --outlier-threshold-px), >= 0 (0 = the fixed threshold only)",
+                      AtLeast(0, "0 = the fixed threshold only")});
   visit(Field<int>{"max_iterations", &max_iterations, "Ceres iterations per solve, >= 1", AtLeast(1)});
   visit(Field<bool>{"compute_covariance", &compute_covariance,
                     "Standard deviations of the estimated parameters (Ceres' covariance); --no- skips them"});
@@ -131,6 +138,7 @@ struct CameraCalibration {
   int views_without_target = 0;
   int observations = 0;         // inlier target points
   int outliers = 0;
+  double outlier_threshold_px = 0;  // the threshold used for this camera (robust or fixed, pixels)
   // Standard deviations (0 when not estimated): fx fy cx cy k1 k2 p1 p2 k3, then the camera pose's rotation
   // (degrees, about the world axes) and position (metres).
   std::array<double, 9> intrinsics_std{};

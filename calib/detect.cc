@@ -168,6 +168,15 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
                                    cv::CALIB_CB_ADAPTIVE_THRESH | cv::CALIB_CB_NORMALIZE_IMAGE)) {
       return observation;
     }
+    // A board with a row or column more than the target declares is also found as the declared sub-pattern: look.
+    std::vector<cv::Point2f> larger;
+    for (const cv::Size bigger : {cv::Size(target.cols + 1, target.rows), cv::Size(target.cols, target.rows + 1)}) {
+      if (observation.larger_rows == 0 && cv::findChessboardCorners(mat, bigger, larger, cv::CALIB_CB_ADAPTIVE_THRESH |
+                                                                     cv::CALIB_CB_NORMALIZE_IMAGE | cv::CALIB_CB_FAST_CHECK)) {
+        observation.larger_rows = bigger.height;
+        observation.larger_cols = bigger.width;
+      }
+    }
     cv::cornerSubPix(mat, corners, cv::Size(options.subpix_window, options.subpix_window), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 30, 0.1));
     for (size_t i = 0; i < corners.size(); ++i) {

@@ -82,6 +82,9 @@ struct TargetObservation {
   int tags_other_ids = 0;  // decoded tags whose ids are not on the target
   std::vector<TagDetection> other_tags;  // those tags (e.g. a world tag fixed on the table), corners refined too
   int tags_rejected_duplicate = 0;  // ids decoded more than once in the image (all copies are rejected)
+  // Chessboards: the image shows a board with more inner corners (larger_rows x larger_cols) than the target
+  // declares: its corners would be matched to the wrong board points. 0 when not.
+  int larger_rows = 0, larger_cols = 0;
   bool empty() const { return point_ids.empty(); }
 };
 

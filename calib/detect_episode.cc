@@ -1,6 +1,7 @@
 #include "calib/detect_episode.h"
 
 #include <filesystem>
+#include <string>
 #include <utility>
 
 #include "core/error.h"
@@ -75,6 +76,10 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
   found.counts.images = static_cast<int64_t>(images.size());
   size_t best_points = 0;
   std::string first_image;
+  // Chessboards: views in which a board with more inner corners than the target's was found too. OpenCV finds a
+  // spurious larger pattern in the odd view (the board's border); in most views, the target file is wrong.
+  int detected_views = 0, larger_views = 0;
+  std::string larger_example, larger_size;
   ProgressStart(progress, "detect " + name, static_cast<int64_t>(images.size()));
   for (const auto& [frame, path] : images) {
     GreyImage image = LoadGreyImage(path);
@@ -90,6 +95,12 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
     CalibrationView view;
     view.frame = frame;
     view.observation = DetectTarget(target_, image, options_.detection, detector_.get());
+    if (view.observation.larger_rows > 0) {
+      ++larger_views;
+      larger_example = path;
+      larger_size = std::to_string(view.observation.larger_rows) + " x " + std::to_string(view.observation.larger_cols);
+    }
+    detected_views += !view.observation.empty();
     if (options_.corner_noise_px > 0) {
       for (Eigen::Vector2d& pixel : view.observation.pixels) {
         pixel += options_.corner_noise_px * Eigen::Vector2d(noise_.Normal(), noise_.Normal());
@@ -107,6 +118,13 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
     ProgressAdvance(progress);
   }
   ProgressFinish(progress);
+  if (detected_views > 0 && 2 * larger_views > detected_views) {
+    throw InputError(larger_example, "chessboard",
+                     "a board of the target's " + std::to_string(target_.rows) + " x " + std::to_string(target_.cols) +
+                         " inner corners (rows x cols)",
+                     "a board of at least " + larger_size + " in " + std::to_string(larger_views) + " of " +
+                         std::to_string(detected_views) + " views: the target file does not match the board");
+  }
   return found;
 }
 

@@ -225,10 +225,13 @@ std::map<int64_t, Eigen::Isometry3d> ReadPoseFile(const std::string& path) {
     if (tokens.size() != 8) {
       throw InputError(path, where, "'frame tx ty tz qx qy qz qw' (8 fields)", std::to_string(tokens.size()) + " fields");
     }
-    if (tokens[0].size() > 18 || tokens[0].find_first_not_of("-0123456789") != std::string::npos) {
+    // A whole number of at most 18 digits (an optional '-'), read without exceptions.
+    const size_t sign = tokens[0][0] == '-' ? 1 : 0;
+    const std::string digits = tokens[0].substr(sign);
+    if (digits.empty() || digits.size() > 18 || digits.find_first_not_of("0123456789") != std::string::npos) {
       throw InputError(path, where + ": frame", "a frame number", "'" + tokens[0] + "'");
     }
-    const int64_t frame = std::stoll(tokens[0]);
+    const int64_t frame = std::strtoll(tokens[0].c_str(), nullptr, 10);
     static const char* const kNames[] = {"tx", "ty", "tz", "qx", "qy", "qz", "qw"};
     double values[7];
     for (int i = 0; i < 7; ++i) {

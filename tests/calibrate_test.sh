@@ -16,6 +16,18 @@ section board
 must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o "$tmp/board/rig.yaml" >/dev/null 2>&1
 check "calibrate the board sample exits 0 and writes the rig" test -f "$tmp/board/rig.yaml"
+# 1 px corner noise (per axis): the robust outlier threshold (median + 5 x 1.4826 x MAD of the error norms, at least
+# 2 px) keeps the good corners and reports the real RMS (~1.41 px); the fixed 2 px alone cuts 600+ per camera and
+# reports 1.15.
+must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+  --corner-noise-px 1 --noise-seed 1 --report-views 0 -o "$tmp/noisy/rig.yaml" >/dev/null 2>&1
+check "calibrate with 1 px corner noise: robust outlier thresholds 4.4-4.7 px, no good corner dropped, RMS 1.38-1.43 px" \
+  "$python" - "$tmp/noisy/rig_report/report.json" <<'PY'
+import json, sys
+for c in json.load(open(sys.argv[1]))["cameras"]:
+    assert 4.4 < c["outlier_threshold_px"] < 4.7 and c["outliers"] == 0, (c["name"], c["outlier_threshold_px"], c["outliers"])
+    assert 1.38 < c["rms_px"] < 1.43, (c["name"], c["rms_px"])
+PY
 check "report: JSON, summary.png, per camera 4 views with their own corners, an error histogram and a coverage map" \
   "$python" - "$tmp/board/rig_report" <<'PY'
 import json, os, sys
@@ -78,6 +90,19 @@ assert abs(camera["intrinsics"]["fx"] / 532.80992189 - 1) < 0.003, camera["intri
 assert abs(camera["intrinsics"]["fy"] / 532.93346422 - 1) < 0.003, camera["intrinsics"]["fy"]
 assert camera["views_used"] == 13
 PY
+  # A target file one column short of the board: OpenCV finds the 6 x 8 sub-pattern, the corners would be matched
+  # to the wrong board points (a rig 0.12 deg off, no warning) — refused, naming both sizes.
+  sed 's/cols: 9/cols: 8/' "$tmp/chessboard.yaml" >"$tmp/chessboard8.yaml"
+  expect_bad_input "chessboard: a 6 x 8 target file for the 6 x 9 board" \
+    "expected a board of the target's 6 x 8 inner corners (rows x cols), found a board of at least 6 x 9 in 11 of 11 views" \
+    "$tmp/c8" -- calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/chessboard8.yaml" \
+    -o "$tmp/c8/rig.yaml"
+  # 13 copies of one view with --min-view-angle-deg 0: still refused while intrinsics are estimated.
+  mkdir -p "$tmp/copies"
+  for k in $(seq 10 22); do cp ../shared/data/opencv_chessboard_left/left01.jpg "$tmp/copies/left$k.jpg"; done
+  expect_bad_input "chessboard: 13 copies of one image, --min-view-angle-deg 0" "the views are nearly the same" \
+    "$tmp/cc" -- calibrate --camera left="$tmp/copies" --target "$tmp/chessboard.yaml" --min-view-angle-deg 0 \
+    -o "$tmp/cc/rig.yaml"
 else
   skip "chessboard: RMS within 0.01 px of OpenCV's 0.1963" "../shared/data/opencv_chessboard_left is absent"
 fi
