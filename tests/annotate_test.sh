@@ -28,7 +28,7 @@ out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 assert s["masks"] == "episode", s["masks"]
 names = sorted(os.listdir(out + "/overlay"))
-expected = sorted([f"{c}.mp4" for c in ("front", "left", "right")] +
+expected = sorted([f"{c}.mp4" for c in ("front", "left", "right")] + [f"{c}.stats.json" for c in ("front", "left", "right")] +
                   [f"{c}_{f}.png" for c in ("front", "left", "right") for f in (0, 30, 59)])
 assert names == expected, names
 assert s["overlay"]["files_written"] == 12
@@ -82,7 +82,7 @@ from p4d_tracks import read_tracks
 out = sys.argv[1]
 s = json.load(open(out + "/summary.json"))
 assert s["masks"] == "segment" and all(0.005 < f < 0.3 for f in s["segment"]["foreground_fraction"]), s.get("segment")
-assert sorted(os.listdir(out + "/masks")) == ["front", "left", "masks.yaml", "right"]
+assert sorted(os.listdir(out + "/masks")) == ["front", "left", "masks.yaml", "right", "stage_summary.json"]
 # Instances: the segmentation's rigid values are the tracker's parts.
 rigid = [v for v in s["segment"]["values"] if v["rigid"]]
 assert s["segment"]["plane_found"] and rigid and s["track"]["parts"] >= 1, (s["segment"], s["track"]["parts"])
