@@ -84,6 +84,10 @@ class Reader {
 
   // 2^31 values: 2^31 / 3 point coordinates, e.g. 100k points x 7000 frames (8.6 GB as float).
   static constexpr hsize_t kMaxDatasetValues = hsize_t{1} << 31;
+  // Datasets up to this size are read whatever they store; larger ones need stored bytes of at least their size
+  // over kMaxCompressionRatio.
+  static constexpr hsize_t kFreeBytes = hsize_t{1} << 20;
+  static constexpr hsize_t kMaxCompressionRatio = 1100;
 
   // Reads dataset `name`, which must have class `type_class` and the given shape (-1 = any extent, returned in dims).
   template <typename T>
@@ -110,6 +114,14 @@ class Reader {
                          "shape " + ShapeText(*dims));
       }
       total *= d;
+    }
+    // And against the bytes the file stores for it: a written dataset holds its data, compressed at most
+    // kMaxCompressionRatio times (deflate's bound is ~1032); an unwritten one (fill values) is not a tracks file.
+    const hsize_t bytes = total * sizeof(T), stored = H5Dget_storage_size(dataset.getId());
+    if (bytes > kFreeBytes && bytes / kMaxCompressionRatio > stored) {
+      throw InputError(path_, name, "data stored for its shape (compressed at most " +
+                       std::to_string(kMaxCompressionRatio) + " times)",
+                       "shape " + ShapeText(*dims) + " with " + std::to_string(stored) + " bytes stored");
     }
     std::vector<T> data(total);
     if (total > 0) dataset.read(data.data(), memory_type);
