@@ -105,9 +105,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   }
   Episode episode = OpenEpisode(args.episode, args.episode_options);
   std::vector<std::string> inputs = EpisodeInputs(episode);
-  for (const std::string* input : {&args.queries, &args.query_pixels, &args.robot_model}) {
-    if (!input->empty()) inputs.push_back(*input);
-  }
+  AppendGiven(&inputs, {args.queries, args.query_pixels, args.robot_model});
   CheckOutputFolder("-o", args.output, inputs);
   // Everything that can be refused before work is, before OUT exists: the queries and the mask source.
   const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
@@ -176,13 +174,14 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   summary["overlay"] =
       OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
   const fs::path view_path = out / "view.html", view_stage = out / "view.stage_summary.json";
-  if (!args.view) {
-  } else if (const std::optional<nlohmann::json> kept = KeptStage(view_path, view_stage)) {
-    summary["view"] = *kept;
-  } else {
-    summary["view"] = ViewSummaryJson(RunView(episode, {{"tracks", &tracks}}, ViewOptions{}, ViewerScript(""),
-                                              view_path.string(), &progress));
-    WriteFileAtomically(view_stage.string(), summary["view"].dump(2) + "\n");
+  if (args.view) {
+    if (const std::optional<nlohmann::json> kept = KeptStage(view_path, view_stage)) {
+      summary["view"] = *kept;
+    } else {
+      summary["view"] = ViewSummaryJson(RunView(episode, {{"tracks", &tracks}}, ViewOptions{}, ViewerScript(""),
+                                                view_path.string(), &progress));
+      WriteFileAtomically(view_stage.string(), summary["view"].dump(2) + "\n");
+    }
   }
   WriteSummary(summary, (out / "summary.json").string());
   created.Keep();

@@ -70,6 +70,16 @@ void WriteSummary(const nlohmann::json& summary, const std::string& path) {
   std::fputs(fmt::format("summary: {}\n", path).c_str(), stderr);
 }
 
+std::string SummaryPath(const std::string& summary_flag, const std::string& output_path) {
+  return summary_flag.empty() ? DefaultSummaryPath(output_path) : summary_flag;
+}
+
+void AppendGiven(std::vector<std::string>* inputs, std::initializer_list<std::string> given) {
+  for (const std::string& path : given) {
+    if (!path.empty()) inputs->push_back(path);
+  }
+}
+
 std::string DefaultSummaryPath(const std::string& output_path) {
   std::filesystem::path path(output_path);
   path.replace_extension("");

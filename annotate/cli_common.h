@@ -2,6 +2,7 @@
 #pragma once
 
 #include <chrono>
+#include <initializer_list>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,12 @@ class ProgressBar : public Progress {
 
 // Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr.
 void WriteSummary(const nlohmann::json& summary, const std::string& path);
+
+// The --summary path: `summary_flag` when given, else DefaultSummaryPath(output).
+std::string SummaryPath(const std::string& summary_flag, const std::string& output_path);
+
+// Appends the non-empty paths of `given` (optional input flags) to `inputs`.
+void AppendGiven(std::vector<std::string>* inputs, std::initializer_list<std::string> given);
 
 // "<output without extension>.summary.json" next to an output file.
 std::string DefaultSummaryPath(const std::string& output_path);

@@ -88,9 +88,7 @@ void RunEvalCommand(const EvalArgs& args) {
     json_path = path.string() + ".eval.json";
   }
   std::vector<std::string> inputs = {args.gt};
-  for (const std::string* input : {&args.pred, &args.rig, &args.episode}) {
-    if (!input->empty()) inputs.push_back(*input);
-  }
+  AppendGiven(&inputs, {args.pred, args.rig, args.episode});
   CheckOutputFile("--summary", json_path, inputs);
   std::string rig_path;
   Rig rig;

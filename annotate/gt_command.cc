@@ -46,7 +46,7 @@ void RunStaticGtCommand(const StaticGtArgs& args) {
                 {"visible_fraction_per_camera", s.visible_fraction_per_camera},
                 {"hidden", {{"outside_image", s.hidden.outside_image}, {"no_depth", s.hidden.no_depth},
                             {"nearer", s.hidden.nearer}, {"farther", s.hidden.farther}}}},
-               args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+               SummaryPath(args.summary, args.output));
   fmt::print("wrote {}: {} static points x {} frames, visible {:.1f} %\n", args.output, s.points, s.frames,
              100 * s.visible_fraction);
 }

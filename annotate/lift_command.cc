@@ -40,7 +40,7 @@ void RunLiftCommand(LiftArgs& args) {
   const Episode episode = OpenEpisode(args.episode, args.episode_options);
   const std::vector<std::string> inputs = EpisodeInputs(episode);
   CheckOutputFile("-o", args.output, inputs);
-  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
+  CheckOutputFile("--summary", SummaryPath(args.summary, args.output), inputs);
   LiftInput input;
   input.episode = &episode;
   if (args.all) {
@@ -69,7 +69,7 @@ void RunLiftCommand(LiftArgs& args) {
                             result.summary.cameras[i], c.lifted, c.pixels, c.no_depth, c.out_of_range, c.flying,
                             c.cropped, c.no_ray));
   }
-  WriteSummary(summary, args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+  WriteSummary(summary, SummaryPath(args.summary, args.output));
   fmt::print("wrote {} ({} points from {} frame(s), {} camera(s))\n", args.output, result.summary.points,
              result.summary.frames, result.summary.cameras.size());
 }

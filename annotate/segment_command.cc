@@ -54,7 +54,7 @@ void RunSegmentCommand(const SegmentArgs& args) {
   const Episode episode = OpenEpisode(args.episode);
   // -o may be the episode itself (its masks are written beside its images), never one of its files.
   std::vector<std::string> inputs = EpisodeInputs(episode);
-  if (!args.robot_model.empty()) inputs.push_back(args.robot_model);
+  AppendGiven(&inputs, {args.robot_model});
   CheckOutputFolder("-o", args.output, std::vector<std::string>(inputs.begin() + 1, inputs.end()));
   const std::string summary_path = args.summary.empty() ? args.output + "/segment_summary.json" : args.summary;
   if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, inputs);

@@ -101,7 +101,7 @@ struct TracksArgs {
 void RunTracks(const TracksArgs& args) {
   args.options.Check();
   CheckOutputFile("-o", args.output, {args.model.model, args.states});
-  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary,
+  CheckOutputFile("--summary", SummaryPath(args.summary, args.output),
                   {args.model.model, args.states});
   SimStateSequence states;
   std::unique_ptr<SimModel> model = LoadModelAndStates(args.model, args.states, &states);
@@ -128,7 +128,7 @@ void RunTracks(const TracksArgs& args) {
       {"visible_fraction", s.visible_fraction},
       {"max_displacement_m", s.max_displacement_m},
       {"options", options}};
-  WriteSummary(json, args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+  WriteSummary(json, SummaryPath(args.summary, args.output));
   fmt::print("wrote {}: {} tracks x {} frames (robot {}, object {}, background {}); visible {:.1f} %\n", args.output,
              s.num_points, s.num_frames, s.points_per_label[2], s.points_per_label[3], s.points_per_label[1],
              100 * s.visible_fraction);

@@ -99,11 +99,9 @@ void RunTrackCommand(const TrackArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
   std::vector<std::string> inputs = EpisodeInputs(episode);
-  for (const std::string* input : {&args.queries, &args.query_pixels, &args.robot_model}) {
-    if (!input->empty()) inputs.push_back(*input);
-  }
+  AppendGiven(&inputs, {args.queries, args.query_pixels, args.robot_model});
   CheckOutputFile("-o", args.output, inputs);
-  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
+  CheckOutputFile("--summary", SummaryPath(args.summary, args.output), inputs);
   const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
   ProgressBar progress;
   const std::unique_ptr<PosedBodies> robot = MakePosedBodies(args.robot_model, episode);
@@ -118,7 +116,7 @@ void RunTrackCommand(const TrackArgs& args) {
   nlohmann::json summary = TrackerSummaryJson(s);
   summary.update({{"command", "track"}, {"episode", args.episode}, {"tracks", args.output}, {"options", options}});
   WriteSummary(summary,
-               args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+               SummaryPath(args.summary, args.output));
   fmt::print("wrote {}: {} tracks x {} frames ({} foreground), visible {:.1f} %, background drift {:.2f} mm\n",
              args.output, s.points, s.frames, s.foreground_points, 100 * s.visible_fraction,
              1000 * s.background_drift_m);

@@ -46,11 +46,9 @@ void RunViewCommand(const ViewArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
   std::vector<std::string> inputs = EpisodeInputs(episode);
-  inputs.push_back(args.tracks);
-  if (!args.gt.empty()) inputs.push_back(args.gt);
-  if (!args.viewer_script.empty()) inputs.push_back(args.viewer_script);
+  AppendGiven(&inputs, {args.tracks, args.gt, args.viewer_script});
   CheckOutputFile("-o", args.output, inputs);
-  CheckOutputFile("--summary", args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary, inputs);
+  CheckOutputFile("--summary", SummaryPath(args.summary, args.output), inputs);
   const Tracks tracks = ReadTracks(args.tracks);
   RequireTracksOfEpisode(args.tracks, tracks, episode);
   std::vector<NamedTracks> sets = {{"tracks", &tracks}};
@@ -62,7 +60,7 @@ void RunViewCommand(const ViewArgs& args) {
   }
   ProgressBar progress;
   const ViewSummary s = RunView(episode, sets, args.options, ViewerScript(args.viewer_script), args.output, &progress);
-  WriteSummary(ViewSummaryJson(s), args.summary.empty() ? DefaultSummaryPath(args.output) : args.summary);
+  WriteSummary(ViewSummaryJson(s), SummaryPath(args.summary, args.output));
   fmt::print("wrote {} ({:.1f} MB: {}, {}, {} cloud points)\n", args.output, s.bytes / 1e6, Count(s.frames, "frame"),
              Count(s.cameras, "camera"), s.cloud_points);
 }
