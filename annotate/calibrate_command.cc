@@ -336,6 +336,22 @@ void RunCalibrate(const CalibrateArgs& args) {
   std::optional<Rig> input_rig;
   const std::vector<CameraSource> sources = CameraSources(args, &input_rig);
   const CalibrationOptions options = WorldOptions(args, input.target, sources);
+  std::vector<std::string> inputs = {args.target};
+  if (!args.given_rig.empty()) inputs.push_back(args.given_rig);
+  if (!args.input.empty()) inputs.push_back((fs::path(args.input) / "rig.yaml").string());
+  for (const CameraSource& source : sources) inputs.push_back(source.folder.string());
+  // The rig's folder is created when missing (with the report folder beside it).
+  const fs::path rig_folder = fs::absolute(args.output).parent_path();
+  std::error_code error;
+  if (fs::is_directory(rig_folder, error)) {
+    CheckOutputFile("-o", args.output, inputs);
+  } else {
+    CheckOutputFolder("-o", rig_folder.string(), inputs);
+  }
+  const std::string report_dir =
+      args.report.empty() ? (fs::path(args.output).parent_path() / (fs::path(args.output).stem().string() + "_report")).string()
+                          : args.report;
+  CheckOutputFolder("--report", report_dir, inputs);
 
   ProgressBar progress;
   const Detections detections = DetectCameras(args, options, sources, input_rig, &progress, &input);
@@ -346,11 +362,9 @@ void RunCalibrate(const CalibrateArgs& args) {
   }
 
   const Rig rig = WithInputDepthScales(result.rig, input_rig);
-  const std::string report_dir =
-      args.report.empty() ? (fs::path(args.output).parent_path() / (fs::path(args.output).stem().string() + "_report")).string()
-                          : args.report;
   fs::create_directories(report_dir);
   WriteReport(args, options, sources[0].name, result, detections, report_dir);
+  fs::create_directories(fs::absolute(args.output).parent_path());
   WriteRig(rig, args.output);  // last: a rig file exists only for a finished calibration
   for (const CameraCalibration& camera : result.cameras) {
     Log("calibrate", fmt::format("{}: RMS {:.3f} px, {} views, fx {:.2f} ± {:.2f}, fy {:.2f} ± {:.2f}, {} outliers",
@@ -388,7 +402,17 @@ void AddCalibrateCommand(CLI::App* app) {
   AddOptionFlags(sub, &args->detection);
   sub->add_option("--world-tag-size-m", args->world_tag_size_m, "--world tag: its black square's edge, metres");
   sub->add_option("--given-rig", args->given_rig, "--world given: rig file with the world camera's world_from_camera");
-  sub->callback([args] { RunCalibrate(*args); });
+  sub->callback([args] {
+    // A failed calibration writes no rig; one already at -o (an earlier run's) is kept, and the message says so.
+    std::error_code error;
+    const bool existed = !args->output.empty() && fs::is_regular_file(args->output, error);
+    try {
+      RunCalibrate(*args);
+    } catch (const InputError& e) {
+      if (!existed) throw;
+      throw InputError(std::string(e.what()) + " (" + args->output + " is left as it was: an earlier run's rig)");
+    }
+  });
 }
 
 }  // namespace p4d::cli

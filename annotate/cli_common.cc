@@ -4,10 +4,12 @@
 #include <malloc.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <set>
 
 #include <fmt/core.h>
 
@@ -104,6 +106,28 @@ void CheckNotAnInput(const std::string& flag, const std::string& path, const std
   }
 }
 
+// An output folder is not an input image's folder nor inside one (`segment -o EP/cam0/rgb` would put masks among
+// the images that the next run lists as frames).
+void CheckNotInImageFolder(const std::string& flag, const std::string& path, const std::vector<std::string>& inputs) {
+  namespace fs = std::filesystem;
+  std::set<std::string> folders;
+  for (const std::string& input : inputs) {
+    std::string extension = fs::path(input).extension().string();
+    std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
+    if (extension == ".png" || extension == ".jpg" || extension == ".jpeg") {
+      folders.insert(fs::path(input).parent_path().string());
+    }
+  }
+  const fs::path out = Canonical(path);
+  for (const std::string& folder : folders) {
+    const fs::path images = Canonical(folder.empty() ? "." : folder);
+    const auto [end, unused] = std::mismatch(images.begin(), images.end(), out.begin(), out.end());
+    if (end == images.end()) {
+      throw InputError(path, flag, "an output folder outside the input's image folders", "inside '" + folder + "'");
+    }
+  }
+}
+
 }  // namespace
 
 namespace {
@@ -169,6 +193,7 @@ void CheckOutputFolder(const std::string& flag, const std::string& path, const s
     throw InputError(path, flag, "an output folder", "an existing file");
   }
   CheckNotAnInput(flag, path, inputs);
+  CheckNotInImageFolder(flag, path, inputs);
   fs::path existing = fs::absolute(path);
   while (!existing.empty() && !fs::exists(existing, error)) existing = existing.parent_path();
   if (!existing.empty()) CheckWritable(flag, path, existing);

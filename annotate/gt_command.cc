@@ -26,6 +26,10 @@ struct StaticGtArgs {
 void RunStaticGtCommand(const StaticGtArgs& args) {
   args.options.Check();
   const Episode episode = OpenEpisode(args.episode);
+  std::vector<std::string> inputs = EpisodeInputs(episode);
+  if (!args.queries.empty()) inputs.push_back(args.queries);
+  CheckOutputFile("-o", args.output, inputs);
+  CheckOutputFile("--summary", SummaryPath(args.summary, args.output), inputs);
   const std::optional<Tracks> queries = LoadQueries(episode, args.queries, args.query_pixels);
   ProgressBar progress;
   StaticGroundTruthResult result =

@@ -15,24 +15,10 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "core/error.h"
+#include "core/text_lines.h"
 #include "geometry/robomimic_episode.h"
 
 namespace {
-
-size_t EditDistance(const std::string& a, const std::string& b) {
-  std::vector<size_t> row(b.size() + 1);
-  for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-  for (size_t i = 1; i <= a.size(); ++i) {
-    size_t diagonal = row[0];
-    row[0] = i;
-    for (size_t j = 1; j <= b.size(); ++j) {
-      const size_t above = row[j];
-      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
-      diagonal = above;
-    }
-  }
-  return row[b.size()];
-}
 
 // "FILE: SECTION.KEY: expected an option of p4d SECTION (closest: NAME), found an unknown key" for an options-file
 // key CLI11 could not place; empty when `message` is not that error.
@@ -60,7 +46,7 @@ std::string UnknownOptionKey(CLI::App& app, const std::string& options_file, con
   size_t best = std::string::npos;
   for (const CLI::Option* option : sub->get_options()) {
     for (const std::string& name : option->get_lnames()) {
-      const size_t d = EditDistance(name, key);
+      const size_t d = p4d::EditDistance(name, key);
       if (d < best) best = d, closest = name;
     }
   }

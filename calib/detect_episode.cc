@@ -1,8 +1,13 @@
 #include "calib/detect_episode.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <utility>
+#include <vector>
+
+#include <opencv2/calib3d.hpp>
 
 #include "core/error.h"
 
@@ -24,6 +29,85 @@ void AddCounts(const TargetObservation& o, CameraDetectionCounts* counts) {
   counts->tags_other_ids += o.tags_other_ids;
   counts->tags_refined += o.tags_refined;
   counts->images_with_target += o.empty() ? 0 : 1;
+}
+
+// AprilTag grids: a view's tags fit a layout of `cols` columns when one homography maps grid cells (tag index =
+// id - first_id at row index / cols, column index % cols) onto the tags' centres within this many median tag edges.
+constexpr double kLayoutToleranceEdges = 0.5;
+// A view contradicts the target's layout when another column count explains at least this many more of its tags
+// (and kLayoutMinExtraFraction of them) than the target's layout explains of the tags on the target.
+constexpr int kLayoutMinExtraTags = 2;
+constexpr double kLayoutMinExtraFraction = 0.1;
+// Column counts tried: up to this many, or the largest tag index + 1 when smaller.
+constexpr int kLayoutMaxCols = 64;
+// Tags decoded with ids this far past the target's last id may still be of the board (a larger grid).
+constexpr int kLayoutMaxExtraIds = 1024;
+// Fewer tags than this in a view say nothing about the layout (a homography needs 4).
+constexpr size_t kLayoutMinTags = 4;
+
+struct GridTag {
+  int index = 0;            // id - first_id
+  Eigen::Vector2d centre;   // pixels
+};
+
+// How many of `tags` one RANSAC homography from the grid cells of a `cols`-column layout explains.
+int TagsFittingLayout(const std::vector<GridTag>& tags, int cols, double tolerance_px) {
+  if (tags.size() < kLayoutMinTags) return 0;
+  std::vector<cv::Point2d> cells, centres;
+  for (const GridTag& tag : tags) {
+    cells.emplace_back(tag.index % cols, tag.index / cols);
+    centres.emplace_back(tag.centre.x(), tag.centre.y());
+  }
+  std::vector<unsigned char> inliers;
+  const cv::Mat homography = cv::findHomography(cells, centres, cv::RANSAC, tolerance_px, inliers);
+  if (homography.empty()) return 0;
+  return static_cast<int>(std::count(inliers.begin(), inliers.end(), 1));
+}
+
+// The view's target tags (from its corner points) and the other decoded tags that may be of a larger board.
+std::vector<GridTag> ViewTags(const CalibrationTarget& target, const TargetObservation& observation, int world_tag_id,
+                              double* median_edge_px, size_t* on_target) {
+  std::map<int, std::vector<Eigen::Vector2d>> corners;
+  for (size_t i = 0; i < observation.point_ids.size(); ++i) corners[observation.point_ids[i] / 4].push_back(observation.pixels[i]);
+  std::vector<GridTag> tags;
+  std::vector<double> edges;
+  for (const auto& [index, points] : corners) {
+    if (points.size() != 4) continue;
+    tags.push_back({index, (points[0] + points[1] + points[2] + points[3]) / 4});
+    edges.push_back((points[1] - points[0]).norm());
+  }
+  *on_target = tags.size();
+  for (const TagDetection& tag : observation.other_tags) {
+    const int index = tag.id - target.first_id;
+    if (tag.id == world_tag_id || index < 0 || index >= target.num_tags() + kLayoutMaxExtraIds) continue;
+    tags.push_back({index, (tag.corners[0] + tag.corners[1] + tag.corners[2] + tag.corners[3]) / 4});
+    edges.push_back((tag.corners[1] - tag.corners[0]).norm());
+  }
+  std::sort(edges.begin(), edges.end());
+  *median_edge_px = edges.empty() ? 0 : edges[edges.size() / 2];
+  return tags;
+}
+
+// A layout found in a view that differs from the target's: rows x cols; 0 x 0 when the view agrees or says nothing.
+std::pair<int, int> ContradictingLayout(const CalibrationTarget& target, const TargetObservation& observation,
+                                        int world_tag_id) {
+  double edge_px = 0;
+  size_t on_target = 0;
+  const std::vector<GridTag> tags = ViewTags(target, observation, world_tag_id, &edge_px, &on_target);
+  if (on_target < kLayoutMinTags) return {0, 0};
+  const double tolerance_px = kLayoutToleranceEdges * edge_px;
+  const std::vector<GridTag> target_tags(tags.begin(), tags.begin() + static_cast<std::ptrdiff_t>(on_target));
+  const int given = TagsFittingLayout(target_tags, target.cols, tolerance_px);
+  int max_index = 0;
+  for (const GridTag& tag : tags) max_index = std::max(max_index, tag.index);
+  int best = given, best_cols = 0;
+  for (int cols = 1; cols <= std::min(kLayoutMaxCols, max_index + 1); ++cols) {
+    const int fitting = TagsFittingLayout(tags, cols, tolerance_px);
+    if (fitting > best) best = fitting, best_cols = cols;
+  }
+  const int needed = std::max(kLayoutMinExtraTags, static_cast<int>(kLayoutMinExtraFraction * given));
+  if (best_cols == 0 || best - given < needed) return {0, 0};
+  return {max_index / best_cols + 1, best_cols};
 }
 
 }  // namespace
@@ -80,6 +164,9 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
   // spurious larger pattern in the odd view (the board's border); in most views, the target file is wrong.
   int detected_views = 0, larger_views = 0;
   std::string larger_example, larger_size;
+  // AprilTag grids: views whose tags fit another grid layout better than the target's.
+  int other_layout_views = 0;
+  std::string other_layout_example, other_layout;
   ProgressStart(progress, "detect " + name, static_cast<int64_t>(images.size()));
   for (const auto& [frame, path] : images) {
     GreyImage image = LoadGreyImage(path);
@@ -101,6 +188,14 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
       larger_size = std::to_string(view.observation.larger_rows) + " x " + std::to_string(view.observation.larger_cols);
     }
     detected_views += !view.observation.empty();
+    if (target_.type == CalibrationTarget::Type::kAprilTagGrid) {
+      const std::pair<int, int> layout = ContradictingLayout(target_, view.observation, options_.world_tag_id);
+      if (layout.first > 0) {
+        ++other_layout_views;
+        other_layout_example = path;
+        other_layout = std::to_string(layout.first) + " x " + std::to_string(layout.second);
+      }
+    }
     if (options_.corner_noise_px > 0) {
       for (Eigen::Vector2d& pixel : view.observation.pixels) {
         pixel += options_.corner_noise_px * Eigen::Vector2d(noise_.Normal(), noise_.Normal());
@@ -123,6 +218,14 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
                      "a board of the target's " + std::to_string(target_.rows) + " x " + std::to_string(target_.cols) +
                          " inner corners (rows x cols)",
                      "a board of at least " + larger_size + " in " + std::to_string(larger_views) + " of " +
+                         std::to_string(detected_views) + " views: the target file does not match the board");
+  }
+  if (detected_views > 0 && 2 * other_layout_views > detected_views) {
+    throw InputError(other_layout_example, "AprilTag grid",
+                     "tags laid out as the target's " + std::to_string(target_.rows) + " x " +
+                         std::to_string(target_.cols) + " grid (rows x cols, ids " + std::to_string(target_.first_id) +
+                         ".." + std::to_string(target_.first_id + target_.num_tags() - 1) + ")",
+                     "tags laid out as a " + other_layout + " grid in " + std::to_string(other_layout_views) + " of " +
                          std::to_string(detected_views) + " views: the target file does not match the board");
   }
   return found;

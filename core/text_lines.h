@@ -19,4 +19,10 @@ std::vector<double> ParseNumbers(const std::string& path, int line_number, const
 // `text` without leading and trailing blanks (spaces, tabs, carriage returns).
 std::string Trim(const std::string& text);
 
+// The Levenshtein distance between `a` and `b` (insertions, deletions and substitutions of one byte).
+size_t EditDistance(const std::string& a, const std::string& b);
+
+// The one of `candidates` closest to `name` by EditDistance (the first of equals); "" when there are none.
+std::string Closest(const std::string& name, const std::vector<std::string>& candidates);
+
 }  // namespace p4d

@@ -1,6 +1,9 @@
 #include "core/yaml_fields.h"
 
+#include <algorithm>
 #include <filesystem>
+
+#include "core/text_lines.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -14,6 +17,16 @@ std::string Describe(const YAML::Node& node) {
     case YAML::NodeType::Map: return "a mapping";
   }
   return "?";
+}
+
+void Fields::CheckKeys(const YAML::Node& map, const std::vector<std::string>& known) const {
+  if (!map.IsMap()) return;
+  for (const auto& item : map) {
+    const std::string key = item.first.IsScalar() ? item.first.Scalar() : Describe(item.first);
+    if (std::find(known.begin(), known.end(), key) != known.end()) continue;
+    throw InputError(path_, Name(key), "a key of this format (closest: " + Closest(key, known) + ")",
+                     "an unknown key");
+  }
 }
 
 YAML::Node LoadYaml(const std::string& path) {

@@ -55,6 +55,10 @@ class Fields {
     return values;
   }
 
+  // Every key of the mapping `map` is one of `known`: InputError naming the first other key and the closest known
+  // one otherwise (a misspelt key would be ignored and its value never applied).
+  void CheckKeys(const YAML::Node& map, const std::vector<std::string>& known) const;
+
   const std::string& path() const { return path_; }
 
  private:

@@ -3,6 +3,7 @@
 #include <zip.h>
 
 #include <cstring>
+#include <array>
 #include <map>
 #include <memory>
 #include <sstream>
@@ -171,6 +172,9 @@ constexpr size_t kMaxFramesOrPoints = size_t{1} << 30;
 // How far from a rotation (|R^T R - I|, max element) and from [0 0 0 1] an extrinsics matrix may be (float32
 // files round at 1e-7).
 constexpr double kRigidTolerance = 1e-4;
+// An npz's fx_fy_cx_cy (when it has one) must agree with the camera's intrinsics to this relative difference: a file
+// of another camera or image size differs by far more, and its tracks_XYZ are in that camera's frame.
+constexpr double kIntrinsicsTolerance = 0.01;
 
 // extrinsics_w2c[t] must be a rigid transform: an orthonormal rotation with determinant +1 and a last row
 // [0 0 0 1] (all zeros, or a projection matrix, would give NaN or distorted tracks).
@@ -183,6 +187,14 @@ void RequireRigid(const Eigen::Matrix4d& m, const std::string& path, size_t t) {
                      "a rigid transform (orthonormal rotation, last row 0 0 0 1)",
                      m.allFinite() ? "another matrix" : "NaN or infinity");
   }
+}
+
+// "535.4 539.2 320.1 247.6": four numbers of an error message.
+std::string FourNumbers(const std::array<double, 4>& values) {
+  std::ostringstream text;
+  text.precision(6);
+  for (size_t i = 0; i < values.size(); ++i) text << (i ? " " : "") << values[i];
+  return text.str();
 }
 
 double Element(const NpyArray& array, size_t i) {
@@ -262,6 +274,26 @@ void WriteTapvidNpz(const Tracks& tracks, const RigCamera& camera, const std::ve
   file.Commit();
 }
 
+// An npz's fx_fy_cx_cy, when it has one, agrees with the camera's intrinsics: InputError naming both otherwise.
+void CheckIntrinsics(const std::map<std::string, NpyArray>& arrays, const std::string& path, const RigCamera& camera) {
+  if (!arrays.count("fx_fy_cx_cy")) return;
+  const NpyArray& given = Require(arrays, path, "fx_fy_cx_cy", {"<f8", "<f4"}, 1);
+  const CameraIntrinsics& k = camera.intrinsics;
+  const double expected[4] = {k.fx, k.fy, k.cx, k.cy};
+  bool agrees = given.shape == std::vector<size_t>{4};
+  for (int i = 0; agrees && i < 4; ++i) {
+    agrees = std::abs(Element(given, i) - expected[i]) <= kIntrinsicsTolerance * std::abs(expected[i]);
+  }
+  if (!agrees) {
+    std::string found = given.shape == std::vector<size_t>{4} ? FourNumbers({Element(given, 0), Element(given, 1),
+                                                                            Element(given, 2), Element(given, 3)})
+                                                              : "shape " + ShapeText(given.shape);
+    throw InputError(path, "fx_fy_cx_cy",
+                     "camera '" + camera.name + "''s intrinsics " + FourNumbers({k.fx, k.fy, k.cx, k.cy}) +
+                         " (within 1 %)", found);
+  }
+}
+
 Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std::vector<int64_t>& frame_numbers) {
   const std::map<std::string, NpyArray> arrays = ReadNpz(path);
   const NpyArray& xyz = Require(arrays, path, "tracks_XYZ", {"<f8", "<f4"}, 3);
@@ -293,6 +325,7 @@ Tracks ReadTapvidNpz(const std::string& path, const RigCamera& camera, const std
       throw InputError(path, "extrinsics_w2c", "shape " + ShapeText({T, 4, 4}), "shape " + ShapeText(extrinsics->shape));
     }
   }
+  CheckIntrinsics(arrays, path, camera);
   Tracks tracks = Tracks::Zeros(static_cast<int>(T), static_cast<int>(N));
   tracks.frame_numbers = frames;
   for (size_t t = 0; t < T; ++t) {

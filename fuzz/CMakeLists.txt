@@ -15,7 +15,10 @@ foreach(entry ${P4D_FUZZERS})
   target_include_directories(${name}_fuzz PRIVATE ${PROJECT_SOURCE_DIR})
   if(P4D_BUILD_TESTS)
     # -runs=0 over a corpus folder: every input once, then stop (a crash fails the test).
+    # The harness's work folder (fuzz_util.h) goes under the build folder, not /tmp.
     add_test(NAME fuzz.${name}.corpus COMMAND ${name}_fuzz -runs=0 ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${name})
+    file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+    set_tests_properties(fuzz.${name}.corpus PROPERTIES ENVIRONMENT TMPDIR=${CMAKE_CURRENT_BINARY_DIR}/tmp)
   endif()
 endforeach()
 target_link_libraries(npz_fuzz PRIVATE PkgConfig::LIBZIP)

@@ -34,12 +34,15 @@ inline std::string WriteInput(const std::string& name, const uint8_t* data, size
   return path.string();
 }
 
-// Runs `read`; an InputError is the reader's correct answer to bad input and is swallowed.
+// Runs `read`; an InputError is the reader's correct answer to bad input and is swallowed. So is a
+// std::filesystem::filesystem_error, which the readers let through for paths the file system refuses (a file name
+// over NAME_MAX that a rig names, a symlink loop): it names the path, and the CLI reports it as bad input (exit 2).
 template <typename Read>
 void ExpectOnlyInputErrors(Read&& read) {
   try {
     read();
   } catch (const InputError&) {
+  } catch (const std::filesystem::filesystem_error&) {
   }
 }
 

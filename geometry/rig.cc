@@ -23,6 +23,12 @@ namespace {
 
 constexpr double kRigidTolerance = 1e-5;
 
+// The keys of a rig file (docs/formats.md): any other is refused, naming the closest of these.
+const std::vector<std::string> kRigKeys = {"format_version", "cameras"};
+const std::vector<std::string> kCameraKeys = {
+    "name", "width", "height", "fx", "fy", "cx", "cy", "distortion_model", "distortion", "intrinsics_file",
+    "depth_scale_m", "world_from_camera", "world_from_camera_file"};
+
 Eigen::Isometry3d ParseTransform(const YAML::Node& node, const Fields& fields, const std::string& field) {
   // Accept a list of 4 rows or a flat list of 16 numbers, both row-major.
   Eigen::Matrix4d matrix;
@@ -146,6 +152,7 @@ Rig ReadRig(const std::string& path) {
   return ReadYaml(path, [&](const YAML::Node& root) -> Rig {
     const Fields top(path, "");
     if (!root.IsMap()) throw InputError(path, "top level", "a YAML mapping", Describe(root));
+    top.CheckKeys(root, kRigKeys);
     const int version = top.Get<int>(root, "format_version", "an integer");
     if (version != kRigFormatVersion) {
       throw InputError(path, "format_version", std::to_string(kRigFormatVersion), std::to_string(version));
@@ -161,6 +168,7 @@ Rig ReadRig(const std::string& path) {
       const YAML::Node node = cameras[i];
       const Fields fields(path, "cameras[" + std::to_string(i) + "]");
       if (!node.IsMap()) throw InputError(path, fields.Name(""), "a camera mapping", Describe(node));
+      fields.CheckKeys(node, kCameraKeys);
       RigCamera camera;
       camera.name = fields.Get<std::string>(node, "name", "a camera name");
       // The name is a folder name in episodes and outputs: '.', '..' or a path would lead outside them.

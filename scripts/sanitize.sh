@@ -33,8 +33,9 @@ selection='^(fuzz\.|bad_input\.)|^[A-Z]'
 
 if [ "$seconds" -gt 0 ]; then
   work=$build/fuzz
-  rm -rf "$work/corpus" "$work/logs"
-  mkdir -p "$work/corpus" "$work/logs" "$work/crashes"
+  rm -rf "$work/corpus" "$work/logs" "$work/crashes" "$work/tmp"
+  mkdir -p "$work/corpus" "$work/logs" "$work/crashes" "$work/tmp"
+  export TMPDIR=$work/tmp  # the harnesses' work folders (fuzz_util.h)
   # Seeds made from the samples, beside the kept corpus (read-only in the source tree): rigs, masks files, a JPEG.
   for name in $(cd "$root/fuzz/corpus" && ls); do cp -r "$root/fuzz/corpus/$name" "$work/corpus/$name"; done
   for sample in "$root"/samples/*/; do
@@ -62,7 +63,14 @@ if [ "$seconds" -gt 0 ]; then
     echo "fuzz: $name: ${runs:-0} executions in ${seconds} s"
   done
   if [ "$status" -ne 0 ]; then
-    ls "$work/crashes" >&2
+    for input in "$work"/crashes/*; do  # each finding: its name, bytes (base64, to add to the corpus) and report
+      [ -f "$input" ] || continue
+      name=$(basename "$input"); name=${name%%-*}
+      echo "fuzz finding $(basename "$input") ($(stat -c %s "$input") bytes, base64):" >&2
+      base64 -w 100 "$input" | head -c 20000 >&2
+      echo "report (the end of $work/logs/$name.log):" >&2
+      grep -v -E '^#[0-9]+' "$work/logs/$name.log" | tail -n 60 >&2
+    done
     exit 1
   fi
 fi

@@ -27,7 +27,7 @@ set(P4D_END_TO_END
   bad_input:masks_yaml_missing_label bad_input:masks_yaml_unknown_label bad_input:masks_yaml_duplicate_value
   bad_input:masks_yaml_value_too_big bad_input:rig_missing_fx bad_input:rig_fx_string bad_input:rig_not_orthonormal
   bad_input:rig_reflection bad_input:rig_nan_pose bad_input:rig_duplicate_names bad_input:rig_version_2
-  bad_input:rig_both_poses bad_input:rig_symlink_loop bad_input:camera_folder_symlink_loop
+  bad_input:rig_both_poses bad_input:rig_unknown_key bad_input:rig_symlink_loop bad_input:camera_folder_symlink_loop
   bad_input:episode_symlink_loop bad_input:intrinsics_ros_short_matrix bad_input:intrinsics_rational_model
   bad_input:intrinsics_file_missing bad_input:intrinsics_opencv_truncated bad_input:intrinsics_control_bytes
   bad_input:poses_seven_columns bad_input:poses_nan bad_input:poses_non_unit_quaternion
@@ -41,7 +41,7 @@ set(P4D_END_TO_END
   bad_input:tracks_frames_not_in_episode_npz bad_input:viz_tracks_frames_not_in_episode
   bad_input:viz_tracks_one_frame bad_input:view_tracks_one_frame bad_input:eval_flow_queries_one_frame
   bad_input:npz_extrinsics_zero bad_input:npz_extrinsics_nan bad_input:npz_missing_visibility bad_input:npz_xyz_int
-  bad_input:npz_queries_frame_range bad_input:npz_visibility_shape bad_input:npz_fortran_order
+  bad_input:npz_intrinsics_other_camera bad_input:npz_queries_frame_range bad_input:npz_visibility_shape bad_input:npz_fortran_order
   bad_input:query_missing_column bad_input:query_non_numeric bad_input:query_negative_frame
   bad_input:query_frame_overflow bad_input:query_frame_past_end bad_input:query_unknown_camera
   bad_input:query_header_reordered bad_input:options_wrong_type bad_input:options_out_of_range
@@ -54,6 +54,7 @@ set(P4D_END_TO_END
   bad_input:robomimic_depth_frames_mismatch bad_input:actions_nan bad_input:states_nan
   bad_input:batch_manifest_duplicate_key bad_input:output_name_too_long bad_input:output_name_250
   bad_input:output_readonly_folder bad_input:lift_output_symlink_loop bad_input:segment_output_input
+  bad_input:segment_output_in_image_folder bad_input:gt_static_summary_folder_missing
   bad_input:track_output_input bad_input:track_output_queries bad_input:track_output_query_pixels
   bad_input:lift_summary_input bad_input:eval_summary_input bad_input:view_output_input bad_input:target_output_input
   bad_input:simulate_script_output_input bad_input:batch_output_episode bad_input:lift_summary_folder_missing

@@ -475,6 +475,11 @@ if in_section; then fresh; sed -i '0,/depth_scale_m: 0.0001/s//depth_scale_m: 0.
 bad_case "a rig camera with world_from_camera and world_from_camera_file" "ep/rig.yaml: cameras[0].world_from_camera: expected exactly one of world_from_camera and world_from_camera_file, found both" -- \
   info ep
 
+section rig_unknown_key
+if in_section; then fresh; sed -i '0,/^    fx: /s//    distortion_modle: opencv\n    fx: /' "$tmp/w/ep/rig.yaml"; fi
+bad_case "a rig camera with a misspelt key (distortion_modle)" "ep/rig.yaml: cameras[0].distortion_modle: expected a key of this format (closest: distortion_model), found an unknown key" -- \
+  info ep
+
 section rig_symlink_loop
 if in_section; then fresh; rm "$tmp/w/ep/rig.yaml"; ln -s rig.yaml "$tmp/w/ep/rig.yaml"; fi
 bad_case "rig.yaml a symlink to itself" "ep/rig.yaml: file system: expected an accessible path, found Too many levels of symbolic links" -- info ep
@@ -691,6 +696,11 @@ bad_case "an npz without visibility" "bad.npz: visibility: expected an array, fo
 section npz_xyz_int
 if in_section; then fresh; npz_edit "$tmp/w/bad.npz" "d['tracks_XYZ'] = (d['tracks_XYZ'] * 1000).astype(np.int32)"; fi
 bad_case "an npz whose tracks_XYZ are int32" "bad.npz: tracks_XYZ: expected dtype <f8 or <f4, found <i4" -- \
+  eval --gt bad.npz --gt-camera cam0 --rig ep/rig.yaml --baseline static
+
+section npz_intrinsics_other_camera
+if in_section; then fresh; npz_edit "$tmp/w/bad.npz" "d['fx_fy_cx_cy'] = d['fx_fy_cx_cy'] * 2"; fi
+bad_case "an npz whose fx_fy_cx_cy are another camera's" "bad.npz: fx_fy_cx_cy: expected camera 'cam0''s intrinsics" -- \
   eval --gt bad.npz --gt-camera cam0 --rig ep/rig.yaml --baseline static
 
 section npz_queries_frame_range
@@ -915,6 +925,16 @@ bad_case "lift -o naming a symlink to itself" "cloud.ply: -o: expected an output
 section segment_output_input
 if in_section; then fresh; fi
 bad_case "segment -o naming the episode's rig.yaml" "ep/rig.yaml: -o: expected an output folder" -- segment ep -o ep/rig.yaml
+
+section segment_output_in_image_folder
+if in_section; then fresh; fi
+bad_case "segment -o inside a camera's rgb folder" "ep/cam0/rgb/seg: -o: expected an output folder outside the input's image folders, found inside 'ep/cam0/rgb'" -- \
+  segment ep -o ep/cam0/rgb/seg
+
+section gt_static_summary_folder_missing
+if in_section; then fresh; fi
+bad_case "gt static --summary in a missing folder (no tracks left)" "nodir/s.json: --summary: expected an output file in an existing folder, found no folder '" -- \
+  gt static ep -o gt.h5 --summary nodir/s.json
 
 section track_output_input
 if in_section; then fresh; fi

@@ -112,6 +112,25 @@ section bad_input
 sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$tmp/mm.yaml"
 expect_bad_input "target in millimetres" "millimetres by mistake" "$tmp/x.yaml" -- \
   calibrate samples/apriltag_board --target "$tmp/mm.yaml" -o "$tmp/x.yaml"
+# A target file one column or row short (or long) of the rendered 4 x 5 grid: the tags' ids would be placed at the
+# wrong board positions (or the last row's tags ignored) — refused, naming both layouts.
+sed 's/^cols: 5/cols: 4/' samples/scenes/apriltag_board.yaml >"$tmp/grid4x4.yaml"
+sed 's/^cols: 5/cols: 6/' samples/scenes/apriltag_board.yaml >"$tmp/grid4x6.yaml"
+sed 's/^rows: 4/rows: 3/' samples/scenes/apriltag_board.yaml >"$tmp/grid3x5.yaml"
+for layout in 4x4 4x6 3x5; do
+  expect_bad_input "AprilTag grid: a ${layout/x/ x } target file for the 4 x 5 board" \
+    "expected tags laid out as the target's ${layout/x/ x } grid (rows x cols, ids 0..$(( ${layout%x*} * ${layout#*x} - 1 ))), found tags laid out as a 4 x 5 grid in 61 of 61 views" \
+    "$tmp/g$layout" -- calibrate samples/apriltag_board --target "$tmp/grid$layout.yaml" -o "$tmp/g$layout/rig.yaml"
+done
+# A failed calibration writes no rig; an earlier run's rig at -o is kept (byte for byte) and the message says so.
+if in_section; then
+  mkdir -p "$tmp/kept" && cp samples/apriltag_board/rig.yaml "$tmp/kept/rig.yaml"
+fi
+expect_bad_input "failed calibration over an earlier rig: kept, and the message says so" \
+  "($tmp/kept/rig.yaml is left as it was: an earlier run's rig)" "" -- \
+  calibrate samples/apriltag_board --target "$tmp/grid4x4.yaml" -o "$tmp/kept/rig.yaml"
+check "failed calibration over an earlier rig: the rig is unchanged, no report written" \
+  bash -c "cmp -s samples/apriltag_board/rig.yaml '$tmp/kept/rig.yaml' && [ ! -e '$tmp/kept/rig_report' ]"
 mkdir -p "$tmp/sizes/a" "$tmp/sizes/b"
 cp samples/apriltag_board/cam_left/rgb/00000[0-5].png "$tmp/sizes/a/"
 cp samples/apriltag_board/cam_left/rgb/00000[0-5].png "$tmp/sizes/b/"
