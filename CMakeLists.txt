@@ -80,6 +80,24 @@ add_library(p4d_pcl INTERFACE)
 target_include_directories(p4d_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
 target_link_libraries(p4d_pcl INTERFACE ${PCL_LIBRARIES})
 
+# ROS 1 bag reading (Debian's librosbag-storage-dev, libsensor-msgs-dev, libtf2-msgs-dev; no ROS installation):
+# rosbag_storage's headers include Debian's ROS 2 pluginlib / class_loader / rcutils, which live in their own
+# include folders, and its pkg-config file names a pluginlib.pc Debian lacks.
+find_library(ROSBAG_STORAGE_LIBRARY NAMES rosbag_storage REQUIRED)
+find_library(ROSCPP_SERIALIZATION_LIBRARY NAMES roscpp_serialization REQUIRED)
+find_library(ROSTIME_LIBRARY NAMES rostime REQUIRED)
+find_library(ROS_CPP_COMMON_LIBRARY NAMES cpp_common REQUIRED)
+find_library(CONSOLE_BRIDGE_LIBRARY NAMES console_bridge REQUIRED)
+find_path(ROSBAG_INCLUDE_DIR rosbag/bag.h REQUIRED)
+find_path(SENSOR_MSGS_INCLUDE_DIR sensor_msgs/Image.h REQUIRED)
+find_path(TF2_MSGS_INCLUDE_DIR tf2_msgs/TFMessage.h REQUIRED)
+add_library(p4d_ros INTERFACE)
+target_include_directories(p4d_ros SYSTEM INTERFACE ${ROSBAG_INCLUDE_DIR} ${SENSOR_MSGS_INCLUDE_DIR}
+                           ${TF2_MSGS_INCLUDE_DIR} /usr/include/pluginlib /usr/include/class_loader
+                           /usr/include/rcutils /usr/include/rcpputils /usr/include/ament_index_cpp)
+target_link_libraries(p4d_ros INTERFACE ${ROSBAG_STORAGE_LIBRARY} ${ROSCPP_SERIALIZATION_LIBRARY} ${ROSTIME_LIBRARY}
+                      ${ROS_CPP_COMMON_LIBRARY} ${CONSOLE_BRIDGE_LIBRARY})
+
 # Warnings for our own code only.
 add_library(p4d_warnings INTERFACE)
 target_compile_options(p4d_warnings INTERFACE -Wall -Wextra -Wno-sign-compare)

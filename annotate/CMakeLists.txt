@@ -6,6 +6,7 @@ add_library(p4d_cli STATIC
   calibrate_command.cc
   eval_command.cc
   gt_command.cc
+  import_command.cc
   sensor_command.cc
   cli_common.cc
   export_command.cc
@@ -21,7 +22,7 @@ add_library(p4d_cli STATIC
   target_command.cc
 )
 target_link_libraries(p4d_cli
-  PUBLIC p4d_robomimic p4d_export p4d_train p4d_calib p4d_lift p4d_segment p4d_sim p4d_synthetic p4d_tracker nlohmann_json::nlohmann_json
+  PUBLIC p4d_robomimic p4d_rosbag p4d_export p4d_train p4d_calib p4d_lift p4d_segment p4d_sim p4d_synthetic p4d_tracker nlohmann_json::nlohmann_json
   PRIVATE p4d_warnings p4d_hdf5 CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
 target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

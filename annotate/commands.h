@@ -26,5 +26,6 @@ void AddGtCommand(CLI::App* app);  // gt static
 void AddSensorCommand(CLI::App* app);
 void AddBatchCommand(CLI::App* app);  // annotate over a dataset
 void AddViewCommand(CLI::App* app);  // the offline 4D viewer page
+void AddImportCommand(CLI::App* app);  // import rosbag
 
 }  // namespace p4d::cli

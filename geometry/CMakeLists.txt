@@ -25,4 +25,5 @@ p4d_add_test(geometry_test
   LIBS p4d_geometry p4d_synthetic)
 
 add_subdirectory(lift)
+add_subdirectory(rosbag)
 add_subdirectory(segment)

@@ -1,0 +1,95 @@
+// p4d import rosbag BAG... -o EPISODE: a ROS 1 bag recording (realsense-ros, RealSense Viewer, --topics) as an
+// episode (geometry/rosbag/rosbag_import.h), with a summary JSON of what was paired, dropped and registered.
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+#include <fmt/core.h>
+
+#include "annotate/cli_common.h"
+#include "annotate/commands.h"
+#include "annotate/option_flags.h"
+#include "core/error.h"
+#include "geometry/rosbag/rosbag_import.h"
+
+namespace p4d::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct ImportArgs {
+  std::vector<std::string> bags;
+  std::vector<std::string> topics;  // NAME=COLOR,DEPTH[,COLOR_INFO[,DEPTH_INFO]]
+  std::string output;
+  std::string summary;
+  RosbagImportOptions options;
+};
+
+nlohmann::json CameraJson(const BagCameraSummary& c) {
+  return {{"name", c.name}, {"color_topic", c.color_topic}, {"depth_topic", c.depth_topic},
+          {"color_encoding", c.color_encoding}, {"depth_encoding", c.depth_encoding},
+          {"registration", c.registration}, {"extrinsics", c.extrinsics}, {"color_messages", c.color_messages},
+          {"depth_messages", c.depth_messages}, {"color_unpaired", c.color_unpaired},
+          {"depth_unpaired", c.depth_unpaired}, {"depth_out_of_range_pixels", c.depth_out_of_range},
+          {"max_sync_offset_ms", c.max_sync_offset_ms}};
+}
+
+void RunImportRosbag(const ImportArgs& args) {
+  args.options.Check();
+  RosbagImportInput input;
+  input.bags = args.bags;
+  input.output = args.output;
+  for (const std::string& spec : args.topics) input.cameras.push_back(ParseTopicsSpec(spec));
+  CheckOutputFolder("-o", args.output, args.bags);
+  const std::string summary_path = args.summary.empty() ? (fs::path(args.output) / "import.summary.json").string()
+                                                        : args.summary;
+  if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, args.bags);
+  // A failed import removes the folder it created; a killed one is resumed by the next run (.p4d_import).
+  std::error_code error;
+  RemoveOnFailure created(fs::exists(args.output, error) ? "" : args.output);
+  ProgressBar progress;
+  const RosbagImportSummary s = RunRosbagImport(input, args.options, &progress);
+  nlohmann::json cameras = nlohmann::json::array();
+  for (const BagCameraSummary& c : s.cameras) cameras.push_back(CameraJson(c));
+  WriteSummary({{"command", "import rosbag"},
+                {"bags", args.bags},
+                {"episode", args.output},
+                {"layout", s.layout},
+                {"options", OptionsJson(args.options)},
+                {"frames", s.frames},
+                {"frames_kept", s.frames_kept},
+                {"reference_frames_dropped", s.reference_frames_dropped},
+                {"joint_state_messages", s.joint_state_messages},
+                {"joint_names", s.joint_names},
+                {"frames_without_joint_state", s.frames_without_joint_state},
+                {"cameras", cameras}},
+               summary_path);
+  created.Keep();
+  for (const BagCameraSummary& c : s.cameras) {
+    Log("import", fmt::format("{}: {} colour / {} depth images, depth {}, pose {}", c.name, c.color_messages,
+                              c.depth_messages, c.registration, c.extrinsics));
+  }
+  fmt::print("wrote {} ({} layout, {}, {} frames; {} colour images of the first camera without a match dropped)\n",
+             args.output, s.layout, Count(s.cameras.size(), "camera"), s.frames, s.reference_frames_dropped);
+}
+
+}  // namespace
+
+void AddImportCommand(CLI::App* app) {
+  CLI::App* import = app->add_subcommand("import", "Turn recordings of other tools into episodes.");
+  import->require_subcommand(1);
+  auto args = std::make_shared<ImportArgs>();
+  CLI::App* sub = import->add_subcommand(
+      "rosbag", "A ROS 1 bag (rosbag record of realsense-ros, a RealSense Viewer .bag, other RGB-D drivers with "
+                "--topics) as an episode: camera_info intrinsics, depth registered to colour, frames paired by "
+                "header stamp, poses from /tf_static, joint states as proprio.csv.");
+  sub->add_option("BAG", args->bags, "Bag files (one recording; topics may be split across them)")->required();
+  sub->add_option("-o,--output", args->output, "Episode folder to write (new or empty; an interrupted import resumes)")
+      ->required();
+  sub->add_option("--topics", args->topics,
+                  "A camera as NAME=COLOR_TOPIC,DEPTH_TOPIC[,COLOR_INFO_TOPIC[,DEPTH_INFO_TOPIC]] (repeatable; "
+                  "default: the realsense-ros or RealSense Viewer layout found in the bag)");
+  sub->add_option("--summary", args->summary, "Summary JSON (default: EPISODE/import.summary.json)");
+  AddOptionFlags(sub, &args->options);
+  sub->callback([args] { RunImportRosbag(*args); });
+}
+
+}  // namespace p4d::cli

@@ -1,0 +1,691 @@
+#include "geometry/rosbag/rosbag_import.h"
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <set>
+#include <sstream>
+
+#include <console_bridge/console.h>
+#include <geometry_msgs/Transform.h>
+#include <rosbag/bag.h>
+#include <rosbag/view.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/JointState.h>
+#include <std_msgs/Float32.h>
+#include <tf2_msgs/TFMessage.h>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/atomic_file.h"
+#include "core/error.h"
+#include "geometry/rig.h"
+#include "geometry/rosbag/bag_messages.h"
+
+namespace p4d {
+namespace fs = std::filesystem;
+using namespace rosbag_internal;
+
+namespace {
+
+constexpr int64_t kNsPerMs = 1000000;
+constexpr double kNsPerS = 1e9;
+// 16-bit depth of bags without a unit (realsense-ros, REP 118): millimetres.
+constexpr double kRosDepthUnitM = 0.001;
+// The marker of an import folder: what it was imported from (resumable; another import into it is refused).
+constexpr const char* kMarker = ".p4d_import";
+
+// "5", "2.5": a number of an error message, at most 7 significant digits.
+std::string FormatNumber(double value) {
+  std::ostringstream text;
+  text.precision(7);
+  text << value;
+  return text.str();
+}
+
+int64_t Ns(const ros::Time& t) { return int64_t{t.sec} * 1000000000 + t.nsec; }
+
+// The TF tree of /tf_static: parent of each child frame and parent_from_child.
+class TfTree {
+ public:
+  void Add(const std::string& parent, const std::string& child, const Eigen::Isometry3d& parent_from_child) {
+    edges_[child] = {parent, parent_from_child};
+  }
+  // root_from_frame and the root's name.
+  Eigen::Isometry3d RootFromFrame(std::string frame, std::string* root) const {
+    Eigen::Isometry3d root_from_frame = Eigen::Isometry3d::Identity();
+    for (size_t hops = 0; edges_.count(frame) && hops <= edges_.size(); ++hops) {
+      const auto& [parent, parent_from_child] = edges_.at(frame);
+      root_from_frame = parent_from_child * root_from_frame;
+      frame = parent;
+    }
+    *root = frame;
+    return root_from_frame;
+  }
+  // a_from_b when both frames are in one tree.
+  std::optional<Eigen::Isometry3d> Lookup(const std::string& a, const std::string& b) const {
+    if (!a.empty() && a == b) return Eigen::Isometry3d::Identity();
+    if (!Knows(a) || !Knows(b)) return std::nullopt;
+    std::string root_a, root_b;
+    const Eigen::Isometry3d root_from_a = RootFromFrame(a, &root_a), root_from_b = RootFromFrame(b, &root_b);
+    if (root_a != root_b) return std::nullopt;
+    return root_from_a.inverse() * root_from_b;
+  }
+  bool Knows(const std::string& frame) const {
+    if (edges_.count(frame)) return true;
+    for (const auto& [child, edge] : edges_) {
+      if (edge.first == frame) return true;
+    }
+    return false;
+  }
+
+ private:
+  std::map<std::string, std::pair<std::string, Eigen::Isometry3d>> edges_;
+};
+
+Eigen::Isometry3d ToIsometry(const geometry_msgs::Transform& t) {
+  Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+  m.linear() = Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
+  m.translation() = Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z);
+  return m;
+}
+
+// The bags, opened, and their topics.
+struct Bags {
+  std::vector<std::unique_ptr<rosbag::Bag>> bags;
+  std::vector<std::string> paths;
+  std::vector<BagTopic> topics;
+  std::map<std::string, std::string> bag_of_topic;  // for messages naming the file
+};
+
+Bags OpenBags(const std::vector<std::string>& paths) {
+  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);  // rosbag_storage logs through it
+  Bags bags;
+  std::set<std::string> seen;
+  for (const std::string& path : paths) {
+    if (!fs::is_regular_file(path)) throw InputError(path, "bag", "an existing ROS 1 bag file", "no such file");
+    auto bag = std::make_unique<rosbag::Bag>();
+    try {
+      bag->open(path, rosbag::bagmode::Read);
+    } catch (const rosbag::BagUnindexedException&) {
+      throw InputError(path, "bag", "an indexed bag", "an unindexed bag (a recording cut short: run rosbag reindex)");
+    } catch (const rosbag::BagException& e) {
+      throw InputError(path, "bag", "a complete ROS 1 bag (format 2.0)", e.what());
+    }
+    rosbag::View view(*bag);
+    for (const rosbag::ConnectionInfo* connection : view.getConnections()) {
+      if (!seen.insert(connection->topic).second) continue;
+      bags.topics.push_back({connection->topic, connection->datatype});
+      bags.bag_of_topic[connection->topic] = path;
+    }
+    bags.bags.push_back(std::move(bag));
+    bags.paths.push_back(path);
+  }
+  return bags;
+}
+
+std::string BagOf(const Bags& bags, const std::string& topic) {
+  auto it = bags.bag_of_topic.find(topic);
+  return it != bags.bag_of_topic.end() ? it->second : bags.paths.front();
+}
+
+std::string TypeOf(const Bags& bags, const std::string& topic) {
+  for (const BagTopic& t : bags.topics) {
+    if (t.topic == topic) return t.datatype;
+  }
+  return "";
+}
+
+// A view of `topics` over every bag, in time order.
+std::unique_ptr<rosbag::View> ViewOf(const Bags& bags, const std::vector<std::string>& topics) {
+  auto view = std::make_unique<rosbag::View>();
+  for (const auto& bag : bags.bags) view->addQuery(*bag, rosbag::TopicQuery(topics));
+  return view;
+}
+
+// Reads a message, turning the bag library's errors (a truncated chunk, a wrong type) into InputErrors.
+template <typename Message>
+boost::shared_ptr<Message> Instantiate(const rosbag::MessageInstance& m, const Bags& bags) {
+  try {
+    boost::shared_ptr<Message> message = m.instantiate<Message>();
+    if (!message) {
+      throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "messages of type " + std::string(ros::message_traits::DataType<Message>::value()),
+                       m.getDataType());
+    }
+    return message;
+  } catch (const rosbag::BagException& e) {
+    throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "readable messages", e.what());
+  } catch (const ros::Exception& e) {
+    throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "readable messages", e.what());
+  }
+}
+
+// What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
+struct CameraMeta {
+  std::vector<int64_t> color_ns, depth_ns;  // header stamps, sorted
+  std::optional<sensor_msgs::CameraInfo> color_info, depth_info;
+  std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
+  double depth_unit_m = kRosDepthUnitM;
+  std::string color_encoding, depth_encoding;
+};
+
+struct JointSample {
+  int64_t ns = 0;
+  std::vector<double> positions;
+};
+
+struct Meta {
+  std::vector<CameraMeta> cameras;
+  TfTree tf;
+  std::vector<std::string> joint_names;
+  std::vector<JointSample> joints;
+  int64_t joint_messages = 0;
+};
+
+std::string EncodingOf(const rosbag::MessageInstance& m, const Bags& bags) {
+  if (m.getDataType() == "sensor_msgs/CompressedImage") return Instantiate<sensor_msgs::CompressedImage>(m, bags)->format;
+  return Instantiate<sensor_msgs::Image>(m, bags)->encoding;
+}
+
+int64_t StampOf(const rosbag::MessageInstance& m, const Bags& bags) {
+  if (m.getDataType() == "sensor_msgs/CompressedImage") return Ns(Instantiate<sensor_msgs::CompressedImage>(m, bags)->header.stamp);
+  return Ns(Instantiate<sensor_msgs::Image>(m, bags)->header.stamp);
+}
+
+Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const RosbagImportOptions& options) {
+  Meta meta;
+  meta.cameras.resize(cameras.size());
+  std::vector<std::string> topics = {"/tf_static"};
+  if (!options.joint_states_topic.empty()) topics.push_back(options.joint_states_topic);
+  for (const BagCameraTopics& c : cameras) {
+    for (const std::string* t : {&c.color_topic, &c.depth_topic, &c.color_info_topic, &c.depth_info_topic,
+                                 &c.color_extrinsics_topic, &c.depth_extrinsics_topic, &c.depth_units_topic}) {
+      if (!t->empty()) topics.push_back(*t);
+    }
+  }
+  const auto view = ViewOf(bags, topics);
+  for (const rosbag::MessageInstance& m : *view) {
+    const std::string& topic = m.getTopic();
+    if (topic == "/tf_static") {
+      const auto message = Instantiate<tf2_msgs::TFMessage>(m, bags);  // held: the loop reads its member
+      for (const geometry_msgs::TransformStamped& t : message->transforms) {
+        meta.tf.Add(t.header.frame_id, t.child_frame_id, ToIsometry(t.transform));
+      }
+      continue;
+    }
+    if (topic == options.joint_states_topic) {
+      const auto joints = Instantiate<sensor_msgs::JointState>(m, bags);
+      ++meta.joint_messages;
+      if (meta.joint_names.empty()) meta.joint_names = joints->name;
+      if (joints->name == meta.joint_names && joints->position.size() == joints->name.size()) {
+        meta.joints.push_back({Ns(joints->header.stamp), joints->position});
+      }
+      continue;
+    }
+    for (size_t i = 0; i < cameras.size(); ++i) {
+      const BagCameraTopics& c = cameras[i];
+      CameraMeta& cm = meta.cameras[i];
+      if (topic == c.color_topic || topic == c.depth_topic) {
+        const bool colour = topic == c.color_topic;
+        std::string& encoding = colour ? cm.color_encoding : cm.depth_encoding;
+        if (encoding.empty()) encoding = EncodingOf(m, bags);
+        (colour ? cm.color_ns : cm.depth_ns).push_back(StampOf(m, bags));
+      } else if (topic == c.color_info_topic && !cm.color_info) {
+        cm.color_info = *Instantiate<sensor_msgs::CameraInfo>(m, bags);
+      } else if (topic == c.depth_info_topic && !cm.depth_info) {
+        cm.depth_info = *Instantiate<sensor_msgs::CameraInfo>(m, bags);
+      } else if (topic == c.color_extrinsics_topic && !cm.color_extrinsics) {
+        cm.color_extrinsics = ToIsometry(*Instantiate<geometry_msgs::Transform>(m, bags));
+      } else if (topic == c.depth_extrinsics_topic && !cm.depth_extrinsics) {
+        cm.depth_extrinsics = ToIsometry(*Instantiate<geometry_msgs::Transform>(m, bags));
+      } else if (topic == c.depth_units_topic) {
+        // A float32 of the Viewer (1e-4 arrives as 9.99999975e-05): its 7 significant digits.
+        cm.depth_unit_m = std::stod(FormatNumber(Instantiate<std_msgs::Float32>(m, bags)->data));
+      }
+    }
+  }
+  for (CameraMeta& cm : meta.cameras) {
+    std::sort(cm.color_ns.begin(), cm.color_ns.end());
+    std::sort(cm.depth_ns.begin(), cm.depth_ns.end());
+  }
+  return meta;
+}
+
+// Intrinsics from a camera_info (plumb_bob / rational_polynomial / Brown Conrady: k1 k2 p1 p2 k3; the rational
+// model's k4..k6 must be 0).
+CameraIntrinsics IntrinsicsOf(const sensor_msgs::CameraInfo& info, const std::string& where) {
+  CameraIntrinsics k;
+  k.width = static_cast<int>(info.width);
+  k.height = static_cast<int>(info.height);
+  k.fx = info.K[0];
+  k.fy = info.K[4];
+  k.cx = info.K[2];
+  k.cy = info.K[5];
+  std::string model = info.distortion_model;
+  std::transform(model.begin(), model.end(), model.begin(), ::tolower);
+  const bool known = model.empty() || model == "plumb_bob" || model == "rational_polynomial" ||
+                     model == "brown_conrady" || model == "brown conrady" || model == "inverse brown conrady" ||
+                     model == "none";
+  if (!known) {
+    throw InputError(where, "distortion_model", "plumb_bob, rational_polynomial or Brown Conrady (k1 k2 p1 p2 k3)",
+                     "'" + info.distortion_model + "'");
+  }
+  bool any = false;
+  for (size_t i = 0; i < info.D.size(); ++i) {
+    if (i < 5) {
+      k.distortion[i] = info.D[i];
+    } else if (info.D[i] != 0) {
+      throw InputError(where, "D", "at most 5 non-zero coefficients (k1 k2 p1 p2 k3)",
+                       "D[" + std::to_string(i) + "] = " + std::to_string(info.D[i]));
+    }
+    any = any || info.D[i] != 0;
+  }
+  k.distortion_model = any ? DistortionModel::kOpenCv : DistortionModel::kNone;
+  k.Check(where);
+  return k;
+}
+
+
+// The index of the stamp in `sorted` nearest to `ns` within `tolerance_ns`, or -1.
+int64_t Nearest(const std::vector<int64_t>& sorted, int64_t ns, int64_t tolerance_ns) {
+  auto it = std::lower_bound(sorted.begin(), sorted.end(), ns);
+  int64_t best = -1, best_gap = tolerance_ns + 1;
+  for (auto candidate : {it, it == sorted.begin() ? sorted.end() : it - 1}) {
+    if (candidate == sorted.end()) continue;
+    const int64_t gap = std::abs(*candidate - ns);
+    if (gap < best_gap) best_gap = gap, best = candidate - sorted.begin();
+  }
+  return best;
+}
+
+// Per frame and camera the stamps of its colour and depth images; the reference camera's clock.
+struct Frames {
+  std::vector<int64_t> reference_ns;
+  std::vector<std::vector<int64_t>> color_ns, depth_ns;  // [camera][frame]
+};
+
+Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagImportSummary* summary) {
+  const int64_t tolerance = static_cast<int64_t>(options.sync_tolerance_ms * kNsPerMs);
+  const size_t num_cameras = meta.cameras.size();
+  Frames frames;
+  frames.color_ns.resize(num_cameras);
+  frames.depth_ns.resize(num_cameras);
+  std::vector<std::set<int64_t>> used_color(num_cameras), used_depth(num_cameras);
+  for (int64_t reference : meta.cameras[0].color_ns) {
+    if (options.max_frames > 0 && static_cast<int64_t>(frames.reference_ns.size()) >= options.max_frames) break;
+    std::vector<int64_t> colour(num_cameras), depth(num_cameras);
+    bool complete = true;
+    for (size_t c = 0; c < num_cameras && complete; ++c) {
+      const CameraMeta& cm = meta.cameras[c];
+      const int64_t ci = Nearest(cm.color_ns, reference, tolerance);
+      const int64_t di = ci < 0 ? -1 : Nearest(cm.depth_ns, cm.color_ns[ci], tolerance);
+      complete = ci >= 0 && di >= 0 && !used_color[c].count(ci) && !used_depth[c].count(di);
+      if (!complete) break;
+      colour[c] = cm.color_ns[ci];
+      depth[c] = cm.depth_ns[di];
+      BagCameraSummary& cs = summary->cameras[c];
+      cs.max_sync_offset_ms = std::max({cs.max_sync_offset_ms, std::abs(colour[c] - depth[c]) / 1e6,
+                                        std::abs(colour[c] - reference) / 1e6});
+    }
+    if (!complete) {
+      ++summary->reference_frames_dropped;
+      continue;
+    }
+    for (size_t c = 0; c < num_cameras; ++c) {
+      used_color[c].insert(Nearest(meta.cameras[c].color_ns, colour[c], 0));
+      used_depth[c].insert(Nearest(meta.cameras[c].depth_ns, depth[c], 0));
+      frames.color_ns[c].push_back(colour[c]);
+      frames.depth_ns[c].push_back(depth[c]);
+    }
+    frames.reference_ns.push_back(reference);
+  }
+  for (size_t c = 0; c < num_cameras; ++c) {
+    BagCameraSummary& cs = summary->cameras[c];
+    cs.color_messages = static_cast<int64_t>(meta.cameras[c].color_ns.size());
+    cs.depth_messages = static_cast<int64_t>(meta.cameras[c].depth_ns.size());
+    cs.color_unpaired = cs.color_messages - static_cast<int64_t>(frames.reference_ns.size());
+    cs.depth_unpaired = cs.depth_messages - static_cast<int64_t>(frames.reference_ns.size());
+  }
+  summary->frames = static_cast<int64_t>(frames.reference_ns.size());
+  return frames;
+}
+
+// How a camera's depth becomes colour-registered depth.
+struct CameraPlan {
+  CameraIntrinsics colour, depth;
+  bool register_depth = false;
+  Eigen::Isometry3d colour_from_depth = Eigen::Isometry3d::Identity();
+  double written_scale_m = kRosDepthUnitM;  // depth_scale_m of the rig
+  std::string color_frame;
+};
+
+CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const CameraMeta& cm, const Meta& meta,
+                      const RosbagImportOptions& options, BagCameraSummary* summary) {
+  const std::string colour_where = BagOf(bags, topics.color_topic) + ": " + topics.color_topic;
+  if (cm.color_ns.empty()) throw InputError(BagOf(bags, topics.color_topic), topics.color_topic, "colour images", "none");
+  if (cm.depth_ns.empty()) throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic, "depth images", "none");
+  if (!cm.color_info) {
+    throw InputError(BagOf(bags, topics.color_topic), topics.color_info_topic,
+                     "a sensor_msgs/CameraInfo of " + topics.color_topic, "none");
+  }
+  CameraPlan plan;
+  plan.colour = IntrinsicsOf(*cm.color_info, BagOf(bags, topics.color_info_topic) + ": " + topics.color_info_topic);
+  plan.color_frame = cm.color_info->header.frame_id;
+  const bool depth_is_float = cm.depth_encoding.rfind("32FC1", 0) == 0;
+  plan.written_scale_m = depth_is_float ? options.depth_scale_m : cm.depth_unit_m;
+  summary->color_encoding = cm.color_encoding;
+  summary->depth_encoding = cm.depth_encoding;
+  CheckColourEncoding(cm.color_encoding, TypeOf(bags, topics.color_topic) == "sensor_msgs/CompressedImage", colour_where);
+  CheckDepthEncoding(cm.depth_encoding, TypeOf(bags, topics.depth_topic) == "sensor_msgs/CompressedImage",
+                     BagOf(bags, topics.depth_topic) + ": " + topics.depth_topic);
+  if (!(cm.depth_unit_m > 0 && std::isfinite(cm.depth_unit_m))) {
+    throw InputError(BagOf(bags, topics.depth_units_topic), topics.depth_units_topic, "a positive depth unit (metres)",
+                     FormatNumber(cm.depth_unit_m));
+  }
+  if (topics.depth_aligned) {
+    summary->registration = "aligned (" + topics.depth_topic + ")";
+    plan.depth = plan.colour;
+    return plan;
+  }
+  if (!cm.depth_info) {
+    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_info_topic,
+                     "a sensor_msgs/CameraInfo of " + topics.depth_topic + " (or an aligned depth topic)", "none");
+  }
+  plan.depth = IntrinsicsOf(*cm.depth_info, BagOf(bags, topics.depth_info_topic) + ": " + topics.depth_info_topic);
+  const std::string depth_frame = cm.depth_info->header.frame_id;
+  if (cm.color_extrinsics && cm.depth_extrinsics) {  // Viewer: stream_from_reference of each stream
+    plan.colour_from_depth = *cm.color_extrinsics * cm.depth_extrinsics->inverse();
+    summary->registration = "reprojected with the streams' extrinsics (" + topics.color_extrinsics_topic + ")";
+  } else if (std::optional<Eigen::Isometry3d> t = meta.tf.Lookup(plan.color_frame, depth_frame)) {
+    plan.colour_from_depth = *t;
+    summary->registration = "reprojected with " + plan.color_frame + " <- " + depth_frame + " from /tf_static";
+  } else {
+    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic,
+                     "depth aligned to colour, or a transform between '" + plan.color_frame + "' and '" + depth_frame +
+                         "' in /tf_static",
+                     "none (record /tf_static or the aligned_depth_to_color topic)");
+  }
+  plan.register_depth = true;
+  return plan;
+}
+
+
+std::string FramePath(const std::string& folder, const std::string& camera, const char* kind, int64_t frame,
+                      const char* extension) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%06lld%s", static_cast<long long>(frame), extension);
+  return (fs::path(folder) / camera / kind / name).string();
+}
+
+// Writes one colour message of camera `name` as frame `frame` (PNG; JPEG and PNG transports keep their bytes).
+void WriteColour(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan, const std::string& where,
+                 const std::string& folder, const std::string& name, int64_t frame) {
+  int width = 0, height = 0;
+  if (m.getDataType() == "sensor_msgs/CompressedImage") {
+    const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
+    const bool jpeg = message->format.find("jpeg") != std::string::npos || message->format.find("jpg") != std::string::npos;
+    if (!jpeg && message->format.find("png") == std::string::npos) {
+      throw InputError(where, "format", "a jpeg or png compressed image", "'" + message->format + "'");
+    }
+    const cv::Mat bytes(1, static_cast<int>(message->data.size()), CV_8UC1, const_cast<uint8_t*>(message->data.data()));
+    const cv::Mat decoded = message->data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_COLOR);
+    if (decoded.empty()) throw InputError(where, "data", "a decodable " + message->format + " image", "undecodable bytes");
+    width = decoded.cols;
+    height = decoded.rows;
+    if (width == plan.colour.width && height == plan.colour.height) {
+      WriteFileAtomically(FramePath(folder, name, "rgb", frame, jpeg ? ".jpg" : ".png"),
+                          std::string(message->data.begin(), message->data.end()));
+    }
+  } else {
+    const auto message = Instantiate<sensor_msgs::Image>(m, bags);
+    const ColorImage colour = DecodeColor({static_cast<int>(message->width), static_cast<int>(message->height),
+                                           message->encoding, message->is_bigendian != 0, message->step,
+                                           message->data.data(), message->data.size()},
+                                          where);
+    width = colour.width;
+    height = colour.height;
+    if (width == plan.colour.width && height == plan.colour.height) {
+      SaveColorPng(colour, FramePath(folder, name, "rgb", frame, ".png"));
+    }
+  }
+  if (width != plan.colour.width || height != plan.colour.height) {
+    throw InputError(where, "image size", std::to_string(plan.colour.width) + "x" + std::to_string(plan.colour.height) +
+                     " (its camera_info)", std::to_string(width) + "x" + std::to_string(height));
+  }
+}
+
+// Writes one depth message as frame `frame`: decoded to metres, registered to colour when needed, quantised.
+void WriteDepth(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan, const CameraMeta& cm,
+                const std::string& where, const std::string& folder, const std::string& name, int64_t frame,
+                BagCameraSummary* summary) {
+  std::vector<float> depth_m;
+  int width = 0, height = 0;
+  if (m.getDataType() == "sensor_msgs/CompressedImage") {
+    const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
+    depth_m = DecodeCompressedDepthM(message->format, message->data.data(), message->data.size(), cm.depth_unit_m,
+                                     &width, &height, where);
+  } else {
+    const auto message = Instantiate<sensor_msgs::Image>(m, bags);
+    width = static_cast<int>(message->width);
+    height = static_cast<int>(message->height);
+    depth_m = DecodeDepthM({width, height, message->encoding, message->is_bigendian != 0, message->step,
+                            message->data.data(), message->data.size()},
+                           cm.depth_unit_m, where);
+  }
+  if (width != plan.depth.width || height != plan.depth.height) {
+    throw InputError(where, "image size", std::to_string(plan.depth.width) + "x" + std::to_string(plan.depth.height) +
+                     (plan.register_depth ? " (its camera_info)" : " (the colour camera_info: aligned depth)"),
+                     std::to_string(width) + "x" + std::to_string(height));
+  }
+  if (plan.register_depth) depth_m = RegisterDepth(depth_m, plan.depth, plan.colour, plan.colour_from_depth);
+  SaveDepthPng(QuantiseDepth(depth_m, plan.colour.width, plan.colour.height, plan.written_scale_m,
+                             &summary->depth_out_of_range),
+               FramePath(folder, name, "depth", frame, ".png"));
+}
+
+bool HasFrame(const std::string& folder, const std::string& camera, const char* kind, int64_t frame) {
+  return fs::exists(FramePath(folder, camera, kind, frame, ".png")) ||
+         fs::exists(FramePath(folder, camera, kind, frame, ".jpg"));
+}
+
+// What the folder was imported from: the bags (absolute paths and sizes), the topics and the options.
+std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCameraTopics>& cameras,
+                        const RosbagImportOptions& options) {
+  std::ostringstream text;
+  text.precision(17);
+  for (const std::string& bag : input.bags) text << "bag " << fs::absolute(bag).string() << " " << fs::file_size(bag) << "\n";
+  for (const BagCameraTopics& c : cameras) {
+    text << "camera " << c.name << " " << c.color_topic << " " << c.depth_topic << " " << c.color_info_topic << " "
+         << c.depth_info_topic << (c.depth_aligned ? " aligned" : "") << "\n";
+  }
+  RosbagImportOptions copy = options;
+  copy.VisitFields([&](const auto& field) { text << field.name << " " << *field.value << "\n"; });
+  return text.str();
+}
+
+void PrepareFolder(const std::string& folder, const std::string& fingerprint) {
+  fs::create_directories(folder);
+  const fs::path marker = fs::path(folder) / kMarker;
+  RemoveStaleTemporaries(marker.string());
+  if (fs::exists(marker)) {
+    if (ReadFileToString(marker.string()) != fingerprint) {
+      throw InputError(folder + ": holds an import of other bags, topics or options (" + marker.string() +
+                       "); remove the folder or choose another");
+    }
+  } else if (!fs::is_empty(folder)) {
+    throw InputError(folder + ": not empty and not an import; choose an empty or new folder");
+  } else {
+    WriteFileAtomically(marker.string(), fingerprint);
+  }
+}
+
+// The rig: colour intrinsics, the written depth unit, poses from /tf_static when every camera is in one tree.
+Rig MakeRig(const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans, const Meta& meta,
+            RosbagImportSummary* summary) {
+  std::set<std::string> roots;
+  bool all_known = true;
+  for (const CameraPlan& plan : plans) {
+    std::string root;
+    meta.tf.RootFromFrame(plan.color_frame, &root);
+    roots.insert(root);
+    all_known = all_known && meta.tf.Knows(plan.color_frame);
+  }
+  const bool posed = all_known && roots.size() == 1;
+  Rig rig;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    RigCamera camera;
+    camera.name = cameras[c].name;
+    camera.intrinsics = plans[c].colour;
+    camera.depth_scale_m = plans[c].written_scale_m;
+    std::string root;
+    camera.static_world_from_camera =
+        posed ? meta.tf.RootFromFrame(plans[c].color_frame, &root) : Eigen::Isometry3d::Identity();
+    summary->cameras[c].extrinsics =
+        posed ? "/tf_static (world = frame '" + *roots.begin() + "', camera = '" + plans[c].color_frame + "')"
+        : cameras.size() == 1 ? "identity (world = the camera; its frame is not in /tf_static)"
+                              : "identity: the cameras are not in one /tf_static tree (run p4d calibrate)";
+    rig.cameras.push_back(camera);
+  }
+  return rig;
+}
+
+void WriteTables(const std::string& folder, const Frames& frames, const Meta& meta, const RosbagImportOptions& options,
+                 RosbagImportSummary* summary) {
+  std::ostringstream times;
+  times << "# frame seconds (header stamps of the first camera's colour images)\n";
+  for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
+    times << f << " " << std::fixed;
+    times.precision(9);
+    times << frames.reference_ns[f] / kNsPerS << "\n";
+  }
+  WriteFileAtomically((fs::path(folder) / "timestamps.txt").string(), times.str());
+  summary->joint_state_messages = meta.joint_messages;
+  summary->joint_names = meta.joint_names;
+  if (meta.joints.empty()) return;
+  std::vector<JointSample> joints = meta.joints;
+  std::sort(joints.begin(), joints.end(), [](const JointSample& a, const JointSample& b) { return a.ns < b.ns; });
+  std::vector<int64_t> stamps;
+  for (const JointSample& j : joints) stamps.push_back(j.ns);
+  std::ostringstream proprio;
+  proprio.precision(17);
+  proprio << "# frame";
+  for (const std::string& joint : meta.joint_names) proprio << ", " << joint;
+  proprio << "\n";
+  const int64_t tolerance = static_cast<int64_t>(options.joint_tolerance_ms * kNsPerMs);
+  for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
+    int64_t i = Nearest(stamps, frames.reference_ns[f], tolerance);
+    if (i < 0) {
+      ++summary->frames_without_joint_state;
+      i = Nearest(stamps, frames.reference_ns[f], std::numeric_limits<int64_t>::max() / 2);
+    }
+    proprio << f;
+    for (double q : joints[i].positions) proprio << ", " << q;
+    proprio << "\n";
+  }
+  WriteFileAtomically((fs::path(folder) / "proprio.csv").string(), proprio.str());
+}
+
+// The second pass: every colour and depth image a frame uses, written (frames already written are kept).
+void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
+                 const Meta& meta, const Frames& frames, const std::string& folder, RosbagImportSummary* summary,
+                 Progress* progress) {
+  // (topic, stamp) -> (camera, frame), for the images still to write.
+  std::map<std::pair<std::string, int64_t>, std::pair<size_t, int64_t>> wanted;
+  std::vector<std::string> topics;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    for (const char* kind : {"rgb", "depth"}) fs::create_directories(fs::path(folder) / cameras[c].name / kind);
+    topics.push_back(cameras[c].color_topic);
+    topics.push_back(cameras[c].depth_topic);
+    for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
+      const int64_t frame = static_cast<int64_t>(f);
+      if (!HasFrame(folder, cameras[c].name, "rgb", frame)) wanted[{cameras[c].color_topic, frames.color_ns[c][f]}] = {c, frame};
+      if (!HasFrame(folder, cameras[c].name, "depth", frame)) wanted[{cameras[c].depth_topic, frames.depth_ns[c][f]}] = {c, frame};
+    }
+  }
+  summary->frames_kept = 0;
+  for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
+    bool kept = true;
+    for (const BagCameraTopics& c : cameras) {
+      kept = kept && HasFrame(folder, c.name, "rgb", static_cast<int64_t>(f)) && HasFrame(folder, c.name, "depth", static_cast<int64_t>(f));
+    }
+    summary->frames_kept += kept;
+  }
+  ProgressStart(progress, "import", static_cast<int64_t>(wanted.size()));
+  const auto view = ViewOf(bags, topics);
+  for (const rosbag::MessageInstance& m : *view) {
+    if (wanted.empty()) break;
+    const auto it = wanted.find({m.getTopic(), StampOf(m, bags)});
+    if (it == wanted.end()) continue;
+    const auto [c, frame] = it->second;
+    const std::string where = BagOf(bags, m.getTopic()) + ": " + m.getTopic();
+    if (m.getTopic() == cameras[c].color_topic) {
+      WriteColour(m, bags, plans[c], where, folder, cameras[c].name, frame);
+    } else {
+      WriteDepth(m, bags, plans[c], meta.cameras[c], where, folder, cameras[c].name, frame, &summary->cameras[c]);
+    }
+    wanted.erase(it);
+    ProgressAdvance(progress);
+  }
+  ProgressFinish(progress);
+  P4D_CHECK(wanted.empty(), "an image found in the first pass was not found in the second");
+}
+
+}  // namespace
+
+void RosbagImportOptions::Check() const { CheckFields(*this, "RosbagImportOptions"); }
+
+RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const RosbagImportOptions& options,
+                                    Progress* progress) {
+  options.Check();
+  if (input.bags.empty()) throw InputError("import rosbag: expected at least one BAG, found none");
+  const Bags bags = OpenBags(input.bags);
+  RosbagImportSummary summary;
+  std::vector<BagCameraTopics> cameras = input.cameras;
+  summary.layout = "--topics";
+  if (cameras.empty()) {
+    cameras = DetectBagCameras(bags.topics, &summary.layout);
+    if (cameras.empty()) {
+      throw InputError(bags.paths.front(), "topics",
+                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
+                       std::to_string(bags.topics.size()) + " topics, none of them such");
+    }
+  }
+  for (const BagCameraTopics& c : cameras) {
+    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
+      const std::string type = TypeOf(bags, *topic);
+      if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
+        throw InputError(bags.paths.front(), *topic, "a topic of sensor_msgs/Image or CompressedImage",
+                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
+      }
+    }
+    BagCameraSummary camera;
+    camera.name = c.name;
+    camera.color_topic = c.color_topic;
+    camera.depth_topic = c.depth_topic;
+    summary.cameras.push_back(camera);
+  }
+  const Meta meta = ReadMeta(bags, cameras, options);
+  std::vector<CameraPlan> plans;
+  for (size_t c = 0; c < cameras.size(); ++c) {
+    plans.push_back(PlanCamera(bags, cameras[c], meta.cameras[c], meta, options, &summary.cameras[c]));
+  }
+  const Frames frames = PairFrames(meta, options, &summary);
+  if (frames.reference_ns.empty()) {
+    throw InputError(bags.paths.front(), cameras[0].color_topic,
+                     "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) +
+                         " ms",
+                     "none (" + std::to_string(summary.reference_frames_dropped) + " colour images without them)");
+  }
+  PrepareFolder(input.output, Fingerprint(input, cameras, options));
+  WriteImages(bags, cameras, plans, meta, frames, input.output, &summary, progress);
+  WriteTables(input.output, frames, meta, options, &summary);
+  WriteRig(MakeRig(cameras, plans, meta, &summary), (fs::path(input.output) / "rig.yaml").string());
+  return summary;
+}
+
+}  // namespace p4d

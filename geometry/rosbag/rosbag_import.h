@@ -1,0 +1,115 @@
+// ROS 1 bags (rosbag record of a realsense-ros camera, RealSense Viewer .bag files, other RGB-D drivers) as P4D
+// episodes: `p4d import rosbag BAG... -o EPISODE` (docs/formats.md, "ROS bags").
+//
+// The cameras come from the bag's topics (RosbagLayout: realsense-ros and RealSense Viewer layouts automatically,
+// others from --topics), intrinsics and distortion from camera_info, depth in 16UC1 / mono16 (sensor units) or
+// 32FC1 (metres), raw or through the `compressed` / `compressedDepth` transports. Depth registered to colour is used
+// as it is (realsense-ros aligned_depth_to_color); other depth is reprojected into the colour camera with the
+// depth-to-colour transform from /tf_static (or the Viewer's stream extrinsics), and the summary says so. Colour
+// frames of the first camera set the episode's clock: each frame takes every camera's nearest colour and depth image
+// within the sync tolerance, and frames without them are dropped and counted. Several cameras make one rig, posed
+// from /tf_static when their frames are connected there (else each at the identity: run p4d calibrate). Joint states
+// become proprio.csv. ROS's own libraries (rosbag_storage, sensor_msgs) read the bag: no ROS installation is needed.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "core/options.h"
+#include "core/progress.h"
+
+namespace p4d {
+
+struct RosbagImportOptions {
+  double sync_tolerance_ms = 20;  // colour-depth and camera-camera pairing tolerance, milliseconds
+  double depth_scale_m = 0.001;   // metres per unit of the written 16-bit depth (32FC1 input is converted to it)
+  std::string joint_states_topic = "/joint_states";  // sensor_msgs/JointState into proprio.csv; "" = none
+  double joint_tolerance_ms = 50;  // a frame's joint state is the nearest one within this, milliseconds
+  int max_frames = 0;              // import at most this many frames (the first ones); 0 = all
+
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<double>{"sync_tolerance_ms", &sync_tolerance_ms,
+                        "Colour-depth and camera-camera pairing tolerance, milliseconds, in (0, 1000]",
+                        AboveUpTo(0, 1000)});
+    visit(Field<double>{"depth_scale_m", &depth_scale_m,
+                        "Metres per unit of the written 16-bit depth PNGs, in (0, 0.1]; 16-bit input keeps its "
+                        "own unit (camera_info-less mm, or the Viewer's Depth Units)",
+                        AboveUpTo(0, 0.1)});
+    visit(Field<std::string>{"joint_states_topic", &joint_states_topic,
+                             "sensor_msgs/JointState topic written as proprio.csv (\"\" = none)"});
+    visit(Field<double>{"joint_tolerance_ms", &joint_tolerance_ms,
+                        "A frame's joint state is the nearest within this, milliseconds, in (0, 10000]",
+                        AboveUpTo(0, 10000)});
+    visit(Field<int>{"max_frames", &max_frames, "Import at most this many frames, >= 0 (0 = all)",
+                     AtLeast(0, "0 = all")});
+  }
+  // Throws InputError "RosbagImportOptions.<field> = <value> (<rule>)" for a value out of range.
+  void Check() const;
+};
+
+// One camera's topics. Info topics may be empty (derived: the image topic's sibling `camera_info`).
+struct BagCameraTopics {
+  std::string name;              // camera name in the rig (a folder name)
+  std::string color_topic;       // sensor_msgs/Image or sensor_msgs/CompressedImage
+  std::string color_info_topic;  // sensor_msgs/CameraInfo
+  std::string depth_topic;       // sensor_msgs/Image or CompressedImage (compressedDepth transport)
+  std::string depth_info_topic;  // sensor_msgs/CameraInfo; may stay empty when the depth is aligned
+  bool depth_aligned = false;    // the depth is registered to colour already (aligned_depth_to_color)
+  // RealSense Viewer bags: the streams' extrinsics topics (geometry_msgs/Transform) and the depth units option.
+  std::string color_extrinsics_topic, depth_extrinsics_topic, depth_units_topic;
+};
+
+// A topic of a bag and its message type.
+struct BagTopic {
+  std::string topic;
+  std::string datatype;  // "sensor_msgs/Image"
+};
+
+// The cameras of a known layout among `topics`: realsense-ros (NS/color/image_raw with NS/aligned_depth_to_color/
+// image_raw or NS/depth/image_rect_raw, raw or compressed) or RealSense Viewer (/device_D/sensor_S/Color_0/image/data
+// with .../Depth_0/image/data). `layout` says which ("realsense-ros", "realsense-viewer"); empty when none matched.
+std::vector<BagCameraTopics> DetectBagCameras(const std::vector<BagTopic>& topics, std::string* layout);
+
+// --topics NAME=COLOR,DEPTH[,COLOR_INFO[,DEPTH_INFO]]: InputError naming the flag for another form.
+BagCameraTopics ParseTopicsSpec(const std::string& spec);
+
+struct RosbagImportInput {
+  std::vector<std::string> bags;         // read as one recording (topics may be split across bags)
+  std::vector<BagCameraTopics> cameras;  // empty: DetectBagCameras
+  std::string output;                    // the episode folder written
+};
+
+struct BagCameraSummary {
+  std::string name;
+  std::string color_topic, depth_topic;
+  std::string color_encoding, depth_encoding;  // "rgb8", "jpeg", "16UC1", "32FC1 compressedDepth", ...
+  std::string registration;  // "aligned (...)" or "reprojected with ... from /tf_static"
+  std::string extrinsics;    // where world_from_camera came from
+  int64_t color_messages = 0, depth_messages = 0;
+  int64_t color_unpaired = 0;      // colour images of this camera no frame used
+  int64_t depth_unpaired = 0;      // depth images no frame used
+  int64_t depth_out_of_range = 0;  // depth pixels beyond the 16-bit range of depth_scale_m (written as 0)
+  double max_sync_offset_ms = 0;   // the largest colour-depth / colour-colour offset used
+};
+
+struct RosbagImportSummary {
+  std::string layout;  // "realsense-ros", "realsense-viewer", "--topics"
+  int64_t frames = 0;
+  int64_t reference_frames_dropped = 0;  // first-camera colour images with another image missing within tolerance
+  int64_t joint_state_messages = 0;
+  int64_t frames_without_joint_state = 0;  // frames whose proprio row repeats the nearest state beyond tolerance
+  std::vector<std::string> joint_names;
+  std::vector<BagCameraSummary> cameras;
+  int64_t frames_kept = 0;  // frames found complete from an interrupted run and not rewritten
+};
+
+// Writes the episode: rig.yaml (last), <camera>/rgb|depth/NNNNNN.png, timestamps.txt (header stamps, seconds),
+// proprio.csv. Resumable: a folder holding an interrupted import of the same bags and options keeps its written
+// frames (.p4d_import). InputError naming the bag and topic for a missing topic, camera_info or transform, an
+// unknown encoding, a truncated or unindexed bag, or no frame at all.
+RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const RosbagImportOptions& options,
+                                    Progress* progress);
+
+}  // namespace p4d
