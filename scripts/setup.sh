@@ -18,6 +18,10 @@ PACKAGES=(
   libtinyxml2-dev
   # TAPVid-3D .npz files (zip archives of .npy arrays)
   libzip-dev
+  # ROS 1 bags (p4d import rosbag): Debian's rosbag_storage and message headers, no ROS installation; the tests
+  # write bags with python3-rosbag and images with python3-pil (tests/make_bag.py)
+  librosbag-storage-dev libsensor-msgs-dev libtf2-msgs-dev libstd-msgs-dev libgeometry-msgs-dev
+  python3-rosbag python3-sensor-msgs python3-tf2-msgs python3-pil python3-yaml
   # Python readers of the project's formats and the PyTorch Dataset (python/), used by the test suite; GNU time
   # for the memory checks
   python3 python3-numpy python3-h5py python3-torch time

@@ -8,15 +8,16 @@ build=$2
 failed=0
 # target: the patterns its link line must not contain
 declare -A forbidden=(
-  [geometry_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
+  [geometry_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5 librosbag"
   [lift_test]="liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
   [segment_test]="libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
-  [calib_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libhdf5"
+  [calib_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libhdf5 librosbag"
   [tracks_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag"
   [sim_test]="libpcl_ liboctomap libgmp libtorch libceres libapriltag"
   [tracker_test]="libpcl_ liboctomap libmujoco libEGL libtorch libceres libapriltag"
   [export_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag"
   [train_test]="libpcl_ liboctomap libmujoco libEGL libgmp libceres libapriltag"
+  [rosbag_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
 )
 for target in "${!forbidden[@]}"; do
   line=$("$ninja" -C "$build" -t commands "$target" 2>/dev/null | tail -n 1)
