@@ -21,6 +21,9 @@ bool IsEpisodeFolder(const fs::path& folder) {
   return fs::exists(folder / "rig.yaml") || (fs::exists(folder / "rgb.txt") && fs::exists(folder / "depth.txt"));
 }
 
+// A ROS 1 bag: an episode read straight from the bag (geometry/rosbag/rosbag_import.h).
+bool IsBagFile(const fs::path& path) { return path.extension() == ".bag" && fs::is_regular_file(path); }
+
 bool IsHdf5File(const fs::path& path) {
   const std::string extension = path.extension().string();
   return (extension == ".hdf5" || extension == ".h5") && fs::is_regular_file(path);
@@ -45,11 +48,12 @@ struct Source {
 void AppendSource(const Source& source, std::vector<BatchEntry>* entries) {
   const fs::path path = source.path.lexically_normal();
   const bool hdf5 = IsHdf5File(path);
-  if (!hdf5 && !IsEpisodeFolder(path)) {
-    throw InputError(source.where, "path", "an episode folder or a robomimic HDF5 file", "'" + path.string() + "'");
+  if (!hdf5 && !IsEpisodeFolder(path) && !IsBagFile(path)) {
+    throw InputError(source.where, "path", "an episode folder, a ROS bag or a robomimic HDF5 file",
+                     "'" + path.string() + "'");
   }
   std::string key = source.key;
-  if (key.empty()) key = hdf5 ? path.stem().string() : path.filename().string();
+  if (key.empty()) key = hdf5 || IsBagFile(path) ? path.stem().string() : path.filename().string();
   CheckKey(source.where, key);
   if (!hdf5) {
     if (!source.demos.empty()) throw InputError(source.where, "demos", "demos only for HDF5 files", "an episode folder");
@@ -219,11 +223,12 @@ std::vector<BatchEntry> ReadBatchEntries(const std::string& input) {
   std::vector<Source> sources;
   if (fs::is_directory(in)) {
     for (const fs::directory_entry& d : fs::directory_iterator(in)) {
-      if (d.is_directory() && IsEpisodeFolder(d.path())) sources.push_back({input, d.path(), "", {}});
+      if ((d.is_directory() && IsEpisodeFolder(d.path())) || IsBagFile(d.path())) sources.push_back({input, d.path(), "", {}});
     }
     std::sort(sources.begin(), sources.end(), [](const Source& a, const Source& b) { return a.path < b.path; });
     if (sources.empty()) {
-      throw InputError(input, "folder", "episode folders (with rig.yaml, or TUM's rgb.txt and depth.txt)", "none");
+      throw InputError(input, "folder", "episode folders (with rig.yaml, or TUM's rgb.txt and depth.txt) or .bag files",
+                       "none");
     }
   } else if (!fs::exists(in)) {
     throw InputError(input, "input", "a folder of episodes, a .csv or .yaml manifest or an HDF5 file", "no such file");

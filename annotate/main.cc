@@ -17,6 +17,7 @@
 #include "core/error.h"
 #include "core/text_lines.h"
 #include "geometry/robomimic_episode.h"
+#include "geometry/rosbag/rosbag_import.h"
 
 namespace {
 
@@ -105,6 +106,7 @@ std::string Printable(const std::string& message) {
 int main(int argc, char** argv) {
   p4d::cli::SetCommandLine(argc, argv);
   p4d::RegisterRobomimicEpisodes();  // FILE.hdf5#demo_N episodes for every command
+  p4d::RegisterRosbagEpisodes();     // FILE.bag episodes, read straight from the bag
   CLI::App app{"P4D: 3D point tracks from calibrated RGB-D robot demonstrations.\n"
                "Units are in option names (_m metres, _px pixels, _s seconds); world frame z up."};
   app.set_version_flag("--version", P4D_VERSION);

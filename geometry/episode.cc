@@ -373,9 +373,11 @@ bool Episode::has_masks(int camera) const {
 
 namespace {
 Hdf5EpisodeOpener g_hdf5_opener = nullptr;
+BagEpisodeOpener g_bag_opener = nullptr;
 }  // namespace
 
 void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener) { g_hdf5_opener = opener; }
+void RegisterBagEpisodeOpener(BagEpisodeOpener opener) { g_bag_opener = opener; }
 
 namespace {
 
@@ -405,6 +407,11 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
     return g_hdf5_opener(demo->file, demo->demo, options);
   }
   if (IsHdf5FileName(path)) throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
+  if (fs::path(path).extension() == ".bag") {
+    if (!fs::is_regular_file(path)) throw InputError(path, "episode", "a ROS 1 bag file", "no such file");
+    P4D_CHECK(g_bag_opener != nullptr, "no bag episode opener registered (RegisterRosbagEpisodes)");
+    return g_bag_opener(path, options);
+  }
   const fs::path root(path);
   if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
   if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") && !fs::exists(root / "rig.yaml")) {

@@ -51,6 +51,9 @@ struct EpisodeOptions {
   // extent); 0 = not known (a z-buffer file is refused then).
   double robomimic_znear_m = 0;
   double robomimic_zfar_m = 0;
+  // ROS bag episodes (FILE.bag): the colour-depth and camera-camera pairing tolerance, milliseconds
+  // (RosbagImportOptions::sync_tolerance_ms of p4d import rosbag).
+  double rosbag_sync_tolerance_ms = 20;
 
   // The fields with their meaning, unit and range (core/options.h): Check() and the CLI flags.
   template <typename Visit>
@@ -74,6 +77,10 @@ struct EpisodeOptions {
                         "robomimic layout, z-buffer depth: near clip plane, metres, >= 0 (0 = unknown)", AtLeast(0)});
     visit(Field<double>{"robomimic_zfar_m", &robomimic_zfar_m,
                         "robomimic layout, z-buffer depth: far clip plane, metres, >= 0 (0 = unknown)", AtLeast(0)});
+    visit(Field<double>{"rosbag_sync_tolerance_ms", &rosbag_sync_tolerance_ms,
+                        "ROS bag episodes (.bag): colour-depth and camera-camera pairing tolerance, milliseconds, in "
+                        "(0, 1000]",
+                        AboveUpTo(0, 1000)});
   }
   // Throws InputError "EpisodeOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
@@ -100,8 +107,8 @@ class FrameSource {
 };
 
 struct Episode {
-  std::string path;    // the folder that was opened, or "FILE.hdf5#demo_N"
-  std::string layout;  // "p4d", "tum" or "robomimic"
+  std::string path;    // the folder that was opened, "FILE.hdf5#demo_N" or "FILE.bag"
+  std::string layout;  // "p4d", "tum", "robomimic" or "rosbag"
   Rig rig;
   // Frame numbers shared by all cameras, ascending. Frame index i (0-based) refers to frames[i].
   std::vector<int64_t> frames;
@@ -150,6 +157,11 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {})
 // geometry/robomimic_episode.h, in the p4d binary), so that only the programs that read such files link HDF5.
 using Hdf5EpisodeOpener = Episode (*)(const std::string& file, const std::string& part, const EpisodeOptions& options);
 void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener);
+
+// Opens ROS 1 bag files (.bag) as episodes, read straight from the bag: the program registers the opener it links
+// (RegisterRosbagEpisodes(), geometry/rosbag/rosbag_import.h, in the p4d binary), so that geometry links no ROS.
+using BagEpisodeOpener = Episode (*)(const std::string& file, const EpisodeOptions& options);
+void RegisterBagEpisodeOpener(BagEpisodeOpener opener);
 
 struct RgbdFrame {
   DepthImage depth;

@@ -199,6 +199,39 @@ check "resume: the rerun kept the finished frames and wrote the same files, byte
 expect_bad_input "resume: another import into the folder is refused" "holds an import of other bags, topics or options" \
   "" -- import rosbag "$tmp/r.bag" -o "$tmp/r" --max-frames 3
 
+# ---- bags as episodes, read straight from the bag: annotate and batch ----
+section direct
+if in_section; then
+  mkdir -p "$tmp/bags"
+  make_bag samples/synthetic_tabletop "$tmp/bags/first.bag" --colour jpeg --depth cd16
+  make_bag samples/synthetic_tabletop "$tmp/bags/second.bag" --cameras 1
+  must "$p4d" import rosbag "$tmp/bags/first.bag" -o "$tmp/first" >/dev/null 2>&1
+  must "$p4d" annotate "$tmp/bags/first.bag" -o "$tmp/ann_bag" >/dev/null 2>&1
+  must "$p4d" annotate "$tmp/first" -o "$tmp/ann_ep" >/dev/null 2>&1
+  must "$p4d" batch "$tmp/bags" -o "$tmp/batch" --jobs 2 >/dev/null 2>&1
+  printf 'not a bag' >"$tmp/not_a.bag"
+fi
+check "a .bag as the episode: p4d info reads it (rosbag layout, 12 frames, 2 cameras)" bash -c \
+  '"$0" info "$1" > "$2" && grep -q "(rosbag layout)" "$2" && grep -q "^frames   12" "$2" && grep -q "^cameras  2" "$2"' \
+  "$p4d" "$tmp/bags/first.bag" "$tmp/info.txt"
+check "annotate FILE.bag gives the tracks of annotate on its import, value for value" \
+  "$python" - "$tmp/ann_bag/tracks.h5" "$tmp/ann_ep/tracks.h5" <<'PY'
+import sys, h5py, numpy as np
+a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
+for name in ("points", "visible", "visible_per_camera", "label", "query_frame", "frame_numbers", "timestamps_s"):
+    assert np.array_equal(a[name][()], b[name][()]), name
+PY
+check "batch over a folder of bags: both entries done, tracks of 12 frames" \
+  "$python" - "$tmp/batch/index.json" <<'PY'
+import json, sys
+index = json.load(open(sys.argv[1]))
+entries = {e["key"]: e for e in index["entries"]}
+assert set(entries) == {"first", "second"}, entries.keys()
+assert all(e["status"] == "done" and e["frames"] == 12 for e in entries.values()), entries
+PY
+expect_bad_input "a text file as a .bag episode" "not_a.bag: bag: expected a complete ROS 1 bag (format 2.0)" "" -- \
+  info "$tmp/not_a.bag"
+
 # ---- bad bags: exit 2 naming the bag and topic, nothing written ----
 section bad_bags
 if in_section; then

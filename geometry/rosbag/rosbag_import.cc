@@ -6,6 +6,7 @@
 #include <fstream>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -24,6 +25,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "geometry/episode.h"
 #include "geometry/rig.h"
 #include "geometry/rosbag/bag_messages.h"
 
@@ -46,6 +48,14 @@ std::string FormatNumber(double value) {
   text.precision(7);
   text << value;
   return text.str();
+}
+
+// "1700000000.033333333 s": a header stamp in error messages.
+std::string FormatStamp(int64_t ns) {
+  char text[40];
+  std::snprintf(text, sizeof(text), "%lld.%09lld s", static_cast<long long>(ns / 1000000000),
+                static_cast<long long>(ns % 1000000000));
+  return text;
 }
 
 int64_t Ns(const ros::Time& t) { return int64_t{t.sec} * 1000000000 + t.nsec; }
@@ -168,6 +178,7 @@ boost::shared_ptr<Message> Instantiate(const rosbag::MessageInstance& m, const B
 // What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
 struct CameraMeta {
   std::vector<int64_t> color_ns, depth_ns;  // header stamps, sorted
+  std::map<int64_t, ros::Time> color_recorded, depth_recorded;  // header stamp -> the bag's record time
   std::optional<sensor_msgs::CameraInfo> color_info, depth_info;
   std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
   double depth_unit_m = kRosDepthUnitM;
@@ -234,7 +245,9 @@ Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, con
         const bool colour = topic == c.color_topic;
         std::string& encoding = colour ? cm.color_encoding : cm.depth_encoding;
         if (encoding.empty()) encoding = EncodingOf(m, bags);
-        (colour ? cm.color_ns : cm.depth_ns).push_back(StampOf(m, bags));
+        const int64_t ns = StampOf(m, bags);
+        (colour ? cm.color_ns : cm.depth_ns).push_back(ns);
+        (colour ? cm.color_recorded : cm.depth_recorded)[ns] = m.getTime();
       } else if (topic == c.color_info_topic && !cm.color_info) {
         cm.color_info = *Instantiate<sensor_msgs::CameraInfo>(m, bags);
       } else if (topic == c.depth_info_topic && !cm.depth_info) {
@@ -422,47 +435,52 @@ std::string FramePath(const std::string& folder, const std::string& camera, cons
   return (fs::path(folder) / camera / kind / name).string();
 }
 
-// Writes one colour message of camera `name` as frame `frame` (PNG; JPEG and PNG transports keep their bytes).
-void WriteColour(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan, const std::string& where,
-                 const std::string& folder, const std::string& name, int64_t frame) {
-  int width = 0, height = 0;
+// A colour message decoded (checked against the camera_info's size); `bytes` holds the compressed transport's JPEG
+// or PNG as it was, written as it is.
+struct DecodedColour {
+  ColorImage image;
+  std::string bytes;
+  const char* extension = ".png";
+};
+
+DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan,
+                                  const std::string& where) {
+  DecodedColour out;
   if (m.getDataType() == "sensor_msgs/CompressedImage") {
     const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
+    CheckColourEncoding(message->format, true, where);
     const bool jpeg = message->format.find("jpeg") != std::string::npos || message->format.find("jpg") != std::string::npos;
-    if (!jpeg && message->format.find("png") == std::string::npos) {
-      throw InputError(where, "format", "a jpeg or png compressed image", "'" + message->format + "'");
-    }
     const cv::Mat bytes(1, static_cast<int>(message->data.size()), CV_8UC1, const_cast<uint8_t*>(message->data.data()));
     const cv::Mat decoded = message->data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_COLOR);
     if (decoded.empty()) throw InputError(where, "data", "a decodable " + message->format + " image", "undecodable bytes");
-    width = decoded.cols;
-    height = decoded.rows;
-    if (width == plan.colour.width && height == plan.colour.height) {
-      WriteFileAtomically(FramePath(folder, name, "rgb", frame, jpeg ? ".jpg" : ".png"),
-                          std::string(message->data.begin(), message->data.end()));
+    out.image.width = decoded.cols;
+    out.image.height = decoded.rows;
+    out.image.rgb.resize(static_cast<size_t>(decoded.cols) * decoded.rows * 3);
+    for (int v = 0; v < decoded.rows; ++v) {
+      for (int u = 0; u < decoded.cols; ++u) {
+        const cv::Vec3b bgr = decoded.at<cv::Vec3b>(v, u);
+        uint8_t* rgb = &out.image.rgb[(static_cast<size_t>(v) * decoded.cols + u) * 3];
+        rgb[0] = bgr[2], rgb[1] = bgr[1], rgb[2] = bgr[0];
+      }
     }
+    out.bytes.assign(message->data.begin(), message->data.end());
+    out.extension = jpeg ? ".jpg" : ".png";
   } else {
     const auto message = Instantiate<sensor_msgs::Image>(m, bags);
-    const ColorImage colour = DecodeColor({static_cast<int>(message->width), static_cast<int>(message->height),
-                                           message->encoding, message->is_bigendian != 0, message->step,
-                                           message->data.data(), message->data.size()},
-                                          where);
-    width = colour.width;
-    height = colour.height;
-    if (width == plan.colour.width && height == plan.colour.height) {
-      SaveColorPng(colour, FramePath(folder, name, "rgb", frame, ".png"));
-    }
+    out.image = DecodeColor({static_cast<int>(message->width), static_cast<int>(message->height), message->encoding,
+                             message->is_bigendian != 0, message->step, message->data.data(), message->data.size()},
+                            where);
   }
-  if (width != plan.colour.width || height != plan.colour.height) {
+  if (out.image.width != plan.colour.width || out.image.height != plan.colour.height) {
     throw InputError(where, "image size", std::to_string(plan.colour.width) + "x" + std::to_string(plan.colour.height) +
-                     " (its camera_info)", std::to_string(width) + "x" + std::to_string(height));
+                     " (its camera_info)", std::to_string(out.image.width) + "x" + std::to_string(out.image.height));
   }
+  return out;
 }
 
-// Writes one depth message as frame `frame`: decoded to metres, registered to colour when needed, quantised.
-void WriteDepth(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan, const CameraMeta& cm,
-                const std::string& where, const std::string& folder, const std::string& name, int64_t frame,
-                BagCameraSummary* summary) {
+// A depth message decoded to metres, registered to colour when needed, quantised to the written unit.
+DepthImage DecodeDepthMessage(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan,
+                              const CameraMeta& cm, const std::string& where, int64_t* out_of_range) {
   std::vector<float> depth_m;
   int width = 0, height = 0;
   if (m.getDataType() == "sensor_msgs/CompressedImage") {
@@ -483,9 +501,7 @@ void WriteDepth(const rosbag::MessageInstance& m, const Bags& bags, const Camera
                      std::to_string(width) + "x" + std::to_string(height));
   }
   if (plan.register_depth) depth_m = RegisterDepth(depth_m, plan.depth, plan.colour, plan.colour_from_depth);
-  SaveDepthPng(QuantiseDepth(depth_m, plan.colour.width, plan.colour.height, plan.written_scale_m,
-                             &summary->depth_out_of_range),
-               FramePath(folder, name, "depth", frame, ".png"));
+  return QuantiseDepth(depth_m, plan.colour.width, plan.colour.height, plan.written_scale_m, out_of_range);
 }
 
 bool HasFrame(const std::string& folder, const std::string& camera, const char* kind, int64_t frame) {
@@ -624,15 +640,147 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
     const auto [c, frame] = it->second;
     const std::string where = BagOf(bags, m.getTopic()) + ": " + m.getTopic();
     if (m.getTopic() == cameras[c].color_topic) {
-      WriteColour(m, bags, plans[c], where, folder, cameras[c].name, frame);
+      const DecodedColour colour = DecodeColourMessage(m, bags, plans[c], where);
+      const std::string path = FramePath(folder, cameras[c].name, "rgb", frame, colour.extension);
+      if (colour.bytes.empty()) {
+        SaveColorPng(colour.image, path);
+      } else {
+        WriteFileAtomically(path, colour.bytes);
+      }
     } else {
-      WriteDepth(m, bags, plans[c], meta.cameras[c], where, folder, cameras[c].name, frame, &summary->cameras[c]);
+      SaveDepthPng(DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range),
+                   FramePath(folder, cameras[c].name, "depth", frame, ".png"));
     }
     wanted.erase(it);
     ProgressAdvance(progress);
   }
   ProgressFinish(progress);
   P4D_CHECK(wanted.empty(), "an image found in the first pass was not found in the second");
+}
+
+// A recording read up to its frames: what import and the bag episodes share.
+struct Recording {
+  Bags bags;
+  std::vector<BagCameraTopics> cameras;
+  Meta meta;
+  std::vector<CameraPlan> plans;
+  Frames frames;
+  RosbagImportSummary summary;
+};
+
+std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_paths,
+                                         const std::vector<BagCameraTopics>& given, const RosbagImportOptions& options) {
+  if (bag_paths.empty()) throw InputError("import rosbag: expected at least one BAG, found none");
+  auto r = std::make_shared<Recording>();
+  r->bags = OpenBags(bag_paths);
+  r->cameras = given;
+  r->summary.layout = "--topics";
+  if (r->cameras.empty()) {
+    r->cameras = DetectBagCameras(r->bags.topics, &r->summary.layout);
+    if (r->cameras.empty()) {
+      throw InputError(r->bags.paths.front(), "topics",
+                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
+                       std::to_string(r->bags.topics.size()) + " topics, none of them such");
+    }
+  }
+  for (const BagCameraTopics& c : r->cameras) {
+    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
+      const std::string type = TypeOf(r->bags, *topic);
+      if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
+        throw InputError(r->bags.paths.front(), *topic, "a topic of sensor_msgs/Image or CompressedImage",
+                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
+      }
+    }
+    BagCameraSummary camera;
+    camera.name = c.name;
+    camera.color_topic = c.color_topic;
+    camera.depth_topic = c.depth_topic;
+    r->summary.cameras.push_back(camera);
+  }
+  r->meta = ReadMeta(r->bags, r->cameras, options);
+  for (size_t c = 0; c < r->cameras.size(); ++c) {
+    r->plans.push_back(PlanCamera(r->bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
+  }
+  r->frames = PairFrames(r->meta, options, &r->summary);
+  if (r->frames.reference_ns.empty()) {
+    throw InputError(r->bags.paths.front(), r->cameras[0].color_topic,
+                     "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) +
+                         " ms",
+                     "none (" + std::to_string(r->summary.reference_frames_dropped) + " colour images without them)");
+  }
+  return r;
+}
+
+// A bag read as an episode: each frame's images decoded from the bag when asked for (no files written).
+class BagFrameSource : public FrameSource {
+ public:
+  explicit BagFrameSource(std::shared_ptr<Recording> recording) : r_(std::move(recording)) {}
+
+  RgbdFrame Load(const Episode& /*episode*/, int camera, int frame_index, bool color, bool depth) const override {
+    std::lock_guard<std::mutex> lock(mutex_);  // rosbag::Bag reads through one file position
+    RgbdFrame frame;
+    const BagCameraTopics& topics = r_->cameras[camera];
+    const CameraMeta& cm = r_->meta.cameras[camera];
+    if (color) {
+      const int64_t ns = r_->frames.color_ns[camera][frame_index];
+      Find(topics.color_topic, ns, cm.color_recorded.at(ns), [&](const rosbag::MessageInstance& m) {
+        frame.color = DecodeColourMessage(m, r_->bags, r_->plans[camera], Where(topics.color_topic, ns)).image;
+      });
+    }
+    if (depth) {
+      const int64_t ns = r_->frames.depth_ns[camera][frame_index];
+      int64_t out_of_range = 0;
+      Find(topics.depth_topic, ns, cm.depth_recorded.at(ns), [&](const rosbag::MessageInstance& m) {
+        frame.depth = DecodeDepthMessage(m, r_->bags, r_->plans[camera], cm, Where(topics.depth_topic, ns), &out_of_range);
+      });
+    }
+    return frame;
+  }
+
+  std::string DepthName(int camera, int frame_index) const override {
+    return Where(r_->cameras[camera].depth_topic, r_->frames.depth_ns[camera][frame_index]);
+  }
+
+ private:
+  std::string Where(const std::string& topic, int64_t ns) const {
+    return BagOf(r_->bags, topic) + ": " + topic + " at " + FormatStamp(ns);
+  }
+  // Calls `use` with the message of `topic` stamped `ns` (recorded at `recorded`).
+  template <typename Use>
+  void Find(const std::string& topic, int64_t ns, const ros::Time& recorded, Use&& use) const {
+    rosbag::View view;
+    for (const auto& bag : r_->bags.bags) view.addQuery(*bag, rosbag::TopicQuery(topic), recorded, recorded);
+    for (const rosbag::MessageInstance& m : view) {
+      if (StampOf(m, r_->bags) == ns) return use(m);
+    }
+    P4D_CHECK(false, "a message of the first pass is gone from the bag: " + Where(topic, ns));
+  }
+
+  std::shared_ptr<Recording> r_;
+  mutable std::mutex mutex_;
+};
+
+Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
+  RosbagImportOptions import;
+  import.sync_tolerance_ms = options.rosbag_sync_tolerance_ms;
+  std::shared_ptr<Recording> r = ReadRecording({file}, {}, import);
+  Episode episode;
+  episode.path = file;
+  episode.layout = "rosbag";
+  episode.rig = MakeRig(r->cameras, r->plans, r->meta, &r->summary);
+  const size_t frames = r->frames.reference_ns.size();
+  for (size_t f = 0; f < frames; ++f) {
+    episode.frames.push_back(static_cast<int64_t>(f));
+    episode.timestamps_s.push_back(r->frames.reference_ns[f] / kNsPerS);
+  }
+  episode.files.assign(r->cameras.size(), std::vector<FrameFiles>(frames));
+  episode.intrinsics_source = "camera_info (" + r->summary.layout + " layout)";
+  for (const BagCameraSummary& c : r->summary.cameras) {
+    episode.depth_source += (episode.depth_source.empty() ? "" : "; ") + c.name + ": " + c.registration;
+  }
+  episode.unassociated_frames = r->summary.reference_frames_dropped;
+  episode.frame_source = std::make_shared<BagFrameSource>(r);
+  return episode;
 }
 
 }  // namespace
@@ -642,50 +790,15 @@ void RosbagImportOptions::Check() const { CheckFields(*this, "RosbagImportOption
 RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const RosbagImportOptions& options,
                                     Progress* progress) {
   options.Check();
-  if (input.bags.empty()) throw InputError("import rosbag: expected at least one BAG, found none");
-  const Bags bags = OpenBags(input.bags);
-  RosbagImportSummary summary;
-  std::vector<BagCameraTopics> cameras = input.cameras;
-  summary.layout = "--topics";
-  if (cameras.empty()) {
-    cameras = DetectBagCameras(bags.topics, &summary.layout);
-    if (cameras.empty()) {
-      throw InputError(bags.paths.front(), "topics",
-                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
-                       std::to_string(bags.topics.size()) + " topics, none of them such");
-    }
-  }
-  for (const BagCameraTopics& c : cameras) {
-    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
-      const std::string type = TypeOf(bags, *topic);
-      if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
-        throw InputError(bags.paths.front(), *topic, "a topic of sensor_msgs/Image or CompressedImage",
-                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
-      }
-    }
-    BagCameraSummary camera;
-    camera.name = c.name;
-    camera.color_topic = c.color_topic;
-    camera.depth_topic = c.depth_topic;
-    summary.cameras.push_back(camera);
-  }
-  const Meta meta = ReadMeta(bags, cameras, options);
-  std::vector<CameraPlan> plans;
-  for (size_t c = 0; c < cameras.size(); ++c) {
-    plans.push_back(PlanCamera(bags, cameras[c], meta.cameras[c], meta, options, &summary.cameras[c]));
-  }
-  const Frames frames = PairFrames(meta, options, &summary);
-  if (frames.reference_ns.empty()) {
-    throw InputError(bags.paths.front(), cameras[0].color_topic,
-                     "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) +
-                         " ms",
-                     "none (" + std::to_string(summary.reference_frames_dropped) + " colour images without them)");
-  }
-  PrepareFolder(input.output, Fingerprint(input, cameras, options));
-  WriteImages(bags, cameras, plans, meta, frames, input.output, &summary, progress);
-  WriteTables(input.output, frames, meta, options, &summary);
-  WriteRig(MakeRig(cameras, plans, meta, &summary), (fs::path(input.output) / "rig.yaml").string());
+  const std::shared_ptr<Recording> r = ReadRecording(input.bags, input.cameras, options);
+  RosbagImportSummary& summary = r->summary;
+  PrepareFolder(input.output, Fingerprint(input, r->cameras, options));
+  WriteImages(r->bags, r->cameras, r->plans, r->meta, r->frames, input.output, &summary, progress);
+  WriteTables(input.output, r->frames, r->meta, options, &summary);
+  WriteRig(MakeRig(r->cameras, r->plans, r->meta, &summary), (fs::path(input.output) / "rig.yaml").string());
   return summary;
 }
+
+void RegisterRosbagEpisodes() { RegisterBagEpisodeOpener(&OpenBagEpisode); }
 
 }  // namespace p4d

@@ -112,4 +112,9 @@ struct RosbagImportSummary {
 RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const RosbagImportOptions& options,
                                     Progress* progress);
 
+// Lets OpenEpisode read a `.bag` file as an episode straight from the bag (layout "rosbag": the cameras of its
+// realsense-ros or Viewer layout, frames paired as RunRosbagImport pairs them with EpisodeOptions'
+// rosbag_sync_tolerance_ms, images decoded when a stage loads them; no files written). Called by the p4d binary.
+void RegisterRosbagEpisodes();
+
 }  // namespace p4d
