@@ -76,7 +76,7 @@ TEST(BatchPlanTest, BadManifestsNameTheLineOrField) {
   EXPECT_NE(error_of("a.csv", "lift.hdf5,,3\n").find("line 1: demos: expected demos of"), std::string::npos);
   EXPECT_NE(error_of("b.csv", "ep,../x\n").find("key: expected a folder name"), std::string::npos);
   EXPECT_NE(error_of("c.csv", "ep,a\nep,a\n").find("'a' twice"), std::string::npos);
-  EXPECT_NE(error_of("d.csv", "nothing_here\n").find("line 1: path: expected an episode folder or a robomimic"),
+  EXPECT_NE(error_of("d.csv", "nothing_here\n").find("line 1: path: expected an episode folder, a ROS bag or a robomimic"),
             std::string::npos);
   EXPECT_NE(error_of("e.yaml", "entries:\n  - key: x\n").find("entries[0].path"), std::string::npos);
   EXPECT_NE(error_of("f.yaml", "entries:\n  - path: ep\n    demos: [1]\n").find("demos only for HDF5"),

@@ -54,11 +54,13 @@ TEST(ListFrameImages, BadFoldersNameTheProblem) {
 // The episode detector gives what DetectTarget gives image by image, with the counts summed, the image with the
 // most target points kept, and the corners of a tag that is not on the target collected.
 TEST(EpisodeDetector, DetectsEveryImageAsDetectTargetDoes) {
-  // Rows 0-2 of the sample's 4 x 5 board (tags 0-14) as the target: tags 15-19 are other tags in the scene.
+  // Rows 1-3 of the sample's 4 x 5 board (tags 5-19) as the target: tags 0-4 are other tags in the scene (ids below
+  // the target's, so no sign of a larger grid; a target of rows 0-2 is refused, see the next test).
   CalibrationTarget target = ReadTarget("samples/scenes/apriltag_board.yaml");
   target.rows = 3;
+  target.first_id = 5;
   EpisodeDetectionOptions options;
-  options.world_tag_id = 17;
+  options.world_tag_id = 2;
   EpisodeDetector detector(target, options);
   const std::map<int64_t, std::string> images = FirstBoardImages(4);
   const CameraDetections found = detector.Detect("cam_left", images, nullptr);
@@ -87,7 +89,7 @@ TEST(EpisodeDetector, DetectsEveryImageAsDetectTargetDoes) {
       best_points = o.point_ids.size();
       best_frame = frame;
     }
-    for (const TagDetection& tag : o.other_tags) world_tag_views += tag.id == 17 ? 1 : 0;
+    for (const TagDetection& tag : o.other_tags) world_tag_views += tag.id == 2 ? 1 : 0;
   }
   EXPECT_EQ(found.counts.images, 4);
   EXPECT_EQ(found.counts.images_with_target, expected.images_with_target);
@@ -98,6 +100,30 @@ TEST(EpisodeDetector, DetectsEveryImageAsDetectTargetDoes) {
   EXPECT_EQ(found.best_image->data, LoadGreyImage(images.at(best_frame)).data);
   EXPECT_GT(world_tag_views, 0u);
   EXPECT_EQ(found.world_tag_corners.size(), world_tag_views);
+}
+
+// A target file whose layout is not the board's: refused naming both (the ids would sit at the wrong places, or the
+// board's last row would be taken for other tags).
+TEST(EpisodeDetector, RefusesATargetLayoutTheTagsContradict) {
+  for (const auto& [rows, cols] : {std::pair{3, 5}, std::pair{4, 4}, std::pair{4, 6}, std::pair{2, 10}}) {
+    CalibrationTarget target = ReadTarget("samples/scenes/apriltag_board.yaml");
+    target.rows = rows;
+    target.cols = cols;
+    EpisodeDetector detector(target, {});
+    try {
+      detector.Detect("cam_left", FirstBoardImages(4), nullptr);
+      ADD_FAILURE() << rows << " x " << cols << " accepted";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("found tags laid out as a 4 x 5 grid in 4 of 4 views"), std::string::npos)
+          << e.what();
+    }
+  }
+  // The board's own layout, and one more row than it has, are accepted (every tag seen is where the file says).
+  for (int rows : {4, 5}) {
+    CalibrationTarget target = ReadTarget("samples/scenes/apriltag_board.yaml");
+    target.rows = rows;
+    EXPECT_EQ(EpisodeDetector(target, {}).Detect("cam_left", FirstBoardImages(4), nullptr).camera.views.size(), 4u);
+  }
 }
 
 // Corner noise: one seeded sequence, continued from camera to camera.

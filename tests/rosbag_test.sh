@@ -258,4 +258,23 @@ expect_bad_input "--topics naming a depth topic the bag lacks" "good.bag: /cam0/
   "$tmp/out" -- import rosbag "$tmp/good.bag" -o "$tmp/out" --topics front=/cam0/color/image_raw,/cam0/depth
 expect_bad_input "a bag of no known layout" "expected the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)" \
   "$tmp/out" -- import rosbag "$tmp/jointsonly.bag" -o "$tmp/out"
+check "30 corrupted bags (bytes changed or cut, seed 17): each imports (exit 0) or is refused (exit 2), none crashes" \
+  "$python" - "$tmp/good.bag" "$p4d" "$tmp/mutated" <<'PY'
+import random, subprocess, sys
+data, p4d, work = open(sys.argv[1], "rb").read(), sys.argv[2], sys.argv[3]
+rng = random.Random(17)
+for i in range(30):
+    b = bytearray(data)
+    if i % 3 == 2:
+        b = b[:rng.randrange(len(b))]
+    else:
+        for _ in range(rng.randint(1, 20)):
+            b[rng.randrange(4096 if i % 3 == 1 else len(b))] = rng.randrange(256)
+    open(work + ".bag", "wb").write(b)
+    subprocess.run(["rm", "-rf", work])
+    r = subprocess.run([p4d, "import", "rosbag", work + ".bag", "-o", work], capture_output=True, text=True, timeout=120)
+    assert r.returncode in (0, 2), (i, r.returncode, r.stderr[-400:])
+    if r.returncode == 2:
+        assert r.stderr.count("p4d: error: ") == 1, (i, r.stderr[-400:])
+PY
 finish

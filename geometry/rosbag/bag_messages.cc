@@ -6,6 +6,7 @@
 #include <limits>
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/error.h"
 
@@ -32,12 +33,31 @@ void CheckSize(const RawImage& image, int bytes_per_pixel, const std::string& wh
   }
 }
 
-// Bytes per pixel of a colour encoding, 0 for another.
+// Bytes per pixel of a colour encoding, 0 for another. The packed 4:2:2 encodings (ROS's yuv422 = UYVY, and
+// YUYV = yuv422_yuy2, as librealsense writes them) take 2.
 int ColourChannels(const std::string& encoding) {
   if (encoding == "rgb8" || encoding == "bgr8") return 3;
   if (encoding == "rgba8" || encoding == "bgra8") return 4;
   if (encoding == "mono8" || encoding == "8UC1") return 1;
+  if (encoding == "yuv422" || encoding == "uyvy" || encoding == "UYVY" || encoding == "yuv422_yuy2" ||
+      encoding == "yuyv" || encoding == "YUYV") {
+    return 2;
+  }
   return 0;
+}
+
+// A packed 4:2:2 image (even width) as RGB.
+ColorImage DecodeYuv422(const RawImage& image, const std::string& where) {
+  if (image.width % 2 != 0) throw InputError(where, "width", "an even width (4:2:2 pixel pairs)", std::to_string(image.width));
+  const bool uyvy = image.encoding == "yuv422" || image.encoding == "uyvy" || image.encoding == "UYVY";
+  const cv::Mat packed(image.height, image.width, CV_8UC2, const_cast<uint8_t*>(image.data), image.step);
+  ColorImage colour;
+  colour.width = image.width;
+  colour.height = image.height;
+  colour.rgb.resize(static_cast<size_t>(image.width) * image.height * 3);
+  cv::Mat rgb(image.height, image.width, CV_8UC3, colour.rgb.data());
+  cv::cvtColor(packed, rgb, uyvy ? cv::COLOR_YUV2RGB_UYVY : cv::COLOR_YUV2RGB_YUYV);
+  return colour;
 }
 
 }  // namespace
@@ -49,7 +69,8 @@ void CheckColourEncoding(const std::string& encoding, bool compressed, const std
       throw InputError(where, "format", "a jpeg or png compressed image", "'" + encoding + "'");
     }
   } else if (ColourChannels(encoding) == 0) {
-    throw InputError(where, "encoding", "a colour encoding (rgb8, bgr8, rgba8, bgra8, mono8)", "'" + encoding + "'");
+    throw InputError(where, "encoding", "a colour encoding (rgb8, bgr8, rgba8, bgra8, mono8, yuv422, yuyv)",
+                     "'" + encoding + "'");
   }
 }
 
@@ -70,6 +91,7 @@ ColorImage DecodeColor(const RawImage& image, const std::string& where) {
   const int channels = ColourChannels(image.encoding);
   CheckColourEncoding(image.encoding, false, where);
   CheckSize(image, channels, where);
+  if (channels == 2) return DecodeYuv422(image, where);
   const bool bgr = image.encoding[0] == 'b';
   ColorImage colour;
   colour.width = image.width;

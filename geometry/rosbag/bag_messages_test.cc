@@ -16,7 +16,12 @@ TEST(BagMessages, ColourEncodingsAndRowPadding) {
   const uint8_t bytes[] = {1, 2, 3, 4, 5, 6, 0, 0};
   const ColorImage colour = DecodeColor({2, 1, "bgr8", false, 8, bytes, sizeof(bytes)}, "b: /t");
   EXPECT_EQ(colour.rgb, (std::vector<uint8_t>{3, 2, 1, 6, 5, 4}));
-  EXPECT_THROW(DecodeColor({2, 1, "yuv422", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);
+  EXPECT_THROW(DecodeColor({2, 1, "yuv420", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);
+  // 4:2:2, grey pixels (U = V = 128) in both byte orders: OpenCV's BT.601 video-range conversion, 1.164 (Y - 16).
+  const uint8_t uyvy[] = {128, 50, 128, 200};
+  EXPECT_EQ(DecodeColor({2, 1, "yuv422", false, 4, uyvy, 4}, "b: /t").rgb, (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
+  const uint8_t yuyv[] = {50, 128, 200, 128};
+  EXPECT_EQ(DecodeColor({2, 1, "YUYV", false, 4, yuyv, 4}, "b: /t").rgb, (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
   EXPECT_THROW(DecodeColor({3, 1, "rgb8", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);  // too short
 }
 

@@ -411,8 +411,9 @@ CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const Cam
   }
   plan.depth = IntrinsicsOf(*cm.depth_info, BagOf(bags, topics.depth_info_topic) + ": " + topics.depth_info_topic);
   const std::string depth_frame = cm.depth_info->header.frame_id;
-  if (cm.color_extrinsics && cm.depth_extrinsics) {  // Viewer: stream_from_reference of each stream
-    plan.colour_from_depth = *cm.color_extrinsics * cm.depth_extrinsics->inverse();
+  if (cm.color_extrinsics) {  // Viewer: stream_from_reference of each stream (the reference's own may be absent)
+    plan.colour_from_depth =
+        *cm.color_extrinsics * cm.depth_extrinsics.value_or(Eigen::Isometry3d::Identity()).inverse();
     summary->registration = "reprojected with the streams' extrinsics (" + topics.color_extrinsics_topic + ")";
   } else if (std::optional<Eigen::Isometry3d> t = meta.tf.Lookup(plan.color_frame, depth_frame)) {
     plan.colour_from_depth = *t;
