@@ -14,18 +14,10 @@ constexpr const char* kImage = "sensor_msgs/Image";
 constexpr const char* kCompressed = "sensor_msgs/CompressedImage";
 constexpr const char* kInfo = "sensor_msgs/CameraInfo";
 
-// The topic's type, or "" when the bag has no such topic.
-std::string TypeOf(const std::vector<BagTopic>& topics, const std::string& topic) {
-  for (const BagTopic& t : topics) {
-    if (t.topic == topic) return t.datatype;
-  }
-  return "";
-}
-
 // The first of `candidates` (raw before its transports) the bag has with an image type, or "".
 std::string FirstImageTopic(const std::vector<BagTopic>& topics, const std::vector<std::string>& candidates) {
   for (const std::string& topic : candidates) {
-    const std::string type = TypeOf(topics, topic);
+    const std::string type = TopicType(topics, topic);
     if (type == kImage || type == kCompressed) return topic;
   }
   return "";
@@ -89,7 +81,7 @@ std::vector<BagCameraTopics> RealsenseViewer(const std::vector<BagTopic>& topics
       camera.depth_extrinsics_topic = prefix + "/tf/0";
       // Older writers name the option "Depth Units", newer ones "Depth_Units".
       const std::string option = match[1].str() + "/" + match[3].str() + "/option/";
-      camera.depth_units_topic = TypeOf(topics, option + "Depth_Units/value").empty() ? option + "Depth Units/value"
+      camera.depth_units_topic = TopicType(topics, option + "Depth_Units/value").empty() ? option + "Depth Units/value"
                                                                                     : option + "Depth_Units/value";
     }
   }
@@ -115,6 +107,13 @@ std::string SiblingInfo(const std::string& image_topic) {
 }
 
 }  // namespace
+
+std::string TopicType(const std::vector<BagTopic>& topics, const std::string& topic) {
+  for (const BagTopic& t : topics) {
+    if (t.topic == topic) return t.datatype;
+  }
+  return "";
+}
 
 std::vector<BagCameraTopics> DetectBagCameras(const std::vector<BagTopic>& topics, std::string* layout) {
   std::vector<BagCameraTopics> cameras = RealsenseRos(topics);

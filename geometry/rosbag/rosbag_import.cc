@@ -144,12 +144,7 @@ std::string BagOf(const Bags& bags, const std::string& topic) {
   return it != bags.bag_of_topic.end() ? it->second : bags.paths.front();
 }
 
-std::string TypeOf(const Bags& bags, const std::string& topic) {
-  for (const BagTopic& t : bags.topics) {
-    if (t.topic == topic) return t.datatype;
-  }
-  return "";
-}
+std::string TypeOf(const Bags& bags, const std::string& topic) { return TopicType(bags.topics, topic); }
 
 // A view of `topics` over every bag, in time order.
 std::unique_ptr<rosbag::View> ViewOf(const Bags& bags, const std::vector<std::string>& topics) {

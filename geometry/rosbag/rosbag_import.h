@@ -67,6 +67,9 @@ struct BagTopic {
   std::string datatype;  // "sensor_msgs/Image"
 };
 
+// The message type of `topic` among `topics`, "" when there is no such topic.
+std::string TopicType(const std::vector<BagTopic>& topics, const std::string& topic);
+
 // The cameras of a known layout among `topics`: realsense-ros (NS/color/image_raw with NS/aligned_depth_to_color/
 // image_raw or NS/depth/image_rect_raw, raw or compressed) or RealSense Viewer (/device_D/sensor_S/Color_0/image/data
 // with .../Depth_0/image/data). `layout` says which ("realsense-ros", "realsense-viewer"); empty when none matched.
