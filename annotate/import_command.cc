@@ -24,11 +24,18 @@ struct ImportArgs {
 };
 
 nlohmann::json CameraJson(const BagCameraSummary& c) {
-  return {{"name", c.name}, {"color_topic", c.color_topic}, {"depth_topic", c.depth_topic},
-          {"color_encoding", c.color_encoding}, {"depth_encoding", c.depth_encoding},
-          {"registration", c.registration}, {"extrinsics", c.extrinsics}, {"color_messages", c.color_messages},
-          {"depth_messages", c.depth_messages}, {"color_unpaired", c.color_unpaired},
-          {"depth_unpaired", c.depth_unpaired}, {"depth_out_of_range_pixels", c.depth_out_of_range},
+  return {{"name", c.name},
+          {"color_topic", c.color_topic},
+          {"depth_topic", c.depth_topic},
+          {"color_encoding", c.color_encoding},
+          {"depth_encoding", c.depth_encoding},
+          {"registration", c.registration},
+          {"extrinsics", c.extrinsics},
+          {"color_messages", c.color_messages},
+          {"depth_messages", c.depth_messages},
+          {"color_unpaired", c.color_unpaired},
+          {"depth_unpaired", c.depth_unpaired},
+          {"depth_out_of_range_pixels", c.depth_out_of_range},
           {"max_sync_offset_ms", c.max_sync_offset_ms}};
 }
 
@@ -39,8 +46,8 @@ void RunImportRosbag(const ImportArgs& args) {
   input.output = args.output;
   for (const std::string& spec : args.topics) input.cameras.push_back(ParseTopicsSpec(spec));
   CheckOutputFolder("-o", args.output, args.bags);
-  const std::string summary_path = args.summary.empty() ? (fs::path(args.output) / "import.summary.json").string()
-                                                        : args.summary;
+  const std::string summary_path =
+      args.summary.empty() ? (fs::path(args.output) / "import.summary.json").string() : args.summary;
   if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, args.bags);
   // A failed import removes the folder it created; a killed one is resumed by the next run (.p4d_import).
   std::error_code error;
@@ -78,9 +85,10 @@ void AddImportCommand(CLI::App* app) {
   import->require_subcommand(1);
   auto args = std::make_shared<ImportArgs>();
   CLI::App* sub = import->add_subcommand(
-      "rosbag", "A ROS 1 bag (rosbag record of realsense-ros, a RealSense Viewer .bag, other RGB-D drivers with "
-                "--topics) as an episode: camera_info intrinsics, depth registered to colour, frames paired by "
-                "header stamp, poses from /tf_static, joint states as proprio.csv.");
+      "rosbag",
+      "A ROS 1 bag (rosbag record of realsense-ros, a RealSense Viewer .bag, other RGB-D drivers with "
+      "--topics) as an episode: camera_info intrinsics, depth registered to colour, frames paired by "
+      "header stamp, poses from /tf_static, joint states as proprio.csv.");
   sub->add_option("BAG", args->bags, "Bag files (one recording; topics may be split across them)")->required();
   sub->add_option("-o,--output", args->output, "Episode folder to write (new or empty; an interrupted import resumes)")
       ->required();

@@ -42,18 +42,18 @@ std::vector<BagCameraTopics> RealsenseRos(const std::vector<BagTopic>& topics) {
   for (const std::string& ns : namespaces) {
     BagCameraTopics camera;
     camera.name = NameOf(ns);
-    camera.color_topic = FirstImageTopic(topics, {ns + "/color/image_raw", ns + "/color/image_rect_color",
-                                                  ns + "/color/image_raw/compressed",
-                                                  ns + "/color/image_rect_color/compressed"});
+    camera.color_topic =
+        FirstImageTopic(topics, {ns + "/color/image_raw", ns + "/color/image_rect_color",
+                                 ns + "/color/image_raw/compressed", ns + "/color/image_rect_color/compressed"});
     camera.color_info_topic = ns + "/color/camera_info";
-    camera.depth_topic = FirstImageTopic(topics, {ns + "/aligned_depth_to_color/image_raw",
-                                                  ns + "/aligned_depth_to_color/image_raw/compressedDepth"});
+    camera.depth_topic = FirstImageTopic(
+        topics, {ns + "/aligned_depth_to_color/image_raw", ns + "/aligned_depth_to_color/image_raw/compressedDepth"});
     if (!camera.depth_topic.empty()) {
       camera.depth_aligned = true;
       camera.depth_info_topic = ns + "/aligned_depth_to_color/camera_info";
     } else {
-      camera.depth_topic = FirstImageTopic(topics, {ns + "/depth/image_rect_raw",
-                                                    ns + "/depth/image_rect_raw/compressedDepth"});
+      camera.depth_topic =
+          FirstImageTopic(topics, {ns + "/depth/image_rect_raw", ns + "/depth/image_rect_raw/compressedDepth"});
       camera.depth_info_topic = ns + "/depth/camera_info";
     }
     if (camera.color_topic.empty() || camera.depth_topic.empty()) continue;
@@ -82,7 +82,7 @@ std::vector<BagCameraTopics> RealsenseViewer(const std::vector<BagTopic>& topics
       // Older writers name the option "Depth Units", newer ones "Depth_Units".
       const std::string option = match[1].str() + "/" + match[3].str() + "/option/";
       camera.depth_units_topic = TopicType(topics, option + "Depth_Units/value").empty() ? option + "Depth Units/value"
-                                                                                    : option + "Depth_Units/value";
+                                                                                         : option + "Depth_Units/value";
     }
   }
   std::vector<BagCameraTopics> cameras;

@@ -32,12 +32,11 @@ TEST(BagLayout, RealsenseRosPrefersAlignedRawTopicsAndNamesCamerasByNamespace) {
 }
 
 TEST(BagLayout, RealsenseViewerStreamsOfOneDevice) {
-  const std::vector<BagTopic> topics = {
-      {"/device_0/sensor_0/Depth_0/image/data", "sensor_msgs/Image"},
-      {"/device_0/sensor_0/Depth_0/info/camera_info", "sensor_msgs/CameraInfo"},
-      {"/device_0/sensor_0/option/Depth_Units/value", "std_msgs/Float32"},
-      {"/device_0/sensor_1/Color_0/image/data", "sensor_msgs/Image"},
-      {"/device_0/sensor_1/Color_0/info/camera_info", "sensor_msgs/CameraInfo"}};
+  const std::vector<BagTopic> topics = {{"/device_0/sensor_0/Depth_0/image/data", "sensor_msgs/Image"},
+                                        {"/device_0/sensor_0/Depth_0/info/camera_info", "sensor_msgs/CameraInfo"},
+                                        {"/device_0/sensor_0/option/Depth_Units/value", "std_msgs/Float32"},
+                                        {"/device_0/sensor_1/Color_0/image/data", "sensor_msgs/Image"},
+                                        {"/device_0/sensor_1/Color_0/info/camera_info", "sensor_msgs/CameraInfo"}};
   std::string layout;
   const std::vector<BagCameraTopics> cameras = DetectBagCameras(topics, &layout);
   EXPECT_EQ(layout, "realsense-viewer");

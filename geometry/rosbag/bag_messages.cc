@@ -48,7 +48,8 @@ int ColourChannels(const std::string& encoding) {
 
 // A packed 4:2:2 image (even width) as RGB.
 ColorImage DecodeYuv422(const RawImage& image, const std::string& where) {
-  if (image.width % 2 != 0) throw InputError(where, "width", "an even width (4:2:2 pixel pairs)", std::to_string(image.width));
+  if (image.width % 2 != 0)
+    throw InputError(where, "width", "an even width (4:2:2 pixel pairs)", std::to_string(image.width));
   const bool uyvy = image.encoding == "yuv422" || image.encoding == "uyvy" || image.encoding == "UYVY";
   const cv::Mat packed(image.height, image.width, CV_8UC2, const_cast<uint8_t*>(image.data), image.step);
   ColorImage colour;
@@ -77,8 +78,8 @@ void CheckColourEncoding(const std::string& encoding, bool compressed, const std
 void CheckDepthEncoding(const std::string& encoding, bool compressed, const std::string& where) {
   const std::string base = encoding.substr(0, encoding.find(';'));
   const bool known = base == "16UC1" || base == "mono16" || base == "32FC1";
-  if (compressed && (!known || encoding.find("compressedDepth") == std::string::npos ||
-                     encoding.find("rvl") != std::string::npos)) {
+  if (compressed &&
+      (!known || encoding.find("compressedDepth") == std::string::npos || encoding.find("rvl") != std::string::npos)) {
     throw InputError(where, "format", "'16UC1; compressedDepth png' or '32FC1; compressedDepth png'",
                      "'" + encoding + "'");
   }

@@ -1,8 +1,7 @@
-#include <gtest/gtest.h>
-
 #include <cmath>
 #include <cstring>
 
+#include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
@@ -19,9 +18,11 @@ TEST(BagMessages, ColourEncodingsAndRowPadding) {
   EXPECT_THROW(DecodeColor({2, 1, "yuv420", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);
   // 4:2:2, grey pixels (U = V = 128) in both byte orders: OpenCV's BT.601 video-range conversion, 1.164 (Y - 16).
   const uint8_t uyvy[] = {128, 50, 128, 200};
-  EXPECT_EQ(DecodeColor({2, 1, "yuv422", false, 4, uyvy, 4}, "b: /t").rgb, (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
+  EXPECT_EQ(DecodeColor({2, 1, "yuv422", false, 4, uyvy, 4}, "b: /t").rgb,
+            (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
   const uint8_t yuyv[] = {50, 128, 200, 128};
-  EXPECT_EQ(DecodeColor({2, 1, "YUYV", false, 4, yuyv, 4}, "b: /t").rgb, (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
+  EXPECT_EQ(DecodeColor({2, 1, "YUYV", false, 4, yuyv, 4}, "b: /t").rgb,
+            (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
   EXPECT_THROW(DecodeColor({3, 1, "rgb8", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);  // too short
 }
 
@@ -55,8 +56,8 @@ TEST(BagMessages, CompressedDepthRawAndInverseQuantised) {
   values.at<uint16_t>(0, 1) = 0;
   std::vector<uint8_t> data = CompressedDepth(values, 0, 0);
   int width = 0, height = 0;
-  std::vector<float> depth = DecodeCompressedDepthM("16UC1; compressedDepth png", data.data(), data.size(), 0.001,
-                                                    &width, &height, "w");
+  std::vector<float> depth =
+      DecodeCompressedDepthM("16UC1; compressedDepth png", data.data(), data.size(), 0.001, &width, &height, "w");
   EXPECT_EQ(width, 2);
   EXPECT_FLOAT_EQ(depth[0], 1.5f);
   EXPECT_EQ(depth[1], 0.0f);
@@ -67,8 +68,9 @@ TEST(BagMessages, CompressedDepthRawAndInverseQuantised) {
   depth = DecodeCompressedDepthM("32FC1; compressedDepth png", data.data(), data.size(), 0.001, &width, &height, "w");
   EXPECT_NEAR(depth[0], 2.0f, 1e-3);
   EXPECT_EQ(depth[1], 0.0f);
-  EXPECT_THROW(DecodeCompressedDepthM("32FC1; compressedDepth rvl", data.data(), data.size(), 0.001, &width, &height, "w"),
-               InputError);
+  EXPECT_THROW(
+      DecodeCompressedDepthM("32FC1; compressedDepth rvl", data.data(), data.size(), 0.001, &width, &height, "w"),
+      InputError);
   EXPECT_THROW(DecodeCompressedDepthM("16UC1; compressedDepth png", data.data(), 12, 0.001, &width, &height, "w"),
                InputError);
 }

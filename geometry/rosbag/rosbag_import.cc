@@ -13,6 +13,7 @@
 
 #include <console_bridge/console.h>
 #include <geometry_msgs/Transform.h>
+#include <opencv2/imgcodecs.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -21,7 +22,6 @@
 #include <sensor_msgs/JointState.h>
 #include <std_msgs/Float32.h>
 #include <tf2_msgs/TFMessage.h>
-#include <opencv2/imgcodecs.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -100,7 +100,8 @@ class TfTree {
 
 Eigen::Isometry3d ToIsometry(const geometry_msgs::Transform& t) {
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
-  m.linear() = Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
+  m.linear() =
+      Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
   m.translation() = Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z);
   return m;
 }
@@ -159,7 +160,8 @@ boost::shared_ptr<Message> Instantiate(const rosbag::MessageInstance& m, const B
   try {
     boost::shared_ptr<Message> message = m.instantiate<Message>();
     if (!message) {
-      throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "messages of type " + std::string(ros::message_traits::DataType<Message>::value()),
+      throw InputError(BagOf(bags, m.getTopic()), m.getTopic(),
+                       "messages of type " + std::string(ros::message_traits::DataType<Message>::value()),
                        m.getDataType());
     }
     return message;
@@ -172,7 +174,7 @@ boost::shared_ptr<Message> Instantiate(const rosbag::MessageInstance& m, const B
 
 // What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
 struct CameraMeta {
-  std::vector<int64_t> color_ns, depth_ns;  // header stamps, sorted
+  std::vector<int64_t> color_ns, depth_ns;                      // header stamps, sorted
   std::map<int64_t, ros::Time> color_recorded, depth_recorded;  // header stamp -> the bag's record time
   std::optional<sensor_msgs::CameraInfo> color_info, depth_info;
   std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
@@ -194,12 +196,14 @@ struct Meta {
 };
 
 std::string EncodingOf(const rosbag::MessageInstance& m, const Bags& bags) {
-  if (m.getDataType() == "sensor_msgs/CompressedImage") return Instantiate<sensor_msgs::CompressedImage>(m, bags)->format;
+  if (m.getDataType() == "sensor_msgs/CompressedImage")
+    return Instantiate<sensor_msgs::CompressedImage>(m, bags)->format;
   return Instantiate<sensor_msgs::Image>(m, bags)->encoding;
 }
 
 int64_t StampOf(const rosbag::MessageInstance& m, const Bags& bags) {
-  if (m.getDataType() == "sensor_msgs/CompressedImage") return Ns(Instantiate<sensor_msgs::CompressedImage>(m, bags)->header.stamp);
+  if (m.getDataType() == "sensor_msgs/CompressedImage")
+    return Ns(Instantiate<sensor_msgs::CompressedImage>(m, bags)->header.stamp);
   return Ns(Instantiate<sensor_msgs::Image>(m, bags)->header.stamp);
 }
 
@@ -298,7 +302,6 @@ CameraIntrinsics IntrinsicsOf(const sensor_msgs::CameraInfo& info, const std::st
   return k;
 }
 
-
 // The index of the stamp in `sorted` nearest to `ns` within `tolerance_ns`, or -1.
 int64_t Nearest(const std::vector<int64_t>& sorted, int64_t ns, int64_t tolerance_ns) {
   auto it = std::lower_bound(sorted.begin(), sorted.end(), ns);
@@ -337,8 +340,8 @@ Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagIm
       colour[c] = cm.color_ns[ci];
       depth[c] = cm.depth_ns[di];
       BagCameraSummary& cs = summary->cameras[c];
-      cs.max_sync_offset_ms = std::max({cs.max_sync_offset_ms, std::abs(colour[c] - depth[c]) / 1e6,
-                                        std::abs(colour[c] - reference) / 1e6});
+      cs.max_sync_offset_ms = std::max(
+          {cs.max_sync_offset_ms, std::abs(colour[c] - depth[c]) / 1e6, std::abs(colour[c] - reference) / 1e6});
     }
     if (!complete) {
       ++summary->reference_frames_dropped;
@@ -375,8 +378,10 @@ struct CameraPlan {
 CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const CameraMeta& cm, const Meta& meta,
                       const RosbagImportOptions& options, BagCameraSummary* summary) {
   const std::string colour_where = BagOf(bags, topics.color_topic) + ": " + topics.color_topic;
-  if (cm.color_ns.empty()) throw InputError(BagOf(bags, topics.color_topic), topics.color_topic, "colour images", "none");
-  if (cm.depth_ns.empty()) throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic, "depth images", "none");
+  if (cm.color_ns.empty())
+    throw InputError(BagOf(bags, topics.color_topic), topics.color_topic, "colour images", "none");
+  if (cm.depth_ns.empty())
+    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic, "depth images", "none");
   if (!cm.color_info) {
     throw InputError(BagOf(bags, topics.color_topic), topics.color_info_topic,
                      "a sensor_msgs/CameraInfo of " + topics.color_topic, "none");
@@ -388,7 +393,8 @@ CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const Cam
   plan.written_scale_m = depth_is_float ? options.depth_scale_m : cm.depth_unit_m;
   summary->color_encoding = cm.color_encoding;
   summary->depth_encoding = cm.depth_encoding;
-  CheckColourEncoding(cm.color_encoding, TypeOf(bags, topics.color_topic) == "sensor_msgs/CompressedImage", colour_where);
+  CheckColourEncoding(cm.color_encoding, TypeOf(bags, topics.color_topic) == "sensor_msgs/CompressedImage",
+                      colour_where);
   CheckDepthEncoding(cm.depth_encoding, TypeOf(bags, topics.depth_topic) == "sensor_msgs/CompressedImage",
                      BagOf(bags, topics.depth_topic) + ": " + topics.depth_topic);
   if (!(cm.depth_unit_m > 0 && std::isfinite(cm.depth_unit_m))) {
@@ -423,7 +429,6 @@ CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const Cam
   return plan;
 }
 
-
 std::string FramePath(const std::string& folder, const std::string& camera, const char* kind, int64_t frame,
                       const char* extension) {
   char name[32];
@@ -445,10 +450,12 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
   if (m.getDataType() == "sensor_msgs/CompressedImage") {
     const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
     CheckColourEncoding(message->format, true, where);
-    const bool jpeg = message->format.find("jpeg") != std::string::npos || message->format.find("jpg") != std::string::npos;
+    const bool jpeg =
+        message->format.find("jpeg") != std::string::npos || message->format.find("jpg") != std::string::npos;
     const cv::Mat bytes(1, static_cast<int>(message->data.size()), CV_8UC1, const_cast<uint8_t*>(message->data.data()));
     const cv::Mat decoded = message->data.empty() ? cv::Mat() : cv::imdecode(bytes, cv::IMREAD_COLOR);
-    if (decoded.empty()) throw InputError(where, "data", "a decodable " + message->format + " image", "undecodable bytes");
+    if (decoded.empty())
+      throw InputError(where, "data", "a decodable " + message->format + " image", "undecodable bytes");
     out.image.width = decoded.cols;
     out.image.height = decoded.rows;
     out.image.rgb.resize(static_cast<size_t>(decoded.cols) * decoded.rows * 3);
@@ -468,8 +475,10 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
                             where);
   }
   if (out.image.width != plan.colour.width || out.image.height != plan.colour.height) {
-    throw InputError(where, "image size", std::to_string(plan.colour.width) + "x" + std::to_string(plan.colour.height) +
-                     " (its camera_info)", std::to_string(out.image.width) + "x" + std::to_string(out.image.height));
+    throw InputError(
+        where, "image size",
+        std::to_string(plan.colour.width) + "x" + std::to_string(plan.colour.height) + " (its camera_info)",
+        std::to_string(out.image.width) + "x" + std::to_string(out.image.height));
   }
   return out;
 }
@@ -492,8 +501,9 @@ DepthImage DecodeDepthMessage(const rosbag::MessageInstance& m, const Bags& bags
                            cm.depth_unit_m, where);
   }
   if (width != plan.depth.width || height != plan.depth.height) {
-    throw InputError(where, "image size", std::to_string(plan.depth.width) + "x" + std::to_string(plan.depth.height) +
-                     (plan.register_depth ? " (its camera_info)" : " (the colour camera_info: aligned depth)"),
+    throw InputError(where, "image size",
+                     std::to_string(plan.depth.width) + "x" + std::to_string(plan.depth.height) +
+                         (plan.register_depth ? " (its camera_info)" : " (the colour camera_info: aligned depth)"),
                      std::to_string(width) + "x" + std::to_string(height));
   }
   if (plan.register_depth) depth_m = RegisterDepth(depth_m, plan.depth, plan.colour, plan.colour_from_depth);
@@ -510,7 +520,8 @@ std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCam
                         const RosbagImportOptions& options) {
   std::ostringstream text;
   text.precision(17);
-  for (const std::string& bag : input.bags) text << "bag " << fs::absolute(bag).string() << " " << fs::file_size(bag) << "\n";
+  for (const std::string& bag : input.bags)
+    text << "bag " << fs::absolute(bag).string() << " " << fs::file_size(bag) << "\n";
   for (const BagCameraTopics& c : cameras) {
     text << "camera " << c.name << " " << c.color_topic << " " << c.depth_topic << " " << c.color_info_topic << " "
          << c.depth_info_topic << (c.depth_aligned ? " aligned" : "") << "\n";
@@ -615,15 +626,18 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
     topics.push_back(cameras[c].depth_topic);
     for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
       const int64_t frame = static_cast<int64_t>(f);
-      if (!HasFrame(folder, cameras[c].name, "rgb", frame)) wanted[{cameras[c].color_topic, frames.color_ns[c][f]}] = {c, frame};
-      if (!HasFrame(folder, cameras[c].name, "depth", frame)) wanted[{cameras[c].depth_topic, frames.depth_ns[c][f]}] = {c, frame};
+      if (!HasFrame(folder, cameras[c].name, "rgb", frame))
+        wanted[{cameras[c].color_topic, frames.color_ns[c][f]}] = {c, frame};
+      if (!HasFrame(folder, cameras[c].name, "depth", frame))
+        wanted[{cameras[c].depth_topic, frames.depth_ns[c][f]}] = {c, frame};
     }
   }
   summary->frames_kept = 0;
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
     bool kept = true;
     for (const BagCameraTopics& c : cameras) {
-      kept = kept && HasFrame(folder, c.name, "rgb", static_cast<int64_t>(f)) && HasFrame(folder, c.name, "depth", static_cast<int64_t>(f));
+      kept = kept && HasFrame(folder, c.name, "rgb", static_cast<int64_t>(f)) &&
+             HasFrame(folder, c.name, "depth", static_cast<int64_t>(f));
     }
     summary->frames_kept += kept;
   }
@@ -644,8 +658,9 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
         WriteFileAtomically(path, colour.bytes);
       }
     } else {
-      SaveDepthPng(DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range),
-                   FramePath(folder, cameras[c].name, "depth", frame, ".png"));
+      SaveDepthPng(
+          DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range),
+          FramePath(folder, cameras[c].name, "depth", frame, ".png"));
     }
     wanted.erase(it);
     ProgressAdvance(progress);
@@ -665,7 +680,8 @@ struct Recording {
 };
 
 std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_paths,
-                                         const std::vector<BagCameraTopics>& given, const RosbagImportOptions& options) {
+                                         const std::vector<BagCameraTopics>& given,
+                                         const RosbagImportOptions& options) {
   if (bag_paths.empty()) throw InputError("import rosbag: expected at least one BAG, found none");
   auto r = std::make_shared<Recording>();
   r->bags = OpenBags(bag_paths);
@@ -695,14 +711,15 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
   }
   r->meta = ReadMeta(r->bags, r->cameras, options);
   for (size_t c = 0; c < r->cameras.size(); ++c) {
-    r->plans.push_back(PlanCamera(r->bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
+    r->plans.push_back(
+        PlanCamera(r->bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
   }
   r->frames = PairFrames(r->meta, options, &r->summary);
   if (r->frames.reference_ns.empty()) {
-    throw InputError(r->bags.paths.front(), r->cameras[0].color_topic,
-                     "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) +
-                         " ms",
-                     "none (" + std::to_string(r->summary.reference_frames_dropped) + " colour images without them)");
+    throw InputError(
+        r->bags.paths.front(), r->cameras[0].color_topic,
+        "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) + " ms",
+        "none (" + std::to_string(r->summary.reference_frames_dropped) + " colour images without them)");
   }
   return r;
 }
@@ -727,7 +744,8 @@ class BagFrameSource : public FrameSource {
       const int64_t ns = r_->frames.depth_ns[camera][frame_index];
       int64_t out_of_range = 0;
       Find(topics.depth_topic, ns, cm.depth_recorded.at(ns), [&](const rosbag::MessageInstance& m) {
-        frame.depth = DecodeDepthMessage(m, r_->bags, r_->plans[camera], cm, Where(topics.depth_topic, ns), &out_of_range);
+        frame.depth =
+            DecodeDepthMessage(m, r_->bags, r_->plans[camera], cm, Where(topics.depth_topic, ns), &out_of_range);
       });
     }
     return frame;

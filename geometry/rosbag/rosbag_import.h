@@ -88,8 +88,8 @@ struct BagCameraSummary {
   std::string name;
   std::string color_topic, depth_topic;
   std::string color_encoding, depth_encoding;  // "rgb8", "jpeg", "16UC1", "32FC1 compressedDepth", ...
-  std::string registration;  // "aligned (...)" or "reprojected with ... from /tf_static"
-  std::string extrinsics;    // where world_from_camera came from
+  std::string registration;                    // "aligned (...)" or "reprojected with ... from /tf_static"
+  std::string extrinsics;                      // where world_from_camera came from
   int64_t color_messages = 0, depth_messages = 0;
   int64_t color_unpaired = 0;      // colour images of this camera no frame used
   int64_t depth_unpaired = 0;      // depth images no frame used
