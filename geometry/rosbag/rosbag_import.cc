@@ -14,6 +14,7 @@
 #include <console_bridge/console.h>
 #include <geometry_msgs/Transform.h>
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <rosbag/bag.h>
 #include <rosbag/view.h>
 #include <sensor_msgs/CameraInfo.h>
@@ -329,7 +330,7 @@ Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagIm
   std::vector<std::set<int64_t>> used_color(num_cameras), used_depth(num_cameras);
   for (int64_t reference : meta.cameras[0].color_ns) {
     if (options.max_frames > 0 && static_cast<int64_t>(frames.reference_ns.size()) >= options.max_frames) break;
-    std::vector<int64_t> colour(num_cameras), depth(num_cameras);
+    std::vector<int64_t> colour(num_cameras), depth(num_cameras);  // indices into the camera's stamps
     bool complete = true;
     for (size_t c = 0; c < num_cameras && complete; ++c) {
       const CameraMeta& cm = meta.cameras[c];
@@ -337,21 +338,21 @@ Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagIm
       const int64_t di = ci < 0 ? -1 : Nearest(cm.depth_ns, cm.color_ns[ci], tolerance);
       complete = ci >= 0 && di >= 0 && !used_color[c].count(ci) && !used_depth[c].count(di);
       if (!complete) break;
-      colour[c] = cm.color_ns[ci];
-      depth[c] = cm.depth_ns[di];
+      colour[c] = ci;
+      depth[c] = di;
       BagCameraSummary& cs = summary->cameras[c];
-      cs.max_sync_offset_ms = std::max(
-          {cs.max_sync_offset_ms, std::abs(colour[c] - depth[c]) / 1e6, std::abs(colour[c] - reference) / 1e6});
+      cs.max_sync_offset_ms = std::max({cs.max_sync_offset_ms, std::abs(cm.color_ns[ci] - cm.depth_ns[di]) / 1e6,
+                                        std::abs(cm.color_ns[ci] - reference) / 1e6});
     }
     if (!complete) {
       ++summary->reference_frames_dropped;
       continue;
     }
     for (size_t c = 0; c < num_cameras; ++c) {
-      used_color[c].insert(Nearest(meta.cameras[c].color_ns, colour[c], 0));
-      used_depth[c].insert(Nearest(meta.cameras[c].depth_ns, depth[c], 0));
-      frames.color_ns[c].push_back(colour[c]);
-      frames.depth_ns[c].push_back(depth[c]);
+      used_color[c].insert(colour[c]);
+      used_depth[c].insert(depth[c]);
+      frames.color_ns[c].push_back(meta.cameras[c].color_ns[colour[c]]);
+      frames.depth_ns[c].push_back(meta.cameras[c].depth_ns[depth[c]]);
     }
     frames.reference_ns.push_back(reference);
   }
@@ -459,13 +460,8 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
     out.image.width = decoded.cols;
     out.image.height = decoded.rows;
     out.image.rgb.resize(static_cast<size_t>(decoded.cols) * decoded.rows * 3);
-    for (int v = 0; v < decoded.rows; ++v) {
-      for (int u = 0; u < decoded.cols; ++u) {
-        const cv::Vec3b bgr = decoded.at<cv::Vec3b>(v, u);
-        uint8_t* rgb = &out.image.rgb[(static_cast<size_t>(v) * decoded.cols + u) * 3];
-        rgb[0] = bgr[2], rgb[1] = bgr[1], rgb[2] = bgr[0];
-      }
-    }
+    cv::Mat rgb(decoded.rows, decoded.cols, CV_8UC3, out.image.rgb.data());
+    cv::cvtColor(decoded, rgb, cv::COLOR_BGR2RGB);
     out.bytes.assign(message->data.begin(), message->data.end());
     out.extension = jpeg ? ".jpg" : ".png";
   } else {
@@ -624,20 +620,21 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
     for (const char* kind : {"rgb", "depth"}) fs::create_directories(fs::path(folder) / cameras[c].name / kind);
     topics.push_back(cameras[c].color_topic);
     topics.push_back(cameras[c].depth_topic);
-    for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
-      const int64_t frame = static_cast<int64_t>(f);
-      if (!HasFrame(folder, cameras[c].name, "rgb", frame))
-        wanted[{cameras[c].color_topic, frames.color_ns[c][f]}] = {c, frame};
-      if (!HasFrame(folder, cameras[c].name, "depth", frame))
-        wanted[{cameras[c].depth_topic, frames.depth_ns[c][f]}] = {c, frame};
-    }
   }
+  // A frame is kept when every camera's colour and depth image are there from an earlier run.
   summary->frames_kept = 0;
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
+    const int64_t frame = static_cast<int64_t>(f);
     bool kept = true;
-    for (const BagCameraTopics& c : cameras) {
-      kept = kept && HasFrame(folder, c.name, "rgb", static_cast<int64_t>(f)) &&
-             HasFrame(folder, c.name, "depth", static_cast<int64_t>(f));
+    for (size_t c = 0; c < cameras.size(); ++c) {
+      if (!HasFrame(folder, cameras[c].name, "rgb", frame)) {
+        wanted[{cameras[c].color_topic, frames.color_ns[c][f]}] = {c, frame};
+        kept = false;
+      }
+      if (!HasFrame(folder, cameras[c].name, "depth", frame)) {
+        wanted[{cameras[c].depth_topic, frames.depth_ns[c][f]}] = {c, frame};
+        kept = false;
+      }
     }
     summary->frames_kept += kept;
   }
