@@ -547,12 +547,14 @@ void SolveJointly(const CalibrationOptions& options, RigProblem* rig, Calibratio
 // ---- 4. Covariance ----
 
 // Ceres' covariance of `blocks` in `problem`: sparse QR (fast; needs a full-rank Jacobian, which the fixed
-// reference camera gives); if the data leave a direction undetermined, the dense SVD pseudo-inverse, which gives
+// reference camera gives), Eigen's rather than SuiteSparse's: SuiteSparse's goes through the system BLAS, whose last
+// bits were seen to differ between two runs of the same calibration on the CI machine; if the data leave a direction undetermined, the dense SVD pseudo-inverse, which gives
 // that parameter a large std instead of failing. *ok says whether either succeeded (true for no blocks).
 std::unique_ptr<ceres::Covariance> ComputeCovariance(
     const std::vector<std::pair<const double*, const double*>>& blocks, ceres::Problem* problem, bool* ok) {
   ceres::Covariance::Options covariance_options;
   covariance_options.algorithm_type = ceres::SPARSE_QR;
+  covariance_options.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
   auto covariance = std::make_unique<ceres::Covariance>(covariance_options);
   *ok = blocks.empty() || covariance->Compute(blocks, problem);
   if (!*ok) {

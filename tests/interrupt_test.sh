@@ -39,6 +39,12 @@ def strip(value):
     if isinstance(value, list):
         return [strip(v) for v in value]
     return value
+def first_difference(x, y, path):  # where two JSON values first differ, with both values; None when equal
+    if isinstance(x, dict) and isinstance(y, dict) and sorted(x) == sorted(y):
+        return next((d for d in (first_difference(x[k], y[k], path + "." + k) for k in sorted(x)) if d), None)
+    if isinstance(x, list) and isinstance(y, list) and len(x) == len(y):
+        return next((d for d in (first_difference(u, v, "%s[%d]" % (path, i)) for i, (u, v) in enumerate(zip(x, y))) if d), None)
+    return None if x == y else "%s: %r in the reference, %r after the kill" % (path or "top", x, y)
 a, b = files(sys.argv[1]), files(sys.argv[2])
 if sorted(a) != sorted(b):
     sys.exit("file lists differ: only in the reference %s, only after the kill %s"
@@ -47,8 +53,11 @@ for name in sorted(a):
     x, y = open(a[name], "rb").read(), open(b[name], "rb").read()
     if x == y or name in UNSTABLE:
         continue
-    if name.endswith(".json") and strip(json.loads(x)) == strip(json.loads(y)):
-        continue
+    if name.endswith(".json"):
+        where = first_difference(strip(json.loads(x)), strip(json.loads(y)), "")
+        if where is None:
+            continue
+        sys.exit("%s differs at %s" % (name, where))
     sys.exit("%s differs" % name)
 PY
 }
