@@ -108,7 +108,8 @@ void RunTracks(const TracksArgs& args) {
   ProgressBar progress;
   SimTracksResult result = RunSimulateTracks(model.get(), states, args.options, &progress);
   const nlohmann::json options = OptionsJson(args.options);
-  result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(result.rig), args.model.model};
+  result.tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(result.rig), args.model.model,
+                            /*hidden_positions_exact=*/true};
   WriteTracks(result.tracks, args.output);
   const SimTracksSummary& s = result.summary;
   nlohmann::json json = {

@@ -56,7 +56,8 @@ void RunSynth(const SynthArgs& args) {
     tracks.frame_numbers.push_back(t);
     tracks.timestamps_s.push_back(t / 30.0);
   }
-  tracks.metadata = {P4D_VERSION, "p4d synth", options.dump(), RigToYaml(scene.rig()), folder.filename().string()};
+  tracks.metadata = {P4D_VERSION, "p4d synth", options.dump(), RigToYaml(scene.rig()), folder.filename().string(),
+                     /*hidden_positions_exact=*/true};
   WriteTracks(tracks, (folder / "gt_tracks.h5").string());
   fmt::print("wrote {} ({} x {}, {}x{}) and {} ({} ground-truth tracks)\n", folder.string(),
              Count(scene.rig().cameras.size(), "camera"), Count(scene.num_frames(), "frame"), args.options.width, args.options.height,

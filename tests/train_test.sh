@@ -25,8 +25,6 @@ o = p4d_tracks.WindowOptions()
 i = 0
 while i < len(args):
     key = args[i].lstrip("-").replace("-", "_")
-    if key == "use_hidden_points":
-        o.use_hidden_points = True; i += 1; continue
     value = args[i + 1]
     if key in ("num_points", "horizon", "seed"): setattr(o, key, int(value))
     else: setattr(o, key, value)
@@ -43,8 +41,9 @@ with h5py.File(path) as f:
 PY
 }
 windows_match "python windows = p4d windows (defaults, 300 points, seed 5)" --num-points 300 --seed 5
+windows_match "python windows = p4d windows (hidden points masked)" --num-points 300 --hidden-points mask
 windows_match "python windows = p4d windows (goal target, hidden points, scene points)" --num-points 200 \
-  --target goal --use-hidden-points --point-set scene --horizon 5
+  --target goal --hidden-points count --point-set scene --horizon 5
 windows_match "python windows = p4d windows (robot points with repeats: N_p above the robot's tracks)" \
   --num-points 2000 --point-set robot --horizon 3
 

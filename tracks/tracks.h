@@ -31,6 +31,9 @@ struct TracksMetadata {
   std::string options_json;  // the options of the producing stage, JSON
   std::string rig_yaml;      // the rig the tracks were made with (rig file text), may be empty
   std::string episode;       // path or name of the source episode, may be empty
+  // True when the positions of hidden points are as exact as those of visible ones (simulation and synthetic
+  // ground truth follow every point); false for a tracker's estimates. File attribute hidden_positions.
+  bool hidden_positions_exact = false;
 };
 
 struct Tracks {

@@ -191,6 +191,7 @@ void WriteTracks(const Tracks& tracks, const std::string& path) {
     WriteStringAttribute(file, "options_json", tracks.metadata.options_json);
     WriteStringAttribute(file, "rig_yaml", tracks.metadata.rig_yaml);
     WriteStringAttribute(file, "episode", tracks.metadata.episode);
+    WriteStringAttribute(file, "hidden_positions", tracks.metadata.hidden_positions_exact ? "exact" : "estimated");
     file.close();
   } catch (const H5::Exception& e) {
     throw InputError(path, "HDF5", "a writable tracks file", e.getDetailMsg());
@@ -260,6 +261,11 @@ Tracks ReadTracks(const std::string& path) {
     tracks.metadata.options_json = reader.StringAttribute("options_json", false);
     tracks.metadata.rig_yaml = reader.StringAttribute("rig_yaml", false);
     tracks.metadata.episode = reader.StringAttribute("episode", false);
+    const std::string hidden_positions = reader.StringAttribute("hidden_positions", false);
+    if (!hidden_positions.empty() && hidden_positions != "exact" && hidden_positions != "estimated") {
+      throw InputError(path, "hidden_positions", "exact or estimated", "'" + hidden_positions + "'");
+    }
+    tracks.metadata.hidden_positions_exact = hidden_positions == "exact";
   } catch (const H5::Exception& e) {
     throw InputError(path, "HDF5", "a readable tracks file", e.getDetailMsg());
   }

@@ -58,7 +58,7 @@ TEST(TrainOptions, JsonKeepsTheCheckpointKeys) {
   options.point_head = false;
   const nlohmann::json expected = {
       {"num_points", 1024},      {"horizon", 8},           {"window_seed", 7},      {"point_set", "scene"},
-      {"target", "goal"},        {"track_2d_camera", ""},  {"use_hidden_points", false},
+      {"target", "goal"},        {"track_2d_camera", ""},  {"hidden_points", "auto"},
       {"cameras", {"front"}},    {"image_width", 64},      {"image_height", 48},    {"hidden_dim", 128},
       {"num_layers", 2},         {"num_heads", 4},         {"point_head", false},   {"expert", false},
       {"point_input", true},     {"steps", 200},           {"batch_size", 8},       {"learning_rate", 1e-3},

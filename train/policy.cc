@@ -27,6 +27,8 @@ void PolicyConfig::Check() const {
               hidden_dim, "must be in [8, 4096] and divisible by num_heads");
   CheckOption(num_layers >= 1 && num_layers <= 16, "PolicyConfig", "num_layers", num_layers, "must be in [1, 16]");
   CheckOption(point_dim == 2 || point_dim == 3, "PolicyConfig", "point_dim", point_dim, "must be 2 or 3");
+  CheckOption(num_points >= 1 && num_points <= 100000, "PolicyConfig", "num_points", num_points,
+              "must be in [1, 100000]");
 }
 
 namespace {
@@ -46,7 +48,7 @@ void to_json(nlohmann::json& json, const PolicyConfig& c) {
           {"proprio_dim", c.proprio_dim}, {"action_dim", c.action_dim},   {"horizon", c.horizon},
           {"hidden_dim", c.hidden_dim},   {"num_layers", c.num_layers},   {"num_heads", c.num_heads},
           {"point_dim", c.point_dim},     {"point_head", c.point_head},   {"expert", c.expert},
-          {"point_input", c.point_input}};
+          {"point_input", c.point_input}, {"num_points", c.num_points}, {"pool_horizon", c.pool_horizon}};
 }
 
 PolicyConfig PolicyConfigFromJson(const nlohmann::json& json, const std::string& where) {
@@ -72,6 +74,8 @@ PolicyConfig PolicyConfigFromJson(const nlohmann::json& json, const std::string&
   get("point_head", &c.point_head);
   get("expert", &c.expert);
   get("point_input", &c.point_input);
+  get("num_points", &c.num_points);
+  get("pool_horizon", &c.pool_horizon);
   return c;
 }
 
@@ -89,6 +93,16 @@ std::string ResidualTail(const std::string& x, int d) {
   return "    " + x + " = " + x + " + " + Linear("a", "out") + "\n    h = torch.layer_norm(" + x + ", [" +
          std::to_string(d) + "], self.ln2_w, self.ln2_b, 1e-5)\n    return " + x + " + " +
          Linear("torch.relu(" + Linear("h", "ff1") + ")", "ff2") + "\n";
+}
+
+// The camera names as the policy's error messages list them: [a, b].
+std::string CameraList(const PolicyConfig& c) {
+  std::string list = "[";
+  for (size_t i = 0; i < c.cameras.size(); ++i) {
+    if (i > 0) list += ", ";
+    for (char ch : c.cameras[i]) list += (ch == '"' || ch == '\\' || ch == '\n') ? '?' : ch;  // a string literal
+  }
+  return list + "]";
 }
 
 class Builder {
@@ -213,7 +227,25 @@ class Builder {
       << "    return x[:, n - " << H << ":], x[:, :n - " << H << "]\n\n"
       << "def actions_normalized(self, z):\n"
       << "    return " << Linear("torch.relu(" + Linear("z", "act1") + ")", "act2") << "\n\n"
+      << "def area_weights(self, n_in: int, n_out: int):\n"  // [n_out, n_in] overlaps, as cv::INTER_AREA's
+      << "    scale = float(n_in) / float(n_out)\n"
+      << "    lo = torch.arange(n_out).float().unsqueeze(1) * scale\n"
+      << "    edge = torch.arange(n_in).float().unsqueeze(0)\n"
+      << "    overlap = torch.min(lo + scale, edge + 1.0) - torch.max(lo, edge)\n"
+      << "    return overlap.clamp(0.0, 1.0) / scale\n\n"
       << "def forward(self, images, proprio):\n"
+      << "    assert images.dim() == 5 and images.size(1) == " << C << " and images.size(2) == 3, "
+      << "\"policy.pt: images: expected uint8 [B, " << C << ", 3, h, w] (cameras " << CameraList(c)
+      << " in this order), found {}\".format(images.size())\n"
+      << "    assert proprio.dim() == 2 and proprio.size(0) == images.size(0) and proprio.size(1) == " << c.proprio_dim
+      << ", \"policy.pt: proprio: expected float32 [B, " << c.proprio_dim << "], found {}\".format(proprio.size())\n"
+      << "    if images.size(3) != " << c.image_height << " or images.size(4) != " << c.image_width << ":\n"
+      << "        B = images.size(0)\n"
+      << "        x = images.reshape(B * " << C << ", 3, images.size(3), images.size(4)).float()\n"
+      << "        x = torch.matmul(torch.matmul(self.area_weights(images.size(3), " << c.image_height
+      << "), x), self.area_weights(images.size(4), " << c.image_width << ").t())\n"
+      << "        images = x.round().clamp(0, 255).byte().reshape(B, " << C << ", 3, " << c.image_height
+      << ", " << c.image_width << ")\n"
       << "    z, context = self.encode(images, proprio)\n"
       << "    return self.actions_normalized(z) * self.action_std + self.action_mean\n";
     m.define(s.str());
@@ -227,8 +259,12 @@ class Builder {
       AddEmbedding(&m, "expert_queries", {H, d});
       m.register_module("expert", CrossAttentionBlock(c));
     }
-    AddLinear(&m, "pm1", D, d);
-    AddLinear(&m, "pm2", d, d);
+    if (c.point_input) {
+      AddLinear(&m, "pm1", D, d);
+      AddLinear(&m, "pm2", d, d);
+    } else {
+      AddEmbedding(&m, "point_queries", {c.num_points, d});
+    }
     // Fusion layer 1 over [z; e]: its weight split into the z half and the e half (one bias).
     const double bound = 1.0 / std::sqrt(2.0 * d);
     m.register_parameter("fz_w", (torch::rand({d, d}) * 2 - 1).mul_(bound).requires_grad_(), false);
@@ -244,13 +280,14 @@ class Builder {
       s << "    z = self.expert.forward(self.expert_queries.unsqueeze(0).expand(context.size(0), " << H << ", " << d
         << "), context)\n";
     }
+    if (c.pool_horizon) s << "    z = z.mean(1, keepdim=True)\n";
     if (c.point_input) {
-      s << "    p = (points - self.point_mean) / self.point_std\n";
+      s << "    p = (points - self.point_mean) / self.point_std\n"
+        << "    e = " << Linear("torch.relu(" + Linear("p", "pm1") + ")", "pm2") << "\n";
     } else {
-      s << "    p = torch.zeros_like(points)\n";
+      s << "    e = self.point_queries.unsqueeze(0).expand(points.size(0), " << c.num_points << ", " << d << ")\n";
     }
-    s << "    e = " << Linear("torch.relu(" + Linear("p", "pm1") + ")", "pm2") << "\n"
-      << "    h = torch.relu(torch.matmul(z, self.fz_w.t()).unsqueeze(2) + torch.matmul(e, self.fe_w.t()).unsqueeze(1)"
+    s << "    h = torch.relu(torch.matmul(z, self.fz_w.t()).unsqueeze(2) + torch.matmul(e, self.fe_w.t()).unsqueeze(1)"
       << " + self.fz_b)\n"
       << "    h = torch.relu(" << Linear("h", "f2") << ")\n"
       << "    return " << Linear("h", "f3") << "\n";
@@ -282,6 +319,13 @@ Policy BuildPolicy(const PolicyConfig& config, uint64_t seed) {
   }
   nlohmann::json json = config;
   policy.training.register_attribute("config_json", c10::StringType::get(), json.dump());
+  // What the exported policy expects, readable without this code (docs/training.md).
+  c10::List<std::string> cameras;
+  for (const std::string& name : config.cameras) cameras.push_back(name);
+  policy.backbone.register_attribute("cameras", c10::ListType::ofStrings(), cameras);
+  policy.backbone.register_attribute("image_width", c10::IntType::get(), config.image_width);
+  policy.backbone.register_attribute("image_height", c10::IntType::get(), config.image_height);
+  policy.backbone.register_attribute("config_json", c10::StringType::get(), json.dump());
   return policy;
 }
 

@@ -9,14 +9,20 @@
 //
 // Point-track head (training only, dropped from the exported policy): a point MLP (D → d → d) embeds the
 // normalised P_t (N_p × D) into e_t; z_t broadcast over points and e_t over the horizon are concatenated and a
-// fusion MLP (2d → d → d → D) predicts ΔP̂ (H × N_p × D) in units of point_unit. The first fusion layer is applied
+// fusion MLP (2d → d → d → D) predicts ΔP̂ (H × N_p × D) in units of point_unit. Without point_input (the
+// ablation) e_t is a learned embedding per point slot (N_p × d), so that points still get different predictions.
+// With pool_horizon (the goal-only target) z_t is mean-pooled over the horizon first and ΔP̂ has one slot
+// (1 × N_p × D), compared with the terminal displacement. The first fusion layer is applied
 // to the two halves separately and summed, which is the same function as applying it to the concatenation
 // without materialising the [H, N_p, 2d] tensor. With `expert`, z_t for the head comes instead from an embedding
 // module (π-style): H learned queries cross-attending over the backbone's image and proprio output tokens.
 //
 // Inputs and outputs of the exported TorchScript policy (`forward(images, proprio) -> actions`):
 // images uint8 [B, C, 3, h, w] (cameras in the order of `cameras`), proprio float32 [B, P] (raw units, P may be
-// 0), actions float32 [B, H, A] in raw units (normalisation statistics are buffers of the module).
+// 0), actions float32 [B, H, A] in raw units (normalisation statistics are buffers of the module). Images of
+// another size are resized inside (area averaging, as training's resize); a wrong camera count, channel count or
+// proprio width is an error naming the expected shape. The module's attributes `cameras` (names, in input order),
+// `image_width`, `image_height` and `config_json` say what it expects.
 #pragma once
 
 #include <string>
@@ -39,7 +45,9 @@ struct PolicyConfig {
   int point_dim = 3;     // D: 3 (world) or 2 (tracks projected into one camera)
   bool point_head = true;   // false: the baseline policy without the point-track head
   bool expert = false;      // z_t for the head from the π-style embedding module instead of the action queries
-  bool point_input = true;  // false: the head does not see P_t (ablation)
+  bool point_input = true;  // false: the head does not see P_t (ablation): learned per-point embeddings instead
+  int num_points = 1024;    // N_p: the number of per-point embeddings without point_input, [1, 100000]
+  bool pool_horizon = false;  // z mean-pooled over the horizon before the head (the goal-only target, one slot)
 
   void Check() const;
   // Conv feature map size, tokens per camera.

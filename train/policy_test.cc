@@ -24,7 +24,7 @@ TrainOptions SmallOptions() {
   TrainOptions options;
   options.windows.num_points = 128;
   options.windows.horizon = 8;
-  options.windows.use_hidden_points = true;
+  options.windows.hidden_points = HiddenPoints::kCount;
   options.hidden_dim = 64;
   options.batch_size = 8;
   return options;
@@ -161,6 +161,67 @@ TEST(Policy, StaticTargetsAndOutputsHaveTheDocumentedShapes) {
   EXPECT_EQ(context.sizes(), (std::vector<int64_t>{2, 2 * 12 + 1, 32}));
   const torch::Tensor delta = policy.point_head.forward({torch::zeros({2, 10, 3}), z, context}).toTensor();
   EXPECT_EQ(delta.sizes(), (std::vector<int64_t>{2, 4, 10, 3}));
+}
+
+TEST(Policy, ExportedPolicyResizesImagesAndNamesItsInputs) {
+  PolicyConfig config;
+  config.cameras = {"front", "wrist"};
+  config.proprio_dim = 3;
+  config.action_dim = 5;
+  config.hidden_dim = 32;
+  Policy policy = BuildPolicy(config, 0);
+  EXPECT_EQ(policy.backbone.attr("image_width").toInt(), 64);
+  EXPECT_EQ(policy.backbone.attr("image_height").toInt(), 48);
+  const c10::List<c10::IValue> cameras = policy.backbone.attr("cameras").toList();
+  ASSERT_EQ(cameras.size(), 2u);
+  EXPECT_EQ(cameras.get(1).toStringRef(), "wrist");
+  // Twice the size: the box average of each 2 x 2 block, the same as resizing first (cv::INTER_AREA's answer).
+  torch::manual_seed(1);
+  const torch::Tensor large = torch::randint(0, 256, {2, 2, 3, 96, 128}, torch::kUInt8);
+  const torch::Tensor small =
+      torch::avg_pool2d(large.reshape({4, 3, 96, 128}).to(torch::kFloat), 2).round().to(torch::kUInt8).reshape(
+          {2, 2, 3, 48, 64});
+  const torch::Tensor proprio = torch::zeros({2, 3});
+  torch::NoGradGuard no_grad;
+  const torch::Tensor from_large = policy.backbone.forward({large, proprio}).toTensor();
+  const torch::Tensor from_small = policy.backbone.forward({small, proprio}).toTensor();
+  EXPECT_LT((from_large - from_small).abs().max().item<double>(), 1e-5);
+  // One camera instead of two, a wrong proprio width: errors naming the expected shape and the cameras.
+  try {
+    policy.backbone.forward({large.slice(1, 0, 1), proprio});
+    ADD_FAILURE() << "one camera accepted";
+  } catch (const std::exception& error) {
+    EXPECT_NE(std::string(error.what()).find("expected uint8 [B, 2, 3, h, w] (cameras [front, wrist] in this order), "
+                                             "found [2, 1, 3, 96, 128]"),
+              std::string::npos)
+        << error.what();
+  }
+  EXPECT_THROW(policy.backbone.forward({small, torch::zeros({2, 4})}), std::exception);
+}
+
+TEST(Policy, AblationHeadsStayNonDegenerate) {
+  PolicyConfig config;
+  config.cameras = {"a"};
+  config.action_dim = 2;
+  config.horizon = 4;
+  config.hidden_dim = 32;
+  config.num_points = 10;
+  config.point_input = false;  // no P_t: learned per-point embeddings, so points get different predictions
+  Policy no_points = BuildPolicy(config, 0);
+  const torch::Tensor images = torch::zeros({2, 1, 3, 48, 64}, torch::kUInt8);
+  const torch::Tensor proprio = torch::zeros({2, 0});
+  torch::NoGradGuard no_grad;
+  auto encoded = no_points.backbone.run_method("encode", images, proprio).toTuple();
+  const torch::Tensor z = encoded->elements()[0].toTensor(), context = encoded->elements()[1].toTensor();
+  const torch::Tensor delta = no_points.point_head.forward({torch::zeros({2, 10, 3}), z, context}).toTensor();
+  ASSERT_EQ(delta.sizes(), (std::vector<int64_t>{2, 4, 10, 3}));
+  EXPECT_GT(delta.std(2).min().item<double>(), 1e-4);  // spread over points (the zero input gave 4e-8)
+
+  config.point_input = true;
+  config.pool_horizon = true;  // goal-only: z mean-pooled over the horizon, one slot
+  Policy goal = BuildPolicy(config, 0);
+  const torch::Tensor goal_delta = goal.point_head.forward({torch::randn({2, 10, 3}), z, context}).toTensor();
+  EXPECT_EQ(goal_delta.sizes(), (std::vector<int64_t>{2, 1, 10, 3}));
 }
 
 }  // namespace

@@ -179,6 +179,8 @@ PolicyConfig ConfigFor(const WindowDataset& dataset, const TrainOptions& o) {
   c.point_head = o.point_head;
   c.expert = o.expert;
   c.point_input = o.point_input;
+  c.num_points = o.windows.num_points;
+  c.pool_horizon = o.windows.target == DisplacementTarget::kGoal;
   return c;
 }
 

@@ -165,6 +165,9 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
   out.track_ids = SelectTrackIds(candidates, options.num_points, options.seed);
   out.num_distinct_tracks = static_cast<int>(std::set<int32_t>(out.track_ids.begin(), out.track_ids.end()).size());
   const int Np = options.num_points, D = options.point_dim();
+  out.hidden_points_counted = options.hidden_points == HiddenPoints::kCount ||
+                              (options.hidden_points == HiddenPoints::kAuto && tracks.metadata.hidden_positions_exact);
+  const bool count_hidden = out.hidden_points_counted;
   out.points.resize(static_cast<size_t>(T) * Np * D);
   out.usable.resize(static_cast<size_t>(T) * Np);
   for (int i = 0; i < Np; ++i) out.labels.push_back(tracks.label[out.track_ids[i]]);
@@ -174,7 +177,7 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
       for (int i = 0; i < Np; ++i) {
         const int n = out.track_ids[i];
         for (int d = 0; d < 3; ++d) out.points[(static_cast<size_t>(t) * Np + i) * 3 + d] = tracks.point(t, n)[d];
-        out.usable[static_cast<size_t>(t) * Np + i] = options.use_hidden_points || tracks.is_visible(t, n);
+        out.usable[static_cast<size_t>(t) * Np + i] = count_hidden || tracks.is_visible(t, n);
       }
     }
   } else {
@@ -204,7 +207,7 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
                         ? tracks.visible_per_camera[(static_cast<size_t>(camera_in_tracks) * T + t) * tracks.num_points + n] != 0
                         : tracks.is_visible(t, n);
         for (int d = 0; d < 2; ++d) out.points[(static_cast<size_t>(t) * Np + i) * 2 + d] = static_cast<float>(pixel[d] * scale);
-        out.usable[static_cast<size_t>(t) * Np + i] = inside && (options.use_hidden_points || seen);
+        out.usable[static_cast<size_t>(t) * Np + i] = inside && (count_hidden || seen);
       }
     }
   }

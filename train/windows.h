@@ -6,9 +6,9 @@
 //  - the displacement targets ΔP_τ = P_{τ+1} − P_τ for τ = t … t+H−1, aligned with the action chunk a_{t:t+H}:
 //    action a_τ is the one commanded at frame τ and ΔP_τ is the motion from frame τ to frame τ+1 it produces,
 //    so horizon step k pairs a_{t+k} with ΔP_{t+k},
-//  - a target mask: step τ counts for point n when τ+1 < T and, unless hidden points are used, the point is
-//    visible at both τ and τ+1 (tracks always hold a position estimate for hidden points; ground truth from the
-//    simulator holds the exact position, a tracker's estimate may be poor — hence the option),
+//  - a target mask: step τ counts for point n when τ+1 < T and, unless hidden points count (HiddenPoints), the
+//    point is visible at both τ and τ+1 (tracks always hold a position estimate for hidden points; ground truth
+//    from the simulator holds the exact position, a tracker's estimate may be poor — hence the option),
 //  - the observation at frame t: each observation camera's colour image resized to image_width × image_height,
 //    and the proprioception row of frame t (episode proprio.csv; none when the episode has no such file),
 //  - the action chunk a_t … a_{t+H−1} from the episode's actions.csv, with steps past the episode end padded by
@@ -44,6 +44,14 @@ inline std::vector<Choice<DisplacementTarget>> DisplacementTargetChoices() {
   return {{"steps", DisplacementTarget::kSteps}, {"goal", DisplacementTarget::kGoal}};
 }
 
+// Whether displacements of hidden points count: kAuto counts them when the tracks file says hidden positions are
+// exact (simulation and synthetic ground truth, TracksMetadata::hidden_positions_exact) and masks them otherwise (a
+// tracker's estimate of a hidden point may be poor); kCount and kMask decide for every file.
+enum class HiddenPoints { kAuto, kCount, kMask };
+inline std::vector<Choice<HiddenPoints>> HiddenPointsChoices() {
+  return {{"auto", HiddenPoints::kAuto}, {"count", HiddenPoints::kCount}, {"mask", HiddenPoints::kMask}};
+}
+
 struct WindowOptions {
   int num_points = 1024;  // N_p, track identities per episode
   int horizon = 8;        // H, steps of the action chunk and of the displacement targets
@@ -54,7 +62,7 @@ struct WindowOptions {
   // displacements are then pixels divided by max(width, height); a point counts where it is visible and projects
   // inside the image (with per-camera visibility when the tracks file has it).
   std::string track_2d_camera;
-  bool use_hidden_points = false;  // count displacements of hidden points (their positions are estimates)
+  HiddenPoints hidden_points = HiddenPoints::kAuto;  // whether displacements of hidden points count (see above)
   std::vector<std::string> cameras;  // observation cameras, empty = all cameras of the first episode's rig
   int image_width = 64;              // observation image size after resizing (area interpolation)
   int image_height = 48;
@@ -80,7 +88,10 @@ void WindowOptions::VisitFields(Visit&& visit) {
                                       "steps (per-step displacements) or goal (terminal displacement only)",
                                       DisplacementTargetChoices()});
   visit(Field<std::string>{"track_2d_camera", &track_2d_camera, "2D tracks projected into this camera (ablation)"});
-  visit(Field<bool>{"use_hidden_points", &use_hidden_points, "Count displacements of hidden points too"});
+  visit(EnumField<HiddenPoints>{"hidden_points", &hidden_points,
+                                "Displacements of hidden points: auto (counted when the tracks file says its hidden "
+                                "positions are exact: simulation ground truth), count or mask",
+                                HiddenPointsChoices()});
   visit(Field<std::vector<std::string>>{"cameras", &cameras,
                                         "Observation cameras (default: all of the first episode)"});
   visit(Field<int>{"image_width", &image_width, "Observation image width after resizing, pixels, [8, 1024]",
@@ -102,6 +113,7 @@ struct EpisodeWindows {
   std::vector<int64_t> frame_numbers;  // [T] episode frame numbers
   std::vector<int32_t> track_ids;      // [N_p] selected track identities (indices into the tracks file)
   int num_distinct_tracks = 0;         // distinct identities among track_ids (< N_p when the file had fewer)
+  bool hidden_points_counted = false;  // the HiddenPoints rule's answer for this file
   std::vector<float> points;           // [T, N_p, D] selected tracks (world metres, or normalised pixels in 2D)
   std::vector<uint8_t> usable;         // [T, N_p] 1 where the point's position counts (visibility rule above)
   std::vector<uint8_t> labels;         // [N_p] PointLabel codes

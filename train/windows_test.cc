@@ -87,7 +87,7 @@ TEST(WindowDataset, TargetsAreDisplacementsOfTheTracks) {
 TEST(WindowDataset, StaticBodyPointsHaveZeroTargets) {
   WindowOptions options;
   options.num_points = 512;
-  options.use_hidden_points = true;
+  options.hidden_points = HiddenPoints::kCount;
   const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const EpisodeWindows& episode = dataset.episodes()[0];
   Window window;
@@ -138,7 +138,7 @@ TEST(WindowDataset, GoalTargetIsTheTerminalDisplacement) {
   WindowOptions options;
   options.num_points = 64;
   options.target = DisplacementTarget::kGoal;
-  options.use_hidden_points = true;
+  options.hidden_points = HiddenPoints::kCount;
   const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const Tracks tracks = ReadTracks(PickSource().tracks);
   const EpisodeWindows& episode = dataset.episodes()[0];

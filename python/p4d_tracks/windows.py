@@ -50,7 +50,7 @@ def select_track_ids(candidates, num_points: int, seed: int) -> np.ndarray:
 def read_frame_table(path: str, frame_numbers) -> np.ndarray:
     """actions.csv / proprio.csv: rows "frame, v_0, …" ('#' comments) -> float32 [T, D] in frame order."""
     row_of = {int(f): i for i, f in enumerate(frame_numbers)}
-    table, width = None, None
+    table, width, seen = None, None, set()
     with open(path) as f:
         for number, line in enumerate(f, 1):
             line = line.split("#", 1)[0].replace(",", " ").split()
@@ -65,9 +65,18 @@ def read_frame_table(path: str, frame_numbers) -> np.ndarray:
                                  f"found {len(values)}")
             if frame not in row_of:
                 raise ValueError(f"{path}: line {number}: expected a frame number of the episode, found {frame}")
-            table[row_of[frame]] = np.array(values, dtype=np.float64).astype(np.float32)
+            if row_of[frame] in seen:
+                raise ValueError(f"{path}: line {number}: expected one row per frame, found frame {frame} again")
+            seen.add(row_of[frame])
+            row = np.array(values, dtype=np.float64)
+            if not np.all(np.isfinite(row)):
+                raise ValueError(f"{path}: line {number}: expected finite values, found {row[~np.isfinite(row)][0]}")
+            table[row_of[frame]] = row.astype(np.float32)
     if table is None:
         raise ValueError(f"{path}: rows: expected one row per frame, found none")
+    missing = [int(f) for i, f in enumerate(frame_numbers) if i not in seen]
+    if missing:  # as the C++ reader: a missing row is refused, never filled with zeros
+        raise ValueError(f"{path}: rows: expected a row for every frame, found none for frame {missing[0]}")
     return table
 
 
@@ -78,7 +87,7 @@ class WindowOptions:
     seed: int = 0                 # seed of the track subset (p4d train --window-seed)
     point_set: str = "all"        # all, robot or scene
     target: str = "steps"         # steps or goal
-    use_hidden_points: bool = False
+    hidden_points: str = "auto"   # auto (count when the file's hidden_positions is "exact"), count or mask
 
 
 class PointWindows:
@@ -106,7 +115,11 @@ class PointWindows:
         self.track_ids = select_track_ids(np.flatnonzero(keep), o.num_points, o.seed)
         self.labels = label[self.track_ids]
         self.points = tracks.points[:, self.track_ids]                      # [T, N_p, 3]
-        self.usable = np.ones(self.points.shape[:2], dtype=bool) if o.use_hidden_points \
+        if o.hidden_points not in ("auto", "count", "mask"):
+            raise ValueError(f"WindowOptions.hidden_points = {o.hidden_points} (must be auto, count or mask)")
+        self.hidden_points_counted = o.hidden_points == "count" or \
+            (o.hidden_points == "auto" and tracks.attrs.get("hidden_positions") == "exact")
+        self.usable = np.ones(self.points.shape[:2], dtype=bool) if self.hidden_points_counted \
             else tracks.visible[:, self.track_ids]
         self.frame_numbers = tracks.frame_numbers
         self.num_frames = T
