@@ -46,6 +46,26 @@ std::vector<WindowSource> IndexSources(const std::string& path) {
 
 bool IsIndex(const std::string& path) { return fs::path(path).filename() == "index.json" && fs::is_regular_file(path); }
 
+// The tracks file of `episode` from --tracks-file: a name (or relative path) inside the episode; otherwise, with a
+// single episode, a path of its own (the file given as it is).
+std::string TracksFileOf(const std::string& episode, const std::string& tracks_file, size_t num_episodes) {
+  const fs::path inside = fs::path(episode) / tracks_file;
+  std::error_code error;
+  if (fs::path(tracks_file).is_relative() && fs::exists(inside, error)) return inside.string();
+  if (fs::is_regular_file(tracks_file, error)) {
+    if (num_episodes == 1) return tracks_file;
+    throw InputError("--tracks-file", tracks_file,
+                     "a file name inside each episode (a path of its own only with one episode; --tracks gives one "
+                     "file per episode)",
+                     "a path, with " + std::to_string(num_episodes) + " episodes");
+  }
+  if (fs::path(tracks_file).has_parent_path() || fs::path(tracks_file).is_absolute()) {
+    throw InputError("--tracks-file", tracks_file, "a file inside " + episode + " or a path to a tracks file",
+                     "no such file in either place");
+  }
+  return inside.string();  // a plain name: the dataset reports it missing, naming the episode's file
+}
+
 // The sources of `p4d <command>` (train or windows).
 std::vector<WindowSource> Sources(const SourceArgs& args, const char* command) {
   if (!args.tracks.empty() && args.tracks.size() != args.episodes.size()) {
@@ -63,8 +83,9 @@ std::vector<WindowSource> Sources(const SourceArgs& args, const char* command) {
       for (WindowSource& s : IndexSources(args.episodes[e])) sources.push_back(std::move(s));
       continue;
     }
-    sources.push_back({args.episodes[e], args.tracks.empty() ? (fs::path(args.episodes[e]) / args.tracks_file).string()
-                                                             : args.tracks[e]});
+    sources.push_back({args.episodes[e], args.tracks.empty()
+                                             ? TracksFileOf(args.episodes[e], args.tracks_file, args.episodes.size())
+                                             : args.tracks[e]});
   }
   return sources;
 }
@@ -75,7 +96,8 @@ void AddSourceOptions(CLI::App* sub, SourceArgs* args) {
                   "(OUT/index.json: its finished entries and their tracks)")
       ->required();
   sub->add_option("--tracks", args->tracks, "Tracks file of each episode, in episode order");
-  sub->add_option("--tracks-file", args->tracks_file, "Otherwise: the tracks file's name inside each episode")
+  sub->add_option("--tracks-file", args->tracks_file,
+                  "Otherwise: the tracks file's name inside each episode, or with one episode its path")
       ->capture_default_str();
 }
 
