@@ -121,12 +121,21 @@ void RunTrainCommand(const TrainArgs& args) {
                 {"options", options}, {"summary", s}},
                (fs::path(args.output) / "summary.json").string());
   if (s.start_step > 0) Log("train", fmt::format("resumed from the checkpoint at step {}", s.start_step));
-  Log("train", fmt::format("{} windows from {} episodes; backbone {} parameters, point head {}", s.num_windows,
-                           s.num_episodes, s.parameters_backbone, s.parameters_head));
-  Log("train", fmt::format("action L1 {:.4f} -> {:.4f}, point L1 {:.4f} -> {:.4f} (first and last 10 steps); "
-                           "{:.0f} ms per step",
+  Log("train", fmt::format("{} windows from {}; backbone {} parameters, point head {}", s.num_windows,
+                           Count(s.num_episodes, "training episode"), s.parameters_backbone, s.parameters_head));
+  Log("train", fmt::format("action L1 {:.4f} -> {:.4f}, point L1 {:.4f} -> {:.4f} (zero predictor {:.4f}; first "
+                           "and last 10 steps); {:.0f} ms per step",
                            s.first_action_loss, s.last_action_loss, s.first_point_loss, s.last_point_loss,
-                           s.ms_per_step));
+                           s.last_zero_point_loss, s.ms_per_step));
+  Log("train", fmt::format("final policy on {} training windows: point L1 {:.4f}, zero predictor {:.4f} ({:+.0f} %)",
+                           std::min(s.num_windows, o.validation_windows), s.final_train_point_loss,
+                           s.final_train_zero_point_loss,
+                           100 * (s.final_train_point_loss / std::max(s.final_train_zero_point_loss, 1e-12) - 1)));
+  if (!s.validation_episodes.empty()) {
+    Log("train", fmt::format("validation ({}, {} windows): action L1 {:.4f}, point L1 {:.4f} (zero predictor {:.4f})",
+                             Count(s.validation_episodes.size(), "episode"), s.validation_windows,
+                             s.validation_action_loss, s.validation_point_loss, s.validation_zero_point_loss));
+  }
   fmt::print("wrote {}/policy.pt (inference policy, no point head), losses.csv, losses.png, checkpoint/\n",
              args.output);
 }

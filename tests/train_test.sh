@@ -90,6 +90,83 @@ actions = with_head(torch.zeros(2, 3, 3, 48, 64, dtype=torch.uint8), torch.zeros
 assert actions.shape == (2, 8, 6) and torch.isfinite(actions).all(), actions.shape
 PY
 
+# ---- validation: held-out episodes, every point loss next to the zero predictor's ----
+section validation
+if in_section; then
+  mkdir -p "$tmp/data"
+  for name in a b c d e; do cp -r "$pick" "$tmp/data/$name"; done
+fi
+must "$p4d" train "$tmp"/data/{a,b,c,d,e} "${small[@]}" -o "$tmp/val" --steps 6 --validation-every 3 \
+  --validation-windows 20 >/dev/null 2>&1
+check "validation: 1 of 5 episodes held out, losses.csv has validation rows at steps 3 and 6, the zero predictor's \
+point loss on every row and in the summary" "$python" - "$tmp/val" "$tmp/data" <<'PY'
+import csv, json, sys
+rows = list(csv.DictReader(open(sys.argv[1] + "/losses.csv")))
+assert list(rows[0]) == ["step", "total", "action", "point", "zero_point", "val_action", "val_point",
+                         "val_zero_point"], list(rows[0])
+assert [r["step"] for r in rows if r["val_action"]] == ["3", "6"], [r["step"] for r in rows if r["val_action"]]
+assert all(float(r["zero_point"]) > 0 for r in rows)
+s = json.load(open(sys.argv[1] + "/summary.json"))["summary"]
+assert s["num_episodes"] == 4 and len(s["validation_episodes"]) == 1 and s["validation_windows"] == 20, s
+assert s["validation_episodes"][0].startswith(sys.argv[2]), s["validation_episodes"]
+assert abs(s["validation_point_loss"] - float(rows[-1]["val_point"])) < 1e-6
+# The held-out episode is a copy of the others: the zero predictor scores the same on its windows' mean.
+assert 0 < s["validation_zero_point_loss"] < 10 * s["last_zero_point_loss"] + 1, s
+PY
+must "$p4d" train "$pick" "${small[@]}" -o "$tmp/noval" --steps 2 >/dev/null 2>&1
+check "validation: none with one episode (the summary says so: no episodes, losses null)" "$python" - "$tmp/noval" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))["summary"]
+assert s["validation_episodes"] == [] and s["validation_point_loss"] is None, s
+PY
+must "$p4d" train "$pick" --tracks-file "$PWD/$pick/gt_tracks.h5" --hidden-dim 32 --window-num-points 16 --steps 1 \
+  -o "$tmp/path_tracks" >/dev/null 2>&1
+check "--tracks-file takes a path with one episode" test -f "$tmp/path_tracks/policy.pt"
+
+# ---- the drop-in PyTorch head equals the libtorch head on the same weights ----
+section python_head
+for variant in plain expert no_points goal; do
+  case $variant in
+    plain) extra=() ;;
+    expert) extra=(--expert) ;;
+    no_points) extra=(--no-point-input) ;;
+    goal) extra=(--window-target goal) ;;
+  esac
+  must "$p4d" train "$pick" "${small[@]}" -o "$tmp/head_$variant" --steps 3 "${extra[@]}" >/dev/null 2>&1
+  check "python PointTrackHead = libtorch head ($variant), masked_l1 = the documented loss" \
+    "$python" - "$tmp/head_$variant/checkpoint/model.pt" <<'PY'
+import sys, torch, p4d_tracks
+saved = torch.jit.load(sys.argv[1])
+head = p4d_tracks.PointTrackHead.from_checkpoint(sys.argv[1])
+torch.manual_seed(0)
+d, H, N = head.hidden_dim, head.horizon, 64
+z, points, context = torch.randn(3, H, d), torch.randn(3, N, 3) * 0.3, torch.randn(3, 25, d)
+with torch.no_grad():
+    expected = saved.point_head.forward(points, z, context)
+    got = head(z, points, context)
+assert got.shape == expected.shape, (got.shape, expected.shape)
+assert (got - expected).abs().max() < 1e-5, (got - expected).abs().max()
+assert expected.std() > 0
+target, mask = torch.randn(3, H, N, 3), (torch.rand(3, H, N) > 0.5).float()
+loss = p4d_tracks.masked_l1(got, target, mask)
+reference = sum(float((got.expand_as(target)[b, h, n] - target[b, h, n]).abs().sum())
+                for b, h, n in mask.nonzero().tolist()) / (3 * mask.sum())
+assert abs(float(loss) - float(reference)) < 1e-4, (float(loss), float(reference))
+loss.backward() if loss.requires_grad else None
+PY
+done
+
+# ---- the default run learns more than "nothing moves" (issue 16: >= 20 % below the zero predictor) ----
+section defaults
+must "$p4d" train "$pick" --tracks-file gt_tracks.h5 -o "$tmp/defaults" >/dev/null 2>&1
+check "default p4d train: the final point loss on the training windows >= 20 % below the zero predictor's" \
+  "$python" - "$tmp/defaults" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))["summary"]
+print(f"point L1 {s['final_train_point_loss']:.4f}, zero predictor {s['final_train_zero_point_loss']:.4f}")
+assert s["steps"] == 600 and s["final_train_point_loss"] <= 0.8 * s["final_train_zero_point_loss"], s
+PY
+
 # ---- bad input ----
 section bad_input
 expect_bad_input "train: a checkpoint of another architecture" "config.hidden_dim: expected 64" "" -- \

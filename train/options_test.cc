@@ -57,13 +57,14 @@ TEST(TrainOptions, JsonKeepsTheCheckpointKeys) {
   options.seed = 3;
   options.point_head = false;
   const nlohmann::json expected = {
-      {"num_points", 1024},      {"horizon", 8},           {"window_seed", 7},      {"point_set", "scene"},
+      {"num_points", 256},      {"horizon", 8},           {"window_seed", 7},      {"point_set", "scene"},
       {"target", "goal"},        {"track_2d_camera", ""},  {"hidden_points", "auto"},
       {"cameras", {"front"}},    {"image_width", 64},      {"image_height", 48},    {"hidden_dim", 128},
       {"num_layers", 2},         {"num_heads", 4},         {"point_head", false},   {"expert", false},
-      {"point_input", true},     {"steps", 200},           {"batch_size", 8},       {"learning_rate", 1e-3},
+      {"point_input", true},     {"steps", 600},           {"batch_size", 8},       {"learning_rate", 1e-3},
       {"weight_decay", 1e-4},    {"max_grad_norm", 1.0},   {"point_loss_weight", 1.0},
-      {"point_unit", 0.01},      {"seed", 3},              {"checkpoint_every", 50}, {"threads", 0}};
+      {"point_unit", 0.01},      {"seed", 3},              {"checkpoint_every", 50}, {"threads", 0},
+      {"validation_fraction", 0.2}, {"validation_every", 50},   {"validation_windows", 256}};
   const nlohmann::json json = options;
   EXPECT_EQ(json.dump(), expected.dump());
 }

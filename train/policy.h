@@ -46,7 +46,7 @@ struct PolicyConfig {
   bool point_head = true;   // false: the baseline policy without the point-track head
   bool expert = false;      // z_t for the head from the π-style embedding module instead of the action queries
   bool point_input = true;  // false: the head does not see P_t (ablation): learned per-point embeddings instead
-  int num_points = 1024;    // N_p: the number of per-point embeddings without point_input, [1, 100000]
+  int num_points = 256;     // N_p: the number of per-point embeddings without point_input, [1, 100000]
   bool pool_horizon = false;  // z mean-pooled over the horizon before the head (the goal-only target, one slot)
 
   void Check() const;

@@ -5,9 +5,16 @@
 // says which displacements count) — with AdamW on batches of windows drawn uniformly with replacement; the batch
 // of step s is a function of (seed, s) alone, so a resumed run draws what an uninterrupted one would.
 //
+// Validation: validation_fraction of the episodes (rounded, at least one episode left for training; none with one
+// episode), chosen with the seed, are held out; every validation_every steps and at the end the action and point
+// losses are measured on up to validation_windows of their windows (evenly spaced). Every point loss is reported
+// next to the zero-displacement predictor's (ΔP̂ = 0) on the same windows and mask: a head that learned "nothing
+// moves" scores the same as it.
+//
 // Outputs in the output folder (each written atomically):
-//   losses.csv     step, total, action, point (point = 0 without the head)
-//   losses.png     the three curves, log scale
+//   losses.csv     step, total, action, point, zero_point (the batch's), val_action, val_point, val_zero_point
+//                  (empty on steps without validation); point and zero_point are 0 without the head
+//   losses.png     the curves, log scale
 //   checkpoint/    model.pt (TorchScript archive of the training modules, config and options as attributes),
 //                  optimizer.pt, losses.pt; replaced as a whole every checkpoint_every steps and at the end
 //   policy.pt      the inference policy without the head (TorchScript: forward(images, proprio) -> actions)
@@ -37,7 +44,7 @@ struct TrainOptions {
   bool expert = false;      // the head's z_t from the π-style embedding module
   bool point_input = true;  // false: the head does not see P_t
   // Optimisation.
-  int steps = 200;                 // optimiser steps in total
+  int steps = 600;                 // optimiser steps in total
   int batch_size = 8;              // windows per step
   double learning_rate = 1e-3;     // AdamW
   double weight_decay = 1e-4;      // AdamW
@@ -46,6 +53,9 @@ struct TrainOptions {
   double point_unit = 0.01;        // displacement unit of the head (metres in 3D: cm; image sides in 2D)
   uint64_t seed = 0;               // seed of the initial weights and of the batches
   int checkpoint_every = 50;       // steps between checkpoints
+  double validation_fraction = 0.2;  // share of the episodes held out for validation, [0, 0.9]
+  int validation_every = 50;         // steps between validation passes (and one at the end)
+  int validation_windows = 256;      // at most this many validation windows per pass, evenly spaced
   int threads = 0;                 // torch intra-op threads, 0 = torch's default
 
   // The fields but `windows`, with their meaning, unit and range (core/options.h): Check(), the CLI flags and the
@@ -77,6 +87,12 @@ void TrainOptions::VisitFields(Visit&& visit) {
                       "Displacement unit of the head (metres in 3D, image sides in 2D), > 0", Above(0)});
   visit(Field<uint64_t>{"seed", &seed, "Seed of the initial weights and the batches"});
   visit(Field<int>{"checkpoint_every", &checkpoint_every, "Steps between checkpoints, >= 1", AtLeast(1)});
+  visit(Field<double>{"validation_fraction", &validation_fraction,
+                      "Share of the episodes held out for validation (rounded; none with one episode), [0, 0.9]",
+                      Between(0, 0.9)});
+  visit(Field<int>{"validation_every", &validation_every, "Steps between validation passes, >= 1", AtLeast(1)});
+  visit(Field<int>{"validation_windows", &validation_windows, "Validation windows per pass (evenly spaced), >= 1",
+                   AtLeast(1)});
   visit(Field<int>{"threads", &threads, "Torch threads, 0 = torch's default, [0, 256]",
                    Between(0, 256, "0 = torch's default")});
 }
@@ -90,8 +106,17 @@ struct TrainSummary {
   int steps = 0;                     // total steps reached
   int64_t parameters_backbone = 0;   // the exported policy's parameters
   int64_t parameters_head = 0;       // point head (and embedding module), 0 without
-  // Mean losses over the first and the last min(10, steps) steps of the whole run (resumed runs included).
+  // Mean losses over the first and the last min(10, steps) steps of the whole run (resumed runs included), and the
+  // zero-displacement predictor's point loss on the same batches.
   double first_action_loss = 0, first_point_loss = 0, last_action_loss = 0, last_point_loss = 0;
+  double first_zero_point_loss = 0, last_zero_point_loss = 0;
+  std::vector<std::string> validation_episodes;  // the held-out episodes (empty: no validation)
+  int validation_windows = 0;                    // windows of each validation pass
+  // The final policy on up to validation_windows training windows (evenly spaced; a steadier figure than the last
+  // batches): point L1 and the zero predictor's.
+  double final_train_point_loss = 0, final_train_zero_point_loss = 0;
+  // The last validation pass (NaN without validation): action and point L1, the zero predictor's point L1.
+  double validation_action_loss = 0, validation_point_loss = 0, validation_zero_point_loss = 0;
   double seconds = 0;        // training loop wall time this run
   double ms_per_step = 0;    // this run
 };

@@ -27,7 +27,13 @@ torch::Tensor MaskedL1(const torch::Tensor& prediction, const torch::Tensor& tar
 
 struct Losses {
   torch::Tensor action, point, total;  // point is 0 without the head
+  torch::Tensor zero_point;            // the zero-displacement predictor's point loss on the batch (no gradient)
 };
+struct Predictions {
+  torch::Tensor actions;        // [B,H,A] normalised
+  torch::Tensor displacements;  // [B,H,N,D] (or [B,1,N,D] pooled) in point units; undefined without the head
+};
+Predictions Predict(const Policy& policy, const Batch& batch);
 Losses Forward(const Policy& policy, const Batch& batch, double point_loss_weight);
 
 // Sets the policy's normalisation buffers from the dataset (docs/training.md).

@@ -53,7 +53,7 @@ inline std::vector<Choice<HiddenPoints>> HiddenPointsChoices() {
 }
 
 struct WindowOptions {
-  int num_points = 1024;  // N_p, track identities per episode
+  int num_points = 256;   // N_p, track identities per episode
   int horizon = 8;        // H, steps of the action chunk and of the displacement targets
   uint64_t seed = 0;      // seed of the track subset
   PointSet point_set = PointSet::kAll;

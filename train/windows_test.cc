@@ -1,5 +1,6 @@
 #include "train/windows.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -54,9 +55,28 @@ TEST(SelectTrackIds, FewerCandidatesRepeatAfterAll) {
   for (int32_t id : ids) EXPECT_TRUE(id == 4 || id == 9 || id == 11);
 }
 
+TEST(WindowDataset, HiddenPointsCountByDefaultForSimulationGroundTruth) {
+  WindowOptions options;
+  options.num_points = 64;
+  const Tracks tracks = ReadTracks(PickSource().tracks);
+  ASSERT_TRUE(tracks.metadata.hidden_positions_exact);  // the sample's gt_tracks.h5 says so
+  const WindowDataset counted = WindowDataset::Load({PickSource()}, options, nullptr);
+  EXPECT_TRUE(counted.episodes()[0].hidden_points_counted);
+  Window window;
+  counted.Get(20, &window);
+  for (float m : window.target_mask) ASSERT_EQ(m, 1.0f);  // every step of window 20 is inside the episode
+  options.hidden_points = HiddenPoints::kMask;
+  const WindowDataset masked = WindowDataset::Load({PickSource()}, options, nullptr);
+  EXPECT_FALSE(masked.episodes()[0].hidden_points_counted);
+  masked.Get(20, &window);
+  EXPECT_LT(std::count(window.target_mask.begin(), window.target_mask.end(), 1.0f),
+            static_cast<long>(window.target_mask.size()));  // some points are hidden on the pick sample
+}
+
 TEST(WindowDataset, TargetsAreDisplacementsOfTheTracks) {
   WindowOptions options;
   options.num_points = 256;
+  options.hidden_points = HiddenPoints::kMask;  // the visibility rule (simulation ground truth counts all by default)
   const WindowDataset dataset = WindowDataset::Load({PickSource()}, options, nullptr);
   const Tracks tracks = ReadTracks(PickSource().tracks);
   ASSERT_EQ(dataset.size(), tracks.num_frames);

@@ -82,7 +82,7 @@ def read_frame_table(path: str, frame_numbers) -> np.ndarray:
 
 @dataclass
 class WindowOptions:
-    num_points: int = 1024        # N_p
+    num_points: int = 256         # N_p
     horizon: int = 8              # H
     seed: int = 0                 # seed of the track subset (p4d train --window-seed)
     point_set: str = "all"        # all, robot or scene
