@@ -8,6 +8,7 @@
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
 #include "core/error.h"
+#include "tracks/sim/sim_demos.h"
 #include "tracks/sim/sim_episode.h"
 #include "tracks/sim/sim_model.h"
 #include "tracks/sim/sim_script.h"
@@ -135,6 +136,31 @@ void RunTracks(const TracksArgs& args) {
              100 * s.visible_fraction);
 }
 
+// ---- demos ----
+
+struct DemosArgs {
+  ModelArgs model;
+  std::string task;
+  std::string output;
+  SimDemosOptions options;
+};
+
+void RunDemos(const DemosArgs& args) {
+  args.options.Check();
+  const SimTask task = ReadTask(args.task);
+  CheckOutputFolder("-o", args.output, {args.model.model, args.task, task.motion_path});
+  std::unique_ptr<SimModel> model = SimModel::Load(args.model.model, args.model.options);
+  ProgressBar progress;
+  const SimDemosSummary summary = RunSimulateDemos(model.get(), task, args.output, args.options, &progress);
+  double max_ik_error_m = 0;
+  for (const SimDemoResult& d : summary.demos) max_ik_error_m = std::max(max_ik_error_m, d.ik_error_m);
+  Log("simulate demos", fmt::format("{} of {} passed the task's success test ({} kept from an earlier run); largest "
+                                    "inverse-kinematics error {:.2g} mm",
+                                    summary.succeeded, summary.demos.size(), summary.kept, 1000 * max_ik_error_m));
+  fmt::print("wrote {}: {} (index.json for p4d train, demos.json)\n", args.output,
+             Count(summary.demos.size(), "demonstration"));
+}
+
 }  // namespace
 
 void AddSimulateCommand(CLI::App* app) {
@@ -162,6 +188,17 @@ void AddSimulateCommand(CLI::App* app) {
     sub->add_option("--summary", args->summary, "Summary JSON (default: <episode>/render_summary.json)");
     AddOptionFlags(sub, &args->options);
     sub->callback([args] { RunRender(*args); });
+  }
+  {
+    auto args = std::make_shared<DemosArgs>();
+    CLI::App* sub = simulate->add_subcommand(
+        "demos", "Scripted demonstrations of a task from randomised initial states: rendered episodes with "
+                 "ground-truth tracks, proprio and actions, and an index for p4d train.");
+    AddModelOptions(sub, &args->model);
+    sub->add_option("TASK", args->task, "Task file (YAML, docs/formats.md)")->required();
+    sub->add_option("-o,--output", args->output, "Output folder (new, or one to resume or extend)")->required();
+    AddOptionFlags(sub, &args->options);
+    sub->callback([args] { RunDemos(*args); });
   }
   {
     auto args = std::make_shared<TracksArgs>();

@@ -2,10 +2,12 @@
 # replay, the robot's kinematics (MuJoCo, EGL, tinyxml2, HDF5 for robomimic demos, OpenCV; PRIVATE).
 add_library(p4d_sim
   robot_kinematics.cc
+  sim_demos.cc
   sim_episode.cc
   sim_model.cc
   sim_render.cc
   sim_script.cc
+  sim_task.cc
   sim_tracks.cc
 )
 target_link_libraries(p4d_sim
