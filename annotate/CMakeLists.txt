@@ -12,6 +12,7 @@ add_library(p4d_cli STATIC
   export_command.cc
   info_command.cc
   intrinsics_command.cc
+  rollout_command.cc
   lift_command.cc
   segment_command.cc
   simulate_command.cc
@@ -22,7 +23,7 @@ add_library(p4d_cli STATIC
   target_command.cc
 )
 target_link_libraries(p4d_cli
-  PUBLIC p4d_robomimic p4d_rosbag p4d_export p4d_train p4d_calib p4d_lift p4d_segment p4d_sim p4d_synthetic p4d_tracker nlohmann_json::nlohmann_json
+  PUBLIC p4d_robomimic p4d_rosbag p4d_export p4d_train p4d_rollout p4d_calib p4d_lift p4d_segment p4d_sim p4d_synthetic p4d_tracker nlohmann_json::nlohmann_json
   PRIVATE p4d_warnings p4d_hdf5 CLI11::CLI11 fmt::fmt benchmark::benchmark ${OpenCV_LIBS})
 target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 

@@ -27,5 +27,6 @@ void AddSensorCommand(CLI::App* app);
 void AddBatchCommand(CLI::App* app);  // annotate over a dataset
 void AddViewCommand(CLI::App* app);  // the offline 4D viewer page
 void AddImportCommand(CLI::App* app);  // import rosbag
+void AddRolloutCommand(CLI::App* app);  // closed-loop policy evaluation
 
 }  // namespace p4d::cli

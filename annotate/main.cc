@@ -136,6 +136,7 @@ int main(int argc, char** argv) {
   p4d::cli::AddSensorCommand(&app);
   p4d::cli::AddBatchCommand(&app);
   p4d::cli::AddImportCommand(&app);
+  p4d::cli::AddRolloutCommand(&app);
   std::vector<std::string> args = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

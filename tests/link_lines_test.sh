@@ -18,6 +18,7 @@ declare -A forbidden=(
   [export_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag"
   [train_test]="libpcl_ liboctomap libmujoco libEGL libgmp libceres libapriltag"
   [rosbag_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
+  [rollout_test]="libpcl_ liboctomap libgmp libceres libapriltag librosbag"
 )
 for target in "${!forbidden[@]}"; do
   line=$("$ninja" -C "$build" -t commands "$target" 2>/dev/null | tail -n 1)

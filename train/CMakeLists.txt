@@ -13,3 +13,4 @@ target_include_directories(p4d_train SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS} ${TOR
 target_compile_options(p4d_train PRIVATE ${TORCH_CXX_FLAGS})
 
 p4d_add_test(train_test SOURCES windows_test.cc policy_test.cc options_test.cc LIBS p4d_train ${TORCH_LIBRARIES})
+add_subdirectory(rollout)

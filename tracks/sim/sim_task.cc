@@ -443,6 +443,17 @@ bool TaskSucceeded(const SimTask& task, const SimModel& model, const std::vector
   return *measure <= s.within_m;
 }
 
+std::vector<SimJointInfo> JointInfo(const SimModel& model, const std::vector<int>& joints) {
+  const mjModel* m = model.impl().model;
+  std::vector<SimJointInfo> info;
+  for (int j : joints) {
+    const bool limited = m->jnt_limited[j] != 0;
+    info.push_back({m->jnt_qposadr[j], limited ? m->jnt_range[2 * j] : -HUGE_VAL,
+                    limited ? m->jnt_range[2 * j + 1] : HUGE_VAL});
+  }
+  return info;
+}
+
 std::vector<int> RobotJoints(const SimModel& model, const std::string& robot_root_body) {
   const mjModel* m = model.impl().model;
   SimLabelOptions labels;

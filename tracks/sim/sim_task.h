@@ -121,4 +121,11 @@ bool TaskSucceeded(const SimTask& task, const SimModel& model, const std::vector
 // proprio.csv and actions.csv of rendered episodes.
 std::vector<int> RobotJoints(const SimModel& model, const std::string& robot_root_body);
 
+// A joint's qpos address and range (±infinity when the model does not limit it).
+struct SimJointInfo {
+  int qpos_address = 0;
+  double lower = 0, upper = 0;
+};
+std::vector<SimJointInfo> JointInfo(const SimModel& model, const std::vector<int>& joints);
+
 }  // namespace p4d
