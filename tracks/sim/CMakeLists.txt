@@ -23,4 +23,4 @@ target_link_libraries(p4d_synthetic
   PUBLIC p4d_geometry
   PRIVATE p4d_warnings)
 
-p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc sim_episode_test.cc LIBS p4d_sim p4d_hdf5)
+p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc sim_episode_test.cc sim_task_test.cc LIBS p4d_sim p4d_hdf5)

@@ -1,8 +1,8 @@
 #include "tracks/sim/sim_demos.h"
 
-#include <filesystem>
-
 #include <fmt/core.h>
+
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "core/atomic_file.h"
@@ -66,7 +66,11 @@ SimDemoResult WriteDemo(SimModel* model, const SimTask& task, const SimDemosOpti
   RunSimulateRender(model, states, folder.string(), EpisodeOptions(task, options), nullptr);  // resumes a folder
   WriteSimStatesCsv(states, (folder / "states.csv").string());
   SimTracksResult tracks = RunSimulateTracks(model, states, TracksOptions(task, options, result.seed), nullptr);
-  tracks.tracks.metadata = {P4D_VERSION, "p4d simulate demos", "", RigToYaml(tracks.rig), folder.string(),
+  tracks.tracks.metadata = {P4D_VERSION,
+                            "p4d simulate demos",
+                            "",
+                            RigToYaml(tracks.rig),
+                            folder.string(),
                             /*hidden_positions_exact=*/true};
   WriteTracks(tracks.tracks, tracks_path.string());
   return result;
@@ -76,19 +80,27 @@ void WriteIndexAndList(const SimTask& task, const SimDemosOptions& options, cons
                        const fs::path& out) {
   nlohmann::json entries = nlohmann::json::array(), demos = nlohmann::json::array();
   for (const SimDemoResult& d : summary.demos) {
-    demos.push_back({{"name", d.name}, {"seed", d.seed}, {"success", d.success},
-                     {"success_measure", d.success_measure}, {"ik_error_m", d.ik_error_m}, {"frames", d.frames}});
+    demos.push_back({{"name", d.name},
+                     {"seed", d.seed},
+                     {"success", d.success},
+                     {"success_measure", d.success_measure},
+                     {"ik_error_m", d.ik_error_m},
+                     {"frames", d.frames}});
     if (!d.success) continue;
-    entries.push_back({{"key", d.name}, {"episode", fs::absolute(out / d.name).lexically_normal().string()},
-                       {"status", "done"}, {"tracks", d.name + "/gt_tracks.h5"}});
+    entries.push_back({{"key", d.name},
+                       {"episode", fs::absolute(out / d.name).lexically_normal().string()},
+                       {"status", "done"},
+                       {"tracks", d.name + "/gt_tracks.h5"}});
   }
   WriteFileAtomically((out / "index.json").string(),
                       nlohmann::json({{"command", "p4d simulate demos"}, {"entries", entries}}).dump(2) + "\n");
-  WriteFileAtomically((out / "demos.json").string(),
-                      nlohmann::json({{"task", task.path}, {"count", options.count}, {"seed", options.seed},
-                                      {"succeeded", summary.succeeded}, {"demos", demos}})
-                              .dump(2) +
-                          "\n");
+  WriteFileAtomically((out / "demos.json").string(), nlohmann::json({{"task", task.path},
+                                                                     {"count", options.count},
+                                                                     {"seed", options.seed},
+                                                                     {"succeeded", summary.succeeded},
+                                                                     {"demos", demos}})
+                                                             .dump(2) +
+                                                         "\n");
 }
 
 }  // namespace

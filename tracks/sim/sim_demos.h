@@ -25,12 +25,12 @@
 namespace p4d {
 
 struct SimDemosOptions {
-  int count = 10;         // demonstrations
-  uint64_t seed = 0;      // seed of the initial states
-  int width = 128;        // rendered image width, pixels (twice the policy's 64 x 48 input by default)
-  int height = 96;        // rendered image height, pixels
+  int count = 10;                    // demonstrations
+  uint64_t seed = 0;                 // seed of the initial states
+  int width = 128;                   // rendered image width, pixels (twice the policy's 64 x 48 input by default)
+  int height = 96;                   // rendered image height, pixels
   std::vector<std::string> cameras;  // model cameras rendered, empty = all
-  int num_points = 1024;  // ground-truth tracks per demonstration
+  int num_points = 1024;             // ground-truth tracks per demonstration
   std::array<double, 3> cube_center_m = {-0.1, 0, 0.25};  // the cube the ground-truth points are sampled in
   double cube_side_m = 1.2;
 
@@ -53,11 +53,11 @@ struct SimDemosOptions {
 struct SimDemoResult {
   std::string name;  // demo_NNNN
   uint64_t seed = 0;
-  bool success = false;       // the task's success test at the last frame
+  bool success = false;        // the task's success test at the last frame
   double success_measure = 0;  // distance to the goal (m) or outside the joint range
-  double ik_error_m = 0;      // largest remaining inverse-kinematics position error
+  double ik_error_m = 0;       // largest remaining inverse-kinematics position error
   int frames = 0;
-  bool kept = false;          // complete from an earlier run
+  bool kept = false;  // complete from an earlier run
 };
 
 struct SimDemosSummary {

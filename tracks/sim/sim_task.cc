@@ -1,10 +1,9 @@
 #include "tracks/sim/sim_task.h"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-
-#include <Eigen/Dense>
 
 #include "core/error.h"
 #include "core/random.h"
@@ -17,10 +16,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kIkIterations = 100;       // Gauss–Newton steps per keyframe
-constexpr double kIkStep = 1e-6;         // finite-difference step of the Jacobian (rad or m)
-constexpr double kIkDamping = 1e-6;      // Levenberg damping of the normal equations
-constexpr double kIkTolerance_m = 1e-7;  // stop when the position error is below this
+constexpr int kIkIterations = 100;        // Gauss–Newton steps per keyframe
+constexpr double kIkStep = 1e-6;          // finite-difference step of the Jacobian (rad or m)
+constexpr double kIkDamping = 1e-6;       // Levenberg damping of the normal equations
+constexpr double kIkTolerance_m = 1e-7;   // stop when the position error is below this
 constexpr double kHeadingWeight_m = 0.1;  // metres per radian of gripper heading error in the residual
 
 std::array<double, 2> Range(const Fields& fields, const YAML::Node& node, const std::string& field) {
@@ -105,7 +104,8 @@ void ReadGrasp(const Fields& fields, const YAML::Node& root, SimTask* task) {
   g.point_m = Vector3(item, node, "point_m");
   g.max_distance_m = item.Get<double>(node, "max_distance_m", "a distance in metres");
   if (!(g.max_distance_m > 0)) {
-    throw InputError(fields.path(), item.Name("max_distance_m"), "a positive distance", std::to_string(g.max_distance_m));
+    throw InputError(fields.path(), item.Name("max_distance_m"), "a positive distance",
+                     std::to_string(g.max_distance_m));
   }
 }
 
@@ -123,7 +123,8 @@ void ReadSuccess(const Fields& fields, const YAML::Node& root, SimTask* task) {
   s.offset_m = Vector3(item, node, "offset_m");
   if (!s.body.empty()) {
     s.within_m = item.Get<double>(node, "within_m", "a distance in metres");
-    if (!(s.within_m > 0)) throw InputError(fields.path(), item.Name("within_m"), "a positive distance", std::to_string(s.within_m));
+    if (!(s.within_m > 0))
+      throw InputError(fields.path(), item.Name("within_m"), "a positive distance", std::to_string(s.within_m));
   } else {
     if (!node["range"]) throw InputError(fields.path(), item.Name("range"), "[low, high] of the joint", "none");
     s.range = Range(item, node, "range");
@@ -223,7 +224,9 @@ std::vector<double> RandomInitialState(const SimTask& task, const SimModel& mode
   const mjModel* m = model.impl().model;
   std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq);
   Random random{seed};
-  auto uniform = [&](const std::array<double, 2>& range) { return range[0] + (range[1] - range[0]) * random.Uniform(); };
+  auto uniform = [&](const std::array<double, 2>& range) {
+    return range[0] + (range[1] - range[0]) * random.Uniform();
+  };
   for (const SimTaskRandomisation& r : task.randomise) {
     // Every range is drawn, used or not, so that one entry's draws do not depend on another's kind.
     const double dx = uniform(r.x_m), dy = uniform(r.y_m), yaw = uniform(r.yaw_rad), value = uniform(r.value);
@@ -298,7 +301,8 @@ double SolveGripper(SimModel* model, int gripper, const std::vector<int>& joints
     for (int j = 0; j < n; ++j) {
       double& value = (*qpos)[m->jnt_qposadr[joints[j]]];
       value += step[j];
-      if (m->jnt_limited[joints[j]]) value = std::clamp(value, m->jnt_range[2 * joints[j]], m->jnt_range[2 * joints[j] + 1]);
+      if (m->jnt_limited[joints[j]])
+        value = std::clamp(value, m->jnt_range[2 * joints[j]], m->jnt_range[2 * joints[j] + 1]);
     }
     r = residual(*qpos);
   }
@@ -325,8 +329,8 @@ SimMotionScript RetargetMotion(const SimTask& task, SimModel* model, const std::
       model->SetPositions(qpos.data(), 0);
       const Eigen::Isometry3d nominal_gripper = model->WorldFromBody(gripper);
       const std::vector<int> joints = GripperJoints(task.motion, *model, gripper, k);
-      const double error = SolveGripper(model, gripper, joints, nominal_gripper.translation() + offset,
-                                        Heading(nominal_gripper), &qpos);
+      const double error =
+          SolveGripper(model, gripper, joints, nominal_gripper.translation() + offset, Heading(nominal_gripper), &qpos);
       *max_error_m = std::max(*max_error_m, error);
       for (auto& [name, value] : motion.keyframes[k].joints) value = qpos[m->jnt_qposadr[model->FindJoint(name)]];
       for (int joint : joints) {  // joints the keyframe inherited but the solution changed are named there now
@@ -350,7 +354,8 @@ SimGraspRule::SimGraspRule(const SimTask& task, const SimModel& model) {
   P4D_CHECK(m->body_jntnum[body_] == 1, "the grasped body has one joint");
   joint_ = m->body_jntadr[body_];
   type_ = m->jnt_type[joint_];
-  for (const std::string& finger : task.grasp.fingers) finger_addresses_.push_back(m->jnt_qposadr[model.FindJoint(finger)]);
+  for (const std::string& finger : task.grasp.fingers)
+    finger_addresses_.push_back(m->jnt_qposadr[model.FindJoint(finger)]);
   closed_at_ = task.grasp.closed_at;
   max_distance_m_ = task.grasp.max_distance_m;
   point_m_ = Eigen::Vector3d(task.grasp.point_m[0], task.grasp.point_m[1], task.grasp.point_m[2]);
@@ -448,8 +453,8 @@ std::vector<SimJointInfo> JointInfo(const SimModel& model, const std::vector<int
   std::vector<SimJointInfo> info;
   for (int j : joints) {
     const bool limited = m->jnt_limited[j] != 0;
-    info.push_back({m->jnt_qposadr[j], limited ? m->jnt_range[2 * j] : -HUGE_VAL,
-                    limited ? m->jnt_range[2 * j + 1] : HUGE_VAL});
+    info.push_back(
+        {m->jnt_qposadr[j], limited ? m->jnt_range[2 * j] : -HUGE_VAL, limited ? m->jnt_range[2 * j + 1] : HUGE_VAL});
   }
   return info;
 }

@@ -18,12 +18,11 @@
 //    joint inside a range, checked while nothing is grasped.
 #pragma once
 
+#include <Eigen/Geometry>
 #include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "tracks/sim/sim_model.h"
 #include "tracks/sim/sim_script.h"
@@ -31,7 +30,7 @@
 namespace p4d {
 
 struct SimTaskRandomisation {
-  std::string body;   // a body on a free joint: offsets from its model pose
+  std::string body;  // a body on a free joint: offsets from its model pose
   std::array<double, 2> x_m = {0, 0}, y_m = {0, 0}, yaw_rad = {0, 0};
   std::string joint;  // or a slide / hinge joint: its value, uniform in value
   std::array<double, 2> value = {0, 0};
@@ -43,10 +42,10 @@ struct SimTaskFollow {
 };
 
 struct SimTaskGrasp {
-  std::string body;                  // the grasped body (free, slide or hinge joint)
-  std::string gripper;               // the body it follows
-  std::vector<std::string> fingers;  // finger joints; their mean is the closure
-  double closed_at = 0;              // closure at and above which the fingers hold (joint units)
+  std::string body;                           // the grasped body (free, slide or hinge joint)
+  std::string gripper;                        // the body it follows
+  std::vector<std::string> fingers;           // finger joints; their mean is the closure
+  double closed_at = 0;                       // closure at and above which the fingers hold (joint units)
   std::array<double, 3> point_m = {0, 0, 0};  // the grasp point in the body's frame
   double max_distance_m = 0.05;               // grasp point to gripper origin, at most
 };

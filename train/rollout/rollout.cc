@@ -1,17 +1,17 @@
 #include "train/rollout/rollout.h"
 
+#include <ATen/Parallel.h>
+#include <fmt/core.h>
+#include <torch/script.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <memory>
-
-#include <fmt/core.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <ATen/Parallel.h>
-#include <torch/script.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
@@ -68,8 +68,8 @@ torch::Tensor RenderObservation(SimRenderer* renderer, const std::vector<int>& c
   torch::Tensor images = torch::empty({1, static_cast<int64_t>(cameras.size()), 3, height, width}, torch::kUInt8);
   for (size_t c = 0; c < cameras.size(); ++c) {
     const SimImages view = renderer->Render(cameras[c]);
-    const torch::Tensor hwc = torch::from_blob(const_cast<uint8_t*>(view.color.rgb.data()), {height, width, 3},
-                                               torch::kUInt8);
+    const torch::Tensor hwc =
+        torch::from_blob(const_cast<uint8_t*>(view.color.rgb.data()), {height, width, 3}, torch::kUInt8);
     images[0][c].copy_(hwc.permute({2, 0, 1}));
     if (c == 0 && first_camera_bgr != nullptr) {
       const cv::Mat rgb(height, width, CV_8UC3, const_cast<uint8_t*>(view.color.rgb.data()));
@@ -140,8 +140,8 @@ RolloutEpisode RunEpisode(EpisodeContext* ctx, int index, RolloutVideo* video) {
   cv::Mat view;
   while (frame + 1 < ctx->max_frames && !episode.success) {
     const auto start = std::chrono::steady_clock::now();
-    const torch::Tensor images = RenderObservation(ctx->renderer, ctx->policy->cameras, o.width, o.height,
-                                                   video != nullptr ? &view : nullptr);
+    const torch::Tensor images =
+        RenderObservation(ctx->renderer, ctx->policy->cameras, o.width, o.height, video != nullptr ? &view : nullptr);
     torch::Tensor proprio = torch::empty({1, P});
     for (int j = 0; j < P; ++j) proprio[0][j] = qpos[ctx->joint_addresses[j]];
     torch::Tensor actions;
@@ -213,8 +213,8 @@ RolloutSummary RunRollout(const std::string& policy_path, SimModel* model, const
     ctx.joint_addresses.push_back(joint.qpos_address);
     ctx.limits.emplace_back(joint.lower, joint.upper);
   }
-  ctx.max_frames = static_cast<int>(std::lround(task.motion.duration_s * task.rollout_duration_factor *
-                                                task.motion.fps)) + 1;
+  ctx.max_frames =
+      static_cast<int>(std::lround(task.motion.duration_s * task.rollout_duration_factor * task.motion.fps)) + 1;
   fs::create_directories(out_folder);
   std::unique_ptr<RolloutVideo> video;
   if (options.video_episodes > 0) video = std::make_unique<RolloutVideo>(out_folder, options.width, options.height);

@@ -24,10 +24,10 @@
 namespace p4d {
 
 struct RolloutOptions {
-  int episodes = 20;       // rollout episodes
-  uint64_t seed = 0;       // seed of the initial states
-  int execute_steps = 4;   // actions of each predicted chunk applied before the policy is asked again
-  int width = 128;         // rendered image size (use the demonstrations'), pixels
+  int episodes = 20;      // rollout episodes
+  uint64_t seed = 0;      // seed of the initial states
+  int execute_steps = 4;  // actions of each predicted chunk applied before the policy is asked again
+  int width = 128;        // rendered image size (use the demonstrations'), pixels
   int height = 96;
   int video_episodes = 3;  // episodes in the video, 0 = no video
   int threads = 0;         // torch threads, 0 = torch's default
@@ -52,9 +52,9 @@ struct RolloutOptions {
 struct RolloutEpisode {
   uint64_t seed = 0;
   bool success = false;
-  int frames = 0;              // frames run
-  double final_measure = 0;    // the success test's distance at the end (metres, or outside the joint range)
-  int grasps = 0;              // grasps the rule started
+  int frames = 0;            // frames run
+  double final_measure = 0;  // the success test's distance at the end (metres, or outside the joint range)
+  int grasps = 0;            // grasps the rule started
 };
 
 struct RolloutSummary {
