@@ -14,7 +14,7 @@ set(P4D_END_TO_END
   slurm:array slurm:cancel
   view:page view:moving view:annotate
   interrupt:annotate interrupt:segment interrupt:track interrupt:render interrupt:synth interrupt:calibrate
-  interrupt:train interrupt:batch
+  interrupt:train interrupt:batch interrupt:demos
   rosbag:ros_aligned rosbag:ros_compressed rosbag:depth_metres rosbag:unaligned rosbag:viewer rosbag:sync
   rosbag:resume rosbag:direct rosbag:bad_bags
   bad_input:image_empty bad_input:image_huge_header bad_input:frame_name_digits bad_input:rig_huge_size

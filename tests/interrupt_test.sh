@@ -118,6 +118,11 @@ interrupted "calibrate" "$tmp/calibrate" "at:1 after:1" -- \
   calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o @OUT@/rig.yaml --report-views 1
 
+section demos
+interrupted "simulate demos" "$tmp/demos" "at:1 after:1 at:7 after:12" -- \
+  simulate demos samples/scenes/tabletop_pick.xml samples/scenes/tabletop_pick_task.yaml --count 2 --width 48 \
+  --height 36 --num-points 32 -o @OUT@
+
 section train
 interrupted "train" "$tmp/train" "at:1 at:3 after:4 at:6" -- \
   train samples/tabletop_pick --tracks-file gt_tracks.h5 --hidden-dim 32 --window-num-points 64 --batch-size 4 \
