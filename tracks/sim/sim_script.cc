@@ -123,18 +123,64 @@ struct ActiveGrasp {
   int joint = -1;
   int type = -1;
   bool started = false;
-  Eigen::Isometry3d gripper_from_body = Eigen::Isometry3d::Identity();  // free joints
-  Eigen::Vector3d gripper_start = Eigen::Vector3d::Zero();               // slide / hinge
-  Eigen::Vector3d axis = Eigen::Vector3d::Zero();                        // world, at the start
-  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
-  double q_start = 0;
+  GraspFollow follow;
 };
 
 }  // namespace
 
+void SetFiniteDifferenceVelocities(const SimModel& model, double fps, SimStateSequence* states) {
+  const mjModel* m = model.impl().model;
+  const int num_frames = states->size();
+  states->qvel.assign(static_cast<size_t>(num_frames) * m->nv, 0.0);
+  for (int f = 0; f < num_frames && num_frames > 1; ++f) {
+    const int a = f == 0 ? 0 : f - 1, b = f == 0 ? 1 : f;
+    mj_differentiatePos(m, &states->qvel[static_cast<size_t>(f) * m->nv], 1.0 / fps,
+                        &states->qpos[static_cast<size_t>(a) * m->nq], &states->qpos[static_cast<size_t>(b) * m->nq]);
+  }
+}
+
+GraspFollow BeginGraspFollow(const SimModel& model, int body, int gripper, const std::vector<double>& qpos) {
+  const mjModel* m = model.impl().model;
+  const mjData* d = model.impl().data;
+  GraspFollow grasp;
+  grasp.joint = m->body_jntadr[body];
+  grasp.type = m->jnt_type[grasp.joint];
+  const Eigen::Isometry3d world_from_gripper = model.WorldFromBody(gripper);
+  grasp.gripper_from_body = world_from_gripper.inverse() * model.WorldFromBody(body);
+  grasp.gripper_start = world_from_gripper.translation();
+  grasp.axis = Eigen::Vector3d(d->xaxis[3 * grasp.joint], d->xaxis[3 * grasp.joint + 1], d->xaxis[3 * grasp.joint + 2]);
+  grasp.anchor =
+      Eigen::Vector3d(d->xanchor[3 * grasp.joint], d->xanchor[3 * grasp.joint + 1], d->xanchor[3 * grasp.joint + 2]);
+  grasp.q_start = qpos[m->jnt_qposadr[grasp.joint]];
+  return grasp;
+}
+
+void ApplyGraspFollow(const GraspFollow& grasp, const SimModel& model, int gripper, std::vector<double>* qpos) {
+  const mjModel* m = model.impl().model;
+  const Eigen::Isometry3d world_from_gripper = model.WorldFromBody(gripper);
+  const int address = m->jnt_qposadr[grasp.joint];
+  if (grasp.type == mjJNT_FREE) {
+    const Eigen::Isometry3d world_from_body = world_from_gripper * grasp.gripper_from_body;
+    const Eigen::Quaterniond q(world_from_body.linear());
+    for (int k = 0; k < 3; ++k) (*qpos)[address + k] = world_from_body.translation()[k];
+    (*qpos)[address + 3] = q.w();
+    (*qpos)[address + 4] = q.x();
+    (*qpos)[address + 5] = q.y();
+    (*qpos)[address + 6] = q.z();
+  } else if (grasp.type == mjJNT_SLIDE) {
+    (*qpos)[address] = grasp.q_start + grasp.axis.dot(world_from_gripper.translation() - grasp.gripper_start);
+  } else {  // hinge: the gripper's angle about the axis since the grasp began
+    auto planar = [&](const Eigen::Vector3d& p) {
+      const Eigen::Vector3d r = p - grasp.anchor;
+      return Eigen::Vector3d(r - grasp.axis * grasp.axis.dot(r));
+    };
+    const Eigen::Vector3d a = planar(grasp.gripper_start), b = planar(world_from_gripper.translation());
+    (*qpos)[address] = grasp.q_start + std::atan2(grasp.axis.dot(a.cross(b)), a.dot(b));
+  }
+}
+
 SimStateSequence RunMotionScript(SimModel* model, const SimMotionScript& script) {
   const mjModel* m = model->impl().model;
-  mjData* d = model->impl().data;
   const std::string& where = model->source();
 
   // Per joint: its value at every keyframe. A keyframe that does not mention a joint keeps its previous value;
@@ -204,49 +250,17 @@ SimStateSequence RunMotionScript(SimModel* model, const SimMotionScript& script)
       const SimGrasp& spec = script.grasps[i];
       ActiveGrasp& grasp = grasps[i];
       if (t < spec.from_s - 1e-9 || t > spec.to_s + 1e-9) continue;
-      const Eigen::Isometry3d world_from_gripper = model->WorldFromBody(grasp.gripper);
-      const int address = m->jnt_qposadr[grasp.joint];
       if (!grasp.started) {
         grasp.started = true;
-        grasp.gripper_from_body = world_from_gripper.inverse() * model->WorldFromBody(grasp.body);
-        grasp.gripper_start = world_from_gripper.translation();
-        grasp.axis = Eigen::Vector3d(d->xaxis[3 * grasp.joint], d->xaxis[3 * grasp.joint + 1],
-                                     d->xaxis[3 * grasp.joint + 2]);
-        grasp.anchor = Eigen::Vector3d(d->xanchor[3 * grasp.joint], d->xanchor[3 * grasp.joint + 1],
-                                       d->xanchor[3 * grasp.joint + 2]);
-        grasp.q_start = qpos[address];
+        grasp.follow = BeginGraspFollow(*model, grasp.body, grasp.gripper, qpos);
       }
-      if (grasp.type == mjJNT_FREE) {
-        const Eigen::Isometry3d world_from_body = world_from_gripper * grasp.gripper_from_body;
-        const Eigen::Quaterniond q(world_from_body.linear());
-        for (int k = 0; k < 3; ++k) qpos[address + k] = world_from_body.translation()[k];
-        qpos[address + 3] = q.w();
-        qpos[address + 4] = q.x();
-        qpos[address + 5] = q.y();
-        qpos[address + 6] = q.z();
-      } else if (grasp.type == mjJNT_SLIDE) {
-        qpos[address] = grasp.q_start + grasp.axis.dot(world_from_gripper.translation() - grasp.gripper_start);
-      } else {  // hinge: the gripper's angle about the axis since the grasp began
-        auto planar = [&](const Eigen::Vector3d& p) {
-          const Eigen::Vector3d r = p - grasp.anchor;
-          return Eigen::Vector3d(r - grasp.axis * grasp.axis.dot(r));
-        };
-        const Eigen::Vector3d a = planar(grasp.gripper_start), b = planar(world_from_gripper.translation());
-        qpos[address] = grasp.q_start + std::atan2(grasp.axis.dot(a.cross(b)), a.dot(b));
-      }
+      ApplyGraspFollow(grasp.follow, *model, grasp.gripper, &qpos);
       model->SetPositions(qpos.data(), t);
     }
     states.time_s.push_back(t);
     states.qpos.insert(states.qpos.end(), qpos.begin(), qpos.end());
   }
-  // Velocities: backward differences (forward for the first state).
-  states.qvel.assign(static_cast<size_t>(num_frames) * m->nv, 0.0);
-  const double dt = 1.0 / script.fps;
-  for (int f = 0; f < num_frames && num_frames > 1; ++f) {
-    const int a = f == 0 ? 0 : f - 1, b = f == 0 ? 1 : f;
-    mj_differentiatePos(m, &states.qvel[static_cast<size_t>(f) * m->nv], dt, &states.qpos[static_cast<size_t>(a) * m->nq],
-                        &states.qpos[static_cast<size_t>(b) * m->nq]);
-  }
+  SetFiniteDifferenceVelocities(*model, script.fps, &states);
   return states;
 }
 

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Geometry>
+
 #include "tracks/sim/sim_model.h"
 
 namespace p4d {
@@ -45,5 +47,23 @@ SimMotionScript ReadMotionScript(const std::string& path);
 // Generates the states. Throws InputError naming the joint or body that the model lacks, a keyframed joint of a
 // grasped body, a grasped body with an unsupported joint, or a keyframed free joint.
 SimStateSequence RunMotionScript(SimModel* model, const SimMotionScript& script);
+
+// A kinematic grasp in progress (sim_script.h's rule of how a grasped body follows the gripper): the body's joint
+// and what the grasp recorded when it began.
+struct GraspFollow {
+  int joint = -1;
+  int type = -1;  // the joint's MuJoCo type: free, slide or hinge
+  Eigen::Isometry3d gripper_from_body = Eigen::Isometry3d::Identity();  // free joints
+  Eigen::Vector3d gripper_start = Eigen::Vector3d::Zero();               // slide / hinge
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();                        // world, at the start
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
+  double q_start = 0;
+};
+// qvel of `states` from its qpos: backward differences at `fps` (forward for the first state).
+void SetFiniteDifferenceVelocities(const SimModel& model, double fps, SimStateSequence* states);
+// Begins a grasp of `body` (one free, slide or hinge joint) by `gripper` at the model's current positions.
+GraspFollow BeginGraspFollow(const SimModel& model, int body, int gripper, const std::vector<double>& qpos);
+// Moves the grasped body's joint in qpos to follow the gripper at the model's current positions.
+void ApplyGraspFollow(const GraspFollow& grasp, const SimModel& model, int gripper, std::vector<double>* qpos);
 
 }  // namespace p4d

@@ -354,15 +354,15 @@ SimGraspRule::SimGraspRule(const SimTask& task, const SimModel& model) {
   P4D_CHECK(m->body_jntnum[body_] == 1, "the grasped body has one joint");
   joint_ = m->body_jntadr[body_];
   type_ = m->jnt_type[joint_];
-  for (const std::string& finger : task.grasp.fingers)
+  for (const std::string& finger : task.grasp.fingers) {
     finger_addresses_.push_back(m->jnt_qposadr[model.FindJoint(finger)]);
+  }
   closed_at_ = task.grasp.closed_at;
   max_distance_m_ = task.grasp.max_distance_m;
   point_m_ = Eigen::Vector3d(task.grasp.point_m[0], task.grasp.point_m[1], task.grasp.point_m[2]);
 }
 
 void SimGraspRule::Update(SimModel* model, std::vector<double>* qpos, double time_s) {
-  const mjData* d = model->impl().data;
   const mjModel* m = model->impl().model;
   model->SetPositions(qpos->data(), time_s);
   double closure = 0;
@@ -371,36 +371,15 @@ void SimGraspRule::Update(SimModel* model, std::vector<double>* qpos, double tim
   if (holding_ && closure < closed_at_) holding_ = false;
   if (!holding_ && closure >= closed_at_) {
     const Eigen::Vector3d grasp_point = model->WorldFromBody(body_) * point_m_;
-    if ((grasp_point - world_from_gripper.translation()).norm() <= max_distance_m_ && grasps_started_ == 0) {
+    if ((grasp_point - world_from_gripper.translation()).norm() <= max_distance_m_) {
       holding_ = true;
       ++grasps_started_;
-      gripper_from_body_ = world_from_gripper.inverse() * model->WorldFromBody(body_);
-      gripper_start_ = world_from_gripper.translation();
-      axis_ = Eigen::Vector3d(d->xaxis[3 * joint_], d->xaxis[3 * joint_ + 1], d->xaxis[3 * joint_ + 2]);
-      anchor_ = Eigen::Vector3d(d->xanchor[3 * joint_], d->xanchor[3 * joint_ + 1], d->xanchor[3 * joint_ + 2]);
-      q_start_ = (*qpos)[m->jnt_qposadr[joint_]];
+      follow_ = BeginGraspFollow(*model, body_, gripper_, *qpos);
     }
   }
   if (!holding_) return;
+  ApplyGraspFollow(follow_, *model, gripper_, qpos);
   const int address = m->jnt_qposadr[joint_];
-  if (type_ == mjJNT_FREE) {
-    const Eigen::Isometry3d world_from_body = world_from_gripper * gripper_from_body_;
-    const Eigen::Quaterniond q(world_from_body.linear());
-    for (int k = 0; k < 3; ++k) (*qpos)[address + k] = world_from_body.translation()[k];
-    (*qpos)[address + 3] = q.w();
-    (*qpos)[address + 4] = q.x();
-    (*qpos)[address + 5] = q.y();
-    (*qpos)[address + 6] = q.z();
-  } else if (type_ == mjJNT_SLIDE) {
-    (*qpos)[address] = q_start_ + axis_.dot(world_from_gripper.translation() - gripper_start_);
-  } else {  // hinge: the gripper's angle about the axis since the grasp began
-    auto planar = [&](const Eigen::Vector3d& p) {
-      const Eigen::Vector3d r = p - anchor_;
-      return Eigen::Vector3d(r - axis_ * axis_.dot(r));
-    };
-    const Eigen::Vector3d a = planar(gripper_start_), b = planar(world_from_gripper.translation());
-    (*qpos)[address] = q_start_ + std::atan2(axis_.dot(a.cross(b)), a.dot(b));
-  }
   if (m->jnt_limited[joint_] && type_ != mjJNT_FREE) {
     (*qpos)[address] = std::clamp((*qpos)[address], m->jnt_range[2 * joint_], m->jnt_range[2 * joint_ + 1]);
   }
@@ -425,12 +404,7 @@ SimStateSequence RunTaskDemo(const SimTask& task, SimModel* model, const std::ve
     rule.Update(model, &qpos, keyed.time_s[f]);
     std::copy(qpos.begin(), qpos.end(), row);
   }
-  const double dt = 1.0 / motion.fps;
-  for (int f = 0; f < keyed.size() && keyed.size() > 1; ++f) {
-    const int a = f == 0 ? 0 : f - 1, b = f == 0 ? 1 : f;
-    mj_differentiatePos(m, &keyed.qvel[static_cast<size_t>(f) * m->nv], dt, &keyed.qpos[static_cast<size_t>(a) * m->nq],
-                        &keyed.qpos[static_cast<size_t>(b) * m->nq]);
-  }
+  SetFiniteDifferenceVelocities(*model, motion.fps, &keyed);
   return keyed;
 }
 

@@ -102,10 +102,7 @@ class SimGraspRule {
   Eigen::Vector3d point_m_ = Eigen::Vector3d::Zero();
   bool holding_ = false;
   int grasps_started_ = 0;
-  Eigen::Isometry3d gripper_from_body_ = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d gripper_start_ = Eigen::Vector3d::Zero(), axis_ = Eigen::Vector3d::Zero();
-  Eigen::Vector3d anchor_ = Eigen::Vector3d::Zero();
-  double q_start_ = 0;
+  GraspFollow follow_;
 };
 
 // A demonstration: the retargeted motion run from the initial state with the grasp rule. States at the motion's fps.
