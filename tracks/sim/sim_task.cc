@@ -201,6 +201,11 @@ int FreeJointOf(const SimTask& task, const SimModel& model, int body, const std:
 
 void CheckTask(const SimTask& task, const SimModel& model) {
   RequireBody(task, model, task.robot_root_body, "robot_root_body");
+  for (size_t k = 0; k < task.motion.keyframes.size(); ++k) {
+    for (const auto& [name, value] : task.motion.keyframes[k].joints) {
+      RequireJoint(task, model, name, "motion keyframes[" + std::to_string(k) + "].joints", true);
+    }
+  }
   for (size_t i = 0; i < task.randomise.size(); ++i) {
     const std::string field = "randomise[" + std::to_string(i) + "]";
     const SimTaskRandomisation& r = task.randomise[i];
@@ -223,6 +228,9 @@ void CheckTask(const SimTask& task, const SimModel& model) {
 std::vector<double> RandomInitialState(const SimTask& task, const SimModel& model, uint64_t seed) {
   const mjModel* m = model.impl().model;
   std::vector<double> qpos(m->qpos0, m->qpos0 + m->nq);
+  // The robot starts where the motion starts (its first keyframe), as in the demonstrations.
+  for (const auto& [name, value] : task.motion.keyframes.front().joints)
+    qpos[m->jnt_qposadr[model.FindJoint(name)]] = value;
   Random random{seed};
   auto uniform = [&](const std::array<double, 2>& range) {
     return range[0] + (range[1] - range[0]) * random.Uniform();

@@ -76,8 +76,8 @@ SimTask ReadTask(const std::string& path);
 // Checks the task against a model: every body, joint and keyframe named exists and has the joint kind it needs.
 void CheckTask(const SimTask& task, const SimModel& model);
 
-// One episode's randomised initial qpos (nq values): the model's qpos0 changed as `randomise` says, drawn from
-// SplitMix64(seed).
+// One episode's randomised initial qpos (nq values): the model's qpos0 with the joints of the motion's first keyframe
+// (the robot's start pose), changed as `randomise` says, drawn from SplitMix64(seed).
 std::vector<double> RandomInitialState(const SimTask& task, const SimModel& model, uint64_t seed);
 
 // The motion retargeted to an initial state: followed keyframes re-solved by inverse kinematics. `max_error_m`

@@ -30,6 +30,10 @@ TEST(SimTask, InitialStatesAreSeededAndInsideTheRanges) {
   EXPECT_LE(std::abs(cube.x() - 0.05), 0.05 + 1e-12);  // the model's cube is at (0.05, -0.2)
   EXPECT_LE(std::abs(cube.y() + 0.2), 0.05 + 1e-12);
   EXPECT_NEAR(cube.z(), 0.025, 1e-12);
+  // The robot starts at the motion's first keyframe (lift 0.30, reach 0.10), as the demonstrations do.
+  const std::vector<SimJointInfo> lift_reach = JointInfo(*model, {model->FindJoint("lift"), model->FindJoint("reach")});
+  EXPECT_DOUBLE_EQ(a[lift_reach[0].qpos_address], 0.30);
+  EXPECT_DOUBLE_EQ(a[lift_reach[1].qpos_address], 0.10);
 }
 
 TEST(SimTask, RetargetedDemoGraspsCarriesAndPlacesTheCube) {
