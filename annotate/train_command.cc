@@ -46,12 +46,13 @@ std::vector<WindowSource> IndexSources(const std::string& path) {
 
 bool IsIndex(const std::string& path) { return fs::path(path).filename() == "index.json" && fs::is_regular_file(path); }
 
-// The tracks file of `episode` from --tracks-file: a name (or relative path) inside the episode; otherwise, with a
-// single episode, a path of its own (the file given as it is).
+// The tracks file of `episode` from --tracks-file: a plain name is inside the episode; a path (with a folder) is
+// inside the episode when it exists there, otherwise, with a single episode, a path of its own.
 std::string TracksFileOf(const std::string& episode, const std::string& tracks_file, size_t num_episodes) {
   const fs::path inside = fs::path(episode) / tracks_file;
   std::error_code error;
-  if (fs::path(tracks_file).is_relative() && fs::exists(inside, error)) return inside.string();
+  const bool path_like = fs::path(tracks_file).has_parent_path() || fs::path(tracks_file).is_absolute();
+  if (!path_like || fs::exists(inside, error)) return inside.string();  // a plain name: inside the episode only
   if (fs::is_regular_file(tracks_file, error)) {
     if (num_episodes == 1) return tracks_file;
     throw InputError("--tracks-file", tracks_file,
@@ -59,11 +60,8 @@ std::string TracksFileOf(const std::string& episode, const std::string& tracks_f
                      "file per episode)",
                      "a path, with " + std::to_string(num_episodes) + " episodes");
   }
-  if (fs::path(tracks_file).has_parent_path() || fs::path(tracks_file).is_absolute()) {
-    throw InputError("--tracks-file", tracks_file, "a file inside " + episode + " or a path to a tracks file",
-                     "no such file in either place");
-  }
-  return inside.string();  // a plain name: the dataset reports it missing, naming the episode's file
+  throw InputError("--tracks-file", tracks_file, "a file inside " + episode + " or a path to a tracks file",
+                   "no such file in either place");
 }
 
 // The sources of `p4d <command>` (train or windows).

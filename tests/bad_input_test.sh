@@ -1037,8 +1037,8 @@ bad_case "windows with 2 tracks files for 1 episode (names p4d windows, not trai
 section train_tracks_file_path
 if in_section; then fresh_pick; cp -r "$tmp/w/ep" "$tmp/w/ep2"; cp "$tmp/w/ep/gt_tracks.h5" "$tmp/w/a.h5"; fi
 bad_case "train --tracks-file with a path outside the episodes and 2 episodes" \
-  "--tracks-file: a.h5: expected a file name inside each episode (a path of its own only with one episode" -- \
-  train ep ep2 --tracks-file a.h5 -o run --steps 1
+  "--tracks-file: ./a.h5: expected a file name inside each episode (a path of its own only with one episode" -- \
+  train ep ep2 --tracks-file ./a.h5 -o run --steps 1
 bad_case "train --tracks-file naming a path that exists nowhere" \
   "--tracks-file: no/gt.h5: expected a file inside ep or a path to a tracks file, found no such file" -- \
   train ep --tracks-file no/gt.h5 -o run --steps 1

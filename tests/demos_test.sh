@@ -79,7 +79,7 @@ expect_bad_input "demos: a task naming a body the scene lacks" "randomise[0].bod
   simulate demos "$scenes/tabletop_pick.xml" "$tmp/wrong_body.yaml" --count 1 -o "$tmp/out1"
 expect_bad_input "demos: a misspelt task key names the closest" "folow: expected a key of this format (closest: follow)" \
   "$tmp/out2" -- simulate demos "$scenes/tabletop_pick.xml" "$tmp/misspelt.yaml" --count 1 -o "$tmp/out2"
-expect_bad_input "demos: a follow keyframe past the motion's" "follow[1].keyframes[3]: expected an index into the motion's 9 keyframes, found 9" \
+expect_bad_input "demos: a follow keyframe past the motion's" "follow[1].keyframes[3]: expected an index into the motion's 9 keyframes after the first" \
   "$tmp/out3" -- simulate demos "$scenes/tabletop_pick.xml" "$tmp/keyframe.yaml" --count 1 -o "$tmp/out3"
 if in_section; then
   "$p4d" simulate demos "$scenes/drawer_open.xml" "$scenes/drawer_open_task.yaml" --count 1 "${small[@]}" \

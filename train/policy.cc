@@ -141,6 +141,7 @@ class Builder {
     AddLinear(&m, "ff1", d, 2 * d);
     AddLinear(&m, "ff2", 2 * d, d);
     std::ostringstream s;
+    s.precision(17);  // the attention scale as a double: the Python head computes it exactly
     const int heads = c.num_heads, head_dim = d / heads;
     s << "def forward(self, x):\n"
       << "    B = x.size(0)\n    S = x.size(1)\n"
@@ -169,6 +170,7 @@ class Builder {
     AddLinear(&m, "ff2", 2 * d, d);
     const int heads = c.num_heads, head_dim = d / heads;
     std::ostringstream s;
+    s.precision(17);  // the attention scale as a double: the Python head computes it exactly
     s << "def forward(self, q, context):\n"
       << "    B = context.size(0)\n    S = context.size(1)\n    Q = q.size(1)\n"
       << "    hq = torch.layer_norm(q, [" << d << "], self.ln_q_w, self.ln_q_b, 1e-5)\n"
@@ -244,7 +246,7 @@ class Builder {
       << "        x = images.reshape(B * " << C << ", 3, images.size(3), images.size(4)).float()\n"
       << "        x = torch.matmul(torch.matmul(self.area_weights(images.size(3), " << c.image_height
       << "), x), self.area_weights(images.size(4), " << c.image_width << ").t())\n"
-      << "        images = x.round().clamp(0, 255).byte().reshape(B, " << C << ", 3, " << c.image_height
+      << "        images = torch.floor(x + 0.5).clamp(0, 255).byte().reshape(B, " << C << ", 3, " << c.image_height
       << ", " << c.image_width << ")\n"
       << "    z, context = self.encode(images, proprio)\n"
       << "    return self.actions_normalized(z) * self.action_std + self.action_mean\n";

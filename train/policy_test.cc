@@ -179,7 +179,7 @@ TEST(Policy, ExportedPolicyResizesImagesAndNamesItsInputs) {
   torch::manual_seed(1);
   const torch::Tensor large = torch::randint(0, 256, {2, 2, 3, 96, 128}, torch::kUInt8);
   const torch::Tensor small =
-      torch::avg_pool2d(large.reshape({4, 3, 96, 128}).to(torch::kFloat), 2).round().to(torch::kUInt8).reshape(
+      torch::floor(torch::avg_pool2d(large.reshape({4, 3, 96, 128}).to(torch::kFloat), 2) + 0.5).to(torch::kUInt8).reshape(
           {2, 2, 3, 48, 64});
   const torch::Tensor proprio = torch::zeros({2, 3});
   torch::NoGradGuard no_grad;

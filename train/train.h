@@ -13,7 +13,8 @@
 //
 // Outputs in the output folder (each written atomically):
 //   losses.csv     step, total, action, point, zero_point (the batch's), val_action, val_point, val_zero_point
-//                  (empty on steps without validation); point and zero_point are 0 without the head
+//                  (empty on steps without validation); point is 0 without the head (zero_point is the targets'
+//                  scale either way)
 //   losses.png     the curves, log scale
 //   checkpoint/    model.pt (TorchScript archive of the training modules, config and options as attributes),
 //                  optimizer.pt, losses.pt; replaced as a whole every checkpoint_every steps and at the end

@@ -56,7 +56,10 @@ def read_frame_table(path: str, frame_numbers) -> np.ndarray:
             line = line.split("#", 1)[0].replace(",", " ").split()
             if not line:
                 continue
-            frame, values = int(float(line[0])), [float(v) for v in line[1:]]
+            frame_value, values = float(line[0]), [float(v) for v in line[1:]]
+            if not np.isfinite(frame_value) or frame_value != int(frame_value):
+                raise ValueError(f"{path}: line {number}: expected a frame number of the episode, found '{line[0]}'")
+            frame = int(frame_value)
             if width is None:
                 width = len(values)
                 table = np.zeros((len(row_of), width), dtype=np.float32)

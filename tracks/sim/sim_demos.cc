@@ -51,13 +51,15 @@ SimDemoResult WriteDemo(SimModel* model, const SimTask& task, const SimDemosOpti
   result.name = folder.filename().string();
   result.seed = EpisodeSeed(options.seed, index, kDemoSeedSalt);
   const std::vector<double> initial = RandomInitialState(task, *model, result.seed);
-  const SimStateSequence states = RunTaskDemo(task, model, initial, &result.ik_error_m);
+  bool holding = false;
+  const SimStateSequence states = RunTaskDemo(task, model, initial, &result.ik_error_m, &holding);
   result.frames = states.size();
   const int last = states.size() - 1;
   const std::vector<double> final_qpos(states.qpos.begin() + static_cast<size_t>(last) * states.nq,
                                        states.qpos.begin() + static_cast<size_t>(last + 1) * states.nq);
   model->SetPositions(final_qpos.data(), states.time_s[last]);
-  result.success = TaskSucceeded(task, *model, final_qpos, &result.success_measure);
+  // As in rollouts: the goal reached with the body released.
+  result.success = TaskSucceeded(task, *model, final_qpos, &result.success_measure) && !holding;
   const fs::path tracks_path = folder / "gt_tracks.h5";
   if (fs::exists(tracks_path)) {
     result.kept = true;

@@ -49,12 +49,18 @@ void ReadRandomise(const Fields& fields, const YAML::Node& root, SimTask* task) 
   const YAML::Node list = RequireList(fields, root, "randomise");
   for (size_t i = 0; i < list.size(); ++i) {
     const Fields item(fields.path(), "randomise[" + std::to_string(i) + "]");
-    item.CheckKeys(list[i], {"body", "x_m", "y_m", "yaw_rad", "joint", "value"});
     SimTaskRandomisation r;
     if (list[i]["body"]) r.body = item.Get<std::string>(list[i], "body", "a body name");
     if (list[i]["joint"]) r.joint = item.Get<std::string>(list[i], "joint", "a joint name");
     if (r.body.empty() == r.joint.empty()) {
       throw InputError(fields.path(), item.Name("body"), "either a body or a joint", Describe(list[i]));
+    }
+    // A body takes offsets, a joint a value: the other kind's keys would be ignored.
+    if (r.body.empty()) {
+      item.CheckKeys(list[i], {"joint", "value"});
+      item.Require(list[i], "value");
+    } else {
+      item.CheckKeys(list[i], {"body", "x_m", "y_m", "yaw_rad"});
     }
     r.x_m = Range(item, list[i], "x_m");
     r.y_m = Range(item, list[i], "y_m");
@@ -75,9 +81,10 @@ void ReadFollow(const Fields& fields, const YAML::Node& root, SimTask* task) {
     if (!keyframes.IsSequence()) throw InputError(fields.path(), item.Name("keyframes"), "a list", Describe(keyframes));
     for (size_t k = 0; k < keyframes.size(); ++k) {
       const int index = item.As<int>(keyframes[k], "keyframes[" + std::to_string(k) + "]", "a keyframe index");
-      if (index < 0 || index >= static_cast<int>(task->motion.keyframes.size())) {
+      if (index < 1 || index >= static_cast<int>(task->motion.keyframes.size())) {
         throw InputError(fields.path(), item.Name("keyframes[" + std::to_string(k) + "]"),
-                         "an index into the motion's " + std::to_string(task->motion.keyframes.size()) + " keyframes",
+                         "an index into the motion's " + std::to_string(task->motion.keyframes.size()) +
+                             " keyframes after the first (the robot's start pose, the same in every episode)",
                          std::to_string(index));
       }
       f.keyframes.push_back(index);
@@ -162,6 +169,15 @@ SimTask ReadTask(const std::string& path) {
     }
     ReadRandomise(fields, root, &t);
     ReadFollow(fields, root, &t);
+    for (const SimTaskFollow& f : t.follow) {  // the gripper target follows the body's position, not its turn
+      for (const SimTaskRandomisation& r : t.randomise) {
+        if (r.body == f.body && (r.yaw_rad[0] != 0 || r.yaw_rad[1] != 0)) {
+          throw InputError(path, "randomise yaw_rad of '" + f.body + "'",
+                           "no turn of a body that keyframes follow (retargeting moves the gripper, keeps its heading)",
+                           "a yaw range");
+        }
+      }
+    }
     ReadGrasp(fields, root, &t);
     ReadSuccess(fields, root, &t);
     return t;
@@ -215,7 +231,21 @@ void CheckTask(const SimTask& task, const SimModel& model) {
   for (size_t i = 0; i < task.follow.size(); ++i) {
     RequireBody(task, model, task.follow[i].body, "follow[" + std::to_string(i) + "].body");
   }
-  RequireBody(task, model, task.grasp.body, "grasp.body");
+  const int grasped = RequireBody(task, model, task.grasp.body, "grasp.body");
+  const mjModel* m = model.impl().model;
+  const int grasped_type = m->body_jntnum[grasped] == 1 ? m->jnt_type[m->body_jntadr[grasped]] : -1;
+  if (grasped_type != mjJNT_FREE && grasped_type != mjJNT_SLIDE && grasped_type != mjJNT_HINGE) {
+    throw InputError(task.path, "grasp.body", "a body on exactly one free, slide or hinge joint",
+                     "'" + task.grasp.body + "'");
+  }
+  for (const SimKeyframe& keyframe : task.motion.keyframes) {
+    for (const auto& [name, value] : keyframe.joints) {
+      if (model.FindJoint(name) == m->body_jntadr[grasped]) {
+        throw InputError(task.motion_path, "keyframes joint '" + name + "'", "a joint that the grasp alone moves",
+                         "the grasped body's joint");
+      }
+    }
+  }
   RequireBody(task, model, task.grasp.gripper, "grasp.gripper");
   for (size_t i = 0; i < task.grasp.fingers.size(); ++i) {
     RequireJoint(task, model, task.grasp.fingers[i], "grasp.fingers[" + std::to_string(i) + "]", true);
@@ -377,7 +407,11 @@ void SimGraspRule::Update(SimModel* model, std::vector<double>* qpos, double tim
   for (int address : finger_addresses_) closure += (*qpos)[address] / finger_addresses_.size();
   const Eigen::Isometry3d world_from_gripper = model->WorldFromBody(gripper_);
   if (holding_ && closure < closed_at_) holding_ = false;
-  if (!holding_ && closure >= closed_at_) {
+  // A grasp begins when the fingers close (the closure crosses closed_at from below), not whenever closed fingers
+  // pass near the body.
+  const bool closing = closure >= closed_at_ && previous_closure_ < closed_at_;
+  previous_closure_ = closure;
+  if (!holding_ && closing) {
     const Eigen::Vector3d grasp_point = model->WorldFromBody(body_) * point_m_;
     if ((grasp_point - world_from_gripper.translation()).norm() <= max_distance_m_) {
       holding_ = true;
@@ -395,7 +429,7 @@ void SimGraspRule::Update(SimModel* model, std::vector<double>* qpos, double tim
 }
 
 SimStateSequence RunTaskDemo(const SimTask& task, SimModel* model, const std::vector<double>& initial_qpos,
-                             double* max_ik_error_m) {
+                             double* max_ik_error_m, bool* holding_at_end) {
   const SimMotionScript motion = RetargetMotion(task, model, initial_qpos, max_ik_error_m);
   // The keyframed joints from the script (no grasps), the grasp rule on top, frame by frame.
   SimStateSequence keyed = RunMotionScript(model, motion);
@@ -413,6 +447,7 @@ SimStateSequence RunTaskDemo(const SimTask& task, SimModel* model, const std::ve
     std::copy(qpos.begin(), qpos.end(), row);
   }
   SetFiniteDifferenceVelocities(*model, motion.fps, &keyed);
+  if (holding_at_end != nullptr) *holding_at_end = rule.holding();
   return keyed;
 }
 

@@ -11,8 +11,9 @@
 //    inverse kinematics (damped Gauss–Newton on the gripper position and heading, finite-difference Jacobian, over
 //    the keyframe's joints that move the gripper) starting from the nominal keyframe;
 //  - grasp: the kinematic grasp rule — the body starts to follow the gripper (as in sim_script.h) when the mean of
-//    the finger joints reaches `closed_at` while the grasp point is within `max_distance_m` of the gripper, and is
-//    released when the fingers open below `closed_at`. Demonstrations use this rule rather than the motion file's
+//    the finger joints rises to `closed_at` while the grasp point is within `max_distance_m` of the gripper, and is
+//    released when the fingers open below `closed_at` (fingers that close elsewhere and then sweep past the body
+//    do not pick it up). Demonstrations use this rule rather than the motion file's
 //    timed grasps, so that a policy that closes its fingers where a demonstration did gets the same grasp;
 //  - success: a body within `within_m` of a position relative to another body (or of the world origin), or a
 //    joint inside a range, checked while nothing is grasped.
@@ -20,6 +21,7 @@
 
 #include <Eigen/Geometry>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -102,12 +104,14 @@ class SimGraspRule {
   Eigen::Vector3d point_m_ = Eigen::Vector3d::Zero();
   bool holding_ = false;
   int grasps_started_ = 0;
+  double previous_closure_ = HUGE_VAL;  // the first Update is no closing
   GraspFollow follow_;
 };
 
 // A demonstration: the retargeted motion run from the initial state with the grasp rule. States at the motion's fps.
+// `holding_at_end` (optional) says whether the rule still holds the body at the last frame.
 SimStateSequence RunTaskDemo(const SimTask& task, SimModel* model, const std::vector<double>& initial_qpos,
-                             double* max_ik_error_m);
+                             double* max_ik_error_m, bool* holding_at_end = nullptr);
 
 // The success test at the model's current positions (SetPositions done by the caller); `measure` receives the
 // distance to the goal (metres) or the joint's distance outside its range (0 inside).
