@@ -6,7 +6,7 @@ set(P4D_END_TO_END
   simulate:regenerate simulate:scenes simulate:robomimic simulate:eval simulate:track simulate:segment
   simulate:bad_input+regenerate
   calibrate:board calibrate:chessboard calibrate:bad_input
-  demos:demos demos:rollout demos:bad_input
+  demos:demos demos:rollout demos:head_experiment demos:bad_input
   train:python_windows train:train train:validation train:python_head train:defaults train:bad_input+train
   annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
   segment:samples segment:held_out
