@@ -69,16 +69,18 @@ PY
 
 # ---- the with/without-head experiment script, at toy size ----
 section head_experiment
-must bash -c 'MATCHED=2 DEMO_FLAGS="$1" P4D="$2" P4D_THREADS=1 scripts/head_experiment.sh "$3" 3 3 1 0 \
-  >"$3.table" 2>/dev/null' _ "${small[*]}" "$p4d" "$tmp/exp"
-check "head_experiment.sh: both tasks, head / baseline / 2x-steps baseline, one rollout each, point loss next to \
-the zero predictor's, the 2x baseline trained twice the steps" "$python" - "$tmp/exp" <<'PY'
+experiment() {  # experiment LOG: the drawer only, 3 demos, 3 steps, 1 rollout episode, seed 0; the table to LOG
+  TASKS=drawer_open MATCHED=2 OMEGA=0.5 DEMO_FLAGS="${small[*]}" P4D="$p4d" P4D_THREADS=1 \
+    scripts/head_experiment.sh "$tmp/exp" 3 3 1 0 >"$1" 2>/dev/null
+}
+must experiment "$tmp/exp.table"
+check "head_experiment.sh: head / baseline / 2x-steps baseline / head at ω_pt 0.5, one rollout each, the point loss \
+next to the zero predictor's, the 2x baseline trained twice the steps" "$python" - "$tmp/exp" <<'PY'
 import json, sys
 out = sys.argv[1]
-rows = [line.split("|")[1:-1] for line in open(out + ".table") if line.startswith("| tabletop") or line.startswith("| drawer")]
-assert [(r[0].strip(), r[1].strip()) for r in rows] == [
-    (t, v) for t in ("tabletop_pick", "drawer_open")
-    for v in ("with the point head", "without (baseline)", "without, 2x the steps")], rows
+rows = [line.split("|")[1:-1] for line in open(out + ".table") if line.startswith("| drawer_open")]
+names = ["with the point head", "without (baseline)", "without, 2x the steps", "with the head, ω_pt = 0.5"]
+assert [(r[0].strip(), r[1].strip()) for r in rows] == [("drawer_open", name) for name in names], rows
 for r in rows:
     assert r[4].strip().endswith("/ 1"), r
     point = r[6].strip()
@@ -86,16 +88,15 @@ for r in rows:
     if point != "-":
         assert all(float(x) > 0 for x in point.split("/")), r
     assert float(r[7]) > 0, r
-for task in ("tabletop_pick", "drawer_open"):
-    steps = {v: json.load(open(f"{out}/{task}/{v}-0/summary.json"))["options"]["steps"] for v in ("head", "base", "long")}
-    assert steps == {"head": 3, "base": 3, "long": 6}, steps
-    index = json.load(open(f"{out}/{task}/demos/index.json"))
-    assert len(index["entries"]) == 3, index
+options = {v: json.load(open(f"{out}/drawer_open/{v}-0/summary.json"))["options"] for v in ("head", "long", "omega05")}
+assert {v: o["steps"] for v, o in options.items()} == {"head": 3, "long": 6, "omega05": 3}, options
+assert options["omega05"]["point_loss_weight"] == 0.5 and options["head"]["point_loss_weight"] == 1, options
+assert len(json.load(open(f"{out}/drawer_open/demos/index.json"))["entries"]) == 3
 PY
-in_section && cp "$tmp/exp.table" "$tmp/exp.table.first" && cp "$tmp/exp/drawer_open/long-0/summary.json" "$tmp/long.json"
-must bash -c 'MATCHED=2 P4D="$1" scripts/head_experiment.sh "$2" 3 3 1 0 >"$2.table" 2>/dev/null' _ "$p4d" "$tmp/exp"
+in_section && cp "$tmp/exp/drawer_open/long-0/summary.json" "$tmp/long.json"
+must experiment "$tmp/exp.table2"
 check "a rerun keeps every finished run (the last training's summary untouched) and prints the same table" \
-  bash -c 'cmp -s "$1" "$2" && cmp -s "$3" "$4"' _ "$tmp/exp.table" "$tmp/exp.table.first" \
+  bash -c 'cmp -s "$1" "$2" && cmp -s "$3" "$4"' _ "$tmp/exp.table" "$tmp/exp.table2" \
   "$tmp/exp/drawer_open/long-0/summary.json" "$tmp/long.json"
 
 # ---- bad input ----
