@@ -9,12 +9,13 @@ skipped=0
 # checks of the other sections are skipped.
 current_section=""
 section() { current_section=$1; }
-in_section() { [ -z "${P4D_SECTION:-}" ] || grep -qE -- "^(${P4D_SECTION})\$" <<<"$current_section"; }
+# (Bash's own regex match, not grep: the bad-input matrix asks ~300 times per entry, and a fork each took a second.)
+in_section() { [[ -z ${P4D_SECTION:-} || $current_section =~ ^(${P4D_SECTION})$ ]]; }
 exec 3>&1  # the test's own stdout, for messages of commands whose output is discarded
 
 ok() { passed=$((passed + 1)); echo "ok   $1" >&3; }
 fail() { failed=$((failed + 1)); echo "FAIL $1" >&3; }
-selected() { in_section && { [ -z "${P4D_ONLY:-}" ] || grep -qE -- "$P4D_ONLY" <<<"$1"; }; }
+selected() { in_section && [[ -z ${P4D_ONLY:-} || $1 =~ $P4D_ONLY ]]; }
 check() {  # check NAME COMMAND...: passes when the command succeeds
   local name=$1
   shift
