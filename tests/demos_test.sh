@@ -106,6 +106,7 @@ if in_section; then
   sed 's/body: cube, x_m/body: cubes, x_m/' "$scenes/tabletop_pick_task.yaml" >"$tmp/wrong_body.yaml"
   sed 's/^follow:/folow:/' "$scenes/tabletop_pick_task.yaml" >"$tmp/misspelt.yaml"
   sed 's/keyframes: \[5, 6, 7, 8\]/keyframes: [5, 6, 7, 9]/' "$scenes/tabletop_pick_task.yaml" >"$tmp/keyframe.yaml"
+  sed 's/y_m: \[-0.05, 0.05\]}/y_m: [-0.05, 0.05], yaw_rad: [0, 0.3]}/' "$scenes/tabletop_pick_task.yaml" >"$tmp/yaw.yaml"
 fi
 expect_bad_input "demos: a task naming a body the scene lacks" "randomise[0].body: expected a body of" "$tmp/out1" -- \
   simulate demos "$scenes/tabletop_pick.xml" "$tmp/wrong_body.yaml" --count 1 -o "$tmp/out1"
@@ -113,6 +114,8 @@ expect_bad_input "demos: a misspelt task key names the closest" "folow: expected
   "$tmp/out2" -- simulate demos "$scenes/tabletop_pick.xml" "$tmp/misspelt.yaml" --count 1 -o "$tmp/out2"
 expect_bad_input "demos: a follow keyframe past the motion's" "follow[1].keyframes[3]: expected an index into the motion's 9 keyframes after the first" \
   "$tmp/out3" -- simulate demos "$scenes/tabletop_pick.xml" "$tmp/keyframe.yaml" --count 1 -o "$tmp/out3"
+expect_bad_input "demos: a yaw range on a body the keyframes follow" "randomise yaw_rad of 'cube': expected no turn" \
+  "$tmp/out3y" -- simulate demos "$scenes/tabletop_pick.xml" "$tmp/yaw.yaml" --count 1 -o "$tmp/out3y"
 if in_section; then
   "$p4d" simulate demos "$scenes/drawer_open.xml" "$scenes/drawer_open_task.yaml" --count 1 "${small[@]}" \
     -o "$tmp/drawer" >/dev/null 2>&1

@@ -89,6 +89,13 @@ void ReadFollow(const Fields& fields, const YAML::Node& root, SimTask* task) {
       }
       f.keyframes.push_back(index);
     }
+    for (const SimTaskRandomisation& r : task->randomise) {  // the gripper follows the body's position, not its turn
+      if (r.body == f.body && (r.yaw_rad[0] != 0 || r.yaw_rad[1] != 0)) {
+        throw InputError(fields.path(), "randomise yaw_rad of '" + f.body + "'",
+                         "no turn of a body that keyframes follow (retargeting moves the gripper, keeps its heading)",
+                         "a yaw range");
+      }
+    }
     task->follow.push_back(f);
   }
 }
@@ -169,15 +176,6 @@ SimTask ReadTask(const std::string& path) {
     }
     ReadRandomise(fields, root, &t);
     ReadFollow(fields, root, &t);
-    for (const SimTaskFollow& f : t.follow) {  // the gripper target follows the body's position, not its turn
-      for (const SimTaskRandomisation& r : t.randomise) {
-        if (r.body == f.body && (r.yaw_rad[0] != 0 || r.yaw_rad[1] != 0)) {
-          throw InputError(path, "randomise yaw_rad of '" + f.body + "'",
-                           "no turn of a body that keyframes follow (retargeting moves the gripper, keeps its heading)",
-                           "a yaw range");
-        }
-      }
-    }
     ReadGrasp(fields, root, &t);
     ReadSuccess(fields, root, &t);
     return t;
