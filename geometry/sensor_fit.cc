@@ -33,7 +33,7 @@ double Median(std::vector<double> values) {
 }
 
 // The step between adjacent reported depth values, per depth bin, from a histogram of raw depth values.
-void FitQuantisation(const std::array<int64_t, 65536>& histogram, double scale_m, const SensorFitOptions& options,
+void FitQuantisation(const std::array<int64_t, 65536>& histogram, double scale_m, double bin_m,
                      std::vector<QuantisationBin>* table, double* at_1m_m) {
   std::map<int, std::vector<double>> steps, depths;
   int previous = -1;
@@ -41,7 +41,7 @@ void FitQuantisation(const std::array<int64_t, 65536>& histogram, double scale_m
     if (histogram[value] < kMinValueCount) continue;
     if (previous > 0) {
       const double z = previous * scale_m;
-      const int bin = static_cast<int>(z / options.bin_m);
+      const int bin = static_cast<int>(z / bin_m);
       steps[bin].push_back((value - previous) * scale_m);
       depths[bin].push_back(z);
     }
@@ -62,6 +62,21 @@ void FitQuantisation(const std::array<int64_t, 65536>& histogram, double scale_m
 }
 
 }  // namespace
+
+double FitDepthQuantisation(const std::vector<const DepthImage*>& depths, double scale_m, double bin_m,
+                            std::vector<QuantisationBin>* table) {
+  auto histogram = std::make_unique<std::array<int64_t, 65536>>();
+  histogram->fill(0);
+  for (const DepthImage* depth : depths) {
+    for (uint16_t z : depth->data) ++(*histogram)[z];
+  }
+  (*histogram)[0] = 0;
+  std::vector<QuantisationBin> bins;
+  double at_1m_m = 0;
+  FitQuantisation(*histogram, scale_m, bin_m, &bins, &at_1m_m);
+  if (table != nullptr) *table = std::move(bins);
+  return at_1m_m;
+}
 
 SensorModel RunSensorFit(const Episode& episode, const SensorFitOptions& options, Progress* progress) {
   options.Check();
@@ -125,7 +140,7 @@ SensorModel RunSensorFit(const Episode& episode, const SensorFitOptions& options
     (*histogram)[0] = 0;
     double at_1m = 0;
     std::vector<QuantisationBin> table;
-    FitQuantisation(*histogram, camera.depth_scale_m, options, &table, &at_1m);
+    FitQuantisation(*histogram, camera.depth_scale_m, options.bin_m, &table, &at_1m);
     model.quantisation_at_1m_m.push_back(at_1m);
     model.quantisation.push_back(std::move(table));
     const double n = std::max<int64_t>(pixels, 1);

@@ -58,6 +58,12 @@ struct SensorModel {
   std::vector<double> edge_pixels, dark_pixels;
 };
 
+// c of the quantisation step c z^2 (metres at 1 m) of the values these depth images hold (scale_m metres per unit),
+// fitted per bin_m depth bin as RunSensorFit does, and the table it was fitted to (may be null); 0 when the values
+// show no regular steps above the file's unit.
+double FitDepthQuantisation(const std::vector<const DepthImage*>& depths, double scale_m, double bin_m,
+                            std::vector<QuantisationBin>* table);
+
 // Throws InputError for bad options or an episode of one frame.
 SensorModel RunSensorFit(const Episode& episode, const SensorFitOptions& options, Progress* progress);
 

@@ -151,4 +151,17 @@ StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input
   return result;
 }
 
+Tracks StaticTracksInCamera(const Tracks& static_tracks, const Episode& episode, int camera, PointLabel label) {
+  P4D_CHECK(static_tracks.num_frames == episode.num_frames(), "the tracks are of the episode's frames");
+  P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "the camera is one of the episode's");
+  Tracks tracks = static_tracks;
+  const RigCamera& rig_camera = episode.rig.cameras[camera];
+  for (int t = 0; t < tracks.num_frames; ++t) {
+    const Eigen::Isometry3f camera_from_world = rig_camera.WorldFromCamera(episode.frames[t]).inverse().cast<float>();
+    for (int i = 0; i < tracks.num_points; ++i) tracks.point(t, i) = camera_from_world * tracks.point(t, i);
+  }
+  std::fill(tracks.label.begin(), tracks.label.end(), static_cast<uint8_t>(label));
+  return tracks;
+}
+
 }  // namespace p4d

@@ -76,4 +76,10 @@ struct StaticGroundTruthResult {
 StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input,
                                              const StaticGroundTruthOptions& options, Progress* progress);
 
+// The moving-scene view of a static scene's ground truth (`p4d gt moving-scene`): the camera `camera` of `episode`
+// declared fixed, so that the scene moves through its images as the camera moved. Each point at frame t is
+// camera_from_world(t) x its world point (the world becomes that camera's frame at every frame), its visibility the
+// same, and every point gets `label` (not background: a tracker must follow it rather than hold it still).
+Tracks StaticTracksInCamera(const Tracks& static_tracks, const Episode& episode, int camera, PointLabel label);
+
 }  // namespace p4d

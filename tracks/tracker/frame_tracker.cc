@@ -32,6 +32,22 @@ constexpr uint64_t kDataSeedStep = 0x51ed27ULL;            // a lost part's data
 constexpr uint64_t kPartSeedStep = 0x9e37ULL;              // ... + this x part
 constexpr size_t kMinRigidityNeighbours = 4;  // the local-rigidity check needs this many seen neighbours
 constexpr double kFlowSigmaPx = 0.5;          // a flow result's error across the ray (besides the poses'), pixels
+// follow_motion: the dense flow's preset (DIS "fast": 4 ms per 640 x 480 frame on one core), the largest
+// forward-backward error of its own results, pixels, and the standard deviations of a point's filter prediction
+// (along the camera's ray) that widen its depth gate.
+constexpr int kDenseFlowPreset = cv::DISOpticalFlow::PRESET_FAST;
+constexpr double kMaxDenseFbErrorPx = 2.0;
+constexpr double kPredictionGateSigmas = 3.0;
+
+// The flow field's displacement at (x, y), bilinear, clamped to the image.
+cv::Point2f SampleFlow(const cv::Mat& flow, const cv::Point2f& at) {
+  const float x = std::clamp(at.x, 0.f, flow.cols - 1.001f), y = std::clamp(at.y, 0.f, flow.rows - 1.001f);
+  const int u = static_cast<int>(x), v = static_cast<int>(y);
+  const float a = x - u, b = y - v;
+  const cv::Vec2f d = (1 - a) * (1 - b) * flow.at<cv::Vec2f>(v, u) + a * (1 - b) * flow.at<cv::Vec2f>(v, u + 1) +
+                      (1 - a) * b * flow.at<cv::Vec2f>(v + 1, u) + a * b * flow.at<cv::Vec2f>(v + 1, u + 1);
+  return {d[0], d[1]};
+}
 
 }  // namespace
 
@@ -311,8 +327,13 @@ bool FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, c
   // A part's point is judged against a prediction that may be centimetres off when the part accelerates: its depth
   // only has to be near (the mask check below and the robust fit do the rest).
   const int segment = queries_.segment[i];
-  const double margin = part_of_[i] >= 0 && segment > 0 ? std::max(margin_.At(expected), options_.part_depth_gate_m)
-                                                         : margin_.At(expected);
+  double margin = part_of_[i] >= 0 && segment > 0 ? std::max(margin_.At(expected), options_.part_depth_gate_m)
+                                                   : margin_.At(expected);
+  // Following motion, a point alone may move along the ray as far as its filter's prediction is uncertain.
+  if (options_.follow_motion && part_of_[i] < 0 && !held_static_[i]) {
+    const Vec3 ray_world = view.world_from_camera.linear() * (view.camera_from_world * predicted[i]).normalized();
+    margin += kPredictionGateSigmas * filters_[i].SigmaAlong(ray_world);
+  }
   if (depth <= 0 || depth < expected - margin) {
     ++summary.occluded;
     return false;
@@ -379,10 +400,24 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
     which[g].push_back(i);
   }
   const int windows[2] = {options_.lk_window_px, options_.point_lk_window_px};
+  // Following motion: the dense flow's results for points alone (kept where forward-backward consistent).
+  std::vector<cv::Point2f> dense(n, kNoPixel), dense_guess;
+  if (options_.follow_motion && !which[1].empty()) DenseFlow(current.grey, view.grey, from[1], which[1], &dense_guess, &dense);
   // Frame-to-frame flow; a part's results are observed at once (the template matches start where they landed).
   std::vector<cv::Point2f> tracked(n, kNoPixel), starts(n, kNoPixel);
   for (int g = 0; g < 2; ++g) {
     FlowPoints(current.grey, view.grey, from[g], guess[g], which[g], windows[g], &tracked);
+    if (g == 1 && !dense_guess.empty()) {  // where LK failed from the prediction, again from the dense flow's guess
+      std::vector<cv::Point2f> again_from, again_guess;
+      std::vector<int> again;
+      for (size_t j = 0; j < which[1].size(); ++j) {
+        if (tracked[which[1][j]].x > kNoPixelBelow) continue;
+        again_from.push_back(from[1][j]);
+        again_guess.push_back(dense_guess[j]);
+        again.push_back(which[1][j]);
+      }
+      FlowPoints(current.grey, view.grey, again_from, again_guess, again, windows[g], &tracked);
+    }
     for (size_t j = 0; j < which[g].size(); ++j) {
       const int i = which[g][j];
       if (g == 0 && tracked[i].x > kNoPixelBelow && !Observe(i, view, k, predicted, tracked[i], observed)) {
@@ -411,7 +446,7 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
   for (int i : which[1]) {
     // A point alone: one observation per camera, from the best of its image positions.
     pixel_[c][i] = kNoPixel;
-    for (const cv::Point2f& candidate : {query_match[i], keyframe_match[i], tracked[i]}) {
+    for (const cv::Point2f& candidate : {query_match[i], keyframe_match[i], tracked[i], dense[i]}) {
       if (candidate.x > kNoPixelBelow && Observe(i, view, k, predicted, candidate, observed)) {
         pixel_[c][i] = candidate;
         break;
@@ -446,6 +481,25 @@ void FrameTracker::FlowPoints(const cv::Mat& current, const cv::Mat& upcoming, c
       continue;
     }
     (*tracked)[which[j]] = to[j];
+  }
+}
+
+void FrameTracker::DenseFlow(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
+                             const std::vector<int>& which, std::vector<cv::Point2f>* guess,
+                             std::vector<cv::Point2f>* consistent) {
+  cv::Mat forward, backward;
+  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(kDenseFlowPreset);
+  dis->calc(current, upcoming, forward);
+  dis->calc(upcoming, current, backward);
+  guess->resize(from.size());
+  for (size_t j = 0; j < from.size(); ++j) {
+    const cv::Point2f to = from[j] + SampleFlow(forward, from[j]);
+    (*guess)[j] = to;
+    const cv::Point2f returned = to + SampleFlow(backward, to);
+    const bool inside = to.x >= 0 && to.y >= 0 && to.x <= forward.cols - 1 && to.y <= forward.rows - 1;
+    if (inside && std::hypot(returned.x - from[j].x, returned.y - from[j].y) <= kMaxDenseFbErrorPx) {
+      (*consistent)[which[j]] = to;
+    }
   }
 }
 
@@ -646,8 +700,11 @@ void FrameTracker::UpdateVisibility(int t, int next, const std::vector<View>& up
   const int n = queries_.size();
   for (int c = 0; c < num_cameras_; ++c) {
     for (int i = 0; i < n; ++i) {
-      const int verdict =
+      int verdict =
           VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], margin_, options_.edge_jump_rel);
+      // Following motion, a point alone that this camera's flow observed (pixel_ holds where) is visible in it.
+      const bool observed_here = part_of_[i] < 0 && !held_static_[i] && pixel_[c][i].x > kNoPixelBelow;
+      if (options_.follow_motion && observed_here) verdict = 1;
       Visible(c, next, i) = verdict < 0 ? Visible(c, t, i) : static_cast<uint8_t>(verdict);
       if (Visible(c, next, i) && !Visible(c, t, i) && !held_static_[i]) ++result_.summary.reacquired;
     }

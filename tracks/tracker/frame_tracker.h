@@ -73,6 +73,10 @@ class FrameTracker {
   void MatchTemplates(const cv::Mat& image, const std::vector<cv::Point2f>& pixels, const cv::Mat& upcoming,
                       const std::vector<int>& which, const std::vector<cv::Point2f>& starts, int window_px,
                       std::vector<cv::Point2f>* matched);
+  // follow_motion: DIS dense flow from the current to the upcoming image; for points `which` at `from`, their
+  // displaced pixels into `guess` (in order) and, where forward-backward consistent, into `consistent` (per query).
+  void DenseFlow(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
+                 const std::vector<int>& which, std::vector<cv::Point2f>* guess, std::vector<cv::Point2f>* consistent);
   void StartKeyframes();
   void UpdateKeyframe(int c, int next, const View& upcoming);
   void FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,

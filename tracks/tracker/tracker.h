@@ -108,6 +108,12 @@ struct TrackerOptions {
   // surface moves differently when the camera moves (measured: real sequence 36.9 -> 43.1 3D-AJ from 15 to 9 px,
   // render points alone pick 57.7 -> 62.6; parts lose with it, 82.4 -> 82.0 on the pick).
   int point_lk_window_px = 9;
+  // Points tracked alone follow the image where the poses do not explain its motion (a fixed camera before a moving
+  // scene, without masks): dense optical flow (DIS) guides them where Lucas-Kanade fails, their depth gate widens with
+  // their filter's uncertainty, and a point a camera's flow observed is visible there. Off by default: measured, it
+  // lifts the moving-scene benchmark from 3D-AJ 8.5 to 29 but costs the real sequence with its poses (43.1 -> 32)
+  // and points alone on renders (61.1 -> 55.7 on the pick) — docs/benchmarks.md.
+  bool follow_motion = false;
   PartsMode parts = PartsMode::kAuto;
   int flow_points_per_part = 32;
   // A part's flow result is kept when its depth is within part_depth_gate_m of the prediction's (or the depth
@@ -183,6 +189,9 @@ void TrackerOptions::VisitFields(Visit&& visit) {
                       "Points tracked alone: the velocity change a point may make per frame (the filter's process "
                       "noise; smaller averages the depth noise more, larger follows sudden motion sooner), metres per "
                       "frame, > 0", Above(0)});
+  visit(Field<bool>{"follow_motion", &follow_motion,
+                    "Points tracked alone follow image motion the poses do not explain: dense flow (DIS) where "
+                    "Lucas-Kanade fails, a depth gate widened by their filter's uncertainty, visible where observed"});
   visit(EnumField<PartsMode>{"parts", &parts,
                              "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto "
                              "(masks when every camera has masks and the episode a masks.yaml)",

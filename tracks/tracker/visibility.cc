@@ -6,6 +6,8 @@
 #include <map>
 #include <set>
 
+#include "geometry/sensor_fit.h"
+
 namespace p4d::tracker {
 namespace {
 
@@ -14,6 +16,11 @@ constexpr size_t kMinNoiseSamples = 100;     // fewer still pixels give no estim
 constexpr int kNoiseSpreadFrames = 4;        // frames spread over the episode compared with the query frame
 // A tangent plane seen this obliquely (cosine to the ray) is not trusted for the expected depth.
 constexpr double kMinRayCosine = 0.05;
+// The depth quantisation is fitted per depth bin of this size, metres (as `p4d sensor` does).
+constexpr double kQuantisationBin_m = 0.5;
+// A reading that sticks to a quantisation level is off the surface by up to half a step: uniform, sigma = step /
+// sqrt(12).
+const double kQuantisationSigmaPerStep = 1 / std::sqrt(12.0);
 
 
 
@@ -32,18 +39,29 @@ DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& v
   }
   others.erase(query_frame);
   std::vector<StillChange> changes;
+  double quantisation_at_1m_m = 0;
   for (int c = 0; c < episode.num_cameras(); ++c) {
     const RigCamera& camera = episode.rig.cameras[c];
+    std::vector<View> seconds;
     for (int other : others) {
-      const View second = LoadView(episode, c, other);
+      seconds.push_back(LoadView(episode, c, other));
       const View& first = views[c];
+      const View& second = seconds.back();
       AppendStillChanges({&first.depth, first.mask.data.empty() ? nullptr : &first.mask, first.world_from_camera},
                          {&second.depth, second.mask.data.empty() ? nullptr : &second.mask, second.world_from_camera},
                          camera, rays[c], kNoisePixelStride, &changes);
     }
+    std::vector<const DepthImage*> depths{&views[c].depth};
+    for (const View& second : seconds) depths.push_back(&second.depth);
+    quantisation_at_1m_m =
+        std::max(quantisation_at_1m_m, FitDepthQuantisation(depths, camera.depth_scale_m, kQuantisationBin_m, nullptr));
   }
-  if (changes.size() < kMinNoiseSamples) return {};
-  return FitDepthNoise(std::move(changes));
+  DepthNoise noise = changes.size() < kMinNoiseSamples ? DepthNoise{} : FitDepthNoise(std::move(changes));
+  // A sensor that quantises its depth is never more precise than its steps, whatever still surfaces show: readings
+  // that stick to a level change by 0 between frames (most pixels of a Kinect's), and with few still surfaces (a
+  // scene moving before a fixed camera) the estimate collapses towards 0.
+  noise.at_1m_m = std::max(noise.at_1m_m, kQuantisationSigmaPerStep * quantisation_at_1m_m);
+  return noise;
 }
 
 bool ProjectedDepth(const View& view, const CameraIntrinsics& intrinsics, const Vec3& world, double edge_jump_rel,

@@ -24,7 +24,9 @@ struct DepthMargin {
 // the next frame (the previous for the last) and four frames spread over the episode. A fixed camera compares pixel
 // with pixel; a moving one moves each pixel with the two poses and compares it with the depth where it lands, so
 // the poses' error counts as noise too; changes above 5 % of the depth (moving things, edges) are not noise, holes
-// are skipped; FitDepthNoise gives the model. Zero with a single frame or too few still pixels.
+// are skipped; FitDepthNoise gives the model. A sensor that quantises its depth (FitDepthQuantisation of the same
+// frames: steps c z^2) has at least step / sqrt(12) at each depth. Zero with a single frame, or too few still pixels
+// and no quantisation.
 DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views,
                               const std::vector<RayTable>& rays, int query_frame);
 
