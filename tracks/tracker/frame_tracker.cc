@@ -88,7 +88,7 @@ void FrameTracker::SetUpQueries(int num_points, const Tracks* queries) {
   for (int c = 0; c < num_cameras_; ++c) views_[c] = LoadView(episode_, c, query_frame_);
   DepthNoise noise{std::max(options_.depth_noise_floor_m, 0.0), options_.depth_noise_at_1m_m};
   if (options_.depth_noise_at_1m_m < 0) {
-    noise = EstimateDepthNoise(episode_, views_, context_.rays, query_frame_);
+    noise = EstimateDepthNoise(episode_, views_, context_.rays, query_frame_, options_.follow_motion);
     if (options_.depth_noise_floor_m >= 0) noise.floor_m = options_.depth_noise_floor_m;
   }
   margin_ = {options_.depth_margin_m, options_.depth_margin_rel, noise};

@@ -26,13 +26,16 @@
 // position's projection, which the poses' error would shift), is lifted with the depth and fused by a
 // constant-velocity Kalman filter per point that averages the depth noise (point_filter.h); a local-rigidity
 // correction against their neighbours in the query points' Delaunay graph (CGAL); when no camera sees them they
-// stay where they were. Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
+// stay where they were; with follow_motion, dense flow (DIS) guides them where Lucas-Kanade fails, their depth gate
+// widens with their filter's uncertainty, a camera's observation makes them visible in it, and the depth noise is
+// at least the sensor's quantisation (where the scene moves, still surfaces are few). Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
 // known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
 // point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
 // sigma(z) is the depth noise, floor and z^2 term (given, or estimated from still surfaces of fixed and moving
-// cameras: visibility.h). A pixel without depth (a sensor hole)
+// cameras: visibility.h; with follow_motion never below step / sqrt(12) of the depth's quantisation). A pixel
+// without depth (a sensor hole)
 // keeps the camera's previous verdict. This is also how a point is re-acquired after an occlusion.
 // Memory streams: two frames per camera and the query-frame images are held, besides the tracks arrays.
 // Limits: a tracked part whose motion neither its texture nor its shape reveals (a smooth cylinder turning about
@@ -111,7 +114,7 @@ struct TrackerOptions {
   // Points tracked alone follow the image where the poses do not explain its motion (a fixed camera before a moving
   // scene, without masks): dense optical flow (DIS) guides them where Lucas-Kanade fails, their depth gate widens with
   // their filter's uncertainty, and a point a camera's flow observed is visible there. Off by default: measured, it
-  // lifts the moving-scene benchmark from 3D-AJ 8.5 to 29 but costs the real sequence with its poses (43.1 -> 32)
+  // lifts the moving-scene benchmark from 3D-AJ 6.7 to 29 but costs the real sequence with its poses (43.1 -> 32)
   // and points alone on renders (61.1 -> 55.7 on the pick) — docs/benchmarks.md.
   bool follow_motion = false;
   PartsMode parts = PartsMode::kAuto;

@@ -28,7 +28,7 @@ const double kQuantisationSigmaPerStep = 1 / std::sqrt(12.0);
 
 
 DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views,
-                              const std::vector<RayTable>& rays, int query_frame) {
+                              const std::vector<RayTable>& rays, int query_frame, bool quantisation_floor) {
   const int num_frames = episode.num_frames();
   if (num_frames < 2) return {};
   // The next frame (the sensor's own noise), and frames spread over the episode (with a moving camera, the poses'
@@ -51,15 +51,17 @@ DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& v
                          {&second.depth, second.mask.data.empty() ? nullptr : &second.mask, second.world_from_camera},
                          camera, rays[c], kNoisePixelStride, &changes);
     }
+    if (!quantisation_floor) continue;
     std::vector<const DepthImage*> depths{&views[c].depth};
     for (const View& second : seconds) depths.push_back(&second.depth);
     quantisation_at_1m_m =
         std::max(quantisation_at_1m_m, FitDepthQuantisation(depths, camera.depth_scale_m, kQuantisationBin_m, nullptr));
   }
   DepthNoise noise = changes.size() < kMinNoiseSamples ? DepthNoise{} : FitDepthNoise(std::move(changes));
-  // A sensor that quantises its depth is never more precise than its steps, whatever still surfaces show: readings
-  // that stick to a level change by 0 between frames (most pixels of a Kinect's), and with few still surfaces (a
-  // scene moving before a fixed camera) the estimate collapses towards 0.
+  // A sensor that quantises its depth is never more precise than its steps: readings that stick to a level change
+  // by 0 between frames (most pixels of a Kinect's), and where the scene moves before a fixed camera the estimate
+  // collapses towards 0. (Not by default: clean renders quantise far depth too, 2.4 mm x z^2 beyond 1.5 m, and
+  // their exact visibility wants the estimate's 0 — the pick sample loses 1.4 3D-AJ with the floor.)
   noise.at_1m_m = std::max(noise.at_1m_m, kQuantisationSigmaPerStep * quantisation_at_1m_m);
   return noise;
 }

@@ -24,11 +24,11 @@ struct DepthMargin {
 // the next frame (the previous for the last) and four frames spread over the episode. A fixed camera compares pixel
 // with pixel; a moving one moves each pixel with the two poses and compares it with the depth where it lands, so
 // the poses' error counts as noise too; changes above 5 % of the depth (moving things, edges) are not noise, holes
-// are skipped; FitDepthNoise gives the model. A sensor that quantises its depth (FitDepthQuantisation of the same
-// frames: steps c z^2) has at least step / sqrt(12) at each depth. Zero with a single frame, or too few still pixels
-// and no quantisation.
+// are skipped; FitDepthNoise gives the model. With `quantisation_floor` (where the scene is expected to move, so
+// that still surfaces are few), a sensor that quantises its depth (FitDepthQuantisation of the same frames: steps
+// c z^2) has at least step / sqrt(12) at each depth. Zero with a single frame, or too few still pixels and no floor.
 DepthNoise EstimateDepthNoise(const Episode& episode, const std::vector<View>& views,
-                              const std::vector<RayTable>& rays, int query_frame);
+                              const std::vector<RayTable>& rays, int query_frame, bool quantisation_floor);
 
 // Where a world point projects in `view` and the depth there (DepthNear the predicted depth): false when it lies
 // behind the camera, projects outside the image or finds no depth.
