@@ -1,4 +1,5 @@
 #include "geometry/depth_noise.h"
+#include "geometry/sensor_fit.h"
 
 #include <cmath>
 #include <random>
@@ -35,6 +36,23 @@ TEST(DepthNoise, TheModelIsRecoveredFromStillPixels) {
   const DepthNoise flat = FitDepthNoise(SimulatedChanges(0.001, 0.002, 4, 1.0, 1.1));
   EXPECT_EQ(flat.floor_m, 0);
   EXPECT_NEAR(flat.at_1m_m, std::hypot(0.001, 0.002), 0.0002);
+}
+
+// A disparity sensor's depth takes the values 1 / (c k) (steps c z^2): FitDepthQuantisation finds c back; depth in
+// every unit (no quantisation above the file's) gives 0.
+TEST(FitDepthQuantisation, FindsTheStepOfQuantisedDepth) {
+  const double scale_m = 1.0 / 5000, c = 0.003;
+  DepthImage quantised{640, 480, std::vector<uint16_t>(640 * 480)}, fine = quantised;
+  for (size_t p = 0; p < quantised.data.size(); ++p) {
+    const double z = 0.6 + 3.4 * static_cast<double>(p) / quantised.data.size();  // a ramp from 0.6 to 4 m
+    const double level = std::round(1 / (c * z));
+    quantised.data[p] = static_cast<uint16_t>(std::lround(1 / (c * level) / scale_m));
+    fine.data[p] = static_cast<uint16_t>(std::lround(z / scale_m));
+  }
+  std::vector<QuantisationBin> table;
+  EXPECT_NEAR(FitDepthQuantisation({&quantised}, scale_m, 0.5, &table), c, 0.1 * c);
+  EXPECT_GE(table.size(), 3u);
+  EXPECT_EQ(FitDepthQuantisation({&fine}, scale_m, 0.5, nullptr), 0);
 }
 
 }  // namespace

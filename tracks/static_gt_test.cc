@@ -64,5 +64,30 @@ TEST(RunStaticGroundTruth, SampledQueriesAreSeededAndBadOptionsAreInputErrors) {
                      "StaticGroundTruthOptions.depth_tolerance_m = -1 (must be >= 0)");
 }
 
+// The moving-scene view: each point at frame t is camera_from_world(t) x its world point, visibility and shape kept,
+// every label the one asked for.
+TEST(StaticTracksInCamera, MapsEveryFrameIntoTheCameraAndRelabels) {
+  Episode episode;
+  RigCamera camera;
+  camera.name = "cam";
+  Eigen::Isometry3d moved = Eigen::Isometry3d::Identity();
+  moved.translate(Eigen::Vector3d(0.1, -0.2, 0.3));
+  moved.rotate(Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitY()));
+  camera.world_from_camera_per_frame[0] = Eigen::Isometry3d::Identity();
+  camera.world_from_camera_per_frame[1] = moved;
+  episode.rig.cameras.push_back(camera);
+  episode.frames = {0, 1};
+  Tracks tracks = Tracks::Zeros(2, 1);
+  tracks.point(0, 0) = tracks.point(1, 0) = Eigen::Vector3f(0.5f, 0.25f, 2.0f);
+  tracks.visible = {1, 0};
+  tracks.label[0] = static_cast<uint8_t>(PointLabel::kBackground);
+  const Tracks in_camera = StaticTracksInCamera(tracks, episode, 0, PointLabel::kObject);
+  EXPECT_TRUE(in_camera.point(0, 0).isApprox(tracks.point(0, 0)));
+  const Eigen::Vector3f expected = (moved.inverse() * Eigen::Vector3d(0.5, 0.25, 2.0)).cast<float>();
+  EXPECT_LT((in_camera.point(1, 0) - expected).norm(), 1e-6f);
+  EXPECT_EQ(in_camera.visible, tracks.visible);
+  EXPECT_EQ(in_camera.label[0], static_cast<uint8_t>(PointLabel::kObject));
+}
+
 }  // namespace
 }  // namespace p4d
