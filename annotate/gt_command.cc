@@ -20,6 +20,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Why (camera, frame, point) triples were not visible, as the summaries write it.
+nlohmann::json HiddenJson(const StaticGroundTruthSummary::Hidden& hidden) {
+  return {{"outside_image", hidden.outside_image}, {"no_depth", hidden.no_depth}, {"nearer", hidden.nearer},
+          {"farther", hidden.farther}};
+}
+
 struct StaticGtArgs {
   std::string episode;
   std::string output;
@@ -54,8 +60,7 @@ void RunStaticGtCommand(const StaticGtArgs& args) {
                 {"points", s.points},
                 {"visible_fraction", s.visible_fraction},
                 {"visible_fraction_per_camera", s.visible_fraction_per_camera},
-                {"hidden", {{"outside_image", s.hidden.outside_image}, {"no_depth", s.hidden.no_depth},
-                            {"nearer", s.hidden.nearer}, {"farther", s.hidden.farther}}}},
+                {"hidden", HiddenJson(s.hidden)}},
                SummaryPath(args.summary, args.output));
   fmt::print("wrote {}: {} static points x {} frames, visible {:.1f} %\n", args.output, s.points, s.frames,
              100 * s.visible_fraction);
@@ -72,7 +77,6 @@ struct MovingSceneArgs {
 // source's image files (absolute paths) at the colour image's time, groundtruth.txt holds the identity at every one,
 // intrinsics.yaml the camera's intrinsics.
 void WriteFixedCameraEpisode(const Episode& episode, const fs::path& folder) {
-  const fs::path source_rgb_list = fs::path(episode.path) / "rgb.txt";
   std::ofstream rgb(folder / "rgb.txt"), depth(folder / "depth.txt"), poses(folder / "groundtruth.txt");
   const std::string header = fmt::format("# p4d gt moving-scene of {}: the camera declared fixed\n", episode.path);
   rgb << header << "# timestamp filename\n";
@@ -115,7 +119,8 @@ void RunMovingSceneCommand(const MovingSceneArgs& args) {
   const Episode fixed = OpenEpisode(staging.string());
   nlohmann::json options = OptionsJson(args.options);
   options["frames"] = args.frames;
-  tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(fixed.rig), fs::absolute(output).lexically_normal().string()};
+  tracks.metadata = {P4D_VERSION, CommandLine(), options.dump(), RigToYaml(fixed.rig),
+                     fs::absolute(output).lexically_normal().string()};
   WriteTracks(tracks, (staging / "gt.h5").string());
   const StaticGroundTruthSummary& s = result.summary;
   WriteSummary({{"command", "gt moving-scene"},
@@ -125,8 +130,7 @@ void RunMovingSceneCommand(const MovingSceneArgs& args) {
                 {"frames", s.frames},
                 {"points", s.points},
                 {"visible_fraction", s.visible_fraction},
-                {"hidden", {{"outside_image", s.hidden.outside_image}, {"no_depth", s.hidden.no_depth},
-                            {"nearer", s.hidden.nearer}, {"farther", s.hidden.farther}}}},
+                {"hidden", HiddenJson(s.hidden)}},
                (staging / "gt.summary.json").string());
   fs::remove_all(output);
   fs::rename(staging, output);

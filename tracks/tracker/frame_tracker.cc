@@ -402,7 +402,9 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
   const int windows[2] = {options_.lk_window_px, options_.point_lk_window_px};
   // Following motion: the dense flow's results for points alone (kept where forward-backward consistent).
   std::vector<cv::Point2f> dense(n, kNoPixel), dense_guess;
-  if (options_.follow_motion && !which[1].empty()) DenseFlow(current.grey, view.grey, from[1], which[1], &dense_guess, &dense);
+  if (options_.follow_motion && !which[1].empty()) {
+    DenseFlow(current.grey, view.grey, from[1], which[1], &dense_guess, &dense);
+  }
   // Frame-to-frame flow; a part's results are observed at once (the template matches start where they landed).
   std::vector<cv::Point2f> tracked(n, kNoPixel), starts(n, kNoPixel);
   for (int g = 0; g < 2; ++g) {
