@@ -29,6 +29,8 @@ nlohmann::json TrackerSummaryJson(const TrackerSummary& s) {
           {"unseen_held", s.unseen_held},
           {"rigidity_corrected", s.rigidity_corrected},
           {"filter_restarts", s.filter_restarts},
+          {"followed_observed", s.followed_observed},
+          {"followed_by_neighbours", s.followed_by_neighbours},
           {"parts", s.parts},
           {"kinematic_parts", s.kinematic_parts},
           {"kinematic_part_frames", s.kinematic_part_frames},

@@ -2,6 +2,7 @@
 # kinematics come in through geometry/known_bodies.h, so MuJoCo stays out.
 add_library(p4d_tracker
   flow_baseline.cc
+  follow.cc
   frame_tracker.cc
   neighbour_graph.cc
   normals.cc

@@ -7,6 +7,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/random.h"
+#include "tracks/tracker/follow.h"
 #include "tracks/tracker/neighbour_graph.h"
 
 namespace p4d::tracker {
@@ -32,22 +33,13 @@ constexpr uint64_t kDataSeedStep = 0x51ed27ULL;            // a lost part's data
 constexpr uint64_t kPartSeedStep = 0x9e37ULL;              // ... + this x part
 constexpr size_t kMinRigidityNeighbours = 4;  // the local-rigidity check needs this many seen neighbours
 constexpr double kFlowSigmaPx = 0.5;          // a flow result's error across the ray (besides the poses'), pixels
-// follow_motion: the dense flow's preset (DIS "fast": 4 ms per 640 x 480 frame on one core), the largest
-// forward-backward error of its own results, pixels, and the standard deviations of a point's filter prediction
-// (along the camera's ray) that widen its depth gate.
-constexpr int kDenseFlowPreset = cv::DISOpticalFlow::PRESET_FAST;
-constexpr double kMaxDenseFbErrorPx = 2.0;
-constexpr double kPredictionGateSigmas = 3.0;
-
-// The flow field's displacement at (x, y), bilinear, clamped to the image.
-cv::Point2f SampleFlow(const cv::Mat& flow, const cv::Point2f& at) {
-  const float x = std::clamp(at.x, 0.f, flow.cols - 1.001f), y = std::clamp(at.y, 0.f, flow.rows - 1.001f);
-  const int u = static_cast<int>(x), v = static_cast<int>(y);
-  const float a = x - u, b = y - v;
-  const cv::Vec2f d = (1 - a) * (1 - b) * flow.at<cv::Vec2f>(v, u) + a * (1 - b) * flow.at<cv::Vec2f>(v, u + 1) +
-                      (1 - a) * b * flow.at<cv::Vec2f>(v + 1, u) + a * b * flow.at<cv::Vec2f>(v + 1, u + 1);
-  return {d[0], d[1]};
-}
+// follow_motion (follow.h): a point's depth may change along its camera's ray by at most kFollowMaxStep_m per frame
+// (3 m/s at 30 fps); the neighbours' motion is fitted with inliers within kFollowInlier_m (or 3 medians); a point's
+// candidate neighbours are the nearest kFollowCandidates x follow_neighbours of its class.
+constexpr double kFollowMaxStep_m = 0.1;
+constexpr double kFollowInlier_m = 0.01;
+constexpr int kFollowCandidates = 4;
+constexpr int kFollowClassCodes = 8;  // class codes (2 x label + foreground) below this, per segment
 
 }  // namespace
 
@@ -61,6 +53,7 @@ FrameTracker::FrameTracker(const Episode& episode, const TrackerOptions& options
       num_cameras_(episode.num_cameras()),
       num_frames_(episode.num_frames()) {
   for (int c = 0; c < num_cameras_; ++c) have_masks_ = have_masks_ && episode.has_masks(c);
+  follow_ = options.follow_motion == FollowMode::kOn || (options.follow_motion == FollowMode::kAuto && !have_masks_);
   filter_noise_.acceleration_m = options.point_acceleration_m;
 }
 
@@ -88,7 +81,7 @@ void FrameTracker::SetUpQueries(int num_points, const Tracks* queries) {
   for (int c = 0; c < num_cameras_; ++c) views_[c] = LoadView(episode_, c, query_frame_);
   DepthNoise noise{std::max(options_.depth_noise_floor_m, 0.0), options_.depth_noise_at_1m_m};
   if (options_.depth_noise_at_1m_m < 0) {
-    noise = EstimateDepthNoise(episode_, views_, context_.rays, query_frame_, options_.follow_motion);
+    noise = EstimateDepthNoise(episode_, views_, context_.rays, query_frame_, follow_);
     if (options_.depth_noise_floor_m >= 0) noise.floor_m = options_.depth_noise_floor_m;
   }
   margin_ = {options_.depth_margin_m, options_.depth_margin_rel, noise};
@@ -256,6 +249,7 @@ TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress*
   result_.summary.depth_noise_floor_m = margin_.noise.floor_m;
   BuildModels();
   StartVisibilityAndTemplates();
+  if (follow_) StartFollowing();
 
   ProgressStart(progress, query_frame_ == 0 ? std::string("track") : "track from frame " + std::to_string(query_frame_),
                 num_frames_ - 1);
@@ -292,6 +286,7 @@ void FrameTracker::Step(int t, int next, std::vector<View>* current) {
     FlowCamera(c, t, (*current)[c], upcoming[c], predicted, &observed);
     UpdateKeyframe(c, next, upcoming[c]);
   }
+  if (follow_) FollowPointsAlone(t, *current, upcoming);
   FitParts(next, upcoming, guess, observed);
   UpdatePoints(observed);
   UpdateVisibility(t, next, upcoming);
@@ -327,13 +322,9 @@ bool FrameTracker::Observe(int i, const View& view, const CameraIntrinsics& k, c
   // A part's point is judged against a prediction that may be centimetres off when the part accelerates: its depth
   // only has to be near (the mask check below and the robust fit do the rest).
   const int segment = queries_.segment[i];
-  double margin = part_of_[i] >= 0 && segment > 0 ? std::max(margin_.At(expected), options_.part_depth_gate_m)
-                                                   : margin_.At(expected);
-  // Following motion, a point alone may move along the ray as far as its filter's prediction is uncertain.
-  if (options_.follow_motion && part_of_[i] < 0 && !held_static_[i]) {
-    const Vec3 ray_world = view.world_from_camera.linear() * (view.camera_from_world * predicted[i]).normalized();
-    margin += kPredictionGateSigmas * filters_[i].SigmaAlong(ray_world);
-  }
+  const double margin = part_of_[i] >= 0 && segment > 0
+                            ? std::max(margin_.At(expected), options_.part_depth_gate_m)
+                            : margin_.At(expected);
   if (depth <= 0 || depth < expected - margin) {
     ++summary.occluded;
     return false;
@@ -384,6 +375,7 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
   for (int i = 0; i < n; ++i) {
     if (!Visible(c, t, i) || held_static_[i]) continue;
     if (part_of_[i] >= 0 && parts_[part_of_[i]].body >= 0) continue;  // posed by kinematics
+    if (part_of_[i] < 0 && follow_) continue;  // FollowPointsAlone
     if (part_of_[i] >= 0 && options_.flow_points_per_part > 0 &&
         flowed[part_of_[i]]++ >= options_.flow_points_per_part) {
       continue;
@@ -400,26 +392,10 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
     which[g].push_back(i);
   }
   const int windows[2] = {options_.lk_window_px, options_.point_lk_window_px};
-  // Following motion: the dense flow's results for points alone (kept where forward-backward consistent).
-  std::vector<cv::Point2f> dense(n, kNoPixel), dense_guess;
-  if (options_.follow_motion && !which[1].empty()) {
-    DenseFlow(current.grey, view.grey, from[1], which[1], &dense_guess, &dense);
-  }
   // Frame-to-frame flow; a part's results are observed at once (the template matches start where they landed).
   std::vector<cv::Point2f> tracked(n, kNoPixel), starts(n, kNoPixel);
   for (int g = 0; g < 2; ++g) {
     FlowPoints(current.grey, view.grey, from[g], guess[g], which[g], windows[g], &tracked);
-    if (g == 1 && !dense_guess.empty()) {  // where LK failed from the prediction, again from the dense flow's guess
-      std::vector<cv::Point2f> again_from, again_guess;
-      std::vector<int> again;
-      for (size_t j = 0; j < which[1].size(); ++j) {
-        if (tracked[which[1][j]].x > kNoPixelBelow) continue;
-        again_from.push_back(from[1][j]);
-        again_guess.push_back(dense_guess[j]);
-        again.push_back(which[1][j]);
-      }
-      FlowPoints(current.grey, view.grey, again_from, again_guess, again, windows[g], &tracked);
-    }
     for (size_t j = 0; j < which[g].size(); ++j) {
       const int i = which[g][j];
       if (g == 0 && tracked[i].x > kNoPixelBelow && !Observe(i, view, k, predicted, tracked[i], observed)) {
@@ -448,7 +424,7 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
   for (int i : which[1]) {
     // A point alone: one observation per camera, from the best of its image positions.
     pixel_[c][i] = kNoPixel;
-    for (const cv::Point2f& candidate : {query_match[i], keyframe_match[i], tracked[i], dense[i]}) {
+    for (const cv::Point2f& candidate : {query_match[i], keyframe_match[i], tracked[i]}) {
       if (candidate.x > kNoPixelBelow && Observe(i, view, k, predicted, candidate, observed)) {
         pixel_[c][i] = candidate;
         break;
@@ -456,7 +432,7 @@ void FrameTracker::FlowCamera(int c, int t, const View& current, const View& vie
     }
   }
   for (int i = 0; i < n; ++i) {
-    if (part_of_[i] < 0 && !Visible(c, t, i)) pixel_[c][i] = kNoPixel;
+    if (part_of_[i] < 0 && !follow_ && !Visible(c, t, i)) pixel_[c][i] = kNoPixel;
   }
 }
 
@@ -486,21 +462,94 @@ void FrameTracker::FlowPoints(const cv::Mat& current, const cv::Mat& upcoming, c
   }
 }
 
-void FrameTracker::DenseFlow(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
-                             const std::vector<int>& which, std::vector<cv::Point2f>* guess,
-                             std::vector<cv::Point2f>* consistent) {
-  cv::Mat forward, backward;
-  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(kDenseFlowPreset);
-  dis->calc(current, upcoming, forward);
-  dis->calc(upcoming, current, backward);
-  guess->resize(from.size());
-  for (size_t j = 0; j < from.size(); ++j) {
-    const cv::Point2f to = from[j] + SampleFlow(forward, from[j]);
-    (*guess)[j] = to;
-    const cv::Point2f returned = to + SampleFlow(backward, to);
-    const bool inside = to.x >= 0 && to.y >= 0 && to.x <= forward.cols - 1 && to.y <= forward.rows - 1;
-    if (inside && std::hypot(returned.x - from[j].x, returned.y - from[j].y) <= kMaxDenseFbErrorPx) {
-      (*consistent)[which[j]] = to;
+// follow_motion: each point alone's candidate neighbours, the others of its class (and segment, where known)
+// nearest at the query frame.
+void FrameTracker::StartFollowing() {
+  const int n = queries_.size();
+  std::vector<int> group(n, -1);
+  for (int i = 0; i < n; ++i) {
+    if (held_static_[i] || part_of_[i] >= 0) continue;
+    const int code = 2 * queries_.label[i] + (queries_.foreground[i] ? 1 : 0);
+    group[i] = (queries_.segment[i] + 1) * kFollowClassCodes + code;
+  }
+  follow_candidates_ = NearestInGroup(queries_.point, group, kFollowCandidates * options_.follow_neighbours);
+  followed_ = position_;
+  follow_residual_.assign(n, 0);
+}
+
+bool FrameTracker::Followed(int i) const { return follow_ && part_of_[i] < 0 && !held_static_[i]; }
+
+void FrameTracker::FollowInCamera(int c, int t, const View& current, const View& upcoming, std::vector<Vec3>* sum,
+                                  std::vector<int>* count, std::vector<cv::Point2f>* landed) {
+  const CameraIntrinsics& k = episode_.rig.cameras[c].intrinsics;
+  bool any = false;
+  for (int i = 0; i < queries_.size() && !any; ++i) any = Followed(i) && Visible(c, t, i);
+  if (!any) return;  // no flow to compute
+  const FollowFlow flow = ComputeFollowFlow(current.grey, upcoming.grey);
+  for (int i = 0; i < queries_.size(); ++i) {
+    if (!Followed(i) || !Visible(c, t, i)) continue;  // where hidden, its pixel shows something else
+    const Vec3 p = current.camera_from_world * position_[i];
+    if (p.z() <= 0) continue;
+    // From where this camera's flow left it (sub-pixel, its own image), else from its position's projection.
+    cv::Point2f from = pixel_[c][i];
+    if (from.x < 0 || from.y < 0) {
+      const Eigen::Vector2d px = k.Project(p);
+      from = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+    }
+    cv::Point2f to;
+    if (!FollowPixel(flow, from, options_.follow_min_texture, options_.follow_fb_error_px, &to)) continue;
+    // The depth where it lands, unless that straddles a depth edge (which side it is on is unknown).
+    const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
+    bool on_edge = false;
+    DepthNear(upcoming, u, v, 0, options_.edge_jump_rel, &on_edge);
+    const double depth = upcoming.depth_m(u, v);
+    Vec3 ray;
+    if (on_edge || depth <= 0 || std::abs(depth - p.z()) > kFollowMaxStep_m || !k.PixelToRay({to.x, to.y}, &ray)) {
+      continue;
+    }
+    (*sum)[i] += upcoming.world_from_camera * (depth * ray);
+    ++(*count)[i];
+    (*landed)[i] = to;
+  }
+}
+
+void FrameTracker::FollowPointsAlone(int t, const std::vector<View>& current, const std::vector<View>& upcoming) {
+  const int n = queries_.size();
+  std::vector<Vec3> sum(n, Vec3::Zero());
+  std::vector<int> count(n, 0);
+  std::vector<std::vector<cv::Point2f>> landed(num_cameras_, std::vector<cv::Point2f>(n, kNoPixel));
+  for (int c = 0; c < num_cameras_; ++c) FollowInCamera(c, t, current[c], upcoming[c], &sum, &count, &landed[c]);
+  std::vector<bool> observed(n, false);
+  std::vector<Vec3> own = position_;
+  for (int i = 0; i < n; ++i) {
+    if (count[i] == 0) continue;
+    own[i] = sum[i] / count[i];
+    observed[i] = true;
+  }
+  followed_ = own;
+  TrackerSummary& summary = result_.summary;
+  for (int i = 0; i < n; ++i) {
+    if (!Followed(i)) continue;
+    Vec3 moved;
+    follow_residual_[i] = 0;
+    if (!NeighbourMotion(follow_candidates_[i], queries_.point, own, observed, options_.follow_neighbours,
+                         kFollowInlier_m, options_.min_part_spread_m, queries_.point[i], &moved,
+                         &follow_residual_[i])) {
+      observed[i] ? ++summary.followed_observed : ++summary.unseen_held;
+      continue;
+    }
+    if (observed[i] && (moved - own[i]).norm() <= options_.follow_rigidity_m) {
+      follow_residual_[i] = 0;  // on its own depth
+      ++summary.followed_observed;
+      continue;
+    }
+    observed[i] ? ++summary.rigidity_corrected : ++summary.followed_by_neighbours;
+    followed_[i] = moved;
+    for (int c = 0; c < num_cameras_; ++c) landed[c][i] = kNoPixel;  // its image positions were wrong
+  }
+  for (int c = 0; c < num_cameras_; ++c) {
+    for (int i = 0; i < n; ++i) {
+      if (Followed(i)) pixel_[c][i] = landed[c][i];
     }
   }
 }
@@ -651,6 +700,8 @@ void FrameTracker::UpdatePoints(const Observations& observed) {
     } else if (part_of_[i] >= 0) {
       updated[i] = parts_[part_of_[i]].pose * queries_.point[i];
       seen[i] = true;
+    } else if (Followed(i)) {
+      updated[i] = followed_[i];
     } else if (!observed[i].empty()) {
       for (const PointObservation& o : observed[i]) {
         if (!filters_[i].Update(o)) ++result_.summary.filter_restarts;
@@ -664,7 +715,7 @@ void FrameTracker::UpdatePoints(const Observations& observed) {
   // measured worse everywhere: on real depth their steps are noise and it random-walked, real sequence with the
   // static prior off 3D-AJ 25.3 against 31.1 held; also on renders, points alone: pick 57.2 / 57.6, drawer 46.1 /
   // 46.8, sensor-like pick 54.4 / 56.1.)
-  for (int i = 0; i < n; ++i) result_.summary.unseen_held += seen[i] ? 0 : 1;
+  for (int i = 0; i < n; ++i) result_.summary.unseen_held += seen[i] || Followed(i) ? 0 : 1;
   for (int i = 0; i < n; ++i) {
     if (!held_static_[i] && part_of_[i] < 0 && (updated[i] - filters_[i].position()).norm() > 0) {
       filters_[i].Reset(updated[i], updated[i] - position_[i]);  // moved by its neighbours
@@ -704,9 +755,16 @@ void FrameTracker::UpdateVisibility(int t, int next, const std::vector<View>& up
     for (int i = 0; i < n; ++i) {
       int verdict =
           VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], margin_, options_.edge_jump_rel);
-      // Following motion, a point alone that this camera's flow observed (pixel_ holds where) is visible in it.
-      const bool observed_here = part_of_[i] < 0 && !held_static_[i] && pixel_[c][i].x > kNoPixelBelow;
-      if (options_.follow_motion && observed_here) verdict = 1;
+      // A followed point: visible where it lands on depth that agrees with it, hidden elsewhere (no depth included).
+      // A followed point: hidden where there is no depth; the margin widens by how far its neighbours were from
+      // moving rigidly (its position is that uncertain where they moved it).
+      if (Followed(i)) {
+        DepthMargin widened = margin_;
+        widened.margin_m += follow_residual_[i];
+        verdict = std::max(VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], widened,
+                                     options_.edge_jump_rel),
+                           0);
+      }
       Visible(c, next, i) = verdict < 0 ? Visible(c, t, i) : static_cast<uint8_t>(verdict);
       if (Visible(c, next, i) && !Visible(c, t, i) && !held_static_[i]) ++result_.summary.reacquired;
     }

@@ -73,10 +73,14 @@ class FrameTracker {
   void MatchTemplates(const cv::Mat& image, const std::vector<cv::Point2f>& pixels, const cv::Mat& upcoming,
                       const std::vector<int>& which, const std::vector<cv::Point2f>& starts, int window_px,
                       std::vector<cv::Point2f>* matched);
-  // follow_motion: DIS dense flow from the current to the upcoming image; for points `which` at `from`, their
-  // displaced pixels into `guess` (in order) and, where forward-backward consistent, into `consistent` (per query).
-  void DenseFlow(const cv::Mat& current, const cv::Mat& upcoming, const std::vector<cv::Point2f>& from,
-                 const std::vector<int>& which, std::vector<cv::Point2f>* guess, std::vector<cv::Point2f>* consistent);
+  // follow_motion (follow.h): the points alone moved by dense flow and depth where textured, by their neighbours'
+  // rigid motion elsewhere, into followed_.
+  void FollowPointsAlone(int t, const std::vector<View>& current, const std::vector<View>& upcoming);
+  // ... one camera's observations of them: sums of their lifted landing points, and how many.
+  void FollowInCamera(int c, int t, const View& current, const View& upcoming, std::vector<Vec3>* sum,
+                      std::vector<int>* count, std::vector<cv::Point2f>* landed);
+  void StartFollowing();
+  bool Followed(int i) const;  // a point alone, following the image
   void StartKeyframes();
   void UpdateKeyframe(int c, int next, const View& upcoming);
   void FitParts(int next, const std::vector<View>& upcoming, const std::vector<Eigen::Isometry3d>& guess,
@@ -101,6 +105,7 @@ class FrameTracker {
   const int num_cameras_, num_frames_;
   bool have_masks_ = true;  // every camera has masks
   bool given_queries_ = false;
+  bool follow_ = false;      // points alone follow the image (TrackerOptions::follow_motion resolved)
 
   std::vector<View> views_;  // the query frame's
   DepthMargin margin_;
@@ -114,6 +119,10 @@ class FrameTracker {
   std::vector<Vec3> query_normal_;
   std::vector<Vec3> position_;                // current positions
   std::vector<PointFilter> filters_;          // per query tracked alone: its position filtered over the frames
+  // follow_motion: per point alone, the others of its class nearest at the query frame, and where it was followed to.
+  std::vector<std::vector<int>> follow_candidates_;
+  std::vector<Vec3> followed_;
+  std::vector<double> follow_residual_;  // ... and how far its neighbours were from moving rigidly, metres
   PointFilterNoise filter_noise_;
   std::vector<cv::Mat> template_image_;       // per camera: the query frame's grey image
   std::vector<std::vector<cv::Point2f>> template_pixel_;  // per camera and query; (-1, -1) = not visible there

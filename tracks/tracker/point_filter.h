@@ -41,10 +41,6 @@ class PointFilter {
   void Reset(const Vec3& position, const Vec3& velocity);
 
   Vec3 position() const { return state_.head<3>(); }
-  // The position's standard deviation along the unit direction `direction`, metres (after Predict: the prediction's).
-  double SigmaAlong(const Vec3& direction) const {
-    return std::sqrt(std::max(0.0, direction.dot(covariance_.topLeftCorner<3, 3>() * direction)));
-  }
   Vec3 velocity() const { return state_.tail<3>(); }
 
  private:

@@ -33,6 +33,8 @@ void MergeCounts(const TrackerSummary& g, TrackerSummary* s) {
   s->unseen_held += g.unseen_held;
   s->rigidity_corrected += g.rigidity_corrected;
   s->filter_restarts += g.filter_restarts;
+  s->followed_observed += g.followed_observed;
+  s->followed_by_neighbours += g.followed_by_neighbours;
   s->parts = std::max(s->parts, g.parts);
   s->kinematic_parts = std::max(s->kinematic_parts, g.kinematic_parts);
   s->kinematic_part_frames += g.kinematic_part_frames;

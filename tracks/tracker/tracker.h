@@ -26,10 +26,12 @@
 // position's projection, which the poses' error would shift), is lifted with the depth and fused by a
 // constant-velocity Kalman filter per point that averages the depth noise (point_filter.h); a local-rigidity
 // correction against their neighbours in the query points' Delaunay graph (CGAL); when no camera sees them they
-// stay where they were; with follow_motion, dense flow (DIS) guides them where Lucas-Kanade fails, their depth gate
-// widens with their filter's uncertainty, a camera's observation makes them visible in it, and the depth noise is
-// at least the sensor's quantisation (where the scene moves, still surfaces are few). Background queries (mask 0) stay still in the world, also when cameras move (their per-frame poses are
-// known).
+// stay where they were. With follow_motion (a fixed camera before a moving scene) they follow the image instead:
+// dense flow (DIS) moves each textured point, lifted with the depth where it lands; the rigid motion of the nearest
+// observed points from the query frame moves the others and replaces observations that slipped; visible where the
+// point lands on depth that agrees with it (follow.h); the depth noise is at least the sensor's quantisation (where
+// the scene moves, still surfaces are few). Background queries (mask 0) stay still in the world, also when cameras
+// move (their per-frame poses are known).
 // Visibility, per camera and frame, is geometric: the point faces the camera (normal from the query-frame depth,
 // rotating with its part), projects inside the image onto its own mask value, and onto depth that matches the
 // point's tangent plane along the pixel's ray within depth_margin_m + depth_margin_rel x z + 3 sigma(z), where
@@ -64,6 +66,9 @@ namespace p4d {
 // episode's per-body masks, SAM-like per-object masks); kNone = every point is tracked alone; kAuto = kMasks when
 // every camera has masks and the episode has a masks.yaml naming its mask values, else kNone.
 enum class PartsMode { kAuto, kMasks, kNone };
+// Whether points tracked alone follow image motion (follow.h): kAuto = where the episode has no masks (every point is
+// then alone; with masks the parts carry the motion), kOn, kOff.
+enum class FollowMode { kAuto, kOn, kOff };
 
 struct TrackerOptions {
   int num_points = 1024;
@@ -111,12 +116,22 @@ struct TrackerOptions {
   // surface moves differently when the camera moves (measured: real sequence 36.9 -> 43.1 3D-AJ from 15 to 9 px,
   // render points alone pick 57.7 -> 62.6; parts lose with it, 82.4 -> 82.0 on the pick).
   int point_lk_window_px = 9;
-  // Points tracked alone follow the image where the poses do not explain its motion (a fixed camera before a moving
-  // scene, without masks): dense optical flow (DIS) guides them where Lucas-Kanade fails, their depth gate widens with
-  // their filter's uncertainty, and a point a camera's flow observed is visible there. Off by default: measured, it
-  // lifts the moving-scene benchmark from 3D-AJ 6.7 to 29 but costs the real sequence with its poses (43.1 -> 32)
-  // and points alone on renders (61.1 -> 55.7 on the pick) — docs/benchmarks.md.
-  bool follow_motion = false;
+  // Points tracked alone follow the image (tracks/tracker/follow.h): by default where the episode has no masks. On
+  // the moving-scene benchmark (a fixed camera before a moving scene) it lifts 3D-AJ from 6.7 to 61 (naive flow
+  // 29.4); with the real poses and the static prior off 43.1 -> 50.5; points alone on renders (--parts none) pick
+  // 62.6 -> 68.7, drawer 47.6 -> 51.6. With masks the parts carry the motion and following the few points alone
+  // costs (pick 82.4 -> 81.0, with the robot model 90.5 -> 88.1), so auto leaves them as they were.
+  FollowMode follow_motion = FollowMode::kAuto;
+  // follow_motion: a point is observed where the smaller eigenvalue of its 15-pixel structure tensor (OpenCV's
+  // cornerMinEigenVal, grey levels / 255 squared, as Lucas-Kanade's minEigThreshold) reaches follow_min_texture and
+  // the dense flow returns within follow_fb_error_px; otherwise it takes the rigid motion of its follow_neighbours
+  // nearest observed points (same class), as does an observation farther than follow_rigidity_m from that motion.
+  // Measured on the moving-scene benchmark: texture 2e-5 / 1e-4 / 2e-4 -> 3D-AJ 51.7 / 56.2 / 56.5 (earlier
+  // variant); neighbours 32 / 64 / 128 -> 53.0 / 57.1 / 57.4; rigidity 0.04 / 0.01 / 0.005 m -> 57.0 / 59.1 / 61.0.
+  double follow_min_texture = 1e-4;
+  double follow_fb_error_px = 0.35;
+  int follow_neighbours = 128;
+  double follow_rigidity_m = 0.005;
   PartsMode parts = PartsMode::kAuto;
   int flow_points_per_part = 32;
   // A part's flow result is kept when its depth is within part_depth_gate_m of the prediction's (or the depth
@@ -192,9 +207,21 @@ void TrackerOptions::VisitFields(Visit&& visit) {
                       "Points tracked alone: the velocity change a point may make per frame (the filter's process "
                       "noise; smaller averages the depth noise more, larger follows sudden motion sooner), metres per "
                       "frame, > 0", Above(0)});
-  visit(Field<bool>{"follow_motion", &follow_motion,
-                    "Points tracked alone follow image motion the poses do not explain: dense flow (DIS) where "
-                    "Lucas-Kanade fails, a depth gate widened by their filter's uncertainty, visible where observed"});
+  visit(EnumField<FollowMode>{"follow_motion", &follow_motion,
+                              "Points tracked alone follow the image (dense flow and depth where textured, their "
+                              "neighbours' rigid motion elsewhere): auto (where the episode has no masks), on, off",
+                              {{"auto", FollowMode::kAuto}, {"on", FollowMode::kOn}, {"off", FollowMode::kOff}}});
+  visit(Field<double>{"follow_min_texture", &follow_min_texture,
+                      "follow_motion: a point is observed where its structure tensor's smaller eigenvalue (15 px "
+                      "window) reaches this, >= 0", AtLeast(0)});
+  visit(Field<double>{"follow_fb_error_px", &follow_fb_error_px,
+                      "follow_motion: dense flow's forward-backward error limit, pixels, > 0", Above(0)});
+  visit(Field<int>{"follow_neighbours", &follow_neighbours,
+                   "follow_motion: observed neighbours whose rigid motion moves the unobserved, [3, 10000]",
+                   Between(3, 10000)});
+  visit(Field<double>{"follow_rigidity_m", &follow_rigidity_m,
+                      "follow_motion: an observation farther than this from its neighbours' rigid motion takes it, "
+                      "metres, > 0", Above(0)});
   visit(EnumField<PartsMode>{"parts", &parts,
                              "Rigid parts: masks (each mask value is one rigid body), none (points alone), auto "
                              "(masks when every camera has masks and the episode a masks.yaml)",
@@ -240,6 +267,10 @@ struct TrackerSummary {
   int64_t unseen_held = 0;        // (frame, point) pairs of points alone no camera observed: kept where they were
   int64_t rigidity_corrected = 0; // (frame, point) updates replaced by their neighbours' rigid motion
   int64_t filter_restarts = 0;    // (frame, point) observations of points alone outside their filter's gate
+  // follow_motion: (frame, point) pairs of points alone observed by dense flow and depth (and kept), and moved by
+  // their neighbours' rigid motion instead (unobserved; observations that slipped count as rigidity_corrected).
+  int64_t followed_observed = 0;
+  int64_t followed_by_neighbours = 0;
   int parts = 0;                  // rigid parts (mask values with foreground queries)
   int kinematic_parts = 0;        // parts posed by the robot model's kinematics (TrackerInput::robot)
   int64_t kinematic_part_frames = 0;
