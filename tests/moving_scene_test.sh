@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The moving-scene benchmark (`p4d gt moving-scene`, docs/benchmarks.md "Where the scene moves"): the real Kinect
 # sequence of ../shared/data with its camera declared fixed, so that the static scene moves through the images as the
-# hand-held camera moved; the tracker, with and without --follow-motion, against the naive flow baseline of the same
-# run. Skipped without ../shared/data. Usage: tests/moving_scene_test.sh PATH_TO_P4D
+# hand-held camera moved; the tracker (which follows the image where there are no masks) and the tracker holding
+# points still (--follow-motion off) against the naive flow baseline of the same run; the whole part; a later window.
+# Skipped without ../shared/data. Usage: tests/moving_scene_test.sh PATH_TO_P4D
 set -uo pipefail
 p4d=$1
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -55,25 +56,83 @@ section track
 if [ -d "$tum" ]; then
   must "$p4d" track "$moving" --queries "$moving/gt.h5" -o "$tmp/default.h5" >/dev/null 2>&1
   must "$p4d" eval --gt "$moving/gt.h5" --pred "$tmp/default.h5" --summary "$tmp/default.json" >/dev/null 2>&1
-  must "$p4d" track "$moving" --queries "$moving/gt.h5" --follow-motion -o "$tmp/follow.h5" >/dev/null 2>&1
-  must "$p4d" eval --gt "$moving/gt.h5" --pred "$tmp/follow.h5" --summary "$tmp/follow.json" >/dev/null 2>&1
+  must "$p4d" track "$moving" --queries "$moving/gt.h5" --follow-motion off -o "$tmp/still.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt "$moving/gt.h5" --pred "$tmp/still.h5" --summary "$tmp/still.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$moving/gt.h5" --baseline flow --summary "$tmp/flow.json" >/dev/null 2>&1
-  check "moving scene, 50 frames: naive flow 3D-AJ 29.4 / OA 77.0; p4d track 6.7 / 40.1 (holds still); --follow-motion 29.3 / 69.9" \
+  check "moving scene, 50 frames: p4d track (follows: no masks) 3D-AJ 60.9 / OA 89.6; naive flow 29.4 / 77.0; --follow-motion off 6.7 / 40.1 (holds still)" \
     /usr/bin/python3 -c "
 import json, sys
 m = [json.load(open(p))['camera_mean'] for p in sys.argv[1:]]
-expected = [(0.0669, 0.4010), (0.2926, 0.6988), (0.2941, 0.7700)]
+expected = [(0.6094, 0.8958), (0.2941, 0.7700), (0.0669, 0.4010)]
 for got, (aj, oa) in zip(m, expected):
     assert abs(got['average_jaccard'] - aj) < 0.005 and abs(got['occlusion_accuracy'] - oa) < 0.005, (got, aj, oa)
-" "$tmp/default.json" "$tmp/follow.json" "$tmp/flow.json"
-  check "track --follow-motion: the depth noise is the Kinect's quantisation (0.86 mm x z^2), not the collapsed 5e-9 m" \
+" "$tmp/default.json" "$tmp/flow.json" "$tmp/still.json"
+  check "moving scene: the goals of issue 24 — 3D-AJ >= 60 and >= naive + 25, OA >= 88" \
+    /usr/bin/python3 -c "
+import json, sys
+ours, naive = [json.load(open(p))['camera_mean'] for p in sys.argv[1:]]
+assert ours['average_jaccard'] >= 0.60 and ours['average_jaccard'] >= naive['average_jaccard'] + 0.25, (ours, naive)
+assert ours['occlusion_accuracy'] >= 0.88, ours
+" "$tmp/default.json" "$tmp/flow.json"
+  check "track: points followed by flow and depth where textured, by their neighbours elsewhere; the depth noise is the Kinect's quantisation (0.86 mm x z^2), not the collapsed 5e-9 m" \
     /usr/bin/python3 -c "
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert abs(s['depth_noise_at_1m_m'] - 0.00086) < 0.00005, s['depth_noise_at_1m_m']
-" "$tmp/follow.summary.json"
+assert 3000 < s['followed_observed'] < 3400 and 8200 < s['followed_by_neighbours'] < 8800, s
+assert s['unseen_held'] == 0, s['unseen_held']
+" "$tmp/default.summary.json"
 else
   skip "the tracker on the moving scene" "$tum is absent"
+fi
+
+# ---- the whole shared part (123 frames): drift per 30 frames ----
+section whole
+if [ -d "$tum" ]; then
+  must "$p4d" gt moving-scene "$tum" -o "$tmp/whole" >/dev/null 2>&1
+  must "$p4d" track "$tmp/whole" --queries "$tmp/whole/gt.h5" -o "$tmp/whole.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/whole/gt.h5" --pred "$tmp/whole.h5" --summary "$tmp/whole.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/whole/gt.h5" --baseline flow --summary "$tmp/whole_flow.json" >/dev/null 2>&1
+  check "moving scene, 123 frames: 3D-AJ 50.3 / OA 90.3 against naive flow 21.9 / 77.9; drift 4 / 7 / 15 / 23 mm at frames 30 / 60 / 90 / 120" \
+    /usr/bin/python3 -c "
+import json, sys, h5py
+import numpy as np
+ours, naive = [json.load(open(p))['camera_mean'] for p in sys.argv[1:3]]
+assert abs(ours['average_jaccard'] - 0.5028) < 0.005 and abs(ours['occlusion_accuracy'] - 0.9029) < 0.005, ours
+assert abs(naive['average_jaccard'] - 0.2190) < 0.005 and abs(naive['occlusion_accuracy'] - 0.7789) < 0.005, naive
+g = h5py.File(sys.argv[3], 'r')
+gt, visible = g['points'][:], g['visible'][:].astype(bool)
+error = np.linalg.norm(h5py.File(sys.argv[4], 'r')['points'][:] - gt, axis=-1)
+drift = [np.median(error[t][visible[t]]) for t in (30, 60, 90, 120)]
+assert all(abs(d - e) < 0.002 for d, e in zip(drift, (0.004, 0.007, 0.015, 0.023))), drift
+" "$tmp/whole.json" "$tmp/whole_flow.json" "$tmp/whole/gt.h5" "$tmp/whole.h5"
+else
+  skip "the tracker on the whole moving scene" "$tum is absent"
+fi
+
+# ---- another window of the same footage (frames 60-109): the gain is not one excerpt's ----
+section window
+if [ -d "$tum" ]; then
+  mkdir -p "$tmp/later"
+  ln -s "$(cd "$tum" && pwd)/rgb" "$tmp/later/rgb"
+  ln -s "$(cd "$tum" && pwd)/depth" "$tmp/later/depth"
+  cp "$tum/groundtruth.txt" "$tmp/later/"
+  for list in rgb depth; do
+    (grep '^#' "$tum/$list.txt"; grep -v '^#' "$tum/$list.txt" | tail -n +61) >"$tmp/later/$list.txt"
+  done
+  must "$p4d" gt moving-scene "$tmp/later" --frames 50 -o "$tmp/later50" >/dev/null 2>&1
+  must "$p4d" track "$tmp/later50" --queries "$tmp/later50/gt.h5" -o "$tmp/later.h5" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/later50/gt.h5" --pred "$tmp/later.h5" --summary "$tmp/later.json" >/dev/null 2>&1
+  must "$p4d" eval --gt "$tmp/later50/gt.h5" --baseline flow --summary "$tmp/later_flow.json" >/dev/null 2>&1
+  check "moving scene, frames 60-109: 3D-AJ 42.2 / OA 86.8 against naive flow 26.7 / 77.1" \
+    /usr/bin/python3 -c "
+import json, sys
+ours, naive = [json.load(open(p))['camera_mean'] for p in sys.argv[1:]]
+assert abs(ours['average_jaccard'] - 0.422) < 0.005 and abs(ours['occlusion_accuracy'] - 0.868) < 0.005, ours
+assert abs(naive['average_jaccard'] - 0.2666) < 0.005 and abs(naive['occlusion_accuracy'] - 0.7709) < 0.005, naive
+" "$tmp/later.json" "$tmp/later_flow.json"
+else
+  skip "the tracker on a later window of the moving scene" "$tum is absent"
 fi
 
 # ---- bad input: one line, exit 2, nothing written ----

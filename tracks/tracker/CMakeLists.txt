@@ -20,5 +20,5 @@ target_include_directories(p4d_tracker SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 p4d_add_test(tracker_test
   SOURCES tracker_test.cc neighbour_graph_test.cc part_fit_test.cc visibility_test.cc queries_test.cc
-    point_filter_test.cc
+    point_filter_test.cc follow_test.cc
   LIBS p4d_tracker ${OpenCV_LIBS})
