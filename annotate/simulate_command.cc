@@ -82,7 +82,8 @@ void RunRender(const RenderArgs& args) {
                          {"camera_moving", summary.camera_moving},
                          {"depth_valid_fraction", summary.depth_valid_fraction},
                          {"ms_per_render", summary.ms_per_render},
-                         {"sensor_model", args.options.sensor.enabled()}};
+                         {"sensor_model", args.options.sensor.enabled()},
+                         {"png_compression", args.options.png.png_compression}};
   WriteSummary(json, args.summary.empty() ? (fs::path(args.output) / "render_summary.json").string() : args.summary);
   fmt::print("wrote episode {} ({} x {}, {}x{}; {} rendered now, {:.1f} ms per view)\n",
              args.output, Count(summary.cameras.size(), "camera"), Count(summary.num_frames, "frame"), args.options.render.width,

@@ -19,10 +19,12 @@ namespace {
 struct SynthArgs {
   std::string output;
   SyntheticSceneOptions options;
+  PngOptions png;  // how the frames are written: not the scene (nor synth_options.json, nor gt_tracks.h5's metadata)
 };
 
 void RunSynth(const SynthArgs& args) {
   args.options.Check();
+  args.png.Check();
   const nlohmann::json options = OptionsJson(args.options);
   const fs::path folder(args.output);
   const fs::path stamp = folder / "synth_options.json";
@@ -43,7 +45,7 @@ void RunSynth(const SynthArgs& args) {
 
   const SyntheticScene scene(args.options);
   ProgressBar progress;
-  WriteSyntheticEpisode(scene, folder.string(), &progress);
+  WriteSyntheticEpisode(scene, folder.string(), &progress, args.png.png_compression);
 
   Tracks tracks = Tracks::Zeros(scene.num_frames(), args.options.num_track_points);
   scene.GroundTruth(&tracks.points, &tracks.visible_per_camera, &tracks.label);
@@ -72,6 +74,7 @@ void AddSynthCommand(CLI::App* app) {
                                                "as an episode with exact ground-truth tracks (gt_tracks.h5).");
   sub->add_option("OUTPUT", args->output, "Output episode folder (new, or one to resume)")->required();
   AddOptionFlags(sub, &args->options);
+  AddOptionFlags(sub, &args->png);
   sub->callback([args] { RunSynth(*args); });
 }
 

@@ -4,6 +4,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/option_flags.h"
 #include "calib/target.h"
 #include "core/error.h"
 #include "geometry/image.h"
@@ -15,13 +16,15 @@ struct TargetArgs {
   std::string target;
   std::string output;
   double pixels_per_m = 4000;
+  PngOptions png;
 };
 
 void RunTarget(const TargetArgs& args) {
+  args.png.Check();
   const CalibrationTarget target = ReadTarget(args.target);
   CheckOutputFile("-o", args.output, {args.target});
   const ColorImage image = DrawTarget(target, args.pixels_per_m);
-  SaveColorPng(image, args.output);
+  SaveColorPng(image, args.output, args.png.png_compression);
   const Eigen::Vector2d size = target.DrawnSize();
   Log("target", fmt::format("{} x {} px ({:.4f} x {:.4f} m at {} px/m) -> {}", image.width, image.height, size.x(),
                             size.y(), args.pixels_per_m, args.output));
@@ -39,6 +42,7 @@ void AddTargetCommand(CLI::App* app) {
   sub->add_option("--pixels-per-m", args->pixels_per_m,
                   "Drawing scale, pixels per metre; every tag bit, gap and margin must be whole pixels")
       ->capture_default_str();
+  AddOptionFlags(sub, &args->png);
   sub->callback([args] { RunTarget(*args); });
 }
 

@@ -117,7 +117,9 @@ std::vector<T> CopyPixels(const cv::Mat& image) {
   return data;
 }
 
-void Save(const cv::Mat& image, const std::string& path, int compression = kPngCompressionSmallest) {
+void Save(const cv::Mat& image, const std::string& path, int compression) {
+  P4D_CHECK(compression >= kPngCompressionStored && compression <= kPngCompressionSmallest,
+            "PNG compression level out of range");
   std::vector<uchar> bytes;
   if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, compression})) {
     throw InputError(path, "image", "an encodable image", DescribeMat(image));
@@ -184,15 +186,17 @@ LabelImage LoadLabelImage(const std::string& path) {
   return result;
 }
 
-void SaveDepthPng(const DepthImage& image, const std::string& path) {
-  Save(cv::Mat(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data())), path);
+void PngOptions::Check() const { CheckFields(*this, "PngOptions"); }
+
+void SaveDepthPng(const DepthImage& image, const std::string& path, int compression) {
+  Save(cv::Mat(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data())), path, compression);
 }
 
-void SaveColorPng(const ColorImage& image, const std::string& path) {
+void SaveColorPng(const ColorImage& image, const std::string& path, int compression) {
   cv::Mat bgr;
   cv::cvtColor(cv::Mat(image.height, image.width, CV_8UC3, const_cast<uint8_t*>(image.rgb.data())), bgr,
                cv::COLOR_RGB2BGR);
-  Save(bgr, path);
+  Save(bgr, path, compression);
 }
 
 void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality) {

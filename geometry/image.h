@@ -6,12 +6,33 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
+
 namespace p4d {
 
-// PNG compression levels (zlib, lossless either way): 9 keeps the committed samples small; 1 writes per-frame outputs
-// (segmentation masks) several times faster at a slightly larger size.
-constexpr int kPngCompressionSmallest = 9;
+// PNG compression levels (zlib's; lossless at every level: the decoded pixels are the same, only the size and the
+// time to write differ). 1 is what P4D writes by default (a 640x480 RGB frame in ~15 ms against ~410 ms at 9, for
+// files ~12 % larger); 9 keeps the committed samples small (samples/regenerate.sh passes --png-compression 9).
+constexpr int kPngCompressionStored = 0;
 constexpr int kPngCompressionFast = 1;
+constexpr int kPngCompressionSmallest = 9;
+constexpr int kPngCompressionDefault = kPngCompressionFast;
+
+// How P4D writes PNGs: the one field every command that writes frames or masks takes (import rosbag, simulate
+// render, synth, target), flattened into its options (`--png-compression`, JSON key `png_compression`).
+struct PngOptions {
+  int png_compression = kPngCompressionDefault;  // zlib level of written PNGs, [0, 9] (0 = stored, 9 = smallest)
+
+  template <typename Visit>
+  void VisitFields(Visit&& visit) {
+    visit(Field<int>{"png_compression", &png_compression,
+                     "zlib level of the PNGs written, [0, 9]: 1 (default) writes fastest, 9 smallest (~12 % smaller, "
+                     "~25x slower), 0 stores; the decoded pixels are the same at every level",
+                     Between(kPngCompressionStored, kPngCompressionSmallest)});
+  }
+  // Throws InputError "PngOptions.png_compression = <value> (must be in [0, 9])".
+  void Check() const;
+};
 
 // 16-bit depth in sensor units (multiply by the camera's depth_scale_m for metres); 0 means no depth.
 struct DepthImage {
@@ -49,10 +70,11 @@ ColorImage LoadColorImage(const std::string& path);  // 8-bit grey, RGB or RGBA 
 LabelImage LoadLabelImage(const std::string& path);  // 8- or 16-bit single channel
 GreyImage LoadGreyImage(const std::string& path);    // any 8-bit image as luma (JPEG: the decoded Y channel)
 
-// Writers (PNG, atomically via AtomicFile). Used by the sample generator and by tests.
-void SaveDepthPng(const DepthImage& image, const std::string& path);
-void SaveColorPng(const ColorImage& image, const std::string& path);
-void SaveLabelPng(const LabelImage& image, const std::string& path, int compression = kPngCompressionSmallest);
+// Writers (PNG at zlib level `compression` in [0, 9], atomically via AtomicFile; the same bytes for the same image
+// and level).
+void SaveDepthPng(const DepthImage& image, const std::string& path, int compression = kPngCompressionDefault);
+void SaveColorPng(const ColorImage& image, const std::string& path, int compression = kPngCompressionDefault);
+void SaveLabelPng(const LabelImage& image, const std::string& path, int compression = kPngCompressionDefault);
 // Baseline JPEG at `quality` in [1, 100] (OpenCV's libjpeg: the same bytes for the same input).
 void SaveColorJpeg(const ColorImage& image, const std::string& path, int quality);
 

@@ -246,7 +246,8 @@ printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\nmasks = segment\n'
 must "$p4d" batch "$tmp/libero.hdf5" -o "$tmp/lbout" --annotate-options "$tmp/libero.ini" \
   --simulate-options "$tmp/replay.ini" >/dev/null 2>&1
 check "batch over a LIBERO-layout file: the demo rendered at its cameras (front, left, right) and 320x240, the sample's depth exactly, then annotated" \
-  bash -c 'for c in front left right; do cmp -s "samples/tabletop_pick/$c/depth/000030.png" \
+  bash -c 'for c in front left right; do
+    same_pixels "samples/tabletop_pick/$c/depth/000030.png" \
     "$1/lbout/libero/demo_0/episode/$c/depth/000030.png" || { echo "$c depth differs"; exit 1; }; done &&
     python3 -c "
 import json, sys

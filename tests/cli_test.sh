@@ -110,12 +110,21 @@ PY
 must "$p4d" eval --gt "$tmp/utf8.h5" --baseline static --summary "$tmp/utf8_eval.json" --rig "$sample/rig.yaml" \
   >/dev/null 2>&1
 check "a tracks file with h5py's UTF-8 string attributes reads (eval scores it)" test -s "$tmp/utf8_eval.json"
-# ---- the sample regenerates byte-identically ----
+# ---- the sample regenerates byte-identically (at --png-compression 9, as samples/regenerate.sh writes it) ----
 section regenerate
 mkdir -p "$tmp/regenerated"
 must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240 --num-frames 12 --num-cameras 2 \
-  --num-track-points 256 --seed 0 >/dev/null 2>&1
+  --num-track-points 256 --seed 0 --png-compression 9 >/dev/null 2>&1
 check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
+must "$p4d" synth "$tmp/fast/synthetic_tabletop" --width 320 --height 240 --num-frames 12 --num-cameras 2 \
+  --num-track-points 256 --seed 0 >/dev/null 2>&1
+check "synth at the default PNG level (1): other bytes, the sample's pixels in every PNG; the same other files" bash -c '
+  n=0; for f in $(cd "$0" && ls */*/*.png); do
+    cmp -s "$0/$f" "$1/$f" && { echo "same bytes: $f"; exit 1; }
+    same_pixels "$0/$f" "$1/$f" || exit 1; n=$((n + 1)); done
+  test "$n" -eq 72 && diff -r -x "*.png" "$0" "$1"' "$sample" "$tmp/fast/synthetic_tabletop"
+expect_bad_input "synth --png-compression out of [0, 9]" "PngOptions.png_compression = 11 (must be in [0, 9])" \
+  "$tmp/regenerated/bad" -- synth "$tmp/regenerated/bad" --png-compression 11
 
 # ---- resuming an interrupted synth finishes the job without redoing finished frames ----
 section resume

@@ -43,6 +43,20 @@ skip() {
   fi
 }
 
+# same_pixels A.png B.png: the two images decode to the same pixels (mode, size and every value), whatever the PNG
+# compression level each was written at. Exported: `bash -c` checks call it too.
+same_pixels() {
+  /usr/bin/python3 - "$1" "$2" <<'PY'
+import sys
+import numpy as np
+from PIL import Image
+a, b = (Image.open(p) for p in sys.argv[1:3])
+assert a.mode == b.mode and a.size == b.size, (sys.argv[1:3], a.mode, a.size, b.mode, b.size)
+assert np.array_equal(np.asarray(a), np.asarray(b)), (sys.argv[1:3], "pixels differ")
+PY
+}
+export -f same_pixels
+
 # without_masks EPISODE OUT [FILE...]: OUT becomes EPISODE without its masks — links to every camera's rgb/ and
 # depth/, and copies of the named top-level files (rig.yaml, proprio.csv, ...; each must exist).
 without_masks() {

@@ -114,7 +114,7 @@ if in_section; then
   must "$p4d" import rosbag "$tmp/q.bag" -o "$tmp/q" >/dev/null 2>&1
 fi
 check "32FC1 metres written in --depth-scale-m 0.0001 units: the source's depth exactly" \
-  cmp -s samples/synthetic_tabletop/cam0/depth/000005.png "$tmp/m/cam0/depth/000005.png"
+  same_pixels samples/synthetic_tabletop/cam0/depth/000005.png "$tmp/m/cam0/depth/000005.png"
 check "32FC1 compressedDepth (inverse-depth quantised), mm units: frame 5 lifts within 1 mm" \
   same_cloud "$tmp/m" "$tmp/q" 5 0.001
 check "32FC1: the rig says depth_scale_m 0.0001 and 0.001 as written" bash -c \

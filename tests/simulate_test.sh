@@ -18,7 +18,7 @@ scene=samples/scenes/tabletop_pick.xml
 must "$p4d" simulate script "$scene" samples/scenes/tabletop_pick_motion.yaml -o "$tmp/states.csv" 2>/dev/null
 check "script regenerates the pick states exactly" cmp -s "$tmp/states.csv" samples/tabletop_pick/states.csv
 must "$p4d" simulate render "$scene" "$tmp/states.csv" -o "$tmp/pick" --image-format jpg --jpeg-quality 90 \
-  --robot-root-body robot_base --summary "$tmp/render.json" >/dev/null 2>&1
+  --png-compression 9 --robot-root-body robot_base --summary "$tmp/render.json" >/dev/null 2>&1
 check "render regenerates the pick episode byte-identically" \
   diff -r -x states.csv -x 'gt_tracks*' samples/tabletop_pick "$tmp/pick"
 must "$p4d" simulate tracks "$scene" "$tmp/states.csv" -o "$tmp/gt.h5" --robot-root-body robot_base \
@@ -35,7 +35,7 @@ check "board: every camera sees the moving board" \
   "$python" tests/check_sim_sample.py samples/apriltag_board apriltag_board
 must "$p4d" info samples/apriltag_board >"$tmp/info" 2>&1
 check "rendered episodes open as episodes" grep -q "cameras  3" "$tmp/info"
-must "$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" 2>/dev/null
+must "$p4d" target samples/scenes/apriltag_board.yaml -o "$tmp/board.png" --png-compression 9 2>/dev/null
 check "target redraws the board texture exactly" cmp -s "$tmp/board.png" samples/scenes/apriltag_board.png
 
 # ---- robomimic HDF5: model_file attribute naming assets of another machine, states [time, qpos, qvel] ----
@@ -374,5 +374,9 @@ sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$t
 expect_bad_input "target size in millimetres" "millimetres by mistake" "$tmp/mm.png" -- target "$tmp/mm.yaml" -o "$tmp/mm.png"
 expect_bad_input "malformed MJCF" "expected a well-formed MJCF document" "$tmp/x.h5" -- \
   simulate tracks samples/scenes/tabletop_pick_motion.yaml "$tmp/states.csv" -o "$tmp/x.h5"
+expect_bad_input "render --png-compression out of [0, 9]" "SimEpisodeOptions.png_compression = 10 (must be in [0, 9])" \
+  "$tmp/pngbad" -- simulate render "$scene" "$tmp/states.csv" -o "$tmp/pngbad" --png-compression 10
+expect_bad_input "target --png-compression out of [0, 9]" "PngOptions.png_compression = -2 (must be in [0, 9])" \
+  "$tmp/pngbad.png" -- target samples/scenes/apriltag_board.yaml -o "$tmp/pngbad.png" --png-compression -2
 
 finish

@@ -97,7 +97,8 @@ std::string Fingerprint(const SimStateSequence& states, const SimEpisodeOptions&
        << options.jpeg_quality << "\nsensor " << options.sensor.depth_noise_at_1m_m << ' ' << options.sensor.depth_edge_holes_px << ' '
        << options.sensor.depth_edge_jump_m << ' ' << options.sensor.color_noise << ' '
        << options.sensor.blur_sigma_px << ' ' << options.sensor.noise_seed;
-  // Options added later enter the fingerprint only when used, so folders rendered before them still resume.
+  // Options added later enter the fingerprint only when used, so folders rendered before them still resume. The PNG
+  // level never does: it changes the files' bytes, not their pixels.
   if (options.sensor.depth_quantisation_at_1m_m > 0) text << " quantisation " << options.sensor.depth_quantisation_at_1m_m;
   text << "\ncameras";
   for (const std::string& c : cameras) text << ' ' << c;
@@ -254,10 +255,10 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
       if (options.image_format == SimImageFormat::kJpg) {
         SaveColorJpeg(images.color, rgb_path.string(), options.jpeg_quality);
       } else {
-        SaveColorPng(images.color, rgb_path.string());
+        SaveColorPng(images.color, rgb_path.string(), options.png.png_compression);
       }
-      SaveDepthPng(depth, depth_path.string());
-      SaveLabelPng(mask, mask_path.string());
+      SaveDepthPng(depth, depth_path.string(), options.png.png_compression);
+      SaveLabelPng(mask, mask_path.string(), options.png.png_compression);
     }
     summary.frames_rendered += rendered_frame;
     ProgressAdvance(progress);

@@ -21,6 +21,7 @@
 
 #include "core/options.h"
 #include "core/progress.h"
+#include "geometry/image.h"
 #include "tracks/sim/sim_model.h"
 #include "tracks/sim/sim_render.h"
 #include "tracks/sim/sim_tracks.h"
@@ -81,6 +82,7 @@ struct SimEpisodeOptions {
   SimImageFormat image_format = SimImageFormat::kPng;
   int jpeg_quality = 95;
   SimSensorOptions sensor;
+  PngOptions png;  // the zlib level of the PNGs written (colour, depth, masks); not in the resume fingerprint
 
   // The fields of the nested structs and its own, flat (their names do not collect a prefix): Check() and the CLI
   // flags.
@@ -98,6 +100,7 @@ void SimEpisodeOptions::VisitFields(Visit&& visit) {
   visit(EnumField<SimImageFormat>{"image_format", &image_format, "Colour images: png or jpg", kSimImageFormatChoices});
   visit(Field<int>{"jpeg_quality", &jpeg_quality, "JPEG quality (for jpg), [1, 100]", Between(1, 100)});
   sensor.VisitFields(visit);
+  png.VisitFields(visit);
 }
 
 struct SimEpisodeSummary {

@@ -315,7 +315,8 @@ void SyntheticScene::GroundTruth(std::vector<float>* points, std::vector<uint8_t
   }
 }
 
-void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folder, Progress* progress) {
+void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folder, Progress* progress,
+                           int png_compression) {
   fs::create_directories(folder);
   const Rig& rig = scene.rig();
   ProgressStart(progress, "render", static_cast<int64_t>(scene.num_frames()) * rig.cameras.size());
@@ -336,9 +337,9 @@ void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folde
         continue;
       }
       const RgbdFrame frame = scene.Render(static_cast<int>(c), t);
-      SaveColorPng(frame.color, (camera_folder / "rgb" / name).string());
-      SaveDepthPng(frame.depth, (camera_folder / "depth" / name).string());
-      SaveLabelPng(frame.mask, (camera_folder / "mask" / name).string());
+      SaveColorPng(frame.color, (camera_folder / "rgb" / name).string(), png_compression);
+      SaveDepthPng(frame.depth, (camera_folder / "depth" / name).string(), png_compression);
+      SaveLabelPng(frame.mask, (camera_folder / "mask" / name).string(), png_compression);
       ProgressAdvance(progress);
     }
   }

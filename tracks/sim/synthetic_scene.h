@@ -79,8 +79,10 @@ class SyntheticScene {
   std::unique_ptr<Impl> impl_;
 };
 
-// Writes the scene as a P4D episode folder (rig.yaml, <camera>/{rgb,depth,mask}/NNNNNN.png, timestamps.txt at
-// 30 fps). The tracks file is written by the caller (tracks/ is above geometry/).
-void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folder, Progress* progress);
+// Writes the scene as a P4D episode folder (rig.yaml, <camera>/{rgb,depth,mask}/NNNNNN.png at zlib level
+// `png_compression` in [0, 9], timestamps.txt at 30 fps). The tracks file is written by the caller (tracks/ is above
+// geometry/).
+void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folder, Progress* progress,
+                           int png_compression = kPngCompressionDefault);
 
 }  // namespace p4d

@@ -1,0 +1,91 @@
+#include "geometry/image.h"
+
+#include <filesystem>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "core/atomic_file.h"
+#include "core/test_util.h"
+
+namespace p4d {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A frame with texture (a gradient and a hash pattern): PNG levels give files of different sizes.
+ColorImage TexturedColour(int width, int height) {
+  ColorImage image{width, height, std::vector<uint8_t>(static_cast<size_t>(width) * height * 3)};
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      uint8_t* p = &image.rgb[(static_cast<size_t>(v) * width + u) * 3];
+      p[0] = static_cast<uint8_t>(u);
+      p[1] = static_cast<uint8_t>(v * 3);
+      p[2] = static_cast<uint8_t>((u * 7 + v * 13) % 64 + ((u / 8 + v / 8) % 2) * 128);
+    }
+  }
+  return image;
+}
+
+DepthImage SmoothDepth(int width, int height) {
+  DepthImage image{width, height, std::vector<uint16_t>(static_cast<size_t>(width) * height)};
+  for (int v = 0; v < height; ++v) {
+    for (int u = 0; u < width; ++u) {
+      image.data[static_cast<size_t>(v) * width + u] = static_cast<uint16_t>(800 + u + 2 * v);
+    }
+  }
+  return image;
+}
+
+TEST(PngOptions, DefaultIsTheFastLevelAndCheckTakesZeroToNine) {
+  PngOptions options;
+  EXPECT_EQ(options.png_compression, kPngCompressionDefault);
+  EXPECT_EQ(kPngCompressionDefault, kPngCompressionFast);
+  for (int level = kPngCompressionStored; level <= kPngCompressionSmallest; ++level) {
+    options.png_compression = level;
+    EXPECT_NO_THROW(options.Check()) << level;
+  }
+  options.png_compression = 10;
+  EXPECT_INPUT_ERROR(options.Check(), "PngOptions.png_compression = 10 (must be in [0, 9])");
+  options.png_compression = -1;
+  EXPECT_INPUT_ERROR(options.Check(), "PngOptions.png_compression = -1 (must be in [0, 9])");
+}
+
+TEST(PngLevels, EveryLevelDecodesToTheSamePixelsAndRewritesTheSameBytes) {
+  const fs::path dir = testing::TempDir();
+  const ColorImage colour = TexturedColour(96, 64);
+  const DepthImage depth = SmoothDepth(96, 64);
+  LabelImage labels{96, 64, std::vector<uint16_t>(96 * 64, 0)};
+  for (size_t i = 0; i < labels.data.size(); ++i) labels.data[i] = static_cast<uint16_t>(i % 96 < 40 ? 0 : 300);
+  for (int level : {kPngCompressionStored, kPngCompressionFast, kPngCompressionSmallest}) {
+    const std::string name = std::to_string(level);
+    SaveColorPng(colour, (dir / ("c" + name + ".png")).string(), level);
+    SaveDepthPng(depth, (dir / ("d" + name + ".png")).string(), level);
+    SaveLabelPng(labels, (dir / ("l" + name + ".png")).string(), level);
+    EXPECT_EQ(LoadColorImage((dir / ("c" + name + ".png")).string()).rgb, colour.rgb) << level;
+    EXPECT_EQ(LoadDepthImage((dir / ("d" + name + ".png")).string()).data, depth.data) << level;
+    EXPECT_EQ(LoadLabelImage((dir / ("l" + name + ".png")).string()).data, labels.data) << level;
+    // Deterministic: the same image at the same level is the same file.
+    SaveColorPng(colour, (dir / "again.png").string(), level);
+    EXPECT_EQ(ReadFileToString((dir / "again.png").string()), ReadFileToString((dir / ("c" + name + ".png")).string()));
+  }
+  // The level reaches the encoder: 0 stores, 9 is the smallest.
+  for (const char* kind : {"c", "d", "l"}) {
+    const auto size = [&](int level) { return fs::file_size(dir / (kind + std::to_string(level) + ".png")); };
+    EXPECT_GT(size(kPngCompressionStored), size(kPngCompressionFast)) << kind;
+    EXPECT_GE(size(kPngCompressionFast), size(kPngCompressionSmallest)) << kind;
+  }
+  // The writers' default is the fast level, byte for byte.
+  SaveColorPng(colour, (dir / "default_c.png").string());
+  SaveDepthPng(depth, (dir / "default_d.png").string());
+  SaveLabelPng(labels, (dir / "default_l.png").string());
+  for (const char* kind : {"c", "d", "l"}) {
+    EXPECT_EQ(ReadFileToString((dir / (std::string("default_") + kind + ".png")).string()),
+              ReadFileToString((dir / (kind + std::to_string(kPngCompressionFast) + ".png")).string()))
+        << kind;
+  }
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace p4d
