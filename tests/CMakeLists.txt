@@ -16,7 +16,7 @@ set(P4D_END_TO_END
   interrupt:annotate interrupt:segment interrupt:track interrupt:render interrupt:synth interrupt:calibrate
   interrupt:train interrupt:batch interrupt:demos
   rosbag:ros_aligned rosbag:ros_compressed rosbag:depth_metres rosbag:unaligned rosbag:viewer rosbag:sync
-  rosbag:resume rosbag:direct rosbag:bad_bags
+  rosbag:resume rosbag:png_level rosbag:direct rosbag:bad_bags
   moving_scene:build moving_scene:track+build moving_scene:bad_input
   bad_input:image_empty bad_input:image_huge_header bad_input:frame_name_digits bad_input:rig_huge_size
   bad_input:rig_tiny_focal bad_input:target_huge_drawing bad_input:annotate_output_file

@@ -199,6 +199,32 @@ check "resume: the rerun kept the finished frames and wrote the same files, byte
 expect_bad_input "resume: another import into the folder is refused" "holds an import of other bags, topics or options" \
   "" -- import rosbag "$tmp/r.bag" -o "$tmp/r" --max-frames 3
 
+# ---- the PNG level (issue 25): fast by default, --png-compression 9 for the smallest files, the same pixels ----
+section png_level
+if in_section; then
+  make_bag samples/synthetic_tabletop "$tmp/p.bag" --cameras 1 --depth m
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p1" >/dev/null 2>&1
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p1again" >/dev/null 2>&1
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p9" --png-compression 9 >/dev/null 2>&1
+fi
+check "png level: a rerun writes the same files, byte for byte" bash -c '
+  diff <(cd "$0" && find . -type f ! -name import.summary.json | sort | xargs md5sum) \
+       <(cd "$1" && find . -type f ! -name import.summary.json | sort | xargs md5sum) >/dev/null' "$tmp/p1" "$tmp/p1again"
+check "png level: --png-compression 9 and the default (1) decode to the same pixels, every colour and depth frame" \
+  bash -c 'n=0; for f in "$0"/cam0/*/*.png; do
+    cmp -s "$f" "$1/${f#$0/}" && { echo "same bytes: $f"; exit 1; }
+    same_pixels "$f" "$1/${f#$0/}" || exit 1; n=$((n + 1)); done; test "$n" -eq 24' "$tmp/p1" "$tmp/p9"
+check "png level: level 9 files are smaller, and the summary says the level" bash -c '
+  test "$(du -sb "$1/cam0" | cut -f1)" -lt "$(du -sb "$0/cam0" | cut -f1)" &&
+  test "$("$2" -c "import json, sys; print(json.load(open(sys.argv[1]))[\"options\"][\"png_compression\"])" \
+    "$1/import.summary.json")" = 9' "$tmp/p1" "$tmp/p9" "$python"
+expect_bad_input "png level: --png-compression 10 is refused in one line" \
+  "RosbagImportOptions.png_compression = 10 (must be in [0, 9])" "$tmp/pbad" -- \
+  import rosbag samples/synthetic_tabletop/rig.yaml -o "$tmp/pbad" --png-compression 10
+expect_bad_input "png level: --png-compression -1 is refused in one line" \
+  "RosbagImportOptions.png_compression = -1 (must be in [0, 9])" "$tmp/pbad" -- \
+  import rosbag samples/synthetic_tabletop/rig.yaml -o "$tmp/pbad" --png-compression -1
+
 # ---- bags as episodes, read straight from the bag: annotate and batch ----
 section direct
 if in_section; then

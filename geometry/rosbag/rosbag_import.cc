@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -511,7 +512,8 @@ bool HasFrame(const std::string& folder, const std::string& camera, const char* 
          fs::exists(FramePath(folder, camera, kind, frame, ".jpg"));
 }
 
-// What the folder was imported from: the bags (absolute paths and sizes), the topics and the options.
+// What the folder was imported from: the bags (absolute paths and sizes), the topics and the options. The PNG level
+// is left out: it changes the files' bytes, not their pixels (and folders of imports before it still resume).
 std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCameraTopics>& cameras,
                         const RosbagImportOptions& options) {
   std::ostringstream text;
@@ -523,7 +525,9 @@ std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCam
          << c.depth_info_topic << (c.depth_aligned ? " aligned" : "") << "\n";
   }
   RosbagImportOptions copy = options;
-  copy.VisitFields([&](const auto& field) { text << field.name << " " << *field.value << "\n"; });
+  copy.VisitFields([&](const auto& field) {
+    if (std::string(field.name) != "png_compression") text << field.name << " " << *field.value << "\n";
+  });
   return text.str();
 }
 
@@ -609,10 +613,11 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
   WriteFileAtomically((fs::path(folder) / "proprio.csv").string(), proprio.str());
 }
 
-// The second pass: every colour and depth image a frame uses, written (frames already written are kept).
+// The second pass: every colour and depth image a frame uses, written (frames already written are kept): the
+// compressed transport's colour JPEG or PNG as it arrived, other images as PNGs at `png_compression`.
 void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
-                 const Meta& meta, const Frames& frames, const std::string& folder, RosbagImportSummary* summary,
-                 Progress* progress) {
+                 const Meta& meta, const Frames& frames, const std::string& folder, int png_compression,
+                 RosbagImportSummary* summary, Progress* progress) {
   // (topic, stamp) -> (camera, frame), for the images still to write.
   std::map<std::pair<std::string, int64_t>, std::pair<size_t, int64_t>> wanted;
   std::vector<std::string> topics;
@@ -650,14 +655,14 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
       const DecodedColour colour = DecodeColourMessage(m, bags, plans[c], where);
       const std::string path = FramePath(folder, cameras[c].name, "rgb", frame, colour.extension);
       if (colour.bytes.empty()) {
-        SaveColorPng(colour.image, path);
+        SaveColorPng(colour.image, path, png_compression);
       } else {
         WriteFileAtomically(path, colour.bytes);
       }
     } else {
       SaveDepthPng(
           DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range),
-          FramePath(folder, cameras[c].name, "depth", frame, ".png"));
+          FramePath(folder, cameras[c].name, "depth", frame, ".png"), png_compression);
     }
     wanted.erase(it);
     ProgressAdvance(progress);
@@ -804,12 +809,75 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   const std::shared_ptr<Recording> r = ReadRecording(input.bags, input.cameras, options);
   RosbagImportSummary& summary = r->summary;
   PrepareFolder(input.output, Fingerprint(input, r->cameras, options));
-  WriteImages(r->bags, r->cameras, r->plans, r->meta, r->frames, input.output, &summary, progress);
+  WriteImages(r->bags, r->cameras, r->plans, r->meta, r->frames, input.output, options.png.png_compression, &summary,
+              progress);
   WriteTables(input.output, r->frames, r->meta, options, &summary);
   WriteRig(MakeRig(r->cameras, r->plans, r->meta, &summary), (fs::path(input.output) / "rig.yaml").string());
   return summary;
 }
 
 void RegisterRosbagEpisodes() { RegisterBagEpisodeOpener(&OpenBagEpisode); }
+
+void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path) {
+  if (camera < 0 || camera >= episode.num_cameras()) {
+    throw InputError(episode.path, "camera", "one of its " + std::to_string(episode.num_cameras()) + " cameras",
+                     std::to_string(camera));
+  }
+  if (num_frames < 1 || num_frames > episode.num_frames()) {
+    throw InputError(episode.path, "frames", "1 to its " + std::to_string(episode.num_frames()) + " frames",
+                     std::to_string(num_frames));
+  }
+  const RigCamera& rig_camera = episode.rig.cameras[camera];
+  const CameraIntrinsics& k = rig_camera.intrinsics;
+  const std::string ns = "/" + rig_camera.name, frame_id = rig_camera.name + "_color_optical_frame";
+  sensor_msgs::CameraInfo info;
+  info.header.frame_id = frame_id;
+  info.width = static_cast<uint32_t>(k.width);
+  info.height = static_cast<uint32_t>(k.height);
+  info.K = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
+  info.distortion_model = "plumb_bob";
+  info.D.assign(k.distortion.begin(), k.distortion.end());
+  // Stamps: the episode's seconds, after 1.7e9 s when they start near 0 (ROS times are positive); else 30 fps.
+  constexpr double kEpochS = 1.7e9, kFps = 30;
+  const bool timed = static_cast<int>(episode.timestamps_s.size()) >= num_frames;
+  const double offset_s = timed && episode.timestamps_s[0] >= kEpochS ? 0 : kEpochS;
+  rosbag::Bag bag;
+  try {
+    bag.open(path, rosbag::bagmode::Write);
+    for (int f = 0; f < num_frames; ++f) {
+      const ros::Time when(offset_s + (timed ? episode.timestamps_s[f] : f / kFps));
+      const RgbdFrame frame = LoadFrame(episode, camera, f);
+      if (f == 0) {
+        info.header.stamp = when;
+        bag.write(ns + "/color/camera_info", when, info);
+        bag.write(ns + "/aligned_depth_to_color/camera_info", when, info);
+      }
+      sensor_msgs::Image colour;
+      colour.header.stamp = when;
+      colour.header.frame_id = frame_id;
+      colour.width = static_cast<uint32_t>(frame.color.width);
+      colour.height = static_cast<uint32_t>(frame.color.height);
+      colour.encoding = "rgb8";
+      colour.step = colour.width * 3;
+      colour.data = frame.color.rgb;
+      bag.write(ns + "/color/image_raw", when, colour);
+      sensor_msgs::Image depth;
+      depth.header = colour.header;
+      depth.width = static_cast<uint32_t>(frame.depth.width);
+      depth.height = static_cast<uint32_t>(frame.depth.height);
+      depth.encoding = "32FC1";
+      depth.step = depth.width * sizeof(float);
+      depth.data.resize(frame.depth.data.size() * sizeof(float));
+      for (size_t i = 0; i < frame.depth.data.size(); ++i) {
+        const float metres = static_cast<float>(frame.depth.data[i] * rig_camera.depth_scale_m);
+        std::memcpy(depth.data.data() + i * sizeof(float), &metres, sizeof(float));  // little-endian, as ROS's
+      }
+      bag.write(ns + "/aligned_depth_to_color/image_raw", when, depth);
+    }
+    bag.close();
+  } catch (const rosbag::BagException& e) {
+    throw InputError(path, "bag", "a bag written", e.what());
+  }
+}
 
 }  // namespace p4d

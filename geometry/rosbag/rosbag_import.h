@@ -18,6 +18,8 @@
 
 #include "core/options.h"
 #include "core/progress.h"
+#include "geometry/episode.h"
+#include "geometry/image.h"
 
 namespace p4d {
 
@@ -27,6 +29,7 @@ struct RosbagImportOptions {
   std::string joint_states_topic = "/joint_states";  // sensor_msgs/JointState into proprio.csv; "" = none
   double joint_tolerance_ms = 50;  // a frame's joint state is the nearest one within this, milliseconds
   int max_frames = 0;              // import at most this many frames (the first ones); 0 = all
+  PngOptions png;                  // the zlib level of the PNGs written (images that arrived as PNG/JPEG are kept)
 
   template <typename Visit>
   void VisitFields(Visit&& visit) {
@@ -44,6 +47,7 @@ struct RosbagImportOptions {
                         AboveUpTo(0, 10000)});
     visit(Field<int>{"max_frames", &max_frames, "Import at most this many frames, >= 0 (0 = all)",
                      AtLeast(0, "0 = all")});
+    png.VisitFields(visit);
   }
   // Throws InputError "RosbagImportOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
@@ -114,6 +118,12 @@ struct RosbagImportSummary {
 // unknown encoding, a truncated or unindexed bag, or no frame at all.
 RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const RosbagImportOptions& options,
                                     Progress* progress);
+
+// One camera's first `num_frames` frames of `episode` (of depth registered to colour) as a realsense-ros bag:
+// /<camera>/color/image_raw in rgb8, /<camera>/aligned_depth_to_color/image_raw in 32FC1 metres, both camera_infos,
+// header stamps the episode's timestamps (after 1.7e9 s when they start near 0; else 30 fps): the raw recording
+// `p4d bench import` imports, and the tests'. InputError for a camera or frame count the episode lacks, or an unwritable path.
+void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path);
 
 // Lets OpenEpisode read a `.bag` file as an episode straight from the bag (layout "rosbag": the cameras of its
 // realsense-ros or Viewer layout, frames paired as RunRosbagImport pairs them with EpisodeOptions'
