@@ -96,6 +96,14 @@ check "3 cameras, jpeg + compressedDepth: the rig equals the source's" same_rig 
 check "3 cameras: frame 10 lifts to the source's cloud within 1 mm" same_cloud samples/tabletop_pick "$tmp/c" 10 0.001
 check "3 cameras: JPEG frames are kept byte for byte (no re-encoding)" \
   cmp -s samples/tabletop_pick/left/rgb/000007.jpg "$tmp/c/left/rgb/000007.jpg"
+check "3 cameras: compressedDepth 16UC1 PNGs are kept byte for byte (the bytes after the transport's header)" \
+  "$python" - "$tmp/c.bag" "$tmp/c/left/depth/000000.png" <<'PY'
+import sys
+import rosbag
+topic = "/left/aligned_depth_to_color/image_raw/compressedDepth"
+message = next(m for _, m, _ in rosbag.Bag(sys.argv[1]).read_messages(topics=[topic]))
+assert bytes(message.data[12:]) == open(sys.argv[2], "rb").read(), "the depth PNG was re-encoded"
+PY
 check "3 cameras: /joint_states became proprio.csv with the joint names, equal to the source's" \
   "$python" - samples/tabletop_pick/proprio.csv "$tmp/c/proprio.csv" <<'PY'
 import sys

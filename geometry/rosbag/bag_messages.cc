@@ -180,6 +180,13 @@ std::vector<float> DecodeCompressedDepthM(const std::string& format, const uint8
   return depth;
 }
 
+std::string CompressedDepthValuesPng(const std::string& format, const uint8_t* data, size_t size) {
+  const std::string encoding = format.substr(0, format.find(';'));
+  if ((encoding != "16UC1" && encoding != "mono16") || size <= kCompressedDepthHeaderBytes) return "";
+  return std::string(reinterpret_cast<const char*>(data) + kCompressedDepthHeaderBytes,
+                     size - kCompressedDepthHeaderBytes);
+}
+
 DepthImage QuantiseDepth(const std::vector<float>& depth_m, int width, int height, double scale_m,
                          int64_t* out_of_range) {
   DepthImage image;

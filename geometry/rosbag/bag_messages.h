@@ -39,6 +39,11 @@ std::vector<float> DecodeDepthM(const RawImage& image, double unit_m, const std:
 std::vector<float> DecodeCompressedDepthM(const std::string& format, const uint8_t* data, size_t size, double unit_m,
                                           int* width, int* height, const std::string& where);
 
+// The PNG of a compressedDepth message (the bytes after its 12-byte header) where it holds the depth values
+// themselves ("16UC1; compressedDepth png", "mono16; ..."): what an import writes as it arrived. Empty for 32FC1
+// (quantised inverse depth, not the written values) and for a message too short to hold a PNG.
+std::string CompressedDepthValuesPng(const std::string& format, const uint8_t* data, size_t size);
+
 // Metres to 16-bit units of `scale_m` (rounded; beyond 65535 units -> 0, counted in *out_of_range).
 DepthImage QuantiseDepth(const std::vector<float>& depth_m, int width, int height, double scale_m,
                          int64_t* out_of_range);

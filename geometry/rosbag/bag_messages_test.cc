@@ -50,6 +50,19 @@ std::vector<uint8_t> CompressedDepth(const cv::Mat& values, float a, float b) {
   return data;
 }
 
+TEST(BagMessages, CompressedDepthValuesPngIsThePngOf16BitDepthOnly) {
+  cv::Mat values(1, 2, CV_16UC1);
+  values.at<uint16_t>(0, 0) = 1500;
+  values.at<uint16_t>(0, 1) = 0;
+  const std::vector<uint8_t> data = CompressedDepth(values, 0, 0);
+  const std::string png = CompressedDepthValuesPng("16UC1; compressedDepth png", data.data(), data.size());
+  EXPECT_EQ(png, std::string(data.begin() + 12, data.end()));  // the bytes after the header, as they arrived
+  EXPECT_EQ(CompressedDepthValuesPng("mono16; compressedDepth png", data.data(), data.size()), png);
+  // 32FC1 holds quantised inverse depth, not the written values; a header alone holds no PNG.
+  EXPECT_EQ(CompressedDepthValuesPng("32FC1; compressedDepth png", data.data(), data.size()), "");
+  EXPECT_EQ(CompressedDepthValuesPng("16UC1; compressedDepth png", data.data(), 12), "");
+}
+
 TEST(BagMessages, CompressedDepthRawAndInverseQuantised) {
   cv::Mat values(1, 2, CV_16UC1);
   values.at<uint16_t>(0, 0) = 1500;

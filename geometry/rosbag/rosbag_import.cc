@@ -480,15 +480,21 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
   return out;
 }
 
-// A depth message decoded to metres, registered to colour when needed, quantised to the written unit.
+// A depth message decoded to metres, registered to colour when needed, quantised to the written unit. With
+// `as_received`: the compressedDepth transport's PNG where it holds the written values already (16-bit depth aligned
+// to colour, in its own unit: the decoded image's pixels exactly), to be written as it is; else left empty.
 DepthImage DecodeDepthMessage(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan,
-                              const CameraMeta& cm, const std::string& where, int64_t* out_of_range) {
+                              const CameraMeta& cm, const std::string& where, int64_t* out_of_range,
+                              std::string* as_received = nullptr) {
   std::vector<float> depth_m;
   int width = 0, height = 0;
   if (m.getDataType() == "sensor_msgs/CompressedImage") {
     const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
     depth_m = DecodeCompressedDepthM(message->format, message->data.data(), message->data.size(), cm.depth_unit_m,
                                      &width, &height, where);
+    if (as_received != nullptr && !plan.register_depth && plan.written_scale_m == cm.depth_unit_m) {
+      *as_received = CompressedDepthValuesPng(message->format, message->data.data(), message->data.size());
+    }
   } else {
     const auto message = Instantiate<sensor_msgs::Image>(m, bags);
     width = static_cast<int>(message->width);
@@ -613,8 +619,8 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
   WriteFileAtomically((fs::path(folder) / "proprio.csv").string(), proprio.str());
 }
 
-// The second pass: every colour and depth image a frame uses, written (frames already written are kept): the
-// compressed transport's colour JPEG or PNG as it arrived, other images as PNGs at `png_compression`.
+// The second pass: every colour and depth image a frame uses, written (frames already written are kept): JPEG and
+// PNG bytes as they arrived where they hold the written pixels, other images as PNGs at `png_compression`.
 void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
                  const Meta& meta, const Frames& frames, const std::string& folder, int png_compression,
                  RosbagImportSummary* summary, Progress* progress) {
@@ -660,9 +666,15 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
         WriteFileAtomically(path, colour.bytes);
       }
     } else {
-      SaveDepthPng(
-          DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range),
-          FramePath(folder, cameras[c].name, "depth", frame, ".png"), png_compression);
+      std::string as_received;
+      const DepthImage depth = DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where,
+                                                  &summary->cameras[c].depth_out_of_range, &as_received);
+      const std::string path = FramePath(folder, cameras[c].name, "depth", frame, ".png");
+      if (as_received.empty()) {
+        SaveDepthPng(depth, path, png_compression);
+      } else {
+        WriteFileAtomically(path, as_received);
+      }
     }
     wanted.erase(it);
     ProgressAdvance(progress);
