@@ -25,7 +25,10 @@
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
 #include "geometry/episode.h"
+#include "geometry/rosbag/rosbag_import.h"
 #include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <chrono>
 #include <algorithm>
 #include <cstdlib>
@@ -47,6 +50,7 @@ struct BenchArgs {
   int entries = 4;              // batch: episodes of the throughput dataset (copies of --scene)
   int short_frames = 200;       // batch: frames of the short episode of the memory check
   int long_frames = 2000;       // batch: frames of the long one
+  int frames = 30;              // import: frames of the bag
 };
 
 // Collects the median of each benchmark while the console reporter prints the usual table.
@@ -509,22 +513,149 @@ void RunBenchBatch(const BenchArgs& args) {
   }
 }
 
+// The real Kinect frames of p4d bench import, and the bundled stand-in when ../shared/data is absent.
+constexpr const char* kImportScene = "../shared/data/tum_fr3_teddy_part";
+constexpr const char* kImportFallbackScene = "samples/apriltag_board";
+
+// Bytes of the files under `folder`, recursively.
+int64_t FolderBytes(const std::filesystem::path& folder) {
+  int64_t bytes = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(folder)) {
+    if (entry.is_regular_file()) bytes += static_cast<int64_t>(entry.file_size());
+  }
+  return bytes;
+}
+
+// Whether the colour and depth images of two imports of one bag decode to the same pixels.
+bool SamePixels(const std::string& a, const std::string& b) {
+  const Episode first = OpenEpisode(a), second = OpenEpisode(b);
+  if (first.num_frames() != second.num_frames()) return false;
+  for (int t = 0; t < first.num_frames(); ++t) {
+    const RgbdFrame x = LoadFrame(first, 0, t), y = LoadFrame(second, 0, t);
+    if (x.color.rgb != y.color.rgb || x.depth.data != y.depth.data) return false;
+  }
+  return true;
+}
+
+// p4d bench import: `p4d import rosbag` of a bag of --frames real Kinect frames (640x480, raw rgb8 + 32FC1 metres,
+// written from ../shared/data/tum_fr3_teddy_part; else from the bundled board sample's first camera, and it says so)
+// at the default PNG level and at level 9 (every import before issue 25), against the floor: encoding the same frames
+// (the imported colour and 16-bit depth) as PNG at OpenCV's level 1, in memory. One thread, median of the
+// repetitions, the three interleaved.
+void RunBenchImport(const BenchArgs& args) {
+  namespace fs = std::filesystem;
+  using Clock = std::chrono::steady_clock;
+  CheckOption(args.repetitions >= 1, "bench", "repetitions", args.repetitions, "must be >= 1");
+  CheckOption(args.frames >= 1, "bench", "frames", args.frames, "must be >= 1");
+  cv::setNumThreads(1);
+  const bool real = args.scene.empty() && fs::exists(kImportScene);
+  const std::string path = !args.scene.empty() ? args.scene : real ? kImportScene : kImportFallbackScene;
+  if (args.scene.empty() && !real) {
+    Log("bench", fmt::format("{} is absent: the bag is made of {} instead (rendered, not real, frames)", kImportScene,
+                             kImportFallbackScene));
+  }
+  const Episode episode = OpenEpisode(path);
+  const int frames = std::min(args.frames, episode.num_frames());
+  const fs::path root =
+      fs::temp_directory_path() / fmt::format("p4d_bench_import_{}", static_cast<long long>(getpid()));
+  fs::remove_all(root);
+  fs::create_directories(root);
+  const std::string bag = (root / "kinect.bag").string();
+  WriteRawRgbdBag(episode, 0, frames, bag);
+  RosbagImportOptions fast, smallest;
+  smallest.png.png_compression = kPngCompressionSmallest;
+  const auto import = [&](const RosbagImportOptions& options, const std::string& out) {
+    RosbagImportInput input;
+    input.bags = {bag};
+    input.output = out;
+    const auto t0 = Clock::now();
+    const RosbagImportSummary summary = RunRosbagImport(input, options, nullptr);
+    benchmark::DoNotOptimize(summary.frames);
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+  };
+  // The floor's frames: what the import writes, decoded (BGR colour as OpenCV encodes it, 16-bit depth).
+  const std::string fast_out = (root / "fast").string(), smallest_out = (root / "smallest").string();
+  import(fast, fast_out);
+  import(smallest, smallest_out);
+  const bool same_pixels = SamePixels(fast_out, smallest_out);
+  const int64_t fast_bytes = FolderBytes(fast_out), smallest_bytes = FolderBytes(smallest_out);
+  std::vector<cv::Mat> images;
+  {
+    const Episode imported = OpenEpisode(fast_out);
+    for (int t = 0; t < frames; ++t) {
+      RgbdFrame frame = LoadFrame(imported, 0, t);
+      cv::Mat bgr;
+      cv::cvtColor(cv::Mat(frame.color.height, frame.color.width, CV_8UC3, frame.color.rgb.data()), bgr,
+                   cv::COLOR_RGB2BGR);
+      images.push_back(bgr);
+      images.push_back(cv::Mat(frame.depth.height, frame.depth.width, CV_16UC1, frame.depth.data.data()).clone());
+    }
+  }
+  std::vector<double> floor_s, fast_s, smallest_s;
+  for (int r = 0; r < args.repetitions; ++r) {
+    const auto t0 = Clock::now();
+    size_t encoded = 0;
+    for (const cv::Mat& image : images) {
+      std::vector<uchar> png;
+      cv::imencode(".png", image, png, {cv::IMWRITE_PNG_COMPRESSION, kPngCompressionFast});
+      encoded += png.size();
+    }
+    benchmark::DoNotOptimize(encoded);
+    floor_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    fs::remove_all(fast_out);
+    fs::remove_all(smallest_out);
+    fast_s.push_back(import(fast, fast_out));
+    smallest_s.push_back(import(smallest, smallest_out));
+  }
+  fs::remove_all(root);
+  const auto median = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double floor = median(floor_s), after = median(fast_s), before = median(smallest_s);
+  const auto ms = [&](double seconds) { return 1000 * seconds / frames; };
+  const auto mb = [](int64_t bytes) { return bytes / 1e6; };
+  const RigCamera& camera = episode.rig.cameras[0];
+  fmt::print("p4d import rosbag of {} frames of {} ({}x{}, raw rgb8 + 32FC1{}), 1 thread, median of {}:\n", frames,
+             path, camera.intrinsics.width, camera.intrinsics.height, real ? ", real Kinect frames" : "",
+             args.repetitions);
+  fmt::print("| floor: PNG level 1 encode of the same frames | {:.1f} ms per frame |\n", ms(floor));
+  fmt::print("| import, --png-compression {} (default) | {:.1f} ms per frame | ratio {:.2f} (goal <= 3) | "
+             "{:.1f} MB |\n",
+             kPngCompressionDefault, ms(after), after / floor, mb(fast_bytes));
+  fmt::print("| import, --png-compression 9 (before) | {:.1f} ms per frame | ratio {:.2f} | {:.1f} MB |\n",
+             ms(before), before / floor, mb(smallest_bytes));
+  fmt::print("| decoded pixels of the two imports | {} |\n", same_pixels ? "identical" : "DIFFERENT");
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "import"}, {"episode", path}, {"real_frames", real}, {"frames", frames},
+                  {"floor_ms_per_frame", ms(floor)}, {"default_png_compression", kPngCompressionDefault},
+                  {"import_ms_per_frame", ms(after)}, {"ratio", after / floor},
+                  {"import_level9_ms_per_frame", ms(before)}, {"ratio_level9", before / floor},
+                  {"bytes", fast_bytes}, {"bytes_level9", smallest_bytes}, {"same_pixels", same_pixels},
+                  {"goal_ratio", 3.0}},
+                 args.json);
+  }
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment, train or batch")
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment, train, batch or import")
       ->required()
-      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch"}));
+      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch", "import"}));
   sub->add_option("--entries", args->entries, "batch: episodes of the throughput dataset, >= 1")->capture_default_str();
   sub->add_option("--short-frames", args->short_frames, "batch: frames of the memory check's short episode")
       ->capture_default_str();
   sub->add_option("--long-frames", args->long_frames, "batch: frames of its long episode")->capture_default_str();
+  sub->add_option("--frames", args->frames, "import: frames of the bag (at most the episode's)")
+      ->capture_default_str();
   sub->add_option("--threads", args->threads, "train: torch threads (1 = per core)")->capture_default_str();
   sub->add_option("--scene", args->scene,
                   "calib: the AprilTag board scene (default samples/scenes/apriltag_board.xml); track, segment: the "
-                  "episode (default samples/apriltag_board)");
+                  "episode (default samples/apriltag_board); import: the episode whose first camera becomes the bag "
+                  "(default ../shared/data/tum_fr3_teddy_part, else samples/apriltag_board)");
   sub->add_option("--width", args->width, "Frame width, pixels")->capture_default_str();
   sub->add_option("--height", args->height, "Frame height, pixels")->capture_default_str();
   sub->add_option("--min-time-s", args->min_time_s, "Minimum time per repetition, seconds")->capture_default_str();
@@ -541,6 +672,8 @@ void AddBenchCommand(CLI::App* app) {
       RunBenchTrain(*args);
     } else if (args->what == "batch") {
       RunBenchBatch(*args);
+    } else if (args->what == "import") {
+      RunBenchImport(*args);
     } else {
       RunBenchLift(*args);
     }
