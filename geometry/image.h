@@ -12,7 +12,7 @@ namespace p4d {
 
 // PNG compression levels (zlib's; lossless at every level: the decoded pixels are the same, only the size and the
 // time to write differ). 1 is what P4D writes by default (a 640x480 RGB frame in ~15 ms against ~410 ms at 9, for
-// files ~12 % larger); 9 keeps the committed samples small (samples/regenerate.sh passes --png-compression 9).
+// files ~15 % larger); 9 keeps the committed samples small (samples/regenerate.sh passes --png-compression 9).
 constexpr int kPngCompressionStored = 0;
 constexpr int kPngCompressionFast = 1;
 constexpr int kPngCompressionSmallest = 9;
@@ -26,8 +26,8 @@ struct PngOptions {
   template <typename Visit>
   void VisitFields(Visit&& visit) {
     visit(Field<int>{"png_compression", &png_compression,
-                     "zlib level of the PNGs written, [0, 9]: 1 (default) writes fastest, 9 smallest (~12 % smaller, "
-                     "~25x slower), 0 stores; the decoded pixels are the same at every level",
+                     "zlib level of the PNGs written, [0, 9]: 1 (default) writes fastest, 9 smallest (~14 % smaller, "
+                     "~20x slower), 0 stores; the decoded pixels are the same at every level",
                      Between(kPngCompressionStored, kPngCompressionSmallest)});
   }
   // Throws InputError "PngOptions.png_compression = <value> (must be in [0, 9])".
