@@ -118,7 +118,8 @@ must "$p4d" synth "$tmp/regenerated/synthetic_tabletop" --width 320 --height 240
 check "synth regenerates the bundled sample byte-identically" diff -r "$sample" "$tmp/regenerated/synthetic_tabletop"
 must "$p4d" synth "$tmp/fast/synthetic_tabletop" --width 320 --height 240 --num-frames 12 --num-cameras 2 \
   --num-track-points 256 --seed 0 >/dev/null 2>&1
-check "synth at the default PNG level (1): other bytes, the sample's pixels in every PNG; the same other files" bash -c '
+check "synth at the default PNG level (1): other bytes, the sample's pixels in every PNG; the other files alike" \
+  bash -c '
   n=0; for f in $(cd "$0" && ls */*/*.png); do
     cmp -s "$0/$f" "$1/$f" && { echo "same bytes: $f"; exit 1; }
     same_pixels "$0/$f" "$1/$f" || exit 1; n=$((n + 1)); done

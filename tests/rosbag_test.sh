@@ -217,7 +217,8 @@ if in_section; then
 fi
 check "png level: a rerun writes the same files, byte for byte" bash -c '
   diff <(cd "$0" && find . -type f ! -name import.summary.json | sort | xargs md5sum) \
-       <(cd "$1" && find . -type f ! -name import.summary.json | sort | xargs md5sum) >/dev/null' "$tmp/p1" "$tmp/p1again"
+       <(cd "$1" && find . -type f ! -name import.summary.json | sort | xargs md5sum) >/dev/null' \
+  "$tmp/p1" "$tmp/p1again"
 check "png level: --png-compression 9 and the default (1) decode to the same pixels, every colour and depth frame" \
   bash -c 'n=0; for f in "$0"/cam0/*/*.png; do
     cmp -s "$f" "$1/${f#$0/}" && { echo "same bytes: $f"; exit 1; }

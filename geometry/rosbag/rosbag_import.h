@@ -122,7 +122,8 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
 // One camera's first `num_frames` frames of `episode` (of depth registered to colour) as a realsense-ros bag:
 // /<camera>/color/image_raw in rgb8, /<camera>/aligned_depth_to_color/image_raw in 32FC1 metres, both camera_infos,
 // header stamps the episode's timestamps (after 1.7e9 s when they start near 0; else 30 fps): the raw recording
-// `p4d bench import` imports, and the tests'. InputError for a camera or frame count the episode lacks, or an unwritable path.
+// `p4d bench import` imports, and the tests'. InputError for a camera or frame count the episode lacks, or an
+// unwritable path.
 void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path);
 
 // Lets OpenEpisode read a `.bag` file as an episode straight from the bag (layout "rosbag": the cameras of its
