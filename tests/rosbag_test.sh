@@ -96,6 +96,14 @@ check "3 cameras, jpeg + compressedDepth: the rig equals the source's" same_rig 
 check "3 cameras: frame 10 lifts to the source's cloud within 1 mm" same_cloud samples/tabletop_pick "$tmp/c" 10 0.001
 check "3 cameras: JPEG frames are kept byte for byte (no re-encoding)" \
   cmp -s samples/tabletop_pick/left/rgb/000007.jpg "$tmp/c/left/rgb/000007.jpg"
+check "3 cameras: compressedDepth 16UC1 PNGs are kept byte for byte (the bytes after the transport's header)" \
+  "$python" - "$tmp/c.bag" "$tmp/c/left/depth/000000.png" <<'PY'
+import sys
+import rosbag
+topic = "/left/aligned_depth_to_color/image_raw/compressedDepth"
+message = next(m for _, m, _ in rosbag.Bag(sys.argv[1]).read_messages(topics=[topic]))
+assert bytes(message.data[12:]) == open(sys.argv[2], "rb").read(), "the depth PNG was re-encoded"
+PY
 check "3 cameras: /joint_states became proprio.csv with the joint names, equal to the source's" \
   "$python" - samples/tabletop_pick/proprio.csv "$tmp/c/proprio.csv" <<'PY'
 import sys
@@ -114,7 +122,7 @@ if in_section; then
   must "$p4d" import rosbag "$tmp/q.bag" -o "$tmp/q" >/dev/null 2>&1
 fi
 check "32FC1 metres written in --depth-scale-m 0.0001 units: the source's depth exactly" \
-  cmp -s samples/synthetic_tabletop/cam0/depth/000005.png "$tmp/m/cam0/depth/000005.png"
+  same_pixels samples/synthetic_tabletop/cam0/depth/000005.png "$tmp/m/cam0/depth/000005.png"
 check "32FC1 compressedDepth (inverse-depth quantised), mm units: frame 5 lifts within 1 mm" \
   same_cloud "$tmp/m" "$tmp/q" 5 0.001
 check "32FC1: the rig says depth_scale_m 0.0001 and 0.001 as written" bash -c \
@@ -198,6 +206,33 @@ check "resume: the rerun kept the finished frames and wrote the same files, byte
   "$python" "$tmp/r_ref" "$tmp/r"
 expect_bad_input "resume: another import into the folder is refused" "holds an import of other bags, topics or options" \
   "" -- import rosbag "$tmp/r.bag" -o "$tmp/r" --max-frames 3
+
+# ---- the PNG level (issue 25): fast by default, --png-compression 9 for the smallest files, the same pixels ----
+section png_level
+if in_section; then
+  make_bag samples/synthetic_tabletop "$tmp/p.bag" --cameras 1 --depth m
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p1" >/dev/null 2>&1
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p1again" >/dev/null 2>&1
+  must "$p4d" import rosbag "$tmp/p.bag" -o "$tmp/p9" --png-compression 9 >/dev/null 2>&1
+fi
+check "png level: a rerun writes the same files, byte for byte" bash -c '
+  diff <(cd "$0" && find . -type f ! -name import.summary.json | sort | xargs md5sum) \
+       <(cd "$1" && find . -type f ! -name import.summary.json | sort | xargs md5sum) >/dev/null' \
+  "$tmp/p1" "$tmp/p1again"
+check "png level: --png-compression 9 and the default (1) decode to the same pixels, every colour and depth frame" \
+  bash -c 'n=0; for f in "$0"/cam0/*/*.png; do
+    cmp -s "$f" "$1/${f#$0/}" && { echo "same bytes: $f"; exit 1; }
+    same_pixels "$f" "$1/${f#$0/}" || exit 1; n=$((n + 1)); done; test "$n" -eq 24' "$tmp/p1" "$tmp/p9"
+check "png level: level 9 files are smaller, and the summary says the level" bash -c '
+  test "$(du -sb "$1/cam0" | cut -f1)" -lt "$(du -sb "$0/cam0" | cut -f1)" &&
+  test "$("$2" -c "import json, sys; print(json.load(open(sys.argv[1]))[\"options\"][\"png_compression\"])" \
+    "$1/import.summary.json")" = 9' "$tmp/p1" "$tmp/p9" "$python"
+expect_bad_input "png level: --png-compression 10 is refused in one line" \
+  "RosbagImportOptions.png_compression = 10 (must be in [0, 9])" "$tmp/pbad" -- \
+  import rosbag samples/synthetic_tabletop/rig.yaml -o "$tmp/pbad" --png-compression 10
+expect_bad_input "png level: --png-compression -1 is refused in one line" \
+  "RosbagImportOptions.png_compression = -1 (must be in [0, 9])" "$tmp/pbad" -- \
+  import rosbag samples/synthetic_tabletop/rig.yaml -o "$tmp/pbad" --png-compression -1
 
 # ---- bags as episodes, read straight from the bag: annotate and batch ----
 section direct
