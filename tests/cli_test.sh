@@ -241,12 +241,12 @@ assert held['average_jaccard'] > static['average_jaccard'] + 0.1, static
     "$tmp/tum_held.summary.json"
   # The static prior off (every point followed by flow and depth; the episode has no masks, so points follow the
   # image, follow.h): issue 13's goal 3D-AJ >= naive flow + 20; 43.1 / 87.1 before points followed the image.
-  check "real fr3 sequence, static prior off (--no-static-background): 3D-AJ 50.5 / OA 90.9, naive flow + 28" \
+  check "real fr3 sequence, static prior off (--no-static-background): 3D-AJ 51.4 / OA 91.0, naive flow + 29" \
     /usr/bin/python3 -c "
 import json, sys
 off, flow = (json.load(open(p))['camera_mean'] for p in sys.argv[1:3])
-assert abs(off['average_jaccard'] - 0.505) < 0.005 and off['average_jaccard'] > flow['average_jaccard'] + 0.2, (off, flow)
-assert abs(off['occlusion_accuracy'] - 0.909) < 0.005, off
+assert abs(off['average_jaccard'] - 0.514) < 0.005 and off['average_jaccard'] > flow['average_jaccard'] + 0.2, (off, flow)
+assert abs(off['occlusion_accuracy'] - 0.910) < 0.005, off
 " "$tmp/tum_off.json" "$tmp/tum_flow.json"
   # Segmentation of the real sequence (issue 13, item 5): a static scene, so nothing should be foreground; the moving
   # camera's depth background reprojected from its reference frames, instances seen in under 3 frames dropped.

@@ -59,11 +59,11 @@ if [ -d "$tum" ]; then
   must "$p4d" track "$moving" --queries "$moving/gt.h5" --follow-motion off -o "$tmp/still.h5" >/dev/null 2>&1
   must "$p4d" eval --gt "$moving/gt.h5" --pred "$tmp/still.h5" --summary "$tmp/still.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$moving/gt.h5" --baseline flow --summary "$tmp/flow.json" >/dev/null 2>&1
-  check "moving scene, 50 frames: p4d track (follows: no masks) 3D-AJ 60.9 / OA 89.6; naive flow 29.4 / 77.0; --follow-motion off 6.7 / 40.1 (holds still)" \
+  check "moving scene, 50 frames: p4d track (follows: no masks) 3D-AJ 61.9 / OA 89.9; naive flow 29.4 / 77.0; --follow-motion off 6.7 / 40.1 (holds still)" \
     /usr/bin/python3 -c "
 import json, sys
 m = [json.load(open(p))['camera_mean'] for p in sys.argv[1:]]
-expected = [(0.6094, 0.8958), (0.2941, 0.7700), (0.0669, 0.4010)]
+expected = [(0.6193, 0.8985), (0.2941, 0.7700), (0.0669, 0.4010)]
 for got, (aj, oa) in zip(m, expected):
     assert abs(got['average_jaccard'] - aj) < 0.005 and abs(got['occlusion_accuracy'] - oa) < 0.005, (got, aj, oa)
 " "$tmp/default.json" "$tmp/flow.json" "$tmp/still.json"
@@ -79,7 +79,7 @@ assert ours['occlusion_accuracy'] >= 0.88, ours
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert abs(s['depth_noise_at_1m_m'] - 0.00086) < 0.00005, s['depth_noise_at_1m_m']
-assert 3000 < s['followed_observed'] < 3400 and 8200 < s['followed_by_neighbours'] < 8800, s
+assert 2700 < s['followed_observed'] < 3100 and 8700 < s['followed_by_neighbours'] < 9300, s
 assert s['unseen_held'] == 0, s['unseen_held']
 " "$tmp/default.summary.json"
 else
@@ -93,18 +93,18 @@ if [ -d "$tum" ]; then
   must "$p4d" track "$tmp/whole" --queries "$tmp/whole/gt.h5" -o "$tmp/whole.h5" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/whole/gt.h5" --pred "$tmp/whole.h5" --summary "$tmp/whole.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/whole/gt.h5" --baseline flow --summary "$tmp/whole_flow.json" >/dev/null 2>&1
-  check "moving scene, 123 frames: 3D-AJ 50.3 / OA 90.3 against naive flow 21.9 / 77.9; drift 4 / 7 / 15 / 23 mm at frames 30 / 60 / 90 / 120" \
+  check "moving scene, 123 frames: 3D-AJ 51.0 / OA 90.9 against naive flow 21.9 / 77.9; drift 4 / 8 / 14 / 17 mm at frames 30 / 60 / 90 / 120" \
     /usr/bin/python3 -c "
 import json, sys, h5py
 import numpy as np
 ours, naive = [json.load(open(p))['camera_mean'] for p in sys.argv[1:3]]
-assert abs(ours['average_jaccard'] - 0.5028) < 0.005 and abs(ours['occlusion_accuracy'] - 0.9029) < 0.005, ours
+assert abs(ours['average_jaccard'] - 0.5101) < 0.005 and abs(ours['occlusion_accuracy'] - 0.9085) < 0.005, ours
 assert abs(naive['average_jaccard'] - 0.2190) < 0.005 and abs(naive['occlusion_accuracy'] - 0.7789) < 0.005, naive
 g = h5py.File(sys.argv[3], 'r')
 gt, visible = g['points'][:], g['visible'][:].astype(bool)
 error = np.linalg.norm(h5py.File(sys.argv[4], 'r')['points'][:] - gt, axis=-1)
 drift = [np.median(error[t][visible[t]]) for t in (30, 60, 90, 120)]
-assert all(abs(d - e) < 0.002 for d, e in zip(drift, (0.004, 0.007, 0.015, 0.023))), drift
+assert all(abs(d - e) < 0.002 for d, e in zip(drift, (0.0036, 0.0082, 0.0143, 0.0165))), drift
 " "$tmp/whole.json" "$tmp/whole_flow.json" "$tmp/whole/gt.h5" "$tmp/whole.h5"
 else
   skip "the tracker on the whole moving scene" "$tum is absent"
@@ -124,11 +124,11 @@ if [ -d "$tum" ]; then
   must "$p4d" track "$tmp/later50" --queries "$tmp/later50/gt.h5" -o "$tmp/later.h5" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/later50/gt.h5" --pred "$tmp/later.h5" --summary "$tmp/later.json" >/dev/null 2>&1
   must "$p4d" eval --gt "$tmp/later50/gt.h5" --baseline flow --summary "$tmp/later_flow.json" >/dev/null 2>&1
-  check "moving scene, frames 60-109: 3D-AJ 42.2 / OA 86.8 against naive flow 26.7 / 77.1" \
+  check "moving scene, frames 60-109: 3D-AJ 43.0 / OA 86.9 against naive flow 26.7 / 77.1" \
     /usr/bin/python3 -c "
 import json, sys
 ours, naive = [json.load(open(p))['camera_mean'] for p in sys.argv[1:]]
-assert abs(ours['average_jaccard'] - 0.422) < 0.005 and abs(ours['occlusion_accuracy'] - 0.868) < 0.005, ours
+assert abs(ours['average_jaccard'] - 0.4303) < 0.005 and abs(ours['occlusion_accuracy'] - 0.8693) < 0.005, ours
 assert abs(naive['average_jaccard'] - 0.2666) < 0.005 and abs(naive['occlusion_accuracy'] - 0.7709) < 0.005, naive
 " "$tmp/later.json" "$tmp/later_flow.json"
 else

@@ -18,6 +18,11 @@ constexpr int kFlowPreset = cv::DISOpticalFlow::PRESET_MEDIUM;
 // The texture window (the structure tensor's block, pixels) and its Sobel aperture.
 constexpr int kTextureWindowPx = 15;
 constexpr int kTextureSobelAperture = 3;
+// The backward check: Lucas-Kanade with a wide window (9 / 15 / 21 px: moving-scene benchmark 58.7 / 60.5 / 62.3
+// 3D-AJ in the prototype; the dense backward flow it replaces 61.0, at 21 ms per frame), and its termination.
+constexpr int kCheckWindowPx = 21;
+constexpr int kCheckIterations = 30;
+constexpr double kCheckEpsilonPx = 0.01;
 constexpr size_t kMinNeighbours = 3;  // a rigid motion needs this many observed neighbours
 
 // The flow field's displacement at (x, y), bilinear; (x, y) inside the field.
@@ -38,24 +43,41 @@ bool Inside(const cv::Mat& image, const cv::Point2f& p) {
 
 FollowFlow ComputeFollowFlow(const cv::Mat& current, const cv::Mat& upcoming) {
   FollowFlow flow;
-  const cv::Ptr<cv::DISOpticalFlow> dis = cv::DISOpticalFlow::create(kFlowPreset);
-  dis->calc(current, upcoming, flow.forward);
-  dis->calc(upcoming, current, flow.backward);
+  cv::DISOpticalFlow::create(kFlowPreset)->calc(current, upcoming, flow.forward);
   cv::cornerMinEigenVal(current, flow.texture, kTextureWindowPx, kTextureSobelAperture);
   return flow;
 }
 
-bool FollowPixel(const FollowFlow& flow, const cv::Point2f& from, double min_texture, double max_fb_error_px,
-                 cv::Point2f* to) {
-  if (!Inside(flow.forward, from)) return false;
-  const int u = static_cast<int>(std::lround(from.x)), v = static_cast<int>(std::lround(from.y));
-  if (flow.texture.at<float>(v, u) < min_texture) return false;
-  const cv::Point2f landed = from + SampleFlow(flow.forward, from);
-  if (!Inside(flow.backward, landed)) return false;
-  const cv::Point2f returned = landed + SampleFlow(flow.backward, landed);
-  if (std::hypot(returned.x - from.x, returned.y - from.y) > max_fb_error_px) return false;
-  *to = landed;
-  return true;
+std::vector<bool> FollowPixels(const FollowFlow& flow, const cv::Mat& current, const cv::Mat& upcoming,
+                               const std::vector<cv::Point2f>& from, double min_texture, double max_fb_error_px,
+                               int lk_levels, std::vector<cv::Point2f>* to) {
+  std::vector<bool> landed(from.size(), false);
+  to->assign(from.size(), cv::Point2f(-1, -1));
+  std::vector<cv::Point2f> starts, ends, back;
+  std::vector<size_t> which;
+  for (size_t j = 0; j < from.size(); ++j) {
+    if (!Inside(flow.forward, from[j])) continue;
+    const int u = static_cast<int>(std::lround(from[j].x)), v = static_cast<int>(std::lround(from[j].y));
+    if (flow.texture.at<float>(v, u) < min_texture) continue;
+    const cv::Point2f end = from[j] + SampleFlow(flow.forward, from[j]);
+    if (!Inside(flow.forward, end)) continue;
+    starts.push_back(from[j]);
+    ends.push_back(end);
+    which.push_back(j);
+  }
+  if (which.empty()) return landed;
+  back = starts;  // LK back from the landing pixels, starting where they came from
+  std::vector<uchar> status;
+  std::vector<float> error;
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kCheckIterations, kCheckEpsilonPx);
+  cv::calcOpticalFlowPyrLK(upcoming, current, ends, back, status, error, cv::Size(kCheckWindowPx, kCheckWindowPx),
+                           lk_levels, criteria, cv::OPTFLOW_USE_INITIAL_FLOW);
+  for (size_t k = 0; k < which.size(); ++k) {
+    if (!status[k] || std::hypot(back[k].x - starts[k].x, back[k].y - starts[k].y) > max_fb_error_px) continue;
+    landed[which[k]] = true;
+    (*to)[which[k]] = ends[k];
+  }
+  return landed;
 }
 
 std::vector<std::vector<int>> NearestInGroup(const std::vector<Vec3>& query_points, const std::vector<int>& group,

@@ -1,9 +1,9 @@
 // Internal to the tracker: following image motion for points tracked alone (TrackerOptions::follow_motion) — a
 // fixed camera before a moving scene, where the poses explain nothing and a point must go where the image goes.
 //
-// Each step, per camera, dense optical flow (OpenCV's DIS, forward and backward) moves a point's pixel; the point
-// is observed there (lifted with the depth at the new pixel) when its neighbourhood is textured (the structure
-// tensor's smaller eigenvalue, as Lucas-Kanade's own test), the flow is forward-backward consistent and the depth
+// Each step, per camera, dense optical flow (OpenCV's DIS) moves a point's pixel; the point is observed there
+// (lifted with the depth at the new pixel) when its neighbourhood is textured (the structure tensor's smaller
+// eigenvalue, as Lucas-Kanade's own test), Lucas-Kanade back from there returns to where it started and the depth
 // there is near its own. The observations of all cameras are averaged. Then motion is shared by neighbours on the
 // same rigid surface: each point's nearest observed neighbours (by distance at the query frame, same group) give a
 // robust rigid motion from the query frame to now; a point that was not observed (textureless, leaving the image,
@@ -23,19 +23,22 @@
 
 namespace p4d::tracker {
 
-// One camera's step of dense flow: the forward and backward fields and the texture of the current image.
+// One camera's step of dense flow: the forward field and the texture of the current image.
 struct FollowFlow {
-  cv::Mat forward, backward;  // CV_32FC2, pixels
-  cv::Mat texture;            // CV_32F: the smaller eigenvalue of the structure tensor over a window, per pixel
+  cv::Mat forward;  // CV_32FC2, pixels
+  cv::Mat texture;  // CV_32F: the smaller eigenvalue of the structure tensor over a window, per pixel
 };
 
-// DIS (medium preset) from `current` to `upcoming` and back, and the texture of `current`; grey 8-bit images.
+// DIS (medium preset) from `current` to `upcoming`, and the texture of `current`; grey 8-bit images.
 FollowFlow ComputeFollowFlow(const cv::Mat& current, const cv::Mat& upcoming);
 
-// Where the pixel `from` lands in the upcoming image: false where its texture is below min_texture, the flow is
-// not forward-backward consistent within max_fb_error_px, or it leaves the image.
-bool FollowPixel(const FollowFlow& flow, const cv::Point2f& from, double min_texture, double max_fb_error_px,
-                 cv::Point2f* to);
+// Where the pixels `from` of `current` land in `upcoming`, into `to` (per pixel; the result says which landed):
+// not where their texture is below min_texture, where they leave the image, or where Lucas-Kanade back from the
+// landing pixel (a wide window, lk_levels pyramid levels) returns farther than max_fb_error_px from where they
+// started — a backward check at the cost of one sparse flow instead of a second dense one.
+std::vector<bool> FollowPixels(const FollowFlow& flow, const cv::Mat& current, const cv::Mat& upcoming,
+                               const std::vector<cv::Point2f>& from, double min_texture, double max_fb_error_px,
+                               int lk_levels, std::vector<cv::Point2f>* to);
 
 // For each point, the others of the same group (group < 0: none, and never a candidate) ordered by distance at
 // the query frame, nearest first, at most max_candidates of them.

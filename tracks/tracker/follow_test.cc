@@ -1,5 +1,7 @@
 #include "tracks/tracker/follow.h"
 
+#include <algorithm>
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
@@ -31,26 +33,43 @@ cv::Mat Shifted(const cv::Mat& image, double dx, double dy) {
   return moved;
 }
 
-TEST(Follow, FollowPixelFindsWhereATexturedPixelMoved) {
+TEST(Follow, FollowPixelsFindWhereTexturedPixelsMoved) {
   const cv::Mat first = Textured(3), second = Shifted(first, 2.5, -1.5);
   const FollowFlow flow = ComputeFollowFlow(first, second);
-  cv::Point2f to;
-  ASSERT_TRUE(FollowPixel(flow, cv::Point2f(60, 60), 1e-4, 0.35, &to));
-  EXPECT_NEAR(to.x, 62.5, 0.3);
-  EXPECT_NEAR(to.y, 58.5, 0.3);
+  std::vector<cv::Point2f> to;
+  const std::vector<bool> landed = FollowPixels(flow, first, second, {{60, 60}, {40, 80}}, 1e-4, 0.35, 3, &to);
+  ASSERT_EQ(landed, (std::vector<bool>{true, true}));
+  EXPECT_NEAR(to[0].x, 62.5, 0.3);
+  EXPECT_NEAR(to[0].y, 58.5, 0.3);
+  EXPECT_NEAR(to[1].x, 42.5, 0.3);
+  EXPECT_NEAR(to[1].y, 78.5, 0.3);
 }
 
-TEST(Follow, FollowPixelRefusesTexturelessPixelsAndPixelsOutside) {
+TEST(Follow, FollowPixelsRefuseTexturelessPixelsAndPixelsOutside) {
   const cv::Mat first = Textured(3), second = Shifted(first, 2.5, -1.5);
   const FollowFlow flow = ComputeFollowFlow(first, second);
-  cv::Point2f to(-7, -7);
-  EXPECT_FALSE(FollowPixel(flow, cv::Point2f(kWidth - 15, 60), 1e-4, 0.35, &to));  // in the uniform band
-  EXPECT_FALSE(FollowPixel(flow, cv::Point2f(-1, 60), 1e-4, 0.35, &to));
-  EXPECT_FALSE(FollowPixel(flow, cv::Point2f(60, kHeight), 1e-4, 0.35, &to));
-  EXPECT_EQ(to, cv::Point2f(-7, -7));  // untouched
+  std::vector<cv::Point2f> to;
+  // In the uniform band, left of the image, below it; then a textured pixel.
+  const std::vector<bool> landed =
+      FollowPixels(flow, first, second, {{kWidth - 15, 60}, {-1, 60}, {60, kHeight}, {60, 60}}, 1e-4, 0.35, 3, &to);
+  EXPECT_EQ(landed, (std::vector<bool>{false, false, false, true}));
+  EXPECT_EQ(to[0], cv::Point2f(-1, -1));
   // The same textured pixel passes a zero texture limit but not an impossible one.
-  EXPECT_TRUE(FollowPixel(flow, cv::Point2f(60, 60), 0, 0.35, &to));
-  EXPECT_FALSE(FollowPixel(flow, cv::Point2f(60, 60), 1e9, 0.35, &to));
+  EXPECT_TRUE(FollowPixels(flow, first, second, {{60, 60}}, 0, 0.35, 3, &to)[0]);
+  EXPECT_FALSE(FollowPixels(flow, first, second, {{60, 60}}, 1e9, 0.35, 3, &to)[0]);
+}
+
+TEST(Follow, FollowPixelsRefuseFlowThatDoesNotReturn) {
+  // The second image is unrelated to the first: the dense flow lands somewhere, LK back does not return.
+  const cv::Mat first = Textured(3), second = Textured(4);
+  const FollowFlow flow = ComputeFollowFlow(first, second);
+  std::vector<cv::Point2f> from;
+  for (int y = 20; y < 100; y += 10) {
+    for (int x = 20; x < 100; x += 10) from.emplace_back(x, y);
+  }
+  std::vector<cv::Point2f> to;
+  const std::vector<bool> landed = FollowPixels(flow, first, second, from, 1e-4, 0.35, 3, &to);
+  EXPECT_LT(std::count(landed.begin(), landed.end(), true), static_cast<long>(from.size() / 10));
 }
 
 TEST(Follow, NearestInGroupOrdersByQueryDistanceWithinTheGroup) {

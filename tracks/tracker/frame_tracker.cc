@@ -486,30 +486,41 @@ void FrameTracker::FollowInCamera(int c, int t, const View& current, const View&
   for (int i = 0; i < queries_.size() && !any; ++i) any = Followed(i) && Visible(c, t, i);
   if (!any) return;  // no flow to compute
   const FollowFlow flow = ComputeFollowFlow(current.grey, upcoming.grey);
+  std::vector<int> which;
+  std::vector<cv::Point2f> from;
   for (int i = 0; i < queries_.size(); ++i) {
     if (!Followed(i) || !Visible(c, t, i)) continue;  // where hidden, its pixel shows something else
     const Vec3 p = current.camera_from_world * position_[i];
     if (p.z() <= 0) continue;
     // From where this camera's flow left it (sub-pixel, its own image), else from its position's projection.
-    cv::Point2f from = pixel_[c][i];
-    if (from.x < 0 || from.y < 0) {
+    cv::Point2f start = pixel_[c][i];
+    if (start.x < 0 || start.y < 0) {
       const Eigen::Vector2d px = k.Project(p);
-      from = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
+      start = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
     }
-    cv::Point2f to;
-    if (!FollowPixel(flow, from, options_.follow_min_texture, options_.follow_fb_error_px, &to)) continue;
+    which.push_back(i);
+    from.push_back(start);
+  }
+  std::vector<cv::Point2f> to;
+  const std::vector<bool> landed_here = FollowPixels(flow, current.grey, upcoming.grey, from,
+                                                     options_.follow_min_texture, options_.follow_fb_error_px,
+                                                     options_.lk_levels, &to);
+  for (size_t j = 0; j < which.size(); ++j) {
+    if (!landed_here[j]) continue;
+    const int i = which[j];
+    const double z = (current.camera_from_world * position_[i]).z();
     // The depth where it lands, unless that straddles a depth edge (which side it is on is unknown).
-    const int u = static_cast<int>(std::lround(to.x)), v = static_cast<int>(std::lround(to.y));
+    const int u = static_cast<int>(std::lround(to[j].x)), v = static_cast<int>(std::lround(to[j].y));
     bool on_edge = false;
     DepthNear(upcoming, u, v, 0, options_.edge_jump_rel, &on_edge);
     const double depth = upcoming.depth_m(u, v);
     Vec3 ray;
-    if (on_edge || depth <= 0 || std::abs(depth - p.z()) > kFollowMaxStep_m || !k.PixelToRay({to.x, to.y}, &ray)) {
+    if (on_edge || depth <= 0 || std::abs(depth - z) > kFollowMaxStep_m || !k.PixelToRay({to[j].x, to[j].y}, &ray)) {
       continue;
     }
     (*sum)[i] += upcoming.world_from_camera * (depth * ray);
     ++(*count)[i];
-    (*landed)[i] = to;
+    (*landed)[i] = to[j];
   }
 }
 
