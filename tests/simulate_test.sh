@@ -166,6 +166,28 @@ assert abs(s["depth_noise_at_1m_m"] - 0.002) < 0.0002 and s["depth_noise_floor_m
 assert abs(m["average_jaccard"] - 0.7752) < 0.005, m
 assert abs(m["average_pts_within"] - 0.9455) < 0.005 and abs(m["occlusion_accuracy"] - 0.9276) < 0.005, m
 PY
+# The same sensor-like renders, where the cube is lifted fast (up to 1.3 m/s, 6.5 cm per frame at 20 fps): with parts
+# (the row above), and its points tracked alone (--parts none), with and without following the image (issue 24).
+must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy.h5" --points moving \
+  --summary "$tmp/noisy.moving.json" >/dev/null 2>&1
+for follow in off on; do
+  must "$p4d" track "$tmp/noisy" --queries samples/tabletop_pick/gt_tracks.h5 --parts none --follow-motion $follow \
+    -o "$tmp/noisy_alone_$follow.h5" >/dev/null 2>&1
+  for points in all moving; do
+    must "$p4d" eval --gt samples/tabletop_pick/gt_tracks.h5 --pred "$tmp/noisy_alone_$follow.h5" --points $points \
+      --summary "$tmp/noisy_alone_$follow.$points.json" >/dev/null 2>&1
+  done
+done
+check "sensor-like renders, fast lift: moving points 54.0 with parts; alone 61.9 (moving 22.5), following the image 60.0 (24.2)" \
+  "$python" - "$tmp" <<'PY'
+import json, sys
+expected = {"noisy.moving": (0.5395, 0.8839), "noisy_alone_off.all": (0.6194, 0.8852),
+            "noisy_alone_off.moving": (0.2253, 0.7762), "noisy_alone_on.all": (0.6004, 0.8637),
+            "noisy_alone_on.moving": (0.2422, 0.7792)}
+for name, (aj, oa) in expected.items():
+    m = json.load(open(f"{sys.argv[1]}/{name}.json"))["camera_mean"]
+    assert abs(m["average_jaccard"] - aj) < 0.005 and abs(m["occlusion_accuracy"] - oa) < 0.005, (name, m)
+PY
 must "$p4d" sensor "$tmp/noisy" --summary "$tmp/noisy_sensor.json" >/dev/null 2>&1
 check "p4d sensor on the sensor-like renders finds the 2 mm x z^2 of depth noise they were given" \
   "$python" - "$tmp/noisy_sensor.json" <<'PY'
