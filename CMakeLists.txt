@@ -45,6 +45,8 @@ find_package(octomap 1.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag>=3.3)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
+# H.264 overlay videos with a chosen x264 preset (OpenCV's VideoWriter cannot set one): FFmpeg's own libraries.
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
 find_package(mujoco 2.2.2 REQUIRED)
 # Headless OpenGL for MuJoCo's renderer (Mesa's EGL) and an XML parser for re-rooting MJCF asset paths.

@@ -13,6 +13,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "export/h264_writer.h"
 #include "geometry/image.h"
 
 namespace p4d {
@@ -25,7 +26,7 @@ constexpr double kBehindCameraM = 1e-6;  // points closer than this in front of 
 const cv::Scalar kHiddenGrey(160, 160, 160);
 const cv::Scalar kLegendBackground(30, 30, 30);
 const cv::Scalar kLegendText(235, 235, 235);
-constexpr int kProbeSizePx = 64;  // the H.264 probe video's width and height
+constexpr int kH264Crf = 23;  // x264's default constant rate factor
 
 struct Projection {
   cv::Point2f pixel;    // in the scaled image
@@ -45,20 +46,33 @@ struct CameraDrawing {
   double visible_sum = 0, inside_sum = 0;
 };
 
-// Writes a video under a temporary name, renamed into place by Finish().
+// Writes a video under a temporary name, renamed into place by Finish(): H.264 through FFmpeg's libraries with the
+// chosen x264 preset (h264_writer.h), MJPEG through OpenCV's writer.
 class VideoOut {
  public:
-  VideoOut(const std::string& path, VideoCodec codec, double fps, cv::Size size)
+  VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size)
       : file_(path), temp_(file_.temp_path() + (codec == VideoCodec::kH264 ? ".mp4" : ".avi")) {
-    // OpenCV picks the container by the extension.
-    const int fourcc = codec == VideoCodec::kH264 ? cv::VideoWriter::fourcc('a', 'v', 'c', '1')
-                                                  : cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
-    writer_.open(temp_, cv::CAP_FFMPEG, fourcc, fps, size);
+    if (codec == VideoCodec::kH264) {
+      h264_ = std::make_unique<H264Writer>(temp_, options.fps, size.width, size.height,
+                                           ChoiceName(kVideoPresetChoices, options.video_preset), kH264Crf);
+      return;
+    }
+    writer_.open(temp_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), options.fps, size);
     if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
-  void Write(const cv::Mat& image) { writer_.write(image); }
+  void Write(const cv::Mat& image) {
+    if (h264_) {
+      h264_->Write(image.data, image.step);
+    } else {
+      writer_.write(image);
+    }
+  }
   void Finish() {
-    writer_.release();
+    if (h264_) {
+      h264_->Finish();
+    } else {
+      writer_.release();
+    }
     fs::rename(temp_, file_.temp_path());
     file_.Commit();
   }
@@ -66,21 +80,15 @@ class VideoOut {
  private:
   AtomicFile file_;
   std::string temp_;
+  std::unique_ptr<H264Writer> h264_;
   cv::VideoWriter writer_;
 };
 
-// The codec used: H.264 when asked for and a probe video opens, else MJPEG with the reason.
-VideoCodec ChooseCodec(const OverlayOptions& options, const std::string& out_folder, std::string* fallback) {
+// The codec used: H.264 when asked for and FFmpeg has libx264, else MJPEG with the reason.
+VideoCodec ChooseCodec(const OverlayOptions& options, std::string* fallback) {
   if (options.codec == VideoCodec::kMjpeg) return VideoCodec::kMjpeg;
-  const std::string probe = (fs::path(out_folder) / ".h264_probe.mp4").string();
-  cv::VideoWriter writer(probe, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.fps,
-                         cv::Size(kProbeSizePx, kProbeSizePx));
-  const bool ok = writer.isOpened();
-  writer.release();
-  std::error_code ignored;
-  fs::remove(probe, ignored);
-  if (ok) return VideoCodec::kH264;
-  *fallback = "OpenCV's FFmpeg backend could not open an H.264 (avc1) MP4 writer";
+  if (H264Available()) return VideoCodec::kH264;
+  *fallback = "FFmpeg has no libx264 encoder";
   return VideoCodec::kMjpeg;
 }
 
@@ -218,7 +226,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   }
   fs::create_directories(out_folder);
   OverlaySummary summary;
-  const VideoCodec codec = ChooseCodec(options, out_folder, &summary.fallback);
+  const VideoCodec codec = ChooseCodec(options, &summary.fallback);
   summary.codec = codec == VideoCodec::kH264 ? "h264" : "mjpeg";
   const std::string extension = codec == VideoCodec::kH264 ? ".mp4" : ".avi";
   std::vector<CameraDrawing> drawings;
@@ -279,7 +287,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
       if (side_by_side) images.push_back(image);
       ProgressAdvance(progress);
       if (d.complete) continue;
-      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options.fps, image.size());
+      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options, image.size());
       videos[k]->Write(image);
       for (size_t s = 0; s < still_frames.size(); ++s) {
         if (still_frames[s] != t || fs::exists(d.still_paths[s])) continue;
@@ -291,7 +299,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     }
     if (side_by_side && !images.empty()) {
       const cv::Mat tiled = SideBySide(images);
-      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options.fps, tiled.size());
+      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options, tiled.size());
       all_video->Write(tiled);
     }
   }

@@ -30,6 +30,16 @@ enum class VideoCodec {
   kMjpeg,  // AVI
 };
 
+// x264's presets, fastest first (the names are x264's).
+enum class VideoPreset { kUltrafast, kSuperfast, kVeryfast, kFaster, kFast, kMedium, kSlow, kSlower, kVeryslow };
+
+inline const std::vector<Choice<VideoPreset>> kVideoPresetChoices = {
+    {"ultrafast", VideoPreset::kUltrafast}, {"superfast", VideoPreset::kSuperfast},
+    {"veryfast", VideoPreset::kVeryfast},   {"faster", VideoPreset::kFaster},
+    {"fast", VideoPreset::kFast},           {"medium", VideoPreset::kMedium},
+    {"slow", VideoPreset::kSlow},           {"slower", VideoPreset::kSlower},
+    {"veryslow", VideoPreset::kVeryslow}};
+
 struct OverlayOptions {
   int trail_frames = 10;
   int max_drawn_points = 400;
@@ -37,6 +47,9 @@ struct OverlayOptions {
   int num_stills = 3;
   std::vector<std::string> cameras;  // empty = all
   VideoCodec codec = VideoCodec::kH264;
+  // x264's preset for H.264 videos: faster ones write larger files. Measured on the board sample's overlays
+  // (docs/benchmarks.md): medium (x264's default, what OpenCV's writer used) against veryfast.
+  VideoPreset video_preset = VideoPreset::kVeryfast;
   int scale = 0;             // image scale factor, 0 = auto (2 for cameras narrower than kAutoScaleBelowPx, else 1)
   bool side_by_side = false;  // also one video of all drawn cameras side by side
   bool legend = true;         // draw the legend (visible, hidden, trail time scale)
@@ -54,6 +67,9 @@ struct OverlayOptions {
     visit(Field<std::vector<std::string>>{"cameras", &cameras, "Cameras drawn (default all)"});
     visit(EnumField<VideoCodec>{"codec", &codec, "Video codec: h264 (MP4; MJPEG when unavailable) or mjpeg (AVI)",
                                 {{"h264", VideoCodec::kH264}, {"mjpeg", VideoCodec::kMjpeg}}});
+    visit(EnumField<VideoPreset>{"video_preset", &video_preset,
+                                 "x264 preset of H.264 videos (faster: larger files): ultrafast ... veryslow",
+                                 kVideoPresetChoices});
     visit(Field<int>{"scale", &scale, "Image scale of videos and stills, [0, 4] (0 = 2 for cameras under 640 px wide)",
                      Between(0, 4)});
     visit(Field<bool>{"side_by_side", &side_by_side, "Also one video of all drawn cameras side by side (all.mp4)"});

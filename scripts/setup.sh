@@ -12,6 +12,8 @@ PACKAGES=(
   libeigen3-dev libopencv-dev libceres-dev libpcl-dev libcgal-dev liboctomap-dev libapriltag-dev
   libhdf5-dev libmujoco-dev libtorch-dev libcli11-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  # H.264 overlay videos through FFmpeg's libraries (export/h264_writer.h)
+  libavcodec-dev libavformat-dev libavutil-dev
   # headless rendering for MuJoCo on the CPU (Mesa llvmpipe)
   libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libgl-dev
   # MJCF parsing (re-rooting mesh and texture paths of simulation models)
