@@ -27,7 +27,8 @@ std::string ViewerScript(const std::string& path) {
 
 nlohmann::json ViewSummaryJson(const ViewSummary& s) {
   return {{"bytes", s.bytes}, {"part_bytes", s.part_bytes}, {"frames", s.frames}, {"cameras", s.cameras},
-          {"cloud_points", s.cloud_points}, {"tracks_drawn", s.tracks_drawn}};
+          {"cloud_points", s.cloud_points}, {"cloud_points_per_frame", s.cloud_points_per_frame},
+          {"tracks_drawn", s.tracks_drawn}};
 }
 
 namespace {

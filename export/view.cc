@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <fstream>
+#include <ostream>
 #include <limits>
 
 #include <nlohmann/json.hpp>
@@ -33,20 +35,25 @@ class Blob {
   std::string data_;
 };
 
-std::string Base64(const std::string& in) {
+// Writes `in` base64-encoded to `out`, a chunk at a time (a multiple of 3 bytes, so no padding inside).
+void WriteBase64(const std::string& in, std::ostream* out) {
   static const char* kTable = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (size_t i = 0; i < in.size(); i += 3) {
-    const uint32_t a = static_cast<uint8_t>(in[i]), b = i + 1 < in.size() ? static_cast<uint8_t>(in[i + 1]) : 0,
-                   c = i + 2 < in.size() ? static_cast<uint8_t>(in[i + 2]) : 0;
-    const uint32_t triple = (a << 16) | (b << 8) | c;
-    out += kTable[(triple >> 18) & 63];
-    out += kTable[(triple >> 12) & 63];
-    out += i + 1 < in.size() ? kTable[(triple >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? kTable[triple & 63] : '=';
+  constexpr size_t kChunkBytes = 3 << 16;
+  std::string encoded;
+  for (size_t start = 0; start < in.size(); start += kChunkBytes) {
+    const size_t end = std::min(in.size(), start + kChunkBytes);
+    encoded.clear();
+    for (size_t i = start; i < end; i += 3) {
+      const uint32_t a = static_cast<uint8_t>(in[i]), b = i + 1 < end ? static_cast<uint8_t>(in[i + 1]) : 0,
+                     c = i + 2 < end ? static_cast<uint8_t>(in[i + 2]) : 0;
+      const uint32_t triple = (a << 16) | (b << 8) | c;
+      encoded += kTable[(triple >> 18) & 63];
+      encoded += kTable[(triple >> 12) & 63];
+      encoded += i + 1 < end ? kTable[(triple >> 6) & 63] : '=';
+      encoded += i + 2 < end ? kTable[triple & 63] : '=';
+    }
+    out->write(encoded.data(), static_cast<std::streamsize>(encoded.size()));
   }
-  return out;
 }
 
 // Origin and scale quantising coordinates between `low` and `high` into int16.
@@ -126,7 +133,9 @@ nlohmann::json AddCloud(const Episode& episode, const ViewOptions& options, cons
   std::vector<int16_t> positions;
   std::vector<uint8_t> colours;
   nlohmann::json slices = nlohmann::json::array();
-  const int per_camera = options.cloud_points / std::max(1, episode.num_cameras());
+  // A long episode's frames share the page's budget.
+  const int64_t per_frame = std::min<int64_t>(options.cloud_points, options.max_cloud_points / episode.num_frames());
+  const int per_camera = static_cast<int>(per_frame / std::max(1, episode.num_cameras()));
   std::vector<RayTable> rays;
   for (const RigCamera& camera : episode.rig.cameras) rays.push_back(RayTable::Compute(camera.intrinsics));
   ProgressStart(progress, "view cloud", episode.num_frames());
@@ -162,6 +171,8 @@ nlohmann::json AddCloud(const Episode& episode, const ViewOptions& options, cons
   ProgressFinish(progress);
   *total = static_cast<int64_t>(positions.size() / 3);
   nlohmann::json json = q.Json();
+  json["points_per_frame"] = per_frame;
+  json["asked_points_per_frame"] = options.cloud_points;
   json["positions"] = blob->Add(positions);
   json["colours"] = blob->Add(colours);
   json["slices"] = slices;
@@ -240,14 +251,21 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
   meta["cloud"] = AddCloud(episode, options, cloud_bounds, &blob, &summary.cloud_points, progress);
   summary.part_bytes["cloud"] = static_cast<int64_t>(blob.data().size() - before);
   summary.part_bytes["viewer script"] = static_cast<int64_t>(viewer_script.size());
-  const std::string html = "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>p4d view</title><style>" +
-                           std::string(kStyle) + "</style></head><body><div id=\"panel\"></div>\n" +
-                           "<script id=\"p4d-meta\" type=\"application/json\">" + Inline(meta.dump()) +
-                           "</script>\n<script id=\"p4d-data\" type=\"application/octet-stream\">" +
-                           Base64(blob.data()) + "</script>\n<script>" + Inline(viewer_script) +
-                           "</script>\n</body></html>\n";
-  WriteFileAtomically(html_path, html);
-  summary.bytes = static_cast<int64_t>(html.size());
+  summary.cloud_points_per_frame = meta["cloud"]["points_per_frame"].get<int>();
+  // Streamed to the file: the page is never held in memory besides its binary part.
+  AtomicFile file(html_path);
+  {
+    std::ofstream out(file.temp_path(), std::ios::binary);
+    out << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>p4d view</title><style>" << kStyle
+        << "</style></head><body><div id=\"panel\"></div>\n<script id=\"p4d-meta\" type=\"application/json\">"
+        << Inline(meta.dump()) << "</script>\n<script id=\"p4d-data\" type=\"application/octet-stream\">";
+    WriteBase64(blob.data(), &out);
+    out << "</script>\n<script>" << Inline(viewer_script) << "</script>\n</body></html>\n";
+    out.flush();
+    if (!out) throw InputError(html_path, "file", "a writable page", "a failed write (disk full?)");
+    summary.bytes = static_cast<int64_t>(out.tellp());
+  }
+  file.Commit();
   summary.frames = episode.num_frames();
   summary.cameras = episode.num_cameras();
   return summary;

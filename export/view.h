@@ -23,6 +23,9 @@ namespace p4d {
 
 struct ViewOptions {
   int cloud_points = 6000;  // fused cloud points per frame, all cameras together, [0, 1000000] (0 = no cloud)
+  // The whole page's cloud at most this many points (9 bytes each, 12 in the page): a long episode gets fewer points
+  // per frame than cloud_points, and the page says so. 1.5 M: a 13.5 MB cloud, 250 frames at the default.
+  int64_t max_cloud_points = 1500000;
   int max_points = 1000;    // tracks drawn per set, [1, 1000000]
   double fps = 10;          // playback frame rate at speed 1, (0, 240]
   std::string title;        // page title, empty = the episode's path
@@ -32,6 +35,10 @@ struct ViewOptions {
     visit(Field<int>{"cloud_points", &cloud_points,
                      "Fused cloud points per frame, all cameras together, [0, 1000000] (0 = no cloud)",
                      Between(0, 1000000)});
+    visit(Field<int64_t>{"max_cloud_points", &max_cloud_points,
+                         "The page's cloud over all frames at most this many points (a long episode's frames get "
+                         "fewer, the page says so), [1, 100000000]",
+                         Between(1, 100000000)});
     visit(Field<int>{"max_points", &max_points, "Tracks drawn per set (evenly spaced), [1, 1000000]",
                      Between(1, 1000000)});
     visit(Field<double>{"fps", &fps, "Playback frame rate at speed 1, (0, 240]", AboveUpTo(0, 240)});
@@ -51,6 +58,7 @@ struct ViewSummary {
   int frames = 0;
   int cameras = 0;
   int64_t cloud_points = 0;  // all frames
+  int cloud_points_per_frame = 0;  // the budget per frame used (cloud_points, or fewer for a long episode)
   std::vector<int> tracks_drawn;
 };
 

@@ -12,7 +12,7 @@ set(P4D_END_TO_END
   segment:samples segment:held_out
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
   slurm:array slurm:cancel
-  view:page view:moving view:annotate
+  view:page view:long view:moving view:annotate
   interrupt:annotate interrupt:segment interrupt:track interrupt:render interrupt:synth interrupt:calibrate
   interrupt:train interrupt:batch interrupt:demos
   rosbag:ros_aligned rosbag:ros_compressed rosbag:depth_metres rosbag:unaligned rosbag:viewer rosbag:sync

@@ -81,6 +81,30 @@ fi
 check "view: a broken page (bad embedded JSON) is caught by the same check" \
   bash -c '! no_page_errors "$1.log" >/dev/null' _ "$tmp/broken.png"
 
+section long
+must test -n "$browser"
+# A long episode's cloud shares the page's budget: --max-cloud-points 60000 over the pick's 60 frames is 1000 points
+# per frame (of 6000); the page says so and still loads.
+must "$p4d" view samples/tabletop_pick samples/tabletop_pick/gt_tracks.h5 --max-cloud-points 60000 \
+  -o "$tmp/thin.html" >/dev/null 2>&1
+if in_section; then dom "$tmp/thin.html" 30 >"$tmp/thin_30.dom"; fi
+check "view --max-cloud-points 60000: 1000 points per frame, at most 60000 in all, the page says the cloud is thinned" \
+  "$python" - "$tmp/thin.summary.json" "$tmp/thin_30.dom" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["cloud_points_per_frame"] == 1000 and 0 < s["cloud_points"] <= 60000, s
+dom = open(sys.argv[2]).read()
+assert "cloud thinned to 1000 points per frame (of 6000) over 60 frames" in dom and 'data-ready="1"' in dom
+PY
+must "$p4d" view samples/tabletop_pick samples/tabletop_pick/gt_tracks.h5 -o "$tmp/full.html" >/dev/null 2>&1
+check "view: a short episode's cloud is not thinned (6000 points per frame, no note)" \
+  "$python" - "$tmp/full.summary.json" "$tmp/full.html" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["cloud_points_per_frame"] == 6000, s
+assert '"points_per_frame":6000' in open(sys.argv[2]).read()
+PY
+
 section moving
 # A wrist camera (moving, poses per frame) and a fixed one, 12 frames of the pick: the frustum follows the camera.
 cp -r samples/scenes "$tmp/wrist_scenes"

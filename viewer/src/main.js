@@ -141,6 +141,10 @@ function draw() {
 const panel = document.getElementById("panel");
 const add = (html) => { const e = document.createElement("div"); e.innerHTML = html; panel.appendChild(e); return e; };
 add(`<b>${meta.title}</b>`);
+if (cloud.points_per_frame < cloud.asked_points_per_frame) {  // a long episode: its frames share the page's budget
+  add(`<span style="color:#e8b04a">cloud thinned to ${cloud.points_per_frame} points per frame (of ${cloud.asked_points_per_frame}) `
+    + `over ${meta.frames} frames, to keep the page small</span>`);
+}
 const playButton = add(`<button id="play">${state.playing ? "pause" : "play"}</button>
   speed <select id="speed"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option>
   <option>4</option></select>`);
