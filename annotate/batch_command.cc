@@ -207,15 +207,19 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   fs::create_directories(fs::path(args.output) / e.key);
   std::vector<std::string> argv = WorkerCommand(args, e);
   std::vector<std::string> render = RendersFirst(args, e) ? RenderCommand(args, e) : std::vector<std::string>{};
+  // This program again (/proc/self/exe), its argv[0] the program's path: the command line the worker records in
+  // its outputs (tracks.h5's command_line) names the program, not /proc/self/exe.
+  std::string program = fs::read_symlink("/proc/self/exe").string();
   const pid_t pid = fork();
   if (pid != 0) return pid;
   std::FILE* out = std::freopen(log.c_str(), "w", stdout);
   if (out == nullptr || dup2(fileno(stdout), fileno(stderr)) < 0) _exit(1);
-  auto exec = [](std::vector<std::string>& words) {
+  auto exec = [&program](std::vector<std::string>& words) {
     std::vector<char*> c_argv;
     for (std::string& a : words) c_argv.push_back(a.data());
+    c_argv[0] = program.data();
     c_argv.push_back(nullptr);
-    execv(c_argv[0], c_argv.data());
+    execv(words[0].c_str(), c_argv.data());
     _exit(1);
   };
   if (!render.empty()) {  // the rendering first, in its own process; the worker's exit status is its failure

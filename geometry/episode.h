@@ -1,6 +1,6 @@
 // An episode: the recorded RGB-D frames of one demonstration, with its rig.
 //
-// Two layouts are read (docs/formats.md):
+// Four layouts are read (docs/formats.md):
 //  - the P4D layout, a folder with `rig.yaml` and per camera `<name>/rgb/<frame>.png|jpg`,
 //    `<name>/depth/<frame>.png` (16-bit, 0 = no depth) and optionally `<name>/mask/<frame>.png`; optional
 //    `timestamps.txt` ("frame seconds" per line);
@@ -11,7 +11,9 @@
 //    and `extrinsics` world_from_camera as robosuite computes them). The depth is metric and top-down as robomimic's
 //    `dataset_states_to_obs.py --depth` stores it, or robosuite's raw normalised z-buffer, bottom-up
 //    (z = near / (1 - d (1 - near / far))): detected from the values (EpisodeOptions::robomimic_depth), said in
-//    Episode::depth_source. Eye-in-hand cameras (extrinsics relative to the gripper) are left out and counted.
+//    Episode::depth_source. Eye-in-hand cameras (extrinsics relative to the gripper) are left out and counted;
+//  - a ROS 1 bag, "FILE.bag", read in place (geometry/rosbag/, layout "rosbag"): its cameras' colour and depth
+//    topics paired by header stamp, decoded on demand like the import's (docs/formats.md).
 //
 // OpenEpisode only lists and checks the files; images are decoded on demand by LoadFrame so that memory does not
 // grow with episode length.

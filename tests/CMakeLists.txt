@@ -66,7 +66,8 @@ set(P4D_END_TO_END
   bad_input:track_summary_folder_missing bad_input:segment_summary_folder_missing
   bad_input:view_summary_folder_missing bad_input:lift_summary_is_folder bad_input:annotate_missing_query_file
   bad_input:annotate_bad_query_camera bad_input:annotate_masks_episode_without_masks bad_input:train_tracks_count
-  bad_input:windows_tracks_count bad_input:train_tracks_file_path)
+  bad_input:windows_tracks_count bad_input:train_tracks_file_path
+  house:sections house:facts)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)

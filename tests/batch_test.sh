@@ -43,6 +43,13 @@ import h5py, numpy as np, sys
 a, b = (h5py.File(p) for p in sys.argv[1:3])
 assert all(np.array_equal(a[k][()], b[k][()]) for k in ("points", "visible", "visible_per_camera")), "tracks differ"
 PY
+check "batch entry's tracks.h5 names the program that made it (its command_line), not /proc/self/exe" \
+  "$python" - "$tmp/out/ep_a/tracks.h5" "$(readlink -f "$p4d")" <<'PY'
+import h5py, sys
+line = h5py.File(sys.argv[1]).attrs["command_line"]
+line = line.decode() if isinstance(line, bytes) else line
+assert line.startswith(sys.argv[2] + " annotate "), line
+PY
 # Rerun after the bad entry is fixed: the finished entries are kept (not rewritten), the failed one is done.
 stamp=""
 if in_section; then

@@ -3,13 +3,13 @@
 //
 // Foreground, per camera and frame (`foreground`):
 //  - "depth": a fixed camera sees the static scene most of the time, so per pixel a high quantile of the depths it
-//    records over the episode is the background's depth; a pixel clearly in front of it is foreground.
+//    records over the episode is the background's depth; a pixel clearly in front of it is foreground. A moving
+//    camera's background is the depth of reference frames reprojected with its poses (moving_background.h).
 //  - "octomap": an OctoMap occupancy map of the static scene, built from the fixed cameras' background depth (or,
 //    when every camera moves, from the first frames of all cameras); a pixel whose world point lies in space that
 //    map saw free — not near an occupied voxel — is foreground. Occupied space that the octomap cameras later see
-//    through is freed (what stood there moved away) and counts as free too. This is what segments moving (wrist)
-//    cameras.
-//  - "auto": depth for fixed cameras, octomap for moving ones.
+//    through is freed (what stood there moved away) and counts as free too. Only when asked for.
+//  - "auto" (the default): depth, for fixed and moving cameras alike.
 // Small specks are removed by a morphological opening.
 //
 // Instances (`instances`): every frame, the foreground pixels of all cameras are lifted into one world cloud; the
@@ -49,8 +49,8 @@
 namespace p4d {
 
 // Where the foreground comes from, per camera: kDepth = in front of the per-pixel background depth (fixed
-// cameras), kOctomap = in space the static-scene occupancy map saw free (fixed or moving cameras), kAuto = depth for
-// fixed, octomap for moving cameras.
+// cameras; moving ones by reprojected reference depth), kOctomap = in space the static-scene occupancy map saw free
+// (fixed or moving cameras), kAuto = depth.
 enum class ForegroundMethod { kAuto, kDepth, kOctomap };
 
 struct SegmentOptions {
@@ -96,8 +96,8 @@ template <typename Visit>
 void SegmentOptions::VisitFields(Visit&& visit) {
   visit(EnumField<ForegroundMethod>{
       "foreground", &foreground,
-      "Foreground: depth (per-pixel background of fixed cameras), octomap (static-scene occupancy, also moving "
-      "cameras) or auto (depth for fixed, octomap for moving cameras)",
+      "Foreground: depth (per-pixel background; a moving camera's from reprojected reference frames), octomap "
+      "(static-scene occupancy map) or auto (depth)",
       {{"auto", ForegroundMethod::kAuto}, {"depth", ForegroundMethod::kDepth}, {"octomap", ForegroundMethod::kOctomap}}});
   visit(Field<double>{"background_quantile", &background_quantile,
                       "Quantile of a pixel's valid depths taken as its background depth, (0, 1]", AboveUpTo(0, 1)});
