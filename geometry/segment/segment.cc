@@ -565,8 +565,8 @@ struct StaticScene {
   Eigen::Vector4d plane = Eigen::Vector4d::Zero();  // a, b, c, d: a x + b y + c z + d = 0
 };
 
-// Cleans up after a run interrupted while moving its masks into place, and refuses to overwrite masks or to model
-// a moving camera's background by depth. Returns which cameras are segmented through the occupancy map.
+// Cleans up after a run interrupted while moving its masks into place, and refuses to overwrite masks. Returns which
+// cameras are segmented through the occupancy map (all with --foreground octomap, none otherwise).
 std::vector<bool> PrepareOutput(const Episode& episode, const SegmentOptions& options, const std::string& out_folder,
                                 const fs::path& incomplete) {
   const int num_cameras = episode.num_cameras();
@@ -756,14 +756,15 @@ void LabelInstances(const Episode& episode, const SegmentOptions& options, const
   instances->CheckRigidity(f, cloud, label, options, values);
 }
 
-// Counts each value's pixels (and first frame) in frame f's masks and writes them under the cameras' temporary
-// folders.
+// The mask file of frame f: its frame number, six digits at least.
 std::string MaskName(const Episode& episode, int f) {
   char name[32];
   std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
   return name;
 }
 
+// Counts each value's pixels (and the frames it is seen in) in frame f's masks and writes them under the cameras'
+// temporary folders.
 void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& masks,
                   const std::vector<fs::path>& temp_folders, std::map<int, SegmentValue>* values,
                   std::vector<int64_t>* foreground_pixels, std::map<int, std::set<int>>* frames_seen_out) {
