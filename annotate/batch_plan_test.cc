@@ -130,8 +130,8 @@ TEST(BatchPlanTest, ShardsPartitionTheEntriesEvenly) {
   EXPECT_EQ(seen, std::vector<int>(10, 1));
   EXPECT_EQ(ShardEntries(3, {0, 1}), (std::vector<size_t>{0, 1, 2}));
   EXPECT_EQ(ParseShard("2/4", "--shard").index, 2);
-  EXPECT_THROW(ParseShard("4/4", "--shard"), InputError);
-  EXPECT_THROW(ParseShard("1", "--shard"), InputError);
+  EXPECT_INPUT_ERROR(ParseShard("4/4", "--shard"), "--shard: expected i/n with 0 <= i < n, found '4/4'");
+  EXPECT_INPUT_ERROR(ParseShard("1", "--shard"), "--shard: expected i/n with 0 <= i < n, found '1'");
 }
 
 TEST(BatchPlanTest, SlurmScriptsRunTheShardsThenMerge) {

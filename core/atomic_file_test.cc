@@ -60,7 +60,9 @@ TEST(AtomicFile, KeepsOldOutputUntilCommit) {
 }
 
 TEST(AtomicFile, MissingDirectoryIsInputError) {
-  EXPECT_THROW(AtomicFile("/nonexistent_p4d_dir/out.txt"), InputError);
+  EXPECT_INPUT_ERROR(AtomicFile("/nonexistent_p4d_dir/out.txt"),
+                     "/nonexistent_p4d_dir/out.txt: output directory: expected an existing directory, found "
+                     "'/nonexistent_p4d_dir' missing");
 }
 
 // The process id of a child that has exited (and been reaped): no process has it for now.

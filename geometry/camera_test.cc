@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/test_util.h"
 
 namespace p4d {
 namespace {
@@ -88,7 +89,7 @@ TEST(CameraIntrinsics, CheckRejectsNegativeFocalLength) {
 TEST(CameraIntrinsics, CheckRejectsPrincipalPointOutsideImage) {
   CameraIntrinsics k = OpenCvSampleCamera();
   k.cx = 700;
-  EXPECT_THROW(k.Check("x"), InputError);
+  EXPECT_INPUT_ERROR(k.Check("x"), "x: cx: expected a principal point inside [-0.5, 639.5] px, found 700");
 }
 
 }  // namespace

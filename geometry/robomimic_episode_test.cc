@@ -82,7 +82,8 @@ TEST(RobomimicEpisode, MetricDepthTopDownFromCameraInfo) {
 TEST(RobomimicEpisode, ZBufferBottomUpDetectedAndConvertedWithTheClipPlanes) {
   RegisterRobomimicEpisodes();
   const fs::path path = MakeDemo(true);
-  EXPECT_THROW(OpenEpisode(path.string() + "#demo_3"), InputError);  // no near/far given
+  EXPECT_INPUT_ERROR(OpenEpisode(path.string() + "#demo_3"),  // no near/far given
+                     "#demo_3: depth: expected metric depth, or --robomimic-znear-m and --robomimic-zfar-m");
   EpisodeOptions options;
   options.robomimic_znear_m = kNear;
   options.robomimic_zfar_m = kFar;

@@ -26,7 +26,6 @@ check "lift help shows units and defaults" grep -q -- "--min-depth-m FLOAT=0.1" 
 # ---- info ----
 section info
 must "$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null
-check "info exits 0" test $? -eq 0
 check "info shows cameras and frames" grep -q "cameras  2" "$tmp/info"
 check "info shows depth statistics" grep -q "depth valid" "$tmp/info"
 check "info JSON has 12 frames" /usr/bin/python3 -c "
@@ -40,7 +39,6 @@ assert abs(info['cameras'][0]['depth_median_m'] - 0.6) < 0.15, info['cameras'][0
 # ---- lift: regression numbers on the sample ----
 section lift
 must "$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
-check "lift exits 0" test $? -eq 0
 check "lift writes a summary" test -f "$tmp/cloud.summary.json"
 check "lift regression: counts match tests/regression/sample_lift_frame0.json" /usr/bin/python3 -c "
 import json

@@ -64,7 +64,8 @@ PY
 
 # interrupted NAME OUTPUT POINTS -- ARGS...: the command p4d ARGS (@OUT@ standing for OUTPUT, a folder) run
 # uninterrupted (then moved to OUTPUT.ref), then for each point ("at:N" or "after:N") killed there and run again; OUTPUT must then equal the
-# reference. A point past the command's last commit is a run that completes: then the check is plain determinism.
+# reference. Every point must come before the command's last commit: the run must be killed there (the first
+# check says so), then the rerun must finish the job.
 interrupted() {
   local name=$1 output=$2 points=$3
   shift 4
@@ -84,8 +85,13 @@ interrupted() {
     case " ${args[*]} " in *" $output/"*) mkdir -p "$output" ;; esac  # a file inside OUTPUT: the folder exists
     env "$variable=$count" "$p4d" "${args[@]}" >/dev/null 2>&1
     rc=$?
-    # batch: its workers inherit the variable; a killed worker is a failed entry (exit 3), the batch itself goes on.
-    check "$name: killed at $point (exit 137 = SIGKILL; batch: a worker killed, exit 3)" test "$rc" -eq 137 -o "$rc" -eq 3
+    # Killed: exit 137 (SIGKILL). Only batch may also end with exit 3 (some entries failed): its workers inherit the
+    # variable, and a commit counted in a worker kills the worker, not the batch.
+    if [ "${args[0]}" = batch ]; then
+      check "$name: killed at $point (exit 137, or 3: a worker killed)" test "$rc" -eq 137 -o "$rc" -eq 3
+    else
+      check "$name: killed at $point (exit 137)" test "$rc" -eq 137
+    fi
     must "$p4d" "${args[@]}" >/dev/null 2>&1
     check "$name: killed at $point, run again: the outputs of an uninterrupted run" same_outputs "$output.ref" "$output"
   done

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "geometry/rosbag/rosbag_import.h"
+#include "core/test_util.h"
 
 namespace p4d {
 namespace {
@@ -53,7 +54,8 @@ TEST(BagLayout, TopicsSpecDerivesInfoTopicsAndRefusesOtherForms) {
   EXPECT_EQ(camera.color_info_topic, "/kinect/rgb/camera_info");
   EXPECT_EQ(camera.depth_info_topic, "/kinect/depth/camera_info");
   for (const char* bad : {"front", "=/a,/b", "front=/a", "front=/a,b", "../x=/a,/b", "f=/a,/b,/c,/d,/e"}) {
-    EXPECT_THROW(ParseTopicsSpec(bad), InputError) << bad;
+    SCOPED_TRACE(bad);
+    EXPECT_INPUT_ERROR(ParseTopicsSpec(bad), "--topics: ");
   }
 }
 

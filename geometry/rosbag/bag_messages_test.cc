@@ -6,6 +6,7 @@
 
 #include "core/error.h"
 #include "geometry/rosbag/bag_messages.h"
+#include "core/test_util.h"
 
 namespace p4d::rosbag_internal {
 namespace {
@@ -15,7 +16,8 @@ TEST(BagMessages, ColourEncodingsAndRowPadding) {
   const uint8_t bytes[] = {1, 2, 3, 4, 5, 6, 0, 0};
   const ColorImage colour = DecodeColor({2, 1, "bgr8", false, 8, bytes, sizeof(bytes)}, "b: /t");
   EXPECT_EQ(colour.rgb, (std::vector<uint8_t>{3, 2, 1, 6, 5, 4}));
-  EXPECT_THROW(DecodeColor({2, 1, "yuv420", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);
+  EXPECT_INPUT_ERROR(DecodeColor({2, 1, "yuv420", false, 8, bytes, sizeof(bytes)}, "b: /t"),
+                     "b: /t: encoding: expected a colour encoding");
   // 4:2:2, grey pixels (U = V = 128) in both byte orders: OpenCV's BT.601 video-range conversion, 1.164 (Y - 16).
   const uint8_t uyvy[] = {128, 50, 128, 200};
   EXPECT_EQ(DecodeColor({2, 1, "yuv422", false, 4, uyvy, 4}, "b: /t").rgb,
@@ -23,7 +25,8 @@ TEST(BagMessages, ColourEncodingsAndRowPadding) {
   const uint8_t yuyv[] = {50, 128, 200, 128};
   EXPECT_EQ(DecodeColor({2, 1, "YUYV", false, 4, yuyv, 4}, "b: /t").rgb,
             (std::vector<uint8_t>{40, 40, 40, 214, 214, 214}));
-  EXPECT_THROW(DecodeColor({3, 1, "rgb8", false, 8, bytes, sizeof(bytes)}, "b: /t"), InputError);  // too short
+  EXPECT_INPUT_ERROR(DecodeColor({3, 1, "rgb8", false, 8, bytes, sizeof(bytes)}, "b: /t"),  // too short
+                     "b: /t: data: expected step >= 9 bytes and step x height bytes of data, found step 8, 8 bytes");
 }
 
 TEST(BagMessages, DepthInUnitsOrMetres) {
@@ -81,11 +84,13 @@ TEST(BagMessages, CompressedDepthRawAndInverseQuantised) {
   depth = DecodeCompressedDepthM("32FC1; compressedDepth png", data.data(), data.size(), 0.001, &width, &height, "w");
   EXPECT_NEAR(depth[0], 2.0f, 1e-3);
   EXPECT_EQ(depth[1], 0.0f);
-  EXPECT_THROW(
+  EXPECT_INPUT_ERROR(
       DecodeCompressedDepthM("32FC1; compressedDepth rvl", data.data(), data.size(), 0.001, &width, &height, "w"),
-      InputError);
-  EXPECT_THROW(DecodeCompressedDepthM("16UC1; compressedDepth png", data.data(), 12, 0.001, &width, &height, "w"),
-               InputError);
+      "w: format: expected '16UC1; compressedDepth png' or '32FC1; compressedDepth png', found '32FC1; "
+      "compressedDepth rvl'");
+  EXPECT_INPUT_ERROR(
+      DecodeCompressedDepthM("16UC1; compressedDepth png", data.data(), 12, 0.001, &width, &height, "w"),
+      "w: data: expected a compressedDepth header and a PNG, found 12 bytes");
 }
 
 TEST(BagMessages, RegisteredDepthOfAShiftedCameraSeesTheSamePlane) {

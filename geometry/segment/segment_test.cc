@@ -182,15 +182,15 @@ TEST(RunSegment, OctoMapOfMovingCamerasCountsFreedSpaceAsFree) {
 
 TEST(RunSegment, RefusesExistingMasksRedoesAnInterruptedRunAndChecksOptions) {
   const SceneFolders folders = WriteScene(4);
-  EXPECT_THROW(RunSegment(OpenEpisode(folders.truth.string()), SegmentOptions{}, nullptr, folders.truth.string(),
-                          nullptr),
-               InputError);
+  EXPECT_INPUT_ERROR(
+      RunSegment(OpenEpisode(folders.truth.string()), SegmentOptions{}, nullptr, folders.truth.string(), nullptr),
+      "truth/cam0/mask: masks: expected no masks there yet (existing masks are never overwritten), found a mask folder");
   // A run interrupted while moving its masks into place leaves a marker: the next run cleans up and redoes it.
   const SegmentSummary first =
       RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(), nullptr);
-  EXPECT_THROW(RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(),
-                          nullptr),
-               InputError);
+  EXPECT_INPUT_ERROR(
+      RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(), nullptr),
+      "bare/cam0/mask: masks: expected no masks there yet");
   { std::ofstream(folders.bare / ".p4d_segment_incomplete") << "interrupted\n"; }
   const SegmentSummary again =
       RunSegment(OpenEpisode(folders.bare.string()), SegmentOptions{}, nullptr, folders.bare.string(), nullptr);
@@ -198,7 +198,7 @@ TEST(RunSegment, RefusesExistingMasksRedoesAnInterruptedRunAndChecksOptions) {
   EXPECT_FALSE(fs::exists(folders.bare / ".p4d_segment_incomplete"));
   SegmentOptions bad;
   bad.cluster_tolerance_m = bad.voxel_size_m;
-  EXPECT_THROW(bad.Check(), InputError);
+  EXPECT_INPUT_ERROR(bad.Check(), "SegmentOptions.cluster_tolerance_m = 0.005 (must be > voxel_size_m)");
 }
 
 }  // namespace
