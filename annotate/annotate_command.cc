@@ -82,7 +82,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
     // The stage's numbers travel with its output (renamed together): a resumed run reports them unchanged.
     const nlohmann::json stage = {{"segment", SegmentSummaryJson(s)}, {"segment_foreground", s.foreground_method}};
     WriteFileAtomically((staging / kStageSummary).string(), stage.dump(2) + "\n");
-    fs::rename(staging, folder);
+    CommitFolder(staging.string(), folder.string());
   }
   summary->update(nlohmann::json::parse(ReadFileToString((folder / kStageSummary).string())));
   for (int c = 0; c < episode->num_cameras(); ++c) {
@@ -116,9 +116,8 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       }
     }
   }
-  // A run that creates OUT and fails removes it: nothing is left that a user could take for a result.
-  RemoveOnFailure created(fs::exists(args.output) ? "" : args.output);
-  fs::create_directories(args.output);
+  // A run that creates OUT and fails removes it (and whatever else it wrote: core/atomic_file.h OutputRun).
+  CreateOutputFolders(args.output);
   const fs::path out(args.output);
 
   // The folder remembers the options it was made with: a run started again with the same ones completes it,
@@ -184,7 +183,6 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
     }
   }
   WriteSummary(summary, (out / "summary.json").string());
-  created.Keep();
 
   Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
                               tracks.num_points, tracks.num_frames,

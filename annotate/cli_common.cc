@@ -214,12 +214,6 @@ void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks
   }
 }
 
-RemoveOnFailure::~RemoveOnFailure() {
-  if (folder_.empty()) return;
-  std::error_code ignored;
-  std::filesystem::remove_all(folder_, ignored);
-}
-
 std::vector<std::string> EpisodeInputs(const Episode& episode) {
   namespace fs = std::filesystem;
   std::vector<std::string> inputs;

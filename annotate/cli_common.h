@@ -76,20 +76,6 @@ void CheckOutputFolder(const std::string& flag, const std::string& path, const s
 // have them. InputError naming the tracks file otherwise.
 void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks, const Episode& episode);
 
-// Removes a folder a command created when the command fails (the guard is destroyed without Keep()): a failed
-// run leaves nothing a user could take for a result. Empty path: nothing to remove (the folder existed before).
-class RemoveOnFailure {
- public:
-  explicit RemoveOnFailure(std::string folder) : folder_(std::move(folder)) {}
-  ~RemoveOnFailure();
-  RemoveOnFailure(const RemoveOnFailure&) = delete;
-  RemoveOnFailure& operator=(const RemoveOnFailure&) = delete;
-  void Keep() { folder_.clear(); }
-
- private:
-  std::string folder_;
-};
-
 // The files and folder an episode is read from (its folder, rig, lists, masks.yaml, every frame's images).
 std::vector<std::string> EpisodeInputs(const Episode& episode);
 

@@ -11,6 +11,7 @@
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
+#include "core/atomic_file.h"
 #include "geometry/episode.h"
 #include "tracks/static_gt.h"
 #include "tracks/tracks_io.h"
@@ -110,8 +111,7 @@ void RunMovingSceneCommand(const MovingSceneArgs& args) {
   CheckOutputFolder("-o", args.output, EpisodeInputs(episode));
   const fs::path output = fs::path(args.output), staging = fs::path(args.output + ".tmp");
   fs::remove_all(staging);
-  fs::create_directories(staging);
-  RemoveOnFailure remove_staging(staging.string());
+  CreateOutputFolders(staging.string());  // removed if the run fails
   WriteFixedCameraEpisode(episode, staging);
   ProgressBar progress;
   const StaticGroundTruthResult result = RunStaticGroundTruth({episode, nullptr}, args.options, &progress);
@@ -134,7 +134,6 @@ void RunMovingSceneCommand(const MovingSceneArgs& args) {
                (staging / "gt.summary.json").string());
   fs::remove_all(output);
   fs::rename(staging, output);
-  remove_staging.Keep();
   fmt::print("wrote {}: a fixed-camera episode of {} frames and gt.h5 ({} points, visible {:.1f} %)\n", args.output,
              s.frames, s.points, 100 * s.visible_fraction);
 }

@@ -49,9 +49,8 @@ void RunImportRosbag(const ImportArgs& args) {
   const std::string summary_path =
       args.summary.empty() ? (fs::path(args.output) / "import.summary.json").string() : args.summary;
   if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, args.bags);
-  // A failed import removes the folder it created; a killed one is resumed by the next run (.p4d_import).
-  std::error_code error;
-  RemoveOnFailure created(fs::exists(args.output, error) ? "" : args.output);
+  // A failed import removes the folder it created (the importer's output folders are recorded by the OutputRun); a
+  // killed one is resumed by the next run (.p4d_import).
   ProgressBar progress;
   const RosbagImportSummary s = RunRosbagImport(input, args.options, &progress);
   nlohmann::json cameras = nlohmann::json::array();
@@ -69,7 +68,6 @@ void RunImportRosbag(const ImportArgs& args) {
                 {"frames_without_joint_state", s.frames_without_joint_state},
                 {"cameras", cameras}},
                summary_path);
-  created.Keep();
   for (const BagCameraSummary& c : s.cameras) {
     Log("import", fmt::format("{}: {} colour / {} depth images, depth {}, pose {}", c.name, c.color_messages,
                               c.depth_messages, c.registration, c.extrinsics));

@@ -14,6 +14,7 @@
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
 #include "geometry/robomimic_episode.h"
@@ -151,7 +152,11 @@ int main(int argc, char** argv) {
   try {
     std::vector<const char*> reordered;
     for (const std::string& arg : args) reordered.push_back(arg.c_str());
+    // A command that fails removes what it wrote and puts back what it replaced (core/atomic_file.h): the run is
+    // undone as this goes out of scope with the exception, before the message is printed.
+    p4d::OutputRun outputs;
     app.parse(static_cast<int>(reordered.size()), reordered.data());
+    outputs.Keep();
   } catch (const CLI::Success& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {

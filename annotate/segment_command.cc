@@ -58,7 +58,6 @@ void RunSegmentCommand(const SegmentArgs& args) {
   CheckOutputFolder("-o", args.output, std::vector<std::string>(inputs.begin() + 1, inputs.end()));
   const std::string summary_path = args.summary.empty() ? args.output + "/segment_summary.json" : args.summary;
   if (!args.summary.empty()) CheckOutputFile("--summary", summary_path, inputs);
-  RemoveOnFailure created(std::filesystem::exists(args.output) ? "" : args.output);
   ProgressBar progress;
   const std::unique_ptr<KnownBodies> known = MakeKnownBodies(args.robot_model, episode, args.options);
   const SegmentSummary s = RunSegment(episode, args.options, known.get(), args.output, &progress);
@@ -69,7 +68,6 @@ void RunSegmentCommand(const SegmentArgs& args) {
   summary["robot_model"] = args.robot_model;
   summary["options"] = OptionsJson(args.options);
   WriteSummary(summary, summary_path);
-  created.Keep();
   for (size_t c = 0; c < s.cameras.size(); ++c) {
     Log("segment", fmt::format("{} ({}): foreground {:.1f} % of pixels", s.cameras[c], s.foreground_method[c],
                                100 * s.foreground_fraction[c]));

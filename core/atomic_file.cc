@@ -10,7 +10,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <sstream>
+#include <unordered_set>
+#include <vector>
 
 #include "core/error.h"
 
@@ -29,11 +32,12 @@ std::string HostName() {
 }
 
 // "<name>.tmp.<host>.": the start of every temporary name of `name` on this host, with <name> cut so that a
-// temporary name (this and a process id) stays within kMaxNameBytes.
+// temporary name (this, a process id and an extension such as ".mp4" or ".replaced") stays within kMaxNameBytes.
 std::string TempPrefix(const std::string& name, const std::string& host) {
   constexpr size_t kPidDigits = 10;
+  constexpr size_t kExtensionBytes = 10;
   const std::string suffix = ".tmp." + host + ".";
-  const size_t room = kMaxNameBytes - std::min(kMaxNameBytes, suffix.size() + kPidDigits);
+  const size_t room = kMaxNameBytes - std::min(kMaxNameBytes, suffix.size() + kPidDigits + kExtensionBytes);
   return name.substr(0, room) + suffix;
 }
 
@@ -73,9 +77,113 @@ void MaybeKill(int64_t at, int64_t commit) {
 
 std::atomic<int64_t> g_commits{0};
 
+// The copy of a file a run replaced ends its temporary prefix and process id with this.
+constexpr const char* kReplacedSuffix = ".replaced";
+
+// What the OutputRun alive has done, in order: undone from the last when it fails.
+struct RunStep {
+  enum Kind { kCreatedFile, kReplacedFile, kCreatedFolder } kind;
+  std::string path;
+  std::string replaced_copy;  // kReplacedFile: where the old file is kept until the run ends
+};
+
+class RunRecord {
+ public:
+  // A process that calls exit() during a run (p4d batch's "some entries failed") keeps what it wrote.
+  ~RunRecord() {
+    if (active_) End(true);
+  }
+  void Begin() {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (active_) throw InternalError("an OutputRun is already alive");
+    active_ = true;
+  }
+  // Renames `temp` to `final_path`; within a run, remembers whether that created or replaced the file. Returns
+  // errno of a failed rename (0 on success).
+  int Commit(const std::string& temp, const std::string& final_path) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const std::string key = fs::absolute(final_path).lexically_normal().string();
+    if (!active_ || paths_.count(key) > 0) return Rename(temp, final_path);
+    std::error_code error;
+    RunStep step{RunStep::kCreatedFile, final_path, ""};
+    if (fs::is_regular_file(fs::symlink_status(final_path, error))) {
+      // A hard link keeps the old file while the rename replaces its name atomically.
+      step = {RunStep::kReplacedFile, final_path, temp + kReplacedSuffix};
+      if (::link(final_path.c_str(), step.replaced_copy.c_str()) != 0) step.kind = RunStep::kCreatedFile;
+    }
+    const int failed = Rename(temp, final_path);
+    if (failed != 0) {
+      if (step.kind == RunStep::kReplacedFile) fs::remove(step.replaced_copy, error);
+      return failed;
+    }
+    paths_.insert(key);
+    steps_.push_back(step);
+    return 0;
+  }
+  void CreatedFolder(const std::string& path) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (active_) steps_.push_back({RunStep::kCreatedFolder, path, ""});
+  }
+  // Keeps (removes the copies of replaced files) or undoes every step, and ends the run.
+  void End(bool keep) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::error_code ignored;
+    for (auto step = steps_.rbegin(); step != steps_.rend(); ++step) {
+      if (step->kind == RunStep::kReplacedFile) {
+        if (keep || std::rename(step->replaced_copy.c_str(), step->path.c_str()) != 0) {
+          fs::remove(step->replaced_copy, ignored);
+        }
+      } else if (!keep && step->kind == RunStep::kCreatedFile) {
+        fs::remove(step->path, ignored);
+      } else if (!keep) {
+        fs::remove_all(step->path, ignored);
+      }
+    }
+    steps_.clear();
+    paths_.clear();
+    active_ = false;
+  }
+
+ private:
+  static int Rename(const std::string& from, const std::string& to) {
+    return std::rename(from.c_str(), to.c_str()) == 0 ? 0 : errno;
+  }
+  std::mutex mutex_;
+  bool active_ = false;
+  std::vector<RunStep> steps_;
+  std::unordered_set<std::string> paths_;  // the files committed, absolute
+};
+
+RunRecord& Record() {
+  static RunRecord record;
+  return record;
+}
+
 }  // namespace
 
-AtomicFile::AtomicFile(std::string final_path) : final_path_(std::move(final_path)) {
+OutputRun::OutputRun() { Record().Begin(); }
+
+OutputRun::~OutputRun() { Record().End(false); }
+
+void OutputRun::Keep() { Record().End(true); }
+
+void CreateOutputFolders(const std::string& path) {
+  fs::path outermost;
+  for (fs::path p = fs::absolute(path).lexically_normal(); !p.empty() && !fs::exists(p); p = p.parent_path()) {
+    outermost = p;
+    if (p == p.parent_path()) break;
+  }
+  fs::create_directories(path);
+  if (!outermost.empty()) Record().CreatedFolder(outermost.string());
+}
+
+void CommitFolder(const std::string& staging, const std::string& final_path) {
+  fs::rename(staging, final_path);
+  Record().CreatedFolder(final_path);
+}
+
+AtomicFile::AtomicFile(std::string final_path, const std::string& temp_extension)
+    : final_path_(std::move(final_path)) {
   const fs::path parent = fs::path(final_path_).parent_path();
   const std::string name = fs::path(final_path_).filename().string();
   if (name.size() > kMaxNameBytes) {
@@ -89,7 +197,7 @@ AtomicFile::AtomicFile(std::string final_path) : final_path_(std::move(final_pat
   // Unique per process and host: shards of one batch on several nodes may write the same file of a shared folder.
   const std::string prefix = TempPrefix(name, HostName());
   RemoveStaleTemporaries(parent, prefix);
-  temp_path_ = (parent / (prefix + std::to_string(::getpid()))).string();
+  temp_path_ = (parent / (prefix + std::to_string(::getpid()) + temp_extension)).string();
 }
 
 std::string TemporaryPrefix(const std::string& final_path) {
@@ -115,8 +223,8 @@ void AtomicFile::Commit() {
   static const int64_t kill_after = CommitFaultAt("P4D_KILL_AFTER_COMMIT");
   const int64_t commit = ++g_commits;
   MaybeKill(kill_at, commit);
-  if (std::rename(temp_path_.c_str(), final_path_.c_str()) != 0) {
-    throw InputError(final_path_, "output", "a successful rename", std::strerror(errno));
+  if (const int failed = Record().Commit(temp_path_, final_path_)) {
+    throw InputError(final_path_, "output", "a successful rename", std::strerror(failed));
   }
   committed_ = true;
   MaybeKill(kill_after, commit);

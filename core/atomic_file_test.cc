@@ -3,8 +3,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -96,6 +99,72 @@ TEST(AtomicFile, TemporaryNameOfALongNameFitsNameMax) {
   EXPECT_TRUE(fs::exists(dir / name));
   EXPECT_INPUT_ERROR(AtomicFile((dir / std::string(256, 'c')).string()),
                      "file name: expected at most 255 bytes, found 256");
+}
+
+// The names in a folder, sorted.
+std::vector<std::string> Names(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const fs::directory_entry& entry : fs::recursive_directory_iterator(dir)) {
+    names.push_back(fs::relative(entry.path(), dir).string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+TEST(OutputRun, FailedRunRemovesWhatItCreatedAndPutsBackWhatItReplaced) {
+  const fs::path dir = TempDir("run_failed");
+  WriteFileAtomically((dir / "old.txt").string(), "old");
+  WriteFileAtomically((dir / "kept.txt").string(), "kept");
+  try {
+    OutputRun run;
+    WriteFileAtomically((dir / "new.txt").string(), "new");
+    WriteFileAtomically((dir / "old.txt").string(), "replaced");
+    WriteFileAtomically((dir / "old.txt").string(), "replaced twice");
+    CreateOutputFolders((dir / "made" / "deeper").string());
+    WriteFileAtomically((dir / "made" / "deeper" / "still.png").string(), "png");
+    AtomicFile video((dir / "video.mp4").string(), ".mp4");
+    EXPECT_EQ(fs::path(video.temp_path()).extension(), ".mp4");
+    std::ofstream(video.temp_path()) << "half a video";
+    EXPECT_EQ(ReadFileToString((dir / "old.txt").string()), "replaced twice");
+    throw InputError("a later frame is truncated");
+  } catch (const InputError&) {
+  }
+  EXPECT_EQ(Names(dir), (std::vector<std::string>{"kept.txt", "old.txt"}));
+  EXPECT_EQ(ReadFileToString((dir / "old.txt").string()), "old");
+}
+
+TEST(OutputRun, KeptRunKeepsItsOutputsAndNoCopies) {
+  const fs::path dir = TempDir("run_kept");
+  WriteFileAtomically((dir / "old.txt").string(), "old");
+  {
+    OutputRun run;
+    WriteFileAtomically((dir / "old.txt").string(), "new");
+    CreateOutputFolders((dir / "made").string());
+    fs::create_directories(dir / "staging");
+    std::ofstream(dir / "staging" / "mask.png") << "mask";
+    CommitFolder((dir / "staging").string(), (dir / "masks").string());
+    run.Keep();
+  }
+  EXPECT_EQ(Names(dir), (std::vector<std::string>{"made", "masks", "masks/mask.png", "old.txt"}));
+  EXPECT_EQ(ReadFileToString((dir / "old.txt").string()), "new");
+}
+
+TEST(OutputRun, FailedRunRemovesCommittedFolders) {
+  const fs::path dir = TempDir("run_folder");
+  try {
+    OutputRun run;
+    fs::create_directories(dir / "staging");
+    std::ofstream(dir / "staging" / "mask.png") << "mask";
+    CommitFolder((dir / "staging").string(), (dir / "masks").string());
+    throw InputError("the masks file cannot be written");
+  } catch (const InputError&) {
+  }
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
+TEST(OutputRun, OneAtATime) {
+  OutputRun run;
+  EXPECT_THROW(OutputRun(), InternalError);
 }
 
 TEST(ReadFileToString, MissingFileNamesPath) {

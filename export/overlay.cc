@@ -45,40 +45,53 @@ struct CameraDrawing {
   double visible_sum = 0, inside_sum = 0;
 };
 
-// Writes a video under a temporary name, renamed into place by Finish().
+const char* VideoExtension(VideoCodec codec) { return codec == VideoCodec::kH264 ? ".mp4" : ".avi"; }
+
+int FourCc(VideoCodec codec) {
+  return codec == VideoCodec::kH264 ? cv::VideoWriter::fourcc('a', 'v', 'c', '1')
+                                    : cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
+}
+
+// Writes a video under a temporary name with the container's extension (OpenCV picks the container by it), renamed
+// into place by Finish(); removed if Finish() is not reached. OpenCV's writer reports no write error: Finish() reads
+// the frame count of the finished file back, so a video cut short (a full disk) is an error, not an output.
 class VideoOut {
  public:
   VideoOut(const std::string& path, VideoCodec codec, double fps, cv::Size size)
-      : file_(path), temp_(file_.temp_path() + (codec == VideoCodec::kH264 ? ".mp4" : ".avi")) {
-    // OpenCV picks the container by the extension.
-    const int fourcc = codec == VideoCodec::kH264 ? cv::VideoWriter::fourcc('a', 'v', 'c', '1')
-                                                  : cv::VideoWriter::fourcc('M', 'J', 'P', 'G');
-    writer_.open(temp_, cv::CAP_FFMPEG, fourcc, fps, size);
+      : file_(path, VideoExtension(codec)) {
+    writer_.open(file_.temp_path(), cv::CAP_FFMPEG, FourCc(codec), fps, size);
     if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
-  void Write(const cv::Mat& image) { writer_.write(image); }
+  void Write(const cv::Mat& image) {
+    writer_.write(image);
+    ++frames_;
+  }
   void Finish() {
     writer_.release();
-    fs::rename(temp_, file_.temp_path());
+    cv::VideoCapture written(file_.temp_path(), cv::CAP_FFMPEG);
+    const double frames = written.isOpened() ? written.get(cv::CAP_PROP_FRAME_COUNT) : 0;
+    written.release();
+    if (frames != frames_) {
+      throw InputError(file_.final_path(), "video", "a complete video of " + std::to_string(frames_) + " frames",
+                       std::to_string(static_cast<int64_t>(frames)) + " frames written (is the disk full?)");
+    }
     file_.Commit();
   }
 
  private:
-  AtomicFile file_;
-  std::string temp_;
+  AtomicFile file_;  // declared first: the writer is released before the temporary file is removed
   cv::VideoWriter writer_;
+  int64_t frames_ = 0;
 };
 
 // The codec used: H.264 when asked for and a probe video opens, else MJPEG with the reason.
 VideoCodec ChooseCodec(const OverlayOptions& options, const std::string& out_folder, std::string* fallback) {
   if (options.codec == VideoCodec::kMjpeg) return VideoCodec::kMjpeg;
-  const std::string probe = (fs::path(out_folder) / ".h264_probe.mp4").string();
-  cv::VideoWriter writer(probe, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), options.fps,
+  const AtomicFile probe((fs::path(out_folder) / ".h264_probe.mp4").string(), ".mp4");  // never committed
+  cv::VideoWriter writer(probe.temp_path(), cv::CAP_FFMPEG, FourCc(VideoCodec::kH264), options.fps,
                          cv::Size(kProbeSizePx, kProbeSizePx));
   const bool ok = writer.isOpened();
   writer.release();
-  std::error_code ignored;
-  fs::remove(probe, ignored);
   if (ok) return VideoCodec::kH264;
   *fallback = "OpenCV's FFmpeg backend could not open an H.264 (avc1) MP4 writer";
   return VideoCodec::kMjpeg;
@@ -216,11 +229,11 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   for (int k = 0; k < options.num_stills; ++k) {
     still_frames.push_back(options.num_stills == 1 ? 0 : static_cast<int>(std::lround(k * (T - 1.0) / (options.num_stills - 1))));
   }
-  fs::create_directories(out_folder);
+  CreateOutputFolders(out_folder);  // removed with what it holds if this run fails
   OverlaySummary summary;
   const VideoCodec codec = ChooseCodec(options, out_folder, &summary.fallback);
   summary.codec = codec == VideoCodec::kH264 ? "h264" : "mjpeg";
-  const std::string extension = codec == VideoCodec::kH264 ? ".mp4" : ".avi";
+  const std::string extension = VideoExtension(codec);
   std::vector<CameraDrawing> drawings;
   for (int c : cameras) {
     const RigCamera& camera = episode.rig.cameras[c];

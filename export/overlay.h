@@ -11,7 +11,8 @@
 // Points behind the camera or outside the image are not drawn.
 //
 // Each file is written under a temporary name and renamed when complete; files already there are kept (a run
-// started again completes the missing ones).
+// killed and started again completes the missing ones). A video is read back before it is renamed: one cut short
+// (a full disk) is an InputError. A run that fails leaves the folder as it found it (core/atomic_file.h OutputRun).
 #pragma once
 
 #include <cstdint>

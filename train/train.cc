@@ -470,7 +470,7 @@ TrainSummary RunTrain(const std::vector<WindowSource>& sources, const std::strin
   Policy policy = BuildPolicy(ConfigFor(dataset, options), options.seed);
   SetNormalisation(dataset, &policy);
 
-  fs::create_directories(out_folder);
+  CreateOutputFolders(out_folder);  // removed if the run fails
   const fs::path folder(out_folder);
   const fs::path checkpoint = folder / "checkpoint", staging = folder / "checkpoint.new", old = folder / "checkpoint.old";
   // An interrupted checkpoint swap leaves checkpoint.old (and maybe checkpoint.new): the old one is complete.

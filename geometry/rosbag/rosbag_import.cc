@@ -538,7 +538,7 @@ std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCam
 }
 
 void PrepareFolder(const std::string& folder, const std::string& fingerprint) {
-  fs::create_directories(folder);
+  CreateOutputFolders(folder);  // removed if the run fails
   const fs::path marker = fs::path(folder) / kMarker;
   RemoveStaleTemporaries(marker.string());
   if (fs::exists(marker)) {
@@ -628,7 +628,7 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
   std::map<std::pair<std::string, int64_t>, std::pair<size_t, int64_t>> wanted;
   std::vector<std::string> topics;
   for (size_t c = 0; c < cameras.size(); ++c) {
-    for (const char* kind : {"rgb", "depth"}) fs::create_directories(fs::path(folder) / cameras[c].name / kind);
+    for (const char* kind : {"rgb", "depth"}) CreateOutputFolders((fs::path(folder) / cameras[c].name / kind).string());
     topics.push_back(cameras[c].color_topic);
     topics.push_back(cameras[c].depth_topic);
   }

@@ -842,7 +842,7 @@ void WriteOutput(const Episode& episode, const SegmentOptions& options, const st
   }
   WriteFileAtomically(incomplete.string(), "p4d segment is moving its masks into place\n");
   for (int c = 0; c < episode.num_cameras(); ++c) {
-    fs::rename(temp_folders[c], fs::path(out_folder) / episode.rig.cameras[c].name / "mask");
+    CommitFolder(temp_folders[c].string(), (fs::path(out_folder) / episode.rig.cameras[c].name / "mask").string());
     const RigCamera& camera = episode.rig.cameras[c];
     summary->foreground_fraction.push_back(static_cast<double>(foreground_pixels[c]) /
                                            (static_cast<double>(camera.intrinsics.width) * camera.intrinsics.height *
@@ -894,7 +894,7 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
   for (const RigCamera& camera : episode.rig.cameras) {
     temp_folders.push_back(fs::path(out_folder) / camera.name / "mask.tmp");
     fs::remove_all(temp_folders.back());
-    fs::create_directories(temp_folders.back());
+    CreateOutputFolders(temp_folders.back().string());  // removed if the run fails
     summary.cameras.push_back(camera.name);
   }
   for (int c = 0; c < num_cameras; ++c) {

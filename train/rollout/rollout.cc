@@ -79,20 +79,19 @@ torch::Tensor RenderObservation(SimRenderer* renderer, const std::vector<int>& c
   return images;
 }
 
-// Video of the first episodes, written under a temporary name with the container's extension and renamed.
+// Video of the first episodes, written under a temporary name with the container's extension and renamed; removed
+// if Finish() is not reached.
 class RolloutVideo {
  public:
   RolloutVideo(const std::string& folder, int width, int height) {
     size_ = cv::Size(width * kVideoScale, height * kVideoScale);
-    path_ = (fs::path(folder) / "rollouts.mp4").string();
-    temp_ = (fs::path(folder) / ".rollouts.tmp.mp4").string();
-    writer_.open(temp_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), kVideoFps, size_);
+    file_ = std::make_unique<AtomicFile>((fs::path(folder) / "rollouts.mp4").string(), ".mp4");
+    writer_.open(file_->temp_path(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('a', 'v', 'c', '1'), kVideoFps, size_);
     if (!writer_.isOpened()) {  // no H.264 encoder: Motion JPEG in an AVI
-      path_ = (fs::path(folder) / "rollouts.avi").string();
-      temp_ = (fs::path(folder) / ".rollouts.tmp.avi").string();
-      writer_.open(temp_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), kVideoFps, size_);
+      file_ = std::make_unique<AtomicFile>((fs::path(folder) / "rollouts.avi").string(), ".avi");
+      writer_.open(file_->temp_path(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), kVideoFps, size_);
     }
-    if (!writer_.isOpened()) throw InputError(path_, "file", "a writable video", "cannot open");
+    if (!writer_.isOpened()) throw InputError(file_->final_path(), "file", "a writable video", "cannot open");
   }
   void Write(const cv::Mat& bgr, const std::string& caption) {
     cv::Mat frame;
@@ -102,13 +101,13 @@ class RolloutVideo {
   }
   std::string Finish() {
     writer_.release();
-    fs::rename(temp_, path_);
-    return path_;
+    file_->Commit();
+    return file_->final_path();
   }
 
  private:
   cv::Size size_;
-  std::string path_, temp_;
+  std::unique_ptr<AtomicFile> file_;  // declared before the writer: released before its temporary file is removed
   cv::VideoWriter writer_;
 };
 
@@ -215,7 +214,7 @@ RolloutSummary RunRollout(const std::string& policy_path, SimModel* model, const
   }
   ctx.max_frames =
       static_cast<int>(std::lround(task.motion.duration_s * task.rollout_duration_factor * task.motion.fps)) + 1;
-  fs::create_directories(out_folder);
+  CreateOutputFolders(out_folder);  // removed if the run fails
   std::unique_ptr<RolloutVideo> video;
   if (options.video_episodes > 0) video = std::make_unique<RolloutVideo>(out_folder, options.width, options.height);
   RolloutSummary summary;
