@@ -2,6 +2,7 @@
 add_library(p4d_tracks
   tracks.cc
   tracks_io.cc
+  h5_output.cc
   metrics.cc
   static_gt.cc
 )

@@ -6,16 +6,12 @@
 
 #include <H5Cpp.h>
 
-#include "core/atomic_file.h"
 #include "core/error.h"
+#include "tracks/h5_output.h"
 
 namespace p4d {
 namespace {
 
-const H5::StrType& StringType() {
-  static const H5::StrType type(H5::PredType::C_S1, H5T_VARIABLE);
-  return type;
-}
 
 // A list of strings, variable or fixed length, ASCII or UTF-8 (h5py writes Python str as variable-length UTF-8).
 std::vector<std::string> ReadStrings(const H5::Attribute& attribute) {
@@ -42,32 +38,6 @@ std::vector<std::string> ReadStrings(const H5::Attribute& attribute) {
     }
   }
   return strings;
-}
-
-void WriteStringAttribute(H5::H5Object& object, const char* name, const std::string& value) {
-  H5::Attribute attribute = object.createAttribute(name, StringType(), H5::DataSpace(H5S_SCALAR));
-  attribute.write(StringType(), value);
-}
-
-template <typename T>
-void WriteDataset(H5::H5File& file, const char* name, const H5::PredType& file_type, const H5::PredType& memory_type,
-                  const std::vector<T>& data, std::vector<hsize_t> dims) {
-  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DSetCreatPropList properties;
-  H5Pset_obj_track_times(properties.getId(), false);  // no timestamps: the same tracks give the same bytes
-  hsize_t total = 1;
-  for (hsize_t d : dims) total *= d;
-  if (total > 4096 && H5Zfilter_avail(H5Z_FILTER_DEFLATE)) {
-    // Chunks of whole frames (first axis), about 1 MB, compressed: h5py reads them transparently.
-    std::vector<hsize_t> chunk = dims;
-    const hsize_t per_row = total / dims[0];
-    chunk[0] = std::max<hsize_t>(1, std::min<hsize_t>(dims[0], (1 << 18) / std::max<hsize_t>(1, per_row)));
-    properties.setChunk(static_cast<int>(chunk.size()), chunk.data());
-    properties.setShuffle();
-    properties.setDeflate(4);
-  }
-  H5::DataSet dataset = file.createDataSet(name, file_type, space, properties);
-  if (total > 0) dataset.write(data.data(), memory_type);
 }
 
 std::string ShapeText(const std::vector<hsize_t>& dims) {
@@ -155,48 +125,32 @@ class Reader {
 
 void WriteTracks(const Tracks& tracks, const std::string& path) {
   tracks.Check(path);
-  H5::Exception::dontPrint();
-  AtomicFile output(path);
-  try {
-    H5::H5File file(output.temp_path(), H5F_ACC_TRUNC);
-    const hsize_t t = tracks.num_frames, n = tracks.num_points;
-    WriteDataset(file, "points", H5::PredType::IEEE_F32LE, H5::PredType::NATIVE_FLOAT, tracks.points, {t, n, 3});
-    WriteDataset(file, "visible", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8, tracks.visible, {t, n});
-    WriteDataset(file, "query_frame", H5::PredType::STD_I32LE, H5::PredType::NATIVE_INT32, tracks.query_frame, {n});
-    WriteDataset(file, "label", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8, tracks.label, {n});
-    if (!tracks.camera_names.empty()) {
-      const hsize_t c = tracks.camera_names.size();
-      WriteDataset(file, "visible_per_camera", H5::PredType::STD_U8LE, H5::PredType::NATIVE_UINT8,
-                   tracks.visible_per_camera, {c, t, n});
-      H5::DataSet dataset = file.openDataSet("visible_per_camera");
-      std::vector<const char*> names;
-      for (const std::string& name : tracks.camera_names) names.push_back(name.c_str());
-      H5::Attribute attribute = dataset.createAttribute("camera_names", StringType(), H5::DataSpace(1, &c));
-      attribute.write(StringType(), names.data());
-    }
-    if (!tracks.frame_numbers.empty()) {
-      WriteDataset(file, "frame_numbers", H5::PredType::STD_I64LE, H5::PredType::NATIVE_INT64, tracks.frame_numbers,
-                   {t});
-    }
-    if (!tracks.timestamps_s.empty()) {
-      WriteDataset(file, "timestamps_s", H5::PredType::IEEE_F64LE, H5::PredType::NATIVE_DOUBLE, tracks.timestamps_s,
-                   {t});
-    }
-    const int version = kTracksFormatVersion;
-    H5::Attribute version_attribute =
-        file.createAttribute("format_version", H5::PredType::STD_I32LE, H5::DataSpace(H5S_SCALAR));
-    version_attribute.write(H5::PredType::NATIVE_INT, &version);
-    WriteStringAttribute(file, "tool_version", tracks.metadata.tool_version);
-    WriteStringAttribute(file, "command_line", tracks.metadata.command_line);
-    WriteStringAttribute(file, "options_json", tracks.metadata.options_json);
-    WriteStringAttribute(file, "rig_yaml", tracks.metadata.rig_yaml);
-    WriteStringAttribute(file, "episode", tracks.metadata.episode);
-    WriteStringAttribute(file, "hidden_positions", tracks.metadata.hidden_positions_exact ? "exact" : "estimated");
-    file.close();
-  } catch (const H5::Exception& e) {
-    throw InputError(path, "HDF5", "a writable tracks file", e.getDetailMsg());
+  H5Output file(path);
+  const hsize_t t = tracks.num_frames, n = tracks.num_points;
+  file.WriteDataset("points", H5T_IEEE_F32LE, H5T_NATIVE_FLOAT, tracks.points.data(), {t, n, 3}, true);
+  file.WriteDataset("visible", H5T_STD_U8LE, H5T_NATIVE_UINT8, tracks.visible.data(), {t, n}, true);
+  file.WriteDataset("query_frame", H5T_STD_I32LE, H5T_NATIVE_INT32, tracks.query_frame.data(), {n}, true);
+  file.WriteDataset("label", H5T_STD_U8LE, H5T_NATIVE_UINT8, tracks.label.data(), {n}, true);
+  if (!tracks.camera_names.empty()) {
+    const hsize_t c = tracks.camera_names.size();
+    file.WriteDataset("visible_per_camera", H5T_STD_U8LE, H5T_NATIVE_UINT8, tracks.visible_per_camera.data(),
+                      {c, t, n}, true);
+    file.WriteStringListAttribute("visible_per_camera", "camera_names", tracks.camera_names);
   }
-  output.Commit();
+  if (!tracks.frame_numbers.empty()) {
+    file.WriteDataset("frame_numbers", H5T_STD_I64LE, H5T_NATIVE_INT64, tracks.frame_numbers.data(), {t}, true);
+  }
+  if (!tracks.timestamps_s.empty()) {
+    file.WriteDataset("timestamps_s", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, tracks.timestamps_s.data(), {t}, true);
+  }
+  file.WriteIntAttribute("format_version", kTracksFormatVersion);
+  file.WriteStringAttribute("tool_version", tracks.metadata.tool_version);
+  file.WriteStringAttribute("command_line", tracks.metadata.command_line);
+  file.WriteStringAttribute("options_json", tracks.metadata.options_json);
+  file.WriteStringAttribute("rig_yaml", tracks.metadata.rig_yaml);
+  file.WriteStringAttribute("episode", tracks.metadata.episode);
+  file.WriteStringAttribute("hidden_positions", tracks.metadata.hidden_positions_exact ? "exact" : "estimated");
+  file.Commit();
 }
 
 Tracks ReadTracks(const std::string& path) {
@@ -274,27 +228,28 @@ Tracks ReadTracks(const std::string& path) {
 }
 
 void GatherTracksFiles(const std::vector<std::pair<std::string, std::string>>& groups, const std::string& path) {
-  H5::Exception::dontPrint();
-  AtomicFile output(path);
-  try {
-    H5::H5File file(output.temp_path(), H5F_ACC_TRUNC);
-    H5::LinkCreatPropList intermediate;
-    H5Pset_create_intermediate_group(intermediate.getId(), 1);
-    for (const auto& [group, source_path] : groups) {
-      try {
-        const H5::H5File source(source_path, H5F_ACC_RDONLY);
-        // The source's root group, its datasets and attributes, becomes `group`.
-        if (H5Ocopy(source.getId(), "/", file.getId(), group.c_str(), H5P_DEFAULT, intermediate.getId()) < 0) {
-          throw InputError(source_path, "HDF5", "a tracks file to copy", "a copy error");
-        }
-      } catch (const H5::Exception& error) {
-        throw InputError(source_path, "HDF5", "a readable tracks file", error.getDetailMsg());
-      }
+  H5Output file(path);
+  const hid_t intermediate = H5Pcreate(H5P_LINK_CREATE);
+  file.Check(intermediate, "link properties");
+  H5Pset_create_intermediate_group(intermediate, 1);
+  for (const auto& [group, source_path] : groups) {
+    const hid_t source = H5Fopen(source_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (source < 0) {
+      const std::string reason = Hdf5ErrorReason();
+      H5Pclose(intermediate);
+      throw InputError(source_path, "HDF5", "a readable tracks file", reason);
     }
-  } catch (const H5::Exception& error) {
-    throw InputError(path, "HDF5", "a writable file", error.getDetailMsg());
+    // The source's root group, its datasets and attributes, becomes `group`.
+    const herr_t copied = H5Ocopy(source, "/", file.file(), group.c_str(), H5P_DEFAULT, intermediate);
+    const std::string reason = copied < 0 ? Hdf5ErrorReason() : "";
+    H5Fclose(source);
+    if (copied < 0) {
+      H5Pclose(intermediate);
+      throw InputError(source_path, "HDF5", "a tracks file copied into " + path, reason);
+    }
   }
-  output.Commit();
+  H5Pclose(intermediate);
+  file.Commit();
 }
 
 }  // namespace p4d

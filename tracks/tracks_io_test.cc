@@ -1,5 +1,10 @@
 #include "tracks/tracks_io.h"
 
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -79,6 +84,36 @@ TEST(TracksIo, MissingAndNonHdf5FilesAreInputErrors) {
   EXPECT_INPUT_ERROR(ReadTracks((dir / "none.h5").string()), "none.h5: file: expected an existing tracks file");
   WriteFileAtomically((dir / "text.h5").string(), "not hdf5");
   EXPECT_INPUT_ERROR(ReadTracks((dir / "text.h5").string()), "text.h5: file: expected an HDF5 tracks file, found not an HDF5 file");
+}
+
+// A full disk (here a file size limit: writes past it fail with EFBIG) is one InputError naming the file and the
+// system's reason, and leaves neither the file nor a temporary one (HDF5 builds the file in memory: its own writes
+// and closes never fail; tests/bad_input_test.sh checks that nothing is printed). In a child process: the limit must
+// not outlive the test.
+TEST(TracksIo, FullDiskIsOneInputErrorAndLeavesNothing) {
+  const fs::path dir = testing::TempDir();
+  const std::string path = (dir / "t.h5").string();
+  constexpr rlim_t kLimitBytes = 16 * 1024;
+  const pid_t child = fork();
+  ASSERT_GE(child, 0);
+  if (child == 0) {
+    signal(SIGXFSZ, SIG_IGN);
+    const rlimit limit{kLimitBytes, kLimitBytes};
+    setrlimit(RLIMIT_FSIZE, &limit);
+    constexpr int kInputError = 2, kNoError = 3, kOtherMessage = 4;
+    try {
+      WriteTracks(Example(90, 1024), path);
+    } catch (const InputError& e) {
+      _exit(std::string(e.what()) == path + ": output: expected a writable file, found File too large" ? kInputError
+                                                                                                       : kOtherMessage);
+    }
+    _exit(kNoError);
+  }
+  int status = 0;
+  ASSERT_EQ(waitpid(child, &status, 0), child);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2);
+  EXPECT_TRUE(fs::is_empty(dir));
 }
 
 }  // namespace

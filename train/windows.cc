@@ -11,12 +11,12 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
 #include "core/text_lines.h"
 #include "geometry/episode.h"
 #include "geometry/image.h"
+#include "tracks/h5_output.h"
 #include "tracks/tracks.h"
 #include "tracks/tracks_io.h"
 
@@ -339,18 +339,6 @@ void WindowDataset::Get(int i, Window* window) const {
   }
 }
 
-namespace {
-
-template <typename T>
-void WriteDataset(H5::H5File* file, const std::string& name, const H5::PredType& type, const std::vector<T>& data,
-                  std::vector<hsize_t> dims) {
-  H5::DataSpace space(static_cast<int>(dims.size()), dims.data());
-  H5::DataSet dataset = file->createDataSet(name, type, space);
-  if (!data.empty()) dataset.write(data.data(), type);
-}
-
-}  // namespace
-
 void WriteWindows(const WindowDataset& dataset, const std::vector<int>& indices, const std::string& path) {
   const WindowOptions& o = dataset.options();
   const hsize_t W = indices.size(), H = o.horizon, N = o.num_points, D = o.point_dim();
@@ -376,30 +364,22 @@ void WriteWindows(const WindowDataset& dataset, const std::vector<int>& indices,
     action_mask.insert(action_mask.end(), window.action_mask.begin(), window.action_mask.end());
     proprio.insert(proprio.end(), window.proprio.begin(), window.proprio.end());
   }
-  AtomicFile atomic(path);
-  H5::Exception::dontPrint();
-  try {
-    H5::H5File file(atomic.temp_path(), H5F_ACC_TRUNC);
-    const H5::PredType& f32 = H5::PredType::NATIVE_FLOAT;
-    WriteDataset(&file, "episode", H5::PredType::NATIVE_INT32, episode, {W});
-    WriteDataset(&file, "frame_index", H5::PredType::NATIVE_INT32, frame_index, {W});
-    WriteDataset(&file, "frame_number", H5::PredType::NATIVE_INT64, frame_number, {W});
-    WriteDataset(&file, "track_ids", H5::PredType::NATIVE_INT32, track_ids, {W, N});
-    WriteDataset(&file, "points", f32, points, {W, N, D});
-    WriteDataset(&file, "targets", f32, targets, {W, H, N, D});
-    WriteDataset(&file, "target_mask", f32, target_mask, {W, H, N});
-    WriteDataset(&file, "actions", f32, actions, {W, H, A});
-    WriteDataset(&file, "action_mask", f32, action_mask, {W, H});
-    WriteDataset(&file, "proprio", f32, proprio, {W, P});
-    std::string paths;
-    for (const EpisodeWindows& e : dataset.episodes()) paths += (paths.empty() ? "" : "\n") + e.episode;
-    H5::StrType text(H5::PredType::C_S1, H5T_VARIABLE);
-    file.createAttribute("episode_paths", text, H5::DataSpace(H5S_SCALAR)).write(text, paths);
-    file.close();
-  } catch (const H5::Exception& error) {
-    throw InputError(path, "HDF5", "a writable file", error.getDetailMsg());
-  }
-  atomic.Commit();
+  H5Output file(path);
+  // Uncompressed: the training loader reads windows at random.
+  file.WriteDataset("episode", H5T_NATIVE_INT32, H5T_NATIVE_INT32, episode.data(), {W}, false);
+  file.WriteDataset("frame_index", H5T_NATIVE_INT32, H5T_NATIVE_INT32, frame_index.data(), {W}, false);
+  file.WriteDataset("frame_number", H5T_NATIVE_INT64, H5T_NATIVE_INT64, frame_number.data(), {W}, false);
+  file.WriteDataset("track_ids", H5T_NATIVE_INT32, H5T_NATIVE_INT32, track_ids.data(), {W, N}, false);
+  file.WriteDataset("points", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, points.data(), {W, N, D}, false);
+  file.WriteDataset("targets", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, targets.data(), {W, H, N, D}, false);
+  file.WriteDataset("target_mask", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, target_mask.data(), {W, H, N}, false);
+  file.WriteDataset("actions", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, actions.data(), {W, H, A}, false);
+  file.WriteDataset("action_mask", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, action_mask.data(), {W, H}, false);
+  file.WriteDataset("proprio", H5T_NATIVE_FLOAT, H5T_NATIVE_FLOAT, proprio.data(), {W, P}, false);
+  std::string paths;
+  for (const EpisodeWindows& e : dataset.episodes()) paths += (paths.empty() ? "" : "\n") + e.episode;
+  file.WriteStringAttribute("episode_paths", paths);
+  file.Commit();
 }
 
 }  // namespace p4d
