@@ -214,6 +214,25 @@ void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks
   }
 }
 
+std::vector<int64_t> FrameNumbersOf(const Tracks& tracks) {
+  if (!tracks.frame_numbers.empty()) return tracks.frame_numbers;
+  std::vector<int64_t> frames(tracks.num_frames);
+  for (int t = 0; t < tracks.num_frames; ++t) frames[t] = t;
+  return frames;
+}
+
+void RequireFramesPosed(const std::string& tracks_path, const std::vector<int64_t>& frames, const RigCamera& camera,
+                        const std::string& rig_path) {
+  if (!camera.is_moving()) return;
+  for (const int64_t frame : frames) {
+    if (camera.world_from_camera_per_frame.count(frame) == 0) {
+      throw InputError(tracks_path, "frame_numbers",
+                       "frames camera '" + camera.name + "' of " + rig_path + " has poses for",
+                       "frame " + std::to_string(frame));
+    }
+  }
+}
+
 std::vector<std::string> EpisodeInputs(const Episode& episode) {
   namespace fs = std::filesystem;
   std::vector<std::string> inputs;

@@ -76,6 +76,15 @@ void CheckOutputFolder(const std::string& flag, const std::string& path, const s
 // have them. InputError naming the tracks file otherwise.
 void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks, const Episode& episode);
 
+// A tracks file's frame numbers (0..T-1 when it stores none).
+std::vector<int64_t> FrameNumbersOf(const Tracks& tracks);
+
+// Every one of `frames` (the frame numbers of the tracks file `tracks_path`) has a pose of `camera` (read from
+// `rig_path`) when the camera moves; InputError naming the tracks file and its field frame_numbers otherwise. A fixed
+// camera has one pose for every frame: its frame numbers do not matter.
+void RequireFramesPosed(const std::string& tracks_path, const std::vector<int64_t>& frames, const RigCamera& camera,
+                        const std::string& rig_path);
+
 // The files and folder an episode is read from (its folder, rig, lists, masks.yaml, every frame's images).
 std::vector<std::string> EpisodeInputs(const Episode& episode);
 

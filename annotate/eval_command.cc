@@ -104,7 +104,7 @@ void RunEvalCommand(const EvalArgs& args) {
                                                            : fs::path(args.gt).parent_path().string();
     ProgressBar progress;
     const Episode episode = OpenEpisode(episode_path);
-    if (gt.num_frames != episode.num_frames()) RequireTracksOfEpisode(args.gt, gt, episode);
+    RequireTracksOfEpisode(args.gt, gt, episode);  // the flow is followed through the episode's frames
     pred = RunFlowChainingBaseline(episode, gt, &progress);
   } else if (fs::path(args.pred).extension() == ".npz") {
     const RigCamera* camera = rig.Find(args.pred_camera);
@@ -112,10 +112,8 @@ void RunEvalCommand(const EvalArgs& args) {
       throw InputError(rig_path, "cameras", "the camera of the .npz prediction (--pred-camera '" + args.pred_camera +
                                                 "')", "none");
     }
-    std::vector<int64_t> frames = gt.frame_numbers;  // empty = 0..T-1
-    if (frames.empty()) {
-      for (int t = 0; t < gt.num_frames; ++t) frames.push_back(t);
-    }
+    const std::vector<int64_t> frames = FrameNumbersOf(gt);
+    RequireFramesPosed(args.gt, frames, *camera, rig_path);
     pred = ReadTapvidNpz(args.pred, *camera, frames);
   } else {
     pred = ReadTracks(args.pred);
@@ -134,6 +132,8 @@ void RunEvalCommand(const EvalArgs& args) {
                            args.gt + ")",
                        "none");
     }
+    // Scored in each camera's frame: a moving camera's pose at each ground-truth frame number.
+    RequireFramesPosed(args.gt, FrameNumbersOf(gt), *rig.Find(name), rig_path.empty() ? "the rig" : rig_path);
   }
   const EvalResult result = RunEval(gt, pred, rig, args.options);
 

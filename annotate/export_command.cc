@@ -24,14 +24,6 @@ struct ExportArgs {
   std::string rig;
 };
 
-// The frame numbers of a tracks file (0..T-1 when it does not store them).
-std::vector<int64_t> FrameNumbers(const Tracks& tracks) {
-  if (!tracks.frame_numbers.empty()) return tracks.frame_numbers;
-  std::vector<int64_t> frames(tracks.num_frames);
-  for (int t = 0; t < tracks.num_frames; ++t) frames[t] = t;
-  return frames;
-}
-
 void RunExport(const ExportArgs& args) {
   const std::string extension = std::filesystem::path(args.output).extension().string();
   if (extension != ".ply" && extension != ".npz") {
@@ -46,14 +38,10 @@ void RunExport(const ExportArgs& args) {
     if (camera == nullptr) {
       throw InputError(rig_path, "cameras", "the camera named by --camera ('" + args.camera + "')", "none");
     }
-    const std::vector<int64_t> frames = FrameNumbers(tracks);
-    for (const int64_t frame : frames) {
-      if (camera->is_moving() && !camera->world_from_camera_per_frame.count(frame)) {
-        throw InputError(args.tracks, "frame_numbers",
-                         "frames camera '" + camera->name + "' of " + rig_path + " has poses for",
-                         "frame " + std::to_string(frame));
-      }
-    }
+    // The npz is in the camera's frame: a moving camera's poses are looked up by frame number (a fixed camera's
+    // frame numbers do not matter; docs/formats.md).
+    const std::vector<int64_t> frames = FrameNumbersOf(tracks);
+    RequireFramesPosed(args.tracks, frames, *camera, rig_path);
     WriteTapvidNpz(tracks, *camera, frames, args.output);
     fmt::print("wrote {} ({} tracks x {} frames in camera {})\n", args.output, tracks.num_points, tracks.num_frames,
                args.camera);

@@ -10,6 +10,7 @@
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
 #include "core/atomic_file.h"
+#include "core/error.h"
 #include "geometry/episode.h"
 
 namespace p4d::cli {
@@ -40,6 +41,9 @@ struct DepthStats {
 };
 
 void RunInfo(const InfoArgs& args) {
+  if (args.depth_frames < 0) {
+    throw InputError("info", "--depth-frames", "a number of frames >= 0 (0 = all)", std::to_string(args.depth_frames));
+  }
   const Episode episode = OpenEpisode(args.episode, args.episode_options);
   std::vector<int> sampled;
   const int n = episode.num_frames();

@@ -59,6 +59,7 @@ std::optional<Tracks> LoadQueries(const Episode& episode, const std::string& que
       throw InputError(queries_path, "frames", fmt::format("{} frames like the episode", episode.num_frames()),
                        std::to_string(queries->num_frames));
     }
+    RequireTracksOfEpisode(queries_path, *queries, episode);  // and its frame numbers
   } else if (!query_pixels_path.empty()) {
     queries = PixelQueriesToTracks(episode, ReadPixelQueries(query_pixels_path), query_pixels_path);
   }
