@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "geometry/episode.h"
+#include "geometry/image.h"
 
 namespace p4d::cli {
 namespace {
@@ -68,7 +69,19 @@ void ProgressBar::Draw() {
 }
 
 void WriteSummary(const nlohmann::json& summary, const std::string& path) {
-  WriteFileAtomically(path, summary.dump(2) + "\n");
+  nlohmann::json out = summary;
+  const CorruptJpegFrames corrupt = CorruptJpegFramesDecoded();
+  if (corrupt.files > 0 && out.is_object()) {
+    out["corrupt_jpeg_frames"] = {{"files", corrupt.files}, {"first", corrupt.first}};
+  }
+  WriteFileAtomically(path, out.dump(2) + "\n");
+  if (corrupt.files > 0) {
+    std::fputs(fmt::format("p4d: JPEG frames with corrupt data, decoded as libjpeg repaired them: {} (first: {}); "
+                           "corrupt_jpeg_frames in the summary\n",
+                           corrupt.files, corrupt.first)
+                   .c_str(),
+               stderr);
+  }
   std::fputs(fmt::format("summary: {}\n", path).c_str(), stderr);
 }
 

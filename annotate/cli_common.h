@@ -39,7 +39,9 @@ class ProgressBar : public Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
-// Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr.
+// Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr. When this process
+// decoded JPEG frames with corrupt data (geometry/image.h), the summary gets "corrupt_jpeg_frames": {"files": N,
+// "first": "PATH: libjpeg's warning"} and stderr a line saying so.
 void WriteSummary(const nlohmann::json& summary, const std::string& path);
 
 // The --summary path: `summary_flag` when given, else DefaultSummaryPath(output).

@@ -11,7 +11,7 @@ add_library(p4d_geometry
 )
 target_link_libraries(p4d_geometry
   PUBLIC p4d_core Eigen3::Eigen
-  PRIVATE p4d_warnings ${OpenCV_LIBS} yaml-cpp)
+  PRIVATE p4d_warnings ${OpenCV_LIBS} JPEG::JPEG yaml-cpp)
 target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
 # robomimic HDF5 demos as episodes (FILE.hdf5#demo_N): its own room so that geometry links no HDF5.
@@ -23,6 +23,10 @@ p4d_add_test(robomimic_episode_test SOURCES robomimic_episode_test.cc LIBS p4d_r
 p4d_add_test(geometry_test
   SOURCES camera_test.cc depth_noise_test.cc rig_test.cc episode_test.cc masks_file_test.cc image_test.cc
   LIBS p4d_geometry p4d_synthetic)
+if(TARGET geometry_test)  # image_test.cc compares the JPEG decoder with OpenCV's
+  target_include_directories(geometry_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  target_link_libraries(geometry_test PRIVATE ${OpenCV_LIBS})
+endif()
 
 add_subdirectory(lift)
 add_subdirectory(rosbag)

@@ -1,9 +1,15 @@
 #include "geometry/image.h"
 
+#include <csetjmp>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <limits>
+#include <memory>
+#include <mutex>
+#include <set>
 
+#include <jpeglib.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -52,6 +58,115 @@ bool JpegSize(const std::string& bytes, uint64_t* width, uint64_t* height) {
   return false;
 }
 
+// The JPEG files decoded with libjpeg warnings, process-wide.
+struct CorruptJpegRecord {
+  std::mutex mutex;
+  std::set<std::string> paths;
+  std::string first;
+};
+
+CorruptJpegRecord& CorruptJpegs() {
+  static CorruptJpegRecord record;
+  return record;
+}
+
+// libjpeg's error manager for one decode: an error jumps back to DecodeJpeg with its message; warnings (corrupt data
+// libjpeg repairs) are counted, the first kept, never printed (libjpeg's default prints them on stderr).
+struct JpegErrors {
+  jpeg_error_mgr manager;  // first: libjpeg hands back a pointer to it
+  std::jmp_buf jump;
+  int warnings = 0;
+  char first_warning[JMSG_LENGTH_MAX] = {};
+  char error[JMSG_LENGTH_MAX] = {};
+};
+
+void JpegErrorExit(j_common_ptr info) {
+  JpegErrors* errors = reinterpret_cast<JpegErrors*>(info->err);
+  (*info->err->format_message)(info, errors->error);
+  std::longjmp(errors->jump, 1);
+}
+
+void JpegMessage(j_common_ptr info, int level) {
+  constexpr int kWarningLevel = -1;  // libjpeg's levels: -1 warning, 0 and up trace messages
+  if (level != kWarningLevel) return;
+  JpegErrors* errors = reinterpret_cast<JpegErrors*>(info->err);
+  if (errors->warnings++ == 0) (*info->err->format_message)(info, errors->first_warning);
+}
+
+struct JpegPixels {
+  int width = 0, height = 0, channels = 0;
+  bool cmyk = false;           // four components (Adobe CMYK / YCCK), converted afterwards
+  std::vector<uint8_t> data;   // row-major, width * height * (cmyk ? 4 : channels)
+};
+
+// Every libjpeg call of a decode. An error longjmps out of this frame, which therefore holds nothing with a
+// destructor. Output as OpenCV's imdecode: BGR for colour, the luma channel for grey; OpenCV's CMYK conversion.
+void ReadJpeg(jpeg_decompress_struct* info, bool grey, JpegPixels* out) {
+  jpeg_read_header(info, TRUE);
+  out->cmyk = info->num_components == 4;
+  out->channels = grey || info->num_components == 1 ? 1 : 3;
+  info->out_color_space = out->cmyk ? JCS_CMYK : out->channels == 3 ? JCS_EXT_BGR : JCS_GRAYSCALE;
+  jpeg_start_decompress(info);
+  out->width = static_cast<int>(info->output_width);
+  out->height = static_cast<int>(info->output_height);
+  const size_t row_bytes = static_cast<size_t>(info->output_width) * info->output_components;
+  out->data.resize(row_bytes * info->output_height);
+  while (info->output_scanline < info->output_height) {
+    JSAMPROW row = out->data.data() + row_bytes * info->output_scanline;
+    jpeg_read_scanlines(info, &row, 1);
+  }
+  jpeg_finish_decompress(info);
+}
+
+// OpenCV's CMYK (as libjpeg returns Adobe files) to BGR or grey (icvCvt_CMYK2BGR / CMYK2Gray).
+cv::Mat FromCmyk(const JpegPixels& pixels) {
+  constexpr int kShift = 14;
+  constexpr int kRed = static_cast<int>(0.299 * (1 << kShift) + 0.5), kGreen = static_cast<int>(0.587 * (1 << kShift) + 0.5);
+  constexpr int kBlue = (1 << kShift) - kRed - kGreen;
+  cv::Mat image(pixels.height, pixels.width, pixels.channels == 1 ? CV_8UC1 : CV_8UC3);
+  const size_t count = static_cast<size_t>(pixels.width) * pixels.height;
+  for (size_t i = 0; i < count; ++i) {
+    const uint8_t* cmyk = &pixels.data[4 * i];
+    const int k = cmyk[3];
+    const int c = k - ((255 - cmyk[0]) * k >> 8), m = k - ((255 - cmyk[1]) * k >> 8), y = k - ((255 - cmyk[2]) * k >> 8);
+    if (pixels.channels == 1) {
+      image.data[i] = static_cast<uint8_t>((y * kBlue + m * kGreen + c * kRed + (1 << (kShift - 1))) >> kShift);
+    } else {
+      image.data[3 * i] = static_cast<uint8_t>(y), image.data[3 * i + 1] = static_cast<uint8_t>(m);
+      image.data[3 * i + 2] = static_cast<uint8_t>(c);
+    }
+  }
+  return image;
+}
+
+// Decodes a JPEG with libjpeg directly (OpenCV's decoder leaves libjpeg's warnings on stderr). Corrupt data that
+// libjpeg repairs is decoded as it repairs it and recorded (CorruptJpegFrames); data it cannot decode is an
+// InputError. EXIF orientation is not applied (as OpenCV's IMREAD_UNCHANGED): pixels stay on the sensor's grid.
+cv::Mat DecodeJpeg(const std::string& path, const std::string& bytes, bool grey) {
+  jpeg_decompress_struct info;
+  const std::unique_ptr<JpegErrors> errors = std::make_unique<JpegErrors>();
+  const std::unique_ptr<JpegPixels> pixels = std::make_unique<JpegPixels>();  // not changed here after setjmp
+  info.err = jpeg_std_error(&errors->manager);
+  errors->manager.error_exit = JpegErrorExit;
+  errors->manager.emit_message = JpegMessage;
+  jpeg_create_decompress(&info);
+  if (setjmp(errors->jump) != 0) {
+    jpeg_destroy_decompress(&info);
+    throw InputError(path, "image", "a decodable PNG or JPEG", std::string("a corrupt JPEG (") + errors->error + ")");
+  }
+  jpeg_mem_src(&info, reinterpret_cast<const unsigned char*>(bytes.data()), static_cast<unsigned long>(bytes.size()));
+  ReadJpeg(&info, grey, pixels.get());
+  jpeg_destroy_decompress(&info);
+  if (errors->warnings > 0) {
+    CorruptJpegRecord& record = CorruptJpegs();
+    const std::lock_guard<std::mutex> lock(record.mutex);
+    if (record.paths.insert(path).second && record.first.empty()) record.first = path + ": " + errors->first_warning;
+  }
+  if (pixels->cmyk) return FromCmyk(*pixels);
+  return cv::Mat(pixels->height, pixels->width, pixels->channels == 1 ? CV_8UC1 : CV_8UC3, pixels->data.data())
+      .clone();
+}
+
 cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
   if (!std::filesystem::is_regular_file(path)) {
     throw InputError(path, "image", "an existing image file", "no such file");
@@ -92,6 +207,7 @@ cv::Mat Decode(const std::string& path, int flags = cv::IMREAD_UNCHANGED) {
                        std::to_string(width) + "x" + std::to_string(height) + " in its header");
     }
   }
+  if (jpeg) return DecodeJpeg(path, bytes, flags == cv::IMREAD_GRAYSCALE);
   cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
   cv::Mat image;
   try {
@@ -187,6 +303,12 @@ LabelImage LoadLabelImage(const std::string& path) {
 }
 
 void PngOptions::Check() const { CheckFields(*this, "PngOptions"); }
+
+CorruptJpegFrames CorruptJpegFramesDecoded() {
+  CorruptJpegRecord& record = CorruptJpegs();
+  const std::lock_guard<std::mutex> lock(record.mutex);
+  return {static_cast<int64_t>(record.paths.size()), record.first};
+}
 
 void SaveDepthPng(const DepthImage& image, const std::string& path, int compression) {
   Save(cv::Mat(image.height, image.width, CV_16UC1, const_cast<uint16_t*>(image.data.data())), path, compression);

@@ -70,6 +70,16 @@ ColorImage LoadColorImage(const std::string& path);  // 8-bit grey, RGB or RGBA 
 LabelImage LoadLabelImage(const std::string& path);  // 8- or 16-bit single channel
 GreyImage LoadGreyImage(const std::string& path);    // any 8-bit image as luma (JPEG: the decoded Y channel)
 
+// JPEG files decoded with corrupt data that libjpeg repaired (its warnings, e.g. "Corrupt JPEG data: premature end
+// of data segment": the rest of the scan is filled in grey), process-wide and thread-safe. Such frames are decoded
+// as libjpeg repairs them, not refused; nothing is printed: the CLI writes the count into its summaries
+// (docs/formats.md). A JPEG libjpeg cannot decode at all is an InputError.
+struct CorruptJpegFrames {
+  int64_t files = 0;   // distinct files
+  std::string first;   // "PATH: libjpeg's first warning" of the first such file; empty when none
+};
+CorruptJpegFrames CorruptJpegFramesDecoded();
+
 // Writers (PNG at zlib level `compression` in [0, 9], atomically via AtomicFile; the same bytes for the same image
 // and level).
 void SaveDepthPng(const DepthImage& image, const std::string& path, int compression = kPngCompressionDefault);

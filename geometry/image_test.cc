@@ -1,9 +1,12 @@
 #include "geometry/image.h"
 
 #include <filesystem>
+#include <random>
 #include <string>
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 
 #include "core/atomic_file.h"
 #include "core/test_util.h"
@@ -35,6 +38,65 @@ DepthImage SmoothDepth(int width, int height) {
     }
   }
   return image;
+}
+
+// A JPEG of the pick sample (colour, 4:2:0).
+const std::string kSampleJpeg = "tabletop_pick/front/rgb/000003.jpg";
+
+TEST(JpegDecoding, SamePixelsAsOpenCv) {
+  const std::string path = testing::Sample(kSampleJpeg).string();
+  const std::string bytes = ReadFileToString(path);
+  const cv::Mat buffer(1, static_cast<int>(bytes.size()), CV_8U, const_cast<char*>(bytes.data()));
+  cv::Mat bgr = cv::imdecode(buffer, cv::IMREAD_UNCHANGED), rgb;
+  cv::cvtColor(bgr, rgb, cv::COLOR_BGR2RGB);
+  const ColorImage colour = LoadColorImage(path);
+  ASSERT_EQ(colour.width, rgb.cols);
+  ASSERT_EQ(colour.height, rgb.rows);
+  EXPECT_EQ(colour.rgb, std::vector<uint8_t>(rgb.data, rgb.data + rgb.total() * 3));
+  const cv::Mat luma = cv::imdecode(buffer, cv::IMREAD_GRAYSCALE);
+  const GreyImage grey = LoadGreyImage(path);
+  EXPECT_EQ(grey.data, std::vector<uint8_t>(luma.data, luma.data + luma.total()));
+}
+
+// `bytes` with `count` seeded random bytes in the middle of the entropy-coded data (after the start of scan).
+std::string WithRandomScanBytes(std::string bytes, size_t count, unsigned seed) {
+  const size_t sos = bytes.find("\xff\xda");
+  const size_t start = sos + 2 + ((static_cast<uint8_t>(bytes[sos + 2]) << 8) | static_cast<uint8_t>(bytes[sos + 3]));
+  const size_t at = start + (bytes.size() - 2 - start) / 2;
+  std::mt19937 random(seed);
+  for (size_t i = 0; i < count; ++i) bytes[at + i] = static_cast<char>(random() & 0xFF);
+  return bytes;
+}
+
+TEST(JpegDecoding, CorruptDataIsCountedNotPrinted) {
+  const std::string good = ReadFileToString(testing::Sample(kSampleJpeg).string());
+  const fs::path dir = testing::TempDir();
+  constexpr size_t kCorruptBytes = 400;
+  const int64_t before = CorruptJpegFramesDecoded().files;
+  int decoded = 0, refused = 0;
+  for (unsigned seed = 0; seed < 8; ++seed) {
+    const std::string path = (dir / ("corrupt_" + std::to_string(seed) + ".jpg")).string();
+    WriteFileAtomically(path, WithRandomScanBytes(good, kCorruptBytes, seed));
+    ::testing::internal::CaptureStderr();
+    try {
+      const ColorImage image = LoadColorImage(path);
+      EXPECT_EQ(image.width * image.height * 3, static_cast<int>(image.rgb.size()));
+      ++decoded;
+    } catch (const InputError& e) {  // data libjpeg cannot decode at all
+      EXPECT_NE(std::string(e.what()).find(path + ": image: expected a decodable PNG or JPEG, found a corrupt JPEG ("),
+                std::string::npos)
+          << e.what();
+      ++refused;
+    }
+    EXPECT_EQ(::testing::internal::GetCapturedStderr(), "");
+  }
+  EXPECT_GT(decoded, 0);
+  EXPECT_GT(refused, 0);
+  const CorruptJpegFrames corrupt = CorruptJpegFramesDecoded();
+  EXPECT_EQ(corrupt.files - before, decoded);
+  EXPECT_NE(corrupt.first.find("Corrupt JPEG data"), std::string::npos) << corrupt.first;
+  LoadColorImage(testing::Sample(kSampleJpeg).string());  // a clean frame is not counted
+  EXPECT_EQ(CorruptJpegFramesDecoded().files, corrupt.files);
 }
 
 TEST(PngOptions, DefaultIsTheFastLevelAndCheckTakesZeroToNine) {

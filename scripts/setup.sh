@@ -10,7 +10,7 @@ PACKAGES=(
   clang libclang-rt-14-dev
   # libraries of the design card
   libeigen3-dev libopencv-dev libceres-dev libpcl-dev libcgal-dev liboctomap-dev libapriltag-dev
-  libhdf5-dev libmujoco-dev libtorch-dev libcli11-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
+  libhdf5-dev libjpeg-dev libmujoco-dev libtorch-dev libcli11-dev libfmt-dev libyaml-cpp-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   # headless rendering for MuJoCo on the CPU (Mesa llvmpipe)
   libegl-dev libegl-mesa0 libgl1-mesa-dri libosmesa6-dev libgl-dev
