@@ -66,7 +66,11 @@ set(P4D_END_TO_END
   bad_input:track_summary_folder_missing bad_input:segment_summary_folder_missing
   bad_input:view_summary_folder_missing bad_input:lift_summary_is_folder bad_input:annotate_missing_query_file
   bad_input:annotate_bad_query_camera bad_input:annotate_masks_episode_without_masks bad_input:train_tracks_count
-  bad_input:windows_tracks_count bad_input:train_tracks_file_path)
+  bad_input:windows_tracks_count bad_input:train_tracks_file_path bad_input:viz_later_frame_truncated
+  bad_input:viz_full_disk bad_input:track_full_disk_tracks bad_input:track_full_disk_summary
+  bad_input:info_depth_frames_negative bad_input:jpeg_corrupt_scan bad_input:eval_flow_frames_not_in_episode
+  bad_input:eval_moving_frames_not_posed bad_input:view_tracks_frames_not_in_episode
+  bad_input:track_queries_frames_not_in_episode bad_input:export_fixed_camera_frames_not_in_episode)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 script)

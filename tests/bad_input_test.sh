@@ -1043,4 +1043,185 @@ bad_case "train --tracks-file naming a path that exists nowhere" \
   "--tracks-file: no/gt.h5: expected a file inside ep or a path to a tracks file, found no such file" -- \
   train ep --tracks-file no/gt.h5 -o run --steps 1
 
+# ---- Failed writers leave nothing behind (issue 28) ------------------------------------------------------------
+
+# only_error_line NAME: the last bad_case's stderr holds its error line alone (besides the progress lines "[phase] ..."
+# of phases finished before the error): no library printed anything.
+only_error_line() {
+  check "$1: stderr holds the error line alone" bash -c 'test "$(grep -vc "^\[" "$1")" -eq 1' _ "$tmp/err"
+}
+# disk_mode: how a full file system is made here: "tmpfs" (a small tmpfs mounted in a private mount namespace, which
+# goes with the command: nothing to unmount), else "ulimit" (a file size limit: writes past it fail with EFBIG;
+# SIGXFSZ ignored so that the write fails instead of killing the process), else "none".
+disk_mode() {
+  mkdir -p "$tmp/probe_mount"
+  if unshare -m bash -c 'mount -t tmpfs -o size=64k tmpfs "$1"' _ "$tmp/probe_mount" 2>/dev/null; then
+    echo tmpfs
+  elif (ulimit -f 64) 2>/dev/null; then
+    echo ulimit
+  else
+    echo none
+  fi
+  rmdir "$tmp/probe_mount"
+}
+disk=${P4D_TEST_DISK:-$(disk_mode)}  # P4D_TEST_DISK=ulimit tries the other way where a tmpfs works
+disk_reason() { if [ "$disk" = tmpfs ]; then echo "No space left on device"; else echo "File too large"; fi; }
+# full_disk_case NAME KB MESSAGE REASON -- ARGS...: p4d ARGS in the work folder with small/ (holding an earlier
+# file, notes.txt: one 4 kB page) a file system of KB kilobytes (disk_mode); exit 2, one error line with MESSAGE (and
+# the system's reason when REASON is "reason"), nothing else on stderr, small/ and the rest of the work folder as they
+# were.
+full_disk_case() {
+  local name=$1 kb=$2 message=$3 reason=$4
+  shift 5
+  in_section || return 0
+  if [ "$disk" = none ]; then
+    skip_unavailable "$name" "neither a tmpfs nor a file size limit can be made here"
+    return 0
+  fi
+  mkdir -p "$tmp/w/small"
+  local before after rc
+  before=$(snapshot)
+  local script='
+    cd "$1" && kb=$2 mode=$3 p4d=$4 out=$5 && shift 5
+    if [ "$mode" = tmpfs ]; then mount -t tmpfs -o size="${kb}k" tmpfs small || exit 97; fi
+    echo earlier >small/notes.txt
+    listing() { (cd small && find . -print0 | sort -z | xargs -0 md5sum 2>/dev/null; find . | sort); }
+    listing >"$out.before"
+    if [ "$mode" = tmpfs ]; then
+      "$p4d" "$@" >/dev/null 2>"$out.err"
+    else
+      (trap "" XFSZ; ulimit -f "$kb"; exec "$p4d" "$@") >/dev/null 2>"$out.err"
+    fi
+    rc=$?
+    listing >"$out.after"
+    [ "$mode" = tmpfs ] || rm small/notes.txt
+    exit $rc'
+  if [ "$disk" = tmpfs ]; then
+    unshare -m bash -c "$script" _ "$tmp/w" "$kb" "$disk" "$p4d" "$tmp/disk" "$@"
+  else
+    bash -c "$script" _ "$tmp/w" "$kb" "$disk" "$p4d" "$tmp/disk" "$@"
+  fi
+  rc=$?
+  after=$(snapshot)
+  cp "$tmp/disk.err" "$tmp/err"
+  check "$name ($disk): exit 2" test "$rc" -eq 2
+  local expected=""
+  [ "$reason" = reason ] && expected=$(disk_reason)
+  check "$name ($disk): one error line ($message ... $expected)" \
+    bash -c 'test "$(grep -c "^p4d: error: " "$1")" -eq 1 && grep "^p4d: error: " "$1" | grep -F -- "$2" | grep -qF -- "$3"' \
+    _ "$tmp/err" "$message" "$expected"
+  only_error_line "$name ($disk)"
+  check "$name ($disk): small/ as it was" cmp -s "$tmp/disk.before" "$tmp/disk.after"
+  check "$name ($disk): the work folder as it was" test "$before" = "$after"
+}
+
+section viz_later_frame_truncated
+if in_section; then
+  fresh
+  head -c 1000 "$tmp/w/ep/cam0/rgb/000008.png" >"$tmp/w/cut" && mv "$tmp/w/cut" "$tmp/w/ep/cam0/rgb/000008.png"
+  mkdir "$tmp/w/viz" && echo earlier >"$tmp/w/viz/notes.txt"
+fi
+bad_case "viz into a new folder, a later colour frame truncated (no folder, video or still left)" \
+  "ep/cam0/rgb/000008.png: image: expected a decodable PNG or JPEG, found a truncated file (1000 bytes" -- \
+  viz ep ep/gt_tracks.h5 -o new_viz
+only_error_line "viz into a new folder, a later colour frame truncated"
+bad_case "viz into a folder with an earlier file, a later colour frame truncated (the folder as it was)" \
+  "ep/cam0/rgb/000008.png: image: expected a decodable PNG or JPEG, found a truncated file (1000 bytes" -- \
+  viz ep ep/gt_tracks.h5 -o viz
+only_error_line "viz into a folder with an earlier file, a later colour frame truncated"
+
+section viz_full_disk
+if in_section; then fresh; fi
+full_disk_case "viz into a 100 kB file system" 100 "small/viz/" reason -- viz ep ep/gt_tracks.h5 -o small/viz
+# (OpenCV's video writer reports no error: the video is read back, and the message says what it found.)
+full_disk_case "viz without stills into a 100 kB file system (the video cut short)" 100 \
+  "small/viz/cam0." "" -- viz ep ep/gt_tracks.h5 -o small/viz --num-stills 0
+
+section track_full_disk_tracks
+if in_section; then fresh; fi
+full_disk_case "track -o on a 16 kB file system (the tracks file's own write fails; HDF5 prints nothing)" 16 \
+  "small/t.h5: output: expected a writable file, found" reason -- track ep -o small/t.h5
+
+section track_full_disk_summary
+# A file system just large enough for the tracks file: the summary after it fails, and the tracks file goes too.
+if in_section; then
+  fresh
+  (cd "$tmp/w" && "$p4d" track ep -o probe.h5 >/dev/null 2>&1)
+  page_kb=4
+  tracks_kb=$(( ($(stat -c %s "$tmp/w/probe.h5") + 4095) / 4096 * page_kb + page_kb ))  # and notes.txt
+  rm -f "$tmp/w/probe.h5" "$tmp/w/probe.summary.json"
+fi
+if [ "$disk" = tmpfs ]; then
+  full_disk_case "track -o on a file system the tracks file fills (the summary fails; no tracks file left)" \
+    "${tracks_kb:-0}" "small/t.summary.json: output: expected a writable file, found" reason -- track ep -o small/t.h5
+else
+  skip_unavailable "track -o on a file system the tracks file fills" \
+    "needs a tmpfs (a file size limit fails the larger file first)"
+fi
+
+section info_depth_frames_negative
+if in_section; then fresh; fi
+bad_case "info --depth-frames -3" "info: --depth-frames: expected a number of frames >= 0 (0 = all), found -3" -- \
+  info ep --depth-frames -3
+only_error_line "info --depth-frames -3"
+
+section jpeg_corrupt_scan
+# Not bad input: a JPEG with 400 (seeded) random bytes inside its entropy-coded data (end marker intact) is decoded as
+# libjpeg repairs it, and counted in the summary; libjpeg prints nothing (docs/formats.md).
+if in_section; then
+  fresh_pick
+  "$python" - "$tmp/w/ep/front/rgb/000003.jpg" <<'PY'
+import random, sys
+data = bytearray(open(sys.argv[1], "rb").read())
+sos = data.index(b"\xff\xda")
+start = sos + 2 + (data[sos + 2] << 8 | data[sos + 3])
+at = start + (len(data) - 2 - start) // 2
+r = random.Random(13)
+data[at:at + 400] = bytes(r.randrange(256) for _ in range(400))
+open(sys.argv[1], "wb").write(bytes(data))
+PY
+fi
+must bash -c 'cd "$1" && "$2" lift ep --frame 3 -o cloud.ply >/dev/null 2>"$3"' _ "$tmp/w" "$p4d" "$tmp/err"
+check "a JPEG with corrupt scan data: libjpeg prints nothing" bash -c '! grep -q "^Corrupt JPEG" "$1"' _ "$tmp/err"
+check "a JPEG with corrupt scan data: counted in the summary" "$python" -c "
+import json, sys
+c = json.load(open(sys.argv[1]))['corrupt_jpeg_frames']
+assert c['files'] == 1 and c['first'] == 'ep/front/rgb/000003.jpg: Corrupt JPEG data: premature end of data segment', c
+" "$tmp/w/cloud.summary.json"
+
+section eval_flow_frames_not_in_episode
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+bad_case "the flow baseline from 12-frame ground truth of frames 100..111 on an episode of frames 0..11" \
+  "ep/bad.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
+  eval --gt ep/bad.h5 --baseline flow --episode ep
+only_error_line "the flow baseline from ground truth of frames 100..111"
+
+section eval_moving_frames_not_posed
+if in_section; then fresh; moving_cam0; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+bad_case "eval of ground truth of frames 100..111 in a moving camera posed for 0..11" \
+  "ep/bad.h5: frame_numbers: expected frames camera 'cam0' of ep/rig.yaml has poses for, found frame 100" -- \
+  eval --gt ep/bad.h5 --baseline static
+only_error_line "eval of ground truth of frames 100..111 in a moving camera"
+
+section view_tracks_frames_not_in_episode
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+bad_case "the viewer of tracks of frames 100..111 on an episode of frames 0..11" \
+  "ep/bad.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
+  view ep ep/bad.h5 -o view.html
+only_error_line "the viewer of tracks of frames 100..111"
+
+section track_queries_frames_not_in_episode
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/q.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+bad_case "track --queries of frames 100..111 on an episode of frames 0..11" \
+  "q.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
+  track ep --queries q.h5 -o t.h5
+only_error_line "track --queries of frames 100..111"
+
+section export_fixed_camera_frames_not_in_episode
+# Not bad input: a fixed camera has the same pose at every frame, so the npz does not depend on the frame numbers
+# (docs/formats.md); the export of tracks of frames 100..111 in it is written.
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+must bash -c 'cd "$1" && "$2" export ep/bad.h5 --camera cam0 --rig ep/rig.yaml -o t.npz >/dev/null 2>&1' _ "$tmp/w" "$p4d"
+check "tracks of frames 100..111 exported in a fixed camera" test -s "$tmp/w/t.npz"
+
 finish

@@ -42,6 +42,13 @@ skip() {
     echo "SKIP $1: $2" >&3
   fi
 }
+# skip_unavailable NAME REASON: a check that this machine cannot make (a small file system, say), whatever data is
+# present: skipped, never a failure.
+skip_unavailable() {
+  in_section || return 0
+  skipped=$((skipped + 1))
+  echo "SKIP $1: $2" >&3
+}
 
 # same_pixels A.png B.png: the two images decode to the same pixels (mode, size and every value), whatever the PNG
 # compression level each was written at. Exported: `bash -c` checks call it too.
