@@ -121,14 +121,16 @@ void ReadJpeg(jpeg_decompress_struct* info, bool grey, JpegPixels* out) {
 // OpenCV's CMYK (as libjpeg returns Adobe files) to BGR or grey (icvCvt_CMYK2BGR / CMYK2Gray).
 cv::Mat FromCmyk(const JpegPixels& pixels) {
   constexpr int kShift = 14;
-  constexpr int kRed = static_cast<int>(0.299 * (1 << kShift) + 0.5), kGreen = static_cast<int>(0.587 * (1 << kShift) + 0.5);
+  constexpr int kRed = static_cast<int>(0.299 * (1 << kShift) + 0.5);
+  constexpr int kGreen = static_cast<int>(0.587 * (1 << kShift) + 0.5);
   constexpr int kBlue = (1 << kShift) - kRed - kGreen;
   cv::Mat image(pixels.height, pixels.width, pixels.channels == 1 ? CV_8UC1 : CV_8UC3);
   const size_t count = static_cast<size_t>(pixels.width) * pixels.height;
   for (size_t i = 0; i < count; ++i) {
     const uint8_t* cmyk = &pixels.data[4 * i];
     const int k = cmyk[3];
-    const int c = k - ((255 - cmyk[0]) * k >> 8), m = k - ((255 - cmyk[1]) * k >> 8), y = k - ((255 - cmyk[2]) * k >> 8);
+    const int c = k - ((255 - cmyk[0]) * k >> 8), m = k - ((255 - cmyk[1]) * k >> 8);
+    const int y = k - ((255 - cmyk[2]) * k >> 8);
     if (pixels.channels == 1) {
       image.data[i] = static_cast<uint8_t>((y * kBlue + m * kGreen + c * kRed + (1 << (kShift - 1))) >> kShift);
     } else {

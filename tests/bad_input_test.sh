@@ -1107,8 +1107,8 @@ full_disk_case() {
   check "$name ($disk): exit 2" test "$rc" -eq 2
   local expected=""
   [ "$reason" = reason ] && expected=$(disk_reason)
-  check "$name ($disk): one error line ($message ... $expected)" \
-    bash -c 'test "$(grep -c "^p4d: error: " "$1")" -eq 1 && grep "^p4d: error: " "$1" | grep -F -- "$2" | grep -qF -- "$3"' \
+  check "$name ($disk): one error line ($message ... $expected)" bash -c \
+    'test "$(grep -c "^p4d: error: " "$1")" -eq 1 && grep "^p4d: error: " "$1" | grep -F -- "$2" | grep -qF -- "$3"' \
     _ "$tmp/err" "$message" "$expected"
   only_error_line "$name ($disk)"
   check "$name ($disk): small/ as it was" cmp -s "$tmp/disk.before" "$tmp/disk.after"
@@ -1189,29 +1189,32 @@ c = json.load(open(sys.argv[1]))['corrupt_jpeg_frames']
 assert c['files'] == 1 and c['first'] == 'ep/front/rgb/000003.jpg: Corrupt JPEG data: premature end of data segment', c
 " "$tmp/w/cloud.summary.json"
 
+# The tracks file edit of the sections below: frame numbers 100..111 instead of 0..11.
+plus_100="f['frame_numbers'][...] = f['frame_numbers'][...] + 100"
+
 section eval_flow_frames_not_in_episode
-if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "$plus_100"; fi
 bad_case "the flow baseline from 12-frame ground truth of frames 100..111 on an episode of frames 0..11" \
   "ep/bad.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
   eval --gt ep/bad.h5 --baseline flow --episode ep
 only_error_line "the flow baseline from ground truth of frames 100..111"
 
 section eval_moving_frames_not_posed
-if in_section; then fresh; moving_cam0; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+if in_section; then fresh; moving_cam0; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "$plus_100"; fi
 bad_case "eval of ground truth of frames 100..111 in a moving camera posed for 0..11" \
   "ep/bad.h5: frame_numbers: expected frames camera 'cam0' of ep/rig.yaml has poses for, found frame 100" -- \
   eval --gt ep/bad.h5 --baseline static
 only_error_line "eval of ground truth of frames 100..111 in a moving camera"
 
 section view_tracks_frames_not_in_episode
-if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "$plus_100"; fi
 bad_case "the viewer of tracks of frames 100..111 on an episode of frames 0..11" \
   "ep/bad.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
   view ep ep/bad.h5 -o view.html
 only_error_line "the viewer of tracks of frames 100..111"
 
 section track_queries_frames_not_in_episode
-if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/q.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/q.h5" "$plus_100"; fi
 bad_case "track --queries of frames 100..111 on an episode of frames 0..11" \
   "q.h5: frame_numbers: expected the frame numbers of episode ep (0..11), found 100..111" -- \
   track ep --queries q.h5 -o t.h5
@@ -1220,8 +1223,9 @@ only_error_line "track --queries of frames 100..111"
 section export_fixed_camera_frames_not_in_episode
 # Not bad input: a fixed camera has the same pose at every frame, so the npz does not depend on the frame numbers
 # (docs/formats.md); the export of tracks of frames 100..111 in it is written.
-if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "f['frame_numbers'][...] = f['frame_numbers'][...] + 100"; fi
-must bash -c 'cd "$1" && "$2" export ep/bad.h5 --camera cam0 --rig ep/rig.yaml -o t.npz >/dev/null 2>&1' _ "$tmp/w" "$p4d"
+if in_section; then fresh; tracks_edit "$tmp/w/ep/gt_tracks.h5" "$tmp/w/ep/bad.h5" "$plus_100"; fi
+must bash -c 'cd "$1" && "$2" export ep/bad.h5 --camera cam0 --rig ep/rig.yaml -o t.npz >/dev/null 2>&1' \
+  _ "$tmp/w" "$p4d"
 check "tracks of frames 100..111 exported in a fixed camera" test -s "$tmp/w/t.npz"
 
 finish
