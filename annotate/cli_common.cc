@@ -16,6 +16,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "geometry/episode.h"
+#include "geometry/image.h"
 
 namespace p4d::cli {
 namespace {
@@ -68,7 +69,19 @@ void ProgressBar::Draw() {
 }
 
 void WriteSummary(const nlohmann::json& summary, const std::string& path) {
-  WriteFileAtomically(path, summary.dump(2) + "\n");
+  nlohmann::json out = summary;
+  const CorruptJpegFrames corrupt = CorruptJpegFramesDecoded();
+  if (corrupt.files > 0 && out.is_object()) {
+    out["corrupt_jpeg_frames"] = {{"files", corrupt.files}, {"first", corrupt.first}};
+  }
+  WriteFileAtomically(path, out.dump(2) + "\n");
+  if (corrupt.files > 0) {
+    std::fputs(fmt::format("p4d: JPEG frames with corrupt data, decoded as libjpeg repaired them: {} (first: {}); "
+                           "corrupt_jpeg_frames in the summary\n",
+                           corrupt.files, corrupt.first)
+                   .c_str(),
+               stderr);
+  }
   std::fputs(fmt::format("summary: {}\n", path).c_str(), stderr);
 }
 
@@ -214,10 +227,23 @@ void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks
   }
 }
 
-RemoveOnFailure::~RemoveOnFailure() {
-  if (folder_.empty()) return;
-  std::error_code ignored;
-  std::filesystem::remove_all(folder_, ignored);
+std::vector<int64_t> FrameNumbersOf(const Tracks& tracks) {
+  if (!tracks.frame_numbers.empty()) return tracks.frame_numbers;
+  std::vector<int64_t> frames(tracks.num_frames);
+  for (int t = 0; t < tracks.num_frames; ++t) frames[t] = t;
+  return frames;
+}
+
+void RequireFramesPosed(const std::string& tracks_path, const std::vector<int64_t>& frames, const RigCamera& camera,
+                        const std::string& rig_path) {
+  if (!camera.is_moving()) return;
+  for (const int64_t frame : frames) {
+    if (camera.world_from_camera_per_frame.count(frame) == 0) {
+      throw InputError(tracks_path, "frame_numbers",
+                       "frames camera '" + camera.name + "' of " + rig_path + " has poses for",
+                       "frame " + std::to_string(frame));
+    }
+  }
 }
 
 std::vector<std::string> EpisodeInputs(const Episode& episode) {

@@ -39,7 +39,9 @@ class ProgressBar : public Progress {
   std::chrono::steady_clock::time_point start_;
 };
 
-// Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr.
+// Writes `summary` as pretty JSON to `path` (atomically) and logs "summary: <path>" on stderr. When this process
+// decoded JPEG frames with corrupt data (geometry/image.h), the summary gets "corrupt_jpeg_frames": {"files": N,
+// "first": "PATH: libjpeg's warning"} and stderr a line saying so.
 void WriteSummary(const nlohmann::json& summary, const std::string& path);
 
 // The --summary path: `summary_flag` when given, else DefaultSummaryPath(output).
@@ -76,19 +78,14 @@ void CheckOutputFolder(const std::string& flag, const std::string& path, const s
 // have them. InputError naming the tracks file otherwise.
 void RequireTracksOfEpisode(const std::string& tracks_path, const Tracks& tracks, const Episode& episode);
 
-// Removes a folder a command created when the command fails (the guard is destroyed without Keep()): a failed
-// run leaves nothing a user could take for a result. Empty path: nothing to remove (the folder existed before).
-class RemoveOnFailure {
- public:
-  explicit RemoveOnFailure(std::string folder) : folder_(std::move(folder)) {}
-  ~RemoveOnFailure();
-  RemoveOnFailure(const RemoveOnFailure&) = delete;
-  RemoveOnFailure& operator=(const RemoveOnFailure&) = delete;
-  void Keep() { folder_.clear(); }
+// A tracks file's frame numbers (0..T-1 when it stores none).
+std::vector<int64_t> FrameNumbersOf(const Tracks& tracks);
 
- private:
-  std::string folder_;
-};
+// Every one of `frames` (the frame numbers of the tracks file `tracks_path`) has a pose of `camera` (read from
+// `rig_path`) when the camera moves; InputError naming the tracks file and its field frame_numbers otherwise. A fixed
+// camera has one pose for every frame: its frame numbers do not matter.
+void RequireFramesPosed(const std::string& tracks_path, const std::vector<int64_t>& frames, const RigCamera& camera,
+                        const std::string& rig_path);
 
 // The files and folder an episode is read from (its folder, rig, lists, masks.yaml, every frame's images).
 std::vector<std::string> EpisodeInputs(const Episode& episode);

@@ -46,18 +46,22 @@ struct CameraDrawing {
   double visible_sum = 0, inside_sum = 0;
 };
 
-// Writes a video under a temporary name, renamed into place by Finish(): H.264 through FFmpeg's libraries with the
-// chosen x264 preset (h264_writer.h), MJPEG through OpenCV's writer.
+const char* VideoExtension(VideoCodec codec) { return codec == VideoCodec::kH264 ? ".mp4" : ".avi"; }
+
+// Writes a video under a temporary name with the container's extension, renamed into place by Finish(); removed if
+// Finish() is not reached. H.264 goes through FFmpeg's libraries with the chosen x264 preset (h264_writer.h), which
+// report their errors; MJPEG through OpenCV's writer, which reports none: Finish() reads the frame count of the
+// finished file back, so a video cut short (a full disk) is an error, not an output.
 class VideoOut {
  public:
   VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size)
-      : file_(path), temp_(file_.temp_path() + (codec == VideoCodec::kH264 ? ".mp4" : ".avi")) {
+      : file_(path, VideoExtension(codec)) {
     if (codec == VideoCodec::kH264) {
-      h264_ = std::make_unique<H264Writer>(temp_, options.fps, size.width, size.height,
+      h264_ = std::make_unique<H264Writer>(file_.temp_path(), options.fps, size.width, size.height,
                                            ChoiceName(kVideoPresetChoices, options.video_preset), kH264Crf);
       return;
     }
-    writer_.open(temp_, cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), options.fps, size);
+    writer_.open(file_.temp_path(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), options.fps, size);
     if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
   void Write(const cv::Mat& image) {
@@ -66,22 +70,30 @@ class VideoOut {
     } else {
       writer_.write(image);
     }
+    ++frames_;
   }
   void Finish() {
     if (h264_) {
       h264_->Finish();
+      h264_.reset();
     } else {
       writer_.release();
     }
-    fs::rename(temp_, file_.temp_path());
+    cv::VideoCapture written(file_.temp_path(), cv::CAP_FFMPEG);
+    const double frames = written.isOpened() ? written.get(cv::CAP_PROP_FRAME_COUNT) : 0;
+    written.release();
+    if (frames != frames_) {
+      throw InputError(file_.final_path(), "video", "a complete video of " + std::to_string(frames_) + " frames",
+                       std::to_string(static_cast<int64_t>(frames)) + " frames written (is the disk full?)");
+    }
     file_.Commit();
   }
 
  private:
-  AtomicFile file_;
-  std::string temp_;
+  AtomicFile file_;  // declared first: the writers are released before the temporary file is removed
   std::unique_ptr<H264Writer> h264_;
   cv::VideoWriter writer_;
+  int64_t frames_ = 0;
 };
 
 // The codec used: H.264 when asked for and FFmpeg has libx264, else MJPEG with the reason.
@@ -224,11 +236,11 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   for (int k = 0; k < options.num_stills; ++k) {
     still_frames.push_back(options.num_stills == 1 ? 0 : static_cast<int>(std::lround(k * (T - 1.0) / (options.num_stills - 1))));
   }
-  fs::create_directories(out_folder);
+  CreateOutputFolders(out_folder);  // removed with what it holds if this run fails
   OverlaySummary summary;
   const VideoCodec codec = ChooseCodec(options, &summary.fallback);
   summary.codec = codec == VideoCodec::kH264 ? "h264" : "mjpeg";
-  const std::string extension = codec == VideoCodec::kH264 ? ".mp4" : ".avi";
+  const std::string extension = VideoExtension(codec);
   std::vector<CameraDrawing> drawings;
   for (int c : cameras) {
     const RigCamera& camera = episode.rig.cameras[c];
