@@ -94,12 +94,18 @@ std::vector<int> DrawnPoints(const Tracks& tracks, int max_points) {
   return drawn;
 }
 
-// The set's drawn tracks into the blob, quantised over their own extent, which also widens `scene`.
-nlohmann::json AddTracks(const NamedTracks& set, const std::vector<int>& drawn, Blob* blob, Bounds* scene) {
+// The set's drawn tracks into the blob, quantised over their own extent, which also widens `scene`; `action` widens
+// by the robot's and the objects' tracks (where the page's camera looks first).
+nlohmann::json AddTracks(const NamedTracks& set, const std::vector<int>& drawn, Blob* blob, Bounds* scene,
+                         Bounds* action) {
   const Tracks& t = *set.tracks;
   Bounds bounds;
   for (int f = 0; f < t.num_frames; ++f) {
-    for (int n : drawn) bounds.Add(t.point(f, n).cast<double>());
+    for (int n : drawn) {
+      bounds.Add(t.point(f, n).cast<double>());
+      const auto label = static_cast<PointLabel>(t.label[n]);
+      if (label == PointLabel::kRobot || label == PointLabel::kObject) action->Add(t.point(f, n).cast<double>());
+    }
   }
   if (!bounds.empty()) {
     scene->Add(bounds.low);
@@ -219,7 +225,7 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
   Blob blob;
   nlohmann::json meta = {{"title", options.title.empty() ? episode.path : options.title},
                          {"frames", episode.num_frames()}, {"frame_numbers", episode.frames}, {"fps", options.fps}};
-  Bounds bounds;
+  Bounds bounds, action;
   nlohmann::json sets = nlohmann::json::array();
   for (const NamedTracks& set : tracks) {
     if (set.tracks->num_frames != episode.num_frames()) {
@@ -228,15 +234,18 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
     }
     const std::vector<int> drawn = DrawnPoints(*set.tracks, options.max_points);
     const size_t before = blob.data().size();
-    sets.push_back(AddTracks(set, drawn, &blob, &bounds));
+    sets.push_back(AddTracks(set, drawn, &blob, &bounds, &action));
     summary.part_bytes["tracks " + set.name] = static_cast<int64_t>(blob.data().size() - before);
     summary.tracks_drawn.push_back(static_cast<int>(drawn.size()));
   }
   meta["tracks"] = sets;
-  if (!bounds.empty()) {  // where the page's camera looks first: the tracks
-    meta["focus"] = {{"min", {bounds.low.x(), bounds.low.y(), bounds.low.z()}},
-                     {"max", {bounds.high.x(), bounds.high.y(), bounds.high.z()}}};
-  }
+  // Where the page's camera looks first: the robot's and the objects' tracks (else all tracks); the whole scene (all
+  // tracks) is a click away.
+  const auto box = [](const Bounds& b) {
+    return nlohmann::json{{"min", {b.low.x(), b.low.y(), b.low.z()}}, {"max", {b.high.x(), b.high.y(), b.high.z()}}};
+  };
+  if (!bounds.empty()) meta["scene_focus"] = box(bounds);
+  if (!action.empty() || !bounds.empty()) meta["focus"] = box(action.empty() ? bounds : action);
   // The scene's extent: the tracks' (the cloud's far background would blur the quantisation), else the cameras'.
   for (const RigCamera& camera : episode.rig.cameras) bounds.Add(camera.WorldFromCamera(episode.frames[0]).translation());
   meta["bounds"] = {{"min", {bounds.low.x(), bounds.low.y(), bounds.low.z()}},

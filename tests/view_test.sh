@@ -49,6 +49,20 @@ s = json.load(open(sys.argv[2]))
 assert s["bytes"] < 8e6 and s["frames"] == 60 and s["cameras"] == 3 and s["tracks_drawn"] == [1000], s
 assert set(s["part_bytes"]) == {"cameras", "cloud", "tracks tracks", "viewer script"}, s["part_bytes"]
 PY
+check "view: the page's camera frames the robot's and the objects' tracks first, the whole scene a click away" \
+  "$python" - "$tmp/pick.html" samples/tabletop_pick/gt_tracks.h5 <<'PY'
+import h5py, json, re, sys
+import numpy as np
+meta = json.loads(re.search(r'<script id="p4d-meta" type="application/json">(.*?)</script>', open(sys.argv[1]).read(),
+                            re.S).group(1))
+f = h5py.File(sys.argv[2], "r")
+points, label = f["points"][:], f["label"][:]
+drawn = points[:, [i * points.shape[1] // 1000 for i in range(1000)]]
+action = drawn[:, np.isin(label[[i * points.shape[1] // 1000 for i in range(1000)]], (2, 3))].reshape(-1, 3)
+assert np.allclose(meta["focus"]["min"], action.min(0), atol=1e-5) and np.allclose(meta["focus"]["max"], action.max(0), atol=1e-5), meta["focus"]
+assert np.allclose(meta["scene_focus"]["min"], drawn.reshape(-1, 3).min(0), atol=1e-5), meta["scene_focus"]
+assert all(s > a for s, a in zip(np.ptp(drawn.reshape(-1, 3), 0), np.ptp(action, 0))), "the action is the smaller box"
+PY
 check "view loads in headless chromium with no uncaught error, and is ready at frame 30" \
   bash -c 'no_page_errors "$1.log" "$2.log" && grep -q "data-ready=\"1\"" "$3" && grep -q "frame 30 (31/60)" "$3"' \
   _ "$tmp/pick_0.png" "$tmp/pick_30.png" "$tmp/pick_30.dom"

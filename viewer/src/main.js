@@ -29,13 +29,19 @@ const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x15171c);
 const camera = new THREE.PerspectiveCamera(50, window.innerWidth / window.innerHeight, 0.01, 100);
 camera.up.set(0, 0, 1);
-const [lo, hi] = [(meta.focus || meta.bounds).min, (meta.focus || meta.bounds).max];
-const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
-const extent = Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 0.1);
-camera.position.copy(centre).add(new THREE.Vector3(1.1 * extent, -1.1 * extent, 0.8 * extent));
 const controls = new OrbitControls(camera, renderer.domElement);
-controls.target.copy(centre);
-controls.update();
+// Frames a box: the robot's and the objects' tracks first (meta.focus), the whole scene a click away.
+// `distance`: the camera's distance in extents of the box (the action is framed with room around it).
+const frameBox = (box, distance) => {
+  const [lo, hi] = [box.min, box.max];
+  const centre = new THREE.Vector3((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2);
+  const extent = distance * Math.max(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2], 0.1);
+  camera.position.copy(centre).add(new THREE.Vector3(1.1 * extent, -1.1 * extent, 0.8 * extent));
+  controls.target.copy(centre);
+  controls.update();
+};
+const kActionDistance = 1.5, kSceneDistance = 1;
+frameBox(meta.focus || meta.bounds, kActionDistance);
 
 // The fused cloud: per camera and frame a slice of one quantised array.
 const cloud = meta.cloud;
@@ -141,6 +147,9 @@ function draw() {
 const panel = document.getElementById("panel");
 const add = (html) => { const e = document.createElement("div"); e.innerHTML = html; panel.appendChild(e); return e; };
 add(`<b>${meta.title}</b>`);
+add(`frame <button id="frame-action">the action</button> <button id="frame-scene">the whole scene</button>`);
+panel.querySelector("#frame-action").onclick = () => { frameBox(meta.focus || meta.bounds, kActionDistance); draw(); };
+panel.querySelector("#frame-scene").onclick = () => { frameBox(meta.scene_focus || meta.bounds, kSceneDistance); draw(); };
 if (cloud.points_per_frame < cloud.asked_points_per_frame) {  // a long episode: its frames share the page's budget
   add(`<span style="color:#e8b04a">cloud thinned to ${cloud.points_per_frame} points per frame (of ${cloud.asked_points_per_frame}) `
     + `over ${meta.frames} frames, to keep the page small</span>`);
