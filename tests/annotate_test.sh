@@ -2,12 +2,8 @@
 # End-to-end tests of p4d annotate (masks -> tracking -> tracks.h5, PLY, overlays, summary; resume; options file)
 # and p4d viz. Usage: tests/annotate_test.sh PATH/TO/p4d
 set -uo pipefail
-p4d=$(realpath "$1")
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$(dirname "$0")/.."
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source tests/lib.sh
-python=/usr/bin/python3
 export PYTHONPATH=$PWD/python  # tracks files are read with python/p4d_tracks, the project's one Python reader
 pick=samples/tabletop_pick
 

@@ -3,12 +3,7 @@
 # folder and checks that the command exits 2 with a one-line error naming the file and field, and that no file in
 # the folder was created, changed or removed. Usage: tests/bad_input_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
-python=/usr/bin/python3
+source "$(dirname "$0")/lib.sh" "$@"
 
 # A fresh work folder with a writable copy of the synthetic sample as ep/.
 fresh() {

@@ -5,12 +5,7 @@
 # file gathering its demos' tracks, and the tracks joined to a LeRobot-style dataset by (episode, frame).
 # Usage: tests/batch_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
-python=/usr/bin/python3
+source "$(dirname "$0")/lib.sh" "$@"
 
 printf '[annotate]\noverlay-num-stills = 0\nnum-points = 128\n' >"$tmp/annotate.ini"
 

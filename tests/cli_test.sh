@@ -2,12 +2,8 @@
 # End-to-end tests of the p4d command line on the bundled sample: outputs, regression numbers, bad input (exit 2,
 # one line naming the file, nothing written), resuming. Usage: tests/cli_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
+source "$(dirname "$0")/lib.sh" "$@"
 sample="$root/samples/synthetic_tabletop"
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
 
 copy_sample() {  # copy_sample NAME: a writable copy of the sample episode
   rm -rf "$tmp/$1"

@@ -3,12 +3,8 @@
 # episodes, resumable, extendable), p4d rollout (closed-loop evaluation of an exported policy), bad task files and
 # policies. Usage: tests/demos_test.sh PATH/TO/p4d
 set -uo pipefail
-p4d=$(realpath "$1")
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$(dirname "$0")/.."
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source tests/lib.sh
-python=/usr/bin/python3
 scenes=samples/scenes
 small=(--width 64 --height 48 --num-points 128)
 

@@ -5,12 +5,7 @@
 # uninterrupted run: the same files (no temporary file or other leftover), byte-identical except the JSON fields
 # docs/reliability.md lists as timing. One section per command. Usage: tests/interrupt_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
-python=/usr/bin/python3
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$root"
 
 # same_outputs REFERENCE FOLDER: the same file list, every file byte-identical, JSON files equal once the timing

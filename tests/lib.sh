@@ -1,4 +1,15 @@
-# Shared helpers of the end-to-end test scripts (sourced). The sourcing script sets $p4d and $tmp first.
+# Shared helpers of the end-to-end test scripts, and their preamble: a script starts with
+#   source "$(dirname "$0")/lib.sh" "$@"
+# which sets $p4d (the program given as the first argument, an absolute path), $root (the repository), $tmp (a fresh
+# folder removed at exit) and $python (Debian's, with numpy, h5py, yaml and OpenCV). Sourced without arguments (a
+# script with its own set-up, e.g. slurm_test.sh) it only defines the helpers.
+if [ $# -ge 1 ]; then
+  p4d=$(realpath "$1")
+  root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+  tmp=$(mktemp -d)
+  trap 'rm -rf "$tmp"' EXIT
+  python=/usr/bin/python3
+fi
 # Each check prints "ok NAME", "FAIL NAME" or "SKIP NAME: reason". P4D_ONLY=REGEX runs only the checks whose names
 # match (the commands that prepare them still run), e.g. P4D_ONLY='regenerates' bash tests/cli_test.sh build/annotate/p4d.
 passed=0

@@ -5,11 +5,7 @@
 # points still (--follow-motion off) against the naive flow baseline of the same run; the whole part; a later window.
 # Skipped without ../shared/data. Usage: tests/moving_scene_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
+source "$(dirname "$0")/lib.sh" "$@"
 tum=../shared/data/tum_fr3_teddy_part
 moving="$tmp/moving50"
 

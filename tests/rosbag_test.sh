@@ -4,12 +4,7 @@
 # extrinsics. An import must lift to the same cloud as its source episode within the depth quantisation; bad bags
 # are exit 2 naming the topic. Usage: tests/rosbag_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
-python=/usr/bin/python3
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$root"
 make_bag() { "$python" "$root/tests/make_bag.py" "$@"; }
 

@@ -4,13 +4,8 @@
 # simulate_test.sh so that the two run in parallel.
 # Usage: tests/segment_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$root"
-python=/usr/bin/python3  # Debian's, with python3-numpy, python3-h5py and python3-yaml
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
 section samples
 
 # Instances without external masks: the pick episode's images alone (no masks), segmented by p4d segment

@@ -3,14 +3,9 @@
 # ground-truth properties the scenes are built for, robomimic HDF5 input with asset re-rooting, bad input.
 # Usage: tests/simulate_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$root"
-python=/usr/bin/python3  # Debian's, with python3-numpy and python3-h5py
 export PYTHONPATH=$PWD/python  # tracks files are read with python/p4d_tracks, the project's one Python reader
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
 
 # ---- the samples regenerate byte-identically (the same commands as samples/regenerate.sh) ----
 section regenerate

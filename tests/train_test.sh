@@ -3,12 +3,8 @@
 # Dataset, p4d train (outputs, resume = uninterrupted run, baseline without the head, the exported policy in
 # Python), bad input. Usage: tests/train_test.sh PATH/TO/p4d
 set -uo pipefail
-p4d=$(realpath "$1")
+source "$(dirname "$0")/lib.sh" "$@"
 cd "$(dirname "$0")/.."
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source tests/lib.sh
-python=/usr/bin/python3
 export PYTHONPATH=$PWD/python
 pick=samples/tabletop_pick
 

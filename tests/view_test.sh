@@ -6,12 +6,7 @@
 # moving cameras move; a broken page is caught (the check can fail).
 # Usage: tests/view_test.sh PATH_TO_P4D
 set -uo pipefail
-p4d=$1
-root=$(cd "$(dirname "$0")/.." && pwd)
-tmp=$(mktemp -d)
-trap 'rm -rf "$tmp"' EXIT
-source "$root/tests/lib.sh"
-python=/usr/bin/python3
+source "$(dirname "$0")/lib.sh" "$@"
 compare=$(dirname "$p4d")/../tests/image_compare
 browser=$(command -v chromium || true)
 
