@@ -35,7 +35,16 @@ assert abs(info['cameras'][0]['depth_median_m'] - 0.6) < 0.15, info['cameras'][0
 # ---- lift: regression numbers on the sample ----
 section lift
 must "$p4d" lift "$sample" --frame 0 -o "$tmp/cloud.ply" >/dev/null 2>"$tmp/lift_log"
-check "lift writes a summary" test -f "$tmp/cloud.summary.json"
+check "lift's summary counts the PLY's points: lifted per camera add up to its vertices, every pixel accounted for" \
+  "$python" - "$tmp/cloud.summary.json" "$tmp/cloud.ply" <<'PY'
+import json, re, sys
+s = json.load(open(sys.argv[1]))
+vertices = int(re.search(rb"element vertex (\d+)", open(sys.argv[2], "rb").read(400)).group(1))
+assert s["points"] == vertices == sum(c["lifted"] for c in s["per_camera"].values()), (s["points"], vertices)
+for name, c in s["per_camera"].items():
+    lost = c["cropped"] + c["flying"] + c["no_depth"] + c["no_ray"] + c["out_of_range"]
+    assert c["lifted"] + lost == c["pixels"], (name, c)
+PY
 check "lift regression: counts match tests/regression/sample_lift_frame0.json" /usr/bin/python3 -c "
 import json
 got = json.load(open('$tmp/cloud.summary.json'))
@@ -103,7 +112,14 @@ with h5py.File(sys.argv[2], "r+") as f:
 PY
 must "$p4d" eval --gt "$tmp/utf8.h5" --baseline static --summary "$tmp/utf8_eval.json" --rig "$sample/rig.yaml" \
   >/dev/null 2>&1
-check "a tracks file with h5py's UTF-8 string attributes reads (eval scores it)" test -s "$tmp/utf8_eval.json"
+must "$p4d" eval --gt "$sample/gt_tracks.h5" --baseline static --summary "$tmp/plain_eval.json" --rig "$sample/rig.yaml" \
+  >/dev/null 2>&1
+check "a tracks file with h5py's UTF-8 string attributes reads: eval scores it as the original (static 3D-AJ 27.7)" \
+  "$python" - "$tmp/utf8_eval.json" "$tmp/plain_eval.json" <<'PY'
+import json, sys
+a, b = (json.load(open(p))["camera_mean"] for p in sys.argv[1:3])
+assert a == b and abs(a["average_jaccard"] - 0.2767) < 5e-4, (a, b)
+PY
 # ---- the sample regenerates byte-identically (at --png-compression 9, as samples/regenerate.sh writes it) ----
 section regenerate
 mkdir -p "$tmp/regenerated"

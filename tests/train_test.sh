@@ -117,7 +117,14 @@ assert s["validation_episodes"] == [] and s["validation_point_loss"] is None, s
 PY
 must "$p4d" train "$pick" --tracks-file "$PWD/$pick/gt_tracks.h5" --hidden-dim 32 --window-num-points 16 --steps 1 \
   -o "$tmp/path_tracks" >/dev/null 2>&1
-check "--tracks-file takes a path with one episode" test -f "$tmp/path_tracks/policy.pt"
+check "--tracks-file takes a path with one episode: one step on its 60 windows of 16 points" \
+  "$python" - "$tmp/path_tracks" <<'PY'
+import json, os, sys
+s = json.load(open(sys.argv[1] + "/summary.json"))
+assert os.path.getsize(sys.argv[1] + "/policy.pt") > 0, "no policy"
+assert s["summary"]["steps"] == 1 and s["summary"]["num_windows"] == 60 and s["options"]["num_points"] == 16, s
+assert s["episodes"] == ["samples/tabletop_pick"], s["episodes"]
+PY
 
 # ---- the drop-in PyTorch head equals the libtorch head on the same weights ----
 section python_head
