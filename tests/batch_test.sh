@@ -116,11 +116,25 @@ mkdir -p "$tmp/m"
 cp -r samples/synthetic_tabletop "$tmp/m/one"
 printf 'path,key\n# the sample twice, under two keys\none,first\n%s,second\n' "$tmp/m/one" >"$tmp/m/list.csv"
 must "$p4d" batch "$tmp/m/list.csv" -o "$tmp/mout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
-check "batch over a CSV manifest: relative and absolute paths, keys as output folders" \
-  test -s "$tmp/mout/first/tracks.h5" -a -s "$tmp/mout/second/tracks.h5"
+check "batch over a CSV manifest: relative and absolute paths, keys as output folders, the same episode's same tracks" \
+  "$python" - "$tmp/mout/first/tracks.h5" "$tmp/mout/second/tracks.h5" "$tmp/mout/index.json" <<'PY'
+import h5py, json, sys
+import numpy as np
+a, b = (h5py.File(p, "r") for p in sys.argv[1:3])
+assert a["points"].shape == (12, 128, 3), a["points"].shape
+assert all(np.array_equal(a[k][()], b[k][()]) for k in ("points", "visible", "visible_per_camera")), "tracks differ"
+entries = {e["key"]: e["status"] for e in json.load(open(sys.argv[3]))["entries"]}
+assert entries == {"first": "done", "second": "done"}, entries
+PY
 printf 'entries:\n  - path: one\n    key: from_yaml\n' >"$tmp/m/list.yaml"
 must "$p4d" batch "$tmp/m/list.yaml" -o "$tmp/myout" --annotate-options "$tmp/annotate.ini" >/dev/null 2>&1
-check "batch over a YAML manifest: its key as the output folder" test -s "$tmp/myout/from_yaml/tracks.h5"
+check "batch over a YAML manifest: its key as the output folder, the CSV manifest's tracks" \
+  "$python" - "$tmp/myout/from_yaml/tracks.h5" "$tmp/mout/first/tracks.h5" <<'PY'
+import h5py, sys
+import numpy as np
+a, b = (h5py.File(p, "r") for p in sys.argv[1:3])
+assert np.array_equal(a["points"][()], b["points"][()]), "tracks differ"
+PY
 must "$p4d" batch "$tmp/m/list.csv" -o "$tmp/dry" --slurm-dry-run --slurm-shards 2 --slurm-mem 4G \
   --slurm-time 01:00:00 --annotate-options "$tmp/annotate.ini" >"$tmp/dry.out" 2>&1
 check "batch --slurm-dry-run: prints the array (2 shards, memory, time) and merge scripts, writes nothing" \
