@@ -38,7 +38,11 @@ struct CameraDrawing {
   int camera = 0;
   int camera_in_tracks = -1;  // index in tracks.camera_names, -1 = none
   int scale = 1;
-  std::vector<Projection> projections;  // [T, shown]
+  // The drawn tracks' projections of the last trail_frames + 1 frames, frame t in row t % rows: memory does not grow
+  // with the episode's length.
+  std::vector<Projection> projections;  // [rows, shown]
+  int rows = 1;
+  const Projection* Row(int t, int shown) const { return &projections[static_cast<size_t>(t % rows) * shown]; }
   std::string video_path;
   std::vector<std::string> still_paths;
   std::string stats_path;  // the camera's drawn shares, written before its video: a resumed run reports them
@@ -104,26 +108,24 @@ VideoCodec ChooseCodec(const OverlayOptions& options, std::string* fallback) {
   return VideoCodec::kMjpeg;
 }
 
-// Projections of the drawn tracks at every frame into the scaled image (small: T x shown).
-std::vector<Projection> ProjectTracks(const Episode& episode, const Tracks& tracks, const RigCamera& camera,
-                                      const std::vector<int>& drawn, int scale) {
-  const int T = episode.num_frames(), shown = static_cast<int>(drawn.size());
+// Frame t's projections of the drawn tracks into the scaled image, into its row of d's projections.
+void ProjectFrame(const Episode& episode, const Tracks& tracks, const RigCamera& camera, const std::vector<int>& drawn,
+                  int t, CameraDrawing* d) {
+  const int shown = static_cast<int>(drawn.size());
   const int width = camera.intrinsics.width, height = camera.intrinsics.height;
-  std::vector<Projection> projections(static_cast<size_t>(T) * shown);
-  for (int t = 0; t < T; ++t) {
-    const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
-    for (int i = 0; i < shown; ++i) {
-      const Eigen::Vector3d p = camera_from_world * tracks.point(t, drawn[i]).cast<double>();
-      Projection& q = projections[static_cast<size_t>(t) * shown + i];
-      if (p.z() <= kBehindCameraM) continue;
-      const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
-      // Pixel centres: x in the camera image is (x + 0.5) scale - 0.5 in the scaled one.
-      q.pixel = cv::Point2f(static_cast<float>((pixel.x() + 0.5) * scale - 0.5),
-                            static_cast<float>((pixel.y() + 0.5) * scale - 0.5));
-      q.inside = pixel.x() >= -0.5 && pixel.y() >= -0.5 && pixel.x() < width - 0.5 && pixel.y() < height - 0.5;
-    }
+  Projection* row = &d->projections[static_cast<size_t>(t % d->rows) * shown];
+  const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[t]).inverse();
+  for (int i = 0; i < shown; ++i) {
+    const Eigen::Vector3d p = camera_from_world * tracks.point(t, drawn[i]).cast<double>();
+    Projection& q = row[i];
+    q = Projection{};
+    if (p.z() <= kBehindCameraM) continue;
+    const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
+    // Pixel centres: x in the camera image is (x + 0.5) scale - 0.5 in the scaled one.
+    q.pixel = cv::Point2f(static_cast<float>((pixel.x() + 0.5) * d->scale - 0.5),
+                          static_cast<float>((pixel.y() + 0.5) * d->scale - 0.5));
+    q.inside = pixel.x() >= -0.5 && pixel.y() >= -0.5 && pixel.x() < width - 0.5 && pixel.y() < height - 0.5;
   }
-  return projections;
 }
 
 cv::Scalar PaletteColour(const cv::Mat& palette, int level) {
@@ -138,11 +140,11 @@ void DrawTracks(const CameraDrawing& d, int t, int shown, const std::vector<int>
                 const cv::Mat& palette, const Visible& visible, cv::Mat* image, int* inside_count, int* visible_count) {
   const int radius = 1 + d.scale, half = 1 + d.scale;
   for (int i = 0; i < shown; ++i) {
-    const Projection& now = d.projections[static_cast<size_t>(t) * shown + i];
+    const Projection& now = d.Row(t, shown)[i];
     const int first = std::max(0, t - options.trail_frames);
     for (int s = first + 1; s <= t; ++s) {
-      const Projection& a = d.projections[static_cast<size_t>(s - 1) * shown + i];
-      const Projection& b = d.projections[static_cast<size_t>(s) * shown + i];
+      const Projection& a = d.Row(s - 1, shown)[i];
+      const Projection& b = d.Row(s, shown)[i];
       if (!a.inside || !b.inside) continue;
       const int level = options.trail_frames > 0 ? (kPaletteLevels - 1) * (s - first) / std::max(1, t - first)
                                                  : kPaletteLevels - 1;
@@ -272,7 +274,8 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   std::vector<std::unique_ptr<VideoOut>> videos(drawings.size());
   std::unique_ptr<VideoOut> all_video;
   for (CameraDrawing& d : drawings) {
-    if (!d.complete || side_by_side) d.projections = ProjectTracks(episode, tracks, episode.rig.cameras[d.camera], drawn, d.scale);
+    d.rows = options.trail_frames + 1;
+    d.projections.assign(static_cast<size_t>(d.rows) * shown, Projection{});
   }
   ProgressStart(progress, "overlay", static_cast<int64_t>(drawings.size()) * T);
   for (int t = 0; t < T; ++t) {
@@ -281,6 +284,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
       CameraDrawing& d = drawings[k];
       if (d.complete && !side_by_side) continue;
       const RigCamera& camera = episode.rig.cameras[d.camera];
+      ProjectFrame(episode, tracks, camera, drawn, t, &d);
       ColorImage color = LoadFrameColor(episode, d.camera, t);
       cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), bgr, image;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
