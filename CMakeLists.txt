@@ -37,7 +37,7 @@ endif()
 # ---- Dependencies: all from Debian 12 packages (scripts/setup.sh installs them). ----
 # The whole design card is found here so that a missing package fails at configure time, not in a later issue.
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
-find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d)
+find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video videoio calib3d aruco)
 # libjpeg directly for decoding (geometry/image.cc: its warnings counted instead of printed); the one OpenCV uses.
 find_package(JPEG REQUIRED)
 find_package(Ceres 2.1 REQUIRED)

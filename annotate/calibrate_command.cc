@@ -381,7 +381,7 @@ void RunCalibrate(const CalibrateArgs& args) {
 void AddCalibrateCommand(CLI::App* app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app->add_subcommand(
-      "calibrate", "Calibrate a fixed multi-camera rig from images of an AprilTag grid or a chessboard: detection, "
+      "calibrate", "Calibrate a fixed multi-camera rig from images of an AprilTag grid, a chessboard or a ChArUco board: detection, "
                    "Ceres bundle adjustment, rig file and a report (JSON, per camera its views' residuals, an error "
                    "histogram and a coverage map, and a one-page summary.png).");
   sub->add_option("INPUT", args->input,

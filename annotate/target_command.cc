@@ -35,12 +35,12 @@ void RunTarget(const TargetArgs& args) {
 void AddTargetCommand(CLI::App* app) {
   auto args = std::make_shared<TargetArgs>();
   CLI::App* sub = app->add_subcommand(
-      "target", "Draw a calibration target file (AprilTag grid or chessboard) as a PNG, to print at the stated "
+      "target", "Draw a calibration target file (AprilTag grid, chessboard or ChArUco board) as a PNG, to print at the stated "
                 "scale or to use as a simulation texture.");
   sub->add_option("TARGET", args->target, "Target file (YAML, docs/formats.md)")->required();
   sub->add_option("-o,--output", args->output, "Output PNG")->required();
   sub->add_option("--pixels-per-m", args->pixels_per_m,
-                  "Drawing scale, pixels per metre; every tag bit, gap and margin must be whole pixels")
+                  "Drawing scale, pixels per metre; every tag bit, square, marker, gap and margin must be whole pixels")
       ->capture_default_str();
   AddOptionFlags(sub, &args->png);
   sub->callback([args] { RunTarget(*args); });

@@ -1,13 +1,16 @@
 #include "calib/detect.h"
 
 #include <cmath>
+#include <map>
 
 #include <Eigen/Eigenvalues>
 #include <apriltag/apriltag.h>
+#include <opencv2/aruco/charuco.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "calib/apriltag_family.h"
+#include "calib/charuco_board.h"
 #include "core/error.h"
 
 namespace p4d {
@@ -144,6 +147,57 @@ bool RefineTagCorners(const GreyImage& image, int bits_across, std::array<Eigen:
   return true;
 }
 
+// ChArUco corners need this many neighbouring markers found (interpolateCornersCharuco's minMarkers: 2 = both
+// markers diagonal to the corner, the local homography then predicts it well).
+constexpr int kCharucoMinMarkers = 2;
+constexpr double kHalfPixel = 0.5;
+
+// A ChArUco board: its ArUco markers (in the inverted image for an inverted print), then its inner corners from
+// each corner's neighbouring markers (OpenCV's local homography, then cornerSubPix in a window sized to the
+// distance to the markers' corners, so that it never reaches a marker). Any corners with known ids count (partial views); corners closer to the image border
+// than options.border_margin_px are dropped.
+TargetObservation DetectCharuco(const CalibrationTarget& target, const GreyImage& image,
+                                const DetectionOptions& options) {
+  TargetObservation observation;
+  cv::Mat grey(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.data.data()));
+  constexpr uint8_t kWhite = 255;
+  if (target.inverted) grey = kWhite - grey;
+  const cv::Ptr<cv::aruco::CharucoBoard> board = MakeCharucoBoard(target);
+  std::vector<std::vector<cv::Point2f>> all_markers, markers;
+  std::vector<int> all_ids, ids;
+  cv::aruco::detectMarkers(grey, board->dictionary, all_markers, all_ids);
+  std::map<int, int> copies;
+  for (int id : all_ids) ++copies[id];
+  for (size_t i = 0; i < all_ids.size(); ++i) {
+    if (all_ids[i] >= target.num_markers()) {
+      ++observation.tags_other_ids;
+    } else if (copies[all_ids[i]] > 1) {
+      ++observation.tags_rejected_duplicate;
+    } else {
+      markers.push_back(all_markers[i]);
+      ids.push_back(all_ids[i]);
+    }
+  }
+  observation.tags_accepted = static_cast<int>(ids.size());
+  if (ids.empty()) return observation;
+  std::vector<cv::Point2f> corners;
+  std::vector<int> corner_ids;
+  cv::aruco::interpolateCornersCharuco(markers, ids, grey, board, corners, corner_ids, cv::noArray(), cv::noArray(),
+                                       kCharucoMinMarkers);
+  if (corners.empty()) return observation;
+  const double low = options.border_margin_px;
+  const double high_u = image.width - 1 - low, high_v = image.height - 1 - low;
+  for (size_t i = 0; i < corners.size(); ++i) {
+    // OpenCV 4.6's interpolateCornersCharuco puts the top-left pixel's corner at (0, 0) (opencv_contrib pull
+    // request 3024): half a pixel more than this project's pixel-centre convention.
+    const cv::Point2d c(corners[i].x - kHalfPixel, corners[i].y - kHalfPixel);
+    if (c.x < low || c.y < low || c.x > high_u || c.y > high_v) continue;
+    observation.point_ids.push_back(corner_ids[i]);
+    observation.pixels.emplace_back(c.x, c.y);
+  }
+  return observation;
+}
+
 }  // namespace
 
 TargetObservation DetectTarget(const CalibrationTarget& target, const ColorImage& image,
@@ -159,6 +213,7 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
                                const DetectionOptions& options, AprilTagDetector* detector) {
   options.Check();
   TargetObservation observation;
+  if (target.type == CalibrationTarget::Type::kCharuco) return DetectCharuco(target, image, options);
 
   if (target.type == CalibrationTarget::Type::kChessboard) {
     const cv::Mat mat(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.data.data()));

@@ -1,4 +1,6 @@
-// Finding a calibration target in an image: AprilTag grids through libapriltag, chessboards through OpenCV.
+// Finding a calibration target in an image: AprilTag grids through libapriltag, chessboards and ChArUco boards
+// through OpenCV (ChArUco: markers by the aruco module, in the inverted image for an inverted print; its inner
+// corners interpolated from the markers around them and refined to sub-pixel; the markers are counted as tags).
 //
 // Pixel coordinates are the project's (OpenCV's: the centre of the top-left pixel is (0, 0)); libapriltag's own
 // coordinates put pixel centres at +0.5 and are converted. Detections that cannot be trusted are rejected and

@@ -5,8 +5,10 @@
 #include <set>
 
 #include <apriltag/apriltag.h>
+#include <opencv2/aruco/charuco.hpp>
 
 #include "calib/apriltag_family.h"
+#include "calib/charuco_board.h"
 #include "geometry/camera.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
@@ -27,9 +29,14 @@ std::vector<Eigen::Vector3d> CalibrationTarget::Points() const {
     for (int i = 0; i < num_tags(); ++i) {
       for (const Eigen::Vector3d& corner : TagCorners(i)) points.push_back(corner);
     }
-  } else {
+  } else if (type == Type::kChessboard) {
     for (int r = 0; r < rows; ++r) {
       for (int c = 0; c < cols; ++c) points.emplace_back(c * square_size_m, r * square_size_m, 0);
+    }
+  } else {
+    // OpenCV's CharucoBoard::chessboardCorners: the inner corners from the board's top-left outer corner.
+    for (int r = 1; r < rows; ++r) {
+      for (int c = 1; c < cols; ++c) points.emplace_back(c * square_size_m, r * square_size_m, 0);
     }
   }
   return points;
@@ -39,6 +46,9 @@ Eigen::Vector2d CalibrationTarget::DrawnSize() const {
   if (type == Type::kAprilTagGrid) {
     return Eigen::Vector2d(cols * tag_size_m + (cols - 1) * tag_spacing_m + 2 * margin_m,
                            rows * tag_size_m + (rows - 1) * tag_spacing_m + 2 * margin_m);
+  }
+  if (type == Type::kCharuco) {
+    return Eigen::Vector2d(cols * square_size_m + 2 * margin_m, rows * square_size_m + 2 * margin_m);
   }
   // A chessboard with rows x cols inner corners has (rows + 1) x (cols + 1) squares.
   return Eigen::Vector2d((cols + 1) * square_size_m + 2 * margin_m, (rows + 1) * square_size_m + 2 * margin_m);
@@ -57,7 +67,82 @@ void CheckLength(const std::string& path, const std::string& field, double value
   }
 }
 
+struct NamedDictionary {
+  const char* name;
+  cv::aruco::PREDEFINED_DICTIONARY_NAME id;
+  int markers;
+};
+
+// OpenCV 4.6's predefined ArUco dictionaries and their sizes.
+const NamedDictionary kArucoDictionaries[] = {
+    {"DICT_4X4_50", cv::aruco::DICT_4X4_50, 50},         {"DICT_4X4_100", cv::aruco::DICT_4X4_100, 100},
+    {"DICT_4X4_250", cv::aruco::DICT_4X4_250, 250},      {"DICT_4X4_1000", cv::aruco::DICT_4X4_1000, 1000},
+    {"DICT_5X5_50", cv::aruco::DICT_5X5_50, 50},         {"DICT_5X5_100", cv::aruco::DICT_5X5_100, 100},
+    {"DICT_5X5_250", cv::aruco::DICT_5X5_250, 250},      {"DICT_5X5_1000", cv::aruco::DICT_5X5_1000, 1000},
+    {"DICT_6X6_50", cv::aruco::DICT_6X6_50, 50},         {"DICT_6X6_100", cv::aruco::DICT_6X6_100, 100},
+    {"DICT_6X6_250", cv::aruco::DICT_6X6_250, 250},      {"DICT_6X6_1000", cv::aruco::DICT_6X6_1000, 1000},
+    {"DICT_7X7_50", cv::aruco::DICT_7X7_50, 50},         {"DICT_7X7_100", cv::aruco::DICT_7X7_100, 100},
+    {"DICT_7X7_250", cv::aruco::DICT_7X7_250, 250},      {"DICT_7X7_1000", cv::aruco::DICT_7X7_1000, 1000},
+    {"DICT_ARUCO_ORIGINAL", cv::aruco::DICT_ARUCO_ORIGINAL, 1024},
+    {"DICT_APRILTAG_16h5", cv::aruco::DICT_APRILTAG_16h5, 30},
+    {"DICT_APRILTAG_25h9", cv::aruco::DICT_APRILTAG_25h9, 35},
+    {"DICT_APRILTAG_36h10", cv::aruco::DICT_APRILTAG_36h10, 2320},
+    {"DICT_APRILTAG_36h11", cv::aruco::DICT_APRILTAG_36h11, 587}};
+
+// The ChArUco fields of a target file (type: charuco) into *target; their names into *known.
+void ReadCharucoFields(const std::string& path, const YAML::Node& root, const Fields& fields,
+                       CalibrationTarget* target, std::set<std::string>* known) {
+  target->type = CalibrationTarget::Type::kCharuco;
+  target->square_size_m = fields.Get<double>(root, "square_size_m", "a length in metres");
+  target->marker_size_m = fields.Get<double>(root, "marker_size_m", "a length in metres");
+  target->dictionary = fields.Get<std::string>(root, "dictionary", "an ArUco dictionary name");
+  if (root["legacy_pattern"]) target->legacy_pattern = fields.Get<bool>(root, "legacy_pattern", "true or false");
+  if (root["inverted"]) target->inverted = fields.Get<bool>(root, "inverted", "true or false");
+  CheckLength(path, "square_size_m", target->square_size_m, false);
+  CheckLength(path, "marker_size_m", target->marker_size_m, false);
+  if (target->marker_size_m >= target->square_size_m) {
+    throw InputError(path, "marker_size_m", "less than square_size_m (" + std::to_string(target->square_size_m) + ")",
+                     std::to_string(target->marker_size_m));
+  }
+  if (ArucoDictionaryId(target->dictionary) < 0) {
+    throw InputError(path, "dictionary", ArucoDictionaryNames(), "'" + target->dictionary + "'");
+  }
+  known->insert({"square_size_m", "marker_size_m", "dictionary", "legacy_pattern", "inverted"});
+}
+
+// Checks of a ChArUco target that need its rows and cols.
+void CheckCharucoLayout(const std::string& path, const CalibrationTarget& target) {
+  int markers = 0;
+  ArucoDictionaryId(target.dictionary, &markers);
+  if (target.num_markers() > markers) {
+    throw InputError(path, "dictionary", "one with at least the board's " + std::to_string(target.num_markers()) +
+                     " markers", "'" + target.dictionary + "' with " + std::to_string(markers));
+  }
+  // OpenCV < 4.6 placed the markers differently on boards with an even number of rows; OpenCV 4.6 draws and
+  // detects only the new layout.
+  if (target.legacy_pattern && target.rows % 2 == 0) {
+    throw InputError(path, "legacy_pattern", "false, or an odd number of rows (the legacy layout of an even-row "
+                     "board is not supported by OpenCV 4.6)", "true with rows " + std::to_string(target.rows));
+  }
+}
+
 }  // namespace
+
+int ArucoDictionaryId(const std::string& name, int* markers) {
+  for (const NamedDictionary& dictionary : kArucoDictionaries) {
+    if (name == dictionary.name) {
+      if (markers != nullptr) *markers = dictionary.markers;
+      return dictionary.id;
+    }
+  }
+  return -1;
+}
+
+std::string ArucoDictionaryNames() {
+  std::string names;
+  for (const NamedDictionary& dictionary : kArucoDictionaries) names += (names.empty() ? "" : ", ") + std::string(dictionary.name);
+  return "one of " + names;
+}
 
 CalibrationTarget ReadTarget(const std::string& path) {
   return ReadYaml(path, [&](const YAML::Node& root) -> CalibrationTarget {
@@ -66,7 +151,7 @@ CalibrationTarget ReadTarget(const std::string& path) {
     const int version = fields.Get<int>(root, "format_version", "an integer");
     if (version != kTargetFormatVersion) throw InputError(path, "format_version", "1", std::to_string(version));
     CalibrationTarget target;
-    const std::string type = fields.Get<std::string>(root, "type", "apriltag_grid or chessboard");
+    const std::string type = fields.Get<std::string>(root, "type", "apriltag_grid, chessboard or charuco");
     std::set<std::string> known = {"format_version", "type", "rows", "cols", "margin_m"};
     if (type == "apriltag_grid") {
       target.type = CalibrationTarget::Type::kAprilTagGrid;
@@ -89,12 +174,14 @@ CalibrationTarget ReadTarget(const std::string& path) {
       target.square_size_m = fields.Get<double>(root, "square_size_m", "a length in metres");
       CheckLength(path, "square_size_m", target.square_size_m, false);
       known.insert("square_size_m");
+    } else if (type == "charuco") {
+      ReadCharucoFields(path, root, fields, &target, &known);
     } else {
-      throw InputError(path, "type", "apriltag_grid or chessboard", "'" + type + "'");
+      throw InputError(path, "type", "apriltag_grid, chessboard or charuco", "'" + type + "'");
     }
     target.rows = fields.Get<int>(root, "rows", "a positive integer");
     target.cols = fields.Get<int>(root, "cols", "a positive integer");
-    const int minimum = target.type == CalibrationTarget::Type::kChessboard ? 2 : 1;
+    const int minimum = target.type == CalibrationTarget::Type::kAprilTagGrid ? 1 : 2;
     if (target.rows < minimum || target.rows > 100) {
       throw InputError(path, "rows", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.rows));
     }
@@ -107,6 +194,7 @@ CalibrationTarget ReadTarget(const std::string& path) {
       const std::string key = entry.first.as<std::string>();
       if (!known.count(key)) throw InputError(path, key, "a field of a " + type + " target", "an unknown field");
     }
+    if (target.type == CalibrationTarget::Type::kCharuco) CheckCharucoLayout(path, target);
     if (target.type == CalibrationTarget::Type::kAprilTagGrid) {
       const int ids = TagFamilyCodes(target.family);
       if (target.first_id < 0 || target.first_id + target.num_tags() > ids) {
@@ -134,6 +222,47 @@ int WholePixels(double length_m, double pixels_per_m, const char* what) {
 
 }  // namespace
 
+cv::Ptr<cv::aruco::CharucoBoard> MakeCharucoBoard(const CalibrationTarget& target) {
+  P4D_CHECK(target.type == CalibrationTarget::Type::kCharuco, "not a ChArUco target");
+  const int id = ArucoDictionaryId(target.dictionary);
+  P4D_CHECK(id >= 0, "unknown ArUco dictionary");
+  return cv::aruco::CharucoBoard::create(
+      target.cols, target.rows, static_cast<float>(target.square_size_m), static_cast<float>(target.marker_size_m),
+      cv::aruco::getPredefinedDictionary(static_cast<cv::aruco::PREDEFINED_DICTIONARY_NAME>(id)));
+}
+
+namespace {
+
+// A ChArUco board drawn by OpenCV at whole pixels per square and marker, inside `margin_px` of white (black when
+// inverted).
+ColorImage DrawCharuco(const CalibrationTarget& target, double pixels_per_m, int margin_px) {
+  const int square = WholePixels(target.square_size_m, pixels_per_m, "square_size_m");
+  const int marker = WholePixels(target.marker_size_m, pixels_per_m, "marker_size_m");
+  if ((square - marker) % 2 != 0) {
+    throw InputError("target drawing: square_size_m - marker_size_m is " + std::to_string(square - marker) +
+                     " pixels, not even (the marker is centred in its square); choose another --pixels-per-m");
+  }
+  cv::Mat board;
+  MakeCharucoBoard(target)->draw(cv::Size(target.cols * square, target.rows * square), board, 0, 1);
+  ColorImage image;
+  image.width = board.cols + 2 * margin_px;
+  image.height = board.rows + 2 * margin_px;
+  constexpr uint8_t kWhite = 255;
+  image.rgb.assign(3 * static_cast<size_t>(image.width) * image.height, kWhite);
+  for (int y = 0; y < board.rows; ++y) {
+    for (int x = 0; x < board.cols; ++x) {
+      uint8_t* p = &image.rgb[3 * (static_cast<size_t>(y + margin_px) * image.width + x + margin_px)];
+      p[0] = p[1] = p[2] = board.at<uint8_t>(y, x);
+    }
+  }
+  if (target.inverted) {
+    for (uint8_t& value : image.rgb) value = kWhite - value;
+  }
+  return image;
+}
+
+}  // namespace
+
 ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
   if (!(pixels_per_m > 0)) throw InputError("DrawTarget.pixels_per_m = " + std::to_string(pixels_per_m) + " (must be > 0)");
   // The drawing's size is checked before anything is allocated.
@@ -155,6 +284,7 @@ ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
       }
     }
   };
+  if (target.type == CalibrationTarget::Type::kCharuco) return DrawCharuco(target, pixels_per_m, margin);
   if (target.type == CalibrationTarget::Type::kChessboard) {
     const int square = WholePixels(target.square_size_m, pixels_per_m, "square_size_m");
     image.width = (target.cols + 1) * square + 2 * margin;

@@ -1,9 +1,13 @@
-// Calibration targets: an AprilTag grid board or an OpenCV chessboard, their target file, their points in the
-// board frame, and their drawing (to print, or as a simulation texture).
+// Calibration targets: an AprilTag grid board, an OpenCV chessboard or an OpenCV ChArUco board, their target file,
+// their points in the board frame, and their drawing (to print, or as a simulation texture).
 //
-// Board frame (metres): origin at the top-left corner of the first tag's black square (AprilTag grid) or at
-// the first inner corner (chessboard); x along the columns, y down the rows as the board is drawn, z = x × y
-// into the board (OpenCV's convention for calibration targets). The board surface is z = 0.
+// Board frame (metres): origin at the top-left corner of the first tag's black square (AprilTag grid), at the
+// first inner corner (chessboard) or at the board's top-left outer corner (ChArUco, as OpenCV's CharucoBoard);
+// x along the columns, y down the rows as the board is drawn, z = x × y into the board (OpenCV's convention for
+// calibration targets). The board surface is z = 0.
+//
+// ChArUco boards follow OpenCV >= 4.6's layout (the top-left square black, markers in the white squares, ids row
+// by row from 0); their points are the inner chessboard corners, row-major, OpenCV's charuco ids.
 //
 // AprilTag grids have white spacing between tags (libapriltag 3.3 cannot decode Kalibr AprilGrids, whose black
 // corner squares touch the tags). Tag ids run row by row from first_id.
@@ -22,22 +26,29 @@ namespace p4d {
 inline constexpr int kTargetFormatVersion = 1;
 
 struct CalibrationTarget {
-  enum class Type { kAprilTagGrid, kChessboard };
+  enum class Type { kAprilTagGrid, kChessboard, kCharuco };
   Type type = Type::kAprilTagGrid;
-  int rows = 0;               // AprilTag grid: tag rows; chessboard: inner corners per column
-  int cols = 0;               // AprilTag grid: tag columns; chessboard: inner corners per row
+  int rows = 0;               // AprilTag grid: tag rows; chessboard: inner corners per column; ChArUco: square rows
+  int cols = 0;               // AprilTag grid: tag columns; chessboard: inner corners per row; ChArUco: square columns
   double tag_size_m = 0;      // AprilTag grid: edge of a tag's black square, metres
   double tag_spacing_m = 0;   // AprilTag grid: white gap between neighbouring tags' black squares, metres
   std::string family = "tag36h11";  // AprilTag grid: libapriltag family name
   int first_id = 0;           // AprilTag grid: id of the top-left tag
-  double square_size_m = 0;   // chessboard: edge of a square, metres
+  double square_size_m = 0;   // chessboard, ChArUco: edge of a square, metres
+  double marker_size_m = 0;   // ChArUco: edge of an ArUco marker (inside a white square), metres, < square_size_m
+  std::string dictionary = "DICT_4X4_50";  // ChArUco: OpenCV's predefined ArUco dictionary, by name
+  bool legacy_pattern = false;  // ChArUco: OpenCV < 4.6's layout (differs from >= 4.6 only for even row counts)
+  bool inverted = false;        // ChArUco: printed white on black (detected in the inverted image)
   double margin_m = 0;        // white border drawn around the pattern, metres (drawing only)
 
   int num_tags() const { return type == Type::kAprilTagGrid ? rows * cols : 0; }
   // Board-frame corners of tag `index` (0-based, row-major), in the drawn image's order: top-left, top-right,
   // bottom-right, bottom-left.
   std::array<Eigen::Vector3d, 4> TagCorners(int index) const;
-  // All target points in the board frame: 4 per tag (tag-major) or the chessboard's inner corners (row-major).
+  // ChArUco: markers on the board (one per white square).
+  int num_markers() const { return type == Type::kCharuco ? rows * cols / 2 : 0; }
+  // All target points in the board frame: 4 per tag (tag-major) or the (ChArUco) chessboard's inner corners
+  // (row-major).
   std::vector<Eigen::Vector3d> Points() const;
   // Width and height of the drawn board including margins, metres.
   Eigen::Vector2d DrawnSize() const;
@@ -47,9 +58,16 @@ struct CalibrationTarget {
 // field; sizes that look like millimetres (tag_size_m > 1) are reported as such.
 CalibrationTarget ReadTarget(const std::string& path);
 
+// The OpenCV predefined ArUco dictionary (cv::aruco::PREDEFINED_DICTIONARY_NAME) of a name such as
+// "DICT_4X4_1000"; -1 for an unknown name. Its number of markers in *markers when not null.
+int ArucoDictionaryId(const std::string& name, int* markers = nullptr);
+// The names ArucoDictionaryId knows, for messages.
+std::string ArucoDictionaryNames();
+
 // Draws the target as a grey image at `pixels_per_m`. Every tag edge, spacing and margin must be a whole number
 // of pixels (and, for tags, of pixels per tag bit) so that the drawing is exact; otherwise InputError names the
-// dimension. Tag bit patterns come from libapriltag (apriltag_to_image).
+// dimension. Tag bit patterns come from libapriltag (apriltag_to_image), ArUco markers from OpenCV
+// (CharucoBoard::draw); an inverted ChArUco board is drawn inverted, margins included.
 ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m);
 
 }  // namespace p4d
