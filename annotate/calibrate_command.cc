@@ -16,6 +16,7 @@
 #include "calib/detect.h"
 #include "calib/detect_episode.h"
 #include "calib/report.h"
+#include "calib/video_sync.h"
 #include "core/error.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
@@ -26,7 +27,8 @@ namespace {
 
 struct CalibrateArgs {
   std::string input;
-  std::vector<std::string> camera_dirs;  // NAME=DIR
+  std::vector<std::string> camera_dirs;  // NAME=DIR or NAME=VIDEO
+  std::string timestamps;                // caliscope timestamps CSV of the videos
   std::string target;
   std::string output;
   std::string report;
@@ -36,6 +38,7 @@ struct CalibrateArgs {
   int report_views = 4;             // views drawn per camera (the worst first)
   EpisodeDetectionOptions detection;
   CalibrationOptions options;
+  VideoSyncOptions video;
 };
 
 // --world-tag-size-m must be below this, metres: a larger tag is a size given in millimetres by mistake.
@@ -48,7 +51,8 @@ constexpr double kMinAutoMagnification = 1.0;
 
 struct CameraSource {
   std::string name;
-  fs::path folder;
+  fs::path folder;     // a folder of images, or a video file
+  bool video = false;  // `folder` is a video file
 };
 
 // The cameras and their image folders: --camera NAME=FOLDER, else the cameras of INPUT's rig.yaml (read into
@@ -61,7 +65,9 @@ std::vector<CameraSource> CameraSources(const CalibrateArgs& args, std::optional
       if (eq == std::string::npos || eq == 0 || eq + 1 == spec.size()) {
         throw InputError("--camera", "value", "NAME=FOLDER", "'" + spec + "'");
       }
-      sources.push_back({spec.substr(0, eq), spec.substr(eq + 1)});
+      const fs::path path = spec.substr(eq + 1);
+      std::error_code error;
+      sources.push_back({spec.substr(0, eq), path, fs::is_regular_file(path, error)});
     }
   }
   if (!args.input.empty()) {
@@ -138,6 +144,42 @@ nlohmann::json DetectionJson(const std::string& camera, const CameraDetectionCou
           {"tags_other_ids", n.tags_other_ids}};
 }
 
+// Per video camera (by index into `sources`), the frame number of each of its frames from --timestamps, frames
+// paired by time across the cameras, every --frame-step-th pair kept; none without --timestamps (frame i of a video
+// is then frame number i, as the frame numbers of image files). InputError for --timestamps with image folders, a camera without rows in the file, or rows
+// of a camera not given.
+std::map<size_t, std::vector<int64_t>> VideoFrameNumbers(const CalibrateArgs& args,
+                                                         const std::vector<CameraSource>& sources) {
+  std::map<size_t, std::vector<int64_t>> numbers;
+  if (args.timestamps.empty()) return numbers;
+  const std::map<int, std::vector<double>> times = ReadCaliscopeTimestamps(args.timestamps);
+  std::vector<std::vector<double>> frame_times;
+  std::map<int, std::string> named;
+  for (const CameraSource& source : sources) {
+    if (!source.video) {
+      throw InputError("calibrate: --timestamps pairs video frames; camera '" + source.name + "' is a folder of "
+                       "images (give every camera as NAME=VIDEO)");
+    }
+    const int cam_id = CaliscopeCameraId(source.name, source.folder.string());
+    const auto found = times.find(cam_id);
+    if (found == times.end()) {
+      throw InputError(args.timestamps, "cam_id", "rows of camera '" + source.name + "' (cam_id " +
+                       std::to_string(cam_id) + ": the trailing digits of its video's or its name)", "none");
+    }
+    named[cam_id] = source.name;
+    frame_times.push_back(found->second);
+  }
+  for (const auto& [cam_id, camera_times] : times) {
+    if (!named.count(cam_id)) {
+      throw InputError(args.timestamps, "cam_id", "cameras given with --camera", "rows of cam_id " +
+                       std::to_string(cam_id) + ", which no camera's video or name ends in");
+    }
+  }
+  const std::vector<std::vector<int64_t>> paired = PairFramesByTime(frame_times, args.video);
+  for (size_t c = 0; c < sources.size(); ++c) numbers[c] = paired[c];
+  return numbers;
+}
+
 // The target in every camera's images (into input->cameras), with the known intrinsics of INPUT's rig.yaml for
 // --fix-intrinsics.
 Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& options,
@@ -145,8 +187,11 @@ Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& op
                          Progress* progress, CalibrationInput* input) {
   Detections detections;
   EpisodeDetector detector(input->target, args.detection);
-  for (const CameraSource& source : sources) {
-    const std::map<int64_t, std::string> images = ListFrameImages(source.folder.string());
+  const std::map<size_t, std::vector<int64_t>> video_frames = VideoFrameNumbers(args, sources);
+  for (size_t c = 0; c < sources.size(); ++c) {
+    const CameraSource& source = sources[c];
+    const std::map<int64_t, std::string> images =
+        source.video ? std::map<int64_t, std::string>() : ListFrameImages(source.folder.string());
     std::optional<CameraIntrinsics> known_intrinsics;
     if (options.fix_intrinsics) {
       const RigCamera* known = input_rig ? input_rig->Find(source.name) : nullptr;
@@ -156,7 +201,11 @@ Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& op
       }
       known_intrinsics = known->intrinsics;
     }
-    CameraDetections found = detector.Detect(source.name, images, progress);
+    CameraDetections found =
+        !source.video ? detector.Detect(source.name, images, progress)
+        : video_frames.count(c) ? detector.DetectVideo(source.name, source.folder.string(), video_frames.at(c), progress)
+                                : detector.DetectVideoEvery(source.name, source.folder.string(),
+                                                            args.video.frame_step, progress);
     found.camera.known_intrinsics = known_intrinsics;
     detections.json.push_back(DetectionJson(source.name, found.counts));
     if (found.best_image) detections.backgrounds[source.name] = std::move(*found.best_image);
@@ -282,9 +331,11 @@ nlohmann::json CameraReport(const CameraCalibration& camera, const CameraCalibra
 }
 
 // The options of the run under their field names (core/options.h): the calibration's, and the detection's.
-nlohmann::json OptionsReport(const CalibrationOptions& options, const EpisodeDetectionOptions& detection) {
+nlohmann::json OptionsReport(const CalibrationOptions& options, const EpisodeDetectionOptions& detection,
+                             const VideoSyncOptions& video) {
   nlohmann::json json = {{"calibration", OptionsJson(options)}, {"detection", OptionsJson(detection.detection)}};
   json["detection"].update(OptionsJson(detection));
+  json["video"] = OptionsJson(video);
   return json;
 }
 
@@ -320,7 +371,7 @@ void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, c
                                  {"covariance_ok", result.covariance_ok},
                                  {"corner_noise_px", args.detection.corner_noise_px},
                                  {"detection", detections.json},
-                                 {"options", OptionsReport(options, args.detection)},
+                                 {"options", OptionsReport(options, args.detection, args.video)},
                                  {"cameras", cameras}};
   WriteSummary(report, (fs::path(report_dir) / "report.json").string());
 }
@@ -328,6 +379,7 @@ void WriteReport(const CalibrateArgs& args, const CalibrationOptions& options, c
 void RunCalibrate(const CalibrateArgs& args) {
   args.detection.Check();  // before any reading: bad options fail fast
   args.options.Check();
+  args.video.Check();
   CheckOption(args.report_magnification >= 0, "calibrate", "report_magnification", args.report_magnification,
               "must be >= 0 (0 = auto)");
   CheckOption(args.report_views >= 0, "calibrate", "report_views", args.report_views, "must be >= 0");
@@ -340,6 +392,7 @@ void RunCalibrate(const CalibrateArgs& args) {
   if (!args.given_rig.empty()) inputs.push_back(args.given_rig);
   if (!args.input.empty()) inputs.push_back((fs::path(args.input) / "rig.yaml").string());
   for (const CameraSource& source : sources) inputs.push_back(source.folder.string());
+  if (!args.timestamps.empty()) inputs.push_back(args.timestamps);
   // The rig's folder is created when missing (with the report folder beside it).
   const fs::path rig_folder = fs::absolute(args.output).parent_path();
   std::error_code error;
@@ -387,7 +440,12 @@ void AddCalibrateCommand(CLI::App* app) {
   sub->add_option("INPUT", args->input,
                   "An episode (rig.yaml + <camera>/rgb/) or a folder with one folder of images per camera; images "
                   "with the same frame number were taken at the same time");
-  sub->add_option("--camera", args->camera_dirs, "Camera images as NAME=FOLDER (repeatable; instead of INPUT's layout)");
+  sub->add_option("--camera", args->camera_dirs,
+                  "Camera images as NAME=FOLDER or a video as NAME=FILE (any container OpenCV's FFmpeg backend "
+                  "reads; repeatable; instead of INPUT's layout)");
+  sub->add_option("--timestamps", args->timestamps,
+                  "caliscope timestamps CSV (sync_index,cam_id,frame_time) of the --camera videos: frames paired by "
+                  "time (cam_id = the trailing digits of the video's file stem, else of the camera's name)");
   sub->add_option("--target", args->target, "Target file (YAML, docs/formats.md)")->required();
   sub->add_option("-o,--output", args->output, "Output rig file")->required();
   sub->add_option("--report", args->report, "Report folder (default: <output stem>_report next to the rig)");
@@ -400,6 +458,7 @@ void AddCalibrateCommand(CLI::App* app) {
   AddOptionFlags(sub, &args->detection.detection);
   AddOptionFlags(sub, &args->options);
   AddOptionFlags(sub, &args->detection);
+  AddOptionFlags(sub, &args->video);
   sub->add_option("--world-tag-size-m", args->world_tag_size_m, "--world tag: its black square's edge, metres");
   sub->add_option("--given-rig", args->given_rig, "--world given: rig file with the world camera's world_from_camera");
   sub->callback([args] {

@@ -8,6 +8,8 @@
 #include <vector>
 
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include "core/error.h"
 
@@ -152,14 +154,9 @@ EpisodeDetector::EpisodeDetector(const CalibrationTarget& target, const EpisodeD
 
 EpisodeDetector::~EpisodeDetector() = default;
 
-CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map<int64_t, std::string>& images,
-                                         Progress* progress) {
-  CameraDetections found;
-  CalibrationCameraInput& camera = found.camera;
-  camera.name = name;
-  found.counts.images = static_cast<int64_t>(images.size());
-  size_t best_points = 0;
-  std::string first_image;
+// Per camera, what the views told about the target file beyond their points (checked once all are seen).
+struct EpisodeDetector::Tally {
+  std::string first_source;  // the first image (or the video) for messages about the image size
   // Chessboards: views in which a board with more inner corners than the target's was found too. OpenCV finds a
   // spurious larger pattern in the odd view (the board's border); in most views, the target file is wrong.
   int detected_views = 0, larger_views = 0;
@@ -167,67 +164,152 @@ CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map
   // AprilTag grids: views whose tags fit another grid layout better than the target's.
   int other_layout_views = 0;
   std::string other_layout_example, other_layout;
-  ProgressStart(progress, "detect " + name, static_cast<int64_t>(images.size()));
-  for (const auto& [frame, path] : images) {
-    GreyImage image = LoadGreyImage(path);
-    if (first_image.empty()) {
-      first_image = path;
-      camera.width = image.width;
-      camera.height = image.height;
-    } else if (image.width != camera.width || image.height != camera.height) {
-      throw InputError(path, "image size",
-                       std::to_string(camera.width) + "x" + std::to_string(camera.height) + " like " + first_image,
-                       std::to_string(image.width) + "x" + std::to_string(image.height));
-    }
-    CalibrationView view;
-    view.frame = frame;
-    view.observation = DetectTarget(target_, image, options_.detection, detector_.get());
-    if (view.observation.larger_rows > 0) {
-      ++larger_views;
-      larger_example = path;
-      larger_size = std::to_string(view.observation.larger_rows) + " x " + std::to_string(view.observation.larger_cols);
-    }
-    detected_views += !view.observation.empty();
-    if (target_.type == CalibrationTarget::Type::kAprilTagGrid) {
-      const std::pair<int, int> layout = ContradictingLayout(target_, view.observation, options_.world_tag_id);
-      if (layout.first > 0) {
-        ++other_layout_views;
-        other_layout_example = path;
-        other_layout = std::to_string(layout.first) + " x " + std::to_string(layout.second);
-      }
-    }
-    if (options_.corner_noise_px > 0) {
-      for (Eigen::Vector2d& pixel : view.observation.pixels) {
-        pixel += options_.corner_noise_px * Eigen::Vector2d(noise_.Normal(), noise_.Normal());
-      }
-    }
-    AddCounts(view.observation, &found.counts);
-    if (view.observation.point_ids.size() > best_points) {
-      best_points = view.observation.point_ids.size();
-      found.best_image = std::move(image);
-    }
-    for (const TagDetection& tag : view.observation.other_tags) {
-      if (tag.id == options_.world_tag_id) found.world_tag_corners.push_back(tag.corners);
-    }
-    camera.views.push_back(std::move(view));
-    ProgressAdvance(progress);
+  size_t best_points = 0;
+};
+
+void EpisodeDetector::AddView(const std::string& source, int64_t frame, GreyImage image, Tally* tally,
+                              CameraDetections* found) {
+  CalibrationCameraInput& camera = found->camera;
+  if (tally->first_source.empty()) {
+    tally->first_source = source;
+    camera.width = image.width;
+    camera.height = image.height;
+  } else if (image.width != camera.width || image.height != camera.height) {
+    throw InputError(source, "image size",
+                     std::to_string(camera.width) + "x" + std::to_string(camera.height) + " like " +
+                         tally->first_source,
+                     std::to_string(image.width) + "x" + std::to_string(image.height));
   }
-  ProgressFinish(progress);
-  if (detected_views > 0 && 2 * larger_views > detected_views) {
-    throw InputError(larger_example, "chessboard",
+  CalibrationView view;
+  view.frame = frame;
+  view.observation = DetectTarget(target_, image, options_.detection, detector_.get());
+  if (view.observation.larger_rows > 0) {
+    ++tally->larger_views;
+    tally->larger_example = source;
+    tally->larger_size =
+        std::to_string(view.observation.larger_rows) + " x " + std::to_string(view.observation.larger_cols);
+  }
+  tally->detected_views += !view.observation.empty();
+  if (target_.type == CalibrationTarget::Type::kAprilTagGrid) {
+    const std::pair<int, int> layout = ContradictingLayout(target_, view.observation, options_.world_tag_id);
+    if (layout.first > 0) {
+      ++tally->other_layout_views;
+      tally->other_layout_example = source;
+      tally->other_layout = std::to_string(layout.first) + " x " + std::to_string(layout.second);
+    }
+  }
+  if (options_.corner_noise_px > 0) {
+    for (Eigen::Vector2d& pixel : view.observation.pixels) {
+      pixel += options_.corner_noise_px * Eigen::Vector2d(noise_.Normal(), noise_.Normal());
+    }
+  }
+  AddCounts(view.observation, &found->counts);
+  if (view.observation.point_ids.size() > tally->best_points) {
+    tally->best_points = view.observation.point_ids.size();
+    found->best_image = std::move(image);
+  }
+  for (const TagDetection& tag : view.observation.other_tags) {
+    if (tag.id == options_.world_tag_id) found->world_tag_corners.push_back(tag.corners);
+  }
+  camera.views.push_back(std::move(view));
+}
+
+void EpisodeDetector::CheckTally(const Tally& tally) const {
+  if (tally.detected_views > 0 && 2 * tally.larger_views > tally.detected_views) {
+    throw InputError(tally.larger_example, "chessboard",
                      "a board of the target's " + std::to_string(target_.rows) + " x " + std::to_string(target_.cols) +
                          " inner corners (rows x cols)",
-                     "a board of at least " + larger_size + " in " + std::to_string(larger_views) + " of " +
-                         std::to_string(detected_views) + " views: the target file does not match the board");
+                     "a board of at least " + tally.larger_size + " in " + std::to_string(tally.larger_views) +
+                         " of " + std::to_string(tally.detected_views) +
+                         " views: the target file does not match the board");
   }
-  if (detected_views > 0 && 2 * other_layout_views > detected_views) {
-    throw InputError(other_layout_example, "AprilTag grid",
+  if (tally.detected_views > 0 && 2 * tally.other_layout_views > tally.detected_views) {
+    throw InputError(tally.other_layout_example, "AprilTag grid",
                      "tags laid out as the target's " + std::to_string(target_.rows) + " x " +
                          std::to_string(target_.cols) + " grid (rows x cols, ids " + std::to_string(target_.first_id) +
                          ".." + std::to_string(target_.first_id + target_.num_tags() - 1) + ")",
-                     "tags laid out as a " + other_layout + " grid in " + std::to_string(other_layout_views) + " of " +
-                         std::to_string(detected_views) + " views: the target file does not match the board");
+                     "tags laid out as a " + tally.other_layout + " grid in " +
+                         std::to_string(tally.other_layout_views) + " of " + std::to_string(tally.detected_views) +
+                         " views: the target file does not match the board");
   }
+}
+
+CameraDetections EpisodeDetector::Detect(const std::string& name, const std::map<int64_t, std::string>& images,
+                                         Progress* progress) {
+  CameraDetections found;
+  found.camera.name = name;
+  found.counts.images = static_cast<int64_t>(images.size());
+  Tally tally;
+  ProgressStart(progress, "detect " + name, static_cast<int64_t>(images.size()));
+  for (const auto& [frame, path] : images) {
+    AddView(path, frame, LoadGreyImage(path), &tally, &found);
+    ProgressAdvance(progress);
+  }
+  ProgressFinish(progress);
+  CheckTally(tally);
+  return found;
+}
+
+CameraDetections EpisodeDetector::DetectVideo(const std::string& name, const std::string& video,
+                                              const std::vector<int64_t>& frame_numbers, Progress* progress) {
+  return DetectVideoFrames(name, video, &frame_numbers, 1, progress);
+}
+
+CameraDetections EpisodeDetector::DetectVideoEvery(const std::string& name, const std::string& video,
+                                                   int frame_step, Progress* progress) {
+  P4D_CHECK(frame_step >= 1, "frame_step must be >= 1");
+  return DetectVideoFrames(name, video, nullptr, frame_step, progress);
+}
+
+CameraDetections EpisodeDetector::DetectVideoFrames(const std::string& name, const std::string& video,
+                                                    const std::vector<int64_t>* frame_numbers, int frame_step,
+                                                    Progress* progress) {
+  cv::VideoCapture capture(video, cv::CAP_FFMPEG);
+  if (!capture.isOpened()) throw InputError(video, "video", "a video OpenCV's FFmpeg backend reads", "unreadable");
+  CameraDetections found;
+  found.camera.name = name;
+  Tally tally;
+  int64_t used = 0;
+  if (frame_numbers != nullptr) {
+    for (int64_t number : *frame_numbers) used += number >= 0 ? 1 : 0;
+  } else {
+    // FFmpeg's frame count from the container: an estimate, for the progress only.
+    const auto estimated = static_cast<int64_t>(std::max(0.0, capture.get(cv::CAP_PROP_FRAME_COUNT)));
+    used = (estimated + frame_step - 1) / frame_step;
+  }
+  ProgressStart(progress, "detect " + name, used);
+  cv::Mat bgr, grey;
+  size_t index = 0;
+  bool more_frames = false;
+  // One frame at a time (frames skipped are grabbed, not converted): memory independent of the video's length.
+  for (; capture.grab(); ++index) {
+    if (frame_numbers != nullptr && index >= frame_numbers->size()) {
+      more_frames = true;
+      break;
+    }
+    const int64_t number =
+        frame_numbers != nullptr ? (*frame_numbers)[index] : (index % frame_step == 0 ? int64_t(index) : -1);
+    if (number < 0 || !capture.retrieve(bgr)) continue;
+    if (bgr.channels() == 1) {
+      grey = bgr;
+    } else {
+      cv::cvtColor(bgr, grey, cv::COLOR_BGR2GRAY);
+    }
+    GreyImage image;
+    image.width = grey.cols;
+    image.height = grey.rows;
+    image.data.assign(grey.data, grey.data + grey.total());
+    AddView(video + " frame " + std::to_string(index), number, std::move(image), &tally, &found);
+    ++found.counts.images;
+    ProgressAdvance(progress);
+  }
+  ProgressFinish(progress);
+  if (frame_numbers != nullptr && (more_frames || index != frame_numbers->size())) {
+    throw InputError(video, "frames", std::to_string(frame_numbers->size()) + " (one per frame time)",
+                     more_frames ? "more" : std::to_string(index));
+  }
+  if (index == 0) throw InputError(video, "frames", "at least one frame", "none");
+  CheckTally(tally);
   return found;
 }
 

@@ -87,8 +87,24 @@ class EpisodeDetector {
   // camera's first image.
   CameraDetections Detect(const std::string& name, const std::map<int64_t, std::string>& images,
                           Progress* progress);
+  // The same for a video (any container and codec OpenCV's FFmpeg backend reads), read one frame at a time:
+  // frame i of the video is frame number frame_numbers[i], or skipped when that is negative. InputError for a
+  // video that cannot be opened or whose frame count differs from frame_numbers.size().
+  CameraDetections DetectVideo(const std::string& name, const std::string& video,
+                               const std::vector<int64_t>& frame_numbers, Progress* progress);
+  // The same with frame i of the video as frame number i, every frame_step-th frame used (>= 1).
+  CameraDetections DetectVideoEvery(const std::string& name, const std::string& video, int frame_step,
+                                    Progress* progress);
 
  private:
+  CameraDetections DetectVideoFrames(const std::string& name, const std::string& video,
+                                     const std::vector<int64_t>* frame_numbers, int frame_step, Progress* progress);
+  struct Tally;
+  // Detects the target in one image of a camera (`source` names it in messages) and adds the view to *found.
+  void AddView(const std::string& source, int64_t frame, GreyImage image, Tally* tally, CameraDetections* found);
+  // InputError when most views contradict the target file (a larger chessboard, another AprilTag grid layout).
+  void CheckTally(const Tally& tally) const;
+
   CalibrationTarget target_;
   EpisodeDetectionOptions options_;
   std::unique_ptr<AprilTagDetector> detector_;  // for AprilTag grids only
