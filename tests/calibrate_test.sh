@@ -161,4 +161,46 @@ expect_bad_input "world tag on the moving board" "is a tag of the moving target"
   calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world tag --world-tag-id 3 \
   --world-tag-size-m 0.04 -o "$tmp/x.yaml"
 
+
+# ---- ChArUco targets and calibration videos: drawing and bad input (no data needed) ----
+section charuco_video
+printf 'format_version: 1\ntype: charuco\nrows: 5\ncols: 4\nsquare_size_m: 0.054\nmarker_size_m: 0.0405\ndictionary: DICT_4X4_1000\ninverted: true\n' \
+  >"$tmp/charuco.yaml"
+must "$p4d" target "$tmp/charuco.yaml" -o "$tmp/charuco.png" >/dev/null 2>&1
+check "charuco: p4d target draws the 4 x 5 board, 216 px squares, inverted (black corner pixel)" "$python" - \
+  "$tmp/charuco.png" <<'PY'
+import sys
+import numpy as np
+from PIL import Image
+image = np.asarray(Image.open(sys.argv[1]).convert("L"))
+assert image.shape == (1080, 864), image.shape
+assert image[0, 0] == 255 and image[0, 300] == 0, (image[0, 0], image[0, 300])  # inverted: the black square is white
+PY
+sed 's/DICT_4X4_1000/DICT_4X4_1001/' "$tmp/charuco.yaml" >"$tmp/charuco_dict.yaml"
+expect_bad_input "charuco: unknown dictionary" "dictionary: expected one of DICT_4X4_50" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/none.mp4" --target "$tmp/charuco_dict.yaml" -o "$tmp/v/rig.yaml"
+if in_section; then
+  printf 'not a video\n' >"$tmp/cam_0.mp4"
+  printf 'not a video\n' >"$tmp/cam_1.mp4"
+  printf 'sync_index,cam_id,frame_time\n0,0,0.0\n0,1,0.001\n0,2,0.002\n' >"$tmp/timestamps3.csv"
+  printf 'sync_index,cam_id,frame_time\n0,0,0.0\n' >"$tmp/timestamps1.csv"
+  printf 'frame,time_s\n0,0.0\n' >"$tmp/timestamps_other.csv"
+fi
+expect_bad_input "video: a file OpenCV cannot open" "cam_0.mp4: video: expected a video OpenCV's FFmpeg backend reads" \
+  "$tmp/v/rig.yaml" -- calibrate --camera a="$tmp/cam_0.mp4" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+expect_bad_input "timestamps naming a camera not given" "cam_id: expected cameras given with --camera, found rows of cam_id 2" \
+  "$tmp/v/rig.yaml" -- calibrate --camera a="$tmp/cam_0.mp4" --camera b="$tmp/cam_1.mp4" \
+  --timestamps "$tmp/timestamps3.csv" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+expect_bad_input "timestamps without rows of a camera" "expected rows of camera 'b' (cam_id 1" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/cam_0.mp4" --camera b="$tmp/cam_1.mp4" --timestamps "$tmp/timestamps1.csv" \
+  --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+expect_bad_input "timestamps of another form" "line 1: header: expected sync_index,cam_id,frame_time" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/cam_0.mp4" --timestamps "$tmp/timestamps_other.csv" --target "$tmp/charuco.yaml" \
+  -o "$tmp/v/rig.yaml"
+expect_bad_input "timestamps with a folder of images" "--timestamps pairs video frames; camera 'cam_left' is a folder" \
+  "$tmp/v/rig.yaml" -- calibrate --camera cam_left=samples/apriltag_board/cam_left/rgb --timestamps \
+  "$tmp/timestamps1.csv" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+expect_bad_input "video option out of range" "VideoSyncOptions.frame_step = 0 (must be >= 1)" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/cam_0.mp4" --frame-step 0 --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+
 finish
