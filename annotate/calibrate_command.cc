@@ -146,8 +146,8 @@ nlohmann::json DetectionJson(const std::string& camera, const CameraDetectionCou
 
 // Per video camera (by index into `sources`), the frame number of each of its frames from --timestamps, frames
 // paired by time across the cameras, every --frame-step-th pair kept; none without --timestamps (frame i of a video
-// is then frame number i, as the frame numbers of image files). InputError for --timestamps with image folders, a camera without rows in the file, or rows
-// of a camera not given.
+// is then frame number i, as the frame numbers of image files). InputError for --timestamps with image folders, a
+// camera without rows in the file, or rows of a camera not given.
 std::map<size_t, std::vector<int64_t>> VideoFrameNumbers(const CalibrateArgs& args,
                                                          const std::vector<CameraSource>& sources) {
   std::map<size_t, std::vector<int64_t>> numbers;
@@ -203,9 +203,9 @@ Detections DetectCameras(const CalibrateArgs& args, const CalibrationOptions& op
     }
     CameraDetections found =
         !source.video ? detector.Detect(source.name, images, progress)
-        : video_frames.count(c) ? detector.DetectVideo(source.name, source.folder.string(), video_frames.at(c), progress)
-                                : detector.DetectVideoEvery(source.name, source.folder.string(),
-                                                            args.video.frame_step, progress);
+        : video_frames.count(c)
+            ? detector.DetectVideo(source.name, source.folder.string(), video_frames.at(c), progress)
+            : detector.DetectVideoEvery(source.name, source.folder.string(), args.video.frame_step, progress);
     found.camera.known_intrinsics = known_intrinsics;
     detections.json.push_back(DetectionJson(source.name, found.counts));
     if (found.best_image) detections.backgrounds[source.name] = std::move(*found.best_image);
@@ -434,7 +434,8 @@ void RunCalibrate(const CalibrateArgs& args) {
 void AddCalibrateCommand(CLI::App* app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app->add_subcommand(
-      "calibrate", "Calibrate a fixed multi-camera rig from images of an AprilTag grid, a chessboard or a ChArUco board: detection, "
+      "calibrate", "Calibrate a fixed multi-camera rig from images or videos of an AprilTag grid, a chessboard or a "
+                   "ChArUco board: detection, "
                    "Ceres bundle adjustment, rig file and a report (JSON, per camera its views' residuals, an error "
                    "histogram and a coverage map, and a one-page summary.png).");
   sub->add_option("INPUT", args->input,

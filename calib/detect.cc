@@ -154,8 +154,8 @@ constexpr double kHalfPixel = 0.5;
 
 // A ChArUco board: its ArUco markers (in the inverted image for an inverted print), then its inner corners from
 // each corner's neighbouring markers (OpenCV's local homography, then cornerSubPix in a window sized to the
-// distance to the markers' corners, so that it never reaches a marker). Any corners with known ids count (partial views); corners closer to the image border
-// than options.border_margin_px are dropped.
+// distance to the markers' corners, so that it never reaches a marker). Any corners with known ids count (partial
+// views); corners closer to the image border than options.border_margin_px are dropped.
 TargetObservation DetectCharuco(const CalibrationTarget& target, const GreyImage& image,
                                 const DetectionOptions& options) {
   TargetObservation observation;

@@ -140,7 +140,9 @@ int ArucoDictionaryId(const std::string& name, int* markers) {
 
 std::string ArucoDictionaryNames() {
   std::string names;
-  for (const NamedDictionary& dictionary : kArucoDictionaries) names += (names.empty() ? "" : ", ") + std::string(dictionary.name);
+  for (const NamedDictionary& dictionary : kArucoDictionaries) {
+    names += (names.empty() ? "" : ", ") + std::string(dictionary.name);
+  }
   return "one of " + names;
 }
 

@@ -164,8 +164,8 @@ expect_bad_input "world tag on the moving board" "is a tag of the moving target"
 
 # ---- ChArUco targets and calibration videos: drawing and bad input (no data needed) ----
 section charuco_video
-printf 'format_version: 1\ntype: charuco\nrows: 5\ncols: 4\nsquare_size_m: 0.054\nmarker_size_m: 0.0405\ndictionary: DICT_4X4_1000\ninverted: true\n' \
-  >"$tmp/charuco.yaml"
+printf '%s\n' 'format_version: 1' 'type: charuco' 'rows: 5' 'cols: 4' 'square_size_m: 0.054' 'marker_size_m: 0.0405' \
+  'dictionary: DICT_4X4_1000' 'inverted: true' >"$tmp/charuco.yaml"
 must "$p4d" target "$tmp/charuco.yaml" -o "$tmp/charuco.png" >/dev/null 2>&1
 check "charuco: p4d target draws the 4 x 5 board, 216 px squares, inverted (black corner pixel)" "$python" - \
   "$tmp/charuco.png" <<'PY'
@@ -188,13 +188,14 @@ if in_section; then
 fi
 expect_bad_input "video: a file OpenCV cannot open" "cam_0.mp4: video: expected a video OpenCV's FFmpeg backend reads" \
   "$tmp/v/rig.yaml" -- calibrate --camera a="$tmp/cam_0.mp4" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
-expect_bad_input "timestamps naming a camera not given" "cam_id: expected cameras given with --camera, found rows of cam_id 2" \
-  "$tmp/v/rig.yaml" -- calibrate --camera a="$tmp/cam_0.mp4" --camera b="$tmp/cam_1.mp4" \
+expect_bad_input "timestamps naming a camera not given" \
+  "cam_id: expected cameras given with --camera, found rows of cam_id 2" "$tmp/v/rig.yaml" -- calibrate --camera a="$tmp/cam_0.mp4" --camera b="$tmp/cam_1.mp4" \
   --timestamps "$tmp/timestamps3.csv" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
 expect_bad_input "timestamps without rows of a camera" "expected rows of camera 'b' (cam_id 1" "$tmp/v/rig.yaml" -- \
   calibrate --camera a="$tmp/cam_0.mp4" --camera b="$tmp/cam_1.mp4" --timestamps "$tmp/timestamps1.csv" \
   --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
-expect_bad_input "timestamps of another form" "line 1: header: expected sync_index,cam_id,frame_time" "$tmp/v/rig.yaml" -- \
+expect_bad_input "timestamps of another form" "line 1: header: expected sync_index,cam_id,frame_time" \
+  "$tmp/v/rig.yaml" -- \
   calibrate --camera a="$tmp/cam_0.mp4" --timestamps "$tmp/timestamps_other.csv" --target "$tmp/charuco.yaml" \
   -o "$tmp/v/rig.yaml"
 expect_bad_input "timestamps with a folder of images" "--timestamps pairs video frames; camera 'cam_left' is a folder" \
