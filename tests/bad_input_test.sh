@@ -829,8 +829,9 @@ bad_case "a chessboard square of -0.025 m" "board.yaml: square_size_m: expected 
   target board.yaml -o board.png
 
 section target_unknown_type
-if in_section; then fresh; printf 'format_version: 1\ntype: charuco\nrows: 6\ncols: 9\nsquare_size_m: 0.025\n' >"$tmp/w/board.yaml"; fi
-bad_case "a target of type charuco" "board.yaml: type: expected apriltag_grid or chessboard, found 'charuco'" -- target board.yaml -o board.png
+if in_section; then fresh; printf 'format_version: 1\ntype: aprilgrid\nrows: 6\ncols: 9\nsquare_size_m: 0.025\n' >"$tmp/w/board.yaml"; fi
+bad_case "a target of type aprilgrid (Kalibr's, not read yet)" \
+  "board.yaml: type: expected apriltag_grid, chessboard or charuco, found 'aprilgrid'" -- target board.yaml -o board.png
 
 section target_unknown_family
 if in_section; then
