@@ -278,7 +278,7 @@ void FrameTracker::Step(int t, int next, std::vector<View>* current) {
   std::vector<Eigen::Isometry3d> guess(parts_.size());
   for (size_t p = 0; p < parts_.size(); ++p) guess[p] = parts_[p].pose * parts_[p].previous.inverse() * parts_[p].pose;
   for (int i = 0; i < queries_.size(); ++i) {
-    if (!held_static_[i] && part_of_[i] < 0) filters_[i].Predict(filter_noise_);
+    if (!held_static_[i] && part_of_[i] < 0 && !Followed(i)) filters_[i].Predict(filter_noise_);
   }
   const std::vector<Vec3> predicted = PredictPoints(guess);
   Observations observed(queries_.size());
@@ -482,11 +482,8 @@ bool FrameTracker::Followed(int i) const { return follow_ && part_of_[i] < 0 && 
 void FrameTracker::FollowInCamera(int c, int t, const View& current, const View& upcoming, std::vector<Vec3>* sum,
                                   std::vector<int>* count, std::vector<cv::Point2f>* landed) {
   const CameraIntrinsics& k = episode_.rig.cameras[c].intrinsics;
-  bool any = false;
-  for (int i = 0; i < queries_.size() && !any; ++i) any = Followed(i) && Visible(c, t, i);
-  if (!any) return;  // no flow to compute
-  const FollowFlow flow = ComputeFollowFlow(current.grey, upcoming.grey);
   std::vector<int> which;
+  std::vector<double> z_m;  // their depth in this camera now
   std::vector<cv::Point2f> from;
   for (int i = 0; i < queries_.size(); ++i) {
     if (!Followed(i) || !Visible(c, t, i)) continue;  // where hidden, its pixel shows something else
@@ -499,8 +496,11 @@ void FrameTracker::FollowInCamera(int c, int t, const View& current, const View&
       start = cv::Point2f(static_cast<float>(px.x()), static_cast<float>(px.y()));
     }
     which.push_back(i);
+    z_m.push_back(p.z());
     from.push_back(start);
   }
+  if (which.empty()) return;  // no flow to compute
+  const FollowFlow flow = ComputeFollowFlow(current.grey, upcoming.grey);
   std::vector<cv::Point2f> to;
   const std::vector<bool> landed_here = FollowPixels(flow, current.grey, upcoming.grey, from,
                                                      options_.follow_min_texture, options_.follow_fb_error_px,
@@ -508,14 +508,14 @@ void FrameTracker::FollowInCamera(int c, int t, const View& current, const View&
   for (size_t j = 0; j < which.size(); ++j) {
     if (!landed_here[j]) continue;
     const int i = which[j];
-    const double z = (current.camera_from_world * position_[i]).z();
     // The depth where it lands, unless that straddles a depth edge (which side it is on is unknown).
     const int u = static_cast<int>(std::lround(to[j].x)), v = static_cast<int>(std::lround(to[j].y));
     bool on_edge = false;
     DepthNear(upcoming, u, v, 0, options_.edge_jump_rel, &on_edge);
     const double depth = upcoming.depth_m(u, v);
     Vec3 ray;
-    if (on_edge || depth <= 0 || std::abs(depth - z) > kFollowMaxStep_m || !k.PixelToRay({to[j].x, to[j].y}, &ray)) {
+    if (on_edge || depth <= 0 || std::abs(depth - z_m[j]) > kFollowMaxStep_m ||
+        !k.PixelToRay({to[j].x, to[j].y}, &ray)) {
       continue;
     }
     (*sum)[i] += upcoming.world_from_camera * (depth * ray);
@@ -728,7 +728,7 @@ void FrameTracker::UpdatePoints(const Observations& observed) {
   // 46.8, sensor-like pick 54.4 / 56.1.)
   for (int i = 0; i < n; ++i) result_.summary.unseen_held += seen[i] || Followed(i) ? 0 : 1;
   for (int i = 0; i < n; ++i) {
-    if (!held_static_[i] && part_of_[i] < 0 && (updated[i] - filters_[i].position()).norm() > 0) {
+    if (!held_static_[i] && part_of_[i] < 0 && !Followed(i) && (updated[i] - filters_[i].position()).norm() > 0) {
       filters_[i].Reset(updated[i], updated[i] - position_[i]);  // moved by its neighbours
     }
   }
@@ -764,18 +764,13 @@ void FrameTracker::UpdateVisibility(int t, int next, const std::vector<View>& up
   const int n = queries_.size();
   for (int c = 0; c < num_cameras_; ++c) {
     for (int i = 0; i < n; ++i) {
-      int verdict =
-          VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], margin_, options_.edge_jump_rel);
-      // A followed point: visible where it lands on depth that agrees with it, hidden elsewhere (no depth included).
       // A followed point: hidden where there is no depth; the margin widens by how far its neighbours were from
       // moving rigidly (its position is that uncertain where they moved it).
-      if (Followed(i)) {
-        DepthMargin widened = margin_;
-        widened.margin_m += follow_residual_[i];
-        verdict = std::max(VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], widened,
-                                     options_.edge_jump_rel),
-                           0);
-      }
+      DepthMargin margin = margin_;
+      if (Followed(i)) margin.margin_m += follow_residual_[i];
+      int verdict =
+          VisibleIn(cameras[c], position_[i], NormalOf(i), queries_.segment[i], margin, options_.edge_jump_rel);
+      if (Followed(i)) verdict = std::max(verdict, 0);
       Visible(c, next, i) = verdict < 0 ? Visible(c, t, i) : static_cast<uint8_t>(verdict);
       if (Visible(c, next, i) && !Visible(c, t, i) && !held_static_[i]) ++result_.summary.reacquired;
     }
