@@ -51,6 +51,16 @@ constexpr double kParameterTolerance = 1e-12;
 constexpr double kGradientTolerance = 1e-14;
 constexpr int kSolverThreads = 1;  // Ceres threads of a solve: one, so that the solve is the same run to run
 constexpr int kSolveSteps = 3;     // progress steps of "solve": the first solve, the final solve, the covariance
+// Significant digits a standard deviation keeps: the covariance's last bits were seen to differ between two runs of
+// the same calibration (its sparse factorisation's rounding), and a std is an estimate good to a few digits.
+constexpr int kStdSignificantDigits = 6;
+
+// `value` rounded to kStdSignificantDigits significant digits (0 stays 0).
+double RoundStd(double value) {
+  if (!(value > 0) || !std::isfinite(value)) return value;
+  const double scale = std::pow(10.0, kStdSignificantDigits - 1 - std::floor(std::log10(value)));
+  return std::round(value * scale) / scale;
+}
 
 double DegreesFromRadians(double angle_rad) { return angle_rad * 180 / M_PI; }
 
@@ -580,8 +590,8 @@ void SetPoseStd(const ceres::Covariance& covariance, double sigma2, const Pose& 
   const Eigen::Matrix3d rotation_cov = r * cov.topLeftCorner<3, 3>() * r.transpose();
   const Eigen::Matrix3d translation_cov = r * cov.bottomRightCorner<3, 3>() * r.transpose();
   for (int i = 0; i < 3; ++i) {
-    out->rotation_std_deg[i] = DegreesFromRadians(std::sqrt(std::max(0.0, rotation_cov(i, i))));
-    out->position_std_m[i] = std::sqrt(std::max(0.0, translation_cov(i, i)));
+    out->rotation_std_deg[i] = RoundStd(DegreesFromRadians(std::sqrt(std::max(0.0, rotation_cov(i, i)))));
+    out->position_std_m[i] = RoundStd(std::sqrt(std::max(0.0, translation_cov(i, i))));
   }
 }
 
@@ -614,7 +624,8 @@ void EstimateStandardDeviations(const CalibrationOptions& options, double rms_px
       covariance->GetCovarianceBlock(rig->intrinsics[c].data(), rig->intrinsics[c].data(),
                                      intrinsics_covariance.data());
       for (int i = 0; i < kIntrinsicsSize; ++i) {
-        out.intrinsics_std[i] = std::sqrt(std::max(0.0, sigma2 * intrinsics_covariance[kIntrinsicsSize * i + i]));
+        out.intrinsics_std[i] =
+            RoundStd(std::sqrt(std::max(0.0, sigma2 * intrinsics_covariance[kIntrinsicsSize * i + i])));
       }
       if (!options.k3) out.intrinsics_std[kK3Index] = 0;
     }
