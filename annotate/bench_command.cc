@@ -185,7 +185,7 @@ void RunBenchCalib(const BenchArgs& args) {
     frames.push_back(std::move(grey));
   }
   DetectionOptions detection;
-  AprilTagDetector detector(target.family, detection);
+  AprilTagDetector detector(target.family, detection, target.tag_border_bits());
   int64_t points = 0;
   for (const GreyImage& frame : frames) points += DetectTarget(target, frame, detection, &detector).point_ids.size();
 

@@ -434,9 +434,9 @@ void RunCalibrate(const CalibrateArgs& args) {
 void AddCalibrateCommand(CLI::App* app) {
   auto args = std::make_shared<CalibrateArgs>();
   CLI::App* sub = app->add_subcommand(
-      "calibrate", "Calibrate a fixed multi-camera rig from images or videos of an AprilTag grid, a chessboard or a "
-                   "ChArUco board: detection, "
-                   "Ceres bundle adjustment, rig file and a report (JSON, per camera its views' residuals, an error "
+      "calibrate", "Calibrate a fixed multi-camera rig from images or videos of an AprilTag grid, a chessboard, a "
+                   "ChArUco board or a Kalibr AprilGrid (Kalibr's target file as it is): detection, Ceres bundle "
+                   "adjustment, rig file and a report (JSON, per camera its views' residuals, an error "
                    "histogram and a coverage map, and a one-page summary.png).");
   sub->add_option("INPUT", args->input,
                   "An episode (rig.yaml + <camera>/rgb/) or a folder with one folder of images per camera; images "

@@ -35,9 +35,8 @@ void RunTarget(const TargetArgs& args) {
 void AddTargetCommand(CLI::App* app) {
   auto args = std::make_shared<TargetArgs>();
   CLI::App* sub = app->add_subcommand(
-      "target", "Draw a calibration target file (AprilTag grid, chessboard or ChArUco board) as a PNG, to print at "
-                "the stated "
-                "scale or to use as a simulation texture.");
+      "target", "Draw a calibration target file (AprilTag grid, chessboard, ChArUco board or Kalibr AprilGrid) as a "
+                "PNG, to print at the stated scale or to use as a simulation texture.");
   sub->add_option("TARGET", args->target, "Target file (YAML, docs/formats.md)")->required();
   sub->add_option("-o,--output", args->output, "Output PNG")->required();
   sub->add_option("--pixels-per-m", args->pixels_per_m,

@@ -42,10 +42,19 @@ std::string SupportedTagFamilies() {
 
 int TagFamilyCodes(const std::string& name) { return static_cast<int>(CreateTagFamily(name)->ncodes); }
 
-TagFamilyPtr CreateTagFamily(const std::string& name) {
+TagFamilyPtr CreateTagFamily(const std::string& name, int border_bits) {
   const FamilyEntry* entry = Find(name);
   P4D_CHECK(entry != nullptr, "unsupported tag family " + name);
-  return TagFamilyPtr(entry->create(), entry->destroy);
+  P4D_CHECK(border_bits >= 1, "a tag border is at least one bit wide");
+  TagFamilyPtr family(entry->create(), entry->destroy);
+  const int extra = border_bits - 1;
+  family->width_at_border += 2 * extra;
+  family->total_width += 2 * extra;
+  for (uint32_t i = 0; i < family->nbits; ++i) {
+    family->bit_x[i] += extra;
+    family->bit_y[i] += extra;
+  }
+  return family;
 }
 
 }  // namespace p4d

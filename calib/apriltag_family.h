@@ -17,6 +17,8 @@ std::string SupportedTagFamilies();
 // Number of codes (ids) of the family.
 int TagFamilyCodes(const std::string& name);
 // The family, destroyed with its own destructor. P4D_CHECK fails for unsupported names (check them first).
-TagFamilyPtr CreateTagFamily(const std::string& name);
+// border_bits > 1: the same codes with a black border that many bits wide (Kalibr's AprilGrid tags: 2), the data
+// bits moved inwards by as many bits.
+TagFamilyPtr CreateTagFamily(const std::string& name, int border_bits = 1);
 
 }  // namespace p4d

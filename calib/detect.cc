@@ -25,13 +25,13 @@ struct AprilTagDetector::Impl {
   }
 };
 
-AprilTagDetector::AprilTagDetector(const std::string& family, const DetectionOptions& options)
+AprilTagDetector::AprilTagDetector(const std::string& family, const DetectionOptions& options, int border_bits)
     : impl_(std::make_unique<Impl>()) {
   options.Check();
   if (!IsSupportedTagFamily(family)) {
     throw InputError("AprilTagDetector", "family", SupportedTagFamilies(), "'" + family + "'");
   }
-  impl_->family = CreateTagFamily(family);
+  impl_->family = CreateTagFamily(family, border_bits);
   impl_->detector = apriltag_detector_create();
   // Bits corrected while decoding; acceptance is decided per detection against max_hamming.
   apriltag_detector_add_family_bits(impl_->detector, impl_->family.get(), std::max(options.max_hamming, 0));
@@ -147,10 +147,61 @@ bool RefineTagCorners(const GreyImage& image, int bits_across, std::array<Eigen:
   return true;
 }
 
+// The quadrilateral `corners` (any cyclic order) with each edge moved outwards by `grow_px`: libapriltag's quad of
+// a tag found in an image whose white was grown by that much, back on the tag's edges. False (unchanged) for a
+// degenerate quad.
+bool GrowQuad(double grow_px, std::array<Eigen::Vector2d, 4>* corners) {
+  const Eigen::Vector2d centre = 0.25 * ((*corners)[0] + (*corners)[1] + (*corners)[2] + (*corners)[3]);
+  std::array<Eigen::Vector3d, 4> lines;  // a u + b v + c = 0, (a, b) the outward unit normal
+  for (int e = 0; e < 4; ++e) {
+    const Eigen::Vector2d a = (*corners)[e], b = (*corners)[(e + 1) % 4];
+    if ((b - a).norm() < 1e-9) return false;
+    Eigen::Vector2d normal = Eigen::Vector2d(a.y() - b.y(), b.x() - a.x()).normalized();
+    if (normal.dot(0.5 * (a + b) - centre) < 0) normal = -normal;
+    lines[e] = Eigen::Vector3d(normal.x(), normal.y(), -normal.dot(a) - grow_px);
+  }
+  std::array<Eigen::Vector2d, 4> grown;
+  for (int k = 0; k < 4; ++k) {
+    const Eigen::Vector3d point = lines[(k + 3) % 4].cross(lines[k]);
+    if (std::abs(point.z()) < 1e-12) return false;
+    grown[k] = point.head<2>() / point.z();
+  }
+  *corners = grown;
+  return true;
+}
+
+// A Kalibr AprilGrid's tag corners are saddle points (the tag and a corner square meet there, black on one
+// diagonal, white on the other): cv::cornerSubPix in a window of half kSaddleWindowBits tag bits, which stays
+// inside the tag's 2-bit border and the corner square (3 bits at Kalibr's usual spacing 0.3).
+constexpr double kSaddleWindowBits = 1.5;
+constexpr int kSaddleMinHalfWindowPx = 2, kSaddleMaxHalfWindowPx = 10;  // Kalibr's own window: half 2 px
+constexpr int kSaddleIterations = 40;
+constexpr double kSaddleEpsilonPx = 1e-3;
+
+void RefineSaddles(const GreyImage& image, int bits_across, std::array<Eigen::Vector2d, 4>* corners) {
+  double edge_px = 0;
+  for (int k = 0; k < 4; ++k) edge_px += 0.25 * ((*corners)[(k + 1) % 4] - (*corners)[k]).norm();
+  const int half = std::clamp(static_cast<int>(kSaddleWindowBits * edge_px / bits_across), kSaddleMinHalfWindowPx,
+                              kSaddleMaxHalfWindowPx);
+  const cv::Mat grey(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.data.data()));
+  std::vector<cv::Point2f> points;
+  for (const Eigen::Vector2d& c : *corners) points.emplace_back(c.x(), c.y());
+  cv::cornerSubPix(grey, points, cv::Size(half, half), cv::Size(-1, -1),
+                   cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, kSaddleIterations,
+                                    kSaddleEpsilonPx));
+  for (int k = 0; k < 4; ++k) (*corners)[k] = Eigen::Vector2d(points[k].x, points[k].y);
+}
+
 // ChArUco corners need this many neighbouring markers found (interpolateCornersCharuco's minMarkers: 2 = both
 // markers diagonal to the corner, the local homography then predicts it well).
 constexpr int kCharucoMinMarkers = 2;
 constexpr double kHalfPixel = 0.5;
+// A Kalibr AprilGrid's tags are searched in the image with white grown by a maximum over this window (pixels): one
+// pixel to the right and down parts the corner squares from the tag corners they touch, and keeps the data bits of
+// tags 3 px per bit small (a 3 x 3 window loses them). The quads found are then grown back by half a pixel on
+// every edge (the average) before the corners are refined on the image itself.
+constexpr int kAprilGridGrowWindow = 2;
+constexpr double kAprilGridGrowPx = 0.5;
 
 // A ChArUco board: its ArUco markers (in the inverted image for an inverted print), then its inner corners from
 // each corner's neighbouring markers (OpenCV's local homography, then cornerSubPix in a window sized to the
@@ -243,7 +294,14 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
   P4D_CHECK(detector != nullptr, "an AprilTag target needs a detector");
   const double low = options.border_margin_px;
   const double high_u = image.width - 1 - options.border_margin_px, high_v = image.height - 1 - options.border_margin_px;
-  const std::vector<TagDetection> tags = detector->Detect(image.data.data(), image.width, image.height);
+  const uint8_t* pixels = image.data.data();
+  cv::Mat grown;
+  if (target.type == CalibrationTarget::Type::kAprilGrid) {
+    const cv::Mat grey(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(pixels));
+    cv::dilate(grey, grown, cv::Mat::ones(kAprilGridGrowWindow, kAprilGridGrowWindow, CV_8U));
+    pixels = grown.data;
+  }
+  const std::vector<TagDetection> tags = detector->Detect(pixels, image.width, image.height);
   const int bits_across = detector->bits_across();
   std::vector<int> copies(target.num_tags(), 0);
   for (const TagDetection& tag : tags) {
@@ -283,10 +341,12 @@ TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage&
     }
     ++observation.tags_accepted;
     std::array<Eigen::Vector2d, 4> corners = tag.corners;
+    if (target.type == CalibrationTarget::Type::kAprilGrid) GrowQuad(kAprilGridGrowPx, &corners);
     if (options.refine_corners) observation.tags_refined += RefineTagCorners(image, bits_across, &corners) ? 1 : 0;
-    // libapriltag's p[k] is the target's corner 3 - k (target.h: top-left, top-right, bottom-right, bottom-left).
+    if (target.type == CalibrationTarget::Type::kAprilGrid) RefineSaddles(image, bits_across, &corners);
+    const std::array<int, 4> point_ids = target.TagPointIds(index);
     for (int k = 0; k < 4; ++k) {
-      observation.point_ids.push_back(4 * index + (3 - k));
+      observation.point_ids.push_back(point_ids[k]);
       observation.pixels.push_back(corners[k]);
     }
   }

@@ -94,7 +94,8 @@ struct TargetObservation {
 // create one per thread and reuse it).
 class AprilTagDetector {
  public:
-  AprilTagDetector(const std::string& family, const DetectionOptions& options);
+  // border_bits: the tags' black border, bits wide (2 for a Kalibr AprilGrid; CalibrationTarget::tag_border_bits).
+  AprilTagDetector(const std::string& family, const DetectionOptions& options, int border_bits = 1);
   ~AprilTagDetector();
   AprilTagDetector(const AprilTagDetector&) = delete;
   AprilTagDetector& operator=(const AprilTagDetector&) = delete;
@@ -108,7 +109,10 @@ class AprilTagDetector {
   std::unique_ptr<Impl> impl_;
 };
 
-// Finds the target in a colour image. For AprilTag grids `detector` must be a detector of the target's family.
+// Finds the target in a colour image. For tag grids `detector` must be a detector of the target's family and
+// border. A Kalibr AprilGrid's corner squares touch its tags, which libapriltag's quad search cannot separate: its
+// tags are found in the image with white grown by one pixel (a 2 x 2 maximum), their corners then refined on the
+// image itself: edges, then the saddle point where each tag corner meets a corner square (cv::cornerSubPix).
 TargetObservation DetectTarget(const CalibrationTarget& target, const GreyImage& image,
                                const DetectionOptions& options, AprilTagDetector* detector);
 TargetObservation DetectTarget(const CalibrationTarget& target, const ColorImage& image,

@@ -147,8 +147,8 @@ std::map<int64_t, std::string> ListFrameImages(const std::string& folder) {
 EpisodeDetector::EpisodeDetector(const CalibrationTarget& target, const EpisodeDetectionOptions& options)
     : target_(target), options_(options), noise_{options.noise_seed} {
   options_.Check();
-  if (target_.type == CalibrationTarget::Type::kAprilTagGrid) {
-    detector_ = std::make_unique<AprilTagDetector>(target_.family, options_.detection);
+  if (target_.is_tag_grid()) {
+    detector_ = std::make_unique<AprilTagDetector>(target_.family, options_.detection, target_.tag_border_bits());
   }
 }
 

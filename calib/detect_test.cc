@@ -6,7 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <opencv2/imgproc.hpp>
+
 #include "calib/detect.h"
+#include "calib/target.h"
 #include "core/error.h"
 #include "core/test_util.h"
 #include "geometry/image.h"
@@ -92,6 +95,64 @@ TEST(DetectTarget, FindsTheOpenCvChessboardCorners) {
   EXPECT_EQ(observation.point_ids.front(), 0);
   EXPECT_EQ(observation.point_ids.back(), 53);
 }
+
+// A Kalibr AprilGrid (Kalibr's own target file) drawn by DrawTarget and seen in perspective, near (tags about 65 px
+// wide, 6.5 px per bit) and far (about 30 px, 3 px per bit): every tag found and every corner in Kalibr's point
+// order where the board frame puts it, within 0.1 px.
+class KalibrAprilGridView : public ::testing::TestWithParam<std::array<cv::Point2f, 4>> {};
+
+TEST_P(KalibrAprilGridView, EveryCornerFoundInKalibrsOrder) {
+  const auto dir = testing::TempDir();
+  testing::WriteText(dir / "aprilgrid.yaml",
+                     "target_type: 'aprilgrid'\ntagCols: 5\ntagRows: 4\ntagSize: 0.04\ntagSpacing: 0.3\n");
+  const CalibrationTarget target = ReadTarget((dir / "aprilgrid.yaml").string());
+  const double ppm = 4000;  // 16 px per bit in the drawing
+  const ColorImage drawing = DrawTarget(target, ppm);
+  const double outside_m = target.margin_m + target.tag_spacing_m;
+  const double pattern_height_m = target.rows * target.tag_size_m + (target.rows - 1) * target.tag_spacing_m;
+  // Board frame (x right, y up as printed) -> drawing pixels (OpenCV's convention: pixel centres at integers).
+  auto drawing_pixel = [&](const Eigen::Vector3d& p) {
+    return cv::Point2d((outside_m + p.x()) * ppm - 0.5, (outside_m + pattern_height_m - p.y()) * ppm - 0.5);
+  };
+  cv::Mat grey_drawing(drawing.height, drawing.width, CV_8UC1);
+  for (int i = 0; i < drawing.width * drawing.height; ++i) grey_drawing.data[i] = drawing.rgb[3 * i];
+  // A view in perspective: the drawing's corners to a quadrilateral of a 640 x 480 image.
+  const std::vector<cv::Point2f> from = {{0, 0}, {static_cast<float>(drawing.width), 0},
+                                         {static_cast<float>(drawing.width), static_cast<float>(drawing.height)},
+                                         {0, static_cast<float>(drawing.height)}};
+  const std::vector<cv::Point2f> to(GetParam().begin(), GetParam().end());
+  const cv::Mat homography = cv::getPerspectiveTransform(from, to);
+  cv::Mat view;
+  // Blurred before resampling so that the view is an area average of the drawing rather than aliased.
+  cv::Mat smooth;
+  const double drawing_px_per_view_px = drawing.width / cv::norm(to[1] - to[0]);
+  cv::GaussianBlur(grey_drawing, smooth, cv::Size(0, 0), 0.6 * drawing_px_per_view_px);
+  cv::warpPerspective(smooth, view, homography, cv::Size(640, 480), cv::INTER_LINEAR, cv::BORDER_CONSTANT, 128);
+  GreyImage image;
+  image.width = view.cols;
+  image.height = view.rows;
+  image.data.assign(view.data, view.data + view.total());
+  DetectionOptions options;
+  AprilTagDetector detector(target.family, options, target.tag_border_bits());
+  const TargetObservation observation = DetectTarget(target, image, options, &detector);
+  EXPECT_EQ(observation.tags_accepted, 20);
+  ASSERT_EQ(observation.point_ids.size(), 80u);
+  const std::vector<Eigen::Vector3d> points = target.Points();
+  double worst_px = 0;
+  for (size_t i = 0; i < observation.point_ids.size(); ++i) {
+    // warpPerspective's homography maps pixel centres to pixel centres.
+    std::vector<cv::Point2d> in = {drawing_pixel(points[observation.point_ids[i]])}, out;
+    cv::perspectiveTransform(in, out, homography);
+    const Eigen::Vector2d expected(out[0].x, out[0].y);
+    worst_px = std::max(worst_px, (observation.pixels[i] - expected).norm());
+  }
+  EXPECT_LT(worst_px, 0.1);
+}
+
+INSTANTIATE_TEST_SUITE_P(NearAndFar, KalibrAprilGridView,
+                         ::testing::Values(std::array<cv::Point2f, 4>{{{60, 50}, {560, 90}, {520, 400}, {90, 440}}},
+                                           std::array<cv::Point2f, 4>{
+                                               {{200, 150}, {420, 170}, {400, 330}, {215, 345}}}));
 
 TEST(DetectTarget, RejectsTagsCutByTheBorderAndCountsThem) {
   CalibrationTarget target;

@@ -23,9 +23,25 @@ std::array<Eigen::Vector3d, 4> CalibrationTarget::TagCorners(int index) const {
           Eigen::Vector3d(x + tag_size_m, y + tag_size_m, 0), Eigen::Vector3d(x, y + tag_size_m, 0)};
 }
 
+std::array<int, 4> CalibrationTarget::TagPointIds(int index) const {
+  P4D_CHECK(is_tag_grid() && index >= 0 && index < num_tags(), "tag index out of range");
+  if (type == Type::kAprilTagGrid) return {4 * index + 3, 4 * index + 2, 4 * index + 1, 4 * index};
+  // Kalibr's grid: 2 * cols points per row, tag (row, col) at grid row 2 * row and column 2 * col.
+  const int grid_cols = 2 * cols;
+  const int base = (index / cols) * 2 * grid_cols + (index % cols) * 2;
+  return {base, base + 1, base + grid_cols + 1, base + grid_cols};
+}
+
 std::vector<Eigen::Vector3d> CalibrationTarget::Points() const {
   std::vector<Eigen::Vector3d> points;
-  if (type == Type::kAprilTagGrid) {
+  if (type == Type::kAprilGrid) {
+    const double pitch = tag_size_m + tag_spacing_m;
+    for (int r = 0; r < 2 * rows; ++r) {
+      for (int c = 0; c < 2 * cols; ++c) {
+        points.emplace_back((c / 2) * pitch + (c % 2) * tag_size_m, (r / 2) * pitch + (r % 2) * tag_size_m, 0);
+      }
+    }
+  } else if (type == Type::kAprilTagGrid) {
     for (int i = 0; i < num_tags(); ++i) {
       for (const Eigen::Vector3d& corner : TagCorners(i)) points.push_back(corner);
     }
@@ -43,9 +59,11 @@ std::vector<Eigen::Vector3d> CalibrationTarget::Points() const {
 }
 
 Eigen::Vector2d CalibrationTarget::DrawnSize() const {
-  if (type == Type::kAprilTagGrid) {
-    return Eigen::Vector2d(cols * tag_size_m + (cols - 1) * tag_spacing_m + 2 * margin_m,
-                           rows * tag_size_m + (rows - 1) * tag_spacing_m + 2 * margin_m);
+  if (is_tag_grid()) {
+    // A Kalibr AprilGrid's corner squares reach one spacing beyond the outer tags.
+    const double squares = type == Type::kAprilGrid ? 2 * tag_spacing_m : 0;
+    return Eigen::Vector2d(cols * tag_size_m + (cols - 1) * tag_spacing_m + squares + 2 * margin_m,
+                           rows * tag_size_m + (rows - 1) * tag_spacing_m + squares + 2 * margin_m);
   }
   if (type == Type::kCharuco) {
     return Eigen::Vector2d(cols * square_size_m + 2 * margin_m, rows * square_size_m + 2 * margin_m);
@@ -55,6 +73,8 @@ Eigen::Vector2d CalibrationTarget::DrawnSize() const {
 }
 
 namespace {
+
+constexpr int kMaxGridSide = 100;  // rows and columns of a target at most (tags, squares or corners)
 
 void CheckLength(const std::string& path, const std::string& field, double value, bool allow_zero) {
   if (!std::isfinite(value) || value < 0 || (!allow_zero && value == 0)) {
@@ -126,6 +146,59 @@ void CheckCharucoLayout(const std::string& path, const CalibrationTarget& target
   }
 }
 
+// Kalibr's integer field `key` in [minimum, kMaxGridSide].
+int KalibrCount(const std::string& path, const YAML::Node& root, const Fields& fields, const char* key,
+                int minimum) {
+  const int value = fields.Get<int>(root, key, "a positive integer");
+  if (value < minimum || value > kMaxGridSide) {
+    throw InputError(path, key, "an integer in [" + std::to_string(minimum) + ", " + std::to_string(kMaxGridSide) + "]",
+                     std::to_string(value));
+  }
+  return value;
+}
+
+// A Kalibr target file as Kalibr reads it (target_type aprilgrid or checkerboard; docs/formats.md).
+CalibrationTarget ReadKalibrTarget(const std::string& path, const YAML::Node& root, const Fields& fields) {
+  CalibrationTarget target;
+  const std::string type = fields.Get<std::string>(root, "target_type", "aprilgrid or checkerboard");
+  std::set<std::string> known = {"target_type"};
+  if (type == "aprilgrid") {
+    target.type = CalibrationTarget::Type::kAprilGrid;
+    target.rows = KalibrCount(path, root, fields, "tagRows", 1);
+    target.cols = KalibrCount(path, root, fields, "tagCols", 1);
+    target.tag_size_m = fields.Get<double>(root, "tagSize", "a length in metres");
+    CheckLength(path, "tagSize", target.tag_size_m, false);
+    const double spacing = fields.Get<double>(root, "tagSpacing", "the gap between tags as a fraction of tagSize");
+    if (!(spacing > 0 && spacing <= 1)) {
+      throw InputError(path, "tagSpacing", "a fraction of tagSize in (0, 1]", std::to_string(spacing));
+    }
+    target.tag_spacing_m = spacing * target.tag_size_m;
+    target.margin_m = target.tag_spacing_m;  // drawing: white as wide as the gaps around the corner squares
+    known.insert({"tagRows", "tagCols", "tagSize", "tagSpacing"});
+  } else if (type == "checkerboard") {
+    target.type = CalibrationTarget::Type::kChessboard;
+    target.rows = KalibrCount(path, root, fields, "targetRows", 2);
+    target.cols = KalibrCount(path, root, fields, "targetCols", 2);
+    target.square_size_m = fields.Get<double>(root, "rowSpacingMeters", "a length in metres");
+    CheckLength(path, "rowSpacingMeters", target.square_size_m, false);
+    const double col_spacing_m = fields.Get<double>(root, "colSpacingMeters", "a length in metres");
+    if (col_spacing_m != target.square_size_m) {
+      throw InputError(path, "colSpacingMeters", "rowSpacingMeters (" + std::to_string(target.square_size_m) +
+                       ": P4D's chessboards have square cells)", std::to_string(col_spacing_m));
+    }
+    target.margin_m = target.square_size_m;
+    known.insert({"targetRows", "targetCols", "rowSpacingMeters", "colSpacingMeters"});
+  } else {
+    throw InputError(path, "target_type", "aprilgrid or checkerboard (Kalibr's target types P4D reads)",
+                     "'" + type + "'");
+  }
+  for (const auto& entry : root) {
+    const std::string key = entry.first.as<std::string>();
+    if (!known.count(key)) throw InputError(path, key, "a field of a Kalibr " + type + " target", "an unknown field");
+  }
+  return target;
+}
+
 }  // namespace
 
 int ArucoDictionaryId(const std::string& name, int* markers) {
@@ -150,6 +223,7 @@ CalibrationTarget ReadTarget(const std::string& path) {
   return ReadYaml(path, [&](const YAML::Node& root) -> CalibrationTarget {
     const Fields fields(path, "");
     if (!root.IsMap()) throw InputError(path, "document", "a mapping", Describe(root));
+    if (root["target_type"]) return ReadKalibrTarget(path, root, fields);
     const int version = fields.Get<int>(root, "format_version", "an integer");
     if (version != kTargetFormatVersion) throw InputError(path, "format_version", "1", std::to_string(version));
     CalibrationTarget target;
@@ -184,10 +258,10 @@ CalibrationTarget ReadTarget(const std::string& path) {
     target.rows = fields.Get<int>(root, "rows", "a positive integer");
     target.cols = fields.Get<int>(root, "cols", "a positive integer");
     const int minimum = target.type == CalibrationTarget::Type::kAprilTagGrid ? 1 : 2;
-    if (target.rows < minimum || target.rows > 100) {
+    if (target.rows < minimum || target.rows > kMaxGridSide) {
       throw InputError(path, "rows", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.rows));
     }
-    if (target.cols < minimum || target.cols > 100) {
+    if (target.cols < minimum || target.cols > kMaxGridSide) {
       throw InputError(path, "cols", "an integer in [" + std::to_string(minimum) + ", 100]", std::to_string(target.cols));
     }
     if (root["margin_m"]) target.margin_m = fields.Get<double>(root, "margin_m", "a length in metres");
@@ -263,6 +337,51 @@ ColorImage DrawCharuco(const CalibrationTarget& target, double pixels_per_m, int
   return image;
 }
 
+// A Kalibr AprilGrid (target.h): each tag libapriltag's drawing of its id with the outer white ring painted black
+// (a border two bits wide), a black square of the spacing's size at every tag corner, tag 0 at the bottom left.
+ColorImage DrawAprilGrid(const CalibrationTarget& target, double pixels_per_m, int margin_px) {
+  const TagFamilyPtr family = CreateTagFamily(target.family);
+  const int bits = family->total_width;  // the 2-bit border: the family's drawing with its white ring black
+  const int tag = WholePixels(target.tag_size_m, pixels_per_m, "tagSize");
+  if (tag % bits != 0) {
+    throw InputError("target drawing: tagSize is " + std::to_string(tag) + " pixels, not a multiple of the " +
+                     std::to_string(bits) + " bits across a Kalibr " + target.family + " tag; choose another "
+                     "--pixels-per-m");
+  }
+  const int spacing = WholePixels(target.tag_spacing_m, pixels_per_m, "tagSpacing x tagSize");
+  const int bit = tag / bits, pitch = tag + spacing, outside = margin_px + spacing;
+  ColorImage image;
+  image.width = target.cols * tag + (target.cols - 1) * spacing + 2 * outside;
+  image.height = target.rows * tag + (target.rows - 1) * spacing + 2 * outside;
+  constexpr uint8_t kWhite = 255, kBlack = 0;
+  image.rgb.assign(3 * static_cast<size_t>(image.width) * image.height, kWhite);
+  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) {
+    for (int y = y0; y < y0 + h; ++y) {
+      for (int x = x0; x < x0 + w; ++x) {
+        uint8_t* p = &image.rgb[3 * (static_cast<size_t>(y) * image.width + x)];
+        p[0] = p[1] = p[2] = value;
+      }
+    }
+  };
+  const int ring = (family->total_width - family->width_at_border) / 2;
+  for (int i = 0; i < target.num_tags(); ++i) {
+    const int x0 = outside + (i % target.cols) * pitch;
+    const int y0 = outside + (target.rows - 1 - i / target.cols) * pitch;  // rows counted from the bottom
+    image_u8_t* code = apriltag_to_image(family.get(), target.first_id + i);
+    for (int by = 0; by < code->height; ++by) {
+      for (int bx = 0; bx < code->width; ++bx) {
+        const bool border = bx < ring || by < ring || bx >= code->width - ring || by >= code->height - ring;
+        fill(x0 + bx * bit, y0 + by * bit, bit, bit, border ? kBlack : code->buf[by * code->stride + bx]);
+      }
+    }
+    image_u8_destroy(code);
+    for (const int dx : {-spacing, tag}) {
+      for (const int dy : {-spacing, tag}) fill(x0 + dx, y0 + dy, spacing, spacing, kBlack);
+    }
+  }
+  return image;
+}
+
 }  // namespace
 
 ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
@@ -287,6 +406,7 @@ ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
     }
   };
   if (target.type == CalibrationTarget::Type::kCharuco) return DrawCharuco(target, pixels_per_m, margin);
+  if (target.type == CalibrationTarget::Type::kAprilGrid) return DrawAprilGrid(target, pixels_per_m, margin);
   if (target.type == CalibrationTarget::Type::kChessboard) {
     const int square = WholePixels(target.square_size_m, pixels_per_m, "square_size_m");
     image.width = (target.cols + 1) * square + 2 * margin;

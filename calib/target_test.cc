@@ -95,6 +95,50 @@ TEST(Target, DrawnGridIsDetectedWhereTheBoardFrameSaysInCornerOrder) {
   image_u8_destroy(grey);
 }
 
+// Kalibr's own AprilGrid file as Kalibr reads it: its point order and positions (y up the rows as printed), and each
+// tag's corners in libapriltag's order mapped to Kalibr's indices.
+TEST(Target, ReadsKalibrAprilGridInKalibrsOrder) {
+  const auto dir = TempDir();
+  WriteText(dir / "aprilgrid.yaml",
+            "target_type: 'aprilgrid' #gridtype\ntagCols: 5\ntagRows: 4\ntagSize: 0.04\ntagSpacing: 0.3\n");
+  const CalibrationTarget target = ReadTarget((dir / "aprilgrid.yaml").string());
+  EXPECT_EQ(target.type, CalibrationTarget::Type::kAprilGrid);
+  EXPECT_EQ(target.num_tags(), 20);
+  EXPECT_EQ(target.tag_border_bits(), 2);
+  EXPECT_DOUBLE_EQ(target.tag_spacing_m, 0.012);
+  const std::vector<Eigen::Vector3d> points = target.Points();
+  ASSERT_EQ(points.size(), 80u);
+  // Kalibr: 2 * tagCols = 10 points per row; point (r, c) at ((c / 2) * 1.3 + c % 2, (r / 2) * 1.3 + r % 2) x 0.04.
+  EXPECT_TRUE(points[1].isApprox(Eigen::Vector3d(0.04, 0, 0)));
+  EXPECT_TRUE(points[2].isApprox(Eigen::Vector3d(0.052, 0, 0)));
+  EXPECT_TRUE(points[10].isApprox(Eigen::Vector3d(0, 0.04, 0)));
+  EXPECT_TRUE(points[79].isApprox(Eigen::Vector3d(4 * 0.052 + 0.04, 3 * 0.052 + 0.04, 0)));
+  // Tag 6 (tag row 1, column 1): Kalibr's base index 22; bottom-left, bottom-right, top-right, top-left.
+  EXPECT_EQ(target.TagPointIds(6), (std::array<int, 4>{22, 23, 33, 32}));
+  // Points of tag 6 from its ids: a 0.04 m square with its bottom-left corner at (0.052, 0.052).
+  EXPECT_TRUE(points[22].isApprox(Eigen::Vector3d(0.052, 0.052, 0)));
+  EXPECT_TRUE(points[33].isApprox(Eigen::Vector3d(0.092, 0.092, 0)));
+  // P4D's own grids keep their order: top-left, top-right, bottom-right, bottom-left, p[k] = corner 3 - k.
+  WriteText(dir / "grid.yaml", kGrid);
+  EXPECT_EQ(ReadTarget((dir / "grid.yaml").string()).TagPointIds(1), (std::array<int, 4>{7, 6, 5, 4}));
+}
+
+TEST(Target, KalibrFilesNameTheField) {
+  const auto dir = TempDir();
+  WriteText(dir / "a.yaml", "target_type: aprilgrid\ntagCols: 5\ntagRows: 4\ntagSize: 40\ntagSpacing: 0.3\n");
+  EXPECT_INPUT_ERROR(ReadTarget((dir / "a.yaml").string()), "tagSize: expected metres");
+  WriteText(dir / "b.yaml", "target_type: aprilgrid\ntagCols: 5\ntagRows: 4\ntagSize: 0.04\ntagSpacing: 1.5\n");
+  EXPECT_INPUT_ERROR(ReadTarget((dir / "b.yaml").string()), "tagSpacing: expected a fraction of tagSize in (0, 1]");
+  WriteText(dir / "c.yaml", "target_type: aprilgrid\ntagCols: 5\ntagSize: 0.04\ntagSpacing: 0.3\n");
+  EXPECT_INPUT_ERROR(ReadTarget((dir / "c.yaml").string()), "tagRows");
+  WriteText(dir / "d.yaml", "target_type: aprilgrid\ntagCols: 5\ntagRows: 4\ntagSize: 0.04\ntagSpacing: 0.3\n"
+                            "codeOffset: 3\n");
+  EXPECT_INPUT_ERROR(ReadTarget((dir / "d.yaml").string()), "codeOffset: expected a field of a Kalibr aprilgrid target");
+  WriteText(dir / "e.yaml", "target_type: checkerboard\ntargetCols: 9\ntargetRows: 6\nrowSpacingMeters: 0.03\n"
+                            "colSpacingMeters: 0.04\n");
+  EXPECT_INPUT_ERROR(ReadTarget((dir / "e.yaml").string()), "colSpacingMeters: expected rowSpacingMeters");
+}
+
 TEST(Target, DrawingRefusesFractionalPixels) {
   const auto dir = TempDir();
   WriteText(dir / "grid.yaml", kGrid);

@@ -90,6 +90,13 @@ assert abs(camera["intrinsics"]["fx"] / 532.80992189 - 1) < 0.003, camera["intri
 assert abs(camera["intrinsics"]["fy"] / 532.93346422 - 1) < 0.003, camera["intrinsics"]["fy"]
 assert camera["views_used"] == 13
 PY
+  # The same board as Kalibr's own target file describes it: the same calibration.
+  printf "target_type: 'checkerboard'\ntargetCols: 9\ntargetRows: 6\nrowSpacingMeters: 1.0\ncolSpacingMeters: 1.0\n" \
+    >"$tmp/kalibr_checkerboard.yaml"
+  must "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/kalibr_checkerboard.yaml" \
+    -o "$tmp/kalibr_left/rig.yaml" >/dev/null 2>&1
+  check "chessboard: Kalibr's checkerboard target file gives the same rig" cmp "$tmp/left/rig.yaml" \
+    "$tmp/kalibr_left/rig.yaml"
   # A target file one column short of the board: OpenCV finds the 6 x 8 sub-pattern, the corners would be matched
   # to the wrong board points (a rig 0.12 deg off, no warning) — refused, naming both sizes.
   sed 's/cols: 9/cols: 8/' "$tmp/chessboard.yaml" >"$tmp/chessboard8.yaml"
@@ -106,6 +113,69 @@ PY
 else
   skip "chessboard: RMS within 0.01 px of OpenCV's 0.1963" "../shared/data/opencv_chessboard_left is absent"
 fi
+
+# ---- a Kalibr AprilGrid from Kalibr's own target file, rendered in the board sample's place ----
+section aprilgrid
+if in_section; then
+  printf "target_type: 'aprilgrid' #gridtype\ntagCols: 5\ntagRows: 4\ntagSize: 0.04\ntagSpacing: 0.3\n" \
+    >"$tmp/aprilgrid.yaml"
+  mkdir -p "$tmp/grid_scene"
+  must "$p4d" target "$tmp/aprilgrid.yaml" -o "$tmp/grid_scene/aprilgrid.png" >/dev/null 2>&1
+fi
+check "aprilgrid: p4d target draws Kalibr's grid (1184 x 976 px at 4000 px/m: tags 160 px, 16 px per bit, corner squares of 48 px, 48 px of white around)" \
+  "$python" - "$tmp/grid_scene/aprilgrid.png" <<'PY'
+import sys
+import numpy as np
+from PIL import Image
+g = np.asarray(Image.open(sys.argv[1]).convert("L")).astype(int)
+assert g.shape == (976, 1184), g.shape
+assert (g[:48] == 255).all() and (g[:, :48] == 255).all()  # the white margin
+assert (g[48:96, 48:96] == 0).all() and (g[48:96, 96:256] == 255).all()  # a corner square, then the white gap
+assert (g[96:128, 96:256] == 0).all()  # tag 15's top border: two bits (32 px) black
+# tag 0 (bottom left): libapriltag's data bits of id 0 inside the 2-bit border, first data row ..#.#. (# black)
+row = g[720 + 32 + 8, [96 + 32 + 16 * k + 8 for k in range(6)]]
+assert list(row) == [255, 255, 0, 255, 0, 255], list(row)
+PY
+if in_section; then
+  # The board sample's scene with the grid as the board's texture on a mesh of the drawing's size.
+  sed -e 's/apriltag_board.png/aprilgrid.png/' -e 's/-0\.02 -0\.02/-0.024 -0.024/g' -e 's/0\.268 -0\.02/0.272 -0.024/g' \
+    -e 's/0\.268 0\.216/0.272 0.22/g' -e 's/-0\.02 0\.216/-0.024 0.22/g' samples/scenes/apriltag_board.xml \
+    >"$tmp/grid_scene/aprilgrid.xml"
+  must "$p4d" simulate render "$tmp/grid_scene/aprilgrid.xml" samples/apriltag_board/states.csv -o "$tmp/grid_ep" \
+    --width 640 --height 480 >/dev/null 2>&1
+  must "$p4d" calibrate "$tmp/grid_ep" --target "$tmp/aprilgrid.yaml" --world-camera cam_left --report-views 0 \
+    -o "$tmp/grid/rig.yaml" >/dev/null 2>&1
+fi
+check "aprilgrid: the rig of the rendered Kalibr grid matches the truth (1 mm, 0.05 deg, 0.1 % focal), RMS < 0.1 px" \
+  "$python" - "$tmp/grid/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
+import json, re, sys
+import numpy as np
+report = json.load(open(sys.argv[1]))
+assert len(report["cameras"]) == 3 and report["rms_px"] < 0.1, report["rms_px"]
+truth = {}
+for block in open(sys.argv[2]).read().split("- name: ")[1:]:
+    name = block.split("\n")[0].strip()
+    fx = float(re.search(r"fx: ([-\d.e+]+)", block).group(1))
+    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
+    truth[name] = (fx, np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")]))
+for camera in report["cameras"]:
+    fx, pose = truth[camera["name"]]
+    expected = np.linalg.inv(truth["cam_left"][1]) @ pose
+    estimated = np.array(camera["world_from_camera"])
+    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
+    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
+    df = abs(camera["intrinsics"]["fx"] / fx - 1)
+    assert dt < 0.001 and dr < 0.05 and df < 0.001 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
+PY
+if in_section; then
+  printf "target_type: 'circlegrid'\ntargetCols: 6\n" >"$tmp/circlegrid.yaml"
+  sed 's/tagSpacing: 0.3/tagSpacing: 0/' "$tmp/aprilgrid.yaml" >"$tmp/aprilgrid_touching.yaml"
+fi
+expect_bad_input "aprilgrid: Kalibr's circle grid (a target type P4D does not read)" \
+  "target_type: expected aprilgrid or checkerboard (Kalibr's target types P4D reads), found 'circlegrid'" \
+  "$tmp/g0" -- calibrate "$tmp/grid_ep" --target "$tmp/circlegrid.yaml" -o "$tmp/g0/rig.yaml"
+expect_bad_input "aprilgrid: tagSpacing 0" "tagSpacing: expected a fraction of tagSize in (0, 1], found 0" "$tmp/g1" -- \
+  calibrate "$tmp/grid_ep" --target "$tmp/aprilgrid_touching.yaml" -o "$tmp/g1/rig.yaml"
 
 # ---- bad input ----
 section bad_input
