@@ -28,7 +28,7 @@ namespace {
 struct CalibrateArgs {
   std::string input;
   std::vector<std::string> camera_dirs;  // NAME=DIR or NAME=VIDEO
-  std::string timestamps;                // caliscope timestamps CSV of the videos
+  std::vector<std::string> timestamps;   // caliscope timestamps CSV of the videos, or NAME=FILE per camera
   std::string target;
   std::string output;
   std::string report;
@@ -144,37 +144,83 @@ nlohmann::json DetectionJson(const std::string& camera, const CameraDetectionCou
           {"tags_other_ids", n.tags_other_ids}};
 }
 
-// Per video camera (by index into `sources`), the frame number of each of its frames from --timestamps, frames
-// paired by time across the cameras, every --frame-step-th pair kept; none without --timestamps (frame i of a video
-// is then frame number i, as the frame numbers of image files). InputError for --timestamps with image folders, a
-// camera without rows in the file, or rows of a camera not given.
-std::map<size_t, std::vector<int64_t>> VideoFrameNumbers(const CalibrateArgs& args,
-                                                         const std::vector<CameraSource>& sources) {
-  std::map<size_t, std::vector<int64_t>> numbers;
-  if (args.timestamps.empty()) return numbers;
-  const std::map<int, std::vector<double>> times = ReadCaliscopeTimestamps(args.timestamps);
+// Per camera (in `sources`' order) the times of its video's frames from caliscope's one timestamps file.
+std::vector<std::vector<double>> CaliscopeFrameTimes(const std::string& path, const std::vector<CameraSource>& sources) {
+  const std::map<int, std::vector<double>> times = ReadCaliscopeTimestamps(path);
   std::vector<std::vector<double>> frame_times;
   std::map<int, std::string> named;
   for (const CameraSource& source : sources) {
-    if (!source.video) {
-      throw InputError("calibrate: --timestamps pairs video frames; camera '" + source.name + "' is a folder of "
-                       "images (give every camera as NAME=VIDEO)");
-    }
     const int cam_id = CaliscopeCameraId(source.name, source.folder.string());
     const auto found = times.find(cam_id);
     if (found == times.end()) {
-      throw InputError(args.timestamps, "cam_id", "rows of camera '" + source.name + "' (cam_id " +
-                       std::to_string(cam_id) + ": the trailing digits of its video's or its name)", "none");
+      throw InputError(path, "cam_id", "rows of camera '" + source.name + "' (cam_id " + std::to_string(cam_id) +
+                       ": the trailing digits of its video's or its name)", "none");
     }
     named[cam_id] = source.name;
     frame_times.push_back(found->second);
   }
   for (const auto& [cam_id, camera_times] : times) {
     if (!named.count(cam_id)) {
-      throw InputError(args.timestamps, "cam_id", "cameras given with --camera", "rows of cam_id " +
-                       std::to_string(cam_id) + ", which no camera's video or name ends in");
+      throw InputError(path, "cam_id", "cameras given with --camera", "rows of cam_id " + std::to_string(cam_id) +
+                       ", which no camera's video or name ends in");
     }
   }
+  return frame_times;
+}
+
+// Per camera (in `sources`' order) the times of its video's frames from its own `frame,time_s` file, given as
+// --timestamps NAME=FILE (one per camera).
+std::vector<std::vector<double>> PerCameraFrameTimes(const std::vector<std::string>& entries,
+                                                     const std::vector<CameraSource>& sources) {
+  std::map<std::string, std::string> files;
+  for (const std::string& entry : entries) {
+    const size_t equals = entry.find('=');
+    if (equals == std::string::npos) {
+      throw InputError("calibrate: --timestamps " + entry + ": expected NAME=FILE like the other --timestamps (one "
+                       "file per camera), or a single caliscope CSV");
+    }
+    const std::string name = entry.substr(0, equals);
+    if (files.count(name)) throw InputError("calibrate: --timestamps names camera '" + name + "' twice");
+    files[name] = entry.substr(equals + 1);
+  }
+  std::vector<std::vector<double>> frame_times;
+  for (const CameraSource& source : sources) {
+    const auto found = files.find(source.name);
+    if (found == files.end()) {
+      throw InputError("calibrate: --timestamps: expected NAME=FILE for every video camera, found none for '" +
+                       source.name + "'");
+    }
+    frame_times.push_back(ReadFrameTimes(found->second));
+    files.erase(found);
+  }
+  if (!files.empty()) {
+    throw InputError("calibrate: --timestamps " + files.begin()->first + "=" + files.begin()->second +
+                     ": expected a camera given with --camera, found no camera '" + files.begin()->first + "'");
+  }
+  return frame_times;
+}
+
+// Per video camera (by index into `sources`), the frame number of each of its frames from --timestamps, frames
+// paired by time across the cameras, every --frame-step-th pair kept; none without --timestamps (frame i of a video
+// is then frame number i, as the frame numbers of image files). InputError for --timestamps with image folders, a
+// camera without rows (or file), or rows (or a file) of a camera not given.
+std::map<size_t, std::vector<int64_t>> VideoFrameNumbers(const CalibrateArgs& args,
+                                                         const std::vector<CameraSource>& sources) {
+  std::map<size_t, std::vector<int64_t>> numbers;
+  if (args.timestamps.empty()) return numbers;
+  for (const CameraSource& source : sources) {
+    if (!source.video) {
+      throw InputError("calibrate: --timestamps pairs video frames; camera '" + source.name + "' is a folder of "
+                       "images (give every camera as NAME=VIDEO)");
+    }
+  }
+  // One caliscope CSV for all cameras, or NAME=FILE per camera (a single entry naming a camera is the latter).
+  const std::string& first = args.timestamps[0];
+  const size_t equals = first.find('=');
+  bool per_camera = args.timestamps.size() > 1;
+  for (const CameraSource& source : sources) per_camera = per_camera || first.substr(0, equals) == source.name;
+  const std::vector<std::vector<double>> frame_times =
+      per_camera ? PerCameraFrameTimes(args.timestamps, sources) : CaliscopeFrameTimes(first, sources);
   const std::vector<std::vector<int64_t>> paired = PairFramesByTime(frame_times, args.video);
   for (size_t c = 0; c < sources.size(); ++c) numbers[c] = paired[c];
   return numbers;
@@ -392,7 +438,7 @@ void RunCalibrate(const CalibrateArgs& args) {
   if (!args.given_rig.empty()) inputs.push_back(args.given_rig);
   if (!args.input.empty()) inputs.push_back((fs::path(args.input) / "rig.yaml").string());
   for (const CameraSource& source : sources) inputs.push_back(source.folder.string());
-  if (!args.timestamps.empty()) inputs.push_back(args.timestamps);
+  for (const std::string& entry : args.timestamps) inputs.push_back(entry.substr(entry.find('=') + 1));
   // The rig's folder is created when missing (with the report folder beside it).
   const fs::path rig_folder = fs::absolute(args.output).parent_path();
   std::error_code error;
@@ -445,8 +491,9 @@ void AddCalibrateCommand(CLI::App* app) {
                   "Camera images as NAME=FOLDER or a video as NAME=FILE (any container OpenCV's FFmpeg backend "
                   "reads; repeatable; instead of INPUT's layout)");
   sub->add_option("--timestamps", args->timestamps,
-                  "caliscope timestamps CSV (sync_index,cam_id,frame_time) of the --camera videos: frames paired by "
-                  "time (cam_id = the trailing digits of the video's file stem, else of the camera's name)");
+                  "Frame times of the --camera videos, frames of different cameras paired by time: one caliscope CSV "
+                  "(sync_index,cam_id,frame_time; cam_id = the trailing digits of the video's file stem, else of the "
+                  "camera's name), or NAME=FILE per camera (a frame,time_s CSV, one row per frame in order)");
   sub->add_option("--target", args->target, "Target file (YAML, docs/formats.md)")->required();
   sub->add_option("-o,--output", args->output, "Output rig file")->required();
   sub->add_option("--report", args->report, "Report folder (default: <output stem>_report next to the rig)");

@@ -16,6 +16,17 @@ namespace {
 
 constexpr const char* kCaliscopeHeader = "sync_index,cam_id,frame_time";
 constexpr size_t kCaliscopeColumns = 3;
+constexpr const char* kFrameTimesHeader = "frame,time_s";
+constexpr size_t kFrameTimesColumns = 2;
+
+// `line` without blanks (spaces, tabs, carriage returns): a header as written.
+std::string Compact(const std::string& line) {
+  std::string compact;
+  for (char c : line) {
+    if (c != ' ' && c != '\t' && c != '\r') compact += c;
+  }
+  return compact;
+}
 
 // The trailing digits of `text` as a number; -1 when it does not end in digits (or they do not fit an int).
 int TrailingNumber(const std::string& text) {
@@ -33,11 +44,9 @@ std::map<int, std::vector<double>> ReadCaliscopeTimestamps(const std::string& pa
   ForEachDataLine(path, [&](int line_number, const std::string& line) {
     const std::string where = path + ": line " + std::to_string(line_number);
     if (!header) {
-      std::string compact;
-      for (char c : line) {
-        if (c != ' ' && c != '\t' && c != '\r') compact += c;
+      if (Compact(line) != kCaliscopeHeader) {
+        throw InputError(where, "header", kCaliscopeHeader, "'" + Trim(line) + "'");
       }
-      if (compact != kCaliscopeHeader) throw InputError(where, "header", kCaliscopeHeader, "'" + Trim(line) + "'");
       header = true;
       return;
     }
@@ -54,6 +63,33 @@ std::map<int, std::vector<double>> ReadCaliscopeTimestamps(const std::string& pa
   });
   if (times.empty()) throw InputError(path, "rows", "at least one frame (sync_index, cam_id, frame_time)", "none");
   for (auto& [cam_id, camera_times] : times) std::sort(camera_times.begin(), camera_times.end());
+  return times;
+}
+
+std::vector<double> ReadFrameTimes(const std::string& path) {
+  std::vector<double> times;
+  bool header = false;
+  ForEachDataLine(path, [&](int line_number, const std::string& line) {
+    const std::string where = path + ": line " + std::to_string(line_number);
+    if (!header) {
+      if (Compact(line) != kFrameTimesHeader) {
+        throw InputError(where, "header", kFrameTimesHeader, "'" + Trim(line) + "'");
+      }
+      header = true;
+      return;
+    }
+    const std::vector<double> row = ParseNumbers(path, line_number, line);
+    if (row.size() != kFrameTimesColumns) {
+      throw InputError(where, "row", "frame, time_s", std::to_string(row.size()) + " numbers");
+    }
+    if (row[0] != static_cast<double>(times.size())) {
+      throw InputError(where, "frame", std::to_string(times.size()) + " (one row per frame of the video, in order)",
+                       Trim(line));
+    }
+    if (!std::isfinite(row[1])) throw InputError(where, "time_s", "seconds", Trim(line));
+    times.push_back(row[1]);
+  });
+  if (times.empty()) throw InputError(path, "rows", "at least one frame (frame, time_s)", "none");
   return times;
 }
 

@@ -36,6 +36,12 @@ struct VideoSyncOptions {
 // wrong header, a malformed row, a negative cam_id, a time that is not finite, or no rows.
 std::map<int, std::vector<double>> ReadCaliscopeTimestamps(const std::string& path);
 
+// One camera's plain timestamps file: a header `frame,time_s`, then one row per frame of its video, in order
+// (frame 0, 1, 2, ...; time_s in seconds on a clock shared with the other cameras' files). Returns the times by
+// frame. InputError naming the file and line for a wrong header, a malformed row, a frame out of order, a time that
+// is not finite, or no rows.
+std::vector<double> ReadFrameTimes(const std::string& path);
+
 // Pairs the frames of several cameras by time: frame_times[c][i] is the time of camera c's frame i (ascending).
 // Returns per camera per frame its frame number: frames of different cameras within tolerance_s of the first
 // frame of their group share one number (a camera contributes at most one frame per group, the first); numbers

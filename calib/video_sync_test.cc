@@ -36,6 +36,21 @@ TEST(VideoSync, BadTimestampFilesNameTheLine) {
   EXPECT_INPUT_ERROR(read("sync_index,cam_id,frame_time\n"), "rows: expected at least one frame");
 }
 
+TEST(VideoSync, ReadsPlainPerCameraFrameTimes) {
+  const auto dir = testing::TempDir();
+  testing::WriteText(dir / "cam_0.csv", "frame, time_s\n0, 10.0\n1, 10.034\n2, 10.067\n");
+  EXPECT_EQ(ReadFrameTimes((dir / "cam_0.csv").string()), (std::vector<double>{10.0, 10.034, 10.067}));
+  auto read = [&](const std::string& text) {
+    testing::WriteText(dir / "bad.csv", text);
+    return ReadFrameTimes((dir / "bad.csv").string());
+  };
+  EXPECT_INPUT_ERROR(read("sync_index,cam_id,frame_time\n0,0,0.1\n"), "line 1: header: expected frame,time_s");
+  EXPECT_INPUT_ERROR(read("frame,time_s\n0\n"), "line 2: row: expected frame, time_s, found 1 numbers");
+  EXPECT_INPUT_ERROR(read("frame,time_s\n1,0.5\n"), "line 2: frame: expected 0 (one row per frame of the video");
+  EXPECT_INPUT_ERROR(read("frame,time_s\n0,inf\n"), "line 2: time_s: expected seconds");
+  EXPECT_INPUT_ERROR(read("frame,time_s\n"), "rows: expected at least one frame (frame, time_s)");
+}
+
 TEST(VideoSync, PairsFramesWithinTheToleranceAndSamples) {
   // Camera 1 starts later and misses one of camera 0's frames; camera 0's third frame has no partner.
   const std::vector<std::vector<double>> times = {{0.00, 0.17, 0.33, 0.50, 0.67}, {0.171, 0.505, 0.66}};

@@ -271,6 +271,87 @@ expect_bad_input "timestamps of another form" "line 1: header: expected sync_ind
 expect_bad_input "timestamps with a folder of images" "--timestamps pairs video frames; camera 'cam_left' is a folder" \
   "$tmp/v/rig.yaml" -- calibrate --camera cam_left=samples/apriltag_board/cam_left/rgb --timestamps \
   "$tmp/timestamps1.csv" --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
+# A ChArUco board rendered in the board sample's place, each camera's frames a lossless video (FFV1), frame times
+# from the render (each camera's clock a few ms off): the rig of the time-paired views against the truth, with
+# caliscope's one timestamps file and with plain per-camera files (the same rig).
+if in_section; then
+  printf '%s\n' 'format_version: 1' 'type: charuco' 'rows: 4' 'cols: 5' 'square_size_m: 0.048' \
+    'marker_size_m: 0.036' 'dictionary: DICT_4X4_50' 'margin_m: 0.024' >"$tmp/charuco_board.yaml"
+  mkdir -p "$tmp/charuco_scene"
+  must "$p4d" target "$tmp/charuco_board.yaml" -o "$tmp/charuco_scene/charuco.png" >/dev/null 2>&1
+  # The board body's frame is the ChArUco board frame (origin at its top-left outer corner): the mesh spans the
+  # drawing, margins included.
+  sed -e 's/apriltag_board.png/charuco.png/' -e 's/-0\.02 -0\.02/-0.024 -0.024/g' -e 's/0\.268 -0\.02/0.264 -0.024/g' \
+    -e 's/0\.268 0\.216/0.264 0.216/g' -e 's/-0\.02 0\.216/-0.024 0.216/g' samples/scenes/apriltag_board.xml \
+    >"$tmp/charuco_scene/charuco.xml"
+  must "$p4d" simulate render "$tmp/charuco_scene/charuco.xml" samples/apriltag_board/states.csv \
+    -o "$tmp/charuco_ep" --width 640 --height 480 >/dev/null 2>&1
+  must "$python" - "$tmp/charuco_ep" "$tmp/charuco_videos" <<'PY'
+import os, sys
+import cv2
+episode, out = sys.argv[1:3]
+os.makedirs(out)
+times = [float(l.split()[1]) for l in open(os.path.join(episode, "timestamps.txt")) if not l.startswith("#")]
+caliscope = ["sync_index,cam_id,frame_time"]
+for cam_id, (camera, offset_s) in enumerate((("cam_left", 0.0), ("cam_centre", 0.002), ("cam_right", -0.003))):
+    folder = os.path.join(episode, camera, "rgb")
+    names = sorted(os.listdir(folder))
+    first = cv2.imread(os.path.join(folder, names[0]))
+    writer = cv2.VideoWriter(os.path.join(out, f"cam_{cam_id}.avi"), cv2.VideoWriter_fourcc(*"FFV1"), 10,
+                             (first.shape[1], first.shape[0]))
+    for name in names:
+        writer.write(cv2.imread(os.path.join(folder, name)))
+    writer.release()
+    plain = ["frame,time_s"] + [f"{i},{t + offset_s:.6f}" for i, t in enumerate(times)]
+    open(os.path.join(out, f"{camera}_times.csv"), "w").write("\n".join(plain) + "\n")
+    caliscope += [f"{i},{cam_id},{t + offset_s:.6f}" for i, t in enumerate(times)]
+open(os.path.join(out, "timestamps.csv"), "w").write("\n".join(caliscope) + "\n")
+PY
+  videos=(--camera cam_left="$tmp/charuco_videos/cam_0.avi" --camera cam_centre="$tmp/charuco_videos/cam_1.avi"
+          --camera cam_right="$tmp/charuco_videos/cam_2.avi")
+  must "$p4d" calibrate "${videos[@]}" --timestamps "$tmp/charuco_videos/timestamps.csv" \
+    --target "$tmp/charuco_board.yaml" --world-camera cam_left -o "$tmp/charuco_rig/rig.yaml" >/dev/null 2>&1
+  must "$p4d" calibrate "${videos[@]}" --timestamps cam_left="$tmp/charuco_videos/cam_left_times.csv" \
+    --timestamps cam_centre="$tmp/charuco_videos/cam_centre_times.csv" \
+    --timestamps cam_right="$tmp/charuco_videos/cam_right_times.csv" --target "$tmp/charuco_board.yaml" \
+    --world-camera cam_left -o "$tmp/charuco_plain/rig.yaml" >/dev/null 2>&1
+fi
+# Measured: positions within 0.92 mm, rotations within 0.25 deg, fx within 0.16 %, RMS 0.12 px (12 inner corners per
+# view against the AprilTag board's 80: OpenCV's ChArUco corners are the limit).
+check "charuco videos: the rig of the rendered ChArUco board matches the truth (2 mm, 0.4 deg, 0.25 % focal), RMS < 0.15 px" \
+  "$python" - "$tmp/charuco_rig/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
+import json, re, sys
+import numpy as np
+report = json.load(open(sys.argv[1]))
+assert len(report["cameras"]) == 3 and report["rms_px"] < 0.15, report["rms_px"]
+truth = {}
+for block in open(sys.argv[2]).read().split("- name: ")[1:]:
+    name = block.split("\n")[0].strip()
+    fx = float(re.search(r"fx: ([-\d.e+]+)", block).group(1))
+    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
+    truth[name] = (fx, np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")]))
+for camera in report["cameras"]:
+    fx, pose = truth[camera["name"]]
+    expected = np.linalg.inv(truth["cam_left"][1]) @ pose
+    estimated = np.array(camera["world_from_camera"])
+    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
+    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
+    df = abs(camera["intrinsics"]["fx"] / fx - 1)
+    assert dt < 0.002 and dr < 0.4 and df < 0.0025 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
+PY
+check "charuco videos: plain per-camera frame,time_s files pair the frames as caliscope's file does (the same rig)" \
+  cmp "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml"
+if in_section; then
+  printf 'frame,time_s\n0,0.0\n2,0.2\n' >"$tmp/times_gap.csv"
+fi
+expect_bad_input "timestamps: a plain file skipping a frame" \
+  "times_gap.csv: line 3: frame: expected 1 (one row per frame of the video, in order), found 2,0.2" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/cam_0.mp4" --timestamps a="$tmp/times_gap.csv" --target "$tmp/charuco.yaml" \
+  -o "$tmp/v/rig.yaml"
+expect_bad_input "timestamps: a plain file for a camera not given" \
+  "--timestamps b=$tmp/times_gap.csv: expected a camera given with --camera, found no camera 'b'" "$tmp/v/rig.yaml" -- \
+  calibrate --camera a="$tmp/cam_0.mp4" --timestamps a="$tmp/timestamps_other.csv" --timestamps b="$tmp/times_gap.csv" \
+  --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
 expect_bad_input "video option out of range" "VideoSyncOptions.frame_step = 0 (must be >= 1)" "$tmp/v/rig.yaml" -- \
   calibrate --camera a="$tmp/cam_0.mp4" --frame-step 0 --target "$tmp/charuco.yaml" -o "$tmp/v/rig.yaml"
 
