@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <map>
+#include <numeric>
 
 #include <Eigen/Eigenvalues>
 #include <apriltag/apriltag.h>
@@ -216,18 +217,31 @@ TargetObservation DetectCharuco(const CalibrationTarget& target, const GreyImage
   const cv::Ptr<cv::aruco::CharucoBoard> board = MakeCharucoBoard(target);
   std::vector<std::vector<cv::Point2f>> all_markers, markers;
   std::vector<int> all_ids, ids;
-  cv::aruco::detectMarkers(grey, board->dictionary, all_markers, all_ids);
+  {
+    // One OpenCV thread while the markers are searched: detectMarkers searches its threshold scales in parallel and
+    // keeps the first of two candidates too close together, so that with several threads the contour kept (and the
+    // corners interpolated from it) depended on the threads' timing — two runs calibrated differently.
+    const int threads = cv::getNumThreads();
+    cv::setNumThreads(1);
+    cv::aruco::detectMarkers(grey, board->dictionary, all_markers, all_ids);
+    cv::setNumThreads(threads);
+  }
   std::map<int, int> copies;
   for (int id : all_ids) ++copies[id];
+  // In id order: detectMarkers' order depends on its threads' timing, and the solve's sums on the order.
+  std::map<int, size_t> by_id;
   for (size_t i = 0; i < all_ids.size(); ++i) {
     if (all_ids[i] >= target.num_markers()) {
       ++observation.tags_other_ids;
     } else if (copies[all_ids[i]] > 1) {
       ++observation.tags_rejected_duplicate;
     } else {
-      markers.push_back(all_markers[i]);
-      ids.push_back(all_ids[i]);
+      by_id[all_ids[i]] = i;
     }
+  }
+  for (const auto& [id, i] : by_id) {
+    markers.push_back(all_markers[i]);
+    ids.push_back(id);
   }
   observation.tags_accepted = static_cast<int>(ids.size());
   if (ids.empty()) return observation;
@@ -238,7 +252,10 @@ TargetObservation DetectCharuco(const CalibrationTarget& target, const GreyImage
   if (corners.empty()) return observation;
   const double low = options.border_margin_px;
   const double high_u = image.width - 1 - low, high_v = image.height - 1 - low;
-  for (size_t i = 0; i < corners.size(); ++i) {
+  std::vector<size_t> order(corners.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return corner_ids[a] < corner_ids[b]; });
+  for (const size_t i : order) {
     // OpenCV 4.6's interpolateCornersCharuco puts the top-left pixel's corner at (0, 0) (opencv_contrib pull
     // request 3024): half a pixel more than this project's pixel-centre convention.
     const cv::Point2d c(corners[i].x - kHalfPixel, corners[i].y - kHalfPixel);

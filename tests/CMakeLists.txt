@@ -5,7 +5,7 @@ set(P4D_END_TO_END
   cli:help cli:info cli:lift cli:export+lift cli:h5py cli:regenerate cli:resume cli:bad_input cli:real_tum
   simulate:regenerate simulate:scenes simulate:robomimic simulate:eval simulate:track simulate:segment
   simulate:bad_input+regenerate
-  calibrate:board calibrate:chessboard calibrate:aprilgrid calibrate:bad_input calibrate:charuco_video
+  calibrate:board calibrate:chessboard calibrate:aprilgrid calibrate:rotated calibrate:bad_input calibrate:charuco_video
   demos:demos demos:rollout demos:head_experiment demos:bad_input
   train:python_windows train:train train:validation train:python_head train:defaults train:bad_input+train
   annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz

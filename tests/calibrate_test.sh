@@ -177,6 +177,77 @@ expect_bad_input "aprilgrid: Kalibr's circle grid (a target type P4D does not re
 expect_bad_input "aprilgrid: tagSpacing 0" "tagSpacing: expected a fraction of tagSize in (0, 1], found 0" "$tmp/g1" -- \
   calibrate "$tmp/grid_ep" --target "$tmp/aprilgrid_touching.yaml" -o "$tmp/g1/rig.yaml"
 
+# ---- a camera mounted a quarter turn and a webcam-like lens, without hints ----
+section rotated
+if in_section; then
+  # The board sample with cam_right's images turned a quarter turn clockwise (480 x 640) and given barrel
+  # distortion like a webcam's (k1 -0.25, k2 0.08, OpenCV's model, in the turned image's own intrinsics).
+  must "$python" - samples/apriltag_board "$tmp/rotated" <<'PY'
+import os, shutil, sys
+import cv2
+import numpy as np
+source, out = sys.argv[1:3]
+for camera in ("cam_left", "cam_centre"):
+    shutil.copytree(os.path.join(source, camera, "rgb"), os.path.join(out, camera, "rgb"))
+fx, cx, cy = 461.03571047307986, 319.5, 239.5  # cam_right (the sample's rig.yaml)
+k_turned = np.array([[fx, 0, 479 - cy], [0, fx, cx], [0, 0, 1]])
+distortion = np.array([-0.25, 0.08, 0, 0, 0])
+# For each pixel of the distorted, turned image: its undistorted pixel in the turned image, then in the original.
+grid = np.stack(np.meshgrid(np.arange(480.0), np.arange(640.0)), -1).reshape(-1, 1, 2)
+undistorted = cv2.undistortPointsIter(grid, k_turned, distortion, None, k_turned,
+                                      (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 50, 1e-9)).reshape(640, 480, 2)
+# Turned clockwise: u' = 479 - v, v' = u, so the original pixel is (u, v) = (v', 479 - u').
+map_u = undistorted[..., 1].astype(np.float32)
+map_v = (479 - undistorted[..., 0]).astype(np.float32)
+os.makedirs(os.path.join(out, "cam_right", "rgb"))
+folder = os.path.join(source, "cam_right", "rgb")
+for name in sorted(os.listdir(folder)):
+    image = cv2.imread(os.path.join(folder, name))
+    turned = cv2.remap(image, map_u, map_v, cv2.INTER_LINEAR, borderValue=(0, 0, 0))
+    cv2.imwrite(os.path.join(out, "cam_right", "rgb", name), turned)
+PY
+  must "$p4d" calibrate "$tmp/rotated" --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+    --report-views 0 -o "$tmp/rotated_rig/rig.yaml" >/dev/null 2>&1
+fi
+# Measured: 0.49 mm, 0.11 deg, principal point 0.23 / 0.63 px off (the rotation and the principal point trade
+# against each other), rays projected within 0.72 px, RMS 0.116 px (without the lens: 0.41 mm, 0.05 deg, 0.30 px).
+# The lens model's coefficients trade against each other too (k2, k3) where the board does not reach, so the lens
+# is compared as the pixels it projects rays to, over the middle of the image that the board crosses.
+check "rotated: a camera turned a quarter turn with a webcam-like lens: its pose (1 mm, 0.2 deg), principal point (1 px) and projection over the board's part of the image (1 px) recovered, RMS < 0.15 px" \
+  "$python" - "$tmp/rotated_rig/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
+import json, re, sys
+import cv2
+import numpy as np
+report = json.load(open(sys.argv[1]))
+truth = {}
+for block in open(sys.argv[2]).read().split("- name: ")[1:]:
+    name = block.split("\n")[0].strip()
+    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
+    truth[name] = np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")])
+camera = next(c for c in report["cameras"] if c["name"] == "cam_right")
+# The turned camera: x' = -y, y' = x, z' = z in the original camera's axes.
+original_from_turned = np.array([[0, 1, 0, 0], [-1, 0, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]], float)
+expected = np.linalg.inv(truth["cam_left"]) @ truth["cam_right"] @ original_from_turned
+estimated = np.array(camera["world_from_camera"])
+dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
+dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
+assert dt < 0.001 and dr < 0.2 and camera["rms_px"] < 0.15, (dt, dr, camera["rms_px"])
+k = camera["intrinsics"]
+assert camera["views_used"] >= 55 and abs(k["cx"] - 239.5) < 1 and abs(k["cy"] - 319.5) < 1, k
+# Rays through the middle of the turned image (its normalised coordinates within +-0.25: the part the board crosses)
+# projected with the true and the estimated lens.
+fx = 461.03571047307986
+rays = np.stack(np.meshgrid(np.linspace(-0.25, 0.25, 11), np.linspace(-0.25, 0.25, 11)), -1).reshape(-1, 2)
+rays = np.hstack([rays, np.ones((len(rays), 1))])
+true_px, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3), np.array([[fx, 0, 239.5], [0, fx, 319.5], [0, 0, 1]]),
+                               np.array([-0.25, 0.08, 0, 0, 0]))
+ours_px, _ = cv2.projectPoints(rays, np.zeros(3), np.zeros(3),
+                               np.array([[k["fx"], 0, k["cx"]], [0, k["fy"], k["cy"]], [0, 0, 1]]),
+                               np.array(k["distortion_k1_k2_p1_p2_k3"]))
+worst_px = np.abs(true_px - ours_px).reshape(-1, 2).max()
+assert worst_px < 1.0, worst_px
+PY
+
 # ---- bad input ----
 section bad_input
 sed 's/tag_size_m: 0.04/tag_size_m: 40/' samples/scenes/apriltag_board.yaml >"$tmp/mm.yaml"
