@@ -141,7 +141,7 @@ nlohmann::json DetectionJson(const std::string& camera, const CameraDetectionCou
           {"tags_accepted", n.tags_accepted}, {"tags_refined", n.tags_refined},
           {"tags_rejected_hamming", n.tags_rejected_hamming}, {"tags_rejected_margin", n.tags_rejected_margin},
           {"tags_rejected_border", n.tags_rejected_border}, {"tags_rejected_duplicate", n.tags_rejected_duplicate},
-          {"tags_other_ids", n.tags_other_ids}};
+          {"tags_other_ids", n.tags_other_ids}, {"views_still", n.views_still}};
 }
 
 // Per camera (in `sources`' order) the times of its video's frames from caliscope's one timestamps file.

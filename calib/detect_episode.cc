@@ -33,6 +33,23 @@ void AddCounts(const TargetObservation& o, CameraDetectionCounts* counts) {
   counts->images_with_target += o.empty() ? 0 : 1;
 }
 
+// Whether `observation` shows the target moved less than `min_motion_px` (median over the points both show, at
+// least kMinSharedPoints of them) since `previous`.
+constexpr size_t kMinSharedPoints = 4;
+
+bool TargetStill(const TargetObservation& previous, const TargetObservation& observation, double min_motion_px) {
+  std::map<int, Eigen::Vector2d> before;
+  for (size_t i = 0; i < previous.point_ids.size(); ++i) before[previous.point_ids[i]] = previous.pixels[i];
+  std::vector<double> moved_px;
+  for (size_t i = 0; i < observation.point_ids.size(); ++i) {
+    const auto found = before.find(observation.point_ids[i]);
+    if (found != before.end()) moved_px.push_back((observation.pixels[i] - found->second).norm());
+  }
+  if (moved_px.size() < kMinSharedPoints) return false;
+  std::nth_element(moved_px.begin(), moved_px.begin() + moved_px.size() / 2, moved_px.end());
+  return moved_px[moved_px.size() / 2] < min_motion_px;
+}
+
 // AprilTag grids: a view's tags fit a layout of `cols` columns when one homography maps grid cells (tag index =
 // id - first_id at row index / cols, column index % cols) onto the tags' centres within this many median tag edges.
 constexpr double kLayoutToleranceEdges = 0.5;
@@ -165,6 +182,7 @@ struct EpisodeDetector::Tally {
   int other_layout_views = 0;
   std::string other_layout_example, other_layout;
   size_t best_points = 0;
+  std::optional<TargetObservation> last_used;  // min_board_motion_px: the last view used with the target
 };
 
 void EpisodeDetector::AddView(const std::string& source, int64_t frame, GreyImage image, Tally* tally,
@@ -210,6 +228,13 @@ void EpisodeDetector::AddView(const std::string& source, int64_t frame, GreyImag
   }
   for (const TagDetection& tag : view.observation.other_tags) {
     if (tag.id == options_.world_tag_id) found->world_tag_corners.push_back(tag.corners);
+  }
+  if (options_.min_board_motion_px > 0 && !view.observation.empty()) {
+    if (tally->last_used && TargetStill(*tally->last_used, view.observation, options_.min_board_motion_px)) {
+      ++found->counts.views_still;
+      return;
+    }
+    tally->last_used = view.observation;
   }
   camera.views.push_back(std::move(view));
 }

@@ -29,6 +29,9 @@ struct EpisodeDetectionOptions {
   double corner_noise_px = 0;
   uint64_t noise_seed = 0;  // one noise sequence over all cameras, in the order detected
   int world_tag_id = -1;    // a tag fixed in the scene (not on the target) whose corners are collected
+  // A view is used only when the target's points moved at least this much (median over the points seen in both,
+  // pixels) since the camera's last view used; 0 = every view (a board held still in a video gives one view).
+  double min_board_motion_px = 0;
 
   // The fields beyond `detection` with their meaning, unit and range (core/options.h): Check(), the CLI flags and
   // the JSON report.
@@ -42,6 +45,10 @@ struct EpisodeDetectionOptions {
     visit(Field<int>{"world_tag_id", &world_tag_id,
                      "--world tag: id of a tag fixed in the scene (same family, not on the target); -1 = none",
                      AtLeast(-1, "-1 = none")});
+    visit(Field<double>{"min_board_motion_px", &min_board_motion_px,
+                        "Use a view only when the target moved at least this much since the camera's last view used "
+                        "(median over the points seen in both), pixels, >= 0 (bounds the run on videos)",
+                        AtLeast(0, "0 = every view")});
   }
   // Checks `detection`, then throws InputError "EpisodeDetectionOptions.<field> = <value> (<rule>)" for a value out
   // of range.
@@ -59,6 +66,7 @@ struct CameraDetectionCounts {
   int tags_rejected_border = 0;
   int tags_rejected_duplicate = 0;
   int tags_other_ids = 0;
+  int views_still = 0;  // views with the target not used: it had not moved min_board_motion_px since the last used
 };
 
 struct CameraDetections {

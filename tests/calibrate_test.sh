@@ -41,6 +41,19 @@ for c in report["cameras"]:
     assert c["view_images"][0] == f"{c['name']}_view_{worst}.png", (c["view_images"], worst)  # the worst view first
     assert 0.2 < c["coverage_fraction"] < 0.9, c["coverage_fraction"]
 PY
+# Views used only when the board moved 20 px since the camera's last view used: fewer views, the same focal lengths.
+must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+  --min-board-motion-px 20 --report-views 0 -o "$tmp/moved/rig.yaml" >/dev/null 2>&1
+check "--min-board-motion-px 20: 25 / 14 / 26 views of a board that moved less dropped and counted, fx within 0.1 %" \
+  "$python" - "$tmp/moved/rig_report/report.json" <<'PY'
+import json, sys
+report = json.load(open(sys.argv[1]))
+assert [d["views_still"] for d in report["detection"]] == [25, 14, 26], report["detection"]
+truth = {"cam_left": 514.6816609222941, "cam_centre": 579.41125496954282, "cam_right": 461.03571047307986}
+for d, c in zip(report["detection"], report["cameras"]):
+    assert c["views_used"] == d["images_with_target"] - d["views_still"], (c["views_used"], d)
+    assert abs(c["intrinsics"]["fx"] / truth[c["name"]] - 1) < 0.001 and c["rms_px"] < 0.15, c["name"]
+PY
 must "$p4d" info samples/apriltag_board >/dev/null 2>&1
 check "rig matches the rendered truth (1 mm, 0.05 deg, 0.1 % focal) and the report's numbers" "$python" - \
   "$tmp/board/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
@@ -410,8 +423,23 @@ for camera in report["cameras"]:
     df = abs(camera["intrinsics"]["fx"] / fx - 1)
     assert dt < 0.002 and dr < 0.4 and df < 0.0025 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
 PY
+# The same rig to 1e-9 relative: OpenCV's initialisation rounds differently in its last bits with the heap's layout
+# (docs/reliability.md), so two runs with different command lines need not be equal bit for bit.
 check "charuco videos: plain per-camera frame,time_s files pair the frames as caliscope's file does (the same rig)" \
-  cmp "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml"
+  "$python" - "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml" <<'PY'
+import sys
+import numpy as np
+import yaml
+a, b = (yaml.safe_load(open(p)) for p in sys.argv[1:3])
+def numbers(value):
+    if isinstance(value, dict):
+        return [x for k in sorted(value) for x in numbers(value[k])]
+    if isinstance(value, list):
+        return [x for v in value for x in numbers(v)]
+    return [float(value)] if isinstance(value, (int, float)) and not isinstance(value, bool) else []
+x, y = np.array(numbers(a)), np.array(numbers(b))
+assert len(x) == len(y) > 50 and np.all(np.abs(x - y) <= 1e-9 * np.maximum(np.abs(x), 1)), np.abs(x - y).max()
+PY
 if in_section; then
   printf 'frame,time_s\n0,0.0\n2,0.2\n' >"$tmp/times_gap.csv"
 fi

@@ -8,11 +8,15 @@ set -uo pipefail
 source "$(dirname "$0")/lib.sh" "$@"
 cd "$root"
 
-# same_outputs REFERENCE FOLDER: the same file list, every file byte-identical, JSON files equal once the timing
-# fields (docs/reliability.md) are dropped.
+# same_outputs REFERENCE FOLDER [RELATIVE_TOLERANCE]: the same file list, every file byte-identical, JSON files equal
+# once the timing fields (docs/reliability.md) are dropped. With a tolerance, YAML and JSON numbers may differ by that
+# much relative (calibrate: OpenCV's initialisation rounds differently in its last bits with the heap's layout,
+# docs/reliability.md).
 same_outputs() {
-  "$python" - "$1" "$2" <<'PY'
+  "$python" - "$1" "$2" "${3:-0}" <<'PY'
 import json, os, sys
+import yaml
+tolerance = float(sys.argv[3])
 # Timing, and fields that describe the run rather than its outputs (what this run wrote, where it started).
 TIMING = {"seconds", "wall_s", "elapsed_s", "peak_memory_mb", "frames_per_second", "steps_per_second",
           "train_seconds", "seconds_per_step", "ms_per_step", "ms_per_render", "files_written", "frames_rendered",
@@ -39,6 +43,8 @@ def first_difference(x, y, path):  # where two JSON values first differ, with bo
         return next((d for d in (first_difference(x[k], y[k], path + "." + k) for k in sorted(x)) if d), None)
     if isinstance(x, list) and isinstance(y, list) and len(x) == len(y):
         return next((d for d in (first_difference(u, v, "%s[%d]" % (path, i)) for i, (u, v) in enumerate(zip(x, y))) if d), None)
+    if isinstance(x, float) and isinstance(y, (int, float)) and abs(x - y) <= tolerance * max(abs(x), abs(y)):
+        return None
     return None if x == y else "%s: %r in the reference, %r after the kill" % (path or "top", x, y)
 a, b = files(sys.argv[1]), files(sys.argv[2])
 if sorted(a) != sorted(b):
@@ -48,8 +54,9 @@ for name in sorted(a):
     x, y = open(a[name], "rb").read(), open(b[name], "rb").read()
     if x == y or name in UNSTABLE:
         continue
-    if name.endswith(".json"):
-        where = first_difference(strip(json.loads(x)), strip(json.loads(y)), "")
+    if name.endswith(".json") or (tolerance > 0 and name.endswith(".yaml")):
+        load = json.loads if name.endswith(".json") else yaml.safe_load
+        where = first_difference(strip(load(x)), strip(load(y)), "")
         if where is None:
             continue
         sys.exit("%s differs at %s" % (name, where))
@@ -57,12 +64,13 @@ for name in sorted(a):
 PY
 }
 
-# interrupted NAME OUTPUT POINTS -- ARGS...: the command p4d ARGS (@OUT@ standing for OUTPUT, a folder) run
+# interrupted NAME OUTPUT POINTS [RELATIVE_TOLERANCE] -- ARGS...: the command p4d ARGS (@OUT@ standing for OUTPUT, a folder) run
 # uninterrupted (then moved to OUTPUT.ref), then for each point ("at:N" or "after:N") killed there and run again; OUTPUT must then equal the
 # reference. Every point must come before the command's last commit: the run must be killed there (the first
 # check says so), then the rerun must finish the job.
 interrupted() {
-  local name=$1 output=$2 points=$3
+  local name=$1 output=$2 points=$3 tolerance=0
+  if [ "$4" != -- ]; then tolerance=$4; shift; fi
   shift 4
   in_section || return 0
   local args=("${@//@OUT@/$output}")
@@ -88,7 +96,8 @@ interrupted() {
       check "$name: killed at $point (exit 137)" test "$rc" -eq 137
     fi
     must "$p4d" "${args[@]}" >/dev/null 2>&1
-    check "$name: killed at $point, run again: the outputs of an uninterrupted run" same_outputs "$output.ref" "$output"
+    check "$name: killed at $point, run again: the outputs of an uninterrupted run" same_outputs "$output.ref" "$output" \
+      "$tolerance"
   done
 }
 
@@ -115,7 +124,7 @@ section synth
 interrupted "synth" "$tmp/synth" "at:1 after:1 at:9" -- synth @OUT@ --width 64 --height 48 --num-frames 4
 
 section calibrate
-interrupted "calibrate" "$tmp/calibrate" "at:1 after:1" -- \
+interrupted "calibrate" "$tmp/calibrate" "at:1 after:1" 1e-9 -- \
   calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o @OUT@/rig.yaml --report-views 1
 
