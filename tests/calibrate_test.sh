@@ -11,6 +11,31 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 
+# same_rig A B: two rig files with the same cameras and numbers equal to 1e-9 relative — OpenCV's initialisation
+# rounds differently in its last bits with the heap's layout (docs/reliability.md), so two runs with different
+# command lines need not agree bit for bit.
+same_rig() {
+  "$python" - "$1" "$2" <<'PY'
+import sys
+import numpy as np
+import yaml
+a, b = (yaml.safe_load(open(p)) for p in sys.argv[1:3])
+def flat(value):
+    if isinstance(value, dict):
+        return [x for k in sorted(value) for x in [k] + flat(value[k])]
+    if isinstance(value, list):
+        return [x for v in value for x in flat(v)]
+    return [value]
+x, y = flat(a), flat(b)
+assert len(x) == len(y) > 20, (len(x), len(y))
+for u, v in zip(x, y):
+    if isinstance(u, float) or isinstance(v, float):
+        assert abs(u - v) <= 1e-9 * max(abs(u), 1), (u, v)
+    else:
+        assert u == v, (u, v)
+PY
+}
+
 # ---- the rendered board: compare with the exact rig ----
 section board
 must "$p4d" calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
@@ -108,7 +133,7 @@ PY
     >"$tmp/kalibr_checkerboard.yaml"
   must "$p4d" calibrate --camera left=../shared/data/opencv_chessboard_left --target "$tmp/kalibr_checkerboard.yaml" \
     -o "$tmp/kalibr_left/rig.yaml" >/dev/null 2>&1
-  check "chessboard: Kalibr's checkerboard target file gives the same rig" cmp "$tmp/left/rig.yaml" \
+  check "chessboard: Kalibr's checkerboard target file gives the same rig" same_rig "$tmp/left/rig.yaml" \
     "$tmp/kalibr_left/rig.yaml"
   # A target file one column short of the board: OpenCV finds the 6 x 8 sub-pattern, the corners would be matched
   # to the wrong board points (a rig 0.12 deg off, no warning) — refused, naming both sizes.
@@ -423,23 +448,8 @@ for camera in report["cameras"]:
     df = abs(camera["intrinsics"]["fx"] / fx - 1)
     assert dt < 0.002 and dr < 0.4 and df < 0.0025 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
 PY
-# The same rig to 1e-9 relative: OpenCV's initialisation rounds differently in its last bits with the heap's layout
-# (docs/reliability.md), so two runs with different command lines need not be equal bit for bit.
 check "charuco videos: plain per-camera frame,time_s files pair the frames as caliscope's file does (the same rig)" \
-  "$python" - "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml" <<'PY'
-import sys
-import numpy as np
-import yaml
-a, b = (yaml.safe_load(open(p)) for p in sys.argv[1:3])
-def numbers(value):
-    if isinstance(value, dict):
-        return [x for k in sorted(value) for x in numbers(value[k])]
-    if isinstance(value, list):
-        return [x for v in value for x in numbers(v)]
-    return [float(value)] if isinstance(value, (int, float)) and not isinstance(value, bool) else []
-x, y = np.array(numbers(a)), np.array(numbers(b))
-assert len(x) == len(y) > 50 and np.all(np.abs(x - y) <= 1e-9 * np.maximum(np.abs(x), 1)), np.abs(x - y).max()
-PY
+  same_rig "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml"
 if in_section; then
   printf 'frame,time_s\n0,0.0\n2,0.2\n' >"$tmp/times_gap.csv"
 fi
