@@ -90,27 +90,59 @@ without_masks() {
   done
 }
 
-# expect_bad_input NAME EXPECTED_FRAGMENT OUTPUT_PATH -- p4d ARGS...: exit 2, one stderr line with the fragment
-# (besides the progress lines "[phase] ..." of phases finished before the error), and no output file (nor
-# temporary file) left behind.
-expect_bad_input() {
-  local name=$1 fragment=$2 output=$3
-  shift 4
-  selected "$name" || return 0
-  "$p4d" "$@" >"$tmp/stdout" 2>"$tmp/stderr"
-  local rc=$?
-  local message
-  message=$(grep -v '^\[' "$tmp/stderr")
-  if [ "$rc" -ne 2 ]; then
-    fail "$name (exit $rc, expected 2): $(cat "$tmp/stderr")"
-  elif [ "$(printf '%s\n' "$message" | wc -l)" -ne 1 ] || [ -z "$message" ]; then
-    fail "$name (expected one error line): $message"
-  elif ! grep -qF -- "$fragment" <<<"$message"; then
-    fail "$name (message lacks '$fragment'): $message"
-  elif [ -n "$output" ] && compgen -G "$output*" >/dev/null; then
-    fail "$name (left $(ls -d "$output"*))"
+# error_line_problems STDERR_FILE FRAGMENT...: prints what is wrong with a failed command's stderr (nothing when it
+# is right): it must hold one line besides the progress lines "[phase] ..." of phases finished before the error (no
+# library printed anything), "p4d: error: ..." with every fragment.
+error_line_problems() {
+  local file=$1 message
+  shift
+  message=$(grep -v '^\[' "$file")
+  if [ -z "$message" ] || [ "$(printf '%s\n' "$message" | wc -l)" -ne 1 ]; then
+    echo "expected one error line, found: $(cat "$file")"
+  elif [[ $message != "p4d: error: "* ]]; then
+    echo "expected 'p4d: error: ...', found: $message"
   else
+    local fragment
+    for fragment in "$@"; do
+      grep -qF -- "$fragment" <<<"$message" || echo "message lacks '$fragment': $message"
+    done
+  fi
+}
+# folder_state DIR: a digest of every path below DIR and every file's content.
+folder_state() { (cd "$1" && find . -print0 | sort -z | xargs -0 md5sum 2>/dev/null; find . | sort) | md5sum; }
+
+# expect_bad_input [--in DIR] NAME EXPECTED_FRAGMENT [OUTPUT_PATH] -- p4d ARGS...: p4d ARGS exits 2 with one error
+# line (error_line_problems) holding the fragment, and leaves no output file (nor temporary file: nothing named
+# OUTPUT_PATH*) behind. With --in DIR the command runs in DIR, and nothing in DIR may be created, changed or removed.
+# Its stderr stays in $tmp/err. One check, whose failure names everything that was wrong.
+expect_bad_input() {
+  local folder=""
+  if [ "$1" = --in ]; then folder=$2; shift 2; fi
+  local name=$1 fragment=$2 output=""
+  shift 2
+  if [ "$1" != -- ]; then output=$1; shift; fi
+  shift  # --
+  selected "$name" || return 0
+  local before="" rc problems=()
+  [ -z "$folder" ] || before=$(folder_state "$folder")
+  (if [ -n "$folder" ]; then cd "$folder" || exit 97; fi; exec "$p4d" "$@") >/dev/null 2>"$tmp/err"
+  rc=$?
+  [ "$rc" -eq 2 ] || problems+=("exit $rc, expected 2")
+  local stderr_problems
+  stderr_problems=$(error_line_problems "$tmp/err" "$fragment")
+  [ -z "$stderr_problems" ] || problems+=("$stderr_problems")
+  if [ -n "$output" ] && (cd "${folder:-.}" && compgen -G "$output*" >/dev/null); then
+    problems+=("left $(cd "${folder:-.}" && ls -d "$output"*)")
+  fi
+  if [ -n "$folder" ] && [ "$(folder_state "$folder")" != "$before" ]; then
+    problems+=("$folder: files created, changed or removed")
+  fi
+  if [ ${#problems[@]} -eq 0 ]; then
     ok "$name"
+  else
+    local joined
+    joined=$(printf '%s; ' "${problems[@]}")
+    fail "$name (${joined%; })"
   fi
 }
 
