@@ -1,0 +1,197 @@
+#include "geometry/segment/instances.h"
+
+#include <algorithm>
+#include <limits>
+
+#include <pcl/common/transforms.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/registration/icp.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+
+namespace p4d::segment {
+namespace {
+
+constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
+
+}  // namespace
+
+double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double distance,
+                    Eigen::Matrix4f* first_from_current) {
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  // The pose needs no more than kMaxIcpPoints of the current cloud (an even subset); the overlap uses all of it.
+  Cloud::Ptr source = current;
+  if (current->size() > kMaxIcpPoints) {
+    source.reset(new Cloud);
+    const size_t step = (current->size() + kMaxIcpPoints - 1) / kMaxIcpPoints;
+    for (size_t i = 0; i < current->size(); i += step) source->push_back((*current)[i]);
+  }
+  icp.setInputSource(source);
+  icp.setInputTarget(first);
+  icp.setMaxCorrespondenceDistance(4 * distance);
+  icp.setMaximumIterations(30);
+  Cloud subset_aligned;
+  icp.align(subset_aligned, *first_from_current);
+  *first_from_current = icp.getFinalTransformation();
+  Cloud aligned;
+  pcl::transformPointCloud(*current, aligned, *first_from_current);
+  // Either way round: a rigid body that comes into view (a drawer opening) or goes out of view (a gripper closing
+  // on a cube) still overlaps in one direction; an articulated one in neither.
+  auto share_near = [distance](const Cloud::Ptr& from, const Cloud::Ptr& to) {
+    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+    tree.setInputCloud(to);
+    std::vector<int> index(1);
+    std::vector<float> squared(1);
+    int near = 0;
+    for (const pcl::PointXYZ& p : *from) {
+      if (tree.nearestKSearch(p, 1, index, squared) == 1 && squared[0] <= distance * distance) ++near;
+    }
+    return from->empty() ? 0.0 : static_cast<double>(near) / from->size();
+  };
+  const Cloud::Ptr registered(new Cloud(aligned));
+  return std::max(share_near(registered, first), share_near(first, registered));
+}
+
+std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentOptions& options, int64_t* dropped) {
+  std::vector<int> label(cloud->size(), 0);
+  if (cloud->empty()) return label;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
+  search->setInputCloud(cloud);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+  extraction.setClusterTolerance(options.cluster_tolerance_m);
+  extraction.setMinClusterSize(1);
+  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+  extraction.setSearchMethod(search);
+  extraction.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  extraction.extract(clusters);
+  // Identities from the previous frame's nearest labelled point.
+  pcl::KdTreeFLANN<pcl::PointXYZ> previous_tree;
+  const bool have_previous = previous_cloud_ && !previous_cloud_->empty();
+  if (have_previous) previous_tree.setInputCloud(previous_cloud_);
+  std::vector<int> index(1);
+  std::vector<float> squared(1);
+  const float reach = static_cast<float>(options.max_motion_m);
+  for (const pcl::PointIndices& cluster : clusters) {
+    if (static_cast<int>(cluster.indices.size()) < options.min_cluster_points) {
+      *dropped += cluster.indices.size();
+      continue;
+    }
+    std::vector<int> inherited;
+    for (int k : cluster.indices) {
+      int from = 0;
+      if (have_previous && previous_tree.nearestKSearch((*cloud)[k], 1, index, squared) == 1 &&
+          squared[0] <= reach * reach) {
+        from = previous_label_[index[0]];
+      }
+      label[k] = from;
+      if (from > 0) inherited.push_back(k);
+    }
+    if (inherited.empty()) {
+      const int value = next_value_++;
+      for (int k : cluster.indices) label[k] = value;
+      continue;
+    }
+    // Points with no identity of their own take that of the nearest point of the cluster that has one.
+    Cloud::Ptr known_points(new Cloud);
+    for (int k : inherited) known_points->push_back((*cloud)[k]);
+    pcl::KdTreeFLANN<pcl::PointXYZ> within;
+    within.setInputCloud(known_points);
+    for (int k : cluster.indices) {
+      if (label[k] != 0) continue;
+      if (within.nearestKSearch((*cloud)[k], 1, index, squared) == 1) label[k] = label[inherited[index[0]]];
+    }
+  }
+  return label;
+}
+
+void InstanceLabeller::CheckRigidity(int f, const Cloud::Ptr& cloud, const std::vector<int>& label, const SegmentOptions& options,
+                   std::map<int, SegmentValue>* values) {
+  std::map<int, Cloud::Ptr> by_value;
+  previous_cloud_.reset(new Cloud);
+  previous_label_.clear();
+  for (size_t k = 0; k < cloud->size(); ++k) {
+    if (label[k] <= 0) continue;
+    auto& part = by_value[label[k]];
+    if (!part) part.reset(new Cloud);
+    part->push_back((*cloud)[k]);
+    previous_cloud_->push_back((*cloud)[k]);
+    previous_label_.push_back(label[k]);
+  }
+  for (auto& [value, part] : by_value) {
+    auto [it, inserted] = states_.emplace(value, InstanceState{});
+    InstanceState& state = it->second;
+    const Eigen::Vector3f centroid = Centroid(*part);
+    if (inserted) {
+      state.first = part;
+      state.first_frame = f;
+      state.last_check = f;
+      state.last_centroid = centroid;
+      SegmentValue& v = (*values)[value];
+      v.value = value;
+      v.label = "object";
+      v.first_frame = f;
+      continue;
+    }
+    if (f - state.last_check < options.rigid_check_stride) continue;
+    // Start from the last registration, moved by the centroid's shift since then.
+    Eigen::Matrix4f guess = state.first_from_current;
+    guess.block<3, 1>(0, 3) -= guess.block<3, 3>(0, 0) * (centroid - state.last_centroid);
+    state.first_from_current = guess;
+    state.overlap_sum += RigidOverlap(part, state.first, options.rigid_distance_m, &state.first_from_current);
+    ++state.checks;
+    state.last_check = f;
+    state.last_centroid = centroid;
+  }
+}
+
+void InstanceLabeller::Finish(const SegmentOptions& options, std::map<int, SegmentValue>* values) const {
+  for (const auto& [value, state] : states_) {
+    SegmentValue& v = (*values)[value];
+    v.rigid_overlap = state.checks == 0 ? 1 : state.overlap_sum / state.checks;
+    v.rigid = v.rigid_overlap >= options.min_rigid_overlap;
+  }
+}
+
+void LabelInstances(const SegmentInputs& inputs, const TablePlane& table, SegmentFrame* frame,
+                    InstanceLabeller* instances, std::map<int, SegmentValue>* values, SegmentSummary* summary) {
+  const Episode& episode = inputs.episode;
+  const SegmentOptions& options = inputs.options;
+  const int num_cameras = episode.num_cameras();
+  std::vector<PixelRef> refs;
+  VoxelCloud grid;
+  int64_t plane_voxels_dropped = 0;
+  for (int c = 0; c < num_cameras; ++c) {
+    const RigCamera& camera = episode.rig.cameras[c];
+    const int width = camera.intrinsics.width, height = camera.intrinsics.height;
+    const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[frame->f]);
+    const std::vector<uint16_t>& depth = frame->depths[c].data;
+    const cv::Mat& foreground = frame->foreground[c];
+    const LabelImage& mask = frame->masks[c];
+    for (int v = 0; v < height; ++v) {
+      for (int u = 0; u < width; ++u) {
+        const size_t i = static_cast<size_t>(v) * width + u;
+        if (!foreground.data[i] || mask.data[i] != 0) continue;
+        if (OnDepthEdge(depth, width, height, u, v)) continue;
+        Eigen::Vector3d p;
+        if (!PixelPoint(inputs.rays[c], world_from_camera, u, v, depth[i] * camera.depth_scale_m, &p)) continue;
+        if (table.Holds(p, options.plane_distance_m)) {
+          ++plane_voxels_dropped;
+          continue;
+        }
+        refs.push_back({c, static_cast<int>(i)});
+        grid.voxel_of_pixel.push_back(grid.Add(p, options.voxel_size_m));
+      }
+    }
+  }
+  summary->dropped_plane += plane_voxels_dropped;
+  const Cloud::Ptr cloud = grid.Centroids();
+  const std::vector<int> label = instances->Label(cloud, options, &summary->dropped_small_clusters);
+  // Pixels take their voxel's value.
+  for (size_t r = 0; r < refs.size(); ++r) {
+    frame->masks[refs[r].camera].data[refs[r].index] = static_cast<uint16_t>(label[grid.voxel_of_pixel[r]]);
+  }
+  instances->CheckRigidity(frame->f, cloud, label, options, values);
+}
+
+}  // namespace p4d::segment

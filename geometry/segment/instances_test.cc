@@ -1,0 +1,78 @@
+#include "geometry/segment/instances.h"
+
+#include <algorithm>
+#include <random>
+
+#include <gtest/gtest.h>
+
+namespace p4d::segment {
+namespace {
+
+// A 6 x 6 x 6 block of points 5 mm apart from `corner`.
+void AddBlock(const Eigen::Vector3f& corner, Cloud* cloud, int side = 6) {
+  for (int i = 0; i < side; ++i) {
+    for (int j = 0; j < side; ++j) {
+      for (int k = 0; k < side; ++k) {
+        const Eigen::Vector3f p = corner + 0.005f * Eigen::Vector3f(i, j, k);
+        cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+      }
+    }
+  }
+}
+
+TEST(RigidOverlap, AShiftedCopyOverlapsWhollyAnotherShapeDoesNot) {
+  // 300 seeded points in a 3 cm cube (no lattice, whose shifts by a spacing would align too), and a copy 2 mm away.
+  std::mt19937 random(5);
+  std::uniform_real_distribution<float> in_cube(0, 0.03f);
+  Cloud::Ptr first(new Cloud), current(new Cloud), other(new Cloud);
+  for (int i = 0; i < 300; ++i) {
+    const pcl::PointXYZ p(in_cube(random), in_cube(random), in_cube(random));
+    first->push_back(p);
+    current->push_back(pcl::PointXYZ(p.x + 0.002f, p.y, p.z));
+    other->push_back(pcl::PointXYZ(p.x, p.y, 0.1f * p.z));  // flattened
+  }
+  Eigen::Matrix4f first_from_current = Eigen::Matrix4f::Identity();
+  EXPECT_GT(RigidOverlap(current, first, 0.001, &first_from_current), 0.95);
+  EXPECT_NEAR(first_from_current(0, 3), -0.002, 2e-4);
+  Eigen::Matrix4f first_from_other = Eigen::Matrix4f::Identity();
+  EXPECT_LT(RigidOverlap(other, first, 0.001, &first_from_other), 0.5);
+}
+
+TEST(InstanceLabeller, ClustersBecomeInstancesThatKeepTheirIdentityAsTheyMove) {
+  SegmentOptions options;
+  InstanceLabeller labeller(3);  // values 1, 2 are known bodies
+  Cloud::Ptr frame0(new Cloud);
+  AddBlock(Eigen::Vector3f(0, 0, 0), frame0.get());
+  AddBlock(Eigen::Vector3f(0.2f, 0, 0), frame0.get());
+  AddBlock(Eigen::Vector3f(0, 0.2f, 0), frame0.get(), 2);  // 8 points: under min_cluster_points
+  int64_t dropped = 0;
+  const std::vector<int> label0 = labeller.Label(frame0, options, &dropped);
+  EXPECT_EQ(dropped, 8);
+  const int first = label0.front(), second = label0[216];  // the clusters' order is PCL's
+  EXPECT_EQ(std::min(first, second), 3);
+  EXPECT_EQ(std::max(first, second), 4);
+  EXPECT_EQ(label0.back(), 0);
+  std::map<int, SegmentValue> values;
+  labeller.CheckRigidity(0, frame0, label0, options, &values);
+  ASSERT_EQ(values.size(), 2u);
+  EXPECT_EQ(values[3].label, "object");
+  EXPECT_EQ(values[4].first_frame, 0);
+
+  // Frame 1: the blocks swap order in the cloud and move 1 cm; a new block appears.
+  Cloud::Ptr frame1(new Cloud);
+  AddBlock(Eigen::Vector3f(0.21f, 0, 0), frame1.get());
+  AddBlock(Eigen::Vector3f(0.01f, 0, 0), frame1.get());
+  AddBlock(Eigen::Vector3f(0, 0, 0.3f), frame1.get());
+  const std::vector<int> label1 = labeller.Label(frame1, options, &dropped);
+  EXPECT_EQ(label1.front(), second);
+  EXPECT_EQ(label1[216], first);
+  EXPECT_EQ(label1.back(), 5);
+  labeller.CheckRigidity(1, frame1, label1, options, &values);
+  labeller.Finish(options, &values);
+  EXPECT_EQ(values.size(), 3u);
+  EXPECT_TRUE(values[3].rigid);  // never checked (rigid_check_stride 5): overlap 1
+  EXPECT_EQ(values[3].rigid_overlap, 1);
+}
+
+}  // namespace
+}  // namespace p4d::segment
