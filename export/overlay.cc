@@ -133,11 +133,28 @@ cv::Scalar PaletteColour(const cv::Mat& palette, int level) {
   return cv::Scalar(colour[0], colour[1], colour[2]);
 }
 
-// Draws frame t's trails, dots (visible) and grey squares (hidden) of one camera; counts the drawn points inside
-// the image and the visible ones among them.
+// How the tracks are drawn: which of them (track indices), with which options and trail colours.
+struct TrackStyle {
+  const std::vector<int>& drawn;
+  const OverlayOptions& options;
+  const cv::Mat& palette;  // kPaletteLevels BGR colours, older to now
+};
+
+// One camera's frame being drawn: its image, and the drawn points inside it and visible among them.
+struct DrawnFrame {
+  cv::Mat image;
+  int inside_count = 0;
+  int visible_count = 0;
+};
+
+// Draws frame t's trails, dots (visible(t, track index)) and grey squares (hidden) of one camera into frame->image;
+// counts the drawn points inside the image and the visible ones among them.
 template <typename Visible>
-void DrawTracks(const CameraDrawing& d, int t, int shown, const std::vector<int>& drawn, const OverlayOptions& options,
-                const cv::Mat& palette, const Visible& visible, cv::Mat* image, int* inside_count, int* visible_count) {
+void DrawTracks(const CameraDrawing& d, int t, const TrackStyle& style, const Visible& visible, DrawnFrame* frame) {
+  const OverlayOptions& options = style.options;
+  const cv::Mat& palette = style.palette;
+  cv::Mat* image = &frame->image;
+  const int shown = static_cast<int>(style.drawn.size());
   const int radius = 1 + d.scale, half = 1 + d.scale;
   for (int i = 0; i < shown; ++i) {
     const Projection& now = d.Row(t, shown)[i];
@@ -151,9 +168,9 @@ void DrawTracks(const CameraDrawing& d, int t, int shown, const std::vector<int>
       cv::line(*image, a.pixel, b.pixel, PaletteColour(palette, level), d.scale, cv::LINE_AA);
     }
     if (!now.inside) continue;
-    ++*inside_count;
-    if (visible(t, drawn[i])) {
-      ++*visible_count;
+    ++frame->inside_count;
+    if (visible(t, style.drawn[i])) {
+      ++frame->visible_count;
       cv::circle(*image, now.pixel, radius, PaletteColour(palette, kPaletteLevels - 1), cv::FILLED, cv::LINE_AA);
     } else {
       cv::rectangle(*image, now.pixel - cv::Point2f(half, half), now.pixel + cv::Point2f(half, half), kHiddenGrey, 1);
@@ -271,6 +288,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   for (int v = 0; v < kPaletteLevels; ++v) ramp.at<uint8_t>(0, v) = static_cast<uint8_t>(v);
   cv::Mat palette;
   cv::applyColorMap(ramp, palette, cv::COLORMAP_PLASMA);
+  const TrackStyle style{drawn, options, palette};
   std::vector<std::unique_ptr<VideoOut>> videos(drawings.size());
   std::unique_ptr<VideoOut> all_video;
   for (CameraDrawing& d : drawings) {
@@ -286,20 +304,21 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
       const RigCamera& camera = episode.rig.cameras[d.camera];
       ProjectFrame(episode, tracks, camera, drawn, t, &d);
       ColorImage color = LoadFrameColor(episode, d.camera, t);
-      cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), bgr, image;
+      cv::Mat rgb(color.height, color.width, CV_8UC3, color.rgb.data()), bgr;
       cv::cvtColor(rgb, bgr, cv::COLOR_RGB2BGR);
-      cv::resize(bgr, image, cv::Size(camera.intrinsics.width * d.scale, camera.intrinsics.height * d.scale), 0, 0,
-                 d.scale > 1 ? cv::INTER_CUBIC : cv::INTER_LINEAR);
-      auto visible = [&](int frame, int n) {
+      DrawnFrame frame;
+      cv::resize(bgr, frame.image, cv::Size(camera.intrinsics.width * d.scale, camera.intrinsics.height * d.scale), 0,
+                 0, d.scale > 1 ? cv::INTER_CUBIC : cv::INTER_LINEAR);
+      cv::Mat& image = frame.image;
+      auto visible = [&](int frame_index, int n) {
         return d.camera_in_tracks >= 0
-                   ? tracks.visible_per_camera[(static_cast<size_t>(d.camera_in_tracks) * T + frame) * N + n] != 0
-                   : tracks.is_visible(frame, n);
+                   ? tracks.visible_per_camera[(static_cast<size_t>(d.camera_in_tracks) * T + frame_index) * N + n] != 0
+                   : tracks.is_visible(frame_index, n);
       };
-      int inside_count = 0, visible_count = 0;
-      DrawTracks(d, t, shown, drawn, options, palette, visible, &image, &inside_count, &visible_count);
+      DrawTracks(d, t, style, visible, &frame);
       if (options.legend) DrawLegend(options, palette, d.scale, &image);
-      d.visible_sum += inside_count > 0 ? static_cast<double>(visible_count) / inside_count : 0;
-      d.inside_sum += static_cast<double>(inside_count) / std::max(1, shown);
+      d.visible_sum += frame.inside_count > 0 ? static_cast<double>(frame.visible_count) / frame.inside_count : 0;
+      d.inside_sum += static_cast<double>(frame.inside_count) / std::max(1, shown);
       if (side_by_side) images.push_back(image);
       ProgressAdvance(progress);
       if (d.complete) continue;
