@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/random.h"
 #include "core/test_util.h"
+#include "geometry/frame_name.h"
 #include "geometry/image.h"
 #include "geometry/rig.h"
 
@@ -72,8 +73,7 @@ BoardEpisode LoadBoardSample(const DetectionOptions& options) {
     camera.width = rig_camera.intrinsics.width;
     camera.height = rig_camera.intrinsics.height;
     for (int f = 0; f < 61; ++f) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "%06d.png", f);
+      const std::string name = FrameFileName(f);
       const ColorImage image = LoadColorImage((folder / rig_camera.name / "rgb" / name).string());
       camera.views.push_back({f, DetectTarget(episode.input.target, image, options, &detector)});
     }

@@ -22,6 +22,7 @@ p4d_add_test(robomimic_episode_test SOURCES robomimic_episode_test.cc LIBS p4d_r
 # The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test
   SOURCES camera_test.cc depth_noise_test.cc rig_test.cc episode_test.cc masks_file_test.cc image_test.cc
+    frame_name_test.cc
   LIBS p4d_geometry p4d_synthetic)
 if(TARGET geometry_test)  # image_test.cc compares the JPEG decoder with OpenCV's
   target_include_directories(geometry_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -1,13 +1,13 @@
 #include "geometry/segment/mask_output.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cstdlib>
 
 #include <opencv2/imgproc.hpp>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "geometry/frame_name.h"
 #include "geometry/masks_file.h"
 
 namespace p4d::segment {
@@ -16,12 +16,8 @@ namespace {
 
 constexpr int kHoleReach = 3;  // FillDepthHoles: a hole has depth on both sides within this many pixels
 
-// The mask file of frame f: its frame number, six digits at least.
-std::string MaskName(const Episode& episode, int f) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "%06lld.png", static_cast<long long>(episode.frames[f]));
-  return name;
-}
+// The mask file of frame index f.
+std::string MaskName(const Episode& episode, int f) { return FrameFileName(episode.frames[f]); }
 
 }  // namespace
 

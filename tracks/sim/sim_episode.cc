@@ -13,6 +13,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
+#include "geometry/frame_name.h"
 #include "geometry/masks_file.h"
 #include "tracks/sim/sim_internal.h"
 
@@ -207,15 +208,14 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   ProgressStart(progress, "render", num_frames);
   for (int f = 0; f < num_frames; ++f) {
     model->SetState(states, state_of_frame[f]);
-    char stem[32];
-    std::snprintf(stem, sizeof(stem), "%06d", f);
+    const std::string stem = FrameFileName(f, "");
     bool rendered_frame = false;
     for (int k = 0; k < num_cameras; ++k) {
       poses[k].push_back(renderer.WorldFromCamera(cameras[k]));
       const fs::path camera_folder = fs::path(folder) / names[k];
-      const fs::path rgb_path = camera_folder / "rgb" / (std::string(stem) + "." + rgb_extension);
-      const fs::path depth_path = camera_folder / "depth" / (std::string(stem) + ".png");
-      const fs::path mask_path = camera_folder / "mask" / (std::string(stem) + ".png");
+      const fs::path rgb_path = camera_folder / "rgb" / (stem + "." + rgb_extension);
+      const fs::path depth_path = camera_folder / "depth" / (stem + ".png");
+      const fs::path mask_path = camera_folder / "mask" / (stem + ".png");
       if (fs::exists(rgb_path) && fs::exists(depth_path) && fs::exists(mask_path)) {
         // Kept from an interrupted run: its depth still counts in the summary, as if rendered now.
         const DepthImage kept = LoadDepthImage(depth_path.string());

@@ -8,6 +8,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/random.h"
+#include "geometry/frame_name.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -328,8 +329,7 @@ void WriteSyntheticEpisode(const SyntheticScene& scene, const std::string& folde
     const fs::path camera_folder = fs::path(folder) / rig.cameras[c].name;
     for (const char* kind : {"rgb", "depth", "mask"}) fs::create_directories(camera_folder / kind);
     for (int t = 0; t < scene.num_frames(); ++t) {
-      char name[32];
-      std::snprintf(name, sizeof(name), "%06d.png", t);
+      const std::string name = FrameFileName(t);
       // Resuming an interrupted run: images are written atomically, so an existing one is complete.
       if (fs::exists(camera_folder / "rgb" / name) && fs::exists(camera_folder / "depth" / name) &&
           fs::exists(camera_folder / "mask" / name)) {
