@@ -13,6 +13,7 @@
 #include "annotate/view_page.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_claim.h"
 #include "export/overlay.h"
 #include "export/ply.h"
 #include "export/view.h"
@@ -140,14 +141,12 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   for (const char* name : {"masks", "tracks.h5", "tracks.ply", "overlay", "view.html", "summary.json"}) {
     produced = produced || fs::exists(out / name);
   }
-  if (fs::exists(marker) && produced) {
-    if (ReadFileToString(marker.string()) != options.dump()) {
-      throw InputError(marker.string(), "options", "the options of this run (remove the folder or choose another)",
-                       "those of an earlier run");
-    }
-  } else {
-    WriteFileAtomically(marker.string(), options.dump());
+  const MarkerState marker_state = produced ? ReadMarker(marker.string(), options.dump()) : MarkerState::kAbsent;
+  if (marker_state == MarkerState::kOther) {
+    throw InputError(marker.string(), "options", "the options of this run (remove the folder or choose another)",
+                     "those of an earlier run");
   }
+  if (marker_state == MarkerState::kAbsent) WriteFileAtomically(marker.string(), options.dump());
 
   ProgressBar progress;
   nlohmann::json summary = {{"command", CommandLine()}, {"episode", args.episode}, {"options", options}};

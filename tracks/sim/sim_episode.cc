@@ -12,6 +12,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_claim.h"
 #include "core/random.h"
 #include "geometry/frame_name.h"
 #include "geometry/masks_file.h"
@@ -175,20 +176,8 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   for (int c : cameras) names.push_back(model->camera_name(c));
 
   fs::create_directories(folder);
-  const fs::path marker = fs::path(folder) / ".p4d_render";
-  const std::string fingerprint = Fingerprint(states, options, names);
-  // A run killed while writing the marker leaves only its temporary file: removed, the folder counts as empty.
-  RemoveStaleTemporaries(marker.string());
-  if (fs::exists(marker)) {
-    if (ReadFileToString(marker.string()) != fingerprint) {
-      throw InputError(folder + ": holds an episode rendered from other states or options (" + marker.string() +
-                       "); remove the folder or choose another");
-    }
-  } else if (!fs::is_empty(folder)) {
-    throw InputError(folder + ": not empty and not a rendered episode; choose an empty or new folder");
-  } else {
-    WriteFileAtomically(marker.string(), fingerprint);
-  }
+  ClaimFolder(folder, ".p4d_render", Fingerprint(states, options, names),
+              "an episode rendered from other states or options", "a rendered episode");
 
   SimEpisodeSummary summary;
   summary.num_frames = num_frames;
