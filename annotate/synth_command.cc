@@ -52,7 +52,8 @@ void RunSynth(const SynthArgs& args) {
   for (const RigCamera& camera : scene.rig().cameras) tracks.camera_names.push_back(camera.name);
   const size_t tn = static_cast<size_t>(tracks.num_frames) * tracks.num_points;
   for (size_t c = 0; c < tracks.camera_names.size(); ++c) {
-    for (size_t i = 0; i < tn; ++i) tracks.visible[i] |= tracks.visible_per_camera[c * tn + i];
+    const uint8_t* in_camera = tracks.camera_visibility(static_cast<int>(c));
+    for (size_t i = 0; i < tn; ++i) tracks.visible[i] |= in_camera[i];
   }
   for (int t = 0; t < tracks.num_frames; ++t) {
     tracks.frame_numbers.push_back(t);

@@ -311,9 +311,8 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
                  0, d.scale > 1 ? cv::INTER_CUBIC : cv::INTER_LINEAR);
       cv::Mat& image = frame.image;
       auto visible = [&](int frame_index, int n) {
-        return d.camera_in_tracks >= 0
-                   ? tracks.visible_per_camera[(static_cast<size_t>(d.camera_in_tracks) * T + frame_index) * N + n] != 0
-                   : tracks.is_visible(frame_index, n);
+        return d.camera_in_tracks >= 0 ? tracks.is_visible_in(d.camera_in_tracks, frame_index, n)
+                                       : tracks.is_visible(frame_index, n);
       };
       DrawTracks(d, t, style, visible, &frame);
       if (options.legend) DrawLegend(options, palette, d.scale, &image);

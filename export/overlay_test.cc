@@ -49,7 +49,7 @@ TEST(RunOverlay, WritesAVideoFramePerEpisodeFrameAndDrawsVisiblePoints) {
   const Eigen::Isometry3d camera_from_world = camera.WorldFromCamera(episode.frames[11]).inverse();
   int checked = 0, matching = 0;
   for (int n = 0; n < tracks.num_points; ++n) {
-    if (!tracks.visible_per_camera[(0 * tracks.num_frames + 11) * tracks.num_points + n]) continue;
+    if (!tracks.is_visible_in(0, 11, n)) continue;
     const Eigen::Vector2d pixel =
         (camera.intrinsics.Project(camera_from_world * tracks.point(11, n).cast<double>()).array() + 0.5) * 2 - 0.5;
     if (pixel.x() < kLegendWidthPx && pixel.y() < kLegendHeightPx) continue;  // under the legend

@@ -232,7 +232,7 @@ void WriteTapvidNpz(const Tracks& tracks, const RigCamera& camera, const std::ve
     for (size_t n = 0; n < N; ++n) {
       const Eigen::Vector3d p = camera_from_world[t] * tracks.point(t, n).cast<double>();
       for (int d = 0; d < 3; ++d) xyz[(t * N + n) * 3 + d] = p[d];
-      visibility[t * N + n] = camera_in_tracks >= 0 ? tracks.visible_per_camera[(camera_in_tracks * T + t) * N + n]
+      visibility[t * N + n] = camera_in_tracks >= 0 ? tracks.visible_in(camera_in_tracks, t, n)
                                                     : tracks.visible[t * N + n];
     }
   }

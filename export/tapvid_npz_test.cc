@@ -30,7 +30,7 @@ TEST(TapvidNpz, RoundTripsThroughTheCameraFrame) {
   for (int t = 0; t < tracks.num_frames; ++t) {
     for (int n = 0; n < tracks.num_points; ++n) {
       max_error = std::max(max_error, static_cast<double>((back.point(t, n) - tracks.point(t, n)).norm()));
-      const bool expected = tracks.visible_per_camera[(1 * tracks.num_frames + t) * tracks.num_points + n] != 0;
+      const bool expected = tracks.is_visible_in(1, t, n);
       ASSERT_EQ(back.is_visible(t, n), expected);
       visible_in_cam1 += expected;
     }

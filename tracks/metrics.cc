@@ -117,7 +117,7 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
     const size_t c = gt_index - ground_truth.camera_names.begin();
     const auto pred_index = std::find(prediction.camera_names.begin(), prediction.camera_names.end(), name);
     const uint8_t* pred_vis = pred_index != prediction.camera_names.end()
-                                  ? &prediction.visible_per_camera[(pred_index - prediction.camera_names.begin()) * pairs]
+                                  ? prediction.camera_visibility(static_cast<int>(pred_index - prediction.camera_names.begin()))
                                   : prediction.visible.data();
     std::vector<Eigen::Vector3d> gt(pairs), pred(pairs);
     std::vector<uint8_t> gt_visible(pairs), pred_visible(pred_vis, pred_vis + pairs);
@@ -128,7 +128,7 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
         const size_t i = static_cast<size_t>(t) * n_count + n;
         gt[i] = camera_from_world * ground_truth.point(t, n).cast<double>();
         pred[i] = camera_from_world * prediction.point(t, n).cast<double>();
-        gt_visible[i] = ground_truth.visible_per_camera[c * pairs + i];
+        gt_visible[i] = ground_truth.visible_in(c, t, n);
       }
     }
     double scale = 1;

@@ -133,7 +133,7 @@ StaticGroundTruthResult RunStaticGroundTruth(const StaticGroundTruthInput& input
           ++(observed < p.z() ? hidden.nearer : hidden.farther);
           continue;
         }
-        tracks.visible_per_camera[(static_cast<size_t>(c) * num_frames + t) * n + i] = 1;
+        tracks.visible_in(c, t, i) = 1;
         tracks.visible[static_cast<size_t>(t) * n + i] = 1;
         ++seen[c];
       }

@@ -107,7 +107,7 @@ Tracks SelectPoints(const Tracks& tracks, const std::vector<int>& indices) {
       out.point(t, i) = tracks.point(t, n);
       out.visible[static_cast<size_t>(t) * M + i] = tracks.visible[static_cast<size_t>(t) * N + n];
       for (size_t c = 0; c < C && !tracks.visible_per_camera.empty(); ++c) {
-        out.visible_per_camera[(c * T + t) * M + i] = tracks.visible_per_camera[(c * T + t) * N + n];
+        out.visible_in(c, t, i) = tracks.visible_in(c, t, n);
       }
     }
   }

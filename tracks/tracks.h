@@ -59,6 +59,13 @@ struct Tracks {
     return Eigen::Map<const Eigen::Vector3f>(&points[Index3(t, n)]);
   }
   bool is_visible(int t, int n) const { return visible[static_cast<size_t>(t) * num_points + n] != 0; }
+  // Per-camera visibility of point n at frame t in camera c (an index into camera_names); visible_per_camera
+  // must be present.
+  uint8_t& visible_in(int c, int t, int n) { return visible_per_camera[IndexCTN(c, t, n)]; }
+  uint8_t visible_in(int c, int t, int n) const { return visible_per_camera[IndexCTN(c, t, n)]; }
+  bool is_visible_in(int c, int t, int n) const { return visible_per_camera[IndexCTN(c, t, n)] != 0; }
+  // Camera c's [T, N] block of visible_per_camera.
+  const uint8_t* camera_visibility(int c) const { return &visible_per_camera[IndexCTN(c, 0, 0)]; }
 
   // Checks shapes and values: every array has the size its shape implies, points are finite, visibility is 0/1,
   // query frames in [0, T), labels known codes. Throws InputError("<where>: <dataset>: expected ..., found ...").
@@ -66,6 +73,9 @@ struct Tracks {
 
  private:
   size_t Index3(int t, int n) const { return 3 * (static_cast<size_t>(t) * num_points + n); }
+  size_t IndexCTN(int c, int t, int n) const {
+    return (static_cast<size_t>(c) * num_frames + t) * num_points + n;
+  }
 };
 
 // The tracks `indices` (in that order) of `tracks`, with every per-point array and the metadata.

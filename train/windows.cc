@@ -203,9 +203,7 @@ EpisodeWindows LoadEpisode(const WindowSource& source, const WindowOptions& opti
           inside = pixel.x() >= -0.5 && pixel.y() >= -0.5 && pixel.x() <= camera->intrinsics.width - 0.5 &&
                    pixel.y() <= camera->intrinsics.height - 0.5;
         }
-        bool seen = camera_in_tracks >= 0
-                        ? tracks.visible_per_camera[(static_cast<size_t>(camera_in_tracks) * T + t) * tracks.num_points + n] != 0
-                        : tracks.is_visible(t, n);
+        bool seen = camera_in_tracks >= 0 ? tracks.is_visible_in(camera_in_tracks, t, n) : tracks.is_visible(t, n);
         for (int d = 0; d < 2; ++d) out.points[(static_cast<size_t>(t) * Np + i) * 2 + d] = static_cast<float>(pixel[d] * scale);
         out.usable[static_cast<size_t>(t) * Np + i] = inside && (count_hidden || seen);
       }

@@ -66,8 +66,7 @@ TEST(SimEpisode, RenderedDepthLiftsOntoGroundTruthPoints) {
       const RgbdFrame frame = LoadFrame(episode, c, f);
       const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[f]);
       for (int i = 0; i < gt.tracks.num_points; ++i) {
-        const size_t cell = (static_cast<size_t>(c) * gt.tracks.num_frames + f) * gt.tracks.num_points + i;
-        if (!gt.tracks.visible_per_camera[cell]) continue;
+        if (!gt.tracks.is_visible_in(c, f, i)) continue;
         const Eigen::Vector3d point = gt.tracks.point(f, i).cast<double>();
         const Eigen::Vector3d in_camera = world_from_camera.inverse() * point;
         const double u = camera.intrinsics.fx * in_camera.x() / in_camera.z() + camera.intrinsics.cx;

@@ -439,7 +439,7 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
       const Eigen::Isometry3d world_from_camera = renderer->WorldFromCamera(c);
       poses[k].push_back(world_from_camera);
       const Eigen::Isometry3d camera_from_world = world_from_camera.inverse();
-      uint8_t* visible = &tracks.visible_per_camera[(static_cast<size_t>(k) * num_frames + f) * n];
+      uint8_t* visible = &tracks.visible_in(k, f, 0);
       for (int i = 0; i < n; ++i) {
         const Vec3 p = camera_from_world * Vec3(world[3 * i], world[3 * i + 1], world[3 * i + 2]);
         if (p.z() <= 0) continue;
@@ -474,7 +474,7 @@ SimTracksResult RunSimulateTracks(SimModel* model, const SimStateSequence& state
   for (int f = 0; f < num_frames; ++f) {
     for (int i = 0; i < n; ++i) {
       uint8_t any = 0;
-      for (int k = 0; k < num_cameras; ++k) any |= tracks.visible_per_camera[(static_cast<size_t>(k) * num_frames + f) * n + i];
+      for (int k = 0; k < num_cameras; ++k) any |= tracks.visible_in(k, f, i);
       tracks.visible[static_cast<size_t>(f) * n + i] = any;
       result.summary.visible_fraction += any;
       const double moved = (tracks.point(f, i) - tracks.point(options.sampling.sample_frame, i)).cast<double>().norm();

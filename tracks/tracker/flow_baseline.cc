@@ -57,9 +57,7 @@ Tracks RunFlowChainingBaseline(const Episode& episode, const Tracks& queries, Pr
       const Eigen::Vector2d pixel = camera.intrinsics.Project(p);
       const bool inside = pixel.x() >= 0 && pixel.y() >= 0 && pixel.x() <= camera.intrinsics.width - 1 &&
                           pixel.y() <= camera.intrinsics.height - 1;
-      const bool seen = in_queries >= 0
-                            ? queries.visible_per_camera[(static_cast<size_t>(in_queries) * T + t) * N + n] != 0
-                            : inside;
+      const bool seen = in_queries >= 0 ? queries.is_visible_in(in_queries, t, n) : inside;
       if (inside && seen) {
         camera_of[n] = c;
         query_pixel[n] = cv::Point2f(static_cast<float>(pixel.x()), static_cast<float>(pixel.y()));

@@ -65,10 +65,7 @@ std::vector<RegistrationView> FrameTracker::Cameras(const std::vector<View>& fra
   return r;
 }
 
-uint8_t& FrameTracker::Visible(int c, int t, int i) {
-  const int n = queries_.size();
-  return result_.tracks.visible_per_camera[c * static_cast<size_t>(num_frames_) * n + static_cast<size_t>(t) * n + i];
-}
+uint8_t& FrameTracker::Visible(int c, int t, int i) { return result_.tracks.visible_in(c, t, i); }
 
 Vec3 FrameTracker::NormalOf(int i) const {
   return part_of_[i] >= 0 ? Vec3(parts_[part_of_[i]].pose.linear() * query_normal_[i]) : query_normal_[i];

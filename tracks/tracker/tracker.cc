@@ -59,7 +59,8 @@ void SummariseTracks(const Tracks& tracks, TrackerSummary* summary) {
   summary->visible_fraction_per_camera.clear();
   for (size_t c = 0; c < tracks.camera_names.size(); ++c) {
     int64_t seen = 0;
-    for (size_t i = 0; i < pairs; ++i) seen += tracks.visible_per_camera[c * pairs + i];
+    const uint8_t* in_camera = tracks.camera_visibility(c);
+    for (size_t i = 0; i < pairs; ++i) seen += in_camera[i];
     summary->visible_fraction_per_camera.push_back(pairs > 0 ? static_cast<double>(seen) / pairs : 0);
   }
   int64_t visible = 0;
@@ -135,7 +136,7 @@ TrackerResult RunTrack(const TrackerInput& input, const TrackerOptions& options,
     const size_t cameras = merged.camera_names.size(), pairs = static_cast<size_t>(num_frames) * merged.num_points;
     for (size_t i = 0; i < pairs; ++i) {
       uint8_t any = 0;
-      for (size_t c = 0; c < cameras; ++c) any |= merged.visible_per_camera[c * pairs + i];
+      for (size_t c = 0; c < cameras; ++c) any |= merged.camera_visibility(static_cast<int>(c))[i];
       merged.visible[i] = any;
     }
     SummariseTracks(merged, &result.summary);
@@ -160,8 +161,8 @@ TrackerResult RunTrack(const TrackerInput& input, const TrackerOptions& options,
         merged.point(t, to) = tracks.point(t, j);
         uint8_t any = 0;
         for (size_t c = 0; c < cameras; ++c) {
-          const uint8_t seen = tracks.visible_per_camera[(c * num_frames + t) * tracks.num_points + j];
-          merged.visible_per_camera[(c * num_frames + t) * total + to] = seen;
+          const uint8_t seen = tracks.visible_in(c, t, j);
+          merged.visible_in(c, t, to) = seen;
           any |= seen;
         }
         merged.visible[static_cast<size_t>(t) * total + to] = any;
