@@ -1,6 +1,7 @@
-// Command-line flags and JSON of options structs, driven by their field lists (core/options.h): the flag of field
+// Command-line flags of options structs, driven by their field lists (core/options.h): the flag of field
 // `num_points` is `--num-points` (with a prefix, `--segment-num-points`), a bool that defaults to true is
-// `--no-<flag name>`, an enum takes its choices' names; JSON keys are the field names, enums their choices' names.
+// `--no-<flag name>`, an enum takes its choices' names. Their JSON (keys the field names, enums their choices'
+// names): core/options_json.h.
 #pragma once
 
 #include <map>
@@ -11,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/options.h"
+#include "core/options_json.h"
 
 namespace p4d::cli {
 
@@ -71,19 +73,6 @@ struct FlagAdder {
   }
 };
 
-struct JsonWriter {
-  nlohmann::json* json;
-
-  template <typename T>
-  void operator()(const Field<T>& field) const {
-    (*json)[field.name] = *field.value;
-  }
-  template <typename E>
-  void operator()(const EnumField<E>& field) const {
-    (*json)[field.name] = ChoiceName(field.choices, *field.value);
-  }
-};
-
 }  // namespace internal
 
 // Adds one flag per field of `options` to `sub` (see the file comment).
@@ -92,12 +81,7 @@ void AddOptionFlags(CLI::App* sub, Options* options, const std::string& prefix =
   options->VisitFields(internal::FlagAdder{sub, prefix});
 }
 
-// {field name: value} of every field.
-template <typename Options>
-nlohmann::json OptionsJson(const Options& options) {
-  nlohmann::json json = nlohmann::json::object();
-  VisitFields(options, internal::JsonWriter{&json});
-  return json;
-}
+// {field name: value} of every field: core/options_json.h.
+using p4d::OptionsJson;
 
 }  // namespace p4d::cli

@@ -1,4 +1,5 @@
 #include "core/options.h"
+#include "core/options_json.h"
 
 #include <gtest/gtest.h>
 
@@ -53,6 +54,18 @@ TEST(Options, CheckFieldsNamesTheStructTheFieldAndTheRule) {
 TEST(Options, EnumsWriteTheirChoicesNames) {
   const std::vector<Choice<Mode>> choices = {{"a", Mode::kA}, {"b", Mode::kB}};
   EXPECT_STREQ(ChoiceName(choices, Mode::kB), "b");
+}
+
+TEST(OptionsJson, WritesEveryFieldEnumsByNameAndPrefixesAClash) {
+  TestOptions options;
+  options.mode = Mode::kB;
+  const nlohmann::json json = OptionsJson(options);
+  EXPECT_EQ(json, nlohmann::json({{"count", 3}, {"share", 0.5}, {"frames", {0, 4}}, {"mode", "b"}, {"on", true}}));
+  nlohmann::json both = {{"count", 7}};
+  AddOptionsJson(options, &both, "other_");
+  EXPECT_EQ(both["count"], 7);
+  EXPECT_EQ(both["other_count"], 3);
+  EXPECT_EQ(both["mode"], "b");
 }
 
 }  // namespace

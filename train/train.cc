@@ -16,6 +16,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/options_json.h"
 #include "core/random.h"
 #include "train/policy_internal.h"
 #include "train/train_internal.h"
@@ -34,29 +35,12 @@ namespace {
 
 constexpr const char* kWindowKeyPrefix = "window_";
 
-// Writes each field as {name: value}, enums as their choice's name, as annotate/option_flags.h's OptionsJson (which
-// belongs to the CLI); a name already in the object gets `clash_prefix`.
-struct FieldJsonWriter {
-  nlohmann::json* json;
-  std::string clash_prefix;
-
-  std::string Key(const char* name) const { return json->contains(name) ? clash_prefix + name : name; }
-  template <typename T>
-  void operator()(const Field<T>& field) const {
-    (*json)[Key(field.name)] = *field.value;
-  }
-  template <typename E>
-  void operator()(const EnumField<E>& field) const {
-    (*json)[Key(field.name)] = ChoiceName(field.choices, *field.value);
-  }
-};
-
 }  // namespace
 
 void to_json(nlohmann::json& json, const TrainOptions& options) {
   json = nlohmann::json::object();
-  VisitFields(options, FieldJsonWriter{&json, ""});
-  VisitFields(options.windows, FieldJsonWriter{&json, kWindowKeyPrefix});
+  AddOptionsJson(options, &json);
+  AddOptionsJson(options.windows, &json, kWindowKeyPrefix);
 }
 
 namespace {
