@@ -70,9 +70,9 @@ Tracks ReadGroundTruth(const EvalArgs& args, Rig* rig, std::string* rig_path) {
 }
 
 nlohmann::json ToJson(const TrackMetrics& m) {
-  return {{"occlusion_accuracy", m.occlusion_accuracy}, {"pts_within", m.pts_within}, {"jaccard", m.jaccard},
-          {"average_pts_within", m.average_pts_within}, {"average_jaccard", m.average_jaccard},
-          {"scale", m.scale}, {"pairs", m.pairs}, {"gt_visible", m.gt_visible}, {"pred_visible", m.pred_visible}};
+  nlohmann::json json = nlohmann::json::object();
+  TrackMetrics::VisitFields([&](const char* name, auto member, TrackMetrics::Combine) { json[name] = m.*member; });
+  return json;
 }
 
 void RunEvalCommand(const EvalArgs& args) {

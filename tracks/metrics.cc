@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 #include "core/error.h"
 
@@ -62,6 +63,27 @@ namespace {
 EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig,
                             const EvalOptions& options);
 }  // namespace
+
+TrackMetrics CameraMean(const std::vector<TrackMetrics>& per_camera) {
+  TrackMetrics mean;
+  if (per_camera.empty()) return mean;
+  const double k = 1.0 / per_camera.size();
+  TrackMetrics::VisitFields([&](const char*, auto member, TrackMetrics::Combine combine) {
+    for (const TrackMetrics& m : per_camera) {
+      auto& into = mean.*member;
+      const auto& value = m.*member;
+      if constexpr (std::is_same_v<std::decay_t<decltype(value)>, double>) {
+        if (combine == TrackMetrics::Combine::kMean) into += k * value;
+      } else if constexpr (std::is_same_v<std::decay_t<decltype(value)>, int64_t>) {
+        if (combine == TrackMetrics::Combine::kSum) into += value;
+      } else {  // per threshold
+        if (combine != TrackMetrics::Combine::kMean) continue;
+        for (size_t j = 0; j < value.size(); ++j) into[j] += k * value[j];
+      }
+    }
+  });
+  return mean;
+}
 
 EvalResult RunEval(const Tracks& ground_truth, const Tracks& prediction, const Rig& rig, const EvalOptions& options) {
   options.Check();
@@ -147,22 +169,7 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
     result.per_camera.push_back(Score(gt, pred, gt_visible, pred_visible, kTapVidThresholdsPx,
                                       [&](size_t i) { return gt[i].z() / f256; }, scale));
   }
-  if (!result.per_camera.empty()) {
-    TrackMetrics& mean = result.camera_mean;
-    const double k = 1.0 / result.per_camera.size();
-    for (const TrackMetrics& m : result.per_camera) {
-      mean.occlusion_accuracy += k * m.occlusion_accuracy;
-      mean.average_pts_within += k * m.average_pts_within;
-      mean.average_jaccard += k * m.average_jaccard;
-      for (int j = 0; j < 5; ++j) {
-        mean.pts_within[j] += k * m.pts_within[j];
-        mean.jaccard[j] += k * m.jaccard[j];
-      }
-      mean.pairs += m.pairs;
-      mean.gt_visible += m.gt_visible;
-      mean.pred_visible += m.pred_visible;
-    }
-  }
+  result.camera_mean = CameraMean(result.per_camera);
   std::vector<Eigen::Vector3d> gt(pairs), pred(pairs);
   for (size_t i = 0; i < pairs; ++i) {
     gt[i] = Eigen::Map<const Eigen::Vector3f>(&ground_truth.points[3 * i]).cast<double>();

@@ -79,7 +79,28 @@ struct TrackMetrics {
   int64_t pairs = 0;                   // (point, frame) pairs scored
   int64_t gt_visible = 0;
   int64_t pred_visible = 0;
+
+  // How the camera mean combines a field over the cameras: the mean (of a number, or per threshold), the sum (of a
+  // count), or not at all (the mean keeps the default).
+  enum class Combine { kMean, kSum, kNone };
+  // The fields with their names (the eval JSON's keys) and how the camera mean combines them: visit(name, member
+  // pointer, Combine) for each, in the JSON's order.
+  template <typename Visit>
+  static void VisitFields(Visit&& visit) {
+    visit("occlusion_accuracy", &TrackMetrics::occlusion_accuracy, Combine::kMean);
+    visit("pts_within", &TrackMetrics::pts_within, Combine::kMean);
+    visit("jaccard", &TrackMetrics::jaccard, Combine::kMean);
+    visit("average_pts_within", &TrackMetrics::average_pts_within, Combine::kMean);
+    visit("average_jaccard", &TrackMetrics::average_jaccard, Combine::kMean);
+    visit("scale", &TrackMetrics::scale, Combine::kNone);
+    visit("pairs", &TrackMetrics::pairs, Combine::kSum);
+    visit("gt_visible", &TrackMetrics::gt_visible, Combine::kSum);
+    visit("pred_visible", &TrackMetrics::pred_visible, Combine::kSum);
+  }
 };
+
+// The mean of per-camera metrics: each field as TrackMetrics::VisitFields says (an empty list: all defaults).
+TrackMetrics CameraMean(const std::vector<TrackMetrics>& per_camera);
 
 struct EvalResult {
   std::vector<std::string> cameras;

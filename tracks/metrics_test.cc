@@ -81,5 +81,33 @@ TEST(RunEval, MismatchedTracksAreInputErrors) {
   EXPECT_INPUT_ERROR(RunEval(gt, gt, OneCamera(), options), "EvalOptions.short_side_px = 0 (must be > 0)");
 }
 
+TEST(CameraMean, AveragesTheScoresAddsTheCountsAndKeepsTheScale) {
+  TrackMetrics a, b;
+  a.occlusion_accuracy = 0.5;
+  b.occlusion_accuracy = 1;
+  a.jaccard = {0.1, 0.2, 0.3, 0.4, 0.5};
+  b.jaccard = {0.3, 0.4, 0.5, 0.6, 0.7};
+  a.average_jaccard = 0.2;
+  b.average_jaccard = 0.4;
+  a.scale = 2;
+  b.scale = 3;
+  a.pairs = 10;
+  b.pairs = 30;
+  a.gt_visible = 4;
+  b.gt_visible = 5;
+  const TrackMetrics mean = CameraMean({a, b});
+  EXPECT_DOUBLE_EQ(mean.occlusion_accuracy, 0.75);
+  EXPECT_DOUBLE_EQ(mean.jaccard[0], 0.2);
+  EXPECT_DOUBLE_EQ(mean.jaccard[4], 0.6);
+  EXPECT_DOUBLE_EQ(mean.average_jaccard, 0.30000000000000004);  // 0.5 x 0.2 + 0.5 x 0.4
+  EXPECT_EQ(mean.scale, 1);
+  EXPECT_EQ(mean.pairs, 40);
+  EXPECT_EQ(mean.gt_visible, 9);
+  EXPECT_EQ(CameraMean({}).pairs, 0);
+  int fields = 0;
+  TrackMetrics::VisitFields([&](const char*, auto, TrackMetrics::Combine) { ++fields; });
+  EXPECT_EQ(fields, 9);  // every member of TrackMetrics
+}
+
 }  // namespace
 }  // namespace p4d
