@@ -18,15 +18,8 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path TempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("p4d_core_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(AtomicFile, CommitRenamesTemporaryToFinal) {
-  const fs::path dir = TempDir("commit");
+  const fs::path dir = testing::TempDir();
   const std::string path = (dir / "out.txt").string();
   {
     AtomicFile file(path);
@@ -39,7 +32,7 @@ TEST(AtomicFile, CommitRenamesTemporaryToFinal) {
 }
 
 TEST(AtomicFile, LeavesNothingWhenNotCommitted) {
-  const fs::path dir = TempDir("abort");
+  const fs::path dir = testing::TempDir();
   const std::string path = (dir / "out.txt").string();
   try {
     AtomicFile file(path);
@@ -51,7 +44,7 @@ TEST(AtomicFile, LeavesNothingWhenNotCommitted) {
 }
 
 TEST(AtomicFile, KeepsOldOutputUntilCommit) {
-  const fs::path dir = TempDir("keep");
+  const fs::path dir = testing::TempDir();
   const std::string path = (dir / "out.txt").string();
   WriteFileAtomically(path, "old");
   {
@@ -77,7 +70,7 @@ pid_t DeadPid() {
 }
 
 TEST(AtomicFile, RemovesTemporariesOfDeadProcessesOnly) {
-  const fs::path dir = TempDir("stale");
+  const fs::path dir = testing::TempDir();
   const std::string path = (dir / "tracks.h5").string();
   const std::string prefix = TemporaryPrefix(path);
   const fs::path dead = dir / (prefix + std::to_string(DeadPid()));
@@ -92,7 +85,7 @@ TEST(AtomicFile, RemovesTemporariesOfDeadProcessesOnly) {
 }
 
 TEST(AtomicFile, TemporaryNameOfALongNameFitsNameMax) {
-  const fs::path dir = TempDir("long");
+  const fs::path dir = testing::TempDir();
   const std::string name(250, 'b');
   AtomicFile file((dir / name).string());
   EXPECT_LE(fs::path(file.temp_path()).filename().string().size(), 255u);
@@ -114,7 +107,7 @@ std::vector<std::string> Names(const fs::path& dir) {
 }
 
 TEST(OutputRun, FailedRunRemovesWhatItCreatedAndPutsBackWhatItReplaced) {
-  const fs::path dir = TempDir("run_failed");
+  const fs::path dir = testing::TempDir();
   WriteFileAtomically((dir / "old.txt").string(), "old");
   WriteFileAtomically((dir / "kept.txt").string(), "kept");
   try {
@@ -136,7 +129,7 @@ TEST(OutputRun, FailedRunRemovesWhatItCreatedAndPutsBackWhatItReplaced) {
 }
 
 TEST(OutputRun, KeptRunKeepsItsOutputsAndNoCopies) {
-  const fs::path dir = TempDir("run_kept");
+  const fs::path dir = testing::TempDir();
   WriteFileAtomically((dir / "old.txt").string(), "old");
   {
     OutputRun run;
@@ -152,7 +145,7 @@ TEST(OutputRun, KeptRunKeepsItsOutputsAndNoCopies) {
 }
 
 TEST(OutputRun, FailedRunRemovesCommittedFolders) {
-  const fs::path dir = TempDir("run_folder");
+  const fs::path dir = testing::TempDir();
   try {
     OutputRun run;
     fs::create_directories(dir / "staging");

@@ -1,7 +1,5 @@
 #include "core/folder_claim.h"
 
-#include <unistd.h>
-
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -14,19 +12,12 @@ namespace p4d {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path ClaimDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("p4d_claim_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 void Claim(const fs::path& folder, const std::string& fingerprint) {
   ClaimFolder(folder.string(), ".p4d_test", fingerprint, "a test of other options", "a test folder");
 }
 
 TEST(ClaimFolder, AnEmptyFolderGetsTheMarkerTheSameFingerprintResumes) {
-  const fs::path dir = ClaimDir("resume");
+  const fs::path dir = testing::TempDir();
   Claim(dir, "options 1\n");
   EXPECT_EQ(ReadFileToString((dir / ".p4d_test").string()), "options 1\n");
   EXPECT_EQ(ReadMarker((dir / ".p4d_test").string(), "options 1\n"), MarkerState::kSame);
@@ -36,7 +27,7 @@ TEST(ClaimFolder, AnEmptyFolderGetsTheMarkerTheSameFingerprintResumes) {
 }
 
 TEST(ClaimFolder, AnotherFingerprintIsRefused) {
-  const fs::path dir = ClaimDir("other");
+  const fs::path dir = testing::TempDir();
   Claim(dir, "options 1\n");
   EXPECT_EQ(ReadMarker((dir / ".p4d_test").string(), "options 2\n"), MarkerState::kOther);
   EXPECT_INPUT_ERROR(Claim(dir, "options 2\n"), ": holds a test of other options (" + (dir / ".p4d_test").string() +
@@ -45,7 +36,7 @@ TEST(ClaimFolder, AnotherFingerprintIsRefused) {
 }
 
 TEST(ClaimFolder, FilesWithoutAMarkerAreRefused) {
-  const fs::path dir = ClaimDir("foreign");
+  const fs::path dir = testing::TempDir();
   testing::WriteText(dir / "notes.txt", "not ours");
   EXPECT_EQ(ReadMarker((dir / ".p4d_test").string(), "x"), MarkerState::kAbsent);
   EXPECT_INPUT_ERROR(Claim(dir, "options 1\n"), ": not empty and not a test folder; choose an empty or new folder");

@@ -2,6 +2,7 @@
 
 #include "core/error.h"
 #include "core/test_util.h"
+#include "geometry/test_camera.h"
 #include "tracks/metrics.h"
 
 namespace p4d {
@@ -12,10 +13,7 @@ namespace {
 Rig OneCamera() {
   RigCamera camera;
   camera.name = "cam";
-  camera.intrinsics.width = 256;
-  camera.intrinsics.height = 256;
-  camera.intrinsics.fx = camera.intrinsics.fy = 256;
-  camera.intrinsics.cx = camera.intrinsics.cy = 127.5;
+  camera.intrinsics = testing::CentredPinhole(256, 256, 256);
   camera.static_world_from_camera = Eigen::Isometry3d::Identity();
   Rig rig;
   rig.cameras.push_back(camera);

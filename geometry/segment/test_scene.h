@@ -10,18 +10,11 @@
 #include "geometry/camera.h"
 #include "geometry/episode.h"
 #include "geometry/image.h"
+#include "geometry/test_camera.h"
 
 namespace p4d::segment::fixture {
 
-inline CameraIntrinsics SmallIntrinsics() {
-  CameraIntrinsics k;
-  k.width = 32;
-  k.height = 24;
-  k.fx = k.fy = 40;
-  k.cx = 15.5;
-  k.cy = 11.5;
-  return k;
-}
+inline CameraIntrinsics SmallIntrinsics() { return ::p4d::testing::CentredPinhole(32, 24, 40); }
 
 // One fixed camera "cam0" at the world origin looking along +z (depth in millimetres), frames 0..num_frames-1;
 // no files: the steps under test take their depth images from the caller.

@@ -5,19 +5,12 @@
 #include <functional>
 
 #include "geometry/camera.h"
+#include "geometry/test_camera.h"
 #include "tracks/tracker/view.h"
 
 namespace p4d::tracker::testing {
 
-inline CameraIntrinsics TestIntrinsics() {
-  CameraIntrinsics k;
-  k.width = 64;
-  k.height = 48;
-  k.fx = k.fy = 100;
-  k.cx = 31.5;
-  k.cy = 23.5;
-  return k;
-}
+inline CameraIntrinsics TestIntrinsics() { return ::p4d::testing::CentredPinhole(64, 48, 100); }
 
 // A view whose depth at pixel (u, v) is depth_m(x, y) on the pixel centre's ray (x, y: the ray's unit-z
 // coordinates), quantised to 0.1 mm; 0 where depth_m returns <= 0. Mask all `mask_value` (none when < 0).
