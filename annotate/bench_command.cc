@@ -13,7 +13,7 @@
 #include "annotate/option_flags.h"
 #include "core/error.h"
 #include "geometry/lift/lift.h"
-#include "tracks/sim/synthetic_scene.h"
+#include "geometry/synthetic/synthetic_scene.h"
 #include "calib/calibrate.h"
 #include "calib/detect.h"
 #include "calib/target.h"

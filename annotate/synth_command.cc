@@ -9,7 +9,7 @@
 #include "annotate/option_flags.h"
 #include "core/atomic_file.h"
 #include "core/error.h"
-#include "tracks/sim/synthetic_scene.h"
+#include "geometry/synthetic/synthetic_scene.h"
 #include "tracks/tracks_io.h"
 
 namespace p4d::cli {

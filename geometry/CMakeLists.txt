@@ -19,7 +19,7 @@ add_library(p4d_robomimic robomimic_episode.cc)
 target_link_libraries(p4d_robomimic PUBLIC p4d_geometry PRIVATE p4d_warnings p4d_hdf5 nlohmann_json::nlohmann_json)
 p4d_add_test(robomimic_episode_test SOURCES robomimic_episode_test.cc LIBS p4d_robomimic p4d_hdf5)
 
-# The analytic scene (tracks/sim/synthetic_scene.h) is the test fixture of episodes.
+# The analytic scene (geometry/synthetic/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test
   SOURCES camera_test.cc depth_noise_test.cc rig_test.cc episode_test.cc masks_file_test.cc image_test.cc
     frame_name_test.cc
@@ -32,3 +32,4 @@ endif()
 add_subdirectory(lift)
 add_subdirectory(rosbag)
 add_subdirectory(segment)
+add_subdirectory(synthetic)

@@ -7,7 +7,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/test_util.h"
-#include "tracks/sim/synthetic_scene.h"
+#include "geometry/synthetic/synthetic_scene.h"
 
 namespace p4d {
 namespace {

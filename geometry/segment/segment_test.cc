@@ -10,7 +10,7 @@
 #include "core/test_util.h"
 #include "geometry/camera.h"
 #include "geometry/rig.h"
-#include "tracks/sim/synthetic_scene.h"
+#include "geometry/synthetic/synthetic_scene.h"
 
 namespace p4d {
 namespace {

@@ -15,12 +15,4 @@ target_link_libraries(p4d_sim
   PRIVATE p4d_warnings p4d_hdf5 mujoco::mujoco OpenGL::EGL tinyxml2::tinyxml2 ${OpenCV_LIBS})
 target_include_directories(p4d_sim SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-# The analytic ray-cast scene with exact answers (`p4d synth`, tests, benchmarks): geometry only.
-add_library(p4d_synthetic
-  synthetic_scene.cc
-)
-target_link_libraries(p4d_synthetic
-  PUBLIC p4d_geometry
-  PRIVATE p4d_warnings)
-
 p4d_add_test(sim_test SOURCES sim_model_test.cc sim_script_test.cc sim_episode_test.cc sim_task_test.cc LIBS p4d_sim p4d_hdf5)

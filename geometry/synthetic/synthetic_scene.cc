@@ -1,4 +1,4 @@
-#include "tracks/sim/synthetic_scene.h"
+#include "geometry/synthetic/synthetic_scene.h"
 
 #include <cmath>
 #include <filesystem>
