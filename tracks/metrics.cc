@@ -138,9 +138,9 @@ EvalResult RunEvalAllPoints(const Tracks& ground_truth, const Tracks& prediction
     if (camera == nullptr) throw InputError("rig", "cameras", "a camera '" + name + "'", "none");
     const size_t c = gt_index - ground_truth.camera_names.begin();
     const auto pred_index = std::find(prediction.camera_names.begin(), prediction.camera_names.end(), name);
-    const uint8_t* pred_vis = pred_index != prediction.camera_names.end()
-                                  ? prediction.camera_visibility(static_cast<int>(pred_index - prediction.camera_names.begin()))
-                                  : prediction.visible.data();
+    const int pred_camera = static_cast<int>(pred_index - prediction.camera_names.begin());
+    const uint8_t* pred_vis = pred_index != prediction.camera_names.end() ? prediction.camera_visibility(pred_camera)
+                                                                          : prediction.visible.data();
     std::vector<Eigen::Vector3d> gt(pairs), pred(pairs);
     std::vector<uint8_t> gt_visible(pairs), pred_visible(pred_vis, pred_vis + pairs);
     for (int t = 0; t < t_count; ++t) {

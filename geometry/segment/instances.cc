@@ -105,8 +105,8 @@ std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentO
   return label;
 }
 
-void InstanceLabeller::CheckRigidity(int f, const Cloud::Ptr& cloud, const std::vector<int>& label, const SegmentOptions& options,
-                   std::map<int, SegmentValue>* values) {
+void InstanceLabeller::CheckRigidity(int f, const Cloud::Ptr& cloud, const std::vector<int>& label,
+                                     const SegmentOptions& options, std::map<int, SegmentValue>* values) {
   std::map<int, Cloud::Ptr> by_value;
   previous_cloud_.reset(new Cloud);
   previous_label_.clear();

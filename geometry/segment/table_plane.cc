@@ -14,7 +14,8 @@ constexpr int kRansacIterations = 1000;
 
 }  // namespace
 
-TablePlane FitTablePlane(const Cloud::Ptr& cloud, const SegmentOptions& options, const Eigen::Vector3d& camera_centroid) {
+TablePlane FitTablePlane(const Cloud::Ptr& cloud, const SegmentOptions& options,
+                         const Eigen::Vector3d& camera_centroid) {
   TablePlane table;
   if (cloud->size() < kMinPlaneCloudPoints) return table;
   pcl::SACSegmentation<pcl::PointXYZ> sac;

@@ -23,6 +23,7 @@ struct TablePlane {
 // The dominant plane of `cloud` (RANSAC with inlier distance plane_distance_m), oriented so that camera_centroid
 // is on its positive side; found when the cloud has at least 100 points and the plane holds at
 // least min_plane_fraction of them.
-TablePlane FitTablePlane(const Cloud::Ptr& cloud, const SegmentOptions& options, const Eigen::Vector3d& camera_centroid);
+TablePlane FitTablePlane(const Cloud::Ptr& cloud, const SegmentOptions& options,
+                         const Eigen::Vector3d& camera_centroid);
 
 }  // namespace p4d::segment
