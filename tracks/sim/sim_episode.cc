@@ -12,7 +12,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_claim.h"
 #include "core/random.h"
+#include "geometry/frame_name.h"
 #include "geometry/masks_file.h"
 #include "tracks/sim/sim_internal.h"
 
@@ -174,20 +176,8 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   for (int c : cameras) names.push_back(model->camera_name(c));
 
   fs::create_directories(folder);
-  const fs::path marker = fs::path(folder) / ".p4d_render";
-  const std::string fingerprint = Fingerprint(states, options, names);
-  // A run killed while writing the marker leaves only its temporary file: removed, the folder counts as empty.
-  RemoveStaleTemporaries(marker.string());
-  if (fs::exists(marker)) {
-    if (ReadFileToString(marker.string()) != fingerprint) {
-      throw InputError(folder + ": holds an episode rendered from other states or options (" + marker.string() +
-                       "); remove the folder or choose another");
-    }
-  } else if (!fs::is_empty(folder)) {
-    throw InputError(folder + ": not empty and not a rendered episode; choose an empty or new folder");
-  } else {
-    WriteFileAtomically(marker.string(), fingerprint);
-  }
+  ClaimFolder(folder, ".p4d_render", Fingerprint(states, options, names),
+              "an episode rendered from other states or options", "a rendered episode");
 
   SimEpisodeSummary summary;
   summary.num_frames = num_frames;
@@ -207,15 +197,14 @@ SimEpisodeSummary RunSimulateRender(SimModel* model, const SimStateSequence& sta
   ProgressStart(progress, "render", num_frames);
   for (int f = 0; f < num_frames; ++f) {
     model->SetState(states, state_of_frame[f]);
-    char stem[32];
-    std::snprintf(stem, sizeof(stem), "%06d", f);
+    const std::string stem = FrameFileName(f, "");
     bool rendered_frame = false;
     for (int k = 0; k < num_cameras; ++k) {
       poses[k].push_back(renderer.WorldFromCamera(cameras[k]));
       const fs::path camera_folder = fs::path(folder) / names[k];
-      const fs::path rgb_path = camera_folder / "rgb" / (std::string(stem) + "." + rgb_extension);
-      const fs::path depth_path = camera_folder / "depth" / (std::string(stem) + ".png");
-      const fs::path mask_path = camera_folder / "mask" / (std::string(stem) + ".png");
+      const fs::path rgb_path = camera_folder / "rgb" / (stem + "." + rgb_extension);
+      const fs::path depth_path = camera_folder / "depth" / (stem + ".png");
+      const fs::path mask_path = camera_folder / "mask" / (stem + ".png");
       if (fs::exists(rgb_path) && fs::exists(depth_path) && fs::exists(mask_path)) {
         // Kept from an interrupted run: its depth still counts in the summary, as if rendered now.
         const DepthImage kept = LoadDepthImage(depth_path.string());
