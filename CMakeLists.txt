@@ -49,6 +49,8 @@ pkg_check_modules(APRILTAG REQUIRED IMPORTED_TARGET apriltag>=3.3)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 # H.264 overlay videos with a chosen x264 preset (OpenCV's VideoWriter cannot set one): FFmpeg's own libraries.
 pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavcodec libavformat libavutil)
+# ROS 2 recordings (geometry/rosbag2/): MCAP chunks in zstd or lz4, CRC32 (zlib), sqlite3 .db3 files.
+pkg_check_modules(ROSBAG2_LIBS REQUIRED IMPORTED_TARGET libzstd liblz4 zlib sqlite3)
 find_package(HDF5 1.10 REQUIRED COMPONENTS C CXX)
 find_package(mujoco 2.2.2 REQUIRED)
 # Headless OpenGL for MuJoCo's renderer (Mesa's EGL) and an XML parser for re-rooting MJCF asset paths.

@@ -29,5 +29,6 @@ if(TARGET geometry_test)  # image_test.cc compares the JPEG decoder with OpenCV'
 endif()
 
 add_subdirectory(lift)
+add_subdirectory(rosbag2)
 add_subdirectory(rosbag)
 add_subdirectory(segment)
