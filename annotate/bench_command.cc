@@ -560,13 +560,15 @@ void RunBenchImport(const BenchArgs& args) {
       fs::temp_directory_path() / fmt::format("p4d_bench_import_{}", static_cast<long long>(getpid()));
   fs::remove_all(root);
   fs::create_directories(root);
-  const std::string bag = (root / "kinect.bag").string();
+  const std::string bag = (root / "kinect.bag").string(), mcap = (root / "kinect.mcap").string();
   WriteRawRgbdBag(episode, 0, frames, bag);
+  WriteRawRgbdMcap(episode, 0, frames, mcap, "");  // the same frames as ROS 2 records them (uncompressed chunks)
   RosbagImportOptions fast, smallest;
   smallest.png.png_compression = kPngCompressionSmallest;
-  const auto import = [&](const RosbagImportOptions& options, const std::string& out) {
+  const auto import = [&](const RosbagImportOptions& options, const std::string& out,
+                          const std::string& recording = "") {
     RosbagImportInput input;
-    input.bags = {bag};
+    input.bags = {recording.empty() ? bag : recording};
     input.output = out;
     const auto t0 = Clock::now();
     const RosbagImportSummary summary = RunRosbagImport(input, options, nullptr);
@@ -575,9 +577,11 @@ void RunBenchImport(const BenchArgs& args) {
   };
   // The floor's frames: what the import writes, decoded (BGR colour as OpenCV encodes it, 16-bit depth).
   const std::string fast_out = (root / "fast").string(), smallest_out = (root / "smallest").string();
+  const std::string mcap_out = (root / "mcap").string();
   import(fast, fast_out);
   import(smallest, smallest_out);
-  const bool same_pixels = SamePixels(fast_out, smallest_out);
+  import(fast, mcap_out, mcap);
+  const bool same_pixels = SamePixels(fast_out, smallest_out), same_as_ros1 = SamePixels(fast_out, mcap_out);
   const int64_t fast_bytes = FolderBytes(fast_out), smallest_bytes = FolderBytes(smallest_out);
   std::vector<cv::Mat> images;
   {
@@ -591,7 +595,7 @@ void RunBenchImport(const BenchArgs& args) {
       images.push_back(cv::Mat(frame.depth.height, frame.depth.width, CV_16UC1, frame.depth.data.data()).clone());
     }
   }
-  std::vector<double> floor_s, fast_s, smallest_s;
+  std::vector<double> floor_s, fast_s, smallest_s, mcap_s;
   for (int r = 0; r < args.repetitions; ++r) {
     const auto t0 = Clock::now();
     size_t encoded = 0;
@@ -604,8 +608,10 @@ void RunBenchImport(const BenchArgs& args) {
     floor_s.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
     fs::remove_all(fast_out);
     fs::remove_all(smallest_out);
+    fs::remove_all(mcap_out);
     fast_s.push_back(import(fast, fast_out));
     smallest_s.push_back(import(smallest, smallest_out));
+    mcap_s.push_back(import(fast, mcap_out, mcap));
   }
   fs::remove_all(root);
   const auto median = [](std::vector<double> v) {
@@ -613,6 +619,7 @@ void RunBenchImport(const BenchArgs& args) {
     return v[v.size() / 2];
   };
   const double floor = median(floor_s), after = median(fast_s), before = median(smallest_s);
+  const double ros2 = median(mcap_s);
   const auto ms = [&](double seconds) { return 1000 * seconds / frames; };
   const auto mb = [](int64_t bytes) { return bytes / 1e6; };
   const RigCamera& camera = episode.rig.cameras[0];
@@ -626,12 +633,18 @@ void RunBenchImport(const BenchArgs& args) {
   fmt::print("| import, --png-compression 9 (before) | {:.1f} ms per frame | ratio {:.2f} | {:.1f} MB |\n",
              ms(before), before / floor, mb(smallest_bytes));
   fmt::print("| decoded pixels of the two imports | {} |\n", same_pixels ? "identical" : "DIFFERENT");
+  constexpr double kRos2GoalRatio = 1.2;  // issue 29: reading is not the bottleneck
+  fmt::print("| import of the same frames from a ROS 2 MCAP file (default level) | {:.1f} ms per frame | ratio to the "
+             "ROS 1 bag {:.2f} (goal <= {}) | pixels {} |\n",
+             ms(ros2), ros2 / after, kRos2GoalRatio, same_as_ros1 ? "identical" : "DIFFERENT");
   if (!args.json.empty()) {
     WriteSummary({{"benchmark", "import"}, {"episode", path}, {"real_frames", real}, {"frames", frames},
                   {"floor_ms_per_frame", ms(floor)}, {"default_png_compression", kPngCompressionDefault},
                   {"import_ms_per_frame", ms(after)}, {"ratio", after / floor},
                   {"import_level9_ms_per_frame", ms(before)}, {"ratio_level9", before / floor},
                   {"bytes", fast_bytes}, {"bytes_level9", smallest_bytes}, {"same_pixels", same_pixels},
+                  {"mcap_import_ms_per_frame", ms(ros2)}, {"mcap_to_ros1_ratio", ros2 / after},
+                  {"mcap_same_pixels", same_as_ros1}, {"mcap_goal_ratio", kRos2GoalRatio},
                   {"goal_ratio", 3.0}},
                  args.json);
   }

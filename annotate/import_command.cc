@@ -1,5 +1,6 @@
-// p4d import rosbag BAG... -o EPISODE: a ROS 1 bag recording (realsense-ros, RealSense Viewer, --topics) as an
-// episode (geometry/rosbag/rosbag_import.h), with a summary JSON of what was paired, dropped and registered.
+// p4d import rosbag BAG... -o EPISODE: a ROS 1 bag recording (realsense-ros, RealSense Viewer, --topics) or a ROS 2
+// recording (rosbag2 folder, .mcap, .db3) as an episode (geometry/rosbag/rosbag_import.h), with a summary JSON of
+// what was paired, dropped and registered. `p4d import rosbag2` is the same, refusing ROS 1 bags.
 #include <filesystem>
 
 #include <CLI/CLI.hpp>
@@ -16,6 +17,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct ImportArgs {
+  bool ros2_only = false;  // p4d import rosbag2
   std::vector<std::string> bags;
   std::vector<std::string> topics;  // NAME=COLOR,DEPTH[,COLOR_INFO[,DEPTH_INFO]]
   std::string output;
@@ -41,6 +43,14 @@ nlohmann::json CameraJson(const BagCameraSummary& c) {
 
 void RunImportRosbag(const ImportArgs& args) {
   args.options.Check();
+  if (args.ros2_only) {
+    for (const std::string& path : args.bags) {
+      if (!IsRos2Recording(path)) {
+        throw InputError(path, "recording", "a ROS 2 recording (a rosbag2 folder with metadata.yaml, .mcap or .db3)",
+                         "another path (ROS 1 bags: p4d import rosbag)");
+      }
+    }
+  }
   RosbagImportInput input;
   input.bags = args.bags;
   input.output = args.output;
@@ -55,8 +65,12 @@ void RunImportRosbag(const ImportArgs& args) {
   const RosbagImportSummary s = RunRosbagImport(input, args.options, &progress);
   nlohmann::json cameras = nlohmann::json::array();
   for (const BagCameraSummary& c : s.cameras) cameras.push_back(CameraJson(c));
-  WriteSummary({{"command", "import rosbag"},
+  WriteSummary({{"command", args.ros2_only ? "import rosbag2" : "import rosbag"},
                 {"bags", args.bags},
+                {"storage", s.storage},
+                {"files", s.files},
+                {"missing_splits", s.missing_splits},
+                {"cut_short_bytes", s.cut_short_bytes},
                 {"episode", args.output},
                 {"layout", s.layout},
                 {"options", OptionsJson(args.options)},
@@ -72,22 +86,33 @@ void RunImportRosbag(const ImportArgs& args) {
     Log("import", fmt::format("{}: {} colour / {} depth images, depth {}, pose {}", c.name, c.color_messages,
                               c.depth_messages, c.registration, c.extrinsics));
   }
-  fmt::print("wrote {} ({} layout, {}, {} frames; {} colour images of the first camera without a match dropped)\n",
-             args.output, s.layout, Count(s.cameras.size(), "camera"), s.frames, s.reference_frames_dropped);
+  if (!s.missing_splits.empty()) {
+    Log("import", fmt::format("{} missing splits skipped (--skip-missing-splits), the first {}",
+                              s.missing_splits.size(), s.missing_splits.front()));
+  }
+  if (s.cut_short_bytes > 0) {
+    Log("import", fmt::format("the recording was cut short: its last {} bytes hold a record cut short (not read)",
+                              s.cut_short_bytes));
+  }
+  fmt::print("wrote {} ({}, {} layout, {}, {} frames; {} colour images of the first camera without a match dropped)\n",
+             args.output, s.storage, s.layout, Count(s.cameras.size(), "camera"), s.frames, s.reference_frames_dropped);
 }
 
-}  // namespace
-
-void AddImportCommand(CLI::App* app) {
-  CLI::App* import = app->add_subcommand("import", "Turn recordings of other tools into episodes.");
-  import->require_subcommand(1);
+// `import rosbag` and `import rosbag2`: the same command (rosbag2 refuses ROS 1 bags).
+void AddRosbagCommand(CLI::App* import, bool ros2_only) {
   auto args = std::make_shared<ImportArgs>();
+  args->ros2_only = ros2_only;
   CLI::App* sub = import->add_subcommand(
-      "rosbag",
-      "A ROS 1 bag (rosbag record of realsense-ros, a RealSense Viewer .bag, other RGB-D drivers with "
-      "--topics) as an episode: camera_info intrinsics, depth registered to colour, frames paired by "
-      "header stamp, poses from /tf_static, joint states as proprio.csv.");
-  sub->add_option("BAG", args->bags, "Bag files (one recording; topics may be split across them)")->required();
+      ros2_only ? "rosbag2" : "rosbag",
+      ros2_only ? "A ROS 2 recording (ros2 bag record: a rosbag2 folder of MCAP or sqlite3 .db3 files, or one such "
+                  "file) as an episode, as p4d import rosbag reads it."
+                : "A ROS 1 bag (rosbag record of realsense-ros, a RealSense Viewer .bag, other RGB-D drivers with "
+                  "--topics) or a ROS 2 recording (a rosbag2 folder, .mcap or .db3) as an episode: camera_info "
+                  "intrinsics, depth registered to colour, frames paired by header stamp, poses from /tf_static, "
+                  "joint states as proprio.csv.");
+  sub->add_option("BAG", args->bags,
+                  "Bag files (one recording; topics may be split across them), or one ROS 2 recording")
+      ->required();
   sub->add_option("-o,--output", args->output, "Episode folder to write (new or empty; an interrupted import resumes)")
       ->required();
   sub->add_option("--topics", args->topics,
@@ -96,6 +121,15 @@ void AddImportCommand(CLI::App* app) {
   sub->add_option("--summary", args->summary, "Summary JSON (default: EPISODE/import.summary.json)");
   AddOptionFlags(sub, &args->options);
   sub->callback([args] { RunImportRosbag(*args); });
+}
+
+}  // namespace
+
+void AddImportCommand(CLI::App* app) {
+  CLI::App* import = app->add_subcommand("import", "Turn recordings of other tools into episodes.");
+  import->require_subcommand(1);
+  AddRosbagCommand(import, false);
+  AddRosbagCommand(import, true);
 }
 
 }  // namespace p4d::cli

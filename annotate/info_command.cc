@@ -1,7 +1,9 @@
-// p4d info EPISODE: what an episode holds, and whether it is readable.
+// p4d info EPISODE: what an episode holds, and whether it is readable. A ROS bag (ROS 1 or 2) that is no episode:
+// what it holds (like `ros2 bag info`) and why it is no episode (exit 2).
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
@@ -12,8 +14,10 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "geometry/episode.h"
+#include "geometry/rosbag/rosbag_import.h"
 
 namespace p4d::cli {
+namespace fs = std::filesystem;
 namespace {
 
 struct InfoArgs {
@@ -40,11 +44,30 @@ struct DepthStats {
   }
 };
 
+// The episode; for a ROS bag that is none (no colour-depth pair, a missing camera_info), what the bag holds is
+// printed before the reason is thrown (exit 2).
+Episode OpenBagOrEpisode(const InfoArgs& args) {
+  const bool bag = fs::path(args.episode).extension() == ".bag" || IsRos2Recording(args.episode);
+  try {
+    return OpenEpisode(args.episode, args.episode_options);
+  } catch (const InputError& e) {
+    if (!bag) throw;
+    std::string contents;
+    try {
+      contents = DescribeRecording({args.episode});
+    } catch (const InputError&) {
+      throw e;  // the recording itself cannot be read: the episode's reason says why
+    }
+    fmt::print("{}not an episode: {}\n", contents, e.what());
+    throw;
+  }
+}
+
 void RunInfo(const InfoArgs& args) {
   if (args.depth_frames < 0) {
     throw InputError("info", "--depth-frames", "a number of frames >= 0 (0 = all)", std::to_string(args.depth_frames));
   }
-  const Episode episode = OpenEpisode(args.episode, args.episode_options);
+  const Episode episode = OpenBagOrEpisode(args);
   std::vector<int> sampled;
   const int n = episode.num_frames();
   const int count = args.depth_frames <= 0 ? n : std::min(args.depth_frames, n);

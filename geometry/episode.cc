@@ -394,6 +394,20 @@ std::optional<DemoPath> ParseDemoPath(const std::string& episode) {
   return DemoPath{episode.substr(0, hash), episode.substr(hash + 1)};
 }
 
+// A ROS 2 recording: a .mcap or .db3 file (or its .zstd of FILE compression), or a folder with metadata.yaml and
+// no rig.yaml (geometry/rosbag2/rosbag2.h's IsRecordingPath, which geometry does not link).
+static bool IsRos2RecordingPath(const std::string& path) {
+  std::string name = fs::path(path).filename().string();
+  const std::string zstd = ".zstd";
+  if (name.size() > zstd.size() && name.compare(name.size() - zstd.size(), zstd.size(), zstd) == 0) {
+    name.resize(name.size() - zstd.size());
+  }
+  const std::string extension = fs::path(name).extension().string();
+  if (extension == ".mcap" || extension == ".db3") return true;
+  const fs::path folder(path);
+  return fs::is_directory(folder) && fs::is_regular_file(folder / "metadata.yaml") && !fs::exists(folder / "rig.yaml");
+}
+
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
   if (const std::optional<DemoPath> demo = ParseDemoPath(path)) {
@@ -409,6 +423,11 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   if (IsHdf5FileName(path)) throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
   if (fs::path(path).extension() == ".bag") {
     if (!fs::is_regular_file(path)) throw InputError(path, "episode", "a ROS 1 bag file", "no such file");
+    P4D_CHECK(g_bag_opener != nullptr, "no bag episode opener registered (RegisterRosbagEpisodes)");
+    return g_bag_opener(path, options);
+  }
+  if (IsRos2RecordingPath(path)) {
+    if (!fs::exists(path)) throw InputError(path, "episode", "a ROS 2 recording (.mcap or .db3)", "no such file");
     P4D_CHECK(g_bag_opener != nullptr, "no bag episode opener registered (RegisterRosbagEpisodes)");
     return g_bag_opener(path, options);
   }

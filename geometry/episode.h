@@ -1,6 +1,6 @@
 // An episode: the recorded RGB-D frames of one demonstration, with its rig.
 //
-// Four layouts are read (docs/formats.md):
+// Five layouts are read (docs/formats.md):
 //  - the P4D layout, a folder with `rig.yaml` and per camera `<name>/rgb/<frame>.png|jpg`,
 //    `<name>/depth/<frame>.png` (16-bit, 0 = no depth) and optionally `<name>/mask/<frame>.png`; optional
 //    `timestamps.txt` ("frame seconds" per line);
@@ -13,7 +13,9 @@
 //    (z = near / (1 - d (1 - near / far))): detected from the values (EpisodeOptions::robomimic_depth), said in
 //    Episode::depth_source. Eye-in-hand cameras (extrinsics relative to the gripper) are left out and counted;
 //  - a ROS 1 bag, "FILE.bag", read in place (geometry/rosbag/, layout "rosbag"): its cameras' colour and depth
-//    topics paired by header stamp, decoded on demand like the import's (docs/formats.md).
+//    topics paired by header stamp, decoded on demand like the import's (docs/formats.md);
+//  - a ROS 2 recording, a rosbag2 folder (metadata.yaml, no rig.yaml), "FILE.mcap" or "FILE.db3", read in place the
+//    same way (geometry/rosbag2/, layout "rosbag2").
 //
 // OpenEpisode only lists and checks the files; images are decoded on demand by LoadFrame so that memory does not
 // grow with episode length.
@@ -110,7 +112,7 @@ class FrameSource {
 
 struct Episode {
   std::string path;    // the folder that was opened, "FILE.hdf5#demo_N" or "FILE.bag"
-  std::string layout;  // "p4d", "tum", "robomimic" or "rosbag"
+  std::string layout;  // "p4d", "tum", "robomimic", "rosbag" or "rosbag2"
   Rig rig;
   // Frame numbers shared by all cameras, ascending. Frame index i (0-based) refers to frames[i].
   std::vector<int64_t> frames;
@@ -160,8 +162,9 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {})
 using Hdf5EpisodeOpener = Episode (*)(const std::string& file, const std::string& part, const EpisodeOptions& options);
 void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener);
 
-// Opens ROS 1 bag files (.bag) as episodes, read straight from the bag: the program registers the opener it links
-// (RegisterRosbagEpisodes(), geometry/rosbag/rosbag_import.h, in the p4d binary), so that geometry links no ROS.
+// Opens ROS 1 bag files (.bag) and ROS 2 recordings as episodes, read straight from the bag: the program registers
+// the opener it links (RegisterRosbagEpisodes(), geometry/rosbag/rosbag_import.h, in the p4d binary), so that
+// geometry links no ROS.
 using BagEpisodeOpener = Episode (*)(const std::string& file, const EpisodeOptions& options);
 void RegisterBagEpisodeOpener(BagEpisodeOpener opener);
 

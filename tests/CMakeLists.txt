@@ -17,6 +17,8 @@ set(P4D_END_TO_END
   interrupt:train interrupt:batch interrupt:demos
   rosbag:ros_aligned rosbag:ros_compressed rosbag:depth_metres rosbag:unaligned rosbag:viewer rosbag:sync
   rosbag:resume rosbag:png_level rosbag:direct rosbag:bad_bags
+  rosbag2:mcap rosbag2:db3 rosbag2:realsense4 rosbag2:episode rosbag2:resume rosbag2:splits rosbag2:cut_short
+  rosbag2:info rosbag2:npm rosbag2:tum rosbag2:corrupted
   moving_scene:build moving_scene:track+build moving_scene:whole moving_scene:window
   moving_scene:bad_input
   bad_input:image_empty bad_input:image_huge_header bad_input:frame_name_digits bad_input:rig_huge_size
@@ -71,6 +73,8 @@ set(P4D_END_TO_END
   bad_input:info_depth_frames_negative bad_input:jpeg_corrupt_scan bad_input:eval_flow_frames_not_in_episode
   bad_input:eval_moving_frames_not_posed bad_input:view_tracks_frames_not_in_episode
   bad_input:track_queries_frames_not_in_episode bad_input:export_fixed_camera_frames_not_in_episode
+  bad_input:rosbag2_truncated_chunk bad_input:rosbag2_crc_mismatch bad_input:rosbag2_unknown_schema
+  bad_input:rosbag2_missing_camera_info bad_input:rosbag2_db3_no_topics_table
   house:sections house:facts)
 foreach(entry ${P4D_END_TO_END})
   string(REPLACE ":" ";" parts ${entry})
@@ -95,6 +99,24 @@ endif()
 if(P4D_BUILD_TESTS)
   add_executable(make_robomimic_file make_robomimic_file.cc)
   target_link_libraries(make_robomimic_file PRIVATE p4d_geometry p4d_hdf5 nlohmann_json::nlohmann_json p4d_warnings)
+  # Raw RGB-D recordings (ROS 1 bag, ROS 2 MCAP) of an episode's frames for tests/rosbag2_test.sh.
+  add_executable(make_raw_recording make_raw_recording.cc)
+  target_link_libraries(make_raw_recording PRIVATE p4d_rosbag p4d_geometry p4d_warnings)
+  # The independent MCAP writer and reader of tests/rosbag2_test.sh (tests/mcap_check: @mcap/core,
+  # @foxglove/rosmsg2-serialization, pinned): npm installs them into the build folder, as the viewer's.
+  find_program(P4D_TESTS_NPM npm)
+  if(P4D_TESTS_NPM)
+    set(mcap_check ${CMAKE_CURRENT_BINARY_DIR}/mcap_check)
+    configure_file(mcap_check/package.json ${mcap_check}/package.json COPYONLY)
+    configure_file(mcap_check/package-lock.json ${mcap_check}/package-lock.json COPYONLY)
+    add_custom_command(
+      OUTPUT ${mcap_check}/node_modules/.package-lock.json
+      COMMAND ${P4D_TESTS_NPM} ci --no-audit --no-fund --loglevel=error
+      WORKING_DIRECTORY ${mcap_check}
+      DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mcap_check/package.json ${CMAKE_CURRENT_SOURCE_DIR}/mcap_check/package-lock.json
+      COMMENT "npm ci (@mcap/core, @foxglove/rosmsg2-serialization) for tests/rosbag2_test.sh")
+    add_custom_target(p4d_mcap_check ALL DEPENDS ${mcap_check}/node_modules/.package-lock.json)
+  endif()
   # Screenshot statistics for the viewer's browser test (tests/view_test.sh).
   add_executable(image_compare image_compare.cc)
   target_link_libraries(image_compare PRIVATE ${OpenCV_LIBS} p4d_warnings)

@@ -1224,4 +1224,44 @@ must bash -c 'cd "$1" && "$2" export ep/bad.h5 --camera cam0 --rig ep/rig.yaml -
   _ "$tmp/w" "$p4d"
 check "tracks of frames 100..111 exported in a fixed camera" test -s "$tmp/w/t.npz"
 
+
+# ---- ROS 2 recordings (tests/make_bag2.py writes them with the messages of a tests/make_bag.py bag) ----
+ros2_recording() {  # ros2_recording NAME MAKE_BAG_OPTIONS... -- MAKE_BAG2_OPTIONS...: $tmp/w/NAME from the sample
+  local name=$1 bag_opts=() ; shift
+  while [ $# -gt 0 ] && [ "$1" != -- ]; do bag_opts+=("$1"); shift; done
+  shift
+  "$python" "$root/tests/make_bag.py" "$root/samples/synthetic_tabletop" "$tmp/$name.bag" --cameras 1 "${bag_opts[@]}" &&
+    "$python" "$root/tests/make_bag2.py" "$tmp/$name.bag" "$tmp/w/$name" "$@"
+}
+
+section rosbag2_truncated_chunk
+if in_section; then fresh; ros2_recording rec -- --compression zstd --damage truncate-chunk; fi
+bad_case "a ROS 2 MCAP chunk whose zstd records are cut short" \
+  "rec/rec_0.mcap: chunk at byte 1079 (topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw): zstd records: expected a complete zstd frame" -- \
+  import rosbag rec -o out
+
+section rosbag2_crc_mismatch
+if in_section; then fresh; ros2_recording rec -- --damage crc; fi
+bad_case "a ROS 2 MCAP chunk whose records differ from its CRC" \
+  "rec/rec_0.mcap: chunk at byte 1079 (topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw): uncompressed_crc: expected" -- \
+  import rosbag rec -o out
+
+section rosbag2_unknown_schema
+if in_section; then fresh; ros2_recording rec -- --damage schema; fi
+bad_case "a ROS 2 MCAP channel whose schema the file lacks" \
+  "rec/rec_0.mcap: /cam0/color/image_raw: expected a channel whose schema 99 is in the file, found no schema 99" -- \
+  import rosbag rec -o out
+
+section rosbag2_missing_camera_info
+if in_section; then fresh; ros2_recording rec --omit /cam0/color/camera_info -- --storage sqlite3; fi
+bad_case "a ROS 2 recording without the colour camera_info" \
+  "rec/rec_0.db3: /cam0/color/camera_info: expected a sensor_msgs/CameraInfo of /cam0/color/image_raw, found none" -- \
+  import rosbag rec -o out
+
+section rosbag2_db3_no_topics_table
+if in_section; then fresh; ros2_recording rec -- --storage sqlite3 --damage no-topics-table; fi
+bad_case "a ROS 2 .db3 without its topics table" \
+  "rec/rec_0.db3: table topics: expected a rosbag2 .db3 file (tables topics and messages), found no topics table" -- \
+  import rosbag2 rec -o out
+
 finish

@@ -12,24 +12,15 @@
 #include <set>
 #include <sstream>
 
-#include <console_bridge/console.h>
-#include <geometry_msgs/Transform.h>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <rosbag/bag.h>
-#include <rosbag/view.h>
-#include <sensor_msgs/CameraInfo.h>
-#include <sensor_msgs/CompressedImage.h>
-#include <sensor_msgs/Image.h>
-#include <sensor_msgs/JointState.h>
-#include <std_msgs/Float32.h>
-#include <tf2_msgs/TFMessage.h>
 
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "geometry/episode.h"
 #include "geometry/rig.h"
 #include "geometry/rosbag/bag_messages.h"
+#include "geometry/rosbag/bag_reader.h"
 
 namespace p4d {
 namespace fs = std::filesystem;
@@ -59,8 +50,6 @@ std::string FormatStamp(int64_t ns) {
                 static_cast<long long>(ns % 1000000000));
   return text;
 }
-
-int64_t Ns(const ros::Time& t) { return int64_t{t.sec} * 1000000000 + t.nsec; }
 
 // The TF tree of /tf_static: parent of each child frame and parent_from_child.
 class TfTree {
@@ -100,85 +89,19 @@ class TfTree {
   std::map<std::string, std::pair<std::string, Eigen::Isometry3d>> edges_;
 };
 
-Eigen::Isometry3d ToIsometry(const geometry_msgs::Transform& t) {
+Eigen::Isometry3d ToIsometry(const rosmsg::Transform& t) {
   Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
-  m.linear() =
-      Eigen::Quaterniond(t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z).normalized().toRotationMatrix();
-  m.translation() = Eigen::Vector3d(t.translation.x, t.translation.y, t.translation.z);
+  const auto& q = t.rotation_xyzw;
+  m.linear() = Eigen::Quaterniond(q[3], q[0], q[1], q[2]).normalized().toRotationMatrix();
+  m.translation() = Eigen::Vector3d(t.translation[0], t.translation[1], t.translation[2]);
   return m;
-}
-
-// The bags, opened, and their topics.
-struct Bags {
-  std::vector<std::unique_ptr<rosbag::Bag>> bags;
-  std::vector<std::string> paths;
-  std::vector<BagTopic> topics;
-  std::map<std::string, std::string> bag_of_topic;  // for messages naming the file
-};
-
-Bags OpenBags(const std::vector<std::string>& paths) {
-  console_bridge::setLogLevel(console_bridge::CONSOLE_BRIDGE_LOG_NONE);  // rosbag_storage logs through it
-  Bags bags;
-  std::set<std::string> seen;
-  for (const std::string& path : paths) {
-    if (!fs::is_regular_file(path)) throw InputError(path, "bag", "an existing ROS 1 bag file", "no such file");
-    auto bag = std::make_unique<rosbag::Bag>();
-    try {
-      bag->open(path, rosbag::bagmode::Read);
-    } catch (const rosbag::BagUnindexedException&) {
-      throw InputError(path, "bag", "an indexed bag", "an unindexed bag (a recording cut short: run rosbag reindex)");
-    } catch (const rosbag::BagException& e) {
-      throw InputError(path, "bag", "a complete ROS 1 bag (format 2.0)", e.what());
-    }
-    rosbag::View view(*bag);
-    for (const rosbag::ConnectionInfo* connection : view.getConnections()) {
-      if (!seen.insert(connection->topic).second) continue;
-      bags.topics.push_back({connection->topic, connection->datatype});
-      bags.bag_of_topic[connection->topic] = path;
-    }
-    bags.bags.push_back(std::move(bag));
-    bags.paths.push_back(path);
-  }
-  return bags;
-}
-
-std::string BagOf(const Bags& bags, const std::string& topic) {
-  auto it = bags.bag_of_topic.find(topic);
-  return it != bags.bag_of_topic.end() ? it->second : bags.paths.front();
-}
-
-std::string TypeOf(const Bags& bags, const std::string& topic) { return TopicType(bags.topics, topic); }
-
-// A view of `topics` over every bag, in time order.
-std::unique_ptr<rosbag::View> ViewOf(const Bags& bags, const std::vector<std::string>& topics) {
-  auto view = std::make_unique<rosbag::View>();
-  for (const auto& bag : bags.bags) view->addQuery(*bag, rosbag::TopicQuery(topics));
-  return view;
-}
-
-// Reads a message, turning the bag library's errors (a truncated chunk, a wrong type) into InputErrors.
-template <typename Message>
-boost::shared_ptr<Message> Instantiate(const rosbag::MessageInstance& m, const Bags& bags) {
-  try {
-    boost::shared_ptr<Message> message = m.instantiate<Message>();
-    if (!message) {
-      throw InputError(BagOf(bags, m.getTopic()), m.getTopic(),
-                       "messages of type " + std::string(ros::message_traits::DataType<Message>::value()),
-                       m.getDataType());
-    }
-    return message;
-  } catch (const rosbag::BagException& e) {
-    throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "readable messages", e.what());
-  } catch (const ros::Exception& e) {
-    throw InputError(BagOf(bags, m.getTopic()), m.getTopic(), "readable messages", e.what());
-  }
 }
 
 // What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
 struct CameraMeta {
   std::vector<int64_t> color_ns, depth_ns;                      // header stamps, sorted
-  std::map<int64_t, ros::Time> color_recorded, depth_recorded;  // header stamp -> the bag's record time
-  std::optional<sensor_msgs::CameraInfo> color_info, depth_info;
+  std::map<int64_t, int64_t> color_recorded, depth_recorded;  // header stamp -> the recorder's time, ns
+  std::optional<rosmsg::CameraInfo> color_info, depth_info;
   std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
   double depth_unit_m = kRosDepthUnitM;
   std::string color_encoding, depth_encoding;
@@ -197,19 +120,12 @@ struct Meta {
   int64_t joint_messages = 0;
 };
 
-std::string EncodingOf(const rosbag::MessageInstance& m, const Bags& bags) {
-  if (m.getDataType() == "sensor_msgs/CompressedImage")
-    return Instantiate<sensor_msgs::CompressedImage>(m, bags)->format;
-  return Instantiate<sensor_msgs::Image>(m, bags)->encoding;
+std::string EncodingOf(const BagMessage& m) {
+  if (m.datatype() == "sensor_msgs/CompressedImage") return m.CompressedImage().format;
+  return m.Image().encoding;
 }
 
-int64_t StampOf(const rosbag::MessageInstance& m, const Bags& bags) {
-  if (m.getDataType() == "sensor_msgs/CompressedImage")
-    return Ns(Instantiate<sensor_msgs::CompressedImage>(m, bags)->header.stamp);
-  return Ns(Instantiate<sensor_msgs::Image>(m, bags)->header.stamp);
-}
-
-Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const RosbagImportOptions& options) {
+Meta ReadMeta(const BagReader& bags, const std::vector<BagCameraTopics>& cameras, const RosbagImportOptions& options) {
   Meta meta;
   meta.cameras.resize(cameras.size());
   std::vector<std::string> topics = {"/tf_static"};
@@ -220,24 +136,22 @@ Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, con
       if (!t->empty()) topics.push_back(*t);
     }
   }
-  const auto view = ViewOf(bags, topics);
-  for (const rosbag::MessageInstance& m : *view) {
-    const std::string& topic = m.getTopic();
+  bags.Read(topics, [&](const BagMessage& m) {
+    const std::string& topic = m.topic();
     if (topic == "/tf_static") {
-      const auto message = Instantiate<tf2_msgs::TFMessage>(m, bags);  // held: the loop reads its member
-      for (const geometry_msgs::TransformStamped& t : message->transforms) {
+      for (const rosmsg::TransformStamped& t : m.TfMessage().transforms) {
         meta.tf.Add(t.header.frame_id, t.child_frame_id, ToIsometry(t.transform));
       }
-      continue;
+      return true;
     }
     if (topic == options.joint_states_topic) {
-      const auto joints = Instantiate<sensor_msgs::JointState>(m, bags);
+      const rosmsg::JointState joints = m.JointState();
       ++meta.joint_messages;
-      if (meta.joint_names.empty()) meta.joint_names = joints->name;
-      if (joints->name == meta.joint_names && joints->position.size() == joints->name.size()) {
-        meta.joints.push_back({Ns(joints->header.stamp), joints->position});
+      if (meta.joint_names.empty()) meta.joint_names = joints.name;
+      if (joints.name == meta.joint_names && joints.position.size() == joints.name.size()) {
+        meta.joints.push_back({joints.header.stamp_ns, joints.position});
       }
-      continue;
+      return true;
     }
     for (size_t i = 0; i < cameras.size(); ++i) {
       const BagCameraTopics& c = cameras[i];
@@ -245,24 +159,25 @@ Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, con
       if (topic == c.color_topic || topic == c.depth_topic) {
         const bool colour = topic == c.color_topic;
         std::string& encoding = colour ? cm.color_encoding : cm.depth_encoding;
-        if (encoding.empty()) encoding = EncodingOf(m, bags);
-        const int64_t ns = StampOf(m, bags);
+        if (encoding.empty()) encoding = EncodingOf(m);
+        const int64_t ns = m.ImageStampNs();
         (colour ? cm.color_ns : cm.depth_ns).push_back(ns);
-        (colour ? cm.color_recorded : cm.depth_recorded)[ns] = m.getTime();
+        (colour ? cm.color_recorded : cm.depth_recorded)[ns] = m.recorded_ns();
       } else if (topic == c.color_info_topic && !cm.color_info) {
-        cm.color_info = *Instantiate<sensor_msgs::CameraInfo>(m, bags);
+        cm.color_info = m.CameraInfo();
       } else if (topic == c.depth_info_topic && !cm.depth_info) {
-        cm.depth_info = *Instantiate<sensor_msgs::CameraInfo>(m, bags);
+        cm.depth_info = m.CameraInfo();
       } else if (topic == c.color_extrinsics_topic && !cm.color_extrinsics) {
-        cm.color_extrinsics = ToIsometry(*Instantiate<geometry_msgs::Transform>(m, bags));
+        cm.color_extrinsics = ToIsometry(m.Transform());
       } else if (topic == c.depth_extrinsics_topic && !cm.depth_extrinsics) {
-        cm.depth_extrinsics = ToIsometry(*Instantiate<geometry_msgs::Transform>(m, bags));
+        cm.depth_extrinsics = ToIsometry(m.Transform());
       } else if (topic == c.depth_units_topic) {
         // A float32 of the Viewer (1e-4 arrives as 9.99999975e-05): its 7 significant digits.
-        cm.depth_unit_m = std::stod(FormatNumber(Instantiate<std_msgs::Float32>(m, bags)->data));
+        cm.depth_unit_m = std::stod(FormatNumber(m.Float32()));
       }
     }
-  }
+    return true;
+  });
   for (CameraMeta& cm : meta.cameras) {
     std::sort(cm.color_ns.begin(), cm.color_ns.end());
     std::sort(cm.depth_ns.begin(), cm.depth_ns.end());
@@ -272,14 +187,14 @@ Meta ReadMeta(const Bags& bags, const std::vector<BagCameraTopics>& cameras, con
 
 // Intrinsics from a camera_info (plumb_bob / rational_polynomial / Brown Conrady: k1 k2 p1 p2 k3; the rational
 // model's k4..k6 must be 0).
-CameraIntrinsics IntrinsicsOf(const sensor_msgs::CameraInfo& info, const std::string& where) {
+CameraIntrinsics IntrinsicsOf(const rosmsg::CameraInfo& info, const std::string& where) {
   CameraIntrinsics k;
   k.width = static_cast<int>(info.width);
   k.height = static_cast<int>(info.height);
-  k.fx = info.K[0];
-  k.fy = info.K[4];
-  k.cx = info.K[2];
-  k.cy = info.K[5];
+  k.fx = info.k[0];
+  k.fy = info.k[4];
+  k.cx = info.k[2];
+  k.cy = info.k[5];
   std::string model = info.distortion_model;
   std::transform(model.begin(), model.end(), model.begin(), ::tolower);
   const bool known = model.empty() || model == "plumb_bob" || model == "rational_polynomial" ||
@@ -290,14 +205,14 @@ CameraIntrinsics IntrinsicsOf(const sensor_msgs::CameraInfo& info, const std::st
                      "'" + info.distortion_model + "'");
   }
   bool any = false;
-  for (size_t i = 0; i < info.D.size(); ++i) {
+  for (size_t i = 0; i < info.d.size(); ++i) {
     if (i < 5) {
-      k.distortion[i] = info.D[i];
-    } else if (info.D[i] != 0) {
+      k.distortion[i] = info.d[i];
+    } else if (info.d[i] != 0) {
       throw InputError(where, "D", "at most 5 non-zero coefficients (k1 k2 p1 p2 k3)",
-                       "D[" + std::to_string(i) + "] = " + std::to_string(info.D[i]));
+                       "D[" + std::to_string(i) + "] = " + std::to_string(info.d[i]));
     }
-    any = any || info.D[i] != 0;
+    any = any || info.d[i] != 0;
   }
   k.distortion_model = any ? DistortionModel::kOpenCv : DistortionModel::kNone;
   k.Check(where);
@@ -377,30 +292,30 @@ struct CameraPlan {
   std::string color_frame;
 };
 
-CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const CameraMeta& cm, const Meta& meta,
+CameraPlan PlanCamera(const BagReader& bags, const BagCameraTopics& topics, const CameraMeta& cm, const Meta& meta,
                       const RosbagImportOptions& options, BagCameraSummary* summary) {
-  const std::string colour_where = BagOf(bags, topics.color_topic) + ": " + topics.color_topic;
+  const std::string colour_where = bags.FileOf(topics.color_topic) + ": " + topics.color_topic;
   if (cm.color_ns.empty())
-    throw InputError(BagOf(bags, topics.color_topic), topics.color_topic, "colour images", "none");
+    throw InputError(bags.FileOf(topics.color_topic), topics.color_topic, "colour images", "none");
   if (cm.depth_ns.empty())
-    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic, "depth images", "none");
+    throw InputError(bags.FileOf(topics.depth_topic), topics.depth_topic, "depth images", "none");
   if (!cm.color_info) {
-    throw InputError(BagOf(bags, topics.color_topic), topics.color_info_topic,
+    throw InputError(bags.FileOf(topics.color_topic), topics.color_info_topic,
                      "a sensor_msgs/CameraInfo of " + topics.color_topic, "none");
   }
   CameraPlan plan;
-  plan.colour = IntrinsicsOf(*cm.color_info, BagOf(bags, topics.color_info_topic) + ": " + topics.color_info_topic);
+  plan.colour = IntrinsicsOf(*cm.color_info, bags.FileOf(topics.color_info_topic) + ": " + topics.color_info_topic);
   plan.color_frame = cm.color_info->header.frame_id;
   const bool depth_is_float = cm.depth_encoding.rfind("32FC1", 0) == 0;
   plan.written_scale_m = depth_is_float ? options.depth_scale_m : cm.depth_unit_m;
   summary->color_encoding = cm.color_encoding;
   summary->depth_encoding = cm.depth_encoding;
-  CheckColourEncoding(cm.color_encoding, TypeOf(bags, topics.color_topic) == "sensor_msgs/CompressedImage",
+  CheckColourEncoding(cm.color_encoding, TopicType(bags.topics(), topics.color_topic) == "sensor_msgs/CompressedImage",
                       colour_where);
-  CheckDepthEncoding(cm.depth_encoding, TypeOf(bags, topics.depth_topic) == "sensor_msgs/CompressedImage",
-                     BagOf(bags, topics.depth_topic) + ": " + topics.depth_topic);
+  CheckDepthEncoding(cm.depth_encoding, TopicType(bags.topics(), topics.depth_topic) == "sensor_msgs/CompressedImage",
+                     bags.FileOf(topics.depth_topic) + ": " + topics.depth_topic);
   if (!(cm.depth_unit_m > 0 && std::isfinite(cm.depth_unit_m))) {
-    throw InputError(BagOf(bags, topics.depth_units_topic), topics.depth_units_topic, "a positive depth unit (metres)",
+    throw InputError(bags.FileOf(topics.depth_units_topic), topics.depth_units_topic, "a positive depth unit (metres)",
                      FormatNumber(cm.depth_unit_m));
   }
   if (topics.depth_aligned) {
@@ -409,10 +324,10 @@ CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const Cam
     return plan;
   }
   if (!cm.depth_info) {
-    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_info_topic,
+    throw InputError(bags.FileOf(topics.depth_topic), topics.depth_info_topic,
                      "a sensor_msgs/CameraInfo of " + topics.depth_topic + " (or an aligned depth topic)", "none");
   }
-  plan.depth = IntrinsicsOf(*cm.depth_info, BagOf(bags, topics.depth_info_topic) + ": " + topics.depth_info_topic);
+  plan.depth = IntrinsicsOf(*cm.depth_info, bags.FileOf(topics.depth_info_topic) + ": " + topics.depth_info_topic);
   const std::string depth_frame = cm.depth_info->header.frame_id;
   if (cm.color_extrinsics) {  // Viewer: stream_from_reference of each stream (the reference's own may be absent)
     plan.colour_from_depth =
@@ -422,7 +337,7 @@ CameraPlan PlanCamera(const Bags& bags, const BagCameraTopics& topics, const Cam
     plan.colour_from_depth = *t;
     summary->registration = "reprojected with " + plan.color_frame + " <- " + depth_frame + " from /tf_static";
   } else {
-    throw InputError(BagOf(bags, topics.depth_topic), topics.depth_topic,
+    throw InputError(bags.FileOf(topics.depth_topic), topics.depth_topic,
                      "depth aligned to colour, or a transform between '" + plan.color_frame + "' and '" + depth_frame +
                          "' in /tf_static",
                      "none (record /tf_static or the aligned_depth_to_color topic)");
@@ -446,11 +361,11 @@ struct DecodedColour {
   const char* extension = ".png";
 };
 
-DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan,
-                                  const std::string& where) {
+DecodedColour DecodeColourMessage(const BagMessage& m, const CameraPlan& plan, const std::string& where) {
   DecodedColour out;
-  if (m.getDataType() == "sensor_msgs/CompressedImage") {
-    const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
+  if (m.datatype() == "sensor_msgs/CompressedImage") {
+    const rosmsg::CompressedImage compressed = m.CompressedImage();
+    const rosmsg::CompressedImage* message = &compressed;
     CheckColourEncoding(message->format, true, where);
     const bool jpeg =
         message->format.find("jpeg") != std::string::npos || message->format.find("jpg") != std::string::npos;
@@ -466,9 +381,10 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
     out.bytes.assign(message->data.begin(), message->data.end());
     out.extension = jpeg ? ".jpg" : ".png";
   } else {
-    const auto message = Instantiate<sensor_msgs::Image>(m, bags);
+    const rosmsg::Image image = m.Image();
+    const rosmsg::Image* message = &image;
     out.image = DecodeColor({static_cast<int>(message->width), static_cast<int>(message->height), message->encoding,
-                             message->is_bigendian != 0, message->step, message->data.data(), message->data.size()},
+                             message->is_bigendian, message->step, message->data.data(), message->data.size()},
                             where);
   }
   if (out.image.width != plan.colour.width || out.image.height != plan.colour.height) {
@@ -483,23 +399,24 @@ DecodedColour DecodeColourMessage(const rosbag::MessageInstance& m, const Bags& 
 // A depth message decoded to metres, registered to colour when needed, quantised to the written unit. With
 // `as_received`: the compressedDepth transport's PNG where it holds the written values already (16-bit depth aligned
 // to colour, in its own unit: the decoded image's pixels exactly), to be written as it is; else left empty.
-DepthImage DecodeDepthMessage(const rosbag::MessageInstance& m, const Bags& bags, const CameraPlan& plan,
-                              const CameraMeta& cm, const std::string& where, int64_t* out_of_range,
-                              std::string* as_received = nullptr) {
+DepthImage DecodeDepthMessage(const BagMessage& m, const CameraPlan& plan, const CameraMeta& cm,
+                              const std::string& where, int64_t* out_of_range, std::string* as_received = nullptr) {
   std::vector<float> depth_m;
   int width = 0, height = 0;
-  if (m.getDataType() == "sensor_msgs/CompressedImage") {
-    const auto message = Instantiate<sensor_msgs::CompressedImage>(m, bags);
+  if (m.datatype() == "sensor_msgs/CompressedImage") {
+    const rosmsg::CompressedImage compressed = m.CompressedImage();
+    const rosmsg::CompressedImage* message = &compressed;
     depth_m = DecodeCompressedDepthM(message->format, message->data.data(), message->data.size(), cm.depth_unit_m,
                                      &width, &height, where);
     if (as_received != nullptr && !plan.register_depth && plan.written_scale_m == cm.depth_unit_m) {
       *as_received = CompressedDepthValuesPng(message->format, message->data.data(), message->data.size());
     }
   } else {
-    const auto message = Instantiate<sensor_msgs::Image>(m, bags);
+    const rosmsg::Image image = m.Image();
+    const rosmsg::Image* message = &image;
     width = static_cast<int>(message->width);
     height = static_cast<int>(message->height);
-    depth_m = DecodeDepthM({width, height, message->encoding, message->is_bigendian != 0, message->step,
+    depth_m = DecodeDepthM({width, height, message->encoding, message->is_bigendian, message->step,
                             message->data.data(), message->data.size()},
                            cm.depth_unit_m, where);
   }
@@ -520,11 +437,11 @@ bool HasFrame(const std::string& folder, const std::string& camera, const char* 
 
 // What the folder was imported from: the bags (absolute paths and sizes), the topics and the options. The PNG level
 // is left out: it changes the files' bytes, not their pixels (and folders of imports before it still resume).
-std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCameraTopics>& cameras,
+std::string Fingerprint(const BagReader& bags, const std::vector<BagCameraTopics>& cameras,
                         const RosbagImportOptions& options) {
   std::ostringstream text;
   text.precision(17);
-  for (const std::string& bag : input.bags)
+  for (const std::string& bag : bags.files())
     text << "bag " << fs::absolute(bag).string() << " " << fs::file_size(bag) << "\n";
   for (const BagCameraTopics& c : cameras) {
     text << "camera " << c.name << " " << c.color_topic << " " << c.depth_topic << " " << c.color_info_topic << " "
@@ -532,7 +449,9 @@ std::string Fingerprint(const RosbagImportInput& input, const std::vector<BagCam
   }
   RosbagImportOptions copy = options;
   copy.VisitFields([&](const auto& field) {
-    if (std::string(field.name) != "png_compression") text << field.name << " " << *field.value << "\n";
+    // Neither changes the frames written (the PNG level changes bytes, not pixels; the splits read are listed).
+    const std::string name = field.name;
+    if (name != "png_compression" && name != "skip_missing_splits") text << name << " " << *field.value << "\n";
   });
   return text.str();
 }
@@ -621,7 +540,7 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
 
 // The second pass: every colour and depth image a frame uses, written (frames already written are kept): JPEG and
 // PNG bytes as they arrived where they hold the written pixels, other images as PNGs at `png_compression`.
-void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
+void WriteImages(const BagReader& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
                  const Meta& meta, const Frames& frames, const std::string& folder, int png_compression,
                  RosbagImportSummary* summary, Progress* progress) {
   // (topic, stamp) -> (camera, frame), for the images still to write.
@@ -650,15 +569,14 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
     summary->frames_kept += kept;
   }
   ProgressStart(progress, "import", static_cast<int64_t>(wanted.size()));
-  const auto view = ViewOf(bags, topics);
-  for (const rosbag::MessageInstance& m : *view) {
-    if (wanted.empty()) break;
-    const auto it = wanted.find({m.getTopic(), StampOf(m, bags)});
-    if (it == wanted.end()) continue;
+  bags.Read(topics, [&](const BagMessage& m) {
+    if (wanted.empty()) return false;
+    const auto it = wanted.find({m.topic(), m.ImageStampNs()});
+    if (it == wanted.end()) return true;
     const auto [c, frame] = it->second;
-    const std::string where = BagOf(bags, m.getTopic()) + ": " + m.getTopic();
-    if (m.getTopic() == cameras[c].color_topic) {
-      const DecodedColour colour = DecodeColourMessage(m, bags, plans[c], where);
+    const std::string where = bags.FileOf(m.topic()) + ": " + m.topic();
+    if (m.topic() == cameras[c].color_topic) {
+      const DecodedColour colour = DecodeColourMessage(m, plans[c], where);
       const std::string path = FramePath(folder, cameras[c].name, "rgb", frame, colour.extension);
       if (colour.bytes.empty()) {
         SaveColorPng(colour.image, path, png_compression);
@@ -667,8 +585,8 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
       }
     } else {
       std::string as_received;
-      const DepthImage depth = DecodeDepthMessage(m, bags, plans[c], meta.cameras[c], where,
-                                                  &summary->cameras[c].depth_out_of_range, &as_received);
+      const DepthImage depth =
+          DecodeDepthMessage(m, plans[c], meta.cameras[c], where, &summary->cameras[c].depth_out_of_range, &as_received);
       const std::string path = FramePath(folder, cameras[c].name, "depth", frame, ".png");
       if (as_received.empty()) {
         SaveDepthPng(depth, path, png_compression);
@@ -678,14 +596,15 @@ void WriteImages(const Bags& bags, const std::vector<BagCameraTopics>& cameras, 
     }
     wanted.erase(it);
     ProgressAdvance(progress);
-  }
+    return true;
+  });
   ProgressFinish(progress);
   P4D_CHECK(wanted.empty(), "an image found in the first pass was not found in the second");
 }
 
 // A recording read up to its frames: what import and the bag episodes share.
 struct Recording {
-  Bags bags;
+  std::unique_ptr<BagReader> reader;
   std::vector<BagCameraTopics> cameras;
   Meta meta;
   std::vector<CameraPlan> plans;
@@ -696,24 +615,28 @@ struct Recording {
 std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_paths,
                                          const std::vector<BagCameraTopics>& given,
                                          const RosbagImportOptions& options) {
-  if (bag_paths.empty()) throw InputError("import rosbag: expected at least one BAG, found none");
   auto r = std::make_shared<Recording>();
-  r->bags = OpenBags(bag_paths);
+  r->reader = OpenBagReader(bag_paths, options.skip_missing_splits);
+  const BagReader& bags = *r->reader;
+  r->summary.storage = bags.storage();
+  r->summary.files = bags.files();
+  r->summary.missing_splits = bags.missing_files();
+  r->summary.cut_short_bytes = bags.cut_short_bytes();
   r->cameras = given;
   r->summary.layout = "--topics";
   if (r->cameras.empty()) {
-    r->cameras = DetectBagCameras(r->bags.topics, &r->summary.layout);
+    r->cameras = DetectBagCameras(bags.topics(), &r->summary.layout);
     if (r->cameras.empty()) {
-      throw InputError(r->bags.paths.front(), "topics",
+      throw InputError(bags.files().front(), "topics",
                        "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
-                       std::to_string(r->bags.topics.size()) + " topics, none of them such");
+                       std::to_string(bags.topics().size()) + " topics, none of them such");
     }
   }
   for (const BagCameraTopics& c : r->cameras) {
     for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
-      const std::string type = TypeOf(r->bags, *topic);
+      const std::string type = TopicType(bags.topics(), *topic);
       if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
-        throw InputError(r->bags.paths.front(), *topic, "a topic of sensor_msgs/Image or CompressedImage",
+        throw InputError(bags.FileOf(*topic), *topic, "a topic of sensor_msgs/Image or CompressedImage",
                          type.empty() ? "no such topic in the bags" : "a topic of " + type);
       }
     }
@@ -723,15 +646,14 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
     camera.depth_topic = c.depth_topic;
     r->summary.cameras.push_back(camera);
   }
-  r->meta = ReadMeta(r->bags, r->cameras, options);
+  r->meta = ReadMeta(bags, r->cameras, options);
   for (size_t c = 0; c < r->cameras.size(); ++c) {
-    r->plans.push_back(
-        PlanCamera(r->bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
+    r->plans.push_back(PlanCamera(bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
   }
   r->frames = PairFrames(r->meta, options, &r->summary);
   if (r->frames.reference_ns.empty()) {
     throw InputError(
-        r->bags.paths.front(), r->cameras[0].color_topic,
+        bags.FileOf(r->cameras[0].color_topic), r->cameras[0].color_topic,
         "frames with every camera's colour and depth within " + FormatNumber(options.sync_tolerance_ms) + " ms",
         "none (" + std::to_string(r->summary.reference_frames_dropped) + " colour images without them)");
   }
@@ -744,22 +666,21 @@ class BagFrameSource : public FrameSource {
   explicit BagFrameSource(std::shared_ptr<Recording> recording) : r_(std::move(recording)) {}
 
   RgbdFrame Load(const Episode& /*episode*/, int camera, int frame_index, bool color, bool depth) const override {
-    std::lock_guard<std::mutex> lock(mutex_);  // rosbag::Bag reads through one file position
+    std::lock_guard<std::mutex> lock(mutex_);  // rosbag::Bag and the MCAP chunk cache: one reader at a time
     RgbdFrame frame;
     const BagCameraTopics& topics = r_->cameras[camera];
     const CameraMeta& cm = r_->meta.cameras[camera];
     if (color) {
       const int64_t ns = r_->frames.color_ns[camera][frame_index];
-      Find(topics.color_topic, ns, cm.color_recorded.at(ns), [&](const rosbag::MessageInstance& m) {
-        frame.color = DecodeColourMessage(m, r_->bags, r_->plans[camera], Where(topics.color_topic, ns)).image;
+      Find(topics.color_topic, ns, cm.color_recorded.at(ns), [&](const BagMessage& m) {
+        frame.color = DecodeColourMessage(m, r_->plans[camera], Where(topics.color_topic, ns)).image;
       });
     }
     if (depth) {
       const int64_t ns = r_->frames.depth_ns[camera][frame_index];
       int64_t out_of_range = 0;
-      Find(topics.depth_topic, ns, cm.depth_recorded.at(ns), [&](const rosbag::MessageInstance& m) {
-        frame.depth =
-            DecodeDepthMessage(m, r_->bags, r_->plans[camera], cm, Where(topics.depth_topic, ns), &out_of_range);
+      Find(topics.depth_topic, ns, cm.depth_recorded.at(ns), [&](const BagMessage& m) {
+        frame.depth = DecodeDepthMessage(m, r_->plans[camera], cm, Where(topics.depth_topic, ns), &out_of_range);
       });
     }
     return frame;
@@ -771,17 +692,19 @@ class BagFrameSource : public FrameSource {
 
  private:
   std::string Where(const std::string& topic, int64_t ns) const {
-    return BagOf(r_->bags, topic) + ": " + topic + " at " + FormatStamp(ns);
+    return r_->reader->FileOf(topic) + ": " + topic + " at " + FormatStamp(ns);
   }
   // Calls `use` with the message of `topic` stamped `ns` (recorded at `recorded`).
   template <typename Use>
-  void Find(const std::string& topic, int64_t ns, const ros::Time& recorded, Use&& use) const {
-    rosbag::View view;
-    for (const auto& bag : r_->bags.bags) view.addQuery(*bag, rosbag::TopicQuery(topic), recorded, recorded);
-    for (const rosbag::MessageInstance& m : view) {
-      if (StampOf(m, r_->bags) == ns) return use(m);
-    }
-    P4D_CHECK(false, "a message of the first pass is gone from the bag: " + Where(topic, ns));
+  void Find(const std::string& topic, int64_t ns, int64_t recorded_ns, Use&& use) const {
+    bool found = false;
+    r_->reader->ReadAt(topic, recorded_ns, [&](const BagMessage& m) {
+      if (m.ImageStampNs() != ns) return true;
+      use(m);
+      found = true;
+      return false;
+    });
+    P4D_CHECK(found, "a message of the first pass is gone from the bag: " + Where(topic, ns));
   }
 
   std::shared_ptr<Recording> r_;
@@ -794,7 +717,7 @@ Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
   std::shared_ptr<Recording> r = ReadRecording({file}, {}, import);
   Episode episode;
   episode.path = file;
-  episode.layout = "rosbag";
+  episode.layout = r->summary.storage.rfind("rosbag2", 0) == 0 ? "rosbag2" : "rosbag";
   episode.rig = MakeRig(r->cameras, r->plans, r->meta, &r->summary);
   const size_t frames = r->frames.reference_ns.size();
   for (size_t f = 0; f < frames; ++f) {
@@ -820,8 +743,8 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   options.Check();
   const std::shared_ptr<Recording> r = ReadRecording(input.bags, input.cameras, options);
   RosbagImportSummary& summary = r->summary;
-  PrepareFolder(input.output, Fingerprint(input, r->cameras, options));
-  WriteImages(r->bags, r->cameras, r->plans, r->meta, r->frames, input.output, options.png.png_compression, &summary,
+  PrepareFolder(input.output, Fingerprint(*r->reader, r->cameras, options));
+  WriteImages(*r->reader, r->cameras, r->plans, r->meta, r->frames, input.output, options.png.png_compression, &summary,
               progress);
   WriteTables(input.output, r->frames, r->meta, options, &summary);
   WriteRig(MakeRig(r->cameras, r->plans, r->meta, &summary), (fs::path(input.output) / "rig.yaml").string());
@@ -830,66 +753,27 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
 
 void RegisterRosbagEpisodes() { RegisterBagEpisodeOpener(&OpenBagEpisode); }
 
-void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path) {
-  if (camera < 0 || camera >= episode.num_cameras()) {
-    throw InputError(episode.path, "camera", "one of its " + std::to_string(episode.num_cameras()) + " cameras",
-                     std::to_string(camera));
+std::string DescribeRecording(const std::vector<std::string>& paths) {
+  const std::unique_ptr<BagReader> reader = OpenBagReader(paths, /*skip_missing_splits=*/true);
+  const RecordingSummary s = reader->Summary();
+  std::ostringstream text;
+  text << "storage: " << s.storage << (s.compression.empty() ? "" : " (compression " + s.compression + ")") << "\n";
+  for (const std::string& file : s.files) text << "file: " << file << "\n";
+  for (const std::string& file : s.missing) text << "missing split: " << file << "\n";
+  if (reader->cut_short_bytes() > 0) {
+    text << "cut short: the last " << reader->cut_short_bytes() << " bytes hold a record cut short (not read)\n";
   }
-  if (num_frames < 1 || num_frames > episode.num_frames()) {
-    throw InputError(episode.path, "frames", "1 to its " + std::to_string(episode.num_frames()) + " frames",
-                     std::to_string(num_frames));
+  int64_t messages = 0;
+  for (const RecordingSummary::Topic& t : s.topics) messages += t.messages;
+  text << "messages: " << messages << "\n";
+  text << "time: " << FormatStamp(s.start_ns) << " to " << FormatStamp(s.end_ns) << " ("
+       << FormatNumber((s.end_ns - s.start_ns) / kNsPerS) << " s)\n";
+  text << "topics: " << s.topics.size() << "\n";
+  for (const RecordingSummary::Topic& t : s.topics) {
+    text << "  " << t.name << " | " << (t.type.empty() ? "(no schema)" : t.type) << " | " << t.messages
+         << " messages\n";
   }
-  const RigCamera& rig_camera = episode.rig.cameras[camera];
-  const CameraIntrinsics& k = rig_camera.intrinsics;
-  const std::string ns = "/" + rig_camera.name, frame_id = rig_camera.name + "_color_optical_frame";
-  sensor_msgs::CameraInfo info;
-  info.header.frame_id = frame_id;
-  info.width = static_cast<uint32_t>(k.width);
-  info.height = static_cast<uint32_t>(k.height);
-  info.K = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
-  info.distortion_model = "plumb_bob";
-  info.D.assign(k.distortion.begin(), k.distortion.end());
-  // Stamps: the episode's seconds, after 1.7e9 s when they start near 0 (ROS times are positive); else 30 fps.
-  constexpr double kEpochS = 1.7e9, kFps = 30;
-  const bool timed = static_cast<int>(episode.timestamps_s.size()) >= num_frames;
-  const double offset_s = timed && episode.timestamps_s[0] >= kEpochS ? 0 : kEpochS;
-  rosbag::Bag bag;
-  try {
-    bag.open(path, rosbag::bagmode::Write);
-    for (int f = 0; f < num_frames; ++f) {
-      const ros::Time when(offset_s + (timed ? episode.timestamps_s[f] : f / kFps));
-      const RgbdFrame frame = LoadFrame(episode, camera, f);
-      if (f == 0) {
-        info.header.stamp = when;
-        bag.write(ns + "/color/camera_info", when, info);
-        bag.write(ns + "/aligned_depth_to_color/camera_info", when, info);
-      }
-      sensor_msgs::Image colour;
-      colour.header.stamp = when;
-      colour.header.frame_id = frame_id;
-      colour.width = static_cast<uint32_t>(frame.color.width);
-      colour.height = static_cast<uint32_t>(frame.color.height);
-      colour.encoding = "rgb8";
-      colour.step = colour.width * 3;
-      colour.data = frame.color.rgb;
-      bag.write(ns + "/color/image_raw", when, colour);
-      sensor_msgs::Image depth;
-      depth.header = colour.header;
-      depth.width = static_cast<uint32_t>(frame.depth.width);
-      depth.height = static_cast<uint32_t>(frame.depth.height);
-      depth.encoding = "32FC1";
-      depth.step = depth.width * sizeof(float);
-      depth.data.resize(frame.depth.data.size() * sizeof(float));
-      for (size_t i = 0; i < frame.depth.data.size(); ++i) {
-        const float metres = static_cast<float>(frame.depth.data[i] * rig_camera.depth_scale_m);
-        std::memcpy(depth.data.data() + i * sizeof(float), &metres, sizeof(float));  // little-endian, as ROS's
-      }
-      bag.write(ns + "/aligned_depth_to_color/image_raw", when, depth);
-    }
-    bag.close();
-  } catch (const rosbag::BagException& e) {
-    throw InputError(path, "bag", "a bag written", e.what());
-  }
+  return text.str();
 }
 
 }  // namespace p4d

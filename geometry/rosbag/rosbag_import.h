@@ -1,5 +1,7 @@
-// ROS 1 bags (rosbag record of a realsense-ros camera, RealSense Viewer .bag files, other RGB-D drivers) as P4D
-// episodes: `p4d import rosbag BAG... -o EPISODE` (docs/formats.md, "ROS bags").
+// ROS bags (ROS 1: rosbag record of a realsense-ros camera, RealSense Viewer .bag files, other RGB-D drivers; ROS 2:
+// rosbag2 folders of MCAP or sqlite3 files, geometry/rosbag2/) as P4D episodes: `p4d import rosbag BAG... -o EPISODE`
+// (docs/formats.md, "ROS bags"). Both decode their messages into the same structs (bag_reader.h), so that all below
+// is one code path.
 //
 // The cameras come from the bag's topics (RosbagLayout: realsense-ros and RealSense Viewer layouts automatically,
 // others from --topics), intrinsics and distortion from camera_info, depth in 16UC1 / mono16 (sensor units) or
@@ -9,7 +11,8 @@
 // frames of the first camera set the episode's clock: each frame takes every camera's nearest colour and depth image
 // within the sync tolerance, and frames without them are dropped and counted. Several cameras make one rig, posed
 // from /tf_static when their frames are connected there (else each at the identity: run p4d calibrate). Joint states
-// become proprio.csv. ROS's own libraries (rosbag_storage, sensor_msgs) read the bag: no ROS installation is needed.
+// become proprio.csv. ROS's own libraries (rosbag_storage, sensor_msgs) read ROS 1 bags, geometry/rosbag2/ ROS 2
+// recordings: no ROS installation is needed.
 #pragma once
 
 #include <cstdint>
@@ -30,6 +33,7 @@ struct RosbagImportOptions {
   double joint_tolerance_ms = 50;  // a frame's joint state is the nearest one within this, milliseconds
   int max_frames = 0;              // import at most this many frames (the first ones); 0 = all
   PngOptions png;                  // the zlib level of the PNGs written (images that arrived as PNG/JPEG are kept)
+  bool skip_missing_splits = false;  // ROS 2: read the splits of metadata.yaml that are there (count the others)
 
   template <typename Visit>
   void VisitFields(Visit&& visit) {
@@ -48,6 +52,9 @@ struct RosbagImportOptions {
     visit(Field<int>{"max_frames", &max_frames, "Import at most this many frames, >= 0 (0 = all)",
                      AtLeast(0, "0 = all")});
     png.VisitFields(visit);
+    visit(Field<bool>{"skip_missing_splits", &skip_missing_splits,
+                      "ROS 2 recordings: skip the files metadata.yaml lists that are missing (counted) instead of "
+                      "refusing the recording"});
   }
   // Throws InputError "RosbagImportOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
@@ -83,7 +90,9 @@ std::vector<BagCameraTopics> DetectBagCameras(const std::vector<BagTopic>& topic
 BagCameraTopics ParseTopicsSpec(const std::string& spec);
 
 struct RosbagImportInput {
-  std::vector<std::string> bags;         // read as one recording (topics may be split across bags)
+  // ROS 1 bags read as one recording (topics may be split across bags), or one ROS 2 recording (a rosbag2 folder
+  // with metadata.yaml, a .mcap or a .db3 file).
+  std::vector<std::string> bags;
   std::vector<BagCameraTopics> cameras;  // empty: DetectBagCameras
   std::string output;                    // the episode folder written
 };
@@ -102,6 +111,10 @@ struct BagCameraSummary {
 };
 
 struct RosbagImportSummary {
+  std::string storage;             // "ROS 1 bag", "rosbag2 mcap", "rosbag2 sqlite3"
+  std::vector<std::string> files;  // the files read (a ROS 2 recording's splits)
+  std::vector<std::string> missing_splits;  // splits metadata.yaml lists that were skipped (skip_missing_splits)
+  int64_t cut_short_bytes = 0;     // bytes of a record cut short at the end of an MCAP file without summary (lost)
   std::string layout;  // "realsense-ros", "realsense-viewer", "--topics"
   int64_t frames = 0;
   int64_t reference_frames_dropped = 0;  // first-camera colour images with another image missing within tolerance
@@ -126,7 +139,20 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
 // unwritable path.
 void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path);
 
-// Lets OpenEpisode read a `.bag` file as an episode straight from the bag (layout "rosbag": the cameras of its
+// The same recording as a single MCAP file as rosbag2 writes it (the same topics, CDR messages, chunks of
+// `compression` "", "zstd" or "lz4"): the ROS 2 side of `p4d bench import` and of the tests.
+void WriteRawRgbdMcap(const Episode& episode, int camera, int num_frames, const std::string& path,
+                      const std::string& compression);
+
+// Whether `path` is a ROS 2 recording (a folder with metadata.yaml, a .mcap or .db3 file, or their .zstd).
+bool IsRos2Recording(const std::string& path);
+
+// What `p4d info` lists of a recording (ROS 1 bags or a ROS 2 recording), like `ros2 bag info`: storage, files,
+// compression, each topic's type and message count, the time span. InputError for a recording that cannot be read.
+std::string DescribeRecording(const std::vector<std::string>& paths);
+
+// Lets OpenEpisode read a `.bag` file or a ROS 2 recording as an episode straight from the bag (layout "rosbag" or
+// "rosbag2": the cameras of its
 // realsense-ros or Viewer layout, frames paired as RunRosbagImport pairs them with EpisodeOptions'
 // rosbag_sync_tolerance_ms, images decoded when a stage loads them; no files written). Called by the p4d binary.
 void RegisterRosbagEpisodes();

@@ -126,6 +126,21 @@ void Lz4Decompress(const uint8_t* in, size_t in_size, uint8_t* out, size_t out_s
 
 // The chunk's records, decompressed into `out` (its CRC checked when not 0).
 void Decompress(const ChunkHeader& h, const std::string& where, std::string* out) {
+  // The size is checked against what the compressed bytes can hold before anything is allocated.
+  constexpr uint64_t kLz4MaxRatio = 255;  // an lz4 sequence expands at most ~255-fold
+  uint64_t possible = h.records_size;
+  if (h.compression == "zstd") {
+    const unsigned long long frame = ZSTD_getFrameContentSize(h.records, h.records_size);
+    possible = frame == ZSTD_CONTENTSIZE_ERROR ? 0 : frame == ZSTD_CONTENTSIZE_UNKNOWN ? h.uncompressed_size : frame;
+  } else if (h.compression == "lz4") {
+    possible = h.records_size * kLz4MaxRatio;
+  }
+  if (h.uncompressed_size > possible) {
+    throw InputError(where, "uncompressed_size",
+                     "at most " + std::to_string(possible) + " bytes (what its " + std::to_string(h.records_size) +
+                         " " + (h.compression.empty() ? "uncompressed" : h.compression) + " bytes hold)",
+                     std::to_string(h.uncompressed_size));
+  }
   out->resize(h.uncompressed_size);
   uint8_t* dst = reinterpret_cast<uint8_t*>(out->data());
   if (h.compression.empty()) {
