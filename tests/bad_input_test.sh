@@ -1237,14 +1237,20 @@ ros2_recording() {  # ros2_recording NAME MAKE_BAG_OPTIONS... -- MAKE_BAG2_OPTIO
 section rosbag2_truncated_chunk
 if in_section; then fresh; ros2_recording rec -- --compression zstd --damage truncate-chunk; fi
 bad_case "a ROS 2 MCAP chunk whose zstd records are cut short" \
-  "rec/rec_0.mcap: chunk at byte 1079 (topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw): zstd records: expected a complete zstd frame" -- \
+  "rec/rec_0.mcap: chunk 2 (byte " -- \
   import rosbag rec -o out
+check "a ROS 2 MCAP chunk whose zstd records are cut short: the message names its topics and the zstd error" grep -qF \
+  "; topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw): zstd records: expected a complete zstd frame" \
+  "$tmp/err"
 
 section rosbag2_crc_mismatch
 if in_section; then fresh; ros2_recording rec -- --damage crc; fi
 bad_case "a ROS 2 MCAP chunk whose records differ from its CRC" \
-  "rec/rec_0.mcap: chunk at byte 1079 (topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw): uncompressed_crc: expected" -- \
+  "rec/rec_0.mcap: chunk 2 (byte " -- \
   import rosbag rec -o out
+check "a ROS 2 MCAP chunk whose records differ from its CRC: the message names its topics and both CRCs" grep -qE \
+  "; topics /cam0/color/image_raw, /cam0/aligned_depth_to_color/image_raw\): uncompressed_crc: expected 0x[0-9a-f]{8} \(the chunk's\), found 0x[0-9a-f]{8}" \
+  "$tmp/err"
 
 section rosbag2_unknown_schema
 if in_section; then fresh; ros2_recording rec -- --damage schema; fi

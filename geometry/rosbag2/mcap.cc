@@ -290,6 +290,7 @@ McapReader::McapReader(const std::string& path) : path_(path) {
     }
     CheckChannelSchemas();
     std::sort(blocks_.begin(), blocks_.end(), [](const Block& a, const Block& b) { return a.offset < b.offset; });
+    NumberChunks();
   } catch (...) {
     munmap(const_cast<uint8_t*>(data_), size_);
     throw;
@@ -321,6 +322,7 @@ void McapReader::ScanDataSection() {
     AddRecord(opcode, data_ + offset + kRecordPrefixBytes, length, offset, false);
     offset += kRecordPrefixBytes + length;
   }
+  NumberChunks();
   // Counts and channels inside chunks: each chunk read once (a recording without its summary).
   for (Block& block : blocks_) {
     if (!block.chunk) continue;
@@ -433,13 +435,19 @@ void McapReader::CheckChannelSchemas() {
   }
 }
 
+void McapReader::NumberChunks() {
+  int number = 0;
+  for (Block& block : blocks_) block.number = block.chunk ? ++number : 0;
+}
+
 std::string McapReader::ChunkWhere(const Block& block) const {
   std::string topics;
   for (uint16_t id : block.channels) {
     const auto it = channels_.find(id);
     if (it != channels_.end()) topics += (topics.empty() ? "" : ", ") + it->second.topic;
   }
-  return path_ + ": chunk at byte " + std::to_string(block.offset) + (topics.empty() ? "" : " (topics " + topics + ")");
+  return path_ + ": chunk " + std::to_string(block.number) + " (byte " + std::to_string(block.offset) +
+         (topics.empty() ? "" : "; topics " + topics) + ")";
 }
 
 bool McapReader::VisitBlock(const Block& block, const std::set<uint16_t>& channel_ids, uint64_t at_ns, bool at,

@@ -72,11 +72,13 @@ class McapReader {
     bool chunk = false;
     uint64_t start_ns = 0, end_ns = 0;
     std::set<uint16_t> channels;  // known from the chunk index's message indexes; empty: unknown
+    int number = 0;               // chunks: 1, 2, ... in file order (for messages)
   };
   void ReadSummary(uint64_t summary_start, uint64_t summary_end);
   void ScanDataSection();
   void AddRecord(uint8_t opcode, const uint8_t* content, uint64_t length, uint64_t offset, bool in_summary);
   void CheckChannelSchemas();
+  void NumberChunks();
   // Visits the records of a block (a chunk decompressed); false when `visit` stopped.
   bool VisitBlock(const Block& block, const std::set<uint16_t>& channel_ids, uint64_t at_ns, bool at,
                   const McapVisit& visit) const;

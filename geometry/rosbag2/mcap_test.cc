@@ -89,8 +89,8 @@ TEST(Mcap, DamagedChunkIsACrcMismatchNamingFileAndTopics) {
   WriteFileAtomically(path, bytes);
   const McapReader r(path);  // the summary is intact; the chunk is checked when read
   EXPECT_INPUT_ERROR(ReadAll(r, 1), "uncompressed_crc");
-  EXPECT_INPUT_ERROR(ReadAll(r, 1), "(topics /a, /b)");
-  EXPECT_INPUT_ERROR(ReadAll(r, 1), path + ": chunk at byte");
+  EXPECT_INPUT_ERROR(ReadAll(r, 1), "; topics /a, /b)");
+  EXPECT_INPUT_ERROR(ReadAll(r, 1), path + ": chunk 1 (byte ");
 }
 
 TEST(Mcap, DamagedSummaryIsRefusedAtOpen) {
