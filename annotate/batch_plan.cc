@@ -12,6 +12,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/yaml_fields.h"
+#include "geometry/rosbag/rosbag_import.h"
 
 namespace p4d::cli {
 namespace fs = std::filesystem;
@@ -21,8 +22,12 @@ bool IsEpisodeFolder(const fs::path& folder) {
   return fs::exists(folder / "rig.yaml") || (fs::exists(folder / "rgb.txt") && fs::exists(folder / "depth.txt"));
 }
 
-// A ROS 1 bag: an episode read straight from the bag (geometry/rosbag/rosbag_import.h).
-bool IsBagFile(const fs::path& path) { return path.extension() == ".bag" && fs::is_regular_file(path); }
+// A ROS 1 bag or a ROS 2 recording (a rosbag2 folder, .mcap, .db3): an episode read straight from the bag
+// (geometry/rosbag/rosbag_import.h).
+bool IsBagFile(const fs::path& path) {
+  return (path.extension() == ".bag" && fs::is_regular_file(path)) ||
+         (IsRos2Recording(path.string()) && fs::exists(path) && !fs::exists(path / "rig.yaml"));
+}
 
 bool IsHdf5File(const fs::path& path) {
   const std::string extension = path.extension().string();
