@@ -24,13 +24,17 @@ PACKAGES=(
   # write bags with python3-rosbag and images with python3-pil (tests/make_bag.py)
   librosbag-storage-dev libsensor-msgs-dev libtf2-msgs-dev libstd-msgs-dev libgeometry-msgs-dev
   python3-rosbag python3-sensor-msgs python3-tf2-msgs python3-pil python3-yaml
+  # ROS 2 recordings (geometry/rosbag2/): MCAP chunks in zstd / lz4, CRC-32 of zlib, sqlite3 .db3 files; the tests
+  # write zstd / lz4 recordings with python3-zstandard and python3-lz4 (tests/make_bag2.py)
+  libzstd-dev liblz4-dev zlib1g-dev libsqlite3-dev python3-zstandard python3-lz4
   # Python readers of the project's formats and the PyTorch Dataset (python/), used by the test suite; GNU time
   # for the memory checks
   python3 python3-numpy python3-h5py python3-torch time
   # a real single-node Slurm cluster for the tests of p4d batch --slurm (tests/slurm_cluster.sh)
   slurmctld slurmd slurm-client munge
   # the viewer page's browser test (tests/view_test.sh): headless chromium with software WebGL (SwiftShader); node
-  # and npm (for three.js and esbuild, viewer/) come with the machine
+  # and npm (for three.js and esbuild, viewer/; @mcap/core and @foxglove/rosmsg2-serialization, tests/mcap_check/)
+  # come with the machine
   chromium
 )
 
