@@ -4,7 +4,8 @@
 # a while from those corpora plus seeds made from the samples.
 set(P4D_FUZZERS
   rig_yaml:p4d_geometry intrinsics:p4d_geometry pose_file:p4d_geometry masks_yaml:p4d_geometry
-  tum_lists:p4d_geometry image:p4d_geometry query_csv:p4d_tracker npz:p4d_export tracks_h5:p4d_tracks)
+  tum_lists:p4d_geometry image:p4d_geometry query_csv:p4d_tracker npz:p4d_export tracks_h5:p4d_tracks
+  mcap:p4d_rosbag2)
 foreach(entry ${P4D_FUZZERS})
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 name)

@@ -266,8 +266,11 @@ McapReader::McapReader(const std::string& path) : path_(path) {
       summary_start = f.Get<uint64_t>("summary_start");
       summary_offset_start = f.Get<uint64_t>("summary_offset_start");
       const uint32_t summary_crc = f.Get<uint32_t>("summary_crc");
-      if (summary_start > footer_at || summary_offset_start > footer_at) {
-        throw InputError(path, "footer summary_start", "an offset within the file", std::to_string(summary_start));
+      const bool ordered = summary_offset_start == 0 || (summary_start != 0 && summary_offset_start >= summary_start);
+      if (summary_start > footer_at || summary_offset_start > footer_at || (summary_start != 0 && summary_start <
+          kMagicBytes) || !ordered) {
+        throw InputError(path, "footer", "summary_start and summary_offset_start in order within the file",
+                         std::to_string(summary_start) + " and " + std::to_string(summary_offset_start));
       }
       if (summary_start != 0 && summary_crc != 0) {
         const size_t covered = footer_at + kRecordPrefixBytes + 2 * sizeof(uint64_t) - summary_start;
