@@ -24,9 +24,11 @@ bool IsEpisodeFolder(const fs::path& folder) {
 
 // A ROS 1 bag or a ROS 2 recording (a rosbag2 folder, .mcap, .db3): an episode read straight from the bag
 // (geometry/rosbag/rosbag_import.h).
+// A split of a rosbag2 folder (a file beside metadata.yaml) is part of that recording, not one of its own.
 bool IsBagFile(const fs::path& path) {
-  return (path.extension() == ".bag" && fs::is_regular_file(path)) ||
-         (IsRos2Recording(path.string()) && fs::exists(path) && !fs::exists(path / "rig.yaml"));
+  if (path.extension() == ".bag") return fs::is_regular_file(path);
+  if (!IsRos2Recording(path.string()) || !fs::exists(path) || fs::exists(path / "rig.yaml")) return false;
+  return fs::is_directory(path) || !fs::exists(path.parent_path() / "metadata.yaml");
 }
 
 bool IsHdf5File(const fs::path& path) {

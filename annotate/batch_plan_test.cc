@@ -42,6 +42,18 @@ TEST(BatchPlanTest, FolderEntriesSortedAndOnlyEpisodes) {
   EXPECT_TRUE(entries[0].file_key.empty());
 }
 
+TEST(BatchPlanTest, RosBagsAndRos2RecordingsInAFolderAreEpisodes) {
+  const fs::path dir = testing::TempDir();
+  testing::WriteText(dir / "take_1.bag", "#ROSBAG V2.0\n");
+  testing::WriteText(dir / "take_2.mcap", "\x89MCAP0\r\n");
+  testing::WriteText(dir / "take_3.db3", "");
+  testing::WriteText(dir / "take_4" / "metadata.yaml", "rosbag2_bagfile_information: {}\n");
+  testing::WriteText(dir / "notes" / "readme.txt", "not a recording\n");
+  const std::vector<BatchEntry> entries = ReadBatchEntries(dir.string());
+  EXPECT_EQ(Keys(entries), (std::vector<std::string>{"take_1", "take_2", "take_3", "take_4"}));
+  EXPECT_EQ(entries[3].episode, (dir / "take_4").string());
+}
+
 TEST(BatchPlanTest, Hdf5DemosSortedByNumberAndListedInManifests) {
   const fs::path dir = testing::TempDir();
   MakeDemoFile(dir / "lift.hdf5", {10, 2, 0});

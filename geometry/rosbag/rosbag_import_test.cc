@@ -88,6 +88,44 @@ TEST(RosbagImport, ResumesAtAnotherPngLevel) {
   fs::remove_all(dir);
 }
 
+TEST(RosbagImport, Ros2McapImportEqualsTheRos1BagsFileForFile) {
+  const fs::path dir = testing::TempDir();
+  const Episode sample = OpenEpisode(testing::Sample("synthetic_tabletop").string());
+  const std::string bag = (dir / "raw.bag").string(), mcap = (dir / "raw.mcap").string();
+  WriteRawRgbdBag(sample, 0, kFrames, bag);
+  WriteRawRgbdMcap(sample, 0, kFrames, mcap, "zstd");
+  EXPECT_TRUE(IsRos2Recording(mcap));
+  EXPECT_FALSE(IsRos2Recording(bag));
+  const std::string ros1 = Import(bag, dir / "ros1", kPngCompressionDefault);
+  RosbagImportInput input;
+  input.bags = {mcap};
+  input.output = (dir / "ros2").string();
+  const RosbagImportSummary summary = RunRosbagImport(input, RosbagImportOptions(), nullptr);
+  EXPECT_EQ(summary.storage, "rosbag2 mcap");
+  EXPECT_EQ(summary.frames, kFrames);
+  EXPECT_EQ(summary.layout, "realsense-ros");
+  EXPECT_EQ(summary.cameras[0].depth_encoding, "32FC1");
+  int files = 0;
+  for (const fs::directory_entry& e : fs::recursive_directory_iterator(ros1)) {
+    if (!e.is_regular_file() || e.path().filename() == ".p4d_import") continue;
+    const fs::path relative = fs::relative(e.path(), ros1);
+    EXPECT_EQ(Bytes(e.path()), Bytes(dir / "ros2" / relative)) << relative;
+    ++files;
+  }
+  EXPECT_EQ(files, 2 * kFrames + 2);  // rgb and depth per frame, rig.yaml, timestamps.txt
+  // What p4d info lists of it: 2 camera_infos and 3 frames of colour and depth, 3 frames of 30 fps.
+  const std::string listing = DescribeRecording({mcap});
+  EXPECT_NE(listing.find("storage: rosbag2 mcap (compression mcap chunks: zstd)\n"), std::string::npos) << listing;
+  EXPECT_NE(listing.find("messages: 8\n"), std::string::npos) << listing;
+  EXPECT_NE(listing.find("  /cam0/color/image_raw | sensor_msgs/msg/Image | 3 messages\n"), std::string::npos)
+      << listing;
+  EXPECT_NE(listing.find("time: 1700000000.000000000 s to 1700000000.0666"), std::string::npos)  // 238 ns of a double
+      << listing;
+  EXPECT_INPUT_ERROR(RunRosbagImport({{mcap, bag}, {}, (dir / "mix").string()}, RosbagImportOptions(), nullptr),
+                     "expected one ROS 2 recording (a rosbag2 folder holds its splits) or ROS 1 bags");
+  fs::remove_all(dir);
+}
+
 TEST(WriteRawRgbdBag, RefusesFramesOrCamerasTheEpisodeLacks) {
   const fs::path dir = testing::TempDir();
   const Episode sample = OpenEpisode(testing::Sample("synthetic_tabletop").string());
