@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <ostream>
@@ -19,42 +20,72 @@ namespace {
 constexpr double kInt16Range = 32000;  // quantised coordinates use [-32000, 32000] of int16
 constexpr size_t kAlignment = 4;       // Float32Array views need 4-byte aligned offsets
 
-// The embedded arrays, appended one after another; each part's offset and element count go into the page's JSON.
-class Blob {
- public:
-  template <typename T>
-  nlohmann::json Add(const std::vector<T>& values) {
-    while (data_.size() % kAlignment != 0) data_.push_back('\0');
-    const size_t offset = data_.size();
-    data_.append(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
-    return {{"offset", offset}, {"count", values.size()}};
-  }
-  const std::string& data() const { return data_; }
-
- private:
-  std::string data_;
-};
-
-// Writes `in` base64-encoded to `out`, a chunk at a time (a multiple of 3 bytes, so no padding inside).
-void WriteBase64(const std::string& in, std::ostream* out) {
+// Base64 of `in` (`size` bytes) appended to *encoded; '=' padding only when `size` is not a multiple of 3 (the last
+// chunk).
+void AppendBase64(const char* in, size_t size, std::string* encoded) {
   static const char* kTable = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  constexpr size_t kChunkBytes = 3 << 16;
-  std::string encoded;
-  for (size_t start = 0; start < in.size(); start += kChunkBytes) {
-    const size_t end = std::min(in.size(), start + kChunkBytes);
-    encoded.clear();
-    for (size_t i = start; i < end; i += 3) {
-      const uint32_t a = static_cast<uint8_t>(in[i]), b = i + 1 < end ? static_cast<uint8_t>(in[i + 1]) : 0,
-                     c = i + 2 < end ? static_cast<uint8_t>(in[i + 2]) : 0;
-      const uint32_t triple = (a << 16) | (b << 8) | c;
-      encoded += kTable[(triple >> 18) & 63];
-      encoded += kTable[(triple >> 12) & 63];
-      encoded += i + 1 < end ? kTable[(triple >> 6) & 63] : '=';
-      encoded += i + 2 < end ? kTable[triple & 63] : '=';
-    }
-    out->write(encoded.data(), static_cast<std::streamsize>(encoded.size()));
+  for (size_t i = 0; i < size; i += 3) {
+    const uint32_t a = static_cast<uint8_t>(in[i]), b = i + 1 < size ? static_cast<uint8_t>(in[i + 1]) : 0,
+                   c = i + 2 < size ? static_cast<uint8_t>(in[i + 2]) : 0;
+    const uint32_t triple = (a << 16) | (b << 8) | c;
+    *encoded += kTable[(triple >> 18) & 63];
+    *encoded += kTable[(triple >> 12) & 63];
+    *encoded += i + 1 < size ? kTable[(triple >> 6) & 63] : '=';
+    *encoded += i + 2 < size ? kTable[triple & 63] : '=';
   }
 }
+
+// The embedded arrays, appended one after another to an anonymous temporary file (not held in memory: a long
+// episode's cloud and tracks are tens of MB); each part's offset and element count go into the page's JSON.
+class Blob {
+ public:
+  Blob() : file_(std::tmpfile()) {
+    if (file_ == nullptr) throw InputError("view: a temporary file for the page's data could not be created");
+  }
+  ~Blob() { std::fclose(file_); }
+  Blob(const Blob&) = delete;
+  Blob& operator=(const Blob&) = delete;
+
+  template <typename T>
+  nlohmann::json Add(const std::vector<T>& values) {
+    static const char kZeros[kAlignment] = {};
+    const size_t padding = (kAlignment - size_ % kAlignment) % kAlignment;
+    Write(kZeros, padding);
+    const size_t offset = size_;
+    Write(reinterpret_cast<const char*>(values.data()), values.size() * sizeof(T));
+    return {{"offset", offset}, {"count", values.size()}};
+  }
+  size_t size() const { return size_; }
+
+  // The whole blob base64-encoded to `out`, a chunk at a time (a multiple of 3 bytes, so no padding inside).
+  void WriteBase64(std::ostream* out) {
+    constexpr size_t kChunkBytes = 3 << 16;
+    std::vector<char> chunk(kChunkBytes);
+    std::string encoded;
+    std::rewind(file_);
+    for (size_t done = 0; done < size_;) {
+      const size_t want = std::min(kChunkBytes, size_ - done);
+      if (std::fread(chunk.data(), 1, want, file_) != want) {
+        throw InputError("view: the page's data could not be read back from its temporary file");
+      }
+      encoded.clear();
+      AppendBase64(chunk.data(), want, &encoded);
+      out->write(encoded.data(), static_cast<std::streamsize>(encoded.size()));
+      done += want;
+    }
+  }
+
+ private:
+  void Write(const char* bytes, size_t count) {
+    if (count > 0 && std::fwrite(bytes, 1, count, file_) != count) {
+      throw InputError("view: the page's data could not be written to its temporary file (disk full?)");
+    }
+    size_ += count;
+  }
+
+  std::FILE* file_;
+  size_t size_ = 0;
+};
 
 // Origin and scale quantising coordinates between `low` and `high` into int16.
 struct Quantiser {
@@ -115,6 +146,8 @@ nlohmann::json AddTracks(const NamedTracks& set, const std::vector<int>& drawn, 
   const Quantiser q(bounds.low, bounds.high);
   std::vector<int16_t> points;
   std::vector<uint8_t> visible, labels;
+  points.reserve(3 * static_cast<size_t>(t.num_frames) * drawn.size());
+  visible.reserve(static_cast<size_t>(t.num_frames) * drawn.size());
   for (int f = 0; f < t.num_frames; ++f) {
     for (int n : drawn) {
       q.Put(t.point(f, n).cast<double>(), &points);
@@ -142,6 +175,10 @@ nlohmann::json AddCloud(const Episode& episode, const ViewOptions& options, cons
   // A long episode's frames share the page's budget.
   const int64_t per_frame = std::min<int64_t>(options.cloud_points, options.max_cloud_points / episode.num_frames());
   const int per_camera = static_cast<int>(per_frame / std::max(1, episode.num_cameras()));
+  // At most this many points: reserved, so that the arrays do not grow by doubling (untouched pages cost nothing).
+  const size_t most_points = static_cast<size_t>(per_camera) * episode.num_cameras() * episode.num_frames();
+  positions.reserve(3 * most_points);
+  colours.reserve(3 * most_points);
   std::vector<RayTable> rays;
   for (const RigCamera& camera : episode.rig.cameras) rays.push_back(RayTable::Compute(camera.intrinsics));
   ProgressStart(progress, "view cloud", episode.num_frames());
@@ -233,9 +270,9 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
                        std::to_string(episode.num_frames()));
     }
     const std::vector<int> drawn = DrawnPoints(*set.tracks, options.max_points);
-    const size_t before = blob.data().size();
+    const size_t before = blob.size();
     sets.push_back(AddTracks(set, drawn, &blob, &bounds, &action));
-    summary.part_bytes["tracks " + set.name] = static_cast<int64_t>(blob.data().size() - before);
+    summary.part_bytes["tracks " + set.name] = static_cast<int64_t>(blob.size() - before);
     summary.tracks_drawn.push_back(static_cast<int>(drawn.size()));
   }
   meta["tracks"] = sets;
@@ -250,25 +287,25 @@ ViewSummary RunView(const Episode& episode, const std::vector<NamedTracks>& trac
   for (const RigCamera& camera : episode.rig.cameras) bounds.Add(camera.WorldFromCamera(episode.frames[0]).translation());
   meta["bounds"] = {{"min", {bounds.low.x(), bounds.low.y(), bounds.low.z()}},
                     {"max", {bounds.high.x(), bounds.high.y(), bounds.high.z()}}};
-  size_t before = blob.data().size();
+  size_t before = blob.size();
   meta["cameras"] = AddCameras(episode, &blob);
-  summary.part_bytes["cameras"] = static_cast<int64_t>(blob.data().size() - before);
-  before = blob.data().size();
+  summary.part_bytes["cameras"] = static_cast<int64_t>(blob.size() - before);
+  before = blob.size();
   Bounds cloud_bounds = bounds;
   cloud_bounds.low -= (bounds.high - bounds.low);  // room for the cloud around the tracks and cameras
   cloud_bounds.high += (bounds.high - bounds.low);
   meta["cloud"] = AddCloud(episode, options, cloud_bounds, &blob, &summary.cloud_points, progress);
-  summary.part_bytes["cloud"] = static_cast<int64_t>(blob.data().size() - before);
+  summary.part_bytes["cloud"] = static_cast<int64_t>(blob.size() - before);
   summary.part_bytes["viewer script"] = static_cast<int64_t>(viewer_script.size());
   summary.cloud_points_per_frame = meta["cloud"]["points_per_frame"].get<int>();
-  // Streamed to the file: the page is never held in memory besides its binary part.
+  // Streamed to the file: the page is never held in memory, its binary part neither (a temporary file).
   AtomicFile file(html_path);
   {
     std::ofstream out(file.temp_path(), std::ios::binary);
     out << "<!doctype html>\n<html><head><meta charset=\"utf-8\"><title>p4d view</title><style>" << kStyle
         << "</style></head><body><div id=\"panel\"></div>\n<script id=\"p4d-meta\" type=\"application/json\">"
         << Inline(meta.dump()) << "</script>\n<script id=\"p4d-data\" type=\"application/octet-stream\">";
-    WriteBase64(blob.data(), &out);
+    blob.WriteBase64(&out);
     out << "</script>\n<script>" << Inline(viewer_script) << "</script>\n</body></html>\n";
     out.flush();
     if (!out) throw InputError(html_path, "file", "a writable page", "a failed write (disk full?)");
