@@ -126,12 +126,14 @@ void Lz4Decompress(const uint8_t* in, size_t in_size, uint8_t* out, size_t out_s
 
 // The chunk's records, decompressed into `out` (its CRC checked when not 0).
 void Decompress(const ChunkHeader& h, const std::string& where, std::string* out) {
-  // The size is checked against what the compressed bytes can hold before anything is allocated.
+  // The size is checked against what the compressed bytes can hold before anything is allocated (a zstd frame's
+  // own content size is the file's word too).
   constexpr uint64_t kLz4MaxRatio = 255;  // an lz4 sequence expands at most ~255-fold
   uint64_t possible = h.records_size;
   if (h.compression == "zstd") {
     const unsigned long long frame = ZSTD_getFrameContentSize(h.records, h.records_size);
     possible = frame == ZSTD_CONTENTSIZE_ERROR ? 0 : frame == ZSTD_CONTENTSIZE_UNKNOWN ? h.uncompressed_size : frame;
+    possible = std::min<uint64_t>(possible, MaxZstdContentBytes(h.records_size));
   } else if (h.compression == "lz4") {
     possible = h.records_size * kLz4MaxRatio;
   }

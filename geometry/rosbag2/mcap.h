@@ -19,6 +19,15 @@
 
 namespace p4d::rosbag2 {
 
+// The most bytes a zstd frame of `compressed_bytes` can decompress to (a frame's own content size is the file's
+// word: checked against this before anything is allocated): 32768-fold (an RLE block, 4 bytes for up to 128 KiB),
+// and at most 1 GiB (one chunk or message).
+inline uint64_t MaxZstdContentBytes(uint64_t compressed_bytes) {
+  constexpr uint64_t kZstdMaxRatio = 32768;
+  constexpr uint64_t kMaxBytes = uint64_t{1} << 30;
+  return compressed_bytes > kMaxBytes / kZstdMaxRatio ? kMaxBytes : compressed_bytes * kZstdMaxRatio;
+}
+
 struct McapChannel {
   uint16_t id = 0;
   std::string topic;

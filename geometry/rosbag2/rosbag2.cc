@@ -415,6 +415,11 @@ class RecordingImpl : public Recording {
       throw InputError(where, "message", "a zstd frame with its size (compression_mode MESSAGE)",
                        std::to_string(m->size) + " bytes of something else");
     }
+    if (size > MaxZstdContentBytes(m->size)) {
+      throw InputError(where, "message", "a zstd frame of at most " + std::to_string(MaxZstdContentBytes(m->size)) +
+                       " bytes (what its " + std::to_string(m->size) + " bytes can hold)",
+                       "one declaring " + std::to_string(size));
+    }
     message_buffer_.resize(size);
     const size_t n = ZSTD_decompress(message_buffer_.data(), size, m->data, m->size);
     if (ZSTD_isError(n) || n != size) {
