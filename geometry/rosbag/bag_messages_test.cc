@@ -7,6 +7,7 @@
 #include "core/error.h"
 #include "geometry/rosbag/bag_messages.h"
 #include "core/test_util.h"
+#include "geometry/test_camera.h"
 
 namespace p4d::rosbag_internal {
 namespace {
@@ -94,12 +95,7 @@ TEST(BagMessages, CompressedDepthRawAndInverseQuantised) {
 }
 
 TEST(BagMessages, RegisteredDepthOfAShiftedCameraSeesTheSamePlane) {
-  CameraIntrinsics k;
-  k.width = 64;
-  k.height = 48;
-  k.fx = k.fy = 60;
-  k.cx = 31.5;
-  k.cy = 23.5;
+  const CameraIntrinsics k = testing::CentredPinhole(64, 48, 60);
   // A fronto-parallel plane at 2 m seen by a depth camera 5 cm to the colour camera's right.
   std::vector<float> depth(64 * 48, 2.0f);
   Eigen::Isometry3d colour_from_depth = Eigen::Isometry3d::Identity();

@@ -17,7 +17,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_claim.h"
 #include "geometry/episode.h"
+#include "geometry/frame_name.h"
 #include "geometry/rig.h"
 #include "geometry/rosbag/bag_messages.h"
 #include "geometry/rosbag/bag_reader.h"
@@ -348,9 +350,7 @@ CameraPlan PlanCamera(const BagReader& bags, const BagCameraTopics& topics, cons
 
 std::string FramePath(const std::string& folder, const std::string& camera, const char* kind, int64_t frame,
                       const char* extension) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "%06lld%s", static_cast<long long>(frame), extension);
-  return (fs::path(folder) / camera / kind / name).string();
+  return (fs::path(folder) / camera / kind / FrameFileName(frame, extension)).string();
 }
 
 // A colour message decoded (checked against the camera_info's size); `bytes` holds the compressed transport's JPEG
@@ -454,22 +454,6 @@ std::string Fingerprint(const BagReader& bags, const std::vector<BagCameraTopics
     if (name != "png_compression" && name != "skip_missing_splits") text << name << " " << *field.value << "\n";
   });
   return text.str();
-}
-
-void PrepareFolder(const std::string& folder, const std::string& fingerprint) {
-  CreateOutputFolders(folder);  // removed if the run fails
-  const fs::path marker = fs::path(folder) / kMarker;
-  RemoveStaleTemporaries(marker.string());
-  if (fs::exists(marker)) {
-    if (ReadFileToString(marker.string()) != fingerprint) {
-      throw InputError(folder + ": holds an import of other bags, topics or options (" + marker.string() +
-                       "); remove the folder or choose another");
-    }
-  } else if (!fs::is_empty(folder)) {
-    throw InputError(folder + ": not empty and not an import; choose an empty or new folder");
-  } else {
-    WriteFileAtomically(marker.string(), fingerprint);
-  }
 }
 
 // The rig: colour intrinsics, the written depth unit, poses from /tf_static when every camera is in one tree.
@@ -743,7 +727,9 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   options.Check();
   const std::shared_ptr<Recording> r = ReadRecording(input.bags, input.cameras, options);
   RosbagImportSummary& summary = r->summary;
-  PrepareFolder(input.output, Fingerprint(*r->reader, r->cameras, options));
+  CreateOutputFolders(input.output);  // removed if the run fails
+  ClaimFolder(input.output, kMarker, Fingerprint(*r->reader, r->cameras, options),
+              "an import of other bags, topics or options", "an import");
   WriteImages(*r->reader, r->cameras, r->plans, r->meta, r->frames, input.output, options.png.png_compression, &summary,
               progress);
   WriteTables(input.output, r->frames, r->meta, options, &summary);

@@ -10,6 +10,7 @@
 #include "core/atomic_file.h"
 #include "core/test_util.h"
 #include "geometry/episode.h"
+#include "geometry/frame_name.h"
 #include "geometry/image.h"
 
 namespace p4d {
@@ -53,8 +54,7 @@ TEST(RosbagImport, PngLevelReachesTheFilesWithTheSamePixelsAndBytesPerRun) {
   const std::string smallest = Import(bag, dir / "smallest", kPngCompressionSmallest);
   const std::string camera = sample.rig.cameras[0].name;
   for (int f = 0; f < kFrames; ++f) {
-    char name[16];
-    std::snprintf(name, sizeof(name), "%06d.png", f);
+    const std::string name = FrameFileName(f);
     for (const char* kind : {"rgb", "depth"}) {
       const fs::path relative = fs::path(camera) / kind / name;
       // Rerun: byte-identical.
