@@ -18,6 +18,7 @@
 #include "export/ply.h"
 #include "export/view.h"
 #include "geometry/episode.h"
+#include "geometry/frame_name.h"
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
 #include "tracks/tracks_io.h"
@@ -89,7 +90,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
   for (int c = 0; c < episode->num_cameras(); ++c) {
     for (int t = 0; t < episode->num_frames(); ++t) {
       episode->files[c][t].mask =
-          (folder / episode->rig.cameras[c].name / "mask" / fmt::format("{:06d}.png", episode->frames[t])).string();
+          (folder / episode->rig.cameras[c].name / "mask" / FrameFileName(episode->frames[t])).string();
     }
   }
   episode->masks_yaml = (folder / "masks.yaml").string();

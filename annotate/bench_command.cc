@@ -12,6 +12,7 @@
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
 #include "core/error.h"
+#include "geometry/frame_name.h"
 #include "geometry/lift/lift.h"
 #include "geometry/synthetic/synthetic_scene.h"
 #include "calib/calibrate.h"
@@ -428,7 +429,7 @@ void CyclicEpisode(const Episode& episode, int frames, const std::filesystem::pa
         if (source.empty()) continue;
         const fs::path folder = out / episode.rig.cameras[c].name / kind;
         fs::create_directories(folder);
-        fs::create_symlink(fs::absolute(source), folder / fmt::format("{:06d}{}", t, fs::path(source).extension().string()));
+        fs::create_symlink(fs::absolute(source), folder / FrameFileName(t, fs::path(source).extension().string()));
       }
     }
   }
