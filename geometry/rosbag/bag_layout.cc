@@ -1,11 +1,12 @@
-// The camera topics of the common RGB-D bag layouts (rosbag_import.h).
+// The cameras of the common RGB-D bag layouts and the pairing of their images into frames (bag_layout.h).
 #include <algorithm>
+#include <cstdlib>
 #include <map>
 #include <regex>
 #include <set>
 
 #include "core/error.h"
-#include "geometry/rosbag/rosbag_import.h"
+#include "geometry/rosbag/bag_layout.h"
 
 namespace p4d {
 namespace {
@@ -158,6 +159,82 @@ BagCameraTopics ParseTopicsSpec(const std::string& spec) {
   camera.color_info_topic = parts.size() > 2 ? parts[2] : SiblingInfo(parts[0]);
   camera.depth_info_topic = parts.size() > 3 ? parts[3] : SiblingInfo(parts[1]);
   return camera;
+}
+
+std::vector<BagCameraTopics> ChooseBagCameras(const std::vector<BagTopic>& topics,
+                                              const std::vector<BagCameraTopics>& given, const std::string& recording,
+                                              const std::function<std::string(const std::string&)>& file_of,
+                                              std::string* layout) {
+  std::vector<BagCameraTopics> cameras = given;
+  *layout = "--topics";
+  if (cameras.empty()) {
+    cameras = DetectBagCameras(topics, layout);
+    if (cameras.empty()) {
+      throw InputError(recording, "topics",
+                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
+                       std::to_string(topics.size()) + " topics, none of them such");
+    }
+  }
+  for (const BagCameraTopics& c : cameras) {
+    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
+      const std::string type = TopicType(topics, *topic);
+      if (type != kImage && type != kCompressed) {
+        throw InputError(file_of(*topic), *topic, "a topic of sensor_msgs/Image or CompressedImage",
+                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
+      }
+    }
+  }
+  return cameras;
+}
+
+int64_t NearestStamp(const std::vector<int64_t>& sorted, int64_t ns, int64_t tolerance_ns) {
+  auto it = std::lower_bound(sorted.begin(), sorted.end(), ns);
+  int64_t best = -1, best_gap = tolerance_ns + 1;
+  for (auto candidate : {it, it == sorted.begin() ? sorted.end() : it - 1}) {
+    if (candidate == sorted.end()) continue;
+    const int64_t gap = std::abs(*candidate - ns);
+    if (gap < best_gap) best_gap = gap, best = candidate - sorted.begin();
+  }
+  return best;
+}
+
+PairedFrames PairFrames(const std::vector<CameraStamps>& cameras, int64_t tolerance_ns, int64_t max_frames) {
+  constexpr double kNsPerMs = 1e6;
+  const size_t num_cameras = cameras.size();
+  PairedFrames frames;
+  frames.color_ns.resize(num_cameras);
+  frames.depth_ns.resize(num_cameras);
+  frames.max_sync_offset_ms.assign(num_cameras, 0.0);
+  std::vector<std::set<int64_t>> used_color(num_cameras), used_depth(num_cameras);
+  for (int64_t reference : cameras[0].color_ns) {
+    if (max_frames > 0 && static_cast<int64_t>(frames.reference_ns.size()) >= max_frames) break;
+    std::vector<int64_t> colour(num_cameras), depth(num_cameras);  // indices into the camera's stamps
+    bool complete = true;
+    for (size_t c = 0; c < num_cameras && complete; ++c) {
+      const CameraStamps& cs = cameras[c];
+      const int64_t ci = NearestStamp(cs.color_ns, reference, tolerance_ns);
+      const int64_t di = ci < 0 ? -1 : NearestStamp(cs.depth_ns, cs.color_ns[ci], tolerance_ns);
+      complete = ci >= 0 && di >= 0 && !used_color[c].count(ci) && !used_depth[c].count(di);
+      if (!complete) break;
+      colour[c] = ci;
+      depth[c] = di;
+      frames.max_sync_offset_ms[c] =
+          std::max({frames.max_sync_offset_ms[c], std::abs(cs.color_ns[ci] - cs.depth_ns[di]) / kNsPerMs,
+                    std::abs(cs.color_ns[ci] - reference) / kNsPerMs});
+    }
+    if (!complete) {
+      ++frames.reference_frames_dropped;
+      continue;
+    }
+    for (size_t c = 0; c < num_cameras; ++c) {
+      used_color[c].insert(colour[c]);
+      used_depth[c].insert(depth[c]);
+      frames.color_ns[c].push_back(cameras[c].color_ns[colour[c]]);
+      frames.depth_ns[c].push_back(cameras[c].depth_ns[depth[c]]);
+    }
+    frames.reference_ns.push_back(reference);
+  }
+  return frames;
 }
 
 }  // namespace p4d

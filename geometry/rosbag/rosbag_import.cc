@@ -100,8 +100,7 @@ Eigen::Isometry3d ToIsometry(const rosmsg::Transform& t) {
 }
 
 // What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
-struct CameraMeta {
-  std::vector<int64_t> color_ns, depth_ns;                      // header stamps, sorted
+struct CameraMeta : CameraStamps {  // the image header stamps, sorted
   std::map<int64_t, int64_t> color_recorded, depth_recorded;  // header stamp -> the recorder's time, ns
   std::optional<rosmsg::CameraInfo> color_info, depth_info;
   std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
@@ -221,61 +220,15 @@ CameraIntrinsics IntrinsicsOf(const rosmsg::CameraInfo& info, const std::string&
   return k;
 }
 
-// The index of the stamp in `sorted` nearest to `ns` within `tolerance_ns`, or -1.
-int64_t Nearest(const std::vector<int64_t>& sorted, int64_t ns, int64_t tolerance_ns) {
-  auto it = std::lower_bound(sorted.begin(), sorted.end(), ns);
-  int64_t best = -1, best_gap = tolerance_ns + 1;
-  for (auto candidate : {it, it == sorted.begin() ? sorted.end() : it - 1}) {
-    if (candidate == sorted.end()) continue;
-    const int64_t gap = std::abs(*candidate - ns);
-    if (gap < best_gap) best_gap = gap, best = candidate - sorted.begin();
-  }
-  return best;
-}
-
-// Per frame and camera the stamps of its colour and depth images; the reference camera's clock.
-struct Frames {
-  std::vector<int64_t> reference_ns;
-  std::vector<std::vector<int64_t>> color_ns, depth_ns;  // [camera][frame]
-};
-
-Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagImportSummary* summary) {
-  const int64_t tolerance = static_cast<int64_t>(options.sync_tolerance_ms * kNsPerMs);
-  const size_t num_cameras = meta.cameras.size();
-  Frames frames;
-  frames.color_ns.resize(num_cameras);
-  frames.depth_ns.resize(num_cameras);
-  std::vector<std::set<int64_t>> used_color(num_cameras), used_depth(num_cameras);
-  for (int64_t reference : meta.cameras[0].color_ns) {
-    if (options.max_frames > 0 && static_cast<int64_t>(frames.reference_ns.size()) >= options.max_frames) break;
-    std::vector<int64_t> colour(num_cameras), depth(num_cameras);  // indices into the camera's stamps
-    bool complete = true;
-    for (size_t c = 0; c < num_cameras && complete; ++c) {
-      const CameraMeta& cm = meta.cameras[c];
-      const int64_t ci = Nearest(cm.color_ns, reference, tolerance);
-      const int64_t di = ci < 0 ? -1 : Nearest(cm.depth_ns, cm.color_ns[ci], tolerance);
-      complete = ci >= 0 && di >= 0 && !used_color[c].count(ci) && !used_depth[c].count(di);
-      if (!complete) break;
-      colour[c] = ci;
-      depth[c] = di;
-      BagCameraSummary& cs = summary->cameras[c];
-      cs.max_sync_offset_ms = std::max({cs.max_sync_offset_ms, std::abs(cm.color_ns[ci] - cm.depth_ns[di]) / 1e6,
-                                        std::abs(cm.color_ns[ci] - reference) / 1e6});
-    }
-    if (!complete) {
-      ++summary->reference_frames_dropped;
-      continue;
-    }
-    for (size_t c = 0; c < num_cameras; ++c) {
-      used_color[c].insert(colour[c]);
-      used_depth[c].insert(depth[c]);
-      frames.color_ns[c].push_back(meta.cameras[c].color_ns[colour[c]]);
-      frames.depth_ns[c].push_back(meta.cameras[c].depth_ns[depth[c]]);
-    }
-    frames.reference_ns.push_back(reference);
-  }
-  for (size_t c = 0; c < num_cameras; ++c) {
+// The frames PairFrames (bag_layout.h) makes of the cameras' stamps; the summary's counts of them.
+PairedFrames PairCameraFrames(const Meta& meta, const RosbagImportOptions& options, RosbagImportSummary* summary) {
+  const std::vector<CameraStamps> stamps(meta.cameras.begin(), meta.cameras.end());
+  PairedFrames frames =
+      PairFrames(stamps, static_cast<int64_t>(options.sync_tolerance_ms * kNsPerMs), options.max_frames);
+  summary->reference_frames_dropped = frames.reference_frames_dropped;
+  for (size_t c = 0; c < meta.cameras.size(); ++c) {
     BagCameraSummary& cs = summary->cameras[c];
+    cs.max_sync_offset_ms = frames.max_sync_offset_ms[c];
     cs.color_messages = static_cast<int64_t>(meta.cameras[c].color_ns.size());
     cs.depth_messages = static_cast<int64_t>(meta.cameras[c].depth_ns.size());
     cs.color_unpaired = cs.color_messages - static_cast<int64_t>(frames.reference_ns.size());
@@ -486,8 +439,8 @@ Rig MakeRig(const std::vector<BagCameraTopics>& cameras, const std::vector<Camer
   return rig;
 }
 
-void WriteTables(const std::string& folder, const Frames& frames, const Meta& meta, const RosbagImportOptions& options,
-                 RosbagImportSummary* summary) {
+void WriteTables(const std::string& folder, const PairedFrames& frames, const Meta& meta,
+                 const RosbagImportOptions& options, RosbagImportSummary* summary) {
   std::ostringstream times;
   times << "# frame seconds (header stamps of the first camera's colour images)\n";
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
@@ -510,10 +463,10 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
   proprio << "\n";
   const int64_t tolerance = static_cast<int64_t>(options.joint_tolerance_ms * kNsPerMs);
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
-    int64_t i = Nearest(stamps, frames.reference_ns[f], tolerance);
+    int64_t i = NearestStamp(stamps, frames.reference_ns[f], tolerance);
     if (i < 0) {
       ++summary->frames_without_joint_state;
-      i = Nearest(stamps, frames.reference_ns[f], std::numeric_limits<int64_t>::max() / 2);
+      i = NearestStamp(stamps, frames.reference_ns[f], std::numeric_limits<int64_t>::max() / 2);
     }
     proprio << f;
     for (double q : joints[i].positions) proprio << ", " << q;
@@ -525,7 +478,7 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
 // The second pass: every colour and depth image a frame uses, written (frames already written are kept): JPEG and
 // PNG bytes as they arrived where they hold the written pixels, other images as PNGs at `png_compression`.
 void WriteImages(const BagReader& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
-                 const Meta& meta, const Frames& frames, const std::string& folder, int png_compression,
+                 const Meta& meta, const PairedFrames& frames, const std::string& folder, int png_compression,
                  RosbagImportSummary* summary, Progress* progress) {
   // (topic, stamp) -> (camera, frame), for the images still to write.
   std::map<std::pair<std::string, int64_t>, std::pair<size_t, int64_t>> wanted;
@@ -592,7 +545,7 @@ struct Recording {
   std::vector<BagCameraTopics> cameras;
   Meta meta;
   std::vector<CameraPlan> plans;
-  Frames frames;
+  PairedFrames frames;
   RosbagImportSummary summary;
 };
 
@@ -606,24 +559,10 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
   r->summary.files = bags.files();
   r->summary.missing_splits = bags.missing_files();
   r->summary.cut_short_bytes = bags.cut_short_bytes();
-  r->cameras = given;
-  r->summary.layout = "--topics";
-  if (r->cameras.empty()) {
-    r->cameras = DetectBagCameras(bags.topics(), &r->summary.layout);
-    if (r->cameras.empty()) {
-      throw InputError(bags.files().front(), "topics",
-                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
-                       std::to_string(bags.topics().size()) + " topics, none of them such");
-    }
-  }
+  r->cameras = ChooseBagCameras(
+      bags.topics(), given, bags.files().front(), [&](const std::string& topic) { return bags.FileOf(topic); },
+      &r->summary.layout);
   for (const BagCameraTopics& c : r->cameras) {
-    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
-      const std::string type = TopicType(bags.topics(), *topic);
-      if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
-        throw InputError(bags.FileOf(*topic), *topic, "a topic of sensor_msgs/Image or CompressedImage",
-                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
-      }
-    }
     BagCameraSummary camera;
     camera.name = c.name;
     camera.color_topic = c.color_topic;
@@ -634,7 +573,7 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
   for (size_t c = 0; c < r->cameras.size(); ++c) {
     r->plans.push_back(PlanCamera(bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
   }
-  r->frames = PairFrames(r->meta, options, &r->summary);
+  r->frames = PairCameraFrames(r->meta, options, &r->summary);
   if (r->frames.reference_ns.empty()) {
     throw InputError(
         bags.FileOf(r->cameras[0].color_topic), r->cameras[0].color_topic,

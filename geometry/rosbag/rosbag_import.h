@@ -23,6 +23,7 @@
 #include "core/progress.h"
 #include "geometry/episode.h"
 #include "geometry/image.h"
+#include "geometry/rosbag/bag_layout.h"
 
 namespace p4d {
 
@@ -59,35 +60,6 @@ struct RosbagImportOptions {
   // Throws InputError "RosbagImportOptions.<field> = <value> (<rule>)" for a value out of range.
   void Check() const;
 };
-
-// One camera's topics. Info topics may be empty (derived: the image topic's sibling `camera_info`).
-struct BagCameraTopics {
-  std::string name;              // camera name in the rig (a folder name)
-  std::string color_topic;       // sensor_msgs/Image or sensor_msgs/CompressedImage
-  std::string color_info_topic;  // sensor_msgs/CameraInfo
-  std::string depth_topic;       // sensor_msgs/Image or CompressedImage (compressedDepth transport)
-  std::string depth_info_topic;  // sensor_msgs/CameraInfo; may stay empty when the depth is aligned
-  bool depth_aligned = false;    // the depth is registered to colour already (aligned_depth_to_color)
-  // RealSense Viewer bags: the streams' extrinsics topics (geometry_msgs/Transform) and the depth units option.
-  std::string color_extrinsics_topic, depth_extrinsics_topic, depth_units_topic;
-};
-
-// A topic of a bag and its message type.
-struct BagTopic {
-  std::string topic;
-  std::string datatype;  // "sensor_msgs/Image"
-};
-
-// The message type of `topic` among `topics`, "" when there is no such topic.
-std::string TopicType(const std::vector<BagTopic>& topics, const std::string& topic);
-
-// The cameras of a known layout among `topics`: realsense-ros (NS/color/image_raw with NS/aligned_depth_to_color/
-// image_raw or NS/depth/image_rect_raw, raw or compressed) or RealSense Viewer (/device_D/sensor_S/Color_0/image/data
-// with .../Depth_0/image/data). `layout` says which ("realsense-ros", "realsense-viewer"); empty when none matched.
-std::vector<BagCameraTopics> DetectBagCameras(const std::vector<BagTopic>& topics, std::string* layout);
-
-// --topics NAME=COLOR,DEPTH[,COLOR_INFO[,DEPTH_INFO]]: InputError naming the flag for another form.
-BagCameraTopics ParseTopicsSpec(const std::string& spec);
 
 struct RosbagImportInput {
   // ROS 1 bags read as one recording (topics may be split across bags), or one ROS 2 recording (a rosbag2 folder
