@@ -17,7 +17,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
-#include "geometry/robomimic_episode.h"
+#include "geometry/robomimic/robomimic_episode.h"
 #include "geometry/rosbag/rosbag_import.h"
 
 namespace {

@@ -14,11 +14,6 @@ target_link_libraries(p4d_geometry
   PRIVATE p4d_warnings ${OpenCV_LIBS} JPEG::JPEG yaml-cpp)
 target_include_directories(p4d_geometry SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 
-# robomimic HDF5 demos as episodes (FILE.hdf5#demo_N): its own room so that geometry links no HDF5.
-add_library(p4d_robomimic robomimic_episode.cc)
-target_link_libraries(p4d_robomimic PUBLIC p4d_geometry PRIVATE p4d_warnings p4d_hdf5 nlohmann_json::nlohmann_json)
-p4d_add_test(robomimic_episode_test SOURCES robomimic_episode_test.cc LIBS p4d_robomimic p4d_hdf5)
-
 # The analytic scene (geometry/synthetic/synthetic_scene.h) is the test fixture of episodes.
 p4d_add_test(geometry_test
   SOURCES camera_test.cc depth_noise_test.cc rig_test.cc episode_test.cc masks_file_test.cc image_test.cc
@@ -30,6 +25,7 @@ if(TARGET geometry_test)  # image_test.cc compares the JPEG decoder with OpenCV'
 endif()
 
 add_subdirectory(lift)
+add_subdirectory(robomimic)
 add_subdirectory(rosbag2)
 add_subdirectory(rosbag)
 add_subdirectory(segment)

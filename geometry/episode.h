@@ -100,7 +100,8 @@ struct RgbdFrame;
 struct Episode;
 
 // Where the frames of an episode that is not a folder of image files come from (a robomimic HDF5 demo:
-// geometry/robomimic_episode.h). Set by the opener of such episodes; LoadFrame and friends go through it.
+// geometry/robomimic/robomimic_episode.h; a ROS bag: geometry/rosbag/). Set by the opener of such episodes; LoadFrame
+// and friends go through it.
 class FrameSource {
  public:
   virtual ~FrameSource() = default;
@@ -158,7 +159,8 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {})
 
 // Opens "FILE#PART" episodes of HDF5 files (.hdf5, .h5): FILE, PART ("demo_N") and the options. The geometry
 // library reads no HDF5 itself: the program registers the opener it links (RegisterRobomimicEpisodes(),
-// geometry/robomimic_episode.h, in the p4d binary), so that only the programs that read such files link HDF5.
+// geometry/robomimic/robomimic_episode.h, in the p4d binary), so that only the programs that read such files link
+// HDF5.
 using Hdf5EpisodeOpener = Episode (*)(const std::string& file, const std::string& part, const EpisodeOptions& options);
 void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener);
 

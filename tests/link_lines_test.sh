@@ -17,6 +17,7 @@ declare -A forbidden=(
   [tracker_test]="libpcl_ liboctomap libmujoco libEGL libtorch libceres libapriltag"
   [export_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag"
   [train_test]="libpcl_ liboctomap libmujoco libEGL libgmp libceres libapriltag"
+  [robomimic_episode_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag librosbag"
   [rosbag_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
   [rollout_test]="libpcl_ liboctomap libgmp libceres libapriltag librosbag"
 )

@@ -1,4 +1,4 @@
-#include "geometry/robomimic_episode.h"
+#include "geometry/robomimic/robomimic_episode.h"
 
 #include <H5Cpp.h>
 
