@@ -96,9 +96,9 @@ void WriteFixedCameraEpisode(const Episode& episode, const fs::path& folder) {
 void RunMovingSceneCommand(const MovingSceneArgs& args) {
   args.options.Check();
   Episode episode = OpenEpisode(args.episode);
-  if (episode.layout != "tum" || episode.num_cameras() != 1) {
+  if (episode.layout != EpisodeLayout::kTum || episode.num_cameras() != 1) {
     throw InputError(args.episode, "layout", "a TUM-layout sequence (rgb.txt, depth.txt, groundtruth.txt)",
-                     episode.layout);
+                     LayoutName(episode.layout));
   }
   if (args.frames < 0 || args.frames == 1) {
     throw InputError("--frames", "value", "0 (all) or at least 2", std::to_string(args.frames));

@@ -94,28 +94,28 @@ void RunInfo(const InfoArgs& args) {
 
   nlohmann::json info;
   info["episode"] = episode.path;
-  info["layout"] = episode.layout;
+  info["layout"] = LayoutName(episode.layout);
   info["frames"] = n;
   info["first_frame_number"] = episode.frames.front();
   info["last_frame_number"] = episode.frames.back();
   info["intrinsics_source"] = episode.intrinsics_source;
-  if (episode.layout == "tum") {
+  if (episode.layout == EpisodeLayout::kTum) {
     info["unassociated_frames"] = episode.unassociated_frames;
     info["missing_files"] = episode.missing_files;
   }
   std::string text = fmt::format("episode  {} ({} layout)\nframes   {} (frame numbers {}..{})", episode.path,
-                                 episode.layout, n, episode.frames.front(), episode.frames.back());
+                                 LayoutName(episode.layout), n, episode.frames.front(), episode.frames.back());
   if (!episode.timestamps_s.empty()) {
     const double duration = episode.timestamps_s.back() - episode.timestamps_s.front();
     text += fmt::format(", {:.3f} s, {:.1f} fps", duration, duration > 0 ? (n - 1) / duration : 0.0);
     info["duration_s"] = duration;
   }
-  if (episode.layout == "tum") {
+  if (episode.layout == EpisodeLayout::kTum) {
     text += fmt::format(", {} RGB frames without depth or pose and {} with missing files dropped",
                         episode.unassociated_frames, episode.missing_files);
   }
   text += fmt::format("\nintrinsics from {}", episode.intrinsics_source);
-  if (episode.layout == "robomimic") {
+  if (episode.layout == EpisodeLayout::kRobomimic) {
     info["depth_source"] = episode.depth_source;
     info["skipped_cameras"] = episode.skipped_cameras;
     text += fmt::format("\ndepth    {}", episode.depth_source);

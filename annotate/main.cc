@@ -106,8 +106,10 @@ std::string Printable(const std::string& message) {
 
 int main(int argc, char** argv) {
   p4d::cli::SetCommandLine(argc, argv);
-  p4d::RegisterRobomimicEpisodes();  // FILE.hdf5#demo_N episodes for every command
-  p4d::RegisterRosbagEpisodes();     // FILE.bag episodes, read straight from the bag
+  // Episode formats beyond geometry's folders, for every command, asked in this order: FILE.hdf5#demo_N, then ROS
+  // bags and recordings read straight from the bag.
+  p4d::RegisterEpisodeFormat(p4d::RobomimicEpisodeFormat());
+  p4d::RegisterEpisodeFormat(p4d::RosbagEpisodeFormat());
   CLI::App app{"P4D: 3D point tracks from calibrated RGB-D robot demonstrations.\n"
                "Units are in option names (_m metres, _px pixels, _s seconds); world frame z up."};
   app.set_version_flag("--version", P4D_VERSION);

@@ -108,7 +108,7 @@ std::vector<double> ReadTimestamps(const fs::path& path, const std::vector<int64
 Episode OpenP4dEpisode(const fs::path& root) {
   Episode episode;
   episode.path = root.string();
-  episode.layout = "p4d";
+  episode.layout = EpisodeLayout::kP4d;
   const fs::path rig_path = root / "rig.yaml";
   if (!fs::exists(rig_path)) throw InputError(rig_path.string(), "rig file", "an existing rig.yaml", "no such file");
   episode.rig = ReadRig(rig_path.string());
@@ -305,7 +305,7 @@ bool TumPoseAt(const fs::path& path, const std::vector<Stamped>& poses, double s
 Episode OpenTumEpisode(const fs::path& root, const EpisodeOptions& options) {
   Episode episode;
   episode.path = root.string();
-  episode.layout = "tum";
+  episode.layout = EpisodeLayout::kTum;
   const fs::path groundtruth_path = root / "groundtruth.txt";
   if (!fs::exists(groundtruth_path)) {
     throw InputError(groundtruth_path.string(), "file", "TUM ground-truth poses (camera poses are needed to lift to "
@@ -371,22 +371,27 @@ bool Episode::has_masks(int camera) const {
   return !files[camera].empty() && !files[camera].front().mask.empty();
 }
 
-namespace {
-Hdf5EpisodeOpener g_hdf5_opener = nullptr;
-BagEpisodeOpener g_bag_opener = nullptr;
-}  // namespace
-
-void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener) { g_hdf5_opener = opener; }
-void RegisterBagEpisodeOpener(BagEpisodeOpener opener) { g_bag_opener = opener; }
-
-namespace {
+const char* LayoutName(EpisodeLayout layout) {
+  switch (layout) {
+    case EpisodeLayout::kP4d:
+      return "p4d";
+    case EpisodeLayout::kTum:
+      return "tum";
+    case EpisodeLayout::kRobomimic:
+      return "robomimic";
+    case EpisodeLayout::kRosbag:
+      return "rosbag";
+    case EpisodeLayout::kRosbag2:
+      return "rosbag2";
+  }
+  P4D_CHECK(false, "an EpisodeLayout without a name");
+  return "";
+}
 
 bool IsHdf5FileName(const std::string& path) {
   const std::string extension = fs::path(path).extension().string();
   return extension == ".hdf5" || extension == ".h5";
 }
-
-}  // namespace
 
 std::optional<DemoPath> ParseDemoPath(const std::string& episode) {
   const size_t hash = episode.rfind('#');
@@ -394,49 +399,60 @@ std::optional<DemoPath> ParseDemoPath(const std::string& episode) {
   return DemoPath{episode.substr(0, hash), episode.substr(hash + 1)};
 }
 
-// A ROS 2 recording: a .mcap or .db3 file (or its .zstd of FILE compression), or a folder with metadata.yaml and
-// no rig.yaml (geometry/rosbag2/rosbag2.h's IsRecordingPath, which geometry does not link).
-static bool IsRos2RecordingPath(const std::string& path) {
-  std::string name = fs::path(path).filename().string();
-  const std::string zstd = ".zstd";
-  if (name.size() > zstd.size() && name.compare(name.size() - zstd.size(), zstd.size(), zstd) == 0) {
-    name.resize(name.size() - zstd.size());
-  }
-  const std::string extension = fs::path(name).extension().string();
-  if (extension == ".mcap" || extension == ".db3") return true;
-  const fs::path folder(path);
-  return fs::is_directory(folder) && fs::is_regular_file(folder / "metadata.yaml") && !fs::exists(folder / "rig.yaml");
+namespace {
+
+bool IsTumFolder(const std::string& path) {
+  const fs::path root(path);
+  return fs::is_directory(root) && fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") &&
+         !fs::exists(root / "rig.yaml");
 }
+bool IsFolder(const std::string& path) { return fs::is_directory(path); }
+Episode OpenTumFolder(const std::string& path, const EpisodeOptions& options) { return OpenTumEpisode(path, options); }
+Episode OpenP4dFolder(const std::string& path, const EpisodeOptions& /*options*/) { return OpenP4dEpisode(path); }
+
+}  // namespace
+
+EpisodeFormats::EpisodeFormats()
+    : built_in_{{"tum", &IsTumFolder, &OpenTumFolder}, {"p4d", &IsFolder, &OpenP4dFolder}} {}
+
+void EpisodeFormats::Add(const EpisodeFormat& format) {
+  P4D_CHECK(format.claims != nullptr && format.open != nullptr, "episode format '" + format.name + "' is incomplete");
+  for (EpisodeFormat& f : added_) {
+    if (f.name == format.name) {
+      f = format;
+      return;
+    }
+  }
+  added_.push_back(format);
+}
+
+std::vector<std::string> EpisodeFormats::Names() const {
+  std::vector<std::string> names;
+  for (const std::vector<EpisodeFormat>* formats : {&added_, &built_in_}) {
+    for (const EpisodeFormat& f : *formats) names.push_back(f.name);
+  }
+  return names;
+}
+
+Episode EpisodeFormats::Open(const std::string& path, const EpisodeOptions& options) const {
+  for (const std::vector<EpisodeFormat>* formats : {&added_, &built_in_}) {
+    for (const EpisodeFormat& f : *formats) {
+      if (f.claims(path)) return f.open(path, options);
+    }
+  }
+  throw InputError(path, "episode", "an episode folder", "no such folder");
+}
+
+EpisodeFormats& RegisteredEpisodeFormats() {
+  static EpisodeFormats formats;
+  return formats;
+}
+
+void RegisterEpisodeFormat(const EpisodeFormat& format) { RegisteredEpisodeFormats().Add(format); }
 
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   options.Check();
-  if (const std::optional<DemoPath> demo = ParseDemoPath(path)) {
-    if (!fs::is_regular_file(demo->file)) throw InputError(demo->file, "file", "a robomimic HDF5 file", "no such file");
-    const bool numbered = demo->demo.rfind("demo_", 0) == 0 && demo->demo.size() > 5 &&
-                          demo->demo.find_first_not_of("0123456789", 5) == std::string::npos;
-    if (!numbered) {
-      throw InputError(path, "episode", "FILE.hdf5#demo_N (N a number)", "'" + demo->demo + "'");
-    }
-    P4D_CHECK(g_hdf5_opener != nullptr, "no HDF5 episode opener registered (RegisterRobomimicEpisodes)");
-    return g_hdf5_opener(demo->file, demo->demo, options);
-  }
-  if (IsHdf5FileName(path)) throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
-  if (fs::path(path).extension() == ".bag") {
-    if (!fs::is_regular_file(path)) throw InputError(path, "episode", "a ROS 1 bag file", "no such file");
-    P4D_CHECK(g_bag_opener != nullptr, "no bag episode opener registered (RegisterRosbagEpisodes)");
-    return g_bag_opener(path, options);
-  }
-  if (IsRos2RecordingPath(path)) {
-    if (!fs::exists(path)) throw InputError(path, "episode", "a ROS 2 recording (.mcap or .db3)", "no such file");
-    P4D_CHECK(g_bag_opener != nullptr, "no bag episode opener registered (RegisterRosbagEpisodes)");
-    return g_bag_opener(path, options);
-  }
-  const fs::path root(path);
-  if (!fs::is_directory(root)) throw InputError(path, "episode", "an episode folder", "no such folder");
-  if (fs::exists(root / "rgb.txt") && fs::exists(root / "depth.txt") && !fs::exists(root / "rig.yaml")) {
-    return OpenTumEpisode(root, options);
-  }
-  return OpenP4dEpisode(root);
+  return RegisteredEpisodeFormats().Open(path, options);
 }
 
 RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {

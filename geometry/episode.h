@@ -17,6 +17,9 @@
 //  - a ROS 2 recording, a rosbag2 folder (metadata.yaml, no rig.yaml), "FILE.mcap" or "FILE.db3", read in place the
 //    same way (geometry/rosbag2/, layout "rosbag2").
 //
+// Each layout is read by an EpisodeFormat (below): the P4D and TUM folders by geometry itself, robomimic demos and
+// ROS bags by the libraries the program registers at start-up, so that geometry links neither HDF5 nor ROS.
+//
 // OpenEpisode only lists and checks the files; images are decoded on demand by LoadFrame so that memory does not
 // grow with episode length.
 #pragma once
@@ -99,6 +102,12 @@ struct FrameFiles {
 struct RgbdFrame;
 struct Episode;
 
+// The layouts of the opening.
+enum class EpisodeLayout { kP4d, kTum, kRobomimic, kRosbag, kRosbag2 };
+
+// The layout's name in messages, `p4d info` and JSON: "p4d", "tum", "robomimic", "rosbag", "rosbag2".
+const char* LayoutName(EpisodeLayout layout);
+
 // Where the frames of an episode that is not a folder of image files come from (a robomimic HDF5 demo:
 // geometry/robomimic/robomimic_episode.h; a ROS bag: geometry/rosbag/). Set by the opener of such episodes; LoadFrame
 // and friends go through it.
@@ -113,7 +122,7 @@ class FrameSource {
 
 struct Episode {
   std::string path;    // the folder that was opened, "FILE.hdf5#demo_N" or "FILE.bag"
-  std::string layout;  // "p4d", "tum", "robomimic", "rosbag" or "rosbag2"
+  EpisodeLayout layout = EpisodeLayout::kP4d;
   Rig rig;
   // Frame numbers shared by all cameras, ascending. Frame index i (0-based) refers to frames[i].
   std::vector<int64_t> frames;
@@ -152,23 +161,49 @@ struct DemoPath {
 // The file and demo `episode` names; nullopt for anything else (a folder).
 std::optional<DemoPath> ParseDemoPath(const std::string& episode);
 
-// Opens and checks an episode (a folder, or "FILE.hdf5#demo_N"). Throws InputError for: a missing rig file, an empty episode, a camera folder or
-// image folder missing, image files whose names are not frame numbers, frames present in one camera (or in rgb/)
-// but missing in another (or in depth/), a moving camera without a pose for a frame, malformed TUM lists.
+// Whether `path` names an HDF5 file by its extension (.hdf5, .h5).
+bool IsHdf5FileName(const std::string& path);
+
+// Opens and checks an episode (a folder, "FILE.hdf5#demo_N", a ROS bag) by the first registered format that claims
+// it. Throws InputError for: a path no format claims ("<path>: episode: expected an episode folder, found no such
+// folder"), a missing rig file, an empty episode, a camera folder or image folder missing, image files whose names
+// are not frame numbers, frames present in one camera (or in rgb/) but missing in another (or in depth/), a moving
+// camera without a pose for a frame, malformed TUM lists.
 Episode OpenEpisode(const std::string& path, const EpisodeOptions& options = {});
 
-// Opens "FILE#PART" episodes of HDF5 files (.hdf5, .h5): FILE, PART ("demo_N") and the options. The geometry
-// library reads no HDF5 itself: the program registers the opener it links (RegisterRobomimicEpisodes(),
-// geometry/robomimic/robomimic_episode.h, in the p4d binary), so that only the programs that read such files link
-// HDF5.
-using Hdf5EpisodeOpener = Episode (*)(const std::string& file, const std::string& part, const EpisodeOptions& options);
-void RegisterHdf5EpisodeOpener(Hdf5EpisodeOpener opener);
+// An episode format: its name, whether a path is one of its episodes (by the name, or a look at the folder; nothing
+// read yet) and its opener (InputError for a path it claims but cannot open).
+struct EpisodeFormat {
+  std::string name;  // "robomimic"
+  bool (*claims)(const std::string& path) = nullptr;
+  Episode (*open)(const std::string& path, const EpisodeOptions& options) = nullptr;
+};
 
-// Opens ROS 1 bag files (.bag) and ROS 2 recordings as episodes, read straight from the bag: the program registers
-// the opener it links (RegisterRosbagEpisodes(), geometry/rosbag/rosbag_import.h, in the p4d binary), so that
-// geometry links no ROS.
-using BagEpisodeOpener = Episode (*)(const std::string& file, const EpisodeOptions& options);
-void RegisterBagEpisodeOpener(BagEpisodeOpener opener);
+// The formats OpenEpisode asks, in order: those added, in the order added, then the built-in TUM folder (rgb.txt and
+// depth.txt, no rig.yaml) and the P4D folder (any folder).
+class EpisodeFormats {
+ public:
+  EpisodeFormats();
+  // Adds `format` before the built-in ones; a format of the same name is replaced where it stands (adding twice is
+  // harmless).
+  void Add(const EpisodeFormat& format);
+  // The formats' names in the order they are asked.
+  std::vector<std::string> Names() const;
+  // Opens `path` by the first format that claims it; InputError "<path>: episode: expected an episode folder, found
+  // no such folder" when none does. The options are not checked here (OpenEpisode does).
+  Episode Open(const std::string& path, const EpisodeOptions& options) const;
+
+ private:
+  std::vector<EpisodeFormat> added_, built_in_;
+};
+
+// The formats OpenEpisode uses: the built-in ones and those the program registered.
+EpisodeFormats& RegisteredEpisodeFormats();
+
+// Makes OpenEpisode read `format`: called by a program at start-up, before it opens episodes (the p4d binary
+// registers RobomimicEpisodeFormat(), geometry/robomimic/robomimic_episode.h, then RosbagEpisodeFormat(),
+// geometry/rosbag/rosbag_import.h), so that only the programs that read such files link HDF5 or ROS.
+void RegisterEpisodeFormat(const EpisodeFormat& format);
 
 struct RgbdFrame {
   DepthImage depth;

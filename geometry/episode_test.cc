@@ -29,7 +29,7 @@ fs::path MakeSyntheticEpisode(int frames = 3) {
 TEST(OpenEpisode, ListsCamerasFramesMasksAndTimestamps) {
   const fs::path dir = MakeSyntheticEpisode();
   const Episode episode = OpenEpisode(dir.string());
-  EXPECT_EQ(episode.layout, "p4d");
+  EXPECT_EQ(episode.layout, EpisodeLayout::kP4d);
   EXPECT_EQ(episode.num_cameras(), 2);
   EXPECT_EQ(episode.frames, (std::vector<int64_t>{0, 1, 2}));
   ASSERT_EQ(episode.timestamps_s.size(), 3u);
@@ -145,7 +145,7 @@ fs::path MakeTumFolder() {
 TEST(OpenEpisode, ReadsTumLayoutWithNearestTimestampAssociation) {
   const fs::path dir = MakeTumFolder();
   const Episode episode = OpenEpisode(dir.string());
-  EXPECT_EQ(episode.layout, "tum");
+  EXPECT_EQ(episode.layout, EpisodeLayout::kTum);
   ASSERT_EQ(episode.num_cameras(), 1);
   EXPECT_EQ(episode.num_frames(), 3);  // frame 2 has no depth within 20 ms
   EXPECT_EQ(episode.unassociated_frames, 1);
@@ -213,6 +213,67 @@ TEST(OpenEpisode, TumWithoutGroundTruthIsInputError) {
   const fs::path dir = MakeTumFolder();
   fs::remove(dir / "groundtruth.txt");
   EXPECT_INPUT_ERROR(OpenEpisode(dir.string()), "groundtruth.txt: file: expected TUM ground-truth poses");
+}
+
+// A format of the registry tests: claims names ending in ".fake", says which format opened it in the path.
+bool IsFake(const std::string& path) { return fs::path(path).extension() == ".fake"; }
+Episode OpenFake(const std::string& path, const EpisodeOptions& /*options*/) {
+  Episode episode;
+  episode.path = "fake: " + path;
+  return episode;
+}
+Episode OpenOtherFake(const std::string& path, const EpisodeOptions& /*options*/) {
+  Episode episode;
+  episode.path = "other: " + path;
+  return episode;
+}
+bool ClaimsAll(const std::string& /*path*/) { return true; }
+
+TEST(EpisodeFormats, APathNoFormatClaimsIsTheFolderError) {
+  const EpisodeFormats formats;
+  const std::string missing = (TempDir() / "none").string();
+  EXPECT_INPUT_ERROR(formats.Open(missing, {}),
+                     missing + ": episode: expected an episode folder, found no such folder");
+  EXPECT_INPUT_ERROR(OpenEpisode(missing), missing + ": episode: expected an episode folder, found no such folder");
+  const fs::path file = TempDir() / "file.txt";
+  WriteText(file, "not an episode\n");
+  EXPECT_INPUT_ERROR(OpenEpisode(file.string()),
+                     file.string() + ": episode: expected an episode folder, found no such folder");
+}
+
+TEST(EpisodeFormats, AddedFormatsAreAskedInOrderBeforeTheBuiltInFolders) {
+  EpisodeFormats formats;
+  EXPECT_EQ(formats.Names(), (std::vector<std::string>{"tum", "p4d"}));
+  formats.Add({"fake", &IsFake, &OpenFake});
+  formats.Add({"all", &ClaimsAll, &OpenOtherFake});
+  EXPECT_EQ(formats.Names(), (std::vector<std::string>{"fake", "all", "tum", "p4d"}));
+  EXPECT_EQ(formats.Open("x.fake", {}).path, "fake: x.fake");
+  EXPECT_EQ(formats.Open("x.other", {}).path, "other: x.other");
+  // A P4D folder too: the added formats come first.
+  EXPECT_EQ(formats.Open(MakeSyntheticEpisode().string(), {}).path.rfind("other: ", 0), 0u);
+}
+
+TEST(EpisodeFormats, AFormatAddedAgainIsReplacedWhereItStands) {
+  EpisodeFormats formats;
+  formats.Add({"fake", &IsFake, &OpenFake});
+  formats.Add({"all", &ClaimsAll, &OpenOtherFake});
+  formats.Add({"fake", &IsFake, &OpenOtherFake});
+  EXPECT_EQ(formats.Names(), (std::vector<std::string>{"fake", "all", "tum", "p4d"}));
+  EXPECT_EQ(formats.Open("x.fake", {}).path, "other: x.fake");
+}
+
+TEST(EpisodeFormats, BuiltInFoldersOpenTheirLayouts) {
+  const EpisodeFormats formats;
+  EXPECT_EQ(formats.Open(MakeSyntheticEpisode().string(), {}).layout, EpisodeLayout::kP4d);
+  EXPECT_EQ(formats.Open(MakeTumFolder().string(), {}).layout, EpisodeLayout::kTum);
+}
+
+TEST(EpisodeFormats, LayoutNamesAreTheFormatsWords) {
+  EXPECT_STREQ(LayoutName(EpisodeLayout::kP4d), "p4d");
+  EXPECT_STREQ(LayoutName(EpisodeLayout::kTum), "tum");
+  EXPECT_STREQ(LayoutName(EpisodeLayout::kRobomimic), "robomimic");
+  EXPECT_STREQ(LayoutName(EpisodeLayout::kRosbag), "rosbag");
+  EXPECT_STREQ(LayoutName(EpisodeLayout::kRosbag2), "rosbag2");
 }
 
 }  // namespace

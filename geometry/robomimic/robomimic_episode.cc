@@ -4,7 +4,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <limits>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -194,7 +196,7 @@ void SetDepthEncoding(const H5::H5File& h5, const EpisodeOptions& options, Robom
 Episode OpenRobomimicEpisode(const std::string& file, const std::string& demo, const EpisodeOptions& options) {
   Episode episode;
   episode.path = file + "#" + demo;
-  episode.layout = "robomimic";
+  episode.layout = EpisodeLayout::kRobomimic;
   auto source = std::make_shared<RobomimicSource>();
   source->file = file;
   episode.intrinsics_source = "camera_info (robomimic)";
@@ -230,7 +232,26 @@ Episode OpenRobomimicEpisode(const std::string& file, const std::string& demo, c
   return episode;
 }
 
-void RegisterRobomimicEpisodes() { RegisterHdf5EpisodeOpener(&OpenRobomimicEpisode); }
+namespace {
+
+bool IsHdf5EpisodePath(const std::string& path) { return ParseDemoPath(path) || IsHdf5FileName(path); }
+
+Episode OpenHdf5EpisodePath(const std::string& path, const EpisodeOptions& options) {
+  const std::optional<DemoPath> demo = ParseDemoPath(path);
+  if (!demo) throw InputError(path, "episode", "FILE.hdf5#demo_N (a demo of the file)", "no demo named");
+  if (!std::filesystem::is_regular_file(demo->file)) {
+    throw InputError(demo->file, "file", "a robomimic HDF5 file", "no such file");
+  }
+  const std::string prefix = "demo_";
+  const bool numbered = demo->demo.rfind(prefix, 0) == 0 && demo->demo.size() > prefix.size() &&
+                        demo->demo.find_first_not_of("0123456789", prefix.size()) == std::string::npos;
+  if (!numbered) throw InputError(path, "episode", "FILE.hdf5#demo_N (N a number)", "'" + demo->demo + "'");
+  return OpenRobomimicEpisode(demo->file, demo->demo, options);
+}
+
+}  // namespace
+
+EpisodeFormat RobomimicEpisodeFormat() { return {"robomimic", &IsHdf5EpisodePath, &OpenHdf5EpisodePath}; }
 
 RgbdFrame RobomimicSource::Load(const Episode& episode, int camera, int frame_index, bool color,
                                 bool depth_wanted) const {

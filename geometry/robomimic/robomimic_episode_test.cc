@@ -56,10 +56,10 @@ fs::path MakeDemo(bool zbuffer, bool camera_info = true) {
 }
 
 TEST(RobomimicEpisode, MetricDepthTopDownFromCameraInfo) {
-  RegisterRobomimicEpisodes();
+  RegisterEpisodeFormat(RobomimicEpisodeFormat());
   const fs::path path = MakeDemo(false);
   const Episode episode = OpenEpisode(path.string() + "#demo_3");
-  EXPECT_EQ(episode.layout, "robomimic");
+  EXPECT_EQ(episode.layout, EpisodeLayout::kRobomimic);
   ASSERT_EQ(episode.num_cameras(), 1);  // the eye-in-hand camera is left out, and said
   ASSERT_EQ(episode.skipped_cameras.size(), 1u);
   EXPECT_NE(episode.skipped_cameras[0].find("robot0_eye_in_hand"), std::string::npos);
@@ -80,7 +80,7 @@ TEST(RobomimicEpisode, MetricDepthTopDownFromCameraInfo) {
 }
 
 TEST(RobomimicEpisode, ZBufferBottomUpDetectedAndConvertedWithTheClipPlanes) {
-  RegisterRobomimicEpisodes();
+  RegisterEpisodeFormat(RobomimicEpisodeFormat());
   const fs::path path = MakeDemo(true);
   EXPECT_INPUT_ERROR(OpenEpisode(path.string() + "#demo_3"),  // no near/far given
                      "#demo_3: depth: expected metric depth, or --robomimic-znear-m and --robomimic-zfar-m");
@@ -98,7 +98,7 @@ TEST(RobomimicEpisode, ZBufferBottomUpDetectedAndConvertedWithTheClipPlanes) {
 }
 
 TEST(RobomimicEpisode, BadFilesNameWhatIsMissing) {
-  RegisterRobomimicEpisodes();
+  RegisterEpisodeFormat(RobomimicEpisodeFormat());
   auto error_of = [](const std::string& episode) {
     try {
       OpenEpisode(episode);

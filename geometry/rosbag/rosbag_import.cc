@@ -640,7 +640,7 @@ Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
   std::shared_ptr<Recording> r = ReadRecording({file}, {}, import);
   Episode episode;
   episode.path = file;
-  episode.layout = r->summary.storage.rfind("rosbag2", 0) == 0 ? "rosbag2" : "rosbag";
+  episode.layout = r->summary.storage.rfind("rosbag2", 0) == 0 ? EpisodeLayout::kRosbag2 : EpisodeLayout::kRosbag;
   episode.rig = MakeRig(r->cameras, r->plans, r->meta, &r->summary);
   const size_t frames = r->frames.reference_ns.size();
   for (size_t f = 0; f < frames; ++f) {
@@ -655,6 +655,31 @@ Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
   episode.unassociated_frames = r->summary.reference_frames_dropped;
   episode.frame_source = std::make_shared<BagFrameSource>(r);
   return episode;
+}
+
+
+// A ROS 1 bag by its name, or a ROS 2 recording: a .mcap or .db3 file (or its .zstd of FILE compression), or a
+// folder with metadata.yaml and no rig.yaml (a P4D episode folder may keep the metadata of its recording).
+bool IsBagEpisodePath(const std::string& path) {
+  if (fs::path(path).extension() == ".bag") return true;
+  std::string name = fs::path(path).filename().string();
+  const std::string zstd = ".zstd";
+  if (name.size() > zstd.size() && name.compare(name.size() - zstd.size(), zstd.size(), zstd) == 0) {
+    name.resize(name.size() - zstd.size());
+  }
+  const std::string extension = fs::path(name).extension().string();
+  if (extension == ".mcap" || extension == ".db3") return true;
+  const fs::path folder(path);
+  return fs::is_directory(folder) && fs::is_regular_file(folder / "metadata.yaml") && !fs::exists(folder / "rig.yaml");
+}
+
+Episode OpenBagEpisodePath(const std::string& path, const EpisodeOptions& options) {
+  if (fs::path(path).extension() == ".bag") {
+    if (!fs::is_regular_file(path)) throw InputError(path, "episode", "a ROS 1 bag file", "no such file");
+  } else if (!fs::exists(path)) {
+    throw InputError(path, "episode", "a ROS 2 recording (.mcap or .db3)", "no such file");
+  }
+  return OpenBagEpisode(path, options);
 }
 
 }  // namespace
@@ -676,7 +701,7 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   return summary;
 }
 
-void RegisterRosbagEpisodes() { RegisterBagEpisodeOpener(&OpenBagEpisode); }
+EpisodeFormat RosbagEpisodeFormat() { return {"rosbag", &IsBagEpisodePath, &OpenBagEpisodePath}; }
 
 std::string DescribeRecording(const std::vector<std::string>& paths) {
   const std::unique_ptr<BagReader> reader = OpenBagReader(paths, /*skip_missing_splits=*/true);

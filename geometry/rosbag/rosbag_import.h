@@ -123,10 +123,11 @@ bool IsRos2Recording(const std::string& path);
 // compression, each topic's type and message count, the time span. InputError for a recording that cannot be read.
 std::string DescribeRecording(const std::vector<std::string>& paths);
 
-// Lets OpenEpisode read a `.bag` file or a ROS 2 recording as an episode straight from the bag (layout "rosbag" or
-// "rosbag2": the cameras of its
-// realsense-ros or Viewer layout, frames paired as RunRosbagImport pairs them with EpisodeOptions'
-// rosbag_sync_tolerance_ms, images decoded when a stage loads them; no files written). Called by the p4d binary.
-void RegisterRosbagEpisodes();
+// The format "rosbag" of RegisterEpisodeFormat: OpenEpisode reads a `.bag` file or a ROS 2 recording (a .mcap or
+// .db3 file, their .zstd, or a folder with metadata.yaml and no rig.yaml) as an episode straight from the bag (layout
+// "rosbag" or "rosbag2": the cameras of its realsense-ros or Viewer layout, frames paired as RunRosbagImport pairs
+// them with EpisodeOptions' rosbag_sync_tolerance_ms, images decoded when a stage loads them; no files written).
+// Registered by the p4d binary.
+EpisodeFormat RosbagEpisodeFormat();
 
 }  // namespace p4d
