@@ -74,4 +74,9 @@ std::unique_ptr<BagReader> OpenRos2Recording(const std::string& path, bool skip_
 // Either, by the paths: one ROS 2 recording (a folder with metadata.yaml, .mcap, .db3) or ROS 1 bags.
 std::unique_ptr<BagReader> OpenBagReader(const std::vector<std::string>& paths, bool skip_missing_splits);
 
+// The raw recordings of WriteRawRgbdBag and WriteRawRgbdMcap (rosbag_import.h): InputError for a camera or frame
+// count `episode` lacks; else each of the first `num_frames` frames' header stamp, seconds: the episode's, after
+// 1.7e9 s when they start near 0 (ROS times are positive), or 30 fps from 1.7e9 s when it has no timestamps.
+std::vector<double> RawRecordingStampsS(const Episode& episode, int camera, int num_frames);
+
 }  // namespace p4d::rosbag_internal

@@ -228,11 +228,7 @@ std::unique_ptr<BagReader> OpenBagReader(const std::vector<std::string>& paths, 
   return OpenRos2Recording(paths[0], skip_missing_splits);
 }
 
-}  // namespace p4d::rosbag_internal
-
-namespace p4d {
-
-void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path) {
+std::vector<double> RawRecordingStampsS(const Episode& episode, int camera, int num_frames) {
   if (camera < 0 || camera >= episode.num_cameras()) {
     throw InputError(episode.path, "camera", "one of its " + std::to_string(episode.num_cameras()) + " cameras",
                      std::to_string(camera));
@@ -241,6 +237,21 @@ void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const s
     throw InputError(episode.path, "frames", "1 to its " + std::to_string(episode.num_frames()) + " frames",
                      std::to_string(num_frames));
   }
+  constexpr double kEpochS = 1.7e9, kFps = 30;
+  constexpr double kNearZeroS = 1e6;  // stamps from under this (episode clocks from 0) are moved after kEpochS
+  const bool timed = static_cast<int>(episode.timestamps_s.size()) >= num_frames;
+  const double offset_s = timed && episode.timestamps_s[0] >= kNearZeroS ? 0 : kEpochS;
+  std::vector<double> stamps_s;
+  for (int f = 0; f < num_frames; ++f) stamps_s.push_back(offset_s + (timed ? episode.timestamps_s[f] : f / kFps));
+  return stamps_s;
+}
+
+}  // namespace p4d::rosbag_internal
+
+namespace p4d {
+
+void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const std::string& path) {
+  const std::vector<double> stamps_s = rosbag_internal::RawRecordingStampsS(episode, camera, num_frames);
   const RigCamera& rig_camera = episode.rig.cameras[camera];
   const CameraIntrinsics& k = rig_camera.intrinsics;
   const std::string ns = "/" + rig_camera.name, frame_id = rig_camera.name + "_color_optical_frame";
@@ -251,16 +262,11 @@ void WriteRawRgbdBag(const Episode& episode, int camera, int num_frames, const s
   info.K = {k.fx, 0, k.cx, 0, k.fy, k.cy, 0, 0, 1};
   info.distortion_model = "plumb_bob";
   info.D.assign(k.distortion.begin(), k.distortion.end());
-  // Stamps: the episode's seconds, after 1.7e9 s when they start near 0 (ROS times are positive); else 30 fps.
-  constexpr double kEpochS = 1.7e9, kFps = 30;
-  constexpr double kNearZeroS = 1e6;  // stamps from under this (episode clocks from 0) are moved after kEpochS
-  const bool timed = static_cast<int>(episode.timestamps_s.size()) >= num_frames;
-  const double offset_s = timed && episode.timestamps_s[0] >= kNearZeroS ? 0 : kEpochS;
   rosbag::Bag bag;
   try {
     bag.open(path, rosbag::bagmode::Write);
     for (int f = 0; f < num_frames; ++f) {
-      const ros::Time when(offset_s + (timed ? episode.timestamps_s[f] : f / kFps));
+      const ros::Time when(stamps_s[f]);
       const RgbdFrame frame = LoadFrame(episode, camera, f);
       if (f == 0) {
         info.header.stamp = when;

@@ -140,14 +140,7 @@ bool IsRos2Recording(const std::string& path) { return rosbag2::IsRecordingPath(
 
 void WriteRawRgbdMcap(const Episode& episode, int camera, int num_frames, const std::string& path,
                       const std::string& compression) {
-  if (camera < 0 || camera >= episode.num_cameras()) {
-    throw InputError(episode.path, "camera", "one of its " + std::to_string(episode.num_cameras()) + " cameras",
-                     std::to_string(camera));
-  }
-  if (num_frames < 1 || num_frames > episode.num_frames()) {
-    throw InputError(episode.path, "frames", "1 to its " + std::to_string(episode.num_frames()) + " frames",
-                     std::to_string(num_frames));
-  }
+  const std::vector<double> stamps_s = rosbag_internal::RawRecordingStampsS(episode, camera, num_frames);
   const RigCamera& rig_camera = episode.rig.cameras[camera];
   const CameraIntrinsics& k = rig_camera.intrinsics;
   const std::string ns = "/" + rig_camera.name, frame_id = rig_camera.name + "_color_optical_frame";
@@ -159,12 +152,8 @@ void WriteRawRgbdMcap(const Episode& episode, int camera, int num_frames, const 
   info.distortion_model = "plumb_bob";
   info.d.assign(k.distortion.begin(), k.distortion.end());
   // Stamps as WriteRawRgbdBag's (ros::Time's rounding of seconds to nanoseconds).
-  constexpr double kEpochS = 1.7e9, kFps = 30;
-  constexpr double kNearZeroS = 1e6;  // stamps from under this (episode clocks from 0) are moved after kEpochS
   constexpr int64_t kNsPerS = 1000000000;
   constexpr uint64_t kChunkBytes = 768 * 1024;  // rosbag2_storage_mcap's default chunk size
-  const bool timed = static_cast<int>(episode.timestamps_s.size()) >= num_frames;
-  const double offset_s = timed && episode.timestamps_s[0] >= kNearZeroS ? 0 : kEpochS;
   const auto stamp_ns = [](double t) {
     const int64_t sec = static_cast<int64_t>(std::floor(t));
     return sec * kNsPerS + static_cast<int64_t>(std::round((t - sec) * 1e9));
@@ -179,7 +168,7 @@ void WriteRawRgbdMcap(const Episode& episode, int camera, int num_frames, const 
   const uint16_t depth_channel =
       writer.AddChannel(ns + "/aligned_depth_to_color/image_raw", "sensor_msgs/msg/Image", rosbag2::kImageDefinition);
   for (int f = 0; f < num_frames; ++f) {
-    const int64_t when = stamp_ns(offset_s + (timed ? episode.timestamps_s[f] : f / kFps));
+    const int64_t when = stamp_ns(stamps_s[f]);
     const RgbdFrame frame = LoadFrame(episode, camera, f);
     if (f == 0) {
       info.header.stamp_ns = when;
