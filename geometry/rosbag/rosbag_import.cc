@@ -17,7 +17,9 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "core/folder_claim.h"
 #include "geometry/episode.h"
+#include "geometry/frame_name.h"
 #include "geometry/rig.h"
 #include "geometry/rosbag/bag_messages.h"
 #include "geometry/rosbag/bag_reader.h"
@@ -98,8 +100,7 @@ Eigen::Isometry3d ToIsometry(const rosmsg::Transform& t) {
 }
 
 // What the first pass finds: per camera the image stamps, camera_info, units and transforms; joint states.
-struct CameraMeta {
-  std::vector<int64_t> color_ns, depth_ns;                      // header stamps, sorted
+struct CameraMeta : CameraStamps {  // the image header stamps, sorted
   std::map<int64_t, int64_t> color_recorded, depth_recorded;  // header stamp -> the recorder's time, ns
   std::optional<rosmsg::CameraInfo> color_info, depth_info;
   std::optional<Eigen::Isometry3d> color_extrinsics, depth_extrinsics;  // Viewer streams' tf/0
@@ -219,61 +220,15 @@ CameraIntrinsics IntrinsicsOf(const rosmsg::CameraInfo& info, const std::string&
   return k;
 }
 
-// The index of the stamp in `sorted` nearest to `ns` within `tolerance_ns`, or -1.
-int64_t Nearest(const std::vector<int64_t>& sorted, int64_t ns, int64_t tolerance_ns) {
-  auto it = std::lower_bound(sorted.begin(), sorted.end(), ns);
-  int64_t best = -1, best_gap = tolerance_ns + 1;
-  for (auto candidate : {it, it == sorted.begin() ? sorted.end() : it - 1}) {
-    if (candidate == sorted.end()) continue;
-    const int64_t gap = std::abs(*candidate - ns);
-    if (gap < best_gap) best_gap = gap, best = candidate - sorted.begin();
-  }
-  return best;
-}
-
-// Per frame and camera the stamps of its colour and depth images; the reference camera's clock.
-struct Frames {
-  std::vector<int64_t> reference_ns;
-  std::vector<std::vector<int64_t>> color_ns, depth_ns;  // [camera][frame]
-};
-
-Frames PairFrames(const Meta& meta, const RosbagImportOptions& options, RosbagImportSummary* summary) {
-  const int64_t tolerance = static_cast<int64_t>(options.sync_tolerance_ms * kNsPerMs);
-  const size_t num_cameras = meta.cameras.size();
-  Frames frames;
-  frames.color_ns.resize(num_cameras);
-  frames.depth_ns.resize(num_cameras);
-  std::vector<std::set<int64_t>> used_color(num_cameras), used_depth(num_cameras);
-  for (int64_t reference : meta.cameras[0].color_ns) {
-    if (options.max_frames > 0 && static_cast<int64_t>(frames.reference_ns.size()) >= options.max_frames) break;
-    std::vector<int64_t> colour(num_cameras), depth(num_cameras);  // indices into the camera's stamps
-    bool complete = true;
-    for (size_t c = 0; c < num_cameras && complete; ++c) {
-      const CameraMeta& cm = meta.cameras[c];
-      const int64_t ci = Nearest(cm.color_ns, reference, tolerance);
-      const int64_t di = ci < 0 ? -1 : Nearest(cm.depth_ns, cm.color_ns[ci], tolerance);
-      complete = ci >= 0 && di >= 0 && !used_color[c].count(ci) && !used_depth[c].count(di);
-      if (!complete) break;
-      colour[c] = ci;
-      depth[c] = di;
-      BagCameraSummary& cs = summary->cameras[c];
-      cs.max_sync_offset_ms = std::max({cs.max_sync_offset_ms, std::abs(cm.color_ns[ci] - cm.depth_ns[di]) / 1e6,
-                                        std::abs(cm.color_ns[ci] - reference) / 1e6});
-    }
-    if (!complete) {
-      ++summary->reference_frames_dropped;
-      continue;
-    }
-    for (size_t c = 0; c < num_cameras; ++c) {
-      used_color[c].insert(colour[c]);
-      used_depth[c].insert(depth[c]);
-      frames.color_ns[c].push_back(meta.cameras[c].color_ns[colour[c]]);
-      frames.depth_ns[c].push_back(meta.cameras[c].depth_ns[depth[c]]);
-    }
-    frames.reference_ns.push_back(reference);
-  }
-  for (size_t c = 0; c < num_cameras; ++c) {
+// The frames PairFrames (bag_layout.h) makes of the cameras' stamps; the summary's counts of them.
+PairedFrames PairCameraFrames(const Meta& meta, const RosbagImportOptions& options, RosbagImportSummary* summary) {
+  const std::vector<CameraStamps> stamps(meta.cameras.begin(), meta.cameras.end());
+  PairedFrames frames =
+      PairFrames(stamps, static_cast<int64_t>(options.sync_tolerance_ms * kNsPerMs), options.max_frames);
+  summary->reference_frames_dropped = frames.reference_frames_dropped;
+  for (size_t c = 0; c < meta.cameras.size(); ++c) {
     BagCameraSummary& cs = summary->cameras[c];
+    cs.max_sync_offset_ms = frames.max_sync_offset_ms[c];
     cs.color_messages = static_cast<int64_t>(meta.cameras[c].color_ns.size());
     cs.depth_messages = static_cast<int64_t>(meta.cameras[c].depth_ns.size());
     cs.color_unpaired = cs.color_messages - static_cast<int64_t>(frames.reference_ns.size());
@@ -348,9 +303,7 @@ CameraPlan PlanCamera(const BagReader& bags, const BagCameraTopics& topics, cons
 
 std::string FramePath(const std::string& folder, const std::string& camera, const char* kind, int64_t frame,
                       const char* extension) {
-  char name[32];
-  std::snprintf(name, sizeof(name), "%06lld%s", static_cast<long long>(frame), extension);
-  return (fs::path(folder) / camera / kind / name).string();
+  return (fs::path(folder) / camera / kind / FrameFileName(frame, extension)).string();
 }
 
 // A colour message decoded (checked against the camera_info's size); `bytes` holds the compressed transport's JPEG
@@ -456,22 +409,6 @@ std::string Fingerprint(const BagReader& bags, const std::vector<BagCameraTopics
   return text.str();
 }
 
-void PrepareFolder(const std::string& folder, const std::string& fingerprint) {
-  CreateOutputFolders(folder);  // removed if the run fails
-  const fs::path marker = fs::path(folder) / kMarker;
-  RemoveStaleTemporaries(marker.string());
-  if (fs::exists(marker)) {
-    if (ReadFileToString(marker.string()) != fingerprint) {
-      throw InputError(folder + ": holds an import of other bags, topics or options (" + marker.string() +
-                       "); remove the folder or choose another");
-    }
-  } else if (!fs::is_empty(folder)) {
-    throw InputError(folder + ": not empty and not an import; choose an empty or new folder");
-  } else {
-    WriteFileAtomically(marker.string(), fingerprint);
-  }
-}
-
 // The rig: colour intrinsics, the written depth unit, poses from /tf_static when every camera is in one tree.
 Rig MakeRig(const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans, const Meta& meta,
             RosbagImportSummary* summary) {
@@ -502,8 +439,8 @@ Rig MakeRig(const std::vector<BagCameraTopics>& cameras, const std::vector<Camer
   return rig;
 }
 
-void WriteTables(const std::string& folder, const Frames& frames, const Meta& meta, const RosbagImportOptions& options,
-                 RosbagImportSummary* summary) {
+void WriteTables(const std::string& folder, const PairedFrames& frames, const Meta& meta,
+                 const RosbagImportOptions& options, RosbagImportSummary* summary) {
   std::ostringstream times;
   times << "# frame seconds (header stamps of the first camera's colour images)\n";
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
@@ -526,10 +463,10 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
   proprio << "\n";
   const int64_t tolerance = static_cast<int64_t>(options.joint_tolerance_ms * kNsPerMs);
   for (size_t f = 0; f < frames.reference_ns.size(); ++f) {
-    int64_t i = Nearest(stamps, frames.reference_ns[f], tolerance);
+    int64_t i = NearestStamp(stamps, frames.reference_ns[f], tolerance);
     if (i < 0) {
       ++summary->frames_without_joint_state;
-      i = Nearest(stamps, frames.reference_ns[f], std::numeric_limits<int64_t>::max() / 2);
+      i = NearestStamp(stamps, frames.reference_ns[f], std::numeric_limits<int64_t>::max() / 2);
     }
     proprio << f;
     for (double q : joints[i].positions) proprio << ", " << q;
@@ -541,7 +478,7 @@ void WriteTables(const std::string& folder, const Frames& frames, const Meta& me
 // The second pass: every colour and depth image a frame uses, written (frames already written are kept): JPEG and
 // PNG bytes as they arrived where they hold the written pixels, other images as PNGs at `png_compression`.
 void WriteImages(const BagReader& bags, const std::vector<BagCameraTopics>& cameras, const std::vector<CameraPlan>& plans,
-                 const Meta& meta, const Frames& frames, const std::string& folder, int png_compression,
+                 const Meta& meta, const PairedFrames& frames, const std::string& folder, int png_compression,
                  RosbagImportSummary* summary, Progress* progress) {
   // (topic, stamp) -> (camera, frame), for the images still to write.
   std::map<std::pair<std::string, int64_t>, std::pair<size_t, int64_t>> wanted;
@@ -608,7 +545,7 @@ struct Recording {
   std::vector<BagCameraTopics> cameras;
   Meta meta;
   std::vector<CameraPlan> plans;
-  Frames frames;
+  PairedFrames frames;
   RosbagImportSummary summary;
 };
 
@@ -622,24 +559,10 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
   r->summary.files = bags.files();
   r->summary.missing_splits = bags.missing_files();
   r->summary.cut_short_bytes = bags.cut_short_bytes();
-  r->cameras = given;
-  r->summary.layout = "--topics";
-  if (r->cameras.empty()) {
-    r->cameras = DetectBagCameras(bags.topics(), &r->summary.layout);
-    if (r->cameras.empty()) {
-      throw InputError(bags.files().front(), "topics",
-                       "the realsense-ros or RealSense Viewer topics of a colour and a depth camera (or --topics)",
-                       std::to_string(bags.topics().size()) + " topics, none of them such");
-    }
-  }
+  r->cameras = ChooseBagCameras(
+      bags.topics(), given, bags.files().front(), [&](const std::string& topic) { return bags.FileOf(topic); },
+      &r->summary.layout);
   for (const BagCameraTopics& c : r->cameras) {
-    for (const std::string* topic : {&c.color_topic, &c.depth_topic}) {
-      const std::string type = TopicType(bags.topics(), *topic);
-      if (type != "sensor_msgs/Image" && type != "sensor_msgs/CompressedImage") {
-        throw InputError(bags.FileOf(*topic), *topic, "a topic of sensor_msgs/Image or CompressedImage",
-                         type.empty() ? "no such topic in the bags" : "a topic of " + type);
-      }
-    }
     BagCameraSummary camera;
     camera.name = c.name;
     camera.color_topic = c.color_topic;
@@ -650,7 +573,7 @@ std::shared_ptr<Recording> ReadRecording(const std::vector<std::string>& bag_pat
   for (size_t c = 0; c < r->cameras.size(); ++c) {
     r->plans.push_back(PlanCamera(bags, r->cameras[c], r->meta.cameras[c], r->meta, options, &r->summary.cameras[c]));
   }
-  r->frames = PairFrames(r->meta, options, &r->summary);
+  r->frames = PairCameraFrames(r->meta, options, &r->summary);
   if (r->frames.reference_ns.empty()) {
     throw InputError(
         bags.FileOf(r->cameras[0].color_topic), r->cameras[0].color_topic,
@@ -717,7 +640,7 @@ Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
   std::shared_ptr<Recording> r = ReadRecording({file}, {}, import);
   Episode episode;
   episode.path = file;
-  episode.layout = r->summary.storage.rfind("rosbag2", 0) == 0 ? "rosbag2" : "rosbag";
+  episode.layout = r->summary.storage.rfind("rosbag2", 0) == 0 ? EpisodeLayout::kRosbag2 : EpisodeLayout::kRosbag;
   episode.rig = MakeRig(r->cameras, r->plans, r->meta, &r->summary);
   const size_t frames = r->frames.reference_ns.size();
   for (size_t f = 0; f < frames; ++f) {
@@ -734,6 +657,31 @@ Episode OpenBagEpisode(const std::string& file, const EpisodeOptions& options) {
   return episode;
 }
 
+
+// A ROS 1 bag by its name, or a ROS 2 recording: a .mcap or .db3 file (or its .zstd of FILE compression), or a
+// folder with metadata.yaml and no rig.yaml (a P4D episode folder may keep the metadata of its recording).
+bool IsBagEpisodePath(const std::string& path) {
+  if (fs::path(path).extension() == ".bag") return true;
+  std::string name = fs::path(path).filename().string();
+  const std::string zstd = ".zstd";
+  if (name.size() > zstd.size() && name.compare(name.size() - zstd.size(), zstd.size(), zstd) == 0) {
+    name.resize(name.size() - zstd.size());
+  }
+  const std::string extension = fs::path(name).extension().string();
+  if (extension == ".mcap" || extension == ".db3") return true;
+  const fs::path folder(path);
+  return fs::is_directory(folder) && fs::is_regular_file(folder / "metadata.yaml") && !fs::exists(folder / "rig.yaml");
+}
+
+Episode OpenBagEpisodePath(const std::string& path, const EpisodeOptions& options) {
+  if (fs::path(path).extension() == ".bag") {
+    if (!fs::is_regular_file(path)) throw InputError(path, "episode", "a ROS 1 bag file", "no such file");
+  } else if (!fs::exists(path)) {
+    throw InputError(path, "episode", "a ROS 2 recording (.mcap or .db3)", "no such file");
+  }
+  return OpenBagEpisode(path, options);
+}
+
 }  // namespace
 
 void RosbagImportOptions::Check() const { CheckFields(*this, "RosbagImportOptions"); }
@@ -743,7 +691,9 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   options.Check();
   const std::shared_ptr<Recording> r = ReadRecording(input.bags, input.cameras, options);
   RosbagImportSummary& summary = r->summary;
-  PrepareFolder(input.output, Fingerprint(*r->reader, r->cameras, options));
+  CreateOutputFolders(input.output);  // removed if the run fails
+  ClaimFolder(input.output, kMarker, Fingerprint(*r->reader, r->cameras, options),
+              "an import of other bags, topics or options", "an import");
   WriteImages(*r->reader, r->cameras, r->plans, r->meta, r->frames, input.output, options.png.png_compression, &summary,
               progress);
   WriteTables(input.output, r->frames, r->meta, options, &summary);
@@ -751,7 +701,7 @@ RosbagImportSummary RunRosbagImport(const RosbagImportInput& input, const Rosbag
   return summary;
 }
 
-void RegisterRosbagEpisodes() { RegisterBagEpisodeOpener(&OpenBagEpisode); }
+EpisodeFormat RosbagEpisodeFormat() { return {"rosbag", &IsBagEpisodePath, &OpenBagEpisodePath}; }
 
 std::string DescribeRecording(const std::vector<std::string>& paths) {
   const std::unique_ptr<BagReader> reader = OpenBagReader(paths, /*skip_missing_splits=*/true);
