@@ -11,6 +11,30 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 source "$root/tests/lib.sh"
 
+# rig_matches_truth REPORT POSITION_M ROTATION_DEG FOCAL_FRACTION RMS_PX MIN_VIEWS: a calibration of the board
+# sample's three cameras (samples/apriltag_board/rig.yaml holds the exact rig) whose every camera, relative to
+# cam_left, is within the position, rotation and fx tolerances, with at least MIN_VIEWS views, the RMS below RMS_PX.
+rig_matches_truth() {
+  "$python" - "$@" "$root/samples/apriltag_board/rig.yaml" <<'PY'
+import json, sys
+import numpy as np
+import yaml
+report = json.load(open(sys.argv[1]))
+position_m, rotation_deg, focal, rms_px, min_views = map(float, sys.argv[2:7])
+truth = {c["name"]: c for c in yaml.safe_load(open(sys.argv[7]))["cameras"]}
+assert len(report["cameras"]) == 3 and report["rms_px"] < rms_px, report["rms_px"]
+left = np.array(truth["cam_left"]["world_from_camera"])
+for camera in report["cameras"]:
+    expected = np.linalg.inv(left) @ np.array(truth[camera["name"]]["world_from_camera"])
+    estimated = np.array(camera["world_from_camera"])
+    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
+    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
+    df = abs(camera["intrinsics"]["fx"] / truth[camera["name"]]["fx"] - 1)
+    assert dt < position_m and dr < rotation_deg and df < focal and camera["views_used"] >= min_views, \
+        (camera["name"], dt, dr, df, camera["views_used"])
+PY
+}
+
 # same_rig A B: two rig files with the same cameras and numbers equal to 1e-9 relative — OpenCV's initialisation
 # rounds differently in its last bits with the heap's layout (docs/reliability.md), so two runs with different
 # command lines need not agree bit for bit.
@@ -185,26 +209,7 @@ if in_section; then
     -o "$tmp/grid/rig.yaml" >/dev/null 2>&1
 fi
 check "aprilgrid: the rig of the rendered Kalibr grid matches the truth (1 mm, 0.05 deg, 0.1 % focal), RMS < 0.1 px" \
-  "$python" - "$tmp/grid/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
-import json, re, sys
-import numpy as np
-report = json.load(open(sys.argv[1]))
-assert len(report["cameras"]) == 3 and report["rms_px"] < 0.1, report["rms_px"]
-truth = {}
-for block in open(sys.argv[2]).read().split("- name: ")[1:]:
-    name = block.split("\n")[0].strip()
-    fx = float(re.search(r"fx: ([-\d.e+]+)", block).group(1))
-    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
-    truth[name] = (fx, np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")]))
-for camera in report["cameras"]:
-    fx, pose = truth[camera["name"]]
-    expected = np.linalg.inv(truth["cam_left"][1]) @ pose
-    estimated = np.array(camera["world_from_camera"])
-    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
-    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
-    df = abs(camera["intrinsics"]["fx"] / fx - 1)
-    assert dt < 0.001 and dr < 0.05 and df < 0.001 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
-PY
+  rig_matches_truth "$tmp/grid/rig_report/report.json" 0.001 0.05 0.001 0.1 50
 if in_section; then
   printf "target_type: 'circlegrid'\ntargetCols: 6\n" >"$tmp/circlegrid.yaml"
   sed 's/tagSpacing: 0.3/tagSpacing: 0/' "$tmp/aprilgrid.yaml" >"$tmp/aprilgrid_touching.yaml"
@@ -428,26 +433,7 @@ fi
 # Measured: positions within 0.92 mm, rotations within 0.25 deg, fx within 0.16 %, RMS 0.12 px (12 inner corners per
 # view against the AprilTag board's 80: OpenCV's ChArUco corners are the limit).
 check "charuco videos: the rig of the rendered ChArUco board matches the truth (2 mm, 0.4 deg, 0.25 % focal), RMS < 0.15 px" \
-  "$python" - "$tmp/charuco_rig/rig_report/report.json" samples/apriltag_board/rig.yaml <<'PY'
-import json, re, sys
-import numpy as np
-report = json.load(open(sys.argv[1]))
-assert len(report["cameras"]) == 3 and report["rms_px"] < 0.15, report["rms_px"]
-truth = {}
-for block in open(sys.argv[2]).read().split("- name: ")[1:]:
-    name = block.split("\n")[0].strip()
-    fx = float(re.search(r"fx: ([-\d.e+]+)", block).group(1))
-    rows = re.search(r"world_from_camera:\s*\n((?:\s*- \[.*\]\n){4})", block).group(1)
-    truth[name] = (fx, np.array([[float(v) for v in r.strip()[3:-1].split(",")] for r in rows.strip().split("\n")]))
-for camera in report["cameras"]:
-    fx, pose = truth[camera["name"]]
-    expected = np.linalg.inv(truth["cam_left"][1]) @ pose
-    estimated = np.array(camera["world_from_camera"])
-    dt = np.linalg.norm(estimated[:3, 3] - expected[:3, 3])
-    dr = np.degrees(np.arccos(np.clip((np.trace(estimated[:3, :3].T @ expected[:3, :3]) - 1) / 2, -1, 1)))
-    df = abs(camera["intrinsics"]["fx"] / fx - 1)
-    assert dt < 0.002 and dr < 0.4 and df < 0.0025 and camera["views_used"] >= 50, (camera["name"], dt, dr, df)
-PY
+  rig_matches_truth "$tmp/charuco_rig/rig_report/report.json" 0.002 0.4 0.0025 0.15 50
 check "charuco videos: plain per-camera frame,time_s files pair the frames as caliscope's file does (the same rig)" \
   same_rig "$tmp/charuco_rig/rig.yaml" "$tmp/charuco_plain/rig.yaml"
 if in_section; then
