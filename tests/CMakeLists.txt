@@ -89,6 +89,22 @@ foreach(entry ${P4D_END_TO_END})
   set_tests_properties(${script}.${section} PROPERTIES ENVIRONMENT "P4D_SECTION=${selected}" TIMEOUT 600)
 endforeach()
 
+# The longest entries (seconds at -j2 on the 2-core machine, 2026-12-24) as CTest costs: a fresh build folder has no
+# timing history, and CTest then starts tests in registration order, so these ran last and left one core idle at the
+# end. With costs they start first.
+set(P4D_TEST_COSTS
+  train.defaults:81 simulate.track:68 cli.real_tum:52 interrupt.calibrate:46 batch.robomimic:42
+  demos.head_experiment:39 slurm.array:38 interrupt.demos:38 rosbag.bad_bags:32 calibrate.bad_input:32
+  calibrate.board:31 segment.held_out:30 rosbag2.corrupted:30 batch.replay:28 interrupt.batch:25 slurm.cancel:22)
+foreach(entry ${P4D_TEST_COSTS})
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 name)
+  list(GET parts 1 cost)
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES COST ${cost})
+  endif()
+endforeach()
+
 # Each room links only the heavy libraries it uses (docs/architecture.md); reads the Ninja build's link lines.
 if(CMAKE_GENERATOR STREQUAL "Ninja")
   add_test(NAME link_lines COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_lines_test.sh ${CMAKE_MAKE_PROGRAM}
