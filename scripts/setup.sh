@@ -30,6 +30,9 @@ PACKAGES=(
   # Python readers of the project's formats and the PyTorch Dataset (python/), used by the test suite; GNU time
   # for the memory checks
   python3 python3-numpy python3-h5py python3-torch time
+  # the calibration tests write lossless FFV1 videos and turn / distort rendered views with OpenCV
+  # (tests/calibrate_test.sh, sections charuco_video and rotated)
+  python3-opencv
   # a real single-node Slurm cluster for the tests of p4d batch --slurm (tests/slurm_cluster.sh)
   slurmctld slurmd slurm-client munge
   # the viewer page's browser test (tests/view_test.sh): headless chromium with software WebGL (SwiftShader); node
