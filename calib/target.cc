@@ -337,6 +337,16 @@ ColorImage DrawCharuco(const CalibrationTarget& target, double pixels_per_m, int
   return image;
 }
 
+// The w x h rectangle at (x0, y0) of *image set to grey `value`.
+void FillGrey(int x0, int y0, int w, int h, uint8_t value, ColorImage* image) {
+  for (int y = y0; y < y0 + h; ++y) {
+    for (int x = x0; x < x0 + w; ++x) {
+      uint8_t* p = &image->rgb[3 * (static_cast<size_t>(y) * image->width + x)];
+      p[0] = p[1] = p[2] = value;
+    }
+  }
+}
+
 // A Kalibr AprilGrid (target.h): each tag libapriltag's drawing of its id with the outer white ring painted black
 // (a border two bits wide), a black square of the spacing's size at every tag corner, tag 0 at the bottom left.
 ColorImage DrawAprilGrid(const CalibrationTarget& target, double pixels_per_m, int margin_px) {
@@ -355,14 +365,7 @@ ColorImage DrawAprilGrid(const CalibrationTarget& target, double pixels_per_m, i
   image.height = target.rows * tag + (target.rows - 1) * spacing + 2 * outside;
   constexpr uint8_t kWhite = 255, kBlack = 0;
   image.rgb.assign(3 * static_cast<size_t>(image.width) * image.height, kWhite);
-  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) {
-    for (int y = y0; y < y0 + h; ++y) {
-      for (int x = x0; x < x0 + w; ++x) {
-        uint8_t* p = &image.rgb[3 * (static_cast<size_t>(y) * image.width + x)];
-        p[0] = p[1] = p[2] = value;
-      }
-    }
-  };
+  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) { FillGrey(x0, y0, w, h, value, &image); };
   const int ring = (family->total_width - family->width_at_border) / 2;
   for (int i = 0; i < target.num_tags(); ++i) {
     const int x0 = outside + (i % target.cols) * pitch;
@@ -397,14 +400,7 @@ ColorImage DrawTarget(const CalibrationTarget& target, double pixels_per_m) {
   }
   const int margin = WholePixels(target.margin_m, pixels_per_m, "margin_m");
   ColorImage image;
-  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) {
-    for (int y = y0; y < y0 + h; ++y) {
-      for (int x = x0; x < x0 + w; ++x) {
-        uint8_t* p = &image.rgb[3 * (static_cast<size_t>(y) * image.width + x)];
-        p[0] = p[1] = p[2] = value;
-      }
-    }
-  };
+  auto fill = [&](int x0, int y0, int w, int h, uint8_t value) { FillGrey(x0, y0, w, h, value, &image); };
   if (target.type == CalibrationTarget::Type::kCharuco) return DrawCharuco(target, pixels_per_m, margin);
   if (target.type == CalibrationTarget::Type::kAprilGrid) return DrawAprilGrid(target, pixels_per_m, margin);
   if (target.type == CalibrationTarget::Type::kChessboard) {
