@@ -41,7 +41,7 @@ find_package(OpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs video videoio
 # libjpeg directly for decoding (geometry/image.cc: its warnings counted instead of printed); the one OpenCV uses.
 find_package(JPEG REQUIRED)
 find_package(Ceres 2.1 REQUIRED)
-find_package(PCL 1.13 REQUIRED COMPONENTS common filters io kdtree search segmentation sample_consensus registration)
+find_package(PCL 1.13 REQUIRED COMPONENTS common filters kdtree search segmentation sample_consensus registration)
 find_package(CGAL 5.5 REQUIRED)
 find_package(octomap 1.9 REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -84,7 +84,11 @@ endif()
 
 add_library(p4d_pcl INTERFACE)
 target_include_directories(p4d_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
-target_link_libraries(p4d_pcl INTERFACE ${PCL_LIBRARIES})
+# The components used, not ${PCL_LIBRARIES}: that also names VTK, Qt and Boost (PCL's visualisation and I/O, which
+# P4D does not use), whose loading was a third of every process's start.
+target_link_libraries(p4d_pcl INTERFACE ${PCL_COMMON_LIBRARIES} ${PCL_FILTERS_LIBRARIES} ${PCL_KDTREE_LIBRARIES}
+                      ${PCL_SEARCH_LIBRARIES} ${PCL_SEGMENTATION_LIBRARIES} ${PCL_SAMPLE_CONSENSUS_LIBRARIES}
+                      ${PCL_REGISTRATION_LIBRARIES})
 
 # ROS 1 bag reading (Debian's librosbag-storage-dev, libsensor-msgs-dev, libtf2-msgs-dev; no ROS installation):
 # rosbag_storage's headers include Debian's ROS 2 pluginlib / class_loader / rcutils, which live in their own

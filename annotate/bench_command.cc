@@ -1,8 +1,12 @@
-// p4d bench lift: lifting speed against a floor measured in the same run (Google Benchmark does the timing).
-#include <cstdio>
-#include <filesystem>
-
+// p4d bench WHAT: the benchmarks, each against a floor measured in the same run (Google Benchmark times some).
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
 
 #include <benchmark/benchmark.h>
 #include <CLI/CLI.hpp>
@@ -22,7 +26,6 @@
 #include "tracks/sim/sim_model.h"
 #include "tracks/sim/sim_render.h"
 #include "tracks/sim/sim_script.h"
-#include "train/train.h"
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
 #include "geometry/episode.h"
@@ -376,35 +379,6 @@ void RunBenchSegment(const BenchArgs& args) {
   }
 }
 
-// p4d bench train: one training step at B = 32, H = 8, N_p = 1024, d = 256 split into backbone and point head; the
-// head against one matmul of its FLOPs; dataset windows per second on the pick and drawer samples.
-void RunBenchTrain(const BenchArgs& args) {
-  KeepLargeAllocations();
-  TrainBenchOptions options;
-  options.repetitions = args.repetitions;
-  options.threads = args.threads;
-  for (const char* name : {"samples/tabletop_pick", "samples/drawer_open"}) {
-    const std::string tracks = std::string(name) + "/gt_tracks.h5";
-    if (std::filesystem::exists(tracks)) options.sources.push_back({name, tracks});
-  }
-  const TrainBenchResult r = RunTrainBenchmark(options);
-  fmt::print("training step, B={} H={} N_p={} d={}, {} thread(s), median of {}:\n", options.batch_size,
-             options.horizon, options.num_points, options.hidden_dim, options.threads, options.repetitions);
-  fmt::print("| step | {:.0f} ms | backbone {:.0f} ms | point head {:.0f} ms | head share {:.1f} % |\n", r.step_ms,
-             r.backbone_ms, r.head_ms, 100 * r.head_share);
-  fmt::print("| head fwd+bwd {:.1f} GFLOP | {:.0f} ms | matmul of the same FLOPs {:.0f} ms | ratio {:.2f} |\n",
-             r.head_gflop, r.head_ms, r.matmul_ms, r.head_to_matmul);
-  if (r.windows_per_s > 0) fmt::print("| dataset | {:.0f} windows per second |\n", r.windows_per_s);
-  if (!args.json.empty()) {
-    WriteSummary({{"benchmark", "train"}, {"options", OptionsJson(options)}, {"threads", options.threads},
-                  {"step_ms", r.step_ms}, {"backbone_ms", r.backbone_ms}, {"head_ms", r.head_ms},
-                  {"head_share", r.head_share}, {"head_gflop", r.head_gflop}, {"matmul_ms", r.matmul_ms},
-                  {"head_to_matmul", r.head_to_matmul}, {"windows_per_s", r.windows_per_s}},
-                 args.json);
-  }
-}
-
-
 // A dataset for p4d bench batch under `root`: `copies` links to `episode` (data/e0, e1, ...).
 std::string LinkedDataset(const std::filesystem::path& root, const std::string& episode, int copies) {
   namespace fs = std::filesystem;
@@ -651,14 +625,62 @@ void RunBenchImport(const BenchArgs& args) {
   }
 }
 
+// One start of `program --version` (stdout to /dev/null): its wall time in seconds. (Not its memory: a spawned
+// child's ru_maxrss counts the parent's pages it shared before exec.) Throws InternalError when it cannot be
+// started or fails.
+double TimeStart(const std::string& program) {
+  const char* argv[] = {program.c_str(), "--version", nullptr};
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  pid_t pid = 0;
+  const int spawned = posix_spawn(&pid, program.c_str(), &actions, nullptr, const_cast<char**>(argv), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned != 0) throw InternalError(program + ": cannot start it: " + std::strerror(spawned));
+  int status = 0;
+  if (waitpid(pid, &status, 0) != pid || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    throw InternalError(program + " --version failed");
+  }
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// p4d bench startup: the start of p4d (every command but the torch ones) and of p4d-train (the torch commands; the
+// whole program before they were split off) against the floor of starting a program that does nothing (/bin/true),
+// interleaved, median of the repetitions (x 10: a start is short).
+void RunBenchStartup(const BenchArgs& args) {
+  CheckOption(args.repetitions >= 1, "bench", "repetitions", args.repetitions, "must be >= 1");
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  const std::vector<std::string> programs = {"/bin/true", (self.parent_path() / "p4d").string(),
+                                             (self.parent_path() / kTorchProgram).string()};
+  constexpr int kStartsPerRepetition = 10;
+  const int starts = args.repetitions * kStartsPerRepetition;
+  std::vector<std::vector<double>> seconds(programs.size());
+  for (int r = 0; r < starts; ++r) {
+    for (size_t p = 0; p < programs.size(); ++p) seconds[p].push_back(TimeStart(programs[p]));
+  }
+  for (std::vector<double>& s : seconds) std::sort(s.begin(), s.end());
+  const double floor = seconds[0][starts / 2], p4d = seconds[1][starts / 2], torch = seconds[2][starts / 2];
+  fmt::print("start of `PROGRAM --version`, median of {}:\n", starts);
+  fmt::print("| floor (/bin/true) | {:.1f} ms |\n", 1000 * floor);
+  fmt::print("| p4d | {:.1f} ms | ratio {:.0f} |\n", 1000 * p4d, p4d / floor);
+  fmt::print("| {} (libtorch; all commands) | {:.1f} ms | ratio {:.0f} |\n", kTorchProgram, 1000 * torch, torch / floor);
+  if (!args.json.empty()) {
+    WriteSummary({{"benchmark", "startup"}, {"starts", starts}, {"floor_ms", 1000 * floor}, {"p4d_ms", 1000 * p4d},
+                  {"p4d_train_ms", 1000 * torch}, {"p4d_ratio", p4d / floor}, {"p4d_train_ratio", torch / floor}},
+                 args.json);
+  }
+}
+
 }  // namespace
 
 void AddBenchCommand(CLI::App* app) {
   auto args = std::make_shared<BenchArgs>();
   CLI::App* sub = app->add_subcommand("bench", "Benchmarks, each reported as a ratio to a floor measured in the same run.");
-  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment, train, batch or import")
+  sub->add_option("WHAT", args->what, "Benchmark to run: lift, calib, track, segment, train, batch, import or startup")
       ->required()
-      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch", "import"}));
+      ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch", "import", "startup"}));
   sub->add_option("--entries", args->entries, "batch: episodes of the throughput dataset, >= 1")->capture_default_str();
   sub->add_option("--short-frames", args->short_frames, "batch: frames of the memory check's short episode")
       ->capture_default_str();
@@ -683,11 +705,13 @@ void AddBenchCommand(CLI::App* app) {
     } else if (args->what == "segment") {
       RunBenchSegment(*args);
     } else if (args->what == "train") {
-      RunBenchTrain(*args);
+      RunBenchTrain(args->repetitions, args->threads, args->json);
     } else if (args->what == "batch") {
       RunBenchBatch(*args);
     } else if (args->what == "import") {
       RunBenchImport(*args);
+    } else if (args->what == "startup") {
+      RunBenchStartup(*args);
     } else {
       RunBenchLift(*args);
     }

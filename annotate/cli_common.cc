@@ -21,10 +21,12 @@
 namespace p4d::cli {
 namespace {
 std::string g_command_line;
+std::vector<std::string> g_arguments;
 }  // namespace
 
 void SetCommandLine(int argc, char** argv) {
   g_command_line.clear();
+  g_arguments.assign(argv, argv + argc);
   for (int i = 0; i < argc; ++i) {
     if (i) g_command_line += ' ';
     g_command_line += argv[i];
@@ -32,6 +34,7 @@ void SetCommandLine(int argc, char** argv) {
 }
 
 const std::string& CommandLine() { return g_command_line; }
+const std::vector<std::string>& CommandArguments() { return g_arguments; }
 
 ProgressBar::ProgressBar() : tty_(::isatty(STDERR_FILENO) != 0) {}
 

@@ -16,9 +16,11 @@
 
 namespace p4d::cli {
 
-// The command line as typed, for the provenance stored in outputs.
+// The command line as typed, for the provenance stored in outputs; CommandArguments() holds it word by word
+// (argv, the program first).
 void SetCommandLine(int argc, char** argv);
 const std::string& CommandLine();
+const std::vector<std::string>& CommandArguments();
 
 // Progress bar on stderr. On a terminal it redraws one line; otherwise it prints one line per finished phase with
 // its duration, so CI logs stay short.

@@ -64,10 +64,7 @@ void RunRolloutCommand(const RolloutArgs& args) {
 
 void AddRolloutCommand(CLI::App* app) {
   auto args = std::make_shared<RolloutArgs>();
-  CLI::App* sub = app->add_subcommand(
-      "rollout",
-      "Run an exported policy (policy.pt) closed-loop in MuJoCo from randomised initial states of a task: "
-      "success rate with a 95 % interval, per-episode results, a video.");
+  CLI::App* sub = app->add_subcommand(kTorchCommands[2].name, kTorchCommands[2].description);
   sub->add_option("POLICY", args->policy, "Exported policy (OUT/policy.pt of p4d train)")->required();
   sub->add_option("MODEL", args->model, "MJCF scene (.xml), the demonstrations'")->required();
   sub->add_option("TASK", args->task, "Task file (YAML, docs/formats.md)")->required();

@@ -161,9 +161,7 @@ void RunWindowsCommand(const WindowsArgs& args) {
 
 void AddTrainCommand(CLI::App* app) {
   auto args = std::make_shared<TrainArgs>();
-  CLI::App* sub = app->add_subcommand(
-      "train", "Train the minimal Pri4R policy (point-track head + action head) on episodes and their tracks; "
-               "export the inference policy without the head.");
+  CLI::App* sub = app->add_subcommand(kTorchCommands[0].name, kTorchCommands[0].description);
   AddSourceOptions(sub, &args->sources);
   sub->add_option("-o,--output", args->output, "Output folder (resumes from its checkpoint)")->required();
   AddOptionFlags(sub, &args->options.windows, kWindowFlagPrefix);
@@ -171,8 +169,7 @@ void AddTrainCommand(CLI::App* app) {
   sub->callback([args] { RunTrainCommand(*args); });
 
   auto windows = std::make_shared<WindowsArgs>();
-  CLI::App* w = app->add_subcommand(
-      "windows", "Write the training windows (tracks, targets, masks, actions, proprio) of episodes as HDF5.");
+  CLI::App* w = app->add_subcommand(kTorchCommands[1].name, kTorchCommands[1].description);
   AddSourceOptions(w, &windows->sources);
   w->add_option("-o,--output", windows->output, "HDF5 file")->required();
   AddOptionFlags(w, &windows->options);

@@ -20,6 +20,7 @@ declare -A forbidden=(
   [robomimic_episode_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag librosbag"
   [rosbag_test]="libpcl_ liboctomap libmujoco libEGL libgmp libtorch libceres libapriltag libhdf5"
   [rollout_test]="libpcl_ liboctomap libgmp libceres libapriltag librosbag"
+  [p4d]="libtorch libc10"  # the torch commands are p4d-train's (annotate/commands.h)
 )
 for target in "${!forbidden[@]}"; do
   line=$("$ninja" -C "$build" -t commands "$target" 2>/dev/null | tail -n 1)
