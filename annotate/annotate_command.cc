@@ -18,6 +18,7 @@
 #include "export/ply.h"
 #include "export/view.h"
 #include "geometry/episode.h"
+#include "geometry/frame_cache.h"
 #include "geometry/frame_name.h"
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
@@ -31,6 +32,14 @@ nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
   return {{"files", s.files}, {"files_written", s.files_written}, {"cameras_drawn", s.cameras},
           {"visible_drawn_fraction", s.visible_drawn_fraction}, {"inside_fraction", s.inside_fraction},
           {"codec", s.codec}, {"codec_fallback", s.fallback}};
+}
+
+constexpr int64_t kMaxFrameCacheMb = 1000000;
+
+nlohmann::json FrameCacheJson(const FrameCache::Counts& c) {
+  constexpr double kMb = 1 << 20;
+  return {{"images_stored", c.stored}, {"hits", c.hits}, {"images_not_stored", c.not_stored},
+          {"stored_mb", c.stored_bytes / kMb}, {"raw_mb", c.raw_bytes / kMb}};
 }
 
 // Each stage's numbers, kept beside its output so that a resumed run's summary.json has them too.
@@ -52,6 +61,9 @@ struct AnnotateArgs {
   std::string robot_model;
   EpisodeOptions episode_options;
   bool view = true;  // write OUT/view.html
+  // The most MB of decoded frames kept for the later stages (geometry/frame_cache.h: an unlinked temporary file in
+  // $TMPDIR), [0, 1000000]; 0 = none, every stage decodes its frames again. Outputs are the same either way.
+  int64_t frame_cache_mb = 2048;
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -105,7 +117,10 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       args.masks != "none") {
     throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
+  CheckOption(args.frame_cache_mb >= 0 && args.frame_cache_mb <= kMaxFrameCacheMb, "annotate", "frame_cache_mb",
+              args.frame_cache_mb, "must be in [0, 1000000]");
   Episode episode = OpenEpisode(args.episode, args.episode_options);
+  if (args.frame_cache_mb > 0) episode.frame_cache = std::make_shared<FrameCache>(args.frame_cache_mb << 20);
   std::vector<std::string> inputs = EpisodeInputs(episode);
   AppendGiven(&inputs, {args.queries, args.query_pixels, args.robot_model});
   CheckOutputFolder("-o", args.output, inputs);
@@ -182,6 +197,7 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       WriteFileAtomically(view_stage.string(), summary["view"].dump(2) + "\n");
     }
   }
+  if (episode.frame_cache) summary["frame_cache"] = FrameCacheJson(episode.frame_cache->counts());
   WriteSummary(summary, (out / "summary.json").string());
 
   Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
@@ -231,6 +247,10 @@ void AddAnnotateCommand(CLI::App* app) {
   AddRobotModelFlag(sub, &args->robot_model);
   AddOptionFlags(sub, &args->overlay, "overlay-");
   sub->add_flag("--view,!--no-view", args->view, "Write OUT/view.html, the offline 4D viewer (p4d view)")
+      ->capture_default_str();
+  sub->add_option("--frame-cache-mb", args->frame_cache_mb,
+                  "Decoded frames kept for the later stages, at most this many MB in an unlinked temporary file in "
+                  "$TMPDIR (each frame decoded once), [0, 1000000]; 0 = none (same outputs)")
       ->capture_default_str();
   sub->callback([args] { RunAnnotateCommand(*args); });
 

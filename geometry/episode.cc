@@ -14,6 +14,7 @@
 #include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/text_lines.h"
+#include "geometry/frame_cache.h"
 #include "geometry/rigid.h"
 
 namespace p4d {
@@ -455,14 +456,37 @@ Episode OpenEpisode(const std::string& path, const EpisodeOptions& options) {
   return RegisteredEpisodeFormats().Open(path, options);
 }
 
+namespace {
+
+// `decode()`, through the episode's frame cache when it has one: looked up by `path` (a FrameSource's images, with
+// no path, by camera and frame) and stored after decoding.
+template <typename Image, typename Decode>
+Image Cached(const Episode& episode, FrameCache::Kind kind, const std::string& path, int camera, int frame_index,
+             Decode decode) {
+  FrameCache* cache = episode.frame_cache.get();
+  if (!cache) return decode();
+  const std::string key =
+      path.empty() ? FrameCache::SourceKey(kind, camera, frame_index) : FrameCache::FileKey(kind, path);
+  Image image;
+  if (!key.empty() && cache->Get(key, &image)) return image;
+  image = decode();
+  cache->Put(key, camera, image);
+  return image;
+}
+
+}  // namespace
+
 RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
   RgbdFrame frame;
   frame.depth = LoadFrameDepth(episode, camera, frame_index);
   frame.color = LoadFrameColor(episode, camera, frame_index);
   const FrameFiles& files = episode.files[camera][frame_index];
   if (!files.mask.empty()) {
-    frame.mask = LoadLabelImage(files.mask);
-    RequireSize(files.mask, "mask image size", frame.mask.width, frame.mask.height, episode.rig.cameras[camera]);
+    frame.mask = Cached<LabelImage>(episode, FrameCache::Kind::kLabel, files.mask, camera, frame_index, [&] {
+      LabelImage mask = LoadLabelImage(files.mask);
+      RequireSize(files.mask, "mask image size", mask.width, mask.height, episode.rig.cameras[camera]);
+      return mask;
+    });
   }
   return frame;
 }
@@ -470,25 +494,33 @@ RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
 DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
-  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, false, true).depth;
-  const std::string& path = episode.files[camera][frame_index].depth;
-  DepthImage depth = LoadDepthImage(path);
-  RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
-  return depth;
+  const std::string path = episode.frame_source ? "" : episode.files[camera][frame_index].depth;
+  return Cached<DepthImage>(episode, FrameCache::Kind::kDepth, path, camera, frame_index, [&] {
+    if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, false, true).depth;
+    DepthImage depth = LoadDepthImage(path);
+    RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
+    return depth;
+  });
 }
 
 ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
-  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, true, false).color;
-  const std::string& path = episode.files[camera][frame_index].rgb;
-  ColorImage color = LoadColorImage(path);
-  RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
-  return color;
+  const std::string path = episode.frame_source ? "" : episode.files[camera][frame_index].rgb;
+  return Cached<ColorImage>(episode, FrameCache::Kind::kColor, path, camera, frame_index, [&] {
+    if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, true, false).color;
+    ColorImage color = LoadColorImage(path);
+    RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
+    return color;
+  });
 }
 
 GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index) {
-  if (!episode.frame_source) return LoadGreyImage(episode.files[camera][frame_index].rgb);
+  if (!episode.frame_source) {
+    const std::string& path = episode.files[camera][frame_index].rgb;
+    return Cached<GreyImage>(episode, FrameCache::Kind::kGrey, path, camera, frame_index,
+                             [&] { return LoadGreyImage(path); });
+  }
   ColorImage color = LoadFrameColor(episode, camera, frame_index);
   GreyImage grey;
   grey.width = color.width;

@@ -101,6 +101,7 @@ struct FrameFiles {
 
 struct RgbdFrame;
 struct Episode;
+class FrameCache;
 
 // The layouts of the opening.
 enum class EpisodeLayout { kP4d, kTum, kRobomimic, kRosbag, kRosbag2 };
@@ -142,6 +143,9 @@ struct Episode {
   std::string intrinsics_source;
   // Episodes that are no folder of image files (robomimic demos): where their frames come from; null otherwise.
   std::shared_ptr<const FrameSource> frame_source;
+  // Decoded frames kept for later passes (geometry/frame_cache.h; `p4d annotate` sets one): the loaders below look
+  // images up there first and store what they decode. Null: every load decodes.
+  std::shared_ptr<FrameCache> frame_cache;
   // robomimic layout: how the depth was read ("metric, top-down (…)" or "normalised z-buffer, …"), and the cameras
   // left out (eye-in-hand) with the reason.
   std::string depth_source;

@@ -8,7 +8,7 @@ set(P4D_END_TO_END
   calibrate:board calibrate:chessboard calibrate:aprilgrid calibrate:rotated calibrate:bad_input calibrate:charuco_video
   demos:demos demos:rollout demos:head_experiment demos:bad_input
   train:python_windows train:train train:validation train:python_head train:defaults train:bad_input+train
-  annotate:gt_queries annotate:depth_masks annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
+  annotate:gt_queries annotate:depth_masks annotate:frame_cache annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
   segment:samples segment:held_out
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
   slurm:array slurm:cancel

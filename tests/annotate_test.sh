@@ -53,8 +53,8 @@ for points, count, ours, static in (("moving", 331, 0.5626, 0.1053), ("occluded"
     assert abs(a["camera_mean"]["average_jaccard"] - ours) < 0.005, (points, a["camera_mean"])
     assert abs(s["camera_mean"]["average_jaccard"] - static) < 0.0005, (points, s["camera_mean"])
 PY
-cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
-cp "$tmp/a/summary.json" "$tmp/a_summary.json"
+must cp "$tmp/a/tracks.h5" "$tmp/a_tracks.h5"
+must cp "$tmp/a/summary.json" "$tmp/a_summary.json"
 must "$p4d" annotate "$pick" --queries "$pick/gt_tracks.h5" -o "$tmp/a" >/dev/null 2>&1
 check "annotate started again keeps the tracks, the viewer and the overlays (nothing redone), its summary keeps their numbers" \
   "$python" - "$tmp/a" "$tmp/a_summary.json" <<'PY'
@@ -86,6 +86,46 @@ assert len(os.listdir(out + "/masks/front/mask")) == 60
 assert s["track"]["points"] == 256 and s["track"]["foreground_points"] == 192, s["track"]
 assert read_tracks(out + "/tracks.h5").points.shape == (60, 256, 3)
 assert len([n for n in os.listdir(out + "/overlay") if n.endswith(".png")]) == 3
+PY
+
+# ---- the frame cache: each frame decoded once for all stages, the same outputs as decoding in every stage ----
+section frame_cache
+printf '[annotate]\nnum-points = 256\noverlay-num-stills = 1\n' >"$tmp/options.ini"
+must "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" -o "$tmp/cached" >/dev/null 2>&1
+must "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" --frame-cache-mb 0 -o "$tmp/uncached" \
+  >/dev/null 2>&1
+check "annotate with the frame cache (default) = without it (--frame-cache-mb 0): masks, tracks, PLY, overlays, page" \
+  "$python" - "$tmp/cached" "$tmp/uncached" <<'PY'
+import filecmp, json, os, sys
+import numpy as np
+from p4d_tracks import read_tracks
+a, b = sys.argv[1], sys.argv[2]
+files = sorted(os.path.relpath(os.path.join(d, f), a) for d, _, fs in os.walk(a) for f in fs)
+assert files == sorted(os.path.relpath(os.path.join(d, f), b) for d, _, fs in os.walk(b) for f in fs)
+for f in files:
+    if f not in ("summary.json", "tracks.h5", ".p4d_annotate"):
+        assert filecmp.cmp(os.path.join(a, f), os.path.join(b, f), shallow=False), f
+ta, tb = read_tracks(a + "/tracks.h5"), read_tracks(b + "/tracks.h5")
+assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
+c = json.load(open(a + "/summary.json"))["frame_cache"]
+assert "frame_cache" not in json.load(open(b + "/summary.json"))
+# 3 cameras x 60 frames: depth, colour and masks (the final ones; the segmentation's own are not read back) stored
+# once each; every later stage's reads are hits.
+print(c)
+assert c["images_stored"] == 3 * 60 * 3 and c["images_not_stored"] == 0 and c["hits"] >= 2 * c["images_stored"], c
+assert 0 < c["stored_mb"] < c["raw_mb"] / 2, c  # renders compress with LZ4 (a quarter here)
+PY
+must "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" --frame-cache-mb 1 -o "$tmp/small" \
+  >/dev/null 2>&1
+check "annotate --frame-cache-mb 1: frames past the budget are decoded again, the same tracks" \
+  "$python" - "$tmp/small" "$tmp/uncached" <<'PY'
+import json, sys
+import numpy as np
+from p4d_tracks import read_tracks
+c = json.load(open(sys.argv[1] + "/summary.json"))["frame_cache"]
+assert c["images_not_stored"] > 0 and c["stored_mb"] <= 1, c
+ta, tb = read_tracks(sys.argv[1] + "/tracks.h5"), read_tracks(sys.argv[2] + "/tracks.h5")
+assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
 PY
 
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----

@@ -1,0 +1,158 @@
+#include "geometry/frame_cache.h"
+
+#include <fcntl.h>
+#include <lz4.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <vector>
+
+#include "core/error.h"
+
+namespace p4d {
+namespace {
+
+// LZ4 is kept for a camera and kind of image when its first image shrinks to at most this share (real colour
+// images barely compress: stored raw, no time spent compressing them again).
+constexpr double kWorthCompressing = 0.8;
+
+// An unlinked temporary file in $TMPDIR (else /tmp), -1 when none can be made.
+int OpenTemporaryFile() {
+  const char* dir = std::getenv("TMPDIR");
+  const std::string folder = dir && *dir ? dir : "/tmp";
+  int fd = ::open(folder.c_str(), O_TMPFILE | O_RDWR | O_CLOEXEC, 0600);
+  if (fd >= 0) return fd;
+  std::string name = folder + "/p4d_frames.XXXXXX";  // file systems without O_TMPFILE
+  fd = ::mkostemp(name.data(), O_CLOEXEC);
+  if (fd >= 0) ::unlink(name.c_str());
+  return fd;
+}
+
+bool WriteAll(int fd, const char* data, int64_t size, int64_t offset) {
+  while (size > 0) {
+    const ssize_t n = ::pwrite(fd, data, static_cast<size_t>(size), offset);
+    if (n <= 0) return false;
+    data += n, size -= n, offset += n;
+  }
+  return true;
+}
+
+bool ReadAll(int fd, char* data, int64_t size, int64_t offset) {
+  while (size > 0) {
+    const ssize_t n = ::pread(fd, data, static_cast<size_t>(size), offset);
+    if (n <= 0) return false;
+    data += n, size -= n, offset += n;
+  }
+  return true;
+}
+
+}  // namespace
+
+FrameCache::FrameCache(int64_t budget_bytes) : budget_bytes_(budget_bytes), fd_(OpenTemporaryFile()) {
+  P4D_CHECK(budget_bytes > 0, "a frame cache needs a budget > 0");
+}
+
+FrameCache::~FrameCache() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+std::string FrameCache::FileKey(Kind kind, const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) return "";
+  return std::string(1, static_cast<char>(kind)) + ':' + std::to_string(st.st_ino) + ':' +
+         std::to_string(st.st_size) + ':' + std::to_string(st.st_mtim.tv_sec) + '.' +
+         std::to_string(st.st_mtim.tv_nsec) + ':' + path;
+}
+
+std::string FrameCache::SourceKey(Kind kind, int camera, int frame) {
+  return std::string(1, static_cast<char>(kind)) + "#" + std::to_string(camera) + ':' + std::to_string(frame);
+}
+
+template <typename Image, typename Pixels>
+bool FrameCache::GetImage(const std::string& key, Image* image, Pixels* pixels) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = entries_.find(key);
+  if (it == entries_.end()) return false;
+  const Entry& e = it->second;
+  pixels->resize(static_cast<size_t>(e.raw_size) / sizeof((*pixels)[0]));
+  char* out = reinterpret_cast<char*>(pixels->data());
+  bool ok = false;
+  if (!e.compressed) {
+    ok = ReadAll(fd_, out, e.size, e.offset);
+  } else {
+    std::vector<char> packed(static_cast<size_t>(e.size));
+    ok = ReadAll(fd_, packed.data(), e.size, e.offset) &&
+         LZ4_decompress_safe(packed.data(), out, static_cast<int>(e.size), static_cast<int>(e.raw_size)) ==
+             e.raw_size;
+  }
+  // The file is this process's own: a short read or a bad block is a bug, not input.
+  P4D_CHECK(ok, "the frame cache's temporary file could not be read back");
+  image->width = e.width;
+  image->height = e.height;
+  ++counts_.hits;
+  return true;
+}
+
+bool FrameCache::Get(const std::string& key, DepthImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const std::string& key, ColorImage* image) { return GetImage(key, image, &image->rgb); }
+bool FrameCache::Get(const std::string& key, GreyImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const std::string& key, LabelImage* image) { return GetImage(key, image, &image->data); }
+
+void FrameCache::Store(const std::string& key, int camera, int width, int height, const void* pixels,
+                       int64_t raw_size) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (key.empty() || raw_size == 0 || entries_.count(key)) return;
+  if (fd_ < 0 || !writable_ || counts_.stored_bytes + raw_size / 4 > budget_bytes_) {  // no file, or full: no time spent on LZ4
+    ++counts_.not_stored;
+    return;
+  }
+  const std::string group = key.substr(0, 1) + std::to_string(camera);
+  const auto choice = compress_.find(group);
+  const char* raw = static_cast<const char*>(pixels);
+  std::vector<char> packed;
+  int64_t size = raw_size;
+  if (choice == compress_.end() || choice->second) {
+    packed.resize(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw_size))));
+    size = LZ4_compress_default(raw, packed.data(), static_cast<int>(raw_size), static_cast<int>(packed.size()));
+    if (choice == compress_.end()) compress_[group] = size > 0 && size <= kWorthCompressing * raw_size;
+    if (!compress_[group]) size = raw_size;
+  }
+  const bool compressed = compress_[group];
+  const int64_t offset = counts_.stored_bytes;
+  if (offset + size > budget_bytes_) {
+    ++counts_.not_stored;
+    return;
+  }
+  if (!WriteAll(fd_, compressed ? packed.data() : raw, size, offset)) {  // a full disk: nothing more is stored
+    writable_ = false;
+    ++counts_.not_stored;
+    return;
+  }
+  entries_[key] = Entry{offset, size, raw_size, width, height, compressed};
+  ++counts_.stored;
+  counts_.stored_bytes += size;
+  counts_.raw_bytes += raw_size;
+}
+
+void FrameCache::Put(const std::string& key, int camera, const DepthImage& image) {
+  Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
+}
+void FrameCache::Put(const std::string& key, int camera, const ColorImage& image) {
+  Store(key, camera, image.width, image.height, image.rgb.data(), image.rgb.size());
+}
+void FrameCache::Put(const std::string& key, int camera, const GreyImage& image) {
+  Store(key, camera, image.width, image.height, image.data.data(), image.data.size());
+}
+void FrameCache::Put(const std::string& key, int camera, const LabelImage& image) {
+  Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
+}
+
+FrameCache::Counts FrameCache::counts() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return counts_;
+}
+
+}  // namespace p4d

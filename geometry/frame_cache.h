@@ -1,0 +1,83 @@
+// Decoded frames kept for the later passes over one episode. `p4d annotate` reads every frame in several stages
+// (segmentation's background and per-frame passes, tracking, the overlay videos, the viewer's cloud), and decoding
+// the PNG / JPEG files again in each was half of its time. An Episode with a FrameCache (episode.h) decodes each
+// image once: the loaders of episode.h look it up first and store what they decode.
+//
+// Each image's pixels go, compressed with LZ4 (kept raw for a camera and kind of image where LZ4 saves less than a
+// fifth: real colour), to an unlinked temporary file: the process's memory does not grow with the episode (the
+// file's pages are the kernel's page cache), only an index of ~50 bytes per image. Lossless: a hit returns the
+// pixels that were decoded. Up to a byte budget; past it, or when the file cannot be written (a full disk), images
+// are decoded as without a cache (counted, never an error). Thread-safe.
+//
+// Images are keyed by their file (path, inode, size and modification time: a file rewritten in the run is another
+// key) or, for episodes read through a FrameSource (HDF5, bags), by camera and frame.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <unordered_map>
+
+#include "geometry/image.h"
+
+namespace p4d {
+
+class FrameCache {
+ public:
+  struct Counts {
+    int64_t hits = 0;          // images returned from the cache
+    int64_t stored = 0;        // images stored (each was decoded once)
+    int64_t not_stored = 0;    // images decoded but not stored: the budget was reached or the file not writable
+    int64_t stored_bytes = 0;  // bytes in the temporary file
+    int64_t raw_bytes = 0;     // the stored images' pixels, uncompressed
+  };
+
+  // `budget_bytes` > 0: the most bytes the temporary file may hold.
+  explicit FrameCache(int64_t budget_bytes);
+  ~FrameCache();
+  FrameCache(const FrameCache&) = delete;
+  FrameCache& operator=(const FrameCache&) = delete;
+
+  // The kind of image, part of the key (one file is decoded differently as colour and as grey).
+  enum class Kind : char { kDepth = 'd', kColor = 'c', kGrey = 'g', kLabel = 'l' };
+  // The key of the image of `path` decoded as `kind`; empty when the file cannot be stat'ed (then not cached).
+  static std::string FileKey(Kind kind, const std::string& path);
+  // The key of camera `camera`'s frame `frame` of a FrameSource, decoded as `kind`.
+  static std::string SourceKey(Kind kind, int camera, int frame);
+
+  // Get: the image stored under `key` into *image; false when there is none. Put: stores a decoded image; `camera`
+  // groups images for the choice of compression (with the key's kind).
+  bool Get(const std::string& key, DepthImage* image);
+  bool Get(const std::string& key, ColorImage* image);
+  bool Get(const std::string& key, GreyImage* image);
+  bool Get(const std::string& key, LabelImage* image);
+  void Put(const std::string& key, int camera, const DepthImage& image);
+  void Put(const std::string& key, int camera, const ColorImage& image);
+  void Put(const std::string& key, int camera, const GreyImage& image);
+  void Put(const std::string& key, int camera, const LabelImage& image);
+
+  Counts counts() const;
+
+ private:
+  struct Entry {
+    int64_t offset = 0;    // in the file
+    int64_t size = 0;      // bytes there
+    int64_t raw_size = 0;  // bytes of the pixels
+    int width = 0, height = 0;
+    bool compressed = false;  // LZ4, else raw
+  };
+  template <typename Image, typename Pixels>
+  bool GetImage(const std::string& key, Image* image, Pixels* pixels);
+  void Store(const std::string& key, int camera, int width, int height, const void* pixels, int64_t raw_size);
+
+  mutable std::mutex mutex_;
+  int64_t budget_bytes_;
+  int fd_ = -1;           // the unlinked temporary file; -1 when none could be made (nothing is stored)
+  bool writable_ = true;  // false after a write failed (a full disk): nothing more is stored
+  std::unordered_map<std::string, Entry> entries_;
+  std::unordered_map<std::string, bool> compress_;  // per camera and kind: LZ4 was worth it on the first image
+  Counts counts_;
+};
+
+}  // namespace p4d

@@ -1,0 +1,115 @@
+#include "geometry/frame_cache.h"
+
+#include <filesystem>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/test_util.h"
+#include "geometry/episode.h"
+#include "geometry/synthetic/synthetic_scene.h"
+
+namespace p4d {
+namespace {
+namespace fs = std::filesystem;
+using testing::TempDir;
+
+constexpr int64_t kBudget = 64 << 20;
+
+ColorImage NoiseColor(int width, int height, uint32_t seed) {
+  ColorImage image;
+  image.width = width;
+  image.height = height;
+  std::mt19937 random(seed);
+  image.rgb.resize(static_cast<size_t>(3) * width * height);
+  for (uint8_t& v : image.rgb) v = static_cast<uint8_t>(random());
+  return image;
+}
+
+TEST(FrameCache, ReturnsWhatWasStoredRawAndCompressed) {
+  FrameCache cache(kBudget);
+  // Noise does not compress: camera 0's colour is stored raw. A smooth depth ramp does: camera 0's depth in LZ4.
+  const ColorImage noise = NoiseColor(64, 48, 1);
+  DepthImage ramp;
+  ramp.width = 64;
+  ramp.height = 48;
+  for (int i = 0; i < 64 * 48; ++i) ramp.data.push_back(static_cast<uint16_t>(1000 + i / 64));
+  const std::string color_key = FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 0);
+  const std::string depth_key = FrameCache::SourceKey(FrameCache::Kind::kDepth, 0, 0);
+  ColorImage color;
+  EXPECT_FALSE(cache.Get(color_key, &color));
+  cache.Put(color_key, 0, noise);
+  cache.Put(depth_key, 0, ramp);
+  ASSERT_TRUE(cache.Get(color_key, &color));
+  EXPECT_EQ(color.width, 64);
+  EXPECT_EQ(color.height, 48);
+  EXPECT_EQ(color.rgb, noise.rgb);
+  DepthImage depth;
+  ASSERT_TRUE(cache.Get(depth_key, &depth));
+  EXPECT_EQ(depth.data, ramp.data);
+  const FrameCache::Counts counts = cache.counts();
+  EXPECT_EQ(counts.stored, 2);
+  EXPECT_EQ(counts.hits, 2);
+  EXPECT_EQ(counts.raw_bytes, 64 * 48 * 3 + 64 * 48 * 2);
+  // Raw noise (9216 bytes) plus a ramp LZ4 shrinks well below its 6144 bytes.
+  EXPECT_GT(counts.stored_bytes, 9216);
+  EXPECT_LT(counts.stored_bytes, 9216 + 6144 / 4);
+  // A kind is part of the key: the colour key holds no depth.
+  EXPECT_FALSE(cache.Get(FrameCache::SourceKey(FrameCache::Kind::kDepth, 0, 1), &depth));
+}
+
+TEST(FrameCache, StopsStoringAtItsBudget) {
+  FrameCache cache(20000);  // two raw 9216-byte images fit, a third does not
+  for (int t = 0; t < 3; ++t) {
+    cache.Put(FrameCache::SourceKey(FrameCache::Kind::kColor, 0, t), 0, NoiseColor(64, 48, t));
+  }
+  ColorImage color;
+  EXPECT_TRUE(cache.Get(FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 1), &color));
+  EXPECT_FALSE(cache.Get(FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 2), &color));
+  EXPECT_EQ(cache.counts().stored, 2);
+  EXPECT_EQ(cache.counts().not_stored, 1);
+}
+
+TEST(FrameCache, FileKeyChangesWhenTheFileIsRewritten) {
+  const fs::path file = TempDir() / "frame.png";
+  SaveColorPng(NoiseColor(8, 8, 1), file.string());
+  const std::string before = FrameCache::FileKey(FrameCache::Kind::kColor, file.string());
+  EXPECT_FALSE(before.empty());
+  EXPECT_EQ(before, FrameCache::FileKey(FrameCache::Kind::kColor, file.string()));
+  EXPECT_NE(before, FrameCache::FileKey(FrameCache::Kind::kGrey, file.string()));
+  fs::remove(file);
+  SaveColorPng(NoiseColor(8, 9, 2), file.string());  // another size, another inode
+  EXPECT_NE(before, FrameCache::FileKey(FrameCache::Kind::kColor, file.string()));
+  EXPECT_TRUE(FrameCache::FileKey(FrameCache::Kind::kColor, (TempDir() / "absent.png").string()).empty());
+}
+
+TEST(FrameCache, EpisodeLoadsDecodeOnceAndReturnTheSamePixels) {
+  const fs::path dir = TempDir() / "episode";
+  SyntheticSceneOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.num_frames = 3;
+  options.num_track_points = 0;
+  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
+  const Episode plain = OpenEpisode(dir.string());
+  Episode cached = plain;
+  cached.frame_cache = std::make_shared<FrameCache>(kBudget);
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int c = 0; c < plain.num_cameras(); ++c) {
+      for (int t = 0; t < plain.num_frames(); ++t) {
+        const RgbdFrame a = LoadFrame(plain, c, t), b = LoadFrame(cached, c, t);
+        EXPECT_EQ(a.depth.data, b.depth.data);
+        EXPECT_EQ(a.color.rgb, b.color.rgb);
+        EXPECT_EQ(a.mask.data, b.mask.data);
+        EXPECT_EQ(LoadFrameGrey(plain, c, t).data, LoadFrameGrey(cached, c, t).data);
+      }
+    }
+  }
+  const int64_t images = static_cast<int64_t>(plain.num_cameras()) * plain.num_frames();
+  const FrameCache::Counts counts = cached.frame_cache->counts();
+  EXPECT_EQ(counts.stored, 4 * images);  // depth, colour, mask and grey of each frame, decoded once
+  EXPECT_EQ(counts.hits, 4 * images);    // and found on the second pass
+}
+
+}  // namespace
+}  // namespace p4d
