@@ -2,7 +2,7 @@
 # the script; tests/lib.sh). An entry is script:section, with +section for each earlier section whose outputs it
 # uses; CTest names it script.section, so `ctest -R simulate.track` runs that section alone.
 set(P4D_END_TO_END
-  cli:help cli:info cli:lift cli:export+lift cli:h5py cli:regenerate cli:resume cli:bad_input cli:real_tum
+  cli:help cli:torch_program cli:info cli:lift cli:export+lift cli:h5py cli:regenerate cli:resume cli:bad_input cli:real_tum
   simulate:regenerate simulate:scenes simulate:robomimic simulate:eval simulate:track simulate:segment
   simulate:bad_input+regenerate
   calibrate:board calibrate:chessboard calibrate:aprilgrid calibrate:rotated calibrate:bad_input calibrate:charuco_video

@@ -19,6 +19,32 @@ check "help lists the subcommands" grep -q "lift" "$tmp/help"
 must "$p4d" lift --help >"$tmp/lift_help" 2>&1
 check "lift help shows units and defaults" grep -q -- "--min-depth-m FLOAT=0.1" "$tmp/lift_help"
 
+# ---- the torch commands: p4d-train's, p4d hands them over (annotate/commands.h) ----
+section torch_program
+must "$p4d" train --help >"$tmp/train_help" 2>&1
+check "p4d train --help prints train's flags (p4d-train's help, through p4d)" \
+  grep -q -- "--window-num-points" "$tmp/train_help"
+must "$p4d" --help >"$tmp/top_help" 2>&1
+check "p4d --help lists train, windows and rollout" \
+  bash -c 'grep -q "^  train  " "$1" && grep -q "^  windows  " "$1" && grep -q "^  rollout  " "$1"' _ "$tmp/top_help"
+check "p4d does not link libtorch; p4d-train does" bash -c '! ldd "$1" | grep -q libtorch && ldd "$2" | grep -q libtorch' \
+  _ "$p4d" "$(dirname "$p4d")/p4d-train"
+mkdir -p "$tmp/alone" && cp "$p4d" "$tmp/alone/p4d"
+"$tmp/alone/p4d" train "$sample" -o "$tmp/alone/out" >/dev/null 2>"$tmp/alone_err"
+rc=$?
+check "p4d without p4d-train beside it: train is an internal error (exit 1) naming p4d-train, nothing written" \
+  bash -c '[ "$1" -eq 1 ] && grep -q "p4d-train: cannot run the training program" "$2" && [ ! -e "$3" ]' \
+  _ "$rc" "$tmp/alone_err" "$tmp/alone/out"
+must "$p4d" bench startup --repetitions 1 --json "$tmp/startup.json" >/dev/null 2>&1
+check "p4d bench startup: both programs started 10 times, against the floor of /bin/true" \
+  "$python" - "$tmp/startup.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print(f"p4d {s['p4d_ms']:.0f} ms, p4d-train {s['p4d_train_ms']:.0f} ms, floor {s['floor_ms']:.1f} ms")
+assert s["starts"] == 10 and 0 < s["floor_ms"] < s["p4d_ms"] and s["floor_ms"] < s["p4d_train_ms"], s
+assert abs(s["p4d_ratio"] - s["p4d_ms"] / s["floor_ms"]) < 1e-9, s
+PY
+
 # ---- info ----
 section info
 must "$p4d" info "$sample" --json "$tmp/info.json" >"$tmp/info" 2>/dev/null

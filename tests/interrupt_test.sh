@@ -20,7 +20,7 @@ tolerance = float(sys.argv[3])
 # Timing, and fields that describe the run rather than its outputs (what this run wrote, where it started).
 TIMING = {"seconds", "wall_s", "elapsed_s", "peak_memory_mb", "frames_per_second", "steps_per_second",
           "train_seconds", "seconds_per_step", "ms_per_step", "ms_per_render", "files_written", "frames_rendered",
-          "start_step"}
+          "start_step", "frame_cache"}
 # libtorch writes its optimizer archive with bytes that differ between two uninterrupted runs too: compared by
 # the training it resumes (losses.csv, model.pt, policy.pt), not byte for byte.
 # A batch's logs/KEY.log is the worker's own account of its run (a resumed entry logs fewer stages).
