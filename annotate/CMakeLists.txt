@@ -17,6 +17,8 @@ add_library(p4d_cli STATIC
   simulate_command.cc
   synth_command.cc
   track_command.cc
+  train_command.cc
+  rollout_command.cc
   view_command.cc
   target_command.cc
 )
@@ -29,30 +31,17 @@ target_include_directories(p4d_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_compile_definitions(p4d_cli PRIVATE P4D_VIEWER_BUNDLE="${P4D_VIEWER_BUNDLE}")
 set_target_properties(p4d_cli PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${P4D_UNITY_BATCH})
 
-# The commands that need libtorch (train, windows, rollout, bench train; annotate/commands.h) are p4d-train's, a
-# program beside p4d that p4d runs in their place: every other command starts without loading libtorch.
-add_library(p4d_cli_torch STATIC
-  torch_commands.cc
-  train_command.cc
-  rollout_command.cc
-)
-target_link_libraries(p4d_cli_torch
-  PUBLIC p4d_cli p4d_train p4d_rollout
-  PRIVATE p4d_warnings CLI11::CLI11 fmt::fmt)
-set_target_properties(p4d_cli_torch PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${P4D_UNITY_BATCH})
+# The commands that need libtorch (train, windows, rollout, bench train; annotate/commands.h) run in p4d-train, a
+# program beside p4d that p4d runs in their place: every other command starts without loading libtorch. Both
+# register every command (p4d_cli); their Run functions are torch_commands.cc here, torch_forward.cc in p4d.
+add_executable(p4d-train main.cc torch_commands.cc)
+target_link_libraries(p4d-train PRIVATE p4d_cli p4d_train p4d_rollout CLI11::CLI11 fmt::fmt p4d_warnings)
 
-add_executable(p4d-train main.cc)
-target_link_libraries(p4d-train PRIVATE p4d_cli_torch CLI11::CLI11 p4d_warnings)
-
-# p4d's side of them: listed, and handed over to p4d-train (annotate/torch_forward.cc).
-add_library(p4d_cli_forward STATIC torch_forward.cc)
-target_link_libraries(p4d_cli_forward PRIVATE p4d_cli p4d_warnings CLI11::CLI11)
-
-add_executable(p4d main.cc)
-target_link_libraries(p4d PRIVATE p4d_cli p4d_cli_forward CLI11::CLI11 p4d_warnings)
+add_executable(p4d main.cc torch_forward.cc)
+target_link_libraries(p4d PRIVATE p4d_cli CLI11::CLI11 p4d_warnings)
 add_dependencies(p4d p4d-train)  # p4d runs it for the torch commands
 if(TARGET p4d_viewer)
   add_dependencies(p4d p4d_viewer)
 endif()
 
-p4d_add_test(batch_plan_test SOURCES batch_plan_test.cc LIBS p4d_cli p4d_cli_forward p4d_hdf5)
+p4d_add_test(batch_plan_test SOURCES batch_plan_test.cc torch_forward.cc LIBS p4d_cli p4d_hdf5)

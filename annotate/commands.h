@@ -28,30 +28,16 @@ void AddSensorCommand(CLI::App* app);
 void AddBatchCommand(CLI::App* app);  // annotate over a dataset
 void AddViewCommand(CLI::App* app);  // the offline 4D viewer page
 void AddImportCommand(CLI::App* app);  // import rosbag
+void AddTrainCommand(CLI::App* app);  // train and windows
+void AddRolloutCommand(CLI::App* app);  // closed-loop policy evaluation
 
-// The commands that need libtorch live in a program of their own, p4d-train (built beside p4d): train, windows,
-// rollout and `bench train`. p4d lists them and runs p4d-train in its place for them (annotate/torch_forward.cc), so
-// that every other command starts without loading libtorch (half a second and ~100 MB of every process).
-// AddTorchCommands registers them: in p4d-train the commands themselves (torch_commands.cc), in p4d their
-// hand-over.
-struct TorchCommand {
-  const char* name;
-  const char* description;
-};
-inline constexpr TorchCommand kTorchCommands[] = {
-    {"train", "Train the minimal Pri4R policy (point-track head + action head) on episodes and their tracks; "
-              "export the inference policy without the head."},
-    {"windows", "Write the training windows (tracks, targets, masks, actions, proprio) of episodes as HDF5."},
-    {"rollout", "Run an exported policy (policy.pt) closed-loop in MuJoCo from randomised initial states of a task: "
-                "success rate with a 95 % interval, per-episode results, a video."},
-};
+// The commands that need libtorch — train, windows, rollout and `bench train` — run in a program of their own,
+// p4d-train (built beside p4d). Both programs register every command with its flags (the same command lines and
+// options files are accepted and refused), but p4d runs p4d-train in place of the torch ones (exec, the same
+// arguments: annotate/torch_forward.cc), so that every other command starts without loading libtorch (half a
+// second and ~80 MB of every process). Their Run functions: annotate/torch_commands.h.
 inline constexpr const char* kTorchProgram = "p4d-train";  // its file name, beside p4d
-void AddTorchCommands(CLI::App* app);
-// p4d bench train (the training step benchmark): run here in p4d-train, handed over in p4d.
+// p4d bench train (the training step benchmark).
 void RunBenchTrain(int repetitions, int threads, const std::string& json);
-
-// In p4d-train only (AddTorchCommands): train and windows; rollout.
-void AddTrainCommand(CLI::App* app);
-void AddRolloutCommand(CLI::App* app);
 
 }  // namespace p4d::cli

@@ -132,13 +132,14 @@ int main(int argc, char** argv) {
   p4d::cli::AddEvalCommand(&app);
   p4d::cli::AddTrackCommand(&app);
   p4d::cli::AddSegmentCommand(&app);
-  p4d::cli::AddTorchCommands(&app);  // train, windows, rollout: in p4d-train, handed over to it in p4d
+  p4d::cli::AddTrainCommand(&app);  // train and windows (run by p4d-train: annotate/commands.h)
   p4d::cli::AddAnnotateCommand(&app);  // annotate and viz
   p4d::cli::AddBenchCommand(&app);
   p4d::cli::AddGtCommand(&app);
   p4d::cli::AddSensorCommand(&app);
   p4d::cli::AddBatchCommand(&app);
   p4d::cli::AddImportCommand(&app);
+  p4d::cli::AddRolloutCommand(&app);
   std::vector<std::string> args = {argv[0]};
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];

@@ -1,6 +1,6 @@
-// p4d's side of the commands that need libtorch (annotate/commands.h): each is listed with its description and, when
-// given, p4d runs p4d-train in its place with the same arguments (exec: the same process, its exit code and output
-// as they are). p4d-train parses the whole command line again, options file included.
+// p4d's side of the commands that need libtorch (annotate/commands.h): once p4d has parsed and checked the command
+// line as p4d-train would (the flags are registered in both), it runs p4d-train in its place with the same
+// arguments (exec: the same process, its exit code and output as they are).
 #include <unistd.h>
 
 #include <cerrno>
@@ -10,10 +10,9 @@
 #include <string>
 #include <vector>
 
-#include <CLI/CLI.hpp>
-
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
+#include "annotate/torch_commands.h"
 #include "core/error.h"
 
 namespace p4d::cli {
@@ -35,18 +34,9 @@ namespace {
 
 }  // namespace
 
-void AddTorchCommands(CLI::App* app) {
-  for (const TorchCommand& command : kTorchCommands) {
-    CLI::App* sub = app->add_subcommand(command.name, command.description);
-    // Every argument after the command's name, --help included, is p4d-train's to read; so are the command's keys in
-    // an options file.
-    sub->set_help_flag();
-    sub->prefix_command();
-    sub->allow_config_extras(CLI::config_extras_mode::ignore);
-    sub->callback([] { RunTorchProgram(); });
-  }
-}
-
+void RunTrainCommand(const TrainArgs&) { RunTorchProgram(); }
+void RunWindowsCommand(const WindowsArgs&) { RunTorchProgram(); }
+void RunRolloutCommand(const RolloutArgs&) { RunTorchProgram(); }
 void RunBenchTrain(int, int, const std::string&) { RunTorchProgram(); }
 
 }  // namespace p4d::cli
