@@ -3,8 +3,10 @@
 #include <fcntl.h>
 #include <lz4.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -18,6 +20,9 @@ namespace {
 // LZ4 is kept for a camera and kind of image when its first image shrinks to at most this share (real colour
 // images barely compress: stored raw, no time spent compressing them again).
 constexpr double kWorthCompressing = 0.8;
+// The most of the temporary folder's free space (at the start) the cache takes: other workers and the outputs need
+// the rest.
+constexpr double kShareOfFreeSpace = 0.25;
 
 // An unlinked temporary file in $TMPDIR (else /tmp), -1 when none can be made.
 int OpenTemporaryFile() {
@@ -53,6 +58,11 @@ bool ReadAll(int fd, char* data, int64_t size, int64_t offset) {
 
 FrameCache::FrameCache(int64_t budget_bytes) : budget_bytes_(budget_bytes), fd_(OpenTemporaryFile()) {
   P4D_CHECK(budget_bytes > 0, "a frame cache needs a budget > 0");
+  struct statvfs fs {};
+  if (fd_ >= 0 && ::fstatvfs(fd_, &fs) == 0) {
+    const int64_t free_bytes = static_cast<int64_t>(fs.f_bavail) * static_cast<int64_t>(fs.f_frsize);
+    budget_bytes_ = std::min(budget_bytes_, static_cast<int64_t>(free_bytes * kShareOfFreeSpace));
+  }
 }
 
 FrameCache::~FrameCache() {

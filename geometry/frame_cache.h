@@ -4,8 +4,9 @@
 // image once: the loaders of episode.h look it up first and store what they decode.
 //
 // Each image's pixels go, compressed with LZ4 (kept raw for a camera and kind of image where LZ4 saves less than a
-// fifth: real colour), to an unlinked temporary file: the process's memory does not grow with the episode (the
-// file's pages are the kernel's page cache), only an index of ~50 bytes per image. Lossless: a hit returns the
+// fifth: real colour), to an unlinked temporary file in $TMPDIR (else /tmp): the process's memory does not grow
+// with the episode (the file's pages are the kernel's page cache; on a tmpfs $TMPDIR they are memory), only an index
+// of ~50 bytes per image. Lossless: a hit returns the
 // pixels that were decoded. Up to a byte budget; past it, or when the file cannot be written (a full disk), images
 // are decoded as without a cache (counted, never an error). Thread-safe.
 //
@@ -33,7 +34,8 @@ class FrameCache {
     int64_t raw_bytes = 0;     // the stored images' pixels, uncompressed
   };
 
-  // `budget_bytes` > 0: the most bytes the temporary file may hold.
+  // `budget_bytes` > 0: the most bytes the temporary file may hold (at most a quarter of its file system's free
+  // space at the start).
   explicit FrameCache(int64_t budget_bytes);
   ~FrameCache();
   FrameCache(const FrameCache&) = delete;

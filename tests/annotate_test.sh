@@ -127,6 +127,18 @@ assert c["images_not_stored"] > 0 and c["stored_mb"] <= 1, c
 ta, tb = read_tracks(sys.argv[1] + "/tracks.h5"), read_tracks(sys.argv[2] + "/tracks.h5")
 assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
 PY
+must env TMPDIR="$tmp/no_such_folder" "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" \
+  -o "$tmp/no_tmp" >/dev/null 2>&1
+check "annotate with no temporary folder to write: nothing cached, the same tracks" \
+  "$python" - "$tmp/no_tmp" "$tmp/uncached" <<'PY'
+import json, sys
+import numpy as np
+from p4d_tracks import read_tracks
+c = json.load(open(sys.argv[1] + "/summary.json"))["frame_cache"]
+assert c["images_stored"] == 0 and c["hits"] == 0 and c["images_not_stored"] > 0, c
+ta, tb = read_tracks(sys.argv[1] + "/tracks.h5"), read_tracks(sys.argv[2] + "/tracks.h5")
+assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
+PY
 
 # ---- no masks at all: annotate segments (instances, the robot's bodies from its model) and tracks with the model ----
 section no_masks
