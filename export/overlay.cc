@@ -2,8 +2,14 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
+#include <exception>
 #include <filesystem>
+#include <functional>
 #include <memory>
+#include <mutex>
+#include <thread>
 
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -52,14 +58,81 @@ struct CameraDrawing {
 
 const char* VideoExtension(VideoCodec codec) { return codec == VideoCodec::kH264 ? ".mp4" : ".avi"; }
 
+// The videos' encoding, on a thread of its own beside the drawing (issue 25: libx264 was a sixth of `p4d annotate`;
+// where a core is free the two overlap). Frames are encoded in the order given, each video's by its one encoder, so
+// the bytes are those of encoding in line. A bounded queue (kQueuedFrames) keeps memory flat. A failure of the
+// encoding (a full disk) is thrown to the drawing thread at its next Push or Drain; destroying the queue drops what
+// is not encoded yet and joins the thread (a failed run).
+class EncodeQueue {
+ public:
+  EncodeQueue() : thread_([this] { Run(); }) {}
+  ~EncodeQueue() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      stop_ = true;
+      tasks_.clear();
+    }
+    changed_.notify_all();
+    thread_.join();
+  }
+  EncodeQueue(const EncodeQueue&) = delete;
+  EncodeQueue& operator=(const EncodeQueue&) = delete;
+
+  void Push(std::function<void()> task) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return tasks_.size() < kQueuedFrames || error_; });
+    if (error_) std::rethrow_exception(error_);
+    tasks_.push_back(std::move(task));
+    changed_.notify_all();
+  }
+  // Waits until every task pushed so far is done.
+  void Drain() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    changed_.wait(lock, [this] { return (tasks_.empty() && !busy_) || error_; });
+    if (error_) std::rethrow_exception(error_);
+  }
+
+ private:
+  static constexpr size_t kQueuedFrames = 6;  // two frames of three cameras
+  void Run() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (true) {
+      changed_.wait(lock, [this] { return stop_ || !tasks_.empty(); });
+      if (stop_) return;
+      std::function<void()> task = std::move(tasks_.front());
+      tasks_.pop_front();
+      busy_ = true;
+      lock.unlock();
+      std::exception_ptr error;
+      try {
+        task();
+      } catch (...) {
+        error = std::current_exception();
+      }
+      lock.lock();
+      busy_ = false;
+      if (error && !error_) error_ = error;
+      changed_.notify_all();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::deque<std::function<void()>> tasks_;
+  bool busy_ = false, stop_ = false;
+  std::exception_ptr error_;
+  std::thread thread_;  // last: started once the rest is set up
+};
+
 // Writes a video under a temporary name with the container's extension, renamed into place by Finish(); removed if
 // Finish() is not reached. H.264 goes through FFmpeg's libraries with the chosen x264 preset (h264_writer.h), which
 // report their errors; MJPEG through OpenCV's writer, which reports none: Finish() reads the frame count of the
-// finished file back, so a video cut short (a full disk) is an error, not an output.
+// finished file back, so a video cut short (a full disk) is an error, not an output. Frames are encoded on `queue`'s
+// thread; the frame handed to Write must not change afterwards (cv::Mat shares its pixels).
 class VideoOut {
  public:
-  VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size)
-      : file_(path, VideoExtension(codec)) {
+  VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size,
+           EncodeQueue* queue)
+      : file_(path, VideoExtension(codec)), queue_(queue) {
     if (codec == VideoCodec::kH264) {
       h264_ = std::make_unique<H264Writer>(file_.temp_path(), options.fps, size.width, size.height,
                                            ChoiceName(kVideoPresetChoices, options.video_preset), kH264Crf);
@@ -69,14 +142,17 @@ class VideoOut {
     if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
   void Write(const cv::Mat& image) {
-    if (h264_) {
-      h264_->Write(image.data, image.step);
-    } else {
-      writer_.write(image);
-    }
+    queue_->Push([this, image] {
+      if (h264_) {
+        h264_->Write(image.data, image.step);
+      } else {
+        writer_.write(image);
+      }
+    });
     ++frames_;
   }
   void Finish() {
+    queue_->Drain();
     if (h264_) {
       h264_->Finish();
       h264_.reset();
@@ -95,6 +171,7 @@ class VideoOut {
 
  private:
   AtomicFile file_;  // declared first: the writers are released before the temporary file is removed
+  EncodeQueue* queue_;
   std::unique_ptr<H264Writer> h264_;
   cv::VideoWriter writer_;
   int64_t frames_ = 0;
@@ -291,6 +368,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   const TrackStyle style{drawn, options, palette};
   std::vector<std::unique_ptr<VideoOut>> videos(drawings.size());
   std::unique_ptr<VideoOut> all_video;
+  EncodeQueue encoding;  // after the videos: a failed run stops the encoding before the videos are destroyed
   for (CameraDrawing& d : drawings) {
     d.rows = options.trail_frames + 1;
     d.projections.assign(static_cast<size_t>(d.rows) * shown, Projection{});
@@ -321,7 +399,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
       if (side_by_side) images.push_back(image);
       ProgressAdvance(progress);
       if (d.complete) continue;
-      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options, image.size());
+      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options, image.size(), &encoding);
       videos[k]->Write(image);
       for (size_t s = 0; s < still_frames.size(); ++s) {
         if (still_frames[s] != t || fs::exists(d.still_paths[s])) continue;
@@ -333,7 +411,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     }
     if (side_by_side && !images.empty()) {
       const cv::Mat tiled = SideBySide(images);
-      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options, tiled.size());
+      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options, tiled.size(), &encoding);
       all_video->Write(tiled);
     }
   }
