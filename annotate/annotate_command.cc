@@ -110,6 +110,7 @@ std::string PrepareMasks(const AnnotateArgs& args, Episode* episode, Progress* p
 }
 
 void RunAnnotateCommand(const AnnotateArgs& args) {
+  OneMallocArena();
   args.segment.Check();
   args.track.Check();
   args.overlay.Check();
@@ -216,6 +217,7 @@ struct VizArgs {
 };
 
 void RunVizCommand(const VizArgs& args) {
+  OneMallocArena();
   args.overlay.Check();
   const Episode episode = OpenEpisode(args.episode);
   const Tracks tracks = ReadTracks(args.tracks);

@@ -282,6 +282,8 @@ void KeepLargeAllocations() {
   mallopt(M_TRIM_THRESHOLD, 1 << 30);
 }
 
+void OneMallocArena() { mallopt(M_ARENA_MAX, 1); }
+
 Rig RigOfTracks(const std::string& tracks_path, const Tracks& tracks, const std::string& rig_flag,
                 std::string* source) {
   namespace fs = std::filesystem;

@@ -59,6 +59,9 @@ std::string DefaultSummaryPath(const std::string& output_path);
 // and frees activations of hundreds of MB every step, and mmap + page faults for each made steps 1.7x slower
 // (docs/benchmarks.md). Process-wide; called by the commands that train.
 void KeepLargeAllocations();
+// Every thread allocates from glibc's main arena: a helper thread (the overlay's video encoder) would otherwise get
+// an arena of its own, whose freed memory the main thread cannot reuse (+5 MB of peak memory at 2000 frames).
+void OneMallocArena();
 
 // The episode folder a tracks file names in its metadata, or "" when it names none or something else (simulated
 // ground truth names its model file).

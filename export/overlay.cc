@@ -93,7 +93,7 @@ class EncodeQueue {
   }
 
  private:
-  static constexpr size_t kQueuedFrames = 6;  // two frames of three cameras
+  static constexpr size_t kQueuedFrames = 3;  // a frame of three cameras
   void Run() {
     std::unique_lock<std::mutex> lock(mutex_);
     while (true) {

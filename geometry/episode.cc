@@ -465,10 +465,10 @@ Image Cached(const Episode& episode, FrameCache::Kind kind, const std::string& p
              Decode decode) {
   FrameCache* cache = episode.frame_cache.get();
   if (!cache) return decode();
-  const std::string key =
+  const FrameCache::Key key =
       path.empty() ? FrameCache::SourceKey(kind, camera, frame_index) : FrameCache::FileKey(kind, path);
   Image image;
-  if (!key.empty() && cache->Get(key, &image)) return image;
+  if (key.valid && cache->Get(key, &image)) return image;
   image = decode();
   cache->Put(key, camera, image);
   return image;

@@ -69,20 +69,39 @@ FrameCache::~FrameCache() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-std::string FrameCache::FileKey(Kind kind, const std::string& path) {
+FrameCache::Key FrameCache::FileKey(Kind kind, const std::string& path) {
+  Key key;
+  key.kind = kind;
   struct stat st {};
-  if (::stat(path.c_str(), &st) != 0) return "";
-  return std::string(1, static_cast<char>(kind)) + ':' + std::to_string(st.st_ino) + ':' +
-         std::to_string(st.st_size) + ':' + std::to_string(st.st_mtim.tv_sec) + '.' +
-         std::to_string(st.st_mtim.tv_nsec) + ':' + path;
+  if (::stat(path.c_str(), &st) != 0) return key;
+  key.valid = true;
+  key.a = st.st_dev;
+  key.b = st.st_ino;
+  key.size = st.st_size;
+  key.mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
+  return key;
 }
 
-std::string FrameCache::SourceKey(Kind kind, int camera, int frame) {
-  return std::string(1, static_cast<char>(kind)) + "#" + std::to_string(camera) + ':' + std::to_string(frame);
+FrameCache::Key FrameCache::SourceKey(Kind kind, int camera, int frame) {
+  Key key;
+  key.kind = kind;
+  key.valid = key.source = true;
+  key.a = static_cast<uint64_t>(camera);
+  key.b = static_cast<uint64_t>(frame);
+  return key;
+}
+
+size_t FrameCache::KeyHash::operator()(const Key& k) const {
+  // boost::hash_combine's mixing over the fields.
+  size_t h = std::hash<int>()(static_cast<int>(k.kind) * 4 + k.source * 2 + k.valid);
+  for (const uint64_t v : {k.a, k.b, static_cast<uint64_t>(k.size), static_cast<uint64_t>(k.mtime_ns)}) {
+    h ^= std::hash<uint64_t>()(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
+  }
+  return h;
 }
 
 template <typename Image, typename Pixels>
-bool FrameCache::GetImage(const std::string& key, Image* image, Pixels* pixels) {
+bool FrameCache::GetImage(const Key& key, Image* image, Pixels* pixels) {
   std::lock_guard<std::mutex> lock(mutex_);
   const auto it = entries_.find(key);
   if (it == entries_.end()) return false;
@@ -106,20 +125,19 @@ bool FrameCache::GetImage(const std::string& key, Image* image, Pixels* pixels) 
   return true;
 }
 
-bool FrameCache::Get(const std::string& key, DepthImage* image) { return GetImage(key, image, &image->data); }
-bool FrameCache::Get(const std::string& key, ColorImage* image) { return GetImage(key, image, &image->rgb); }
-bool FrameCache::Get(const std::string& key, GreyImage* image) { return GetImage(key, image, &image->data); }
-bool FrameCache::Get(const std::string& key, LabelImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const Key& key, DepthImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const Key& key, ColorImage* image) { return GetImage(key, image, &image->rgb); }
+bool FrameCache::Get(const Key& key, GreyImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const Key& key, LabelImage* image) { return GetImage(key, image, &image->data); }
 
-void FrameCache::Store(const std::string& key, int camera, int width, int height, const void* pixels,
-                       int64_t raw_size) {
+void FrameCache::Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (key.empty() || raw_size == 0 || entries_.count(key)) return;
+  if (!key.valid || raw_size == 0 || entries_.count(key)) return;
   if (fd_ < 0 || !writable_ || counts_.stored_bytes + raw_size / 4 > budget_bytes_) {  // no file, or full: no time spent on LZ4
     ++counts_.not_stored;
     return;
   }
-  const std::string group = key.substr(0, 1) + std::to_string(camera);
+  const std::string group = static_cast<char>(key.kind) + std::to_string(camera);
   const auto choice = compress_.find(group);
   const char* raw = static_cast<const char*>(pixels);
   std::vector<char> packed;
@@ -147,16 +165,16 @@ void FrameCache::Store(const std::string& key, int camera, int width, int height
   counts_.raw_bytes += raw_size;
 }
 
-void FrameCache::Put(const std::string& key, int camera, const DepthImage& image) {
+void FrameCache::Put(const Key& key, int camera, const DepthImage& image) {
   Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
 }
-void FrameCache::Put(const std::string& key, int camera, const ColorImage& image) {
+void FrameCache::Put(const Key& key, int camera, const ColorImage& image) {
   Store(key, camera, image.width, image.height, image.rgb.data(), image.rgb.size());
 }
-void FrameCache::Put(const std::string& key, int camera, const GreyImage& image) {
+void FrameCache::Put(const Key& key, int camera, const GreyImage& image) {
   Store(key, camera, image.width, image.height, image.data.data(), image.data.size());
 }
-void FrameCache::Put(const std::string& key, int camera, const LabelImage& image) {
+void FrameCache::Put(const Key& key, int camera, const LabelImage& image) {
   Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
 }
 

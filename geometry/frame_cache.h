@@ -43,21 +43,34 @@ class FrameCache {
 
   // The kind of image, part of the key (one file is decoded differently as colour and as grey).
   enum class Kind : char { kDepth = 'd', kColor = 'c', kGrey = 'g', kLabel = 'l' };
-  // The key of the image of `path` decoded as `kind`; empty when the file cannot be stat'ed (then not cached).
-  static std::string FileKey(Kind kind, const std::string& path);
+  // An image's key: a file by its identity (device, inode, size, modification time: no path kept, 48 bytes an
+  // image), or a FrameSource's camera and frame.
+  struct Key {
+    Kind kind = Kind::kDepth;
+    bool valid = false;    // false: a file that could not be stat'ed (never cached)
+    bool source = false;   // a FrameSource's image: `a` is the camera, `b` the frame
+    uint64_t a = 0, b = 0;  // a file's device and inode
+    int64_t size = 0, mtime_ns = 0;
+    bool operator==(const Key& o) const {
+      return kind == o.kind && valid == o.valid && source == o.source && a == o.a && b == o.b && size == o.size &&
+             mtime_ns == o.mtime_ns;
+    }
+  };
+  // The key of the image of `path` decoded as `kind`; not valid when the file cannot be stat'ed.
+  static Key FileKey(Kind kind, const std::string& path);
   // The key of camera `camera`'s frame `frame` of a FrameSource, decoded as `kind`.
-  static std::string SourceKey(Kind kind, int camera, int frame);
+  static Key SourceKey(Kind kind, int camera, int frame);
 
   // Get: the image stored under `key` into *image; false when there is none. Put: stores a decoded image; `camera`
   // groups images for the choice of compression (with the key's kind).
-  bool Get(const std::string& key, DepthImage* image);
-  bool Get(const std::string& key, ColorImage* image);
-  bool Get(const std::string& key, GreyImage* image);
-  bool Get(const std::string& key, LabelImage* image);
-  void Put(const std::string& key, int camera, const DepthImage& image);
-  void Put(const std::string& key, int camera, const ColorImage& image);
-  void Put(const std::string& key, int camera, const GreyImage& image);
-  void Put(const std::string& key, int camera, const LabelImage& image);
+  bool Get(const Key& key, DepthImage* image);
+  bool Get(const Key& key, ColorImage* image);
+  bool Get(const Key& key, GreyImage* image);
+  bool Get(const Key& key, LabelImage* image);
+  void Put(const Key& key, int camera, const DepthImage& image);
+  void Put(const Key& key, int camera, const ColorImage& image);
+  void Put(const Key& key, int camera, const GreyImage& image);
+  void Put(const Key& key, int camera, const LabelImage& image);
 
   Counts counts() const;
 
@@ -69,15 +82,18 @@ class FrameCache {
     int width = 0, height = 0;
     bool compressed = false;  // LZ4, else raw
   };
+  struct KeyHash {
+    size_t operator()(const Key& k) const;
+  };
   template <typename Image, typename Pixels>
-  bool GetImage(const std::string& key, Image* image, Pixels* pixels);
-  void Store(const std::string& key, int camera, int width, int height, const void* pixels, int64_t raw_size);
+  bool GetImage(const Key& key, Image* image, Pixels* pixels);
+  void Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size);
 
   mutable std::mutex mutex_;
   int64_t budget_bytes_;
   int fd_ = -1;           // the unlinked temporary file; -1 when none could be made (nothing is stored)
   bool writable_ = true;  // false after a write failed (a full disk): nothing more is stored
-  std::unordered_map<std::string, Entry> entries_;
+  std::unordered_map<Key, Entry, KeyHash> entries_;
   std::unordered_map<std::string, bool> compress_;  // per camera and kind: LZ4 was worth it on the first image
   Counts counts_;
 };

@@ -34,8 +34,8 @@ TEST(FrameCache, ReturnsWhatWasStoredRawAndCompressed) {
   ramp.width = 64;
   ramp.height = 48;
   for (int i = 0; i < 64 * 48; ++i) ramp.data.push_back(static_cast<uint16_t>(1000 + i / 64));
-  const std::string color_key = FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 0);
-  const std::string depth_key = FrameCache::SourceKey(FrameCache::Kind::kDepth, 0, 0);
+  const FrameCache::Key color_key = FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 0);
+  const FrameCache::Key depth_key = FrameCache::SourceKey(FrameCache::Kind::kDepth, 0, 0);
   ColorImage color;
   EXPECT_FALSE(cache.Get(color_key, &color));
   cache.Put(color_key, 0, noise);
@@ -70,17 +70,23 @@ TEST(FrameCache, StopsStoringAtItsBudget) {
   EXPECT_EQ(cache.counts().not_stored, 1);
 }
 
-TEST(FrameCache, FileKeyChangesWhenTheFileIsRewritten) {
-  const fs::path file = TempDir() / "frame.png";
+TEST(FrameCache, FileKeyIsTheFilesIdentityAndChangesWhenItIsRewritten) {
+  const fs::path dir = TempDir();
+  const fs::path file = dir / "frame.png";
   SaveColorPng(NoiseColor(8, 8, 1), file.string());
-  const std::string before = FrameCache::FileKey(FrameCache::Kind::kColor, file.string());
-  EXPECT_FALSE(before.empty());
-  EXPECT_EQ(before, FrameCache::FileKey(FrameCache::Kind::kColor, file.string()));
-  EXPECT_NE(before, FrameCache::FileKey(FrameCache::Kind::kGrey, file.string()));
-  fs::remove(file);
-  SaveColorPng(NoiseColor(8, 9, 2), file.string());  // another size, another inode
-  EXPECT_NE(before, FrameCache::FileKey(FrameCache::Kind::kColor, file.string()));
-  EXPECT_TRUE(FrameCache::FileKey(FrameCache::Kind::kColor, (TempDir() / "absent.png").string()).empty());
+  const FrameCache::Key before = FrameCache::FileKey(FrameCache::Kind::kColor, file.string());
+  EXPECT_TRUE(before.valid);
+  EXPECT_TRUE(before == FrameCache::FileKey(FrameCache::Kind::kColor, file.string()));
+  EXPECT_FALSE(before == FrameCache::FileKey(FrameCache::Kind::kGrey, file.string()));
+  // The same file renamed is the same image (segmentation's masks are written under a temporary folder's name).
+  const fs::path renamed = dir / "renamed.png";
+  fs::rename(file, renamed);
+  EXPECT_TRUE(before == FrameCache::FileKey(FrameCache::Kind::kColor, renamed.string()));
+  SaveColorPng(NoiseColor(8, 9, 2), renamed.string());  // rewritten: another size and time
+  EXPECT_FALSE(before == FrameCache::FileKey(FrameCache::Kind::kColor, renamed.string()));
+  EXPECT_FALSE(FrameCache::FileKey(FrameCache::Kind::kColor, (dir / "absent.png").string()).valid);
+  EXPECT_FALSE(FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 1) ==
+               FrameCache::SourceKey(FrameCache::Kind::kColor, 1, 0));
 }
 
 TEST(FrameCache, EpisodeLoadsDecodeOnceAndReturnTheSamePixels) {
