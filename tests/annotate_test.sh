@@ -115,22 +115,26 @@ print(c)
 assert c["images_stored"] == 3 * 60 * 3 and c["images_not_stored"] == 0 and c["hits"] >= 2 * c["images_stored"], c
 assert 0 < c["stored_mb"] < c["raw_mb"] / 2, c  # renders compress with LZ4 (a quarter here)
 PY
-must "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" --frame-cache-mb 1 -o "$tmp/small" \
+# The budget and a missing temporary folder on the small synthetic sample (12 frames x 2 cameras): quicker.
+synthetic=samples/synthetic_tabletop
+must "$p4d" annotate "$synthetic" --masks segment --options "$tmp/options.ini" --frame-cache-mb 0 -o "$tmp/s_uncached" \
+  >/dev/null 2>&1
+must "$p4d" annotate "$synthetic" --masks segment --options "$tmp/options.ini" --frame-cache-mb 1 -o "$tmp/small" \
   >/dev/null 2>&1
 check "annotate --frame-cache-mb 1: frames past the budget are decoded again, the same tracks" \
-  "$python" - "$tmp/small" "$tmp/uncached" <<'PY'
+  "$python" - "$tmp/small" "$tmp/s_uncached" <<'PY'
 import json, sys
 import numpy as np
 from p4d_tracks import read_tracks
 c = json.load(open(sys.argv[1] + "/summary.json"))["frame_cache"]
-assert c["images_not_stored"] > 0 and c["stored_mb"] <= 1, c
+assert c["images_stored"] > 0 and c["images_not_stored"] > 0 and c["stored_mb"] <= 1, c
 ta, tb = read_tracks(sys.argv[1] + "/tracks.h5"), read_tracks(sys.argv[2] + "/tracks.h5")
 assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
 PY
-must env TMPDIR="$tmp/no_such_folder" "$p4d" annotate "$pick" --masks segment --options "$tmp/options.ini" \
+must env TMPDIR="$tmp/no_such_folder" "$p4d" annotate "$synthetic" --masks segment --options "$tmp/options.ini" \
   -o "$tmp/no_tmp" >/dev/null 2>&1
 check "annotate with no temporary folder to write: nothing cached, the same tracks" \
-  "$python" - "$tmp/no_tmp" "$tmp/uncached" <<'PY'
+  "$python" - "$tmp/no_tmp" "$tmp/s_uncached" <<'PY'
 import json, sys
 import numpy as np
 from p4d_tracks import read_tracks
