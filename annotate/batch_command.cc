@@ -209,7 +209,7 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   std::vector<std::string> render = RendersFirst(args, e) ? RenderCommand(args, e) : std::vector<std::string>{};
   // This program again (/proc/self/exe), its argv[0] the program's path: the command line the worker records in
   // its outputs (tracks.h5's command_line) names the program, not /proc/self/exe.
-  std::string program = fs::read_symlink("/proc/self/exe").string();
+  std::string program = ProgramPath();
   const pid_t pid = fork();
   if (pid != 0) return pid;
   std::FILE* out = std::freopen(log.c_str(), "w", stdout);
@@ -302,7 +302,7 @@ int RunEntries(const BatchArgs& args, const std::vector<size_t>& mine, const std
 // before handling --help, so `p4d --options FILE annotate --help` reports the file's errors and does nothing else.
 void CheckAnnotateOptionsFile(const std::string& path) {
   if (path.empty()) return;
-  const std::string command = ShellQuote(fs::read_symlink("/proc/self/exe").string()) + " --options " +
+  const std::string command = ShellQuote(ProgramPath()) + " --options " +
                               ShellQuote(path) + " annotate --help 2>&1 >/dev/null";
   std::FILE* pipe = popen(command.c_str(), "r");
   if (pipe == nullptr) throw InputError(path, "--annotate-options", "a file p4d annotate can read", "no reader");
@@ -346,7 +346,7 @@ void SubmitSlurm(const BatchArgs& args, size_t num_entries) {
     throw InputError("batch", "--slurm-cpus-per-task", "at least 1", std::to_string(args.slurm_cpus_per_task));
   }
   SlurmJob job;
-  job.p4d = fs::read_symlink("/proc/self/exe").string();
+  job.p4d = ProgramPath();
   job.input = fs::absolute(args.input).lexically_normal().string();
   job.output = fs::absolute(args.output).lexically_normal().string();
   if (!args.annotate_options.empty()) {

@@ -414,7 +414,7 @@ double TimedBatch(const std::string& data, const std::string& out, int jobs, con
   const auto t0 = std::chrono::steady_clock::now();
   // The shell's own /proc/self/exe is the shell: this program's path is resolved here.
   const std::string command = fmt::format("'{}' batch '{}' -o '{}' --jobs {} --annotate-options '{}' >/dev/null 2>&1",
-                                          std::filesystem::read_symlink("/proc/self/exe").string(), data, out, jobs,
+                                          ProgramPath(), data, out, jobs,
                                           options);
   if (std::system(command.c_str()) != 0) throw InputError(data, "batch", "every entry done", "a failure (" + command + ")");
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -650,10 +650,8 @@ double TimeStart(const std::string& program) {
 // interleaved, median of the repetitions (x 10: a start is short).
 void RunBenchStartup(const BenchArgs& args) {
   CheckOption(args.repetitions >= 1, "bench", "repetitions", args.repetitions, "must be >= 1");
-  std::error_code error;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  const std::vector<std::string> programs = {"/bin/true", (self.parent_path() / "p4d").string(),
-                                             (self.parent_path() / kTorchProgram).string()};
+  const std::filesystem::path folder = std::filesystem::path(ProgramPath()).parent_path();
+  const std::vector<std::string> programs = {"/bin/true", (folder / "p4d").string(), (folder / kTorchProgram).string()};
   constexpr int kStartsPerRepetition = 10;
   const int starts = args.repetitions * kStartsPerRepetition;
   std::vector<std::vector<double>> seconds(programs.size());

@@ -36,6 +36,8 @@ void SetCommandLine(int argc, char** argv) {
 const std::string& CommandLine() { return g_command_line; }
 const std::vector<std::string>& CommandArguments() { return g_arguments; }
 
+std::string ProgramPath() { return std::filesystem::read_symlink("/proc/self/exe").string(); }
+
 ProgressBar::ProgressBar() : tty_(::isatty(STDERR_FILENO) != 0) {}
 
 void ProgressBar::Start(const std::string& what, int64_t total) {

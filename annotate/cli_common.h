@@ -21,6 +21,8 @@ namespace p4d::cli {
 void SetCommandLine(int argc, char** argv);
 const std::string& CommandLine();
 const std::vector<std::string>& CommandArguments();
+// This program's file (/proc/self/exe resolved): p4d, or p4d-train.
+std::string ProgramPath();
 
 // Progress bar on stderr. On a terminal it redraws one line; otherwise it prints one line per finished phase with
 // its duration, so CI logs stay short.

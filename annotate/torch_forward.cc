@@ -19,9 +19,7 @@ namespace p4d::cli {
 namespace {
 
 [[noreturn]] void RunTorchProgram() {
-  std::error_code error;
-  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
-  const std::string program = (self.parent_path() / kTorchProgram).string();
+  const std::string program = (std::filesystem::path(ProgramPath()).parent_path() / kTorchProgram).string();
   std::vector<char*> argv;
   for (const std::string& argument : CommandArguments()) argv.push_back(const_cast<char*>(argument.c_str()));
   argv.push_back(nullptr);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <functional>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -23,6 +24,9 @@ constexpr double kWorthCompressing = 0.8;
 // The most of the temporary folder's free space (at the start) the cache takes: other workers and the outputs need
 // the rest.
 constexpr double kShareOfFreeSpace = 0.25;
+// An image that would pass the budget even at a quarter of its pixels' bytes is refused before compressing it
+// (a guess: LZ4 shrinks depth and colour less than that; the masks it shrinks more are small).
+constexpr int64_t kBestCompression = 4;
 
 // An unlinked temporary file in $TMPDIR (else /tmp), -1 when none can be made.
 int OpenTemporaryFile() {
@@ -75,8 +79,8 @@ FrameCache::Key FrameCache::FileKey(Kind kind, const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) return key;
   key.valid = true;
-  key.a = st.st_dev;
-  key.b = st.st_ino;
+  key.device = st.st_dev;
+  key.inode = st.st_ino;
   key.size = st.st_size;
   key.mtime_ns = static_cast<int64_t>(st.st_mtim.tv_sec) * 1000000000 + st.st_mtim.tv_nsec;
   return key;
@@ -85,16 +89,17 @@ FrameCache::Key FrameCache::FileKey(Kind kind, const std::string& path) {
 FrameCache::Key FrameCache::SourceKey(Kind kind, int camera, int frame) {
   Key key;
   key.kind = kind;
-  key.valid = key.source = true;
-  key.a = static_cast<uint64_t>(camera);
-  key.b = static_cast<uint64_t>(frame);
+  key.valid = true;
+  key.camera = camera;
+  key.frame = frame;
   return key;
 }
 
 size_t FrameCache::KeyHash::operator()(const Key& k) const {
   // boost::hash_combine's mixing over the fields.
-  size_t h = std::hash<int>()(static_cast<int>(k.kind) * 4 + k.source * 2 + k.valid);
-  for (const uint64_t v : {k.a, k.b, static_cast<uint64_t>(k.size), static_cast<uint64_t>(k.mtime_ns)}) {
+  size_t h = std::hash<int>()(static_cast<int>(k.kind) * 2 + k.valid);
+  for (const uint64_t v : {k.device, k.inode, static_cast<uint64_t>(k.size), static_cast<uint64_t>(k.mtime_ns),
+                           static_cast<uint64_t>(k.camera), static_cast<uint64_t>(k.frame)}) {
     h ^= std::hash<uint64_t>()(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
   }
   return h;
@@ -112,9 +117,9 @@ bool FrameCache::GetImage(const Key& key, Image* image, Pixels* pixels) {
   if (!e.compressed) {
     ok = ReadAll(fd_, out, e.size, e.offset);
   } else {
-    std::vector<char> packed(static_cast<size_t>(e.size));
-    ok = ReadAll(fd_, packed.data(), e.size, e.offset) &&
-         LZ4_decompress_safe(packed.data(), out, static_cast<int>(e.size), static_cast<int>(e.raw_size)) ==
+    packed_.resize(static_cast<size_t>(e.size));
+    ok = ReadAll(fd_, packed_.data(), e.size, e.offset) &&
+         LZ4_decompress_safe(packed_.data(), out, static_cast<int>(e.size), static_cast<int>(e.raw_size)) ==
              e.raw_size;
   }
   // The file is this process's own: a short read or a bad block is a bug, not input.
@@ -133,28 +138,29 @@ bool FrameCache::Get(const Key& key, LabelImage* image) { return GetImage(key, i
 void FrameCache::Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (!key.valid || raw_size == 0 || entries_.count(key)) return;
-  if (fd_ < 0 || !writable_ || counts_.stored_bytes + raw_size / 4 > budget_bytes_) {  // no file, or full: no time spent on LZ4
+  // No file, or an image that cannot fit even at LZ4's best: no time spent compressing it.
+  if (fd_ < 0 || !writable_ || counts_.stored_bytes + raw_size / kBestCompression > budget_bytes_) {
     ++counts_.not_stored;
     return;
   }
-  const std::string group = static_cast<char>(key.kind) + std::to_string(camera);
+  const std::pair<Kind, int> group(key.kind, camera);
   const auto choice = compress_.find(group);
+  const bool compress = choice == compress_.end() || choice->second;
   const char* raw = static_cast<const char*>(pixels);
-  std::vector<char> packed;
   int64_t size = raw_size;
-  if (choice == compress_.end() || choice->second) {
-    packed.resize(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw_size))));
-    size = LZ4_compress_default(raw, packed.data(), static_cast<int>(raw_size), static_cast<int>(packed.size()));
+  if (compress) {
+    packed_.resize(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw_size))));
+    size = LZ4_compress_default(raw, packed_.data(), static_cast<int>(raw_size), static_cast<int>(packed_.size()));
     if (choice == compress_.end()) compress_[group] = size > 0 && size <= kWorthCompressing * raw_size;
-    if (!compress_[group]) size = raw_size;
   }
   const bool compressed = compress_[group];
+  if (!compressed) size = raw_size;
   const int64_t offset = counts_.stored_bytes;
   if (offset + size > budget_bytes_) {
     ++counts_.not_stored;
     return;
   }
-  if (!WriteAll(fd_, compressed ? packed.data() : raw, size, offset)) {  // a full disk: nothing more is stored
+  if (!WriteAll(fd_, compressed ? packed_.data() : raw, size, offset)) {  // a full disk: nothing more is stored
     writable_ = false;
     ++counts_.not_stored;
     return;

@@ -15,10 +15,13 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
+#include <utility>
+#include <vector>
 
 #include "geometry/image.h"
 
@@ -43,17 +46,17 @@ class FrameCache {
 
   // The kind of image, part of the key (one file is decoded differently as colour and as grey).
   enum class Kind : char { kDepth = 'd', kColor = 'c', kGrey = 'g', kLabel = 'l' };
-  // An image's key: a file by its identity (device, inode, size, modification time: no path kept, 48 bytes an
-  // image), or a FrameSource's camera and frame.
+  // An image's key: a file by its identity (device, inode, size, modification time: no path kept), or a
+  // FrameSource's camera and frame.
   struct Key {
     Kind kind = Kind::kDepth;
-    bool valid = false;    // false: a file that could not be stat'ed (never cached)
-    bool source = false;   // a FrameSource's image: `a` is the camera, `b` the frame
-    uint64_t a = 0, b = 0;  // a file's device and inode
+    bool valid = false;  // false: a file that could not be stat'ed (never cached)
+    uint64_t device = 0, inode = 0;
     int64_t size = 0, mtime_ns = 0;
+    int camera = -1, frame = -1;  // a FrameSource's image; -1 for a file
     bool operator==(const Key& o) const {
-      return kind == o.kind && valid == o.valid && source == o.source && a == o.a && b == o.b && size == o.size &&
-             mtime_ns == o.mtime_ns;
+      return kind == o.kind && valid == o.valid && device == o.device && inode == o.inode && size == o.size &&
+             mtime_ns == o.mtime_ns && camera == o.camera && frame == o.frame;
     }
   };
   // The key of the image of `path` decoded as `kind`; not valid when the file cannot be stat'ed.
@@ -94,7 +97,8 @@ class FrameCache {
   int fd_ = -1;           // the unlinked temporary file; -1 when none could be made (nothing is stored)
   bool writable_ = true;  // false after a write failed (a full disk): nothing more is stored
   std::unordered_map<Key, Entry, KeyHash> entries_;
-  std::unordered_map<std::string, bool> compress_;  // per camera and kind: LZ4 was worth it on the first image
+  std::map<std::pair<Kind, int>, bool> compress_;  // per kind and camera: LZ4 was worth it on the first image
+  std::vector<char> packed_;                       // scratch: one image in LZ4
   Counts counts_;
 };
 
