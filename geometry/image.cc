@@ -235,11 +235,19 @@ std::vector<T> CopyPixels(const cv::Mat& image) {
   return data;
 }
 
-void Save(const cv::Mat& image, const std::string& path, int compression) {
+// How rows are filtered before zlib: libpng's adaptive choice among its five filters per row (what OpenCV asks for
+// whenever a level is given), or the "sub" filter on every row with zlib's run-length strategy (what OpenCV does
+// when no level is given; level 1). The second suits label images — long runs of one value: a 640x480 mask
+// encodes ~4x faster and ~20 % smaller — but not camera frames (+70 % bytes on a rendered RGB frame).
+enum class PngRows { kAdaptive, kRuns };
+
+void Save(const cv::Mat& image, const std::string& path, int compression, PngRows rows = PngRows::kAdaptive) {
   P4D_CHECK(compression >= kPngCompressionStored && compression <= kPngCompressionSmallest,
             "PNG compression level out of range");
   std::vector<uchar> bytes;
-  if (!cv::imencode(".png", image, bytes, {cv::IMWRITE_PNG_COMPRESSION, compression})) {
+  std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, compression};
+  if (rows == PngRows::kRuns && compression == kPngCompressionFast) params.clear();  // OpenCV's own fast path
+  if (!cv::imencode(".png", image, bytes, params)) {
     throw InputError(path, "image", "an encodable image", DescribeMat(image));
   }
   WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
@@ -342,9 +350,9 @@ void SaveLabelPng(const LabelImage& image, const std::string& path, int compress
   if (max_label < 256) {  // 8-bit when the labels fit: smaller files, and what most mask tools write
     cv::Mat labels8;
     labels.convertTo(labels8, CV_8U);
-    Save(labels8, path, compression);
+    Save(labels8, path, compression, PngRows::kRuns);
   } else {
-    Save(labels, path, compression);
+    Save(labels, path, compression, PngRows::kRuns);
   }
 }
 

@@ -55,7 +55,9 @@ double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double d
 std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentOptions& options, int64_t* dropped) {
   std::vector<int> label(cloud->size(), 0);
   if (cloud->empty()) return label;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>);
+  // Unsorted neighbours: the clusters (connected components, each cluster's indices sorted by PCL) do not depend on
+  // their order, and sorting every radius search's result cost a fifth of the clustering.
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/false));
   search->setInputCloud(cloud);
   pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
   extraction.setClusterTolerance(options.cluster_tolerance_m);

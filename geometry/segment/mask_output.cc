@@ -7,6 +7,7 @@
 
 #include "core/atomic_file.h"
 #include "core/error.h"
+#include "geometry/frame_cache.h"
 #include "geometry/frame_name.h"
 #include "geometry/masks_file.h"
 
@@ -101,6 +102,32 @@ void CreateTempFolders(const Episode& episode, MaskOutput* output) {
   output->foreground_pixels.assign(episode.num_cameras(), 0);
 }
 
+namespace {
+
+// Writes a mask and keeps its pixels in the episode's frame cache (when it has one: `p4d annotate`), under the
+// written file's identity, which its folder's rename into place keeps: the later passes (short instances dropped,
+// tracking, the overlays) find the mask there instead of decoding its PNG again.
+void SaveMask(const Episode& episode, int camera, const LabelImage& mask, const std::string& path) {
+  SaveLabelPng(mask, path, kPngCompressionFast);
+  if (FrameCache* cache = episode.frame_cache.get()) {
+    const FrameCache::Key key = FrameCache::FileKey(FrameCache::Kind::kLabel, path);
+    if (key.valid) cache->Put(key, camera, mask);
+  }
+}
+
+LabelImage LoadMask(const Episode& episode, int camera, const std::string& path) {
+  FrameCache* cache = episode.frame_cache.get();
+  const FrameCache::Key key =
+      cache ? FrameCache::FileKey(FrameCache::Kind::kLabel, path) : FrameCache::Key{};
+  LabelImage mask;
+  if (key.valid && cache->Get(key, &mask)) return mask;
+  mask = LoadLabelImage(path);
+  if (key.valid) cache->Put(key, camera, mask);
+  return mask;
+}
+
+}  // namespace
+
 void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& masks, MaskOutput* output,
                   std::map<int, SegmentValue>* values) {
   std::map<int, std::set<int>>& frames_seen = output->frames_seen;
@@ -122,7 +149,7 @@ void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& 
       if (it->second.first_frame < 0) it->second.first_frame = f;
     }
     for (uint16_t value : seen) frames_seen[value].insert(f);
-    SaveLabelPng(masks[c], (output->temp_folders[c] / MaskName(episode, f)).string(), kPngCompressionFast);
+    SaveMask(episode, c, masks[c], (output->temp_folders[c] / MaskName(episode, f)).string());
   }
   for (auto& [value, frames] : frames_seen) (*values)[value].frames = static_cast<int>(frames.size());
 }
@@ -137,7 +164,7 @@ void DropShortInstances(const Episode& episode, const SegmentOptions& options, M
   for (int f = 0; f < episode.num_frames(); ++f) {
     for (int c = 0; c < episode.num_cameras(); ++c) {
       const std::string path = (output->temp_folders[c] / MaskName(episode, f)).string();
-      LabelImage mask = LoadLabelImage(path);
+      LabelImage mask = LoadMask(episode, c, path);
       bool changed = false;
       for (uint16_t& value : mask.data) {
         if (value != 0 && dropped.count(value)) {
@@ -146,7 +173,7 @@ void DropShortInstances(const Episode& episode, const SegmentOptions& options, M
           changed = true;
         }
       }
-      if (changed) SaveLabelPng(mask, path, kPngCompressionFast);
+      if (changed) SaveMask(episode, c, mask, path);
     }
   }
   for (int value : dropped) values->erase(value);
