@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <limits>
 
+#include <flann/flann.hpp>
 #include <pcl/common/transforms.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/registration/icp.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
@@ -13,6 +13,39 @@ namespace p4d::segment {
 namespace {
 
 constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
+constexpr int kPointsPerLeaf = 15;      // FLANN's kd-tree leaves, as pcl::KdTreeFLANN builds them
+
+// Each query point's nearest point of a cloud: its index and squared distance.
+struct Nearest {
+  std::vector<int> index;
+  std::vector<float> squared;
+};
+
+// For every point of `queries`, the nearest point of `points` (not empty): the kd-tree pcl::KdTreeFLANN builds (one
+// tree, 15 points a leaf, exact search), searched for all the queries in one call — the same neighbours as a
+// pcl::KdTreeFLANN::nearestKSearch per query, without its cost per query (an OpenMP region and allocations each),
+// which was a third of the instance labelling.
+Nearest NearestPoints(const Cloud& points, const Cloud& queries) {
+  auto xyz = [](const Cloud& cloud) {
+    std::vector<float> values;
+    values.reserve(cloud.size() * 3);
+    for (const pcl::PointXYZ& p : cloud) values.insert(values.end(), {p.x, p.y, p.z});
+    return values;
+  };
+  std::vector<float> data = xyz(points), query = xyz(queries);
+  flann::Index<flann::L2_Simple<float>> index(flann::Matrix<float>(data.data(), points.size(), 3),
+                                              flann::KDTreeSingleIndexParams(kPointsPerLeaf));
+  index.buildIndex();
+  Nearest nearest;
+  nearest.index.resize(queries.size());
+  nearest.squared.resize(queries.size());
+  if (queries.empty()) return nearest;
+  flann::Matrix<int> index_out(nearest.index.data(), queries.size(), 1);
+  flann::Matrix<float> squared_out(nearest.squared.data(), queries.size(), 1);
+  index.knnSearch(flann::Matrix<float>(query.data(), queries.size(), 3), index_out, squared_out, 1,
+                  flann::SearchParams(/*checks=*/-1, /*eps=*/0));
+  return nearest;
+}
 
 }  // namespace
 
@@ -38,15 +71,11 @@ double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double d
   // Either way round: a rigid body that comes into view (a drawer opening) or goes out of view (a gripper closing
   // on a cube) still overlaps in one direction; an articulated one in neither.
   auto share_near = [distance](const Cloud::Ptr& from, const Cloud::Ptr& to) {
-    pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-    tree.setInputCloud(to);
-    std::vector<int> index(1);
-    std::vector<float> squared(1);
-    int near = 0;
-    for (const pcl::PointXYZ& p : *from) {
-      if (tree.nearestKSearch(p, 1, index, squared) == 1 && squared[0] <= distance * distance) ++near;
-    }
-    return from->empty() ? 0.0 : static_cast<double>(near) / from->size();
+    if (from->empty() || to->empty()) return 0.0;
+    const Nearest nearest = NearestPoints(*to, *from);
+    const auto near = std::count_if(nearest.squared.begin(), nearest.squared.end(),
+                                    [&](float squared) { return squared <= distance * distance; });
+    return static_cast<double>(near) / from->size();
   };
   const Cloud::Ptr registered(new Cloud(aligned));
   return std::max(share_near(registered, first), share_near(first, registered));
@@ -68,11 +97,8 @@ std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentO
   std::vector<pcl::PointIndices> clusters;
   extraction.extract(clusters);
   // Identities from the previous frame's nearest labelled point.
-  pcl::KdTreeFLANN<pcl::PointXYZ> previous_tree;
   const bool have_previous = previous_cloud_ && !previous_cloud_->empty();
-  if (have_previous) previous_tree.setInputCloud(previous_cloud_);
-  std::vector<int> index(1);
-  std::vector<float> squared(1);
+  const Nearest previous = have_previous ? NearestPoints(*previous_cloud_, *cloud) : Nearest{};
   const float reach = static_cast<float>(options.max_motion_m);
   for (const pcl::PointIndices& cluster : clusters) {
     if (static_cast<int>(cluster.indices.size()) < options.min_cluster_points) {
@@ -82,10 +108,7 @@ std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentO
     std::vector<int> inherited;
     for (int k : cluster.indices) {
       int from = 0;
-      if (have_previous && previous_tree.nearestKSearch((*cloud)[k], 1, index, squared) == 1 &&
-          squared[0] <= reach * reach) {
-        from = previous_label_[index[0]];
-      }
+      if (have_previous && previous.squared[k] <= reach * reach) from = previous_label_[previous.index[k]];
       label[k] = from;
       if (from > 0) inherited.push_back(k);
     }
@@ -95,14 +118,16 @@ std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentO
       continue;
     }
     // Points with no identity of their own take that of the nearest point of the cluster that has one.
-    Cloud::Ptr known_points(new Cloud);
-    for (int k : inherited) known_points->push_back((*cloud)[k]);
-    pcl::KdTreeFLANN<pcl::PointXYZ> within;
-    within.setInputCloud(known_points);
+    Cloud known_points, unknown_points;
+    std::vector<int> unknown;
+    for (int k : inherited) known_points.push_back((*cloud)[k]);
     for (int k : cluster.indices) {
       if (label[k] != 0) continue;
-      if (within.nearestKSearch((*cloud)[k], 1, index, squared) == 1) label[k] = label[inherited[index[0]]];
+      unknown.push_back(k);
+      unknown_points.push_back((*cloud)[k]);
     }
+    const Nearest within = NearestPoints(known_points, unknown_points);
+    for (size_t u = 0; u < unknown.size(); ++u) label[unknown[u]] = label[inherited[within.index[u]]];
   }
   return label;
 }
