@@ -200,7 +200,19 @@ std::vector<std::string> WorkerCommand(const BatchArgs& args, const BatchEntry& 
   return argv;
 }
 
-// Starts the entry's worker; its output goes to OUT/logs/KEY.log.
+// Whether this process runs one thread: a child forked from it may then run a command in place (a thread pool
+// would not survive the fork).
+bool SingleThreaded() {
+  std::error_code error;
+  int threads = 0;
+  for (fs::directory_iterator it("/proc/self/task", error), end; !error && it != end; it.increment(error)) ++threads;
+  return !error && threads == 1;
+}
+
+// Starts the entry's worker; its output goes to OUT/logs/KEY.log. An annotate worker with nothing to render first
+// runs its command line in the forked child itself (cli_common.h's runner; the libraries are loaded and linked
+// already: a start of p4d is ~0.25 s, 7 % of annotating a 3-camera, 61-frame episode), else the child execs this
+// program.
 pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   const std::string log = LogPath(args, e).string();
   fs::create_directories(LogPath(args, e).parent_path());
@@ -210,6 +222,8 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   // This program again (/proc/self/exe), its argv[0] the program's path: the command line the worker records in
   // its outputs (tracks.h5's command_line) names the program, not /proc/self/exe.
   std::string program = ProgramPath();
+  const CommandLineRunner runner = GetCommandLineRunner();
+  const bool in_place = runner != nullptr && args.mode == "annotate" && render.empty() && SingleThreaded();
   const pid_t pid = fork();
   if (pid != 0) return pid;
   std::FILE* out = std::freopen(log.c_str(), "w", stdout);
@@ -228,6 +242,15 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
     int status = 0;
     if (child < 0 || waitpid(child, &status, 0) != child) _exit(1);
     if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) _exit(WIFEXITED(status) ? WEXITSTATUS(status) : 1);
+  }
+  if (in_place) {
+    ForgetOutputRunInChild();  // the batch's own run stays the parent's
+    std::vector<char*> c_argv;
+    for (std::string& a : argv) c_argv.push_back(a.data());
+    c_argv[0] = program.data();
+    const int code = runner(static_cast<int>(c_argv.size()), c_argv.data());
+    std::fflush(nullptr);
+    std::exit(code);
   }
   exec(argv);
   return pid;

@@ -22,6 +22,7 @@ namespace p4d::cli {
 namespace {
 std::string g_command_line;
 std::vector<std::string> g_arguments;
+CommandLineRunner g_runner = nullptr;
 }  // namespace
 
 void SetCommandLine(int argc, char** argv) {
@@ -32,6 +33,9 @@ void SetCommandLine(int argc, char** argv) {
     g_command_line += argv[i];
   }
 }
+
+void SetCommandLineRunner(CommandLineRunner runner) { g_runner = runner; }
+CommandLineRunner GetCommandLineRunner() { return g_runner; }
 
 const std::string& CommandLine() { return g_command_line; }
 const std::vector<std::string>& CommandArguments() { return g_arguments; }

@@ -24,6 +24,13 @@ const std::vector<std::string>& CommandArguments();
 // This program's file (/proc/self/exe resolved): p4d, or p4d-train.
 std::string ProgramPath();
 
+// The whole command line of this program as main() runs it (parse, run, the exit code and error line of
+// main.cc), for a child of p4d batch that runs its entry's command without starting the program again:
+// main() registers it; null until then (library use, unit tests).
+using CommandLineRunner = int (*)(int argc, char** argv);
+void SetCommandLineRunner(CommandLineRunner runner);
+CommandLineRunner GetCommandLineRunner();
+
 // Progress bar on stderr. On a terminal it redraws one line; otherwise it prints one line per finished phase with
 // its duration, so CI logs stay short.
 class ProgressBar : public Progress {

@@ -102,14 +102,10 @@ std::string Printable(const std::string& message) {
   return out;
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
+// The command line `argv`: parsed and run, the exit code returned (errors printed as one line). main() runs it
+// once; a worker of p4d batch forked from this process runs its entry's command line with it (cli_common.h).
+int RunCommandLine(int argc, char** argv) {
   p4d::cli::SetCommandLine(argc, argv);
-  // Episode formats beyond geometry's folders, for every command, asked in this order: FILE.hdf5#demo_N, then ROS
-  // bags and recordings read straight from the bag.
-  p4d::RegisterEpisodeFormat(p4d::RobomimicEpisodeFormat());
-  p4d::RegisterEpisodeFormat(p4d::RosbagEpisodeFormat());
   CLI::App app{"P4D: 3D point tracks from calibrated RGB-D robot demonstrations.\n"
                "Units are in option names (_m metres, _px pixels, _s seconds); world frame z up."};
   app.set_version_flag("--version", P4D_VERSION);
@@ -192,4 +188,15 @@ int main(int argc, char** argv) {
     return 1;
   }
   return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Episode formats beyond geometry's folders, for every command, asked in this order: FILE.hdf5#demo_N, then ROS
+  // bags and recordings read straight from the bag.
+  p4d::RegisterEpisodeFormat(p4d::RobomimicEpisodeFormat());
+  p4d::RegisterEpisodeFormat(p4d::RosbagEpisodeFormat());
+  p4d::cli::SetCommandLineRunner(&RunCommandLine);
+  return RunCommandLine(argc, argv);
 }

@@ -124,6 +124,12 @@ class RunRecord {
     std::lock_guard<std::mutex> lock(mutex_);
     if (active_) steps_.push_back({RunStep::kCreatedFolder, path, ""});
   }
+  // Forgets the run without touching its steps (a forked child's copy of its parent's run).
+  void Forget() {
+    steps_.clear();
+    paths_.clear();
+    active_ = false;
+  }
   // Keeps (removes the copies of replaced files) or undoes every step, and ends the run.
   void End(bool keep) {
     std::lock_guard<std::mutex> lock(mutex_);
@@ -166,6 +172,8 @@ OutputRun::OutputRun() { Record().Begin(); }
 OutputRun::~OutputRun() { Record().End(false); }
 
 void OutputRun::Keep() { Record().End(true); }
+
+void ForgetOutputRunInChild() { Record().Forget(); }
 
 void CreateOutputFolders(const std::string& path) {
   fs::path outermost;

@@ -55,6 +55,10 @@ class OutputRun {
   void Keep();
 };
 
+// In a child made by fork() (without exec) that will run a command of its own: forgets the parent's OutputRun,
+// if one was alive, without undoing or keeping anything of it (the parent still owns it).
+void ForgetOutputRunInChild();
+
 // std::filesystem::create_directories, recording the outermost folder it created in the OutputRun (removed, with
 // what it holds, when the run fails).
 void CreateOutputFolders(const std::string& path);

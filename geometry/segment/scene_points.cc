@@ -9,7 +9,7 @@ int VoxelCloud::Add(const Eigen::Vector3d& p, double voxel_m) {
     return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / voxel_m)) + (1 << 20)) & 0x1fffff;
   };
   const uint64_t k = (key(p.x()) << 42) | (key(p.y()) << 21) | key(p.z());
-  auto [it, inserted] = index_of.emplace(k, static_cast<int>(sum.size()));
+  auto [it, inserted] = index_of.try_emplace(k, static_cast<int>(sum.size()));  // no node made for a known voxel
   if (inserted) {
     sum.push_back(Eigen::Vector3d::Zero());
     count.push_back(0);
