@@ -126,8 +126,12 @@ void H264Writer::Write(const uint8_t* bgr, size_t step) {
   Impl& w = *impl_;
   const cv::Mat image(w.height, w.width, CV_8UC3, const_cast<uint8_t*>(bgr), step);
   const int pad_right = w.codec->width - w.width, pad_bottom = w.codec->height - w.height;
-  cv::copyMakeBorder(image, w.padded, 0, pad_bottom, 0, pad_right, cv::BORDER_REPLICATE);
-  cv::cvtColor(w.padded, w.yuv, cv::COLOR_BGR2YUV_I420);  // Y, then U and V at half size, contiguous
+  const cv::Mat* even = &image;  // the image at even width and height (4:2:0): padded only when it is odd
+  if (pad_right > 0 || pad_bottom > 0) {
+    cv::copyMakeBorder(image, w.padded, 0, pad_bottom, 0, pad_right, cv::BORDER_REPLICATE);
+    even = &w.padded;
+  }
+  cv::cvtColor(*even, w.yuv, cv::COLOR_BGR2YUV_I420);  // Y, then U and V at half size, contiguous
   const int status = av_frame_make_writable(w.frame);
   if (status < 0) w.Fail("out of memory", status);
   const int plane_width[3] = {w.codec->width, w.codec->width / 2, w.codec->width / 2};

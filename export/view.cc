@@ -188,15 +188,20 @@ nlohmann::json AddCloud(const Episode& episode, const ViewOptions& options, cons
       const size_t first = positions.size() / 3;
       if (per_camera > 0) {
         const RigCamera& camera = episode.rig.cameras[c];
-        const RgbdFrame image = LoadFrame(episode, c, t);
+        RgbdFrame image;  // depth and colour (not the mask)
+        image.depth = LoadFrameDepth(episode, c, t);
+        image.color = LoadFrameColor(episode, c, t);
         const int64_t valid = std::count_if(image.depth.data.begin(), image.depth.data.end(), [](uint16_t d) { return d > 0; });
         const int64_t step = std::max<int64_t>(1, (valid + per_camera - 1) / per_camera);
         const Eigen::Isometry3d world_from_camera = camera.WorldFromCamera(episode.frames[t]);
-        int64_t k = 0;
+        int64_t until_taken = 0;  // valid pixels to skip before the next one taken: every step-th, from the first
         for (int v = 0; v < image.depth.height; ++v) {
           for (int u = 0; u < image.depth.width; ++u) {
             const uint16_t d = image.depth.at(u, v);
-            if (d == 0 || k++ % step != 0 || std::isnan(rays[c].x(u, v))) continue;
+            if (d == 0) continue;
+            if (until_taken-- > 0) continue;
+            until_taken = step - 1;
+            if (std::isnan(rays[c].x(u, v))) continue;
             const double z = d * camera.depth_scale_m;
             const Eigen::Vector3d p = world_from_camera * Eigen::Vector3d(rays[c].x(u, v) * z, rays[c].y(u, v) * z, z);
             if (!q.Contains(p)) continue;  // far background beyond the scene's box

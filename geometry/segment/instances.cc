@@ -120,12 +120,13 @@ std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentO
     // Points with no identity of their own take that of the nearest point of the cluster that has one.
     Cloud known_points, unknown_points;
     std::vector<int> unknown;
-    for (int k : inherited) known_points.push_back((*cloud)[k]);
     for (int k : cluster.indices) {
       if (label[k] != 0) continue;
       unknown.push_back(k);
       unknown_points.push_back((*cloud)[k]);
     }
+    if (unknown.empty()) continue;
+    for (int k : inherited) known_points.push_back((*cloud)[k]);
     const Nearest within = NearestPoints(known_points, unknown_points);
     for (size_t u = 0; u < unknown.size(); ++u) label[unknown[u]] = label[inherited[within.index[u]]];
   }
