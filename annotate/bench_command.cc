@@ -473,8 +473,11 @@ void RunBenchBatch(const BenchArgs& args) {
   fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s | ratio {:.1f} |\n",
              one_s, per_core, decode_s, one_s / decode_s);
   fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) |\n", two_s, scaling);
-  fmt::print("| peak memory per worker | {} frames {:.0f} MB | {} frames {:.0f} MB | ratio {:.2f} (goal <= 1.2) |\n",
-             args.short_frames, peak_mb[0], args.long_frames, peak_mb[1], peak_mb[1] / peak_mb[0]);
+  // The growth too: the ratio also moves with what every worker holds whatever the length (the program's pages).
+  fmt::print("| peak memory per worker | {} frames {:.0f} MB | {} frames {:.0f} MB | ratio {:.2f} (goal <= 1.2) | "
+             "growth {:.0f} MB |\n",
+             args.short_frames, peak_mb[0], args.long_frames, peak_mb[1], peak_mb[1] / peak_mb[0],
+             peak_mb[1] - peak_mb[0]);
   fmt::print("| projected wall time | LIBERO ({:.0f}k camera-frames) {:.1f} h on 32 cores, {:.1f} h on 100 | DROID "
              "({:.0f}M) {:.0f} h on 32, {:.0f} h on 100 |\n",
              libero / 1e3, hours(libero, 32), hours(libero, 100), droid / 1e6, hours(droid, 32), hours(droid, 100));
@@ -482,6 +485,7 @@ void RunBenchBatch(const BenchArgs& args) {
     WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"one_worker_s", one_s},
                   {"two_workers_s", two_s}, {"decode_s", decode_s}, {"camera_frames_per_s_per_core", per_core},
                   {"scaling", scaling}, {"peak_memory_mb", peak_mb}, {"memory_ratio", peak_mb[1] / peak_mb[0]},
+                  {"memory_growth_mb", peak_mb[1] - peak_mb[0]},
                   {"libero_hours_32_cores", hours(libero, 32)}, {"libero_hours_100_cores", hours(libero, 100)},
                   {"droid_hours_32_cores", hours(droid, 32)}, {"droid_hours_100_cores", hours(droid, 100)}},
                  args.json);

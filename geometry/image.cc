@@ -237,8 +237,9 @@ std::vector<T> CopyPixels(const cv::Mat& image) {
 
 // How rows are filtered before zlib: libpng's adaptive choice among its five filters per row (what OpenCV asks for
 // whenever a level is given), or the "sub" filter on every row with zlib's run-length strategy (what OpenCV does
-// when no level is given; level 1). The second suits label images — long runs of one value: a 640x480 mask
-// encodes ~4x faster and ~20 % smaller — but not camera frames (+70 % bytes on a rendered RGB frame).
+// when no level is given; level 1). The second suits label images — long runs of one value: a 640x480 mask of the
+// board sample encodes in 0.4 ms against 1.6, in a file of about the same size (1.9 kB against 2.3) — but not camera
+// frames (+70 % bytes on a rendered RGB frame).
 enum class PngRows { kAdaptive, kRuns };
 
 void Save(const cv::Mat& image, const std::string& path, int compression, PngRows rows = PngRows::kAdaptive) {

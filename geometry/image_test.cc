@@ -149,5 +149,34 @@ TEST(PngLevels, EveryLevelDecodesToTheSamePixelsAndRewritesTheSameBytes) {
   fs::remove_all(dir);
 }
 
+// Masks at the fast level go through OpenCV's own fast path (no level given: the "sub" filter on every row, zlib's
+// run-length strategy at level 1), not libpng's adaptive filters that other images get at level 1.
+TEST(PngLevels, MasksAtTheFastLevelAreWrittenByOpenCvsRunLengthPath) {
+  const fs::path dir = testing::TempDir();
+  LabelImage labels{320, 240, std::vector<uint16_t>(320 * 240, 0)};
+  for (int v = 0; v < labels.height; ++v) {
+    for (int u = 0; u < labels.width; ++u) {
+      if (u > 40 && u < 120 && v > 30 && v < 200) labels.data[v * labels.width + u] = 1;
+      if ((u - 220) * (u - 220) + (v - 120) * (v - 120) < 50 * 50) labels.data[v * labels.width + u] = 2;
+    }
+  }
+  const std::string path = (dir / "mask.png").string();
+  SaveLabelPng(labels, path, kPngCompressionFast);
+  EXPECT_EQ(LoadLabelImage(path).data, labels.data);
+  cv::Mat labels8;
+  cv::Mat(labels.height, labels.width, CV_16UC1, labels.data.data()).convertTo(labels8, CV_8U);
+  std::vector<uchar> runs, adaptive;
+  ASSERT_TRUE(cv::imencode(".png", labels8, runs));
+  ASSERT_TRUE(cv::imencode(".png", labels8, adaptive, {cv::IMWRITE_PNG_COMPRESSION, kPngCompressionFast}));
+  const std::string written = ReadFileToString(path);
+  EXPECT_EQ(written, std::string(runs.begin(), runs.end()));
+  EXPECT_NE(written, std::string(adaptive.begin(), adaptive.end()));
+  // Other levels keep the level asked for (adaptive filters).
+  SaveLabelPng(labels, path, kPngCompressionSmallest);
+  ASSERT_TRUE(cv::imencode(".png", labels8, adaptive, {cv::IMWRITE_PNG_COMPRESSION, kPngCompressionSmallest}));
+  EXPECT_EQ(ReadFileToString(path), std::string(adaptive.begin(), adaptive.end()));
+  fs::remove_all(dir);
+}
+
 }  // namespace
 }  // namespace p4d

@@ -109,8 +109,9 @@ ta, tb = read_tracks(a + "/tracks.h5"), read_tracks(b + "/tracks.h5")
 assert np.array_equal(ta.points, tb.points) and np.array_equal(ta.visible, tb.visible)
 c = json.load(open(a + "/summary.json"))["frame_cache"]
 assert "frame_cache" not in json.load(open(b + "/summary.json"))
-# 3 cameras x 60 frames: depth, colour and masks (the final ones; the segmentation's own are not read back) stored
-# once each; every later stage's reads are hits.
+# 3 cameras x 60 frames: depth, colour and masks stored once each (a mask as segmentation writes it: the tracker
+# and the overlays find it there; this sample drops no short instance, which would store its rewritten masks
+# again); every later stage's reads are hits.
 print(c)
 assert c["images_stored"] == 3 * 60 * 3 and c["images_not_stored"] == 0 and c["hits"] >= 2 * c["images_stored"], c
 assert 0 < c["stored_mb"] < c["raw_mb"] / 2, c  # renders compress with LZ4 (a quarter here)

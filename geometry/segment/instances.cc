@@ -9,23 +9,18 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 
+#include "core/error.h"
+
 namespace p4d::segment {
 namespace {
 
 constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
 constexpr int kPointsPerLeaf = 15;      // FLANN's kd-tree leaves, as pcl::KdTreeFLANN builds them
 
-// Each query point's nearest point of a cloud: its index and squared distance.
-struct Nearest {
-  std::vector<int> index;
-  std::vector<float> squared;
-};
+}  // namespace
 
-// For every point of `queries`, the nearest point of `points` (not empty): the kd-tree pcl::KdTreeFLANN builds (one
-// tree, 15 points a leaf, exact search), searched for all the queries in one call — the same neighbours as a
-// pcl::KdTreeFLANN::nearestKSearch per query, without its cost per query (an OpenMP region and allocations each),
-// which was a third of the instance labelling.
 Nearest NearestPoints(const Cloud& points, const Cloud& queries) {
+  P4D_CHECK(!points.empty(), "NearestPoints needs points to search");
   auto xyz = [](const Cloud& cloud) {
     std::vector<float> values;
     values.reserve(cloud.size() * 3);
@@ -46,8 +41,6 @@ Nearest NearestPoints(const Cloud& points, const Cloud& queries) {
                   flann::SearchParams(/*checks=*/-1, /*eps=*/0));
   return nearest;
 }
-
-}  // namespace
 
 double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double distance,
                     Eigen::Matrix4f* first_from_current) {

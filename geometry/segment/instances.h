@@ -30,6 +30,18 @@ struct InstanceState {
   int checks = 0;
 };
 
+// Each query point's nearest point of a cloud: its index there and the squared distance, metres².
+struct Nearest {
+  std::vector<int> index;
+  std::vector<float> squared;
+};
+
+// For every point of `queries`, the nearest point of `points` (not empty): the kd-tree pcl::KdTreeFLANN builds (one
+// tree, 15 points a leaf, exact search), searched for all the queries in one call — the same neighbours as a
+// pcl::KdTreeFLANN::nearestKSearch per query, without its cost per query (an OpenMP region and allocations each),
+// which was a third of the instance labelling.
+Nearest NearestPoints(const Cloud& points, const Cloud& queries);
+
 // The share of `current`'s points within `distance` of `first` after registering it there by ICP (at most
 // kMaxIcpPoints of `current`, an even subset), starting from `*first_from_current` (updated): the larger of the
 // two directions' shares, so that a rigid body that comes into or goes out of view still overlaps one way.

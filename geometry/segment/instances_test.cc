@@ -4,6 +4,7 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <pcl/kdtree/kdtree_flann.h>
 
 namespace p4d::segment {
 namespace {
@@ -72,6 +73,30 @@ TEST(InstanceLabeller, ClustersBecomeInstancesThatKeepTheirIdentityAsTheyMove) {
   EXPECT_EQ(values.size(), 3u);
   EXPECT_TRUE(values[3].rigid);  // never checked (rigid_check_stride 5): overlap 1
   EXPECT_EQ(values[3].rigid_overlap, 1);
+}
+
+TEST(NearestPoints, TheSameNeighboursAsPclsSearchPerQuery) {
+  std::mt19937 random(7);
+  std::uniform_real_distribution<float> coordinate(-0.2f, 0.2f);
+  Cloud::Ptr points(new Cloud);
+  Cloud queries;
+  for (int i = 0; i < 3000; ++i) points->push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
+  for (int i = 0; i < 100; ++i) points->push_back((*points)[i]);  // exact duplicates: ties
+  for (int i = 0; i < 800; ++i) queries.push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
+  for (int i = 0; i < 50; ++i) queries.push_back((*points)[i]);  // on a duplicated point
+  const Nearest nearest = NearestPoints(*points, queries);
+  ASSERT_EQ(nearest.index.size(), queries.size());
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(points);
+  std::vector<int> index(1);
+  std::vector<float> squared(1);
+  for (size_t q = 0; q < queries.size(); ++q) {
+    ASSERT_EQ(tree.nearestKSearch(queries[q], 1, index, squared), 1);
+    EXPECT_EQ(nearest.index[q], index[0]) << q;
+    EXPECT_EQ(nearest.squared[q], squared[0]) << q;
+  }
+  EXPECT_EQ(nearest.squared[800], 0.0f);
+  EXPECT_TRUE(NearestPoints(*points, Cloud{}).index.empty());
 }
 
 }  // namespace
