@@ -1,7 +1,8 @@
 // Decoded frames kept for the later passes over one episode. `p4d annotate` reads every frame in several stages
 // (segmentation's background and per-frame passes, tracking, the overlay videos, the viewer's cloud), and decoding
 // the PNG / JPEG files again in each was half of its time. An Episode with a FrameCache (episode.h) decodes each
-// image once: the loaders of episode.h look it up first and store what they decode.
+// image once: the loaders of episode.h look it up first and store what they decode; segmentation stores each mask
+// as it writes it (geometry/segment/mask_output.cc), so no later pass decodes it.
 //
 // Each image's pixels go, compressed with LZ4 (kept raw for a camera and kind of image where LZ4 saves less than a
 // fifth: real colour), to an unlinked temporary file in $TMPDIR (else /tmp): the process's memory does not grow
