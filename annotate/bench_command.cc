@@ -1,6 +1,7 @@
 // p4d bench WHAT: the benchmarks, each against a floor measured in the same run (Google Benchmark times some).
 #include <fcntl.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -409,14 +410,26 @@ void CyclicEpisode(const Episode& episode, int frames, const std::filesystem::pa
   }
 }
 
-// Runs `p4d batch DATA -o OUT --jobs J` as a child process; returns its wall time, seconds.
-double TimedBatch(const std::string& data, const std::string& out, int jobs, const std::string& options) {
+// CPU seconds (user + system) of this process's waited-for children so far.
+double ChildrenCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_CHILDREN, &usage);
+  auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + t.tv_usec * 1e-6; };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
+// Runs `p4d batch DATA -o OUT --jobs J` as a child process; returns its wall time, seconds, and its CPU time (the
+// batch and its workers) in *cpu_s when given.
+double TimedBatch(const std::string& data, const std::string& out, int jobs, const std::string& options,
+                  double* cpu_s = nullptr) {
+  const double cpu0 = ChildrenCpuSeconds();
   const auto t0 = std::chrono::steady_clock::now();
   // The shell's own /proc/self/exe is the shell: this program's path is resolved here.
   const std::string command = fmt::format("'{}' batch '{}' -o '{}' --jobs {} --annotate-options '{}' >/dev/null 2>&1",
                                           ProgramPath(), data, out, jobs,
                                           options);
   if (std::system(command.c_str()) != 0) throw InputError(data, "batch", "every entry done", "a failure (" + command + ")");
+  if (cpu_s != nullptr) *cpu_s = ChildrenCpuSeconds() - cpu0;
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
@@ -448,8 +461,9 @@ void RunBenchBatch(const BenchArgs& args) {
   }
   benchmark::DoNotOptimize(bytes);
   const double decode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const double one_s = TimedBatch(data, (root / "out1").string(), 1, options);
-  const double two_s = TimedBatch(data, (root / "out2").string(), 2, options);
+  double one_cpu_s = 0, two_cpu_s = 0;
+  const double one_s = TimedBatch(data, (root / "out1").string(), 1, options, &one_cpu_s);
+  const double two_s = TimedBatch(data, (root / "out2").string(), 2, options, &two_cpu_s);
   const double camera_frames = static_cast<double>(args.entries) * episode.num_cameras() * episode.num_frames();
   const double per_core = camera_frames / one_s, scaling = one_s / two_s;
   // Memory: one worker on a short and a long episode of the same frames.
@@ -472,7 +486,12 @@ void RunBenchBatch(const BenchArgs& args) {
              path, episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height);
   fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s | ratio {:.1f} |\n",
              one_s, per_core, decode_s, one_s / decode_s);
-  fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) |\n", two_s, scaling);
+  // CPU time too: one worker also uses part of the second core (its video encoder's thread, OpenCV's pool), which
+  // the wall-time ratio and the scaling do not show.
+  fmt::print("| 1 worker CPU | {:.1f} s | {:.2f} cores busy | ratio of CPU to the floor {:.1f} |\n", one_cpu_s,
+             one_cpu_s / one_s, one_cpu_s / decode_s);
+  fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) | CPU {:.1f} s, {:.2f} cores busy |\n", two_s,
+             scaling, two_cpu_s, two_cpu_s / two_s);
   // The growth too: the ratio also moves with what every worker holds whatever the length (the program's pages).
   fmt::print("| peak memory per worker | {} frames {:.0f} MB | {} frames {:.0f} MB | ratio {:.2f} (goal <= 1.2) | "
              "growth {:.0f} MB |\n",
@@ -483,7 +502,8 @@ void RunBenchBatch(const BenchArgs& args) {
              libero / 1e3, hours(libero, 32), hours(libero, 100), droid / 1e6, hours(droid, 32), hours(droid, 100));
   if (!args.json.empty()) {
     WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"one_worker_s", one_s},
-                  {"two_workers_s", two_s}, {"decode_s", decode_s}, {"camera_frames_per_s_per_core", per_core},
+                  {"two_workers_s", two_s}, {"decode_s", decode_s},
+                  {"one_worker_cpu_s", one_cpu_s}, {"two_workers_cpu_s", two_cpu_s}, {"camera_frames_per_s_per_core", per_core},
                   {"scaling", scaling}, {"peak_memory_mb", peak_mb}, {"memory_ratio", peak_mb[1] / peak_mb[0]},
                   {"memory_growth_mb", peak_mb[1] - peak_mb[0]},
                   {"libero_hours_32_cores", hours(libero, 32)}, {"libero_hours_100_cores", hours(libero, 100)},
