@@ -10,7 +10,7 @@ set(P4D_END_TO_END
   train:python_windows train:train train:validation train:python_head train:defaults train:bad_input+train
   annotate:gt_queries annotate:depth_masks annotate:frame_cache annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
   segment:samples segment:held_out
-  batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay
+  batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay batch:bench
   slurm:array slurm:cancel
   view:page view:long view:moving view:annotate
   interrupt:annotate interrupt:segment interrupt:track interrupt:render interrupt:synth interrupt:calibrate

@@ -274,4 +274,26 @@ assert e[\"source\"].endswith(\"libero.hdf5#demo_0\"), e
 must "$p4d" windows "$tmp/lbout/index.json" -o "$tmp/lbw.h5" >"$tmp/lbw.out" 2>&1
 check "p4d windows on the LIBERO batch index: the rendered episode's 60 windows" grep -q " 60 windows" "$tmp/lbw.out"
 
+# ---- p4d bench batch on a small dataset: the wall and CPU times, the scaling and the memory figures it reports ----
+section bench
+must "$p4d" bench batch --scene samples/synthetic_tabletop --entries 2 --short-frames 12 --long-frames 36 \
+  --json "$tmp/bench_batch.json" >"$tmp/bench_batch.out" 2>&1
+check "bench batch: wall and CPU times of 1 and 2 workers against the decode floor, memory growth beside the ratio" \
+  "$python" - "$tmp/bench_batch.json" "$(nproc)" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))
+cores = int(sys.argv[2])
+print({k: round(v, 2) if isinstance(v, float) else v for k, v in b.items()})
+assert b["entries"] == 2 and b["decode_s"] > 0 and b["one_worker_s"] > b["decode_s"], b
+assert abs(b["scaling"] - b["one_worker_s"] / b["two_workers_s"]) < 1e-9, b
+# CPU time: the batch and its workers (p4d's own start and the entries), at most every core busy the whole time.
+for run in ("one_worker", "two_workers"):
+    assert 0.3 * b[run + "_s"] < b[run + "_cpu_s"] < (cores + 0.5) * b[run + "_s"], (run, b)
+short, long = b["peak_memory_mb"]
+assert 20 < short and 20 < long, b
+assert abs(b["memory_growth_mb"] - (long - short)) < 1e-9 and abs(b["memory_ratio"] - long / short) < 1e-9, b
+PY
+check "bench batch prints the CPU lines and the growth" grep -q "1 worker CPU .* cores busy .*growth" \
+  <(tr '\n' ' ' <"$tmp/bench_batch.out")
+
 finish
