@@ -211,8 +211,8 @@ bool SingleThreaded() {
 
 // Starts the entry's worker; its output goes to OUT/logs/KEY.log. An annotate worker with nothing to render first
 // runs its command line in the forked child itself (cli_common.h's runner; the libraries are loaded and linked
-// already: a start of p4d is ~0.25 s, 7 % of annotating a 3-camera, 61-frame episode), else the child execs this
-// program.
+// already, where a start of p4d is ~0.25 s: 4 board-sample entries with one worker 14.1 -> 12.5 s), else the child
+// execs this program.
 pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
   const std::string log = LogPath(args, e).string();
   fs::create_directories(LogPath(args, e).parent_path());

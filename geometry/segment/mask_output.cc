@@ -117,8 +117,7 @@ void SaveMask(const Episode& episode, int camera, const LabelImage& mask, const 
 
 LabelImage LoadMask(const Episode& episode, int camera, const std::string& path) {
   FrameCache* cache = episode.frame_cache.get();
-  const FrameCache::Key key =
-      cache ? FrameCache::FileKey(FrameCache::Kind::kLabel, path) : FrameCache::Key{};
+  const FrameCache::Key key = cache ? FrameCache::FileKey(FrameCache::Kind::kLabel, path) : FrameCache::Key{};
   LabelImage mask;
   if (key.valid && cache->Get(key, &mask)) return mask;
   mask = LoadLabelImage(path);
