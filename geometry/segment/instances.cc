@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <limits>
+#include <memory>
 
 #include <flann/flann.hpp>
 #include <pcl/common/transforms.h>
@@ -17,17 +18,107 @@ namespace {
 constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
 constexpr int kPointsPerLeaf = 15;      // FLANN's kd-tree leaves, as pcl::KdTreeFLANN builds them
 
+// The xyz of a cloud's points (or of `indices` of them), row by row: FLANN's dataset layout.
+std::vector<float> Xyz(const Cloud& cloud, const pcl::Indices* indices = nullptr) {
+  std::vector<float> values;
+  const size_t count = indices ? indices->size() : cloud.size();
+  values.reserve(count * 3);
+  for (size_t i = 0; i < count; ++i) {
+    const pcl::PointXYZ& p = cloud[indices ? (*indices)[i] : i];
+    values.insert(values.end(), {p.x, p.y, p.z});
+  }
+  return values;
+}
+
+// The search pcl::EuclideanClusterExtraction asks one radius search of per point: pcl::search::KdTree's (unsorted)
+// without its cost per query (an OpenMP region, a 16-kB result set and two vectors of vectors each, half of the
+// clustering's time) — the same FLANN kd-tree (one tree, 15 points a leaf, exact), searched through one reused
+// result set. Not thread-safe (the clustering searches from one thread).
+class LeanKdTreeSearch : public pcl::search::Search<pcl::PointXYZ> {
+ public:
+  LeanKdTreeSearch() : pcl::search::Search<pcl::PointXYZ>("LeanKdTreeSearch", /*sorted=*/false) {}
+
+  void setInputCloud(const PointCloudConstPtr& cloud, const IndicesConstPtr& indices = IndicesConstPtr()) override {
+    input_ = cloud;
+    indices_ = indices;
+    data_ = Xyz(*cloud, indices.get());
+    const size_t rows = data_.size() / 3;
+    index_ = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
+        flann::Matrix<float>(data_.data(), rows, 3), flann::KDTreeSingleIndexParams(kPointsPerLeaf));
+    if (rows > 0) index_->buildIndex();
+  }
+
+  int nearestKSearch(const pcl::PointXYZ& point, int k, pcl::Indices& k_indices,
+                     std::vector<float>& k_sqr_distances) const override {
+    const size_t rows = data_.size() / 3;
+    const size_t count = std::min(static_cast<size_t>(std::max(k, 0)), rows);
+    k_indices.clear();
+    k_sqr_distances.clear();
+    if (count == 0) return 0;
+    flann::KNNResultSet<float> set(count);
+    const float query[3] = {point.x, point.y, point.z};
+    index_->findNeighbors(set, query, flann::SearchParams(/*checks=*/-1, /*eps=*/0));
+    found_.resize(count);
+    k_sqr_distances.resize(count);
+    set.copy(found_.data(), k_sqr_distances.data(), count, /*sorted=*/true);
+    return Output(count, &k_indices);
+  }
+
+  int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
+                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
+    P4D_CHECK(max_nn == 0, "LeanKdTreeSearch returns every neighbour in the radius");
+    k_indices.clear();
+    k_sqr_distances.clear();
+    if (data_.empty()) return 0;
+    const float squared_radius = static_cast<float>(radius * radius);  // what FLANN compares distances with
+    if (!radius_set_ || squared_radius != squared_radius_) {
+      radius_set_ = std::make_unique<flann::RadiusResultSet<float>>(squared_radius);
+      squared_radius_ = squared_radius;
+    }
+    radius_set_->clear();
+    const float query[3] = {point.x, point.y, point.z};
+    index_->findNeighbors(*radius_set_, query, flann::SearchParams(/*checks=*/-1, /*eps=*/0, /*sorted=*/false));
+    const size_t count = radius_set_->size();
+    found_.resize(count);
+    k_sqr_distances.resize(count);
+    if (count > 0) radius_set_->copy(found_.data(), k_sqr_distances.data(), count, /*sorted=*/false);
+    return Output(count, &k_indices);
+  }
+
+ private:
+  // found_'s first `count` rows as indices of the input cloud (through indices_ when the tree holds a subset).
+  int Output(size_t count, pcl::Indices* k_indices) const {
+    k_indices->resize(count);
+    for (size_t i = 0; i < count; ++i) {
+      (*k_indices)[i] = indices_ ? (*indices_)[found_[i]] : static_cast<pcl::index_t>(found_[i]);
+    }
+    return static_cast<int>(count);
+  }
+
+  std::vector<float> data_;
+  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index_;
+  mutable std::unique_ptr<flann::RadiusResultSet<float>> radius_set_;  // reused while the radius stays the same
+  mutable float squared_radius_ = 0;
+  mutable std::vector<size_t> found_;
+};
+
 }  // namespace
+
+std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, double tolerance_m) {
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+  extraction.setClusterTolerance(tolerance_m);
+  extraction.setMinClusterSize(1);
+  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+  extraction.setSearchMethod(pcl::search::Search<pcl::PointXYZ>::Ptr(new LeanKdTreeSearch));
+  extraction.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  extraction.extract(clusters);
+  return clusters;
+}
 
 Nearest NearestPoints(const Cloud& points, const Cloud& queries) {
   P4D_CHECK(!points.empty(), "NearestPoints needs points to search");
-  auto xyz = [](const Cloud& cloud) {
-    std::vector<float> values;
-    values.reserve(cloud.size() * 3);
-    for (const pcl::PointXYZ& p : cloud) values.insert(values.end(), {p.x, p.y, p.z});
-    return values;
-  };
-  std::vector<float> data = xyz(points), query = xyz(queries);
+  std::vector<float> data = Xyz(points), query = Xyz(queries);
   flann::Index<flann::L2_Simple<float>> index(flann::Matrix<float>(data.data(), points.size(), 3),
                                               flann::KDTreeSingleIndexParams(kPointsPerLeaf));
   index.buildIndex();
@@ -77,18 +168,7 @@ double RigidOverlap(const Cloud::Ptr& current, const Cloud::Ptr& first, double d
 std::vector<int> InstanceLabeller::Label(const Cloud::Ptr& cloud, const SegmentOptions& options, int64_t* dropped) {
   std::vector<int> label(cloud->size(), 0);
   if (cloud->empty()) return label;
-  // Unsorted neighbours: the clusters (connected components, each cluster's indices sorted by PCL) do not depend on
-  // their order, and sorting every radius search's result cost a fifth of the clustering.
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr search(new pcl::search::KdTree<pcl::PointXYZ>(/*sorted=*/false));
-  search->setInputCloud(cloud);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-  extraction.setClusterTolerance(options.cluster_tolerance_m);
-  extraction.setMinClusterSize(1);
-  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-  extraction.setSearchMethod(search);
-  extraction.setInputCloud(cloud);
-  std::vector<pcl::PointIndices> clusters;
-  extraction.extract(clusters);
+  const std::vector<pcl::PointIndices> clusters = EuclideanClusters(cloud, options.cluster_tolerance_m);
   // Identities from the previous frame's nearest labelled point.
   const bool have_previous = previous_cloud_ && !previous_cloud_->empty();
   const Nearest previous = have_previous ? NearestPoints(*previous_cloud_, *cloud) : Nearest{};

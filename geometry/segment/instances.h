@@ -12,6 +12,7 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <pcl/PointIndices.h>
 
 #include "geometry/segment/scene_points.h"
 #include "geometry/segment/segment.h"
@@ -29,6 +30,11 @@ struct InstanceState {
   double overlap_sum = 0;
   int checks = 0;
 };
+
+// PCL's Euclidean clusters of `cloud` (points closer than tolerance_m linked; every cluster, largest first, its
+// indices sorted), with a kd-tree search that costs less per query than pcl::search::KdTree's and finds the same
+// neighbours: the same clusters.
+std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, double tolerance_m);
 
 // Each query point's nearest point of a cloud: its index there and the squared distance, metres².
 struct Nearest {

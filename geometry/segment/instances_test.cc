@@ -1,10 +1,13 @@
 #include "geometry/segment/instances.h"
 
 #include <algorithm>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
 #include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
 
 namespace p4d::segment {
 namespace {
@@ -97,6 +100,28 @@ TEST(NearestPoints, TheSameNeighboursAsPclsSearchPerQuery) {
   }
   EXPECT_EQ(nearest.squared[800], 0.0f);
   EXPECT_TRUE(NearestPoints(*points, Cloud{}).index.empty());
+}
+
+TEST(EuclideanClusters, TheSameClustersAsPclsKdTreeSearch) {
+  std::mt19937 random(11);
+  std::uniform_real_distribution<float> coordinate(0, 0.3f);
+  Cloud::Ptr cloud(new Cloud);
+  // Blocks 5 mm apart inside, scattered points between them: clusters of many sizes, ties in size among the blocks.
+  for (int b = 0; b < 6; ++b) AddBlock(Eigen::Vector3f(0.1f * b, 0, 0), cloud.get(), 2 + b % 3);
+  for (int i = 0; i < 1500; ++i) cloud->push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
+  const std::vector<pcl::PointIndices> lean = EuclideanClusters(cloud, 0.015);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+  extraction.setClusterTolerance(0.015);
+  extraction.setMinClusterSize(1);
+  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+  extraction.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+  extraction.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> reference;
+  extraction.extract(reference);
+  ASSERT_GT(reference.size(), 20u);
+  ASSERT_EQ(lean.size(), reference.size());
+  for (size_t k = 0; k < lean.size(); ++k) EXPECT_EQ(lean[k].indices, reference[k].indices) << k;
+  EXPECT_TRUE(EuclideanClusters(Cloud::Ptr(new Cloud), 0.015).empty());
 }
 
 }  // namespace
