@@ -467,11 +467,7 @@ Image Cached(const Episode& episode, FrameCache::Kind kind, const std::string& p
   if (!cache) return decode();
   const FrameCache::Key key =
       path.empty() ? FrameCache::SourceKey(kind, camera, frame_index) : FrameCache::FileKey(kind, path);
-  Image image;
-  if (key.valid && cache->Get(key, &image)) return image;
-  image = decode();
-  cache->Put(key, camera, image);
-  return image;
+  return cache->GetOrDecode<Image>(key, camera, decode);
 }
 
 }  // namespace

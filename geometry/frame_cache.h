@@ -7,11 +7,11 @@
 // Each image's pixels go, compressed with LZ4 (kept raw for a camera and kind of image where LZ4 saves less than a
 // fifth: real colour), to an unlinked temporary file in $TMPDIR (else /tmp): the process's memory does not grow
 // with the episode (the file's pages are the kernel's page cache; on a tmpfs $TMPDIR they are memory), only an index
-// of ~50 bytes per image. Lossless: a hit returns the
-// pixels that were decoded. Up to a byte budget; past it, or when the file cannot be written (a full disk), images
-// are decoded as without a cache (counted, never an error). Thread-safe.
+// of ~50 bytes per image. Lossless: a hit returns the pixels that were decoded. Up to a byte budget; past it, or when
+// the file cannot be written (a full disk), images are decoded as without a cache (counted, never an error).
+// Thread-safe.
 //
-// Images are keyed by their file (path, inode, size and modification time: a file rewritten in the run is another
+// Images are keyed by their file (device, inode, size and modification time: a file rewritten in the run is another
 // key) or, for episodes read through a FrameSource (HDF5, bags), by camera and frame.
 #pragma once
 
@@ -75,6 +75,15 @@ class FrameCache {
   void Put(const Key& key, int camera, const ColorImage& image);
   void Put(const Key& key, int camera, const GreyImage& image);
   void Put(const Key& key, int camera, const LabelImage& image);
+  // The image stored under `key`, else `decode()`'s, stored (a key that is not valid is never stored).
+  template <typename Image, typename Decode>
+  Image GetOrDecode(const Key& key, int camera, Decode decode) {
+    Image image;
+    if (key.valid && Get(key, &image)) return image;
+    image = decode();
+    Put(key, camera, image);
+    return image;
+  }
 
   Counts counts() const;
 

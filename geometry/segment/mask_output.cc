@@ -20,6 +20,23 @@ constexpr int kHoleReach = 3;  // FillDepthHoles: a hole has depth on both sides
 // The mask file of frame index f.
 std::string MaskName(const Episode& episode, int f) { return FrameFileName(episode.frames[f]); }
 
+// Writes a mask and keeps its pixels in the episode's frame cache (when it has one: `p4d annotate`), under the
+// written file's identity, which its folder's rename into place keeps: the later passes (short instances dropped,
+// tracking, the overlays) find the mask there instead of decoding its PNG again.
+void SaveMask(const Episode& episode, int camera, const LabelImage& mask, const std::string& path) {
+  SaveLabelPng(mask, path, kPngCompressionFast);
+  if (FrameCache* cache = episode.frame_cache.get()) {
+    cache->Put(FrameCache::FileKey(FrameCache::Kind::kLabel, path), camera, mask);
+  }
+}
+
+LabelImage LoadMask(const Episode& episode, int camera, const std::string& path) {
+  FrameCache* cache = episode.frame_cache.get();
+  if (!cache) return LoadLabelImage(path);
+  return cache->GetOrDecode<LabelImage>(FrameCache::FileKey(FrameCache::Kind::kLabel, path), camera,
+                                        [&] { return LoadLabelImage(path); });
+}
+
 }  // namespace
 
 void FillDepthHoles(const DepthImage& depth_image, LabelImage* mask) {
@@ -101,31 +118,6 @@ void CreateTempFolders(const Episode& episode, MaskOutput* output) {
   }
   output->foreground_pixels.assign(episode.num_cameras(), 0);
 }
-
-namespace {
-
-// Writes a mask and keeps its pixels in the episode's frame cache (when it has one: `p4d annotate`), under the
-// written file's identity, which its folder's rename into place keeps: the later passes (short instances dropped,
-// tracking, the overlays) find the mask there instead of decoding its PNG again.
-void SaveMask(const Episode& episode, int camera, const LabelImage& mask, const std::string& path) {
-  SaveLabelPng(mask, path, kPngCompressionFast);
-  if (FrameCache* cache = episode.frame_cache.get()) {
-    const FrameCache::Key key = FrameCache::FileKey(FrameCache::Kind::kLabel, path);
-    if (key.valid) cache->Put(key, camera, mask);
-  }
-}
-
-LabelImage LoadMask(const Episode& episode, int camera, const std::string& path) {
-  FrameCache* cache = episode.frame_cache.get();
-  const FrameCache::Key key = cache ? FrameCache::FileKey(FrameCache::Kind::kLabel, path) : FrameCache::Key{};
-  LabelImage mask;
-  if (key.valid && cache->Get(key, &mask)) return mask;
-  mask = LoadLabelImage(path);
-  if (key.valid) cache->Put(key, camera, mask);
-  return mask;
-}
-
-}  // namespace
 
 void CountAndSave(const Episode& episode, int f, const std::vector<LabelImage>& masks, MaskOutput* output,
                   std::map<int, SegmentValue>* values) {
