@@ -19,6 +19,7 @@
 #include "export/view.h"
 #include "geometry/episode.h"
 #include "geometry/frame_cache.h"
+#include "geometry/read_ahead.h"
 #include "geometry/frame_name.h"
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
@@ -167,6 +168,13 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
 
   ProgressBar progress;
   nlohmann::json summary = {{"command", CommandLine()}, {"episode", args.episode}, {"options", options}};
+  // The colour images tracking reads, decoded while segmentation works on depth (which its own read-ahead
+  // decodes) where a core is free: geometry/read_ahead.h.
+  std::vector<FrameRead> colour;
+  for (int t = 0; t < episode.num_frames(); ++t) {
+    for (int c = 0; c < episode.num_cameras(); ++c) colour.push_back({c, t, /*depth=*/false, /*color=*/true});
+  }
+  const FrameReadAhead colour_ahead(episode, std::move(colour));
   summary["masks"] = PrepareMasks(args, &episode, &progress, &summary);
 
   const std::string tracks_path = (out / "tracks.h5").string();

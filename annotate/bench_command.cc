@@ -452,18 +452,28 @@ void RunBenchBatch(const BenchArgs& args) {
   const std::string data = LinkedDataset(root, path, args.entries);
   const std::string options = (root / "annotate.ini").string();
   WriteFileAtomically(options, "[annotate]\nmasks = segment\noverlay-num-stills = 0\n");
-  auto t0 = std::chrono::steady_clock::now();
-  int64_t bytes = 0;
-  for (int e = 0; e < args.entries; ++e) {
-    for (int c = 0; c < episode.num_cameras(); ++c) {
-      for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
+  // The floor, measured before, between and after the two batch runs (the median): this machine's speed drifts
+  // within minutes, and one measurement of it moved the ratio by a tenth or more.
+  auto decode_floor = [&] {
+    const auto t0 = std::chrono::steady_clock::now();
+    int64_t bytes = 0;
+    for (int e = 0; e < args.entries; ++e) {
+      for (int c = 0; c < episode.num_cameras(); ++c) {
+        for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
+      }
     }
-  }
-  benchmark::DoNotOptimize(bytes);
-  const double decode_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    benchmark::DoNotOptimize(bytes);
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  std::vector<double> floors_s = {decode_floor()};
   double one_cpu_s = 0, two_cpu_s = 0;
   const double one_s = TimedBatch(data, (root / "out1").string(), 1, options, &one_cpu_s);
+  floors_s.push_back(decode_floor());
   const double two_s = TimedBatch(data, (root / "out2").string(), 2, options, &two_cpu_s);
+  floors_s.push_back(decode_floor());
+  std::vector<double> sorted_floors = floors_s;
+  std::sort(sorted_floors.begin(), sorted_floors.end());
+  const double decode_s = sorted_floors[sorted_floors.size() / 2];
   const double camera_frames = static_cast<double>(args.entries) * episode.num_cameras() * episode.num_frames();
   const double per_core = camera_frames / one_s, scaling = one_s / two_s;
   // Memory: one worker on a short and a long episode of the same frames.
@@ -484,11 +494,12 @@ void RunBenchBatch(const BenchArgs& args) {
   const RigCamera& camera = episode.rig.cameras[0];
   fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write:\n", args.entries,
              path, episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height);
-  fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s | ratio {:.1f} |\n",
-             one_s, per_core, decode_s, one_s / decode_s);
+  fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s (median of {:.1f}, "
+             "{:.1f}, {:.1f}) | ratio {:.2f} |\n",
+             one_s, per_core, decode_s, floors_s[0], floors_s[1], floors_s[2], one_s / decode_s);
   // CPU time too: one worker also uses part of the second core (its video encoder's thread, OpenCV's pool), which
   // the wall-time ratio and the scaling do not show.
-  fmt::print("| 1 worker CPU | {:.1f} s | {:.2f} cores busy | ratio of CPU to the floor {:.1f} |\n", one_cpu_s,
+  fmt::print("| 1 worker CPU | {:.1f} s | {:.2f} cores busy | ratio of CPU to the floor {:.2f} |\n", one_cpu_s,
              one_cpu_s / one_s, one_cpu_s / decode_s);
   fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) | CPU {:.1f} s, {:.2f} cores busy |\n", two_s,
              scaling, two_cpu_s, two_cpu_s / two_s);
@@ -502,7 +513,7 @@ void RunBenchBatch(const BenchArgs& args) {
              libero / 1e3, hours(libero, 32), hours(libero, 100), droid / 1e6, hours(droid, 32), hours(droid, 100));
   if (!args.json.empty()) {
     WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"one_worker_s", one_s},
-                  {"two_workers_s", two_s}, {"decode_s", decode_s},
+                  {"two_workers_s", two_s}, {"decode_s", decode_s}, {"decode_runs_s", floors_s},
                   {"one_worker_cpu_s", one_cpu_s}, {"two_workers_cpu_s", two_cpu_s}, {"camera_frames_per_s_per_core", per_core},
                   {"scaling", scaling}, {"peak_memory_mb", peak_mb}, {"memory_ratio", peak_mb[1] / peak_mb[0]},
                   {"memory_growth_mb", peak_mb[1] - peak_mb[0]},

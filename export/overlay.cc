@@ -58,9 +58,10 @@ struct CameraDrawing {
 
 const char* VideoExtension(VideoCodec codec) { return codec == VideoCodec::kH264 ? ".mp4" : ".avi"; }
 
-// The videos' encoding, on a thread of its own beside the drawing (issue 25: libx264 was a sixth of `p4d annotate`;
-// where a core is free the two overlap). Frames are encoded in the order given, each video's by its one encoder, so
-// the bytes are those of encoding in line. A bounded queue (kQueuedFrames) keeps memory flat. A failure of the
+// A video's encoding, on a thread of its own beside the drawing and the other videos' (issue 25: libx264 was a sixth
+// of `p4d annotate`, and one thread encoding every camera's video held the drawing up; where cores are free they
+// overlap). Frames are encoded in the order given by the video's one encoder, so the bytes are those of encoding in
+// line. A bounded queue (kQueuedFrames) keeps memory flat. A failure of the
 // encoding (a full disk) is thrown to the drawing thread at its next Push or Drain; destroying the queue drops what
 // is not encoded yet and joins the thread (a failed run).
 class EncodeQueue {
@@ -93,7 +94,7 @@ class EncodeQueue {
   }
 
  private:
-  static constexpr size_t kQueuedFrames = 3;  // a frame of three cameras
+  static constexpr size_t kQueuedFrames = 2;  // frames drawn and waiting to be encoded
   void Run() {
     std::unique_lock<std::mutex> lock(mutex_);
     while (true) {
@@ -126,13 +127,12 @@ class EncodeQueue {
 // Writes a video under a temporary name with the container's extension, renamed into place by Finish(); removed if
 // Finish() is not reached. H.264 goes through FFmpeg's libraries with the chosen x264 preset (h264_writer.h), which
 // report their errors; MJPEG through OpenCV's writer, which reports none: Finish() reads the frame count of the
-// finished file back, so a video cut short (a full disk) is an error, not an output. Frames are encoded on `queue`'s
-// thread; the frame handed to Write must not change afterwards (cv::Mat shares its pixels).
+// finished file back, so a video cut short (a full disk) is an error, not an output. Frames are encoded on the
+// video's own thread (EncodeQueue); the frame handed to Write must not change afterwards (cv::Mat shares its pixels).
 class VideoOut {
  public:
-  VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size,
-           EncodeQueue* queue)
-      : file_(path, VideoExtension(codec)), queue_(queue) {
+  VideoOut(const std::string& path, VideoCodec codec, const OverlayOptions& options, cv::Size size)
+      : file_(path, VideoExtension(codec)) {
     if (codec == VideoCodec::kH264) {
       h264_ = std::make_unique<H264Writer>(file_.temp_path(), options.fps, size.width, size.height,
                                            ChoiceName(kVideoPresetChoices, options.video_preset), kH264Crf);
@@ -142,7 +142,7 @@ class VideoOut {
     if (!writer_.isOpened()) throw InputError(path, "file", "a writable video", "cannot open");
   }
   void Write(const cv::Mat& image) {
-    queue_->Push([this, image] {
+    queue_.Push([this, image] {
       if (h264_) {
         h264_->Write(image.data, image.step);
       } else {
@@ -152,7 +152,7 @@ class VideoOut {
     ++frames_;
   }
   void Finish() {
-    queue_->Drain();
+    queue_.Drain();
     if (h264_) {
       h264_->Finish();
       h264_.reset();
@@ -171,10 +171,10 @@ class VideoOut {
 
  private:
   AtomicFile file_;  // declared first: the writers are released before the temporary file is removed
-  EncodeQueue* queue_;
   std::unique_ptr<H264Writer> h264_;
   cv::VideoWriter writer_;
   int64_t frames_ = 0;
+  EncodeQueue queue_;  // last: a failed run stops the encoding before the writers are destroyed
 };
 
 // The codec used: H.264 when asked for and FFmpeg has libx264, else MJPEG with the reason.
@@ -368,7 +368,6 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
   const TrackStyle style{drawn, options, palette};
   std::vector<std::unique_ptr<VideoOut>> videos(drawings.size());
   std::unique_ptr<VideoOut> all_video;
-  EncodeQueue encoding;  // after the videos: a failed run stops the encoding before the videos are destroyed
   for (CameraDrawing& d : drawings) {
     d.rows = options.trail_frames + 1;
     d.projections.assign(static_cast<size_t>(d.rows) * shown, Projection{});
@@ -399,7 +398,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
       if (side_by_side) images.push_back(image);
       ProgressAdvance(progress);
       if (d.complete) continue;
-      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options, image.size(), &encoding);
+      if (!videos[k]) videos[k] = std::make_unique<VideoOut>(d.video_path, codec, options, image.size());
       videos[k]->Write(image);
       for (size_t s = 0; s < still_frames.size(); ++s) {
         if (still_frames[s] != t || fs::exists(d.still_paths[s])) continue;
@@ -411,7 +410,7 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
     }
     if (side_by_side && !images.empty()) {
       const cv::Mat tiled = SideBySide(images);
-      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options, tiled.size(), &encoding);
+      if (!all_video) all_video = std::make_unique<VideoOut>(all_path, codec, options, tiled.size());
       all_video->Write(tiled);
     }
   }

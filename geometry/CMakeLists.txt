@@ -6,6 +6,7 @@ add_library(p4d_geometry
   depth_noise.cc
   episode.cc
   frame_cache.cc
+  read_ahead.cc
   image.cc
   rig.cc
   rigid.cc

@@ -470,6 +470,30 @@ Image Cached(const Episode& episode, FrameCache::Kind kind, const std::string& p
   return cache->GetOrDecode<Image>(key, camera, decode);
 }
 
+// The decoders behind the loaders (a frame's depth, colour and mask, checked against the rig camera's size).
+DepthImage DecodeDepth(const Episode& episode, int camera, int frame_index) {
+  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, false, true).depth;
+  const std::string& path = episode.files[camera][frame_index].depth;
+  DepthImage depth = LoadDepthImage(path);
+  RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
+  return depth;
+}
+
+ColorImage DecodeColor(const Episode& episode, int camera, int frame_index) {
+  if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, true, false).color;
+  const std::string& path = episode.files[camera][frame_index].rgb;
+  ColorImage color = LoadColorImage(path);
+  RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
+  return color;
+}
+
+LabelImage DecodeMask(const Episode& episode, int camera, int frame_index) {
+  const std::string& path = episode.files[camera][frame_index].mask;
+  LabelImage mask = LoadLabelImage(path);
+  RequireSize(path, "mask image size", mask.width, mask.height, episode.rig.cameras[camera]);
+  return mask;
+}
+
 }  // namespace
 
 RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
@@ -478,11 +502,8 @@ RgbdFrame LoadFrame(const Episode& episode, int camera, int frame_index) {
   frame.color = LoadFrameColor(episode, camera, frame_index);
   const FrameFiles& files = episode.files[camera][frame_index];
   if (!files.mask.empty()) {
-    frame.mask = Cached<LabelImage>(episode, FrameCache::Kind::kLabel, files.mask, camera, frame_index, [&] {
-      LabelImage mask = LoadLabelImage(files.mask);
-      RequireSize(files.mask, "mask image size", mask.width, mask.height, episode.rig.cameras[camera]);
-      return mask;
-    });
+    frame.mask = Cached<LabelImage>(episode, FrameCache::Kind::kLabel, files.mask, camera, frame_index,
+                                    [&] { return DecodeMask(episode, camera, frame_index); });
   }
   return frame;
 }
@@ -491,24 +512,36 @@ DepthImage LoadFrameDepth(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
   const std::string path = episode.frame_source ? "" : episode.files[camera][frame_index].depth;
-  return Cached<DepthImage>(episode, FrameCache::Kind::kDepth, path, camera, frame_index, [&] {
-    if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, false, true).depth;
-    DepthImage depth = LoadDepthImage(path);
-    RequireSize(path, "depth image size", depth.width, depth.height, episode.rig.cameras[camera]);
-    return depth;
-  });
+  return Cached<DepthImage>(episode, FrameCache::Kind::kDepth, path, camera, frame_index,
+                            [&] { return DecodeDepth(episode, camera, frame_index); });
 }
 
 ColorImage LoadFrameColor(const Episode& episode, int camera, int frame_index) {
   P4D_CHECK(camera >= 0 && camera < episode.num_cameras(), "camera index out of range");
   P4D_CHECK(frame_index >= 0 && frame_index < episode.num_frames(), "frame index out of range");
   const std::string path = episode.frame_source ? "" : episode.files[camera][frame_index].rgb;
-  return Cached<ColorImage>(episode, FrameCache::Kind::kColor, path, camera, frame_index, [&] {
-    if (episode.frame_source) return episode.frame_source->Load(episode, camera, frame_index, true, false).color;
-    ColorImage color = LoadColorImage(path);
-    RequireSize(path, "colour image size", color.width, color.height, episode.rig.cameras[camera]);
-    return color;
-  });
+  return Cached<ColorImage>(episode, FrameCache::Kind::kColor, path, camera, frame_index,
+                            [&] { return DecodeColor(episode, camera, frame_index); });
+}
+
+bool PrefetchFrame(const Episode& episode, const FrameRead& read) {
+  FrameCache* cache = episode.frame_cache.get();
+  if (cache == nullptr || episode.frame_source) return false;
+  const int c = read.camera, t = read.frame_index;
+  P4D_CHECK(c >= 0 && c < episode.num_cameras() && t >= 0 && t < episode.num_frames(), "frame out of range");
+  const FrameFiles& files = episode.files[c][t];
+  using Kind = FrameCache::Kind;
+  if (read.depth && !cache->Prefetch<DepthImage>(FrameCache::FileKey(Kind::kDepth, files.depth), c,
+                                                 [&] { return DecodeDepth(episode, c, t); })) {
+    return false;
+  }
+  if (read.color && !cache->Prefetch<ColorImage>(FrameCache::FileKey(Kind::kColor, files.rgb), c,
+                                                 [&] { return DecodeColor(episode, c, t); })) {
+    return false;
+  }
+  return !read.mask || files.mask.empty() ||
+         cache->Prefetch<LabelImage>(FrameCache::FileKey(Kind::kLabel, files.mask), c,
+                                     [&] { return DecodeMask(episode, c, t); });
 }
 
 GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index) {

@@ -227,4 +227,19 @@ GreyImage LoadFrameGrey(const Episode& episode, int camera, int frame_index);  /
 // The frame's depth for error messages: its depth file, or "FILE.hdf5: DATASET[frame]".
 std::string FrameDepthName(const Episode& episode, int camera, int frame_index);
 
+// Images of one camera's frame that a pass reads: what a read-ahead decodes for it (geometry/read_ahead.h).
+struct FrameRead {
+  int camera = 0;
+  int frame_index = 0;
+  bool depth = true;
+  bool color = false;
+  bool mask = false;  // when the camera has a mask file for the frame
+};
+
+// Decodes the images `read` names into the episode's frame cache unless they are there or being decoded
+// (FrameCache::Prefetch): the pixels and checks of LoadFrame. False when a read-ahead should stop: the episode has
+// no frame cache or is read through a FrameSource (its readers are not made for two threads), or an image was not
+// stored (the cache's budget) or could not be decoded (the pass then decodes it and reports the error).
+bool PrefetchFrame(const Episode& episode, const FrameRead& read);
+
 }  // namespace p4d

@@ -106,82 +106,128 @@ size_t FrameCache::KeyHash::operator()(const Key& k) const {
 }
 
 template <typename Image, typename Pixels>
-bool FrameCache::GetImage(const Key& key, Image* image, Pixels* pixels) {
-  std::lock_guard<std::mutex> lock(mutex_);
-  const auto it = entries_.find(key);
-  if (it == entries_.end()) return false;
-  const Entry& e = it->second;
+bool FrameCache::GetImage(const Key& key, Image* image, Pixels* pixels, bool wait) {
+  Entry e;
+  {
+    std::unique_lock<std::mutex> lock(mutex_);
+    while (true) {
+      const auto it = entries_.find(key);
+      if (it != entries_.end()) {
+        e = it->second;
+        counts_.hits += it->second.unclaimed ? 0 : 1;
+        it->second.unclaimed = false;
+        break;
+      }
+      if (!wait) return false;
+      if (decoding_.insert(key).second) return false;  // nobody is decoding it: the caller does
+      decoded_.wait(lock);
+    }
+  }
   pixels->resize(static_cast<size_t>(e.raw_size) / sizeof((*pixels)[0]));
   char* out = reinterpret_cast<char*>(pixels->data());
   bool ok = false;
   if (!e.compressed) {
     ok = ReadAll(fd_, out, e.size, e.offset);
   } else {
-    packed_.resize(static_cast<size_t>(e.size));
-    ok = ReadAll(fd_, packed_.data(), e.size, e.offset) &&
-         LZ4_decompress_safe(packed_.data(), out, static_cast<int>(e.size), static_cast<int>(e.raw_size)) ==
+    thread_local std::vector<char> packed;  // scratch: one image in LZ4
+    packed.resize(static_cast<size_t>(e.size));
+    ok = ReadAll(fd_, packed.data(), e.size, e.offset) &&
+         LZ4_decompress_safe(packed.data(), out, static_cast<int>(e.size), static_cast<int>(e.raw_size)) ==
              e.raw_size;
   }
   // The file is this process's own: a short read or a bad block is a bug, not input.
   P4D_CHECK(ok, "the frame cache's temporary file could not be read back");
   image->width = e.width;
   image->height = e.height;
-  ++counts_.hits;
   return true;
 }
 
-bool FrameCache::Get(const Key& key, DepthImage* image) { return GetImage(key, image, &image->data); }
-bool FrameCache::Get(const Key& key, ColorImage* image) { return GetImage(key, image, &image->rgb); }
-bool FrameCache::Get(const Key& key, GreyImage* image) { return GetImage(key, image, &image->data); }
-bool FrameCache::Get(const Key& key, LabelImage* image) { return GetImage(key, image, &image->data); }
+bool FrameCache::Get(const Key& key, DepthImage* image) { return GetImage(key, image, &image->data, false); }
+bool FrameCache::Get(const Key& key, ColorImage* image) { return GetImage(key, image, &image->rgb, false); }
+bool FrameCache::Get(const Key& key, GreyImage* image) { return GetImage(key, image, &image->data, false); }
+bool FrameCache::Get(const Key& key, LabelImage* image) { return GetImage(key, image, &image->data, false); }
 
-void FrameCache::Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size) {
+bool FrameCache::StartPrefetch(const Key& key) {
   std::lock_guard<std::mutex> lock(mutex_);
-  if (!key.valid || raw_size == 0 || entries_.count(key)) return;
-  // No file, or an image that cannot fit even at LZ4's best: no time spent compressing it.
-  if (fd_ < 0 || !writable_ || counts_.stored_bytes + raw_size / kBestCompression > budget_bytes_) {
-    ++counts_.not_stored;
-    return;
+  if (entries_.count(key)) return false;
+  return decoding_.insert(key).second;
+}
+
+void FrameCache::FinishDecoding(const Key& key) {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    decoding_.erase(key);
   }
+  decoded_.notify_all();
+}
+
+bool FrameCache::Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size,
+                       bool prefetched) {
+  if (!key.valid || raw_size == 0) return false;
   const std::pair<Kind, int> group(key.kind, camera);
-  const auto choice = compress_.find(group);
-  const bool compress = choice == compress_.end() || choice->second;
+  bool compress = false;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (entries_.count(key)) return true;
+    // No file, or an image that cannot fit even at LZ4's best: no time spent compressing it.
+    if (fd_ < 0 || !writable_ || end_ + raw_size / kBestCompression > budget_bytes_) {
+      ++counts_.not_stored;
+      return false;
+    }
+    const auto choice = compress_.find(group);
+    compress = choice == compress_.end() || choice->second;
+  }
+  // Compressed outside the lock: a read-ahead and the pass it reads for store and read at the same time.
+  thread_local std::vector<char> packed;  // scratch: one image in LZ4
   const char* raw = static_cast<const char*>(pixels);
-  int64_t size = raw_size;
+  int64_t packed_size = 0;
   if (compress) {
-    packed_.resize(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw_size))));
-    size = LZ4_compress_default(raw, packed_.data(), static_cast<int>(raw_size), static_cast<int>(packed_.size()));
-    if (choice == compress_.end()) compress_[group] = size > 0 && size <= kWorthCompressing * raw_size;
+    packed.resize(static_cast<size_t>(LZ4_compressBound(static_cast<int>(raw_size))));
+    packed_size = LZ4_compress_default(raw, packed.data(), static_cast<int>(raw_size), static_cast<int>(packed.size()));
   }
-  const bool compressed = compress_[group];
-  if (!compressed) size = raw_size;
-  const int64_t offset = counts_.stored_bytes;
-  if (offset + size > budget_bytes_) {
-    ++counts_.not_stored;
-    return;
+  bool compressed = false;
+  int64_t size = raw_size, offset = 0;
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (entries_.count(key)) return true;
+    auto choice = compress_.find(group);
+    if (choice == compress_.end()) {
+      choice = compress_.emplace(group, packed_size > 0 && packed_size <= kWorthCompressing * raw_size).first;
+    }
+    compressed = compress && choice->second;
+    if (compressed) size = packed_size;
+    if (end_ + size > budget_bytes_) {
+      ++counts_.not_stored;
+      return false;
+    }
+    offset = end_;  // reserved: the bytes are written outside the lock
+    end_ += size;
   }
-  if (!WriteAll(fd_, compressed ? packed_.data() : raw, size, offset)) {  // a full disk: nothing more is stored
+  const bool written = WriteAll(fd_, compressed ? packed.data() : raw, size, offset);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (!written) {  // a full disk: nothing more is stored
     writable_ = false;
     ++counts_.not_stored;
-    return;
+    return false;
   }
-  entries_[key] = Entry{offset, size, raw_size, width, height, compressed};
+  entries_[key] = Entry{offset, size, raw_size, width, height, compressed, prefetched};
   ++counts_.stored;
   counts_.stored_bytes += size;
   counts_.raw_bytes += raw_size;
+  return true;
 }
 
-void FrameCache::Put(const Key& key, int camera, const DepthImage& image) {
-  Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
+bool FrameCache::Put(const Key& key, int camera, const DepthImage& image) {
+  return Store(key, camera, image.width, image.height, PixelData(image), PixelBytes(image), false);
 }
-void FrameCache::Put(const Key& key, int camera, const ColorImage& image) {
-  Store(key, camera, image.width, image.height, image.rgb.data(), image.rgb.size());
+bool FrameCache::Put(const Key& key, int camera, const ColorImage& image) {
+  return Store(key, camera, image.width, image.height, PixelData(image), PixelBytes(image), false);
 }
-void FrameCache::Put(const Key& key, int camera, const GreyImage& image) {
-  Store(key, camera, image.width, image.height, image.data.data(), image.data.size());
+bool FrameCache::Put(const Key& key, int camera, const GreyImage& image) {
+  return Store(key, camera, image.width, image.height, PixelData(image), PixelBytes(image), false);
 }
-void FrameCache::Put(const Key& key, int camera, const LabelImage& image) {
-  Store(key, camera, image.width, image.height, image.data.data(), image.data.size() * sizeof(uint16_t));
+bool FrameCache::Put(const Key& key, int camera, const LabelImage& image) {
+  return Store(key, camera, image.width, image.height, PixelData(image), PixelBytes(image), false);
 }
 
 FrameCache::Counts FrameCache::counts() const {

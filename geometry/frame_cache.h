@@ -9,18 +9,22 @@
 // with the episode (the file's pages are the kernel's page cache; on a tmpfs $TMPDIR they are memory), only an index
 // of ~50 bytes per image. Lossless: a hit returns the pixels that were decoded. Up to a byte budget; past it, or when
 // the file cannot be written (a full disk), images are decoded as without a cache (counted, never an error).
-// Thread-safe.
+// Thread-safe: a read-ahead (geometry/read_ahead.h) decodes into it on a thread of its own while a pass reads it;
+// each image is still decoded once (a thread asking for an image another one is decoding waits for it), and LZ4 and
+// the file's reads and writes run outside its lock.
 //
 // Images are keyed by their file (device, inode, size and modification time: a file rewritten in the run is another
 // key) or, for episodes read through a FrameSource (HDF5, bags), by camera and frame.
 #pragma once
 
+#include <condition_variable>
 #include <cstdint>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
@@ -66,23 +70,46 @@ class FrameCache {
   static Key SourceKey(Kind kind, int camera, int frame);
 
   // Get: the image stored under `key` into *image; false when there is none. Put: stores a decoded image; `camera`
-  // groups images for the choice of compression (with the key's kind).
+  // groups images for the choice of compression (with the key's kind); false when it was not stored (the budget,
+  // the disk, or a key that is not valid).
   bool Get(const Key& key, DepthImage* image);
   bool Get(const Key& key, ColorImage* image);
   bool Get(const Key& key, GreyImage* image);
   bool Get(const Key& key, LabelImage* image);
-  void Put(const Key& key, int camera, const DepthImage& image);
-  void Put(const Key& key, int camera, const ColorImage& image);
-  void Put(const Key& key, int camera, const GreyImage& image);
-  void Put(const Key& key, int camera, const LabelImage& image);
-  // The image stored under `key`, else `decode()`'s, stored (a key that is not valid is never stored).
+  bool Put(const Key& key, int camera, const DepthImage& image);
+  bool Put(const Key& key, int camera, const ColorImage& image);
+  bool Put(const Key& key, int camera, const GreyImage& image);
+  bool Put(const Key& key, int camera, const LabelImage& image);
+  // The image stored under `key`, else `decode()`'s, stored (a key that is not valid is never stored). While
+  // another thread decodes the same key (a read-ahead, geometry/read_ahead.h), waits for its image instead of
+  // decoding it again.
   template <typename Image, typename Decode>
   Image GetOrDecode(const Key& key, int camera, Decode decode) {
     Image image;
-    if (key.valid && Get(key, &image)) return image;
+    if (!key.valid) return decode();
+    if (Claim(key, &image)) return image;
+    const Decoding decoding(this, key);  // other threads asking for the key wait until this one is done
     image = decode();
     Put(key, camera, image);
     return image;
+  }
+  // A read-ahead's decode: `decode()`'s image stored under `key` unless it is stored or being decoded already. Its
+  // first Get or GetOrDecode is not counted as a hit (a pass that decoded it itself would not have found it), so
+  // the counts do not depend on which thread decoded an image. A key that is not valid (no such file yet) is
+  // skipped. False when the caller should stop reading ahead: the image was not stored (the budget, the disk), or
+  // `decode()` threw (the pass that asks for the image then decodes it again and reports the error itself).
+  template <typename Image, typename Decode>
+  bool Prefetch(const Key& key, int camera, Decode decode) {
+    if (!key.valid) return true;
+    if (!StartPrefetch(key)) return true;
+    const Decoding decoding(this, key);
+    Image image;
+    try {
+      image = decode();
+    } catch (...) {  // any failure: the pass reports it when it decodes the image itself
+      return false;
+    }
+    return Store(key, camera, image.width, image.height, PixelData(image), PixelBytes(image), /*prefetched=*/true);
   }
 
   Counts counts() const;
@@ -94,21 +121,54 @@ class FrameCache {
     int64_t raw_size = 0;  // bytes of the pixels
     int width = 0, height = 0;
     bool compressed = false;  // LZ4, else raw
+    bool unclaimed = false;   // stored by a read-ahead and not asked for yet: its first Get is no hit
   };
   struct KeyHash {
     size_t operator()(const Key& k) const;
   };
+  // Marks a key as being decoded by this thread for its lifetime; other threads' Claim of it waits.
+  class Decoding {
+   public:
+    Decoding(FrameCache* cache, const Key& key) : cache_(cache), key_(key) {}
+    ~Decoding() { cache_->FinishDecoding(key_); }
+    Decoding(const Decoding&) = delete;
+    Decoding& operator=(const Decoding&) = delete;
+
+   private:
+    FrameCache* cache_;
+    Key key_;
+  };
   template <typename Image, typename Pixels>
-  bool GetImage(const Key& key, Image* image, Pixels* pixels);
-  void Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size);
+  bool GetImage(const Key& key, Image* image, Pixels* pixels, bool wait);
+  // The image under `key` into *image (waiting while another thread decodes it); else false, and the key is marked
+  // as being decoded by the caller, who must then hold a Decoding for it.
+  bool Claim(const Key& key, DepthImage* image) { return GetImage(key, image, &image->data, true); }
+  bool Claim(const Key& key, ColorImage* image) { return GetImage(key, image, &image->rgb, true); }
+  bool Claim(const Key& key, GreyImage* image) { return GetImage(key, image, &image->data, true); }
+  bool Claim(const Key& key, LabelImage* image) { return GetImage(key, image, &image->data, true); }
+  // False when `key` is stored or being decoded; else marks it as being decoded by the caller.
+  bool StartPrefetch(const Key& key);
+  void FinishDecoding(const Key& key);
+  static const void* PixelData(const DepthImage& image) { return image.data.data(); }
+  static const void* PixelData(const ColorImage& image) { return image.rgb.data(); }
+  static const void* PixelData(const GreyImage& image) { return image.data.data(); }
+  static const void* PixelData(const LabelImage& image) { return image.data.data(); }
+  static int64_t PixelBytes(const DepthImage& image) { return image.data.size() * sizeof(uint16_t); }
+  static int64_t PixelBytes(const ColorImage& image) { return image.rgb.size(); }
+  static int64_t PixelBytes(const GreyImage& image) { return image.data.size(); }
+  static int64_t PixelBytes(const LabelImage& image) { return image.data.size() * sizeof(uint16_t); }
+  bool Store(const Key& key, int camera, int width, int height, const void* pixels, int64_t raw_size,
+             bool prefetched);
 
   mutable std::mutex mutex_;
   int64_t budget_bytes_;
   int fd_ = -1;           // the unlinked temporary file; -1 when none could be made (nothing is stored)
   bool writable_ = true;  // false after a write failed (a full disk): nothing more is stored
+  std::condition_variable decoded_;  // signalled when a key being decoded is done
   std::unordered_map<Key, Entry, KeyHash> entries_;
+  std::unordered_set<Key, KeyHash> decoding_;      // keys a thread is decoding now
   std::map<std::pair<Kind, int>, bool> compress_;  // per kind and camera: LZ4 was worth it on the first image
-  std::vector<char> packed_;                       // scratch: one image in LZ4
+  int64_t end_ = 0;                                // bytes of the file reserved for images (stored or being written)
   Counts counts_;
 };
 

@@ -1,12 +1,18 @@
 #include "geometry/frame_cache.h"
 
+#include <atomic>
+#include <chrono>
 #include <filesystem>
+#include <future>
 #include <random>
+#include <stdexcept>
+#include <thread>
 
 #include <gtest/gtest.h>
 
 #include "core/test_util.h"
 #include "geometry/episode.h"
+#include "geometry/read_ahead.h"
 #include "geometry/synthetic/synthetic_scene.h"
 
 namespace p4d {
@@ -115,6 +121,109 @@ TEST(FrameCache, EpisodeLoadsDecodeOnceAndReturnTheSamePixels) {
   const FrameCache::Counts counts = cached.frame_cache->counts();
   EXPECT_EQ(counts.stored, 4 * images);  // depth, colour, mask and grey of each frame, decoded once
   EXPECT_EQ(counts.hits, 4 * images);    // and found on the second pass
+}
+
+TEST(FrameCache, APrefetchedImageIsNoHitUntilItIsAskedForAgain) {
+  FrameCache cache(kBudget);
+  const FrameCache::Key key = FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 0);
+  const ColorImage noise = NoiseColor(16, 8, 3);
+  int decodes = 0;
+  auto decode = [&] {
+    ++decodes;
+    return noise;
+  };
+  EXPECT_TRUE(cache.Prefetch<ColorImage>(key, 0, decode));
+  EXPECT_TRUE(cache.Prefetch<ColorImage>(key, 0, decode));  // stored already: not decoded again
+  EXPECT_EQ(decodes, 1);
+  EXPECT_EQ(cache.GetOrDecode<ColorImage>(key, 0, decode).rgb, noise.rgb);
+  EXPECT_EQ(cache.GetOrDecode<ColorImage>(key, 0, decode).rgb, noise.rgb);
+  EXPECT_EQ(decodes, 1);
+  // The counts of a pass that decoded it itself: stored once, found once.
+  EXPECT_EQ(cache.counts().stored, 1);
+  EXPECT_EQ(cache.counts().hits, 1);
+  // A key that is not valid (no such file yet) is skipped; a failed decode or an image past the budget stops it.
+  EXPECT_TRUE(cache.Prefetch<ColorImage>(FrameCache::FileKey(FrameCache::Kind::kColor, "/nonexistent.png"), 0, decode));
+  const FrameCache::Key failing = FrameCache::SourceKey(FrameCache::Kind::kColor, 0, 1);
+  EXPECT_FALSE(cache.Prefetch<ColorImage>(failing, 0, []() -> ColorImage { throw std::runtime_error("corrupt"); }));
+  // ... and leaves the key to the pass, which decodes it (and would report the error) itself.
+  EXPECT_EQ(cache.GetOrDecode<ColorImage>(failing, 0, decode).rgb, noise.rgb);
+  FrameCache small(100);
+  EXPECT_FALSE(small.Prefetch<ColorImage>(key, 0, decode));
+  EXPECT_EQ(small.counts().not_stored, 1);
+}
+
+TEST(FrameCache, AThreadAskingForAnImageBeingDecodedWaitsForIt) {
+  FrameCache cache(kBudget);
+  const FrameCache::Key key = FrameCache::SourceKey(FrameCache::Kind::kDepth, 0, 0);
+  DepthImage ramp;
+  ramp.width = 8;
+  ramp.height = 2;
+  for (int i = 0; i < 16; ++i) ramp.data.push_back(static_cast<uint16_t>(i));
+  std::promise<void> started, release;
+  std::atomic<int> decodes{0};
+  std::thread prefetch([&] {
+    cache.Prefetch<DepthImage>(key, 0, [&] {
+      ++decodes;
+      started.set_value();
+      release.get_future().wait();
+      return ramp;
+    });
+  });
+  started.get_future().wait();
+  auto asked = std::async(std::launch::async, [&] {
+    return cache.GetOrDecode<DepthImage>(key, 0, [&] {
+      ++decodes;
+      return DepthImage{};
+    });
+  });
+  // Still waiting while the read-ahead decodes.
+  EXPECT_EQ(asked.wait_for(std::chrono::milliseconds(50)), std::future_status::timeout);
+  release.set_value();
+  EXPECT_EQ(asked.get().data, ramp.data);
+  prefetch.join();
+  EXPECT_EQ(decodes.load(), 1);
+}
+
+TEST(FrameReadAhead, DecodesTheListedImagesOnceWithTheCountsOfThePassAlone) {
+  const fs::path dir = TempDir() / "episode";
+  SyntheticSceneOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.num_frames = 4;
+  options.num_track_points = 0;
+  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
+  const Episode plain = OpenEpisode(dir.string());
+  Episode ahead = plain, alone = plain;
+  ahead.frame_cache = std::make_shared<FrameCache>(kBudget);
+  alone.frame_cache = std::make_shared<FrameCache>(kBudget);
+  std::vector<FrameRead> order;
+  for (int t = 0; t < plain.num_frames(); ++t) {
+    for (int c = 0; c < plain.num_cameras(); ++c) order.push_back({c, t, true, true, true});
+  }
+  // The pass reads while the read-ahead decodes (whichever gets to an image first decodes it).
+  FrameReadAhead read_ahead(ahead, order);
+  const int64_t images = static_cast<int64_t>(plain.num_cameras()) * plain.num_frames();
+  for (int pass = 0; pass < 2; ++pass) {
+    for (const FrameRead& read : order) {
+      const RgbdFrame a = LoadFrame(plain, read.camera, read.frame_index);
+      const RgbdFrame b = LoadFrame(ahead, read.camera, read.frame_index);
+      LoadFrame(alone, read.camera, read.frame_index);
+      EXPECT_EQ(a.depth.data, b.depth.data);
+      EXPECT_EQ(a.color.rgb, b.color.rgb);
+      EXPECT_EQ(a.mask.data, b.mask.data);
+    }
+  }
+  read_ahead.Wait();
+  const FrameCache::Counts with = ahead.frame_cache->counts(), without = alone.frame_cache->counts();
+  EXPECT_EQ(with.stored, 3 * images);  // depth, colour and mask of each frame
+  EXPECT_EQ(with.stored, without.stored);
+  EXPECT_EQ(with.hits, without.hits);
+  EXPECT_EQ(with.hits, 3 * images);  // the second pass
+  EXPECT_EQ(with.stored_bytes, without.stored_bytes);
+  // Nothing is read ahead without a cache; a frame the episode lacks is a bug.
+  FrameReadAhead none(plain, order);
+  none.Wait();
+  EXPECT_THROW(FrameReadAhead(ahead, {{0, plain.num_frames()}}), InternalError);
 }
 
 }  // namespace

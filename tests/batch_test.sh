@@ -285,6 +285,8 @@ b = json.load(open(sys.argv[1]))
 cores = int(sys.argv[2])
 print({k: round(v, 2) if isinstance(v, float) else v for k, v in b.items()})
 assert b["entries"] == 2 and b["decode_s"] > 0 and b["one_worker_s"] > b["decode_s"], b
+# The floor: measured before, between and after the two runs, the median.
+assert len(b["decode_runs_s"]) == 3 and b["decode_s"] == sorted(b["decode_runs_s"])[1], b
 assert abs(b["scaling"] - b["one_worker_s"] / b["two_workers_s"]) < 1e-9, b
 # CPU time: the batch and its workers (p4d's own start and the entries), at most every core busy the whole time.
 for run in ("one_worker", "two_workers"):

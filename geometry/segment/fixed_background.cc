@@ -24,14 +24,17 @@ std::vector<double> DepthQuantile(const std::vector<std::vector<uint16_t>>& samp
   return background_m;
 }
 
+int ModelFrame(int k, int frames, int model_frames) {
+  return static_cast<int>(static_cast<int64_t>(k) * frames / model_frames);
+}
+
 std::vector<double> BackgroundDepth(const Episode& episode, int c, const SegmentOptions& options, int model_frames,
                                     Progress* progress) {
   const RigCamera& camera = episode.rig.cameras[c];
   const int frames = episode.num_frames();
   std::vector<std::vector<uint16_t>> samples(model_frames);
   for (int k = 0; k < model_frames; ++k) {
-    const int f = static_cast<int>(static_cast<int64_t>(k) * frames / model_frames);
-    samples[k] = LoadFrameDepth(episode, c, f).data;
+    samples[k] = LoadFrameDepth(episode, c, ModelFrame(k, frames, model_frames)).data;
     ProgressAdvance(progress);
   }
   return DepthQuantile(samples, options.background_quantile, camera.depth_scale_m);

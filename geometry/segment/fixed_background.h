@@ -19,6 +19,9 @@ namespace p4d::segment {
 std::vector<double> DepthQuantile(const std::vector<std::vector<uint16_t>>& samples, double quantile,
                                   double depth_scale_m);
 
+// The frame index of model frame k of `model_frames` spread evenly over `frames`.
+int ModelFrame(int k, int frames, int model_frames);
+
 // Camera c's background depth per pixel (v * width + u), metres, 0 where it never had depth: DepthQuantile of
 // options.background_quantile over `model_frames` frames spread evenly over the episode (one progress step each).
 std::vector<double> BackgroundDepth(const Episode& episode, int c, const SegmentOptions& options, int model_frames,

@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "geometry/camera.h"
+#include "geometry/read_ahead.h"
 #include "geometry/image.h"
 #include "geometry/segment/fixed_background.h"
 #include "geometry/segment/free_space.h"
@@ -192,6 +193,17 @@ SegmentSummary RunSegment(const Episode& episode, const SegmentOptions& options,
   std::vector<RayTable> rays;
   for (const RigCamera& camera : episode.rig.cameras) rays.push_back(RayTable::Compute(camera.intrinsics));
   const SegmentInputs inputs{episode, options, rays};
+  // The depth images in the order the passes read them (the fixed cameras' model frames, then every frame),
+  // decoded ahead on a thread of their own (geometry/read_ahead.h).
+  std::vector<FrameRead> order;
+  for (int c = 0; c < num_cameras; ++c) {
+    if (episode.rig.cameras[c].is_moving()) continue;
+    for (int k = 0; k < model_frames; ++k) order.push_back({c, ModelFrame(k, frames, model_frames)});
+  }
+  for (int f = 0; f < frames; ++f) {
+    for (int c = 0; c < num_cameras; ++c) order.push_back({c, f});
+  }
+  const FrameReadAhead read_ahead(episode, std::move(order));
   BuildStaticScene(episode, options, rays, model_frames, &scene, &summary, progress);
 
   // ---- per frame: foreground, known bodies, instances ----

@@ -7,6 +7,7 @@
 #include <opencv2/video/tracking.hpp>
 
 #include "core/random.h"
+#include "geometry/read_ahead.h"
 #include "tracks/tracker/follow.h"
 #include "tracks/tracker/neighbour_graph.h"
 
@@ -222,6 +223,15 @@ void FrameTracker::StartKeyframes() {
 }
 
 TrackerResult FrameTracker::Run(int num_points, const Tracks* queries, Progress* progress) {
+  // Every camera's frames in the order the passes below read them (the query frame, forward, then backward),
+  // decoded ahead on a thread of their own (geometry/read_ahead.h).
+  std::vector<FrameRead> order;
+  auto read = [&](int t) {
+    for (int c = 0; c < num_cameras_; ++c) order.push_back({c, t, /*depth=*/true, /*color=*/true, /*mask=*/true});
+  };
+  for (int t = query_frame_; t < num_frames_; ++t) read(t);
+  for (int t = query_frame_ - 1; t >= 0; --t) read(t);
+  const FrameReadAhead read_ahead(episode_, std::move(order));
   SetUpQueries(num_points, queries);
   StartTracks();
   if (given_queries_ && have_masks_) AssignSegments(Cameras(views_), margin_, options_.edge_jump_rel, &queries_);
