@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
+#include <fmt/format.h>
 
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
@@ -53,6 +54,7 @@ struct BenchArgs {
   std::string scene;
   int threads = 1;
   int entries = 4;              // batch: episodes of the throughput dataset (copies of --scene)
+  int rounds = 3;               // batch: rounds of floor, 1 worker, 2 workers (medians reported)
   int short_frames = 200;       // batch: frames of the short episode of the memory check
   int long_frames = 2000;       // batch: frames of the long one
   int frames = 30;              // import: frames of the bag
@@ -438,13 +440,28 @@ double PeakMemoryMb(const std::string& out) {
   return index["entries"][0].value("peak_memory_mb", 0.0);
 }
 
-// p4d bench batch: the dataset throughput end to end (segment, track, write; no overlay videos) of --entries copies
-// of an episode (default the 640x480 board sample, 3 cameras x 61 frames) with 1 and with 2 worker processes,
-// against a decode-only floor (every frame read once, one thread); the peak memory of one worker on a 200- and a
-// 2000-frame episode (the synthetic sample's frames over and over); wall-time projections for LIBERO- and DROID-size
-// datasets on 32 and 100 cores from the per-core rate and the 2-worker scaling.
+// The median of `values` (the upper of the middle two for an even count); 0 for none.
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+// One round of p4d bench batch: the floor, then the dataset with 1 and with 2 workers (wall and CPU seconds).
+struct BatchRound {
+  double decode_s = 0, one_s = 0, one_cpu_s = 0, two_s = 0, two_cpu_s = 0;
+};
+
+// p4d bench batch: the dataset throughput end to end (segment, track, write tracks, PLY, overlay videos) of --entries
+// copies of an episode (default the 640x480 board sample, 3 cameras x 61 frames) with 1 and with 2 worker processes,
+// against a decode-only floor (every frame read once, one thread), in --rounds rounds of floor, 1 worker, 2 workers
+// (this machine's speed drifts within minutes: each round's ratios are taken within the round, the medians
+// reported); the peak memory of one worker on a 200- and a 2000-frame episode (the synthetic sample's frames over
+// and over); wall-time projections for LIBERO- and DROID-size datasets on 32 and 100 cores from the per-core rate
+// and the 2-worker scaling.
 void RunBenchBatch(const BenchArgs& args) {
   namespace fs = std::filesystem;
+  if (args.rounds < 1) throw InputError("bench", "--rounds", "at least 1", std::to_string(args.rounds));
   const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;
   const Episode episode = OpenEpisode(path);
   const fs::path root = fs::temp_directory_path() / fmt::format("p4d_bench_batch_{}", static_cast<long long>(getpid()));
@@ -452,8 +469,6 @@ void RunBenchBatch(const BenchArgs& args) {
   const std::string data = LinkedDataset(root, path, args.entries);
   const std::string options = (root / "annotate.ini").string();
   WriteFileAtomically(options, "[annotate]\nmasks = segment\noverlay-num-stills = 0\n");
-  // The floor, measured before, between and after the two batch runs (the median): this machine's speed drifts
-  // within minutes, and one measurement of it moved the ratio by a tenth or more.
   auto decode_floor = [&] {
     const auto t0 = std::chrono::steady_clock::now();
     int64_t bytes = 0;
@@ -465,17 +480,28 @@ void RunBenchBatch(const BenchArgs& args) {
     benchmark::DoNotOptimize(bytes);
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  std::vector<double> floors_s = {decode_floor()};
-  double one_cpu_s = 0, two_cpu_s = 0;
-  const double one_s = TimedBatch(data, (root / "out1").string(), 1, options, &one_cpu_s);
-  floors_s.push_back(decode_floor());
-  const double two_s = TimedBatch(data, (root / "out2").string(), 2, options, &two_cpu_s);
-  floors_s.push_back(decode_floor());
-  std::vector<double> sorted_floors = floors_s;
-  std::sort(sorted_floors.begin(), sorted_floors.end());
-  const double decode_s = sorted_floors[sorted_floors.size() / 2];
+  std::vector<BatchRound> rounds(args.rounds);
+  std::vector<double> ratio, cpu_ratio, scaling_of;
+  for (BatchRound& r : rounds) {
+    r.decode_s = decode_floor();
+    r.one_s = TimedBatch(data, (root / "out1").string(), 1, options, &r.one_cpu_s);
+    r.two_s = TimedBatch(data, (root / "out2").string(), 2, options, &r.two_cpu_s);
+    fs::remove_all(root / "out1");
+    fs::remove_all(root / "out2");
+    ratio.push_back(r.one_s / r.decode_s);
+    cpu_ratio.push_back(r.one_cpu_s / r.decode_s);
+    scaling_of.push_back(r.one_s / r.two_s);
+  }
+  auto median_of = [&](double BatchRound::*field) {
+    std::vector<double> values;
+    for (const BatchRound& r : rounds) values.push_back(r.*field);
+    return Median(values);
+  };
+  const double decode_s = median_of(&BatchRound::decode_s), one_s = median_of(&BatchRound::one_s);
+  const double one_cpu_s = median_of(&BatchRound::one_cpu_s), two_s = median_of(&BatchRound::two_s);
+  const double two_cpu_s = median_of(&BatchRound::two_cpu_s);
   const double camera_frames = static_cast<double>(args.entries) * episode.num_cameras() * episode.num_frames();
-  const double per_core = camera_frames / one_s, scaling = one_s / two_s;
+  const double per_core = camera_frames / one_s, scaling = Median(scaling_of);
   // Memory: one worker on a short and a long episode of the same frames.
   const Episode synthetic = OpenEpisode("samples/synthetic_tabletop");
   std::vector<double> peak_mb;
@@ -491,18 +517,21 @@ void RunBenchBatch(const BenchArgs& args) {
   constexpr double libero = 270e3 * 2;  // camera-frames of LIBERO: 4 suites x 10 tasks x 50 demos, ~270k frames x 2
   constexpr double droid = 57e6;         // camera-frames of DROID, as the issue sizes it
   auto hours = [&](double frames, int cores) { return frames / (per_core * cores * efficiency) / 3600; };
+  auto list = [](const std::vector<double>& values) { return fmt::format("{:.2f}", fmt::join(values, ", ")); };
   const RigCamera& camera = episode.rig.cameras[0];
-  fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write:\n", args.entries,
-             path, episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height);
-  fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s (median of {:.1f}, "
-             "{:.1f}, {:.1f}) | ratio {:.2f} |\n",
-             one_s, per_core, decode_s, floors_s[0], floors_s[1], floors_s[2], one_s / decode_s);
-  // CPU time too: one worker also uses part of the second core (its video encoder's thread, OpenCV's pool), which
-  // the wall-time ratio and the scaling do not show.
-  fmt::print("| 1 worker CPU | {:.1f} s | {:.2f} cores busy | ratio of CPU to the floor {:.2f} |\n", one_cpu_s,
-             one_cpu_s / one_s, one_cpu_s / decode_s);
-  fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8) | CPU {:.1f} s, {:.2f} cores busy |\n", two_s,
-             scaling, two_cpu_s, two_cpu_s / two_s);
+  fmt::print("p4d batch over {} copies of {} ({} cameras x {} frames, {}x{}), segment + track + write, {} rounds of "
+             "floor, 1 worker, 2 workers (medians):\n",
+             args.entries, path, episode.num_cameras(), episode.num_frames(), camera.intrinsics.width,
+             camera.intrinsics.height, args.rounds);
+  fmt::print("| 1 worker | {:.1f} s | {:.2f} camera-frames/s per core | decode-only floor {:.1f} s | ratio {:.2f} "
+             "(rounds {}) |\n",
+             one_s, per_core, decode_s, Median(ratio), list(ratio));
+  // CPU time too: one worker also uses part of the second core (its read-ahead and video encoders' threads,
+  // OpenCV's pool), which the wall-time ratio does not show: with a worker per core, the CPU ratio is the one.
+  fmt::print("| 1 worker CPU | {:.1f} s | {:.2f} cores busy | ratio of CPU to the floor {:.2f} (rounds {}) |\n",
+             one_cpu_s, one_cpu_s / one_s, Median(cpu_ratio), list(cpu_ratio));
+  fmt::print("| 2 workers | {:.1f} s | scaling {:.2f}x (goal >= 1.8; rounds {}) | CPU {:.1f} s, {:.2f} cores busy |\n",
+             two_s, scaling, list(scaling_of), two_cpu_s, two_cpu_s / two_s);
   // The growth too: the ratio also moves with what every worker holds whatever the length (the program's pages).
   fmt::print("| peak memory per worker | {} frames {:.0f} MB | {} frames {:.0f} MB | ratio {:.2f} (goal <= 1.2) | "
              "growth {:.0f} MB |\n",
@@ -512,9 +541,16 @@ void RunBenchBatch(const BenchArgs& args) {
              "({:.0f}M) {:.0f} h on 32, {:.0f} h on 100 |\n",
              libero / 1e3, hours(libero, 32), hours(libero, 100), droid / 1e6, hours(droid, 32), hours(droid, 100));
   if (!args.json.empty()) {
-    WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"one_worker_s", one_s},
-                  {"two_workers_s", two_s}, {"decode_s", decode_s}, {"decode_runs_s", floors_s},
-                  {"one_worker_cpu_s", one_cpu_s}, {"two_workers_cpu_s", two_cpu_s}, {"camera_frames_per_s_per_core", per_core},
+    nlohmann::json round_json = nlohmann::json::array();
+    for (const BatchRound& r : rounds) {
+      round_json.push_back({{"decode_s", r.decode_s}, {"one_worker_s", r.one_s}, {"one_worker_cpu_s", r.one_cpu_s},
+                            {"two_workers_s", r.two_s}, {"two_workers_cpu_s", r.two_cpu_s}});
+    }
+    WriteSummary({{"benchmark", "batch"}, {"episode", path}, {"entries", args.entries}, {"rounds", round_json},
+                  {"one_worker_s", one_s}, {"two_workers_s", two_s}, {"decode_s", decode_s},
+                  {"ratio", Median(ratio)}, {"cpu_ratio", Median(cpu_ratio)},
+                  {"one_worker_cpu_s", one_cpu_s}, {"two_workers_cpu_s", two_cpu_s},
+                  {"camera_frames_per_s_per_core", per_core},
                   {"scaling", scaling}, {"peak_memory_mb", peak_mb}, {"memory_ratio", peak_mb[1] / peak_mb[0]},
                   {"memory_growth_mb", peak_mb[1] - peak_mb[0]},
                   {"libero_hours_32_cores", hours(libero, 32)}, {"libero_hours_100_cores", hours(libero, 100)},
@@ -715,6 +751,8 @@ void AddBenchCommand(CLI::App* app) {
       ->required()
       ->check(CLI::IsMember({"lift", "calib", "track", "segment", "train", "batch", "import", "startup"}));
   sub->add_option("--entries", args->entries, "batch: episodes of the throughput dataset, >= 1")->capture_default_str();
+  sub->add_option("--rounds", args->rounds, "batch: rounds of floor, 1 worker, 2 workers (medians reported), >= 1")
+      ->capture_default_str();
   sub->add_option("--short-frames", args->short_frames, "batch: frames of the memory check's short episode")
       ->capture_default_str();
   sub->add_option("--long-frames", args->long_frames, "batch: frames of its long episode")->capture_default_str();

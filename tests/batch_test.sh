@@ -285,12 +285,19 @@ b = json.load(open(sys.argv[1]))
 cores = int(sys.argv[2])
 print({k: round(v, 2) if isinstance(v, float) else v for k, v in b.items()})
 assert b["entries"] == 2 and b["decode_s"] > 0 and b["one_worker_s"] > b["decode_s"], b
-# The floor: measured before, between and after the two runs, the median.
-assert len(b["decode_runs_s"]) == 3 and b["decode_s"] == sorted(b["decode_runs_s"])[1], b
-assert abs(b["scaling"] - b["one_worker_s"] / b["two_workers_s"]) < 1e-9, b
+# Three rounds of floor, 1 worker, 2 workers; each figure the median over the rounds, each ratio within its round.
+rounds = b["rounds"]
+assert len(rounds) == 3, b
+median = lambda values: sorted(values)[len(values) // 2]
+for key in ("decode_s", "one_worker_s", "two_workers_s", "one_worker_cpu_s", "two_workers_cpu_s"):
+    assert b[key] == median([r[key] for r in rounds]), key
+assert b["ratio"] == median([r["one_worker_s"] / r["decode_s"] for r in rounds]), b
+assert b["cpu_ratio"] == median([r["one_worker_cpu_s"] / r["decode_s"] for r in rounds]), b
+assert b["scaling"] == median([r["one_worker_s"] / r["two_workers_s"] for r in rounds]), b
 # CPU time: the batch and its workers (p4d's own start and the entries), at most every core busy the whole time.
-for run in ("one_worker", "two_workers"):
-    assert 0.3 * b[run + "_s"] < b[run + "_cpu_s"] < (cores + 0.5) * b[run + "_s"], (run, b)
+for r in rounds:
+    for run in ("one_worker", "two_workers"):
+        assert 0.3 * r[run + "_s"] < r[run + "_cpu_s"] < (cores + 0.5) * r[run + "_s"], (run, r)
 short, long = b["peak_memory_mb"]
 assert 20 < short and 20 < long, b
 assert abs(b["memory_growth_mb"] - (long - short)) < 1e-9 and abs(b["memory_ratio"] - long / short) < 1e-9, b
