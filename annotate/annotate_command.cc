@@ -169,7 +169,8 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   ProgressBar progress;
   nlohmann::json summary = {{"command", CommandLine()}, {"episode", args.episode}, {"options", options}};
   // The colour images tracking reads, decoded while segmentation works on depth (which its own read-ahead
-  // decodes) where a core is free: geometry/read_ahead.h.
+  // decodes) where a core is free: geometry/read_ahead.h. (PrepareMasks points the episode's mask paths at the
+  // computed masks meanwhile; this read-ahead reads the colour paths only.)
   std::vector<FrameRead> colour;
   for (int t = 0; t < episode.num_frames(); ++t) {
     for (int c = 0; c < episode.num_cameras(); ++c) colour.push_back({c, t, /*depth=*/false, /*color=*/true});

@@ -32,6 +32,18 @@ ColorImage NoiseColor(int width, int height, uint32_t seed) {
   return image;
 }
 
+// A small synthetic episode of `frames` frames (64 x 48, colour, depth and masks) written under a temporary folder.
+Episode SmallEpisode(int frames) {
+  const fs::path dir = TempDir() / "episode";
+  SyntheticSceneOptions options;
+  options.width = 64;
+  options.height = 48;
+  options.num_frames = frames;
+  options.num_track_points = 0;
+  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
+  return OpenEpisode(dir.string());
+}
+
 TEST(FrameCache, ReturnsWhatWasStoredRawAndCompressed) {
   FrameCache cache(kBudget);
   // Noise does not compress: camera 0's colour is stored raw. A smooth depth ramp does: camera 0's depth in LZ4.
@@ -96,14 +108,7 @@ TEST(FrameCache, FileKeyIsTheFilesIdentityAndChangesWhenItIsRewritten) {
 }
 
 TEST(FrameCache, EpisodeLoadsDecodeOnceAndReturnTheSamePixels) {
-  const fs::path dir = TempDir() / "episode";
-  SyntheticSceneOptions options;
-  options.width = 64;
-  options.height = 48;
-  options.num_frames = 3;
-  options.num_track_points = 0;
-  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
-  const Episode plain = OpenEpisode(dir.string());
+  const Episode plain = SmallEpisode(3);
   Episode cached = plain;
   cached.frame_cache = std::make_shared<FrameCache>(kBudget);
   for (int pass = 0; pass < 2; ++pass) {
@@ -185,14 +190,7 @@ TEST(FrameCache, AThreadAskingForAnImageBeingDecodedWaitsForIt) {
 }
 
 TEST(FrameReadAhead, DecodesTheListedImagesOnceWithTheCountsOfThePassAlone) {
-  const fs::path dir = TempDir() / "episode";
-  SyntheticSceneOptions options;
-  options.width = 64;
-  options.height = 48;
-  options.num_frames = 4;
-  options.num_track_points = 0;
-  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
-  const Episode plain = OpenEpisode(dir.string());
+  const Episode plain = SmallEpisode(4);
   Episode ahead = plain, alone = plain;
   ahead.frame_cache = std::make_shared<FrameCache>(kBudget);
   alone.frame_cache = std::make_shared<FrameCache>(kBudget);
