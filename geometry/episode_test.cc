@@ -8,23 +8,14 @@
 #include "core/error.h"
 #include "core/test_util.h"
 #include "geometry/synthetic/synthetic_scene.h"
+#include "geometry/test_episode.h"
 
 namespace p4d {
 namespace {
 namespace fs = std::filesystem;
+using testing::MakeSyntheticEpisode;
 using testing::TempDir;
 using testing::WriteText;
-
-fs::path MakeSyntheticEpisode(int frames = 3) {
-  const fs::path dir = TempDir() / "episode";
-  SyntheticSceneOptions options;
-  options.width = 64;
-  options.height = 48;
-  options.num_frames = frames;
-  options.num_track_points = 0;
-  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
-  return dir;
-}
 
 TEST(OpenEpisode, ListsCamerasFramesMasksAndTimestamps) {
   const fs::path dir = MakeSyntheticEpisode();

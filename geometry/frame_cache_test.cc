@@ -13,7 +13,7 @@
 #include "core/test_util.h"
 #include "geometry/episode.h"
 #include "geometry/read_ahead.h"
-#include "geometry/synthetic/synthetic_scene.h"
+#include "geometry/test_episode.h"
 
 namespace p4d {
 namespace {
@@ -30,18 +30,6 @@ ColorImage NoiseColor(int width, int height, uint32_t seed) {
   image.rgb.resize(static_cast<size_t>(3) * width * height);
   for (uint8_t& v : image.rgb) v = static_cast<uint8_t>(random());
   return image;
-}
-
-// A small synthetic episode of `frames` frames (64 x 48, colour, depth and masks) written under a temporary folder.
-Episode SmallEpisode(int frames) {
-  const fs::path dir = TempDir() / "episode";
-  SyntheticSceneOptions options;
-  options.width = 64;
-  options.height = 48;
-  options.num_frames = frames;
-  options.num_track_points = 0;
-  WriteSyntheticEpisode(SyntheticScene(options), dir.string(), nullptr);
-  return OpenEpisode(dir.string());
 }
 
 TEST(FrameCache, ReturnsWhatWasStoredRawAndCompressed) {
@@ -108,7 +96,7 @@ TEST(FrameCache, FileKeyIsTheFilesIdentityAndChangesWhenItIsRewritten) {
 }
 
 TEST(FrameCache, EpisodeLoadsDecodeOnceAndReturnTheSamePixels) {
-  const Episode plain = SmallEpisode(3);
+  const Episode plain = OpenEpisode(testing::MakeSyntheticEpisode(3).string());
   Episode cached = plain;
   cached.frame_cache = std::make_shared<FrameCache>(kBudget);
   for (int pass = 0; pass < 2; ++pass) {
@@ -190,7 +178,7 @@ TEST(FrameCache, AThreadAskingForAnImageBeingDecodedWaitsForIt) {
 }
 
 TEST(FrameReadAhead, DecodesTheListedImagesOnceWithTheCountsOfThePassAlone) {
-  const Episode plain = SmallEpisode(4);
+  const Episode plain = OpenEpisode(testing::MakeSyntheticEpisode(4).string());
   Episode ahead = plain, alone = plain;
   ahead.frame_cache = std::make_shared<FrameCache>(kBudget);
   alone.frame_cache = std::make_shared<FrameCache>(kBudget);
