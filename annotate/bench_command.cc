@@ -300,6 +300,26 @@ void RunBenchCalib(const BenchArgs& args) {
                  args.json);
   }
 }
+// The median of `values` (the upper of the middle two for an even count); 0 for none.
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[values.size() / 2];
+}
+
+// The decode-only floor: seconds to read every frame of `episode` (colour, depth, masks) `copies` times, one thread.
+double DecodeSeconds(const Episode& episode, int copies) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int64_t bytes = 0;
+  for (int e = 0; e < copies; ++e) {
+    for (int c = 0; c < episode.num_cameras(); ++c) {
+      for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
+    }
+  }
+  benchmark::DoNotOptimize(bytes);
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
 // p4d bench track: the tracker on an episode (default the 640x480 board sample, 3 cameras x 61 PNG frames) with
 // 1024 sampled points against a decode-only pass over the same frames (colour, depth, masks) in the same run, one
 // thread (OpenCV's too). Median of the repetitions.
@@ -311,22 +331,13 @@ void RunBenchTrack(const BenchArgs& args) {
   using Clock = std::chrono::steady_clock;
   std::vector<double> decode_s, track_s;
   for (int r = 0; r < args.repetitions; ++r) {
-    auto t0 = Clock::now();
-    int64_t bytes = 0;
-    for (int c = 0; c < episode.num_cameras(); ++c) {
-      for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
-    }
-    benchmark::DoNotOptimize(bytes);
+    decode_s.push_back(DecodeSeconds(episode, 1));
     auto t1 = Clock::now();
     const TrackerResult result = RunTrack({episode}, options, nullptr);
     benchmark::DoNotOptimize(result.tracks.points.data());
-    auto t2 = Clock::now();
-    decode_s.push_back(std::chrono::duration<double>(t1 - t0).count());
-    track_s.push_back(std::chrono::duration<double>(t2 - t1).count());
+    track_s.push_back(std::chrono::duration<double>(Clock::now() - t1).count());
   }
-  std::sort(decode_s.begin(), decode_s.end());
-  std::sort(track_s.begin(), track_s.end());
-  const double decode = decode_s[decode_s.size() / 2], track = track_s[track_s.size() / 2];
+  const double decode = Median(decode_s), track = Median(track_s);
   const int views = episode.num_cameras() * episode.num_frames();
   const RigCamera& camera = episode.rig.cameras[0];
   fmt::print("tracking {} ({} cameras x {} frames, {}x{}), {} points, 1 thread, median of {}:\n", path,
@@ -365,9 +376,7 @@ void RunBenchSegment(const BenchArgs& args) {
     track_s.push_back(std::chrono::duration<double>(t2 - t1).count());
   }
   std::filesystem::remove_all(out);
-  std::sort(segment_s.begin(), segment_s.end());
-  std::sort(track_s.begin(), track_s.end());
-  const double segment = segment_s[segment_s.size() / 2], track = track_s[track_s.size() / 2];
+  const double segment = Median(segment_s), track = Median(track_s);
   const int views = episode.num_cameras() * episode.num_frames();
   const RigCamera& camera = episode.rig.cameras[0];
   fmt::print("segmenting {} ({} cameras x {} frames, {}x{}), 1 thread, median of {}:\n", path, episode.num_cameras(),
@@ -440,13 +449,6 @@ double PeakMemoryMb(const std::string& out) {
   return index["entries"][0].value("peak_memory_mb", 0.0);
 }
 
-// The median of `values` (the upper of the middle two for an even count); 0 for none.
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  std::sort(values.begin(), values.end());
-  return values[values.size() / 2];
-}
-
 // One round of p4d bench batch: the floor, then the dataset with 1 and with 2 workers (wall and CPU seconds).
 struct BatchRound {
   double decode_s = 0, one_s = 0, one_cpu_s = 0, two_s = 0, two_cpu_s = 0;
@@ -469,21 +471,10 @@ void RunBenchBatch(const BenchArgs& args) {
   const std::string data = LinkedDataset(root, path, args.entries);
   const std::string options = (root / "annotate.ini").string();
   WriteFileAtomically(options, "[annotate]\nmasks = segment\noverlay-num-stills = 0\n");
-  auto decode_floor = [&] {
-    const auto t0 = std::chrono::steady_clock::now();
-    int64_t bytes = 0;
-    for (int e = 0; e < args.entries; ++e) {
-      for (int c = 0; c < episode.num_cameras(); ++c) {
-        for (int t = 0; t < episode.num_frames(); ++t) bytes += LoadFrame(episode, c, t).depth.data.size();
-      }
-    }
-    benchmark::DoNotOptimize(bytes);
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  };
   std::vector<BatchRound> rounds(args.rounds);
   std::vector<double> ratio, cpu_ratio, scaling_of;
   for (BatchRound& r : rounds) {
-    r.decode_s = decode_floor();
+    r.decode_s = DecodeSeconds(episode, args.entries);
     r.one_s = TimedBatch(data, (root / "out1").string(), 1, options, &r.one_cpu_s);
     r.two_s = TimedBatch(data, (root / "out2").string(), 2, options, &r.two_cpu_s);
     fs::remove_all(root / "out1");
@@ -660,12 +651,8 @@ void RunBenchImport(const BenchArgs& args) {
     mcap_s.push_back(import(fast, mcap_out, mcap));
   }
   fs::remove_all(root);
-  const auto median = [](std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v[v.size() / 2];
-  };
-  const double floor = median(floor_s), after = median(fast_s), before = median(smallest_s);
-  const double ros2 = median(mcap_s);
+  const double floor = Median(floor_s), after = Median(fast_s), before = Median(smallest_s);
+  const double ros2 = Median(mcap_s);
   const auto ms = [&](double seconds) { return 1000 * seconds / frames; };
   const auto mb = [](int64_t bytes) { return bytes / 1e6; };
   const RigCamera& camera = episode.rig.cameras[0];
