@@ -35,8 +35,6 @@ nlohmann::json OverlaySummaryJson(const OverlaySummary& s) {
           {"codec", s.codec}, {"codec_fallback", s.fallback}};
 }
 
-constexpr int64_t kMaxFrameCacheMb = 1000000;
-
 nlohmann::json FrameCacheJson(const FrameCache::Counts& c) {
   constexpr double kMb = 1 << 20;
   return {{"images_stored", c.stored}, {"hits", c.hits}, {"images_not_stored", c.not_stored},
@@ -62,9 +60,7 @@ struct AnnotateArgs {
   std::string robot_model;
   EpisodeOptions episode_options;
   bool view = true;  // write OUT/view.html
-  // The most MB of decoded frames kept for the later stages (geometry/frame_cache.h: an unlinked temporary file in
-  // $TMPDIR), [0, 1000000]; 0 = none, every stage decodes its frames again. Outputs are the same either way.
-  int64_t frame_cache_mb = 2048;
+  int64_t frame_cache_mb = kDefaultFrameCacheMb;  // see kDefaultFrameCacheMb (annotate/stage_flags.h)
   SegmentOptions segment;
   TrackerOptions track;
   OverlayOptions overlay;
@@ -119,10 +115,8 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       args.masks != "none") {
     throw InputError("annotate", "--masks", "auto, episode, segment or none", args.masks);
   }
-  CheckOption(args.frame_cache_mb >= 0 && args.frame_cache_mb <= kMaxFrameCacheMb, "annotate", "frame_cache_mb",
-              args.frame_cache_mb, "must be in [0, 1000000]");
   Episode episode = OpenEpisode(args.episode, args.episode_options);
-  if (args.frame_cache_mb > 0) episode.frame_cache = std::make_shared<FrameCache>(args.frame_cache_mb << 20);
+  UseFrameCache("annotate", args.frame_cache_mb, &episode);
   std::vector<std::string> inputs = EpisodeInputs(episode);
   AppendGiven(&inputs, {args.queries, args.query_pixels, args.robot_model});
   CheckOutputFolder("-o", args.output, inputs);
@@ -259,10 +253,7 @@ void AddAnnotateCommand(CLI::App* app) {
   AddOptionFlags(sub, &args->overlay, "overlay-");
   sub->add_flag("--view,!--no-view", args->view, "Write OUT/view.html, the offline 4D viewer (p4d view)")
       ->capture_default_str();
-  sub->add_option("--frame-cache-mb", args->frame_cache_mb,
-                  "Decoded frames kept for the later stages, at most this many MB in an unlinked temporary file in "
-                  "$TMPDIR (each frame decoded once), [0, 1000000]; 0 = none (same outputs)")
-      ->capture_default_str();
+  AddFrameCacheFlag(sub, &args->frame_cache_mb);
   sub->callback([args] { RunAnnotateCommand(*args); });
 
   auto viz = std::make_shared<VizArgs>();

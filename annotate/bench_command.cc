@@ -7,6 +7,7 @@
 
 #include <cstdio>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 
 #include <benchmark/benchmark.h>
@@ -17,6 +18,7 @@
 #include "annotate/cli_common.h"
 #include "annotate/commands.h"
 #include "annotate/option_flags.h"
+#include "annotate/stage_flags.h"
 #include "core/error.h"
 #include "geometry/frame_name.h"
 #include "geometry/lift/lift.h"
@@ -31,6 +33,7 @@
 #include "geometry/segment/segment.h"
 #include "tracks/tracker/tracker.h"
 #include "geometry/episode.h"
+#include "geometry/frame_cache.h"
 #include "geometry/rosbag/rosbag_import.h"
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -355,38 +358,60 @@ void RunBenchTrack(const BenchArgs& args) {
 // p4d bench segment: p4d segment on an episode (default the 640x480 board sample, fixed cameras; a TUM folder for a
 // moving camera) against the tracker on the same episode, both one thread, median of the repetitions: the issue's
 // goal is segmentation at most the tracking cost per camera-frame (fixed cameras) and 50 ms per frame (moving).
+// CPU seconds (user + system) of this process's threads so far.
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
+}
+
+// Segmentation as `p4d segment` and `p4d annotate` run it (a frame cache of their default size, new each
+// repetition: each depth image decoded once, ahead of the passes on a thread of its own), against tracking as
+// `p4d track` runs it; each in CPU time (every thread of the process) and wall time.
 void RunBenchSegment(const BenchArgs& args) {
   cv::setNumThreads(1);
   const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;
   const Episode episode = OpenEpisode(path);
   using Clock = std::chrono::steady_clock;
-  std::vector<double> segment_s, track_s;
+  std::vector<double> segment_s, track_s, segment_cpu_s, track_cpu_s;
   const std::filesystem::path out = std::filesystem::temp_directory_path() /
                                     ("p4d_bench_segment_" + std::to_string(static_cast<long long>(getpid())));
   for (int r = 0; r < args.repetitions; ++r) {
     std::filesystem::remove_all(out);
+    Episode cached = episode;
+    cached.frame_cache = std::make_shared<FrameCache>(kDefaultFrameCacheMb << 20);
+    const double cpu0 = ProcessCpuSeconds();
     auto t0 = Clock::now();
-    const SegmentSummary summary = RunSegment(episode, SegmentOptions{}, nullptr, out.string(), nullptr);
+    const SegmentSummary summary = RunSegment(cached, SegmentOptions{}, nullptr, out.string(), nullptr);
     benchmark::DoNotOptimize(summary.frames);
     auto t1 = Clock::now();
+    const double cpu1 = ProcessCpuSeconds();
     const TrackerResult result = RunTrack({episode}, TrackerOptions{}, nullptr);
     benchmark::DoNotOptimize(result.tracks.points.data());
     auto t2 = Clock::now();
     segment_s.push_back(std::chrono::duration<double>(t1 - t0).count());
     track_s.push_back(std::chrono::duration<double>(t2 - t1).count());
+    segment_cpu_s.push_back(cpu1 - cpu0);
+    track_cpu_s.push_back(ProcessCpuSeconds() - cpu1);
   }
   std::filesystem::remove_all(out);
   const double segment = Median(segment_s), track = Median(track_s);
+  const double segment_cpu = Median(segment_cpu_s), track_cpu = Median(track_cpu_s);
   const int views = episode.num_cameras() * episode.num_frames();
   const RigCamera& camera = episode.rig.cameras[0];
-  fmt::print("segmenting {} ({} cameras x {} frames, {}x{}), 1 thread, median of {}:\n", path, episode.num_cameras(),
-             episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height, args.repetitions);
-  fmt::print("| segment | {:.1f} ms per camera-frame | track (1024 points) {:.1f} ms per camera-frame | ratio {:.2f} |\n",
-             1000 * segment / views, 1000 * track / views, segment / track);
+  fmt::print("segmenting {} ({} cameras x {} frames, {}x{}), OpenCV on 1 thread, median of {}:\n", path,
+             episode.num_cameras(), episode.num_frames(), camera.intrinsics.width, camera.intrinsics.height,
+             args.repetitions);
+  fmt::print("| segment | {:.1f} ms CPU per camera-frame ({:.1f} wall) | track (1024 points) {:.1f} ms CPU ({:.1f} "
+             "wall) | ratio {:.2f} (wall {:.2f}) |\n",
+             1000 * segment_cpu / views, 1000 * segment / views, 1000 * track_cpu / views, 1000 * track / views,
+             segment_cpu / track_cpu, segment / track);
   if (!args.json.empty()) {
     WriteSummary({{"benchmark", "segment"}, {"episode", path}, {"segment_s", segment}, {"track_s", track},
-                  {"segment_ms_per_camera_frame", 1000 * segment / views},
-                  {"track_ms_per_camera_frame", 1000 * track / views}, {"ratio", segment / track}},
+                  {"segment_cpu_s", segment_cpu}, {"track_cpu_s", track_cpu},
+                  {"segment_ms_per_camera_frame", 1000 * segment_cpu / views},
+                  {"track_ms_per_camera_frame", 1000 * track_cpu / views}, {"ratio", segment_cpu / track_cpu},
+                  {"wall_ratio", segment / track}},
                  args.json);
   }
 }

@@ -10,6 +10,7 @@
 #include "annotate/option_flags.h"
 #include "annotate/stage_flags.h"
 #include "geometry/episode.h"
+#include "geometry/frame_cache.h"
 #include "geometry/segment/segment.h"
 #include "tracks/sim/robot_kinematics.h"
 
@@ -39,6 +40,19 @@ std::unique_ptr<KnownBodies> MakeKnownBodies(const std::string& robot_model, con
   return MakeRobotSurface(robot_model, episode, 1 / (spacing * spacing), options.seed);
 }
 
+void AddFrameCacheFlag(CLI::App* sub, int64_t* frame_cache_mb) {
+  sub->add_option("--frame-cache-mb", *frame_cache_mb,
+                  "Decoded frames kept for the later passes, at most this many MB in an unlinked temporary file in "
+                  "$TMPDIR (each frame decoded once, ahead of the passes), [0, 1000000]; 0 = none (same outputs)")
+      ->capture_default_str();
+}
+
+void UseFrameCache(const std::string& command, int64_t frame_cache_mb, Episode* episode) {
+  CheckOption(frame_cache_mb >= 0 && frame_cache_mb <= kMaxFrameCacheMb, command.c_str(), "frame_cache_mb", frame_cache_mb,
+              "must be in [0, 1000000]");
+  if (frame_cache_mb > 0) episode->frame_cache = std::make_shared<FrameCache>(frame_cache_mb << 20);
+}
+
 namespace {
 
 struct SegmentArgs {
@@ -46,12 +60,14 @@ struct SegmentArgs {
   std::string output;
   std::string summary;
   std::string robot_model;
+  int64_t frame_cache_mb = kDefaultFrameCacheMb;  // see kDefaultFrameCacheMb (annotate/stage_flags.h)
   SegmentOptions options;
 };
 
 void RunSegmentCommand(const SegmentArgs& args) {
   args.options.Check();
-  const Episode episode = OpenEpisode(args.episode);
+  Episode episode = OpenEpisode(args.episode);
+  UseFrameCache("segment", args.frame_cache_mb, &episode);
   // -o may be the episode itself (its masks are written beside its images), never one of its files.
   std::vector<std::string> inputs = EpisodeInputs(episode);
   AppendGiven(&inputs, {args.robot_model});
@@ -99,6 +115,7 @@ void AddSegmentCommand(CLI::App* app) {
                   "Robot model (MJCF) posed by the episode's proprio.csv: pixels on its surface get its bodies")
       ->check(CLI::ExistingFile);
   AddOptionFlags(sub, &args->options);
+  AddFrameCacheFlag(sub, &args->frame_cache_mb);
   sub->callback([args] { RunSegmentCommand(*args); });
 }
 

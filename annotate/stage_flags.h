@@ -2,6 +2,7 @@
 // the same in both and maps 1:1 to the options field.
 #pragma once
 
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
@@ -31,6 +32,16 @@ void AddRobotModelFlag(CLI::App* sub, std::string* robot_model);
 // without a model.
 std::unique_ptr<PosedBodies> MakePosedBodies(const std::string& robot_model, const Episode& episode);
 nlohmann::json TrackerSummaryJson(const TrackerSummary& summary);
+
+// The most MB of decoded frames kept for a command's later reads (geometry/frame_cache.h: an unlinked temporary file
+// in $TMPDIR; frames decoded ahead of the passes on a thread of their own), [0, kMaxFrameCacheMb]; 0 = none, every
+// pass decodes its frames again. Outputs are the same either way.
+constexpr int64_t kDefaultFrameCacheMb = 2048;
+constexpr int64_t kMaxFrameCacheMb = 1000000;
+// --frame-cache-mb, shared by segment and annotate.
+void AddFrameCacheFlag(CLI::App* sub, int64_t* frame_cache_mb);
+// Checks --frame-cache-mb (an input error names `command`) and gives the episode its frame cache, none for 0.
+void UseFrameCache(const std::string& command, int64_t frame_cache_mb, Episode* episode);
 
 nlohmann::json SegmentSummaryJson(const SegmentSummary& summary);
 // The robot's surface from --robot-model (tracks/sim/robot_kinematics.h), or null without a model.

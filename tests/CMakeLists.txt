@@ -9,7 +9,7 @@ set(P4D_END_TO_END
   demos:demos demos:rollout demos:head_experiment demos:bad_input
   train:python_windows train:train train:validation train:python_head train:defaults train:bad_input+train
   annotate:gt_queries annotate:depth_masks annotate:frame_cache annotate:no_masks annotate:moving_cameras annotate:npz annotate:viz
-  segment:samples segment:held_out
+  segment:samples segment:held_out segment:bench
   batch:folder batch:kill batch:train batch:manifest batch:robomimic batch:replay batch:bench
   slurm:array slurm:cancel
   view:page view:long view:moving view:annotate

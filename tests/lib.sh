@@ -76,8 +76,10 @@ PY
 export -f same_pixels
 
 # without_masks EPISODE OUT [FILE...]: OUT becomes EPISODE without its masks — links to every camera's rgb/ and
-# depth/, and copies of the named top-level files (rig.yaml, proprio.csv, ...; each must exist).
+# depth/, and copies of the named top-level files (rig.yaml, proprio.csv, ...; each must exist). Nothing outside
+# the selected sections (as must).
 without_masks() {
+  in_section || return 0
   local from to
   from=$(cd "$1" && pwd)
   to=$2

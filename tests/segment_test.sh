@@ -21,6 +21,33 @@ for sample in tabletop_pick drawer_open; do
       --summary "$tmp/auto_${sample}_$points.json" >/dev/null 2>&1
   done
 done
+# The frame cache (default: each depth image decoded once, ahead of the passes) changes nothing: the same masks'
+# bytes, masks.yaml and numbers as decoding every image again (--frame-cache-mb 0).
+without_masks samples/tabletop_pick "$tmp/uncached_pick" rig.yaml proprio.csv timestamps.txt
+must "$p4d" segment "$tmp/uncached_pick" -o "$tmp/uncached_pick" --robot-model samples/scenes/tabletop_pick.xml \
+  --frame-cache-mb 0 >/dev/null 2>&1
+check "segment with the frame cache (default) = without it (--frame-cache-mb 0): every mask's bytes, masks.yaml" \
+  "$python" - "$tmp/auto_tabletop_pick" "$tmp/uncached_pick" <<'PY'
+import filecmp, json, os, sys
+cached, uncached = sys.argv[1:]
+masks = 0
+for camera in sorted(os.listdir(uncached)):
+    folder = os.path.join(uncached, camera, "mask")
+    if not os.path.isdir(folder):
+        continue
+    names = sorted(os.listdir(folder))
+    assert names == sorted(os.listdir(os.path.join(cached, camera, "mask"))), camera
+    match, mismatch, errors = filecmp.cmpfiles(folder, os.path.join(cached, camera, "mask"), names, shallow=False)
+    assert not mismatch and not errors, (camera, mismatch, errors)
+    masks += len(match)
+assert masks >= 100, masks
+assert filecmp.cmp(f"{cached}/masks.yaml", f"{uncached}/masks.yaml", shallow=False)
+a, b = (json.load(open(f"{d}/segment_summary.json")) for d in (cached, uncached))
+for key in ("values", "foreground_fraction", "dropped_small_clusters", "dropped_short_instances", "plane"):
+    assert a[key] == b[key], key
+PY
+expect_bad_input "segment --frame-cache-mb -1: one-line error, exit 2, nothing written" "frame_cache_mb" \
+  "$tmp/bad_cache" -- segment samples/tabletop_pick -o "$tmp/bad_cache" --frame-cache-mb -1
 check "segment --robot-model: robot bodies from the model, objects as instances (pick: cube one rigid instance)" \
   "$python" - "$tmp/auto_tabletop_pick" <<'PY'
 import sys, yaml
@@ -82,6 +109,24 @@ ours = json.load(open(f"{d}/held_vision_all.json"))["camera_mean"]
 for baseline in ("static", "flow"):
     b = json.load(open(f"{d}/held_{baseline}.json"))["camera_mean"]
     assert all(ours[k] > b[k] for k in keys), (baseline, b)
+PY
+
+# ---- p4d bench segment: segmentation against tracking per camera-frame, CPU and wall time, on a small episode ----
+section bench
+must "$p4d" bench segment --scene samples/synthetic_tabletop --repetitions 1 --json "$tmp/bench_segment.json" \
+  >"$tmp/bench_segment.out" 2>&1
+check "bench segment: CPU and wall times of segmenting and tracking, per camera-frame, and their ratios" \
+  "$python" - "$tmp/bench_segment.json" <<'PY'
+import json, sys
+b = json.load(open(sys.argv[1]))
+assert b["benchmark"] == "segment" and b["episode"] == "samples/synthetic_tabletop", b
+for key in ("segment_s", "track_s", "segment_cpu_s", "track_cpu_s"):
+    assert 0 < b[key] < 60, (key, b[key])
+assert abs(b["ratio"] - b["segment_cpu_s"] / b["track_cpu_s"]) < 1e-9, b
+assert abs(b["wall_ratio"] - b["segment_s"] / b["track_s"]) < 1e-9, b
+# Per camera-frame: the synthetic episode has 2 cameras x 12 frames.
+assert abs(b["segment_ms_per_camera_frame"] - 1000 * b["segment_cpu_s"] / 24) < 1e-6, b
+assert 0.05 < b["ratio"] < 20, b["ratio"]
 PY
 
 finish

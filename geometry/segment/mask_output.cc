@@ -152,7 +152,13 @@ void DropShortInstances(const Episode& episode, const SegmentOptions& options, M
     if (v.label == "object" && v.pixels > 0 && v.frames < options.min_instance_frames) dropped.insert(value);
   }
   if (dropped.empty()) return;
-  for (int f = 0; f < episode.num_frames(); ++f) {
+  // Only the frames a dropped value appears in change: the others' masks are not read again.
+  std::set<int> frames;
+  for (int value : dropped) {
+    const std::set<int>& seen = output->frames_seen.at(value);
+    frames.insert(seen.begin(), seen.end());
+  }
+  for (int f : frames) {
     for (int c = 0; c < episode.num_cameras(); ++c) {
       const std::string path = (output->temp_folders[c] / MaskName(episode, f)).string();
       LabelImage mask = LoadMask(episode, c, path);
