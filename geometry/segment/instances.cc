@@ -1,13 +1,14 @@
 #include "geometry/segment/instances.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <limits>
 #include <memory>
 
 #include <flann/flann.hpp>
 #include <pcl/common/transforms.h>
 #include <pcl/registration/icp.h>
-#include <pcl/search/kdtree.h>
 #include <pcl/segmentation/extract_clusters.h>
 
 #include "core/error.h"
@@ -17,102 +18,103 @@ namespace {
 
 constexpr size_t kMaxIcpPoints = 500;  // the rigidity check's ICP registers at most this many points
 constexpr int kPointsPerLeaf = 15;      // FLANN's kd-tree leaves, as pcl::KdTreeFLANN builds them
+constexpr double kCellMargin = 1e-5;    // EuclideanClusters' cells: this much wider than the tolerance (rounding)
 
-// The xyz of a cloud's points (or of `indices` of them), row by row: FLANN's dataset layout.
-std::vector<float> Xyz(const Cloud& cloud, const pcl::Indices* indices = nullptr) {
+// The xyz of a cloud's points, row by row: FLANN's dataset layout.
+std::vector<float> Xyz(const Cloud& cloud) {
   std::vector<float> values;
-  const size_t count = indices ? indices->size() : cloud.size();
-  values.reserve(count * 3);
-  for (size_t i = 0; i < count; ++i) {
-    const pcl::PointXYZ& p = cloud[indices ? (*indices)[i] : i];
-    values.insert(values.end(), {p.x, p.y, p.z});
-  }
+  values.reserve(cloud.size() * 3);
+  for (const pcl::PointXYZ& p : cloud) values.insert(values.end(), {p.x, p.y, p.z});
   return values;
 }
-
-// The search pcl::EuclideanClusterExtraction asks one radius search of per point: pcl::search::KdTree's (unsorted)
-// without its cost per query (an OpenMP region, a 16-kB result set and two vectors of vectors each, half of the
-// clustering's time) — the same FLANN kd-tree (one tree, 15 points a leaf, exact), searched through one reused
-// result set. Not thread-safe (the clustering searches from one thread).
-class LeanKdTreeSearch : public pcl::search::Search<pcl::PointXYZ> {
- public:
-  LeanKdTreeSearch() : pcl::search::Search<pcl::PointXYZ>("LeanKdTreeSearch", /*sorted=*/false) {}
-
-  void setInputCloud(const PointCloudConstPtr& cloud, const IndicesConstPtr& indices = IndicesConstPtr()) override {
-    input_ = cloud;
-    indices_ = indices;
-    data_ = Xyz(*cloud, indices.get());
-    const size_t rows = data_.size() / 3;
-    index_ = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
-        flann::Matrix<float>(data_.data(), rows, 3), flann::KDTreeSingleIndexParams(kPointsPerLeaf));
-    if (rows > 0) index_->buildIndex();
-  }
-
-  int nearestKSearch(const pcl::PointXYZ& point, int k, pcl::Indices& k_indices,
-                     std::vector<float>& k_sqr_distances) const override {
-    const size_t rows = data_.size() / 3;
-    const size_t count = std::min(static_cast<size_t>(std::max(k, 0)), rows);
-    k_indices.clear();
-    k_sqr_distances.clear();
-    if (count == 0) return 0;
-    flann::KNNResultSet<float> set(count);
-    const float query[3] = {point.x, point.y, point.z};
-    index_->findNeighbors(set, query, flann::SearchParams(/*checks=*/-1, /*eps=*/0));
-    found_.resize(count);
-    k_sqr_distances.resize(count);
-    set.copy(found_.data(), k_sqr_distances.data(), count, /*sorted=*/true);
-    return Output(count, &k_indices);
-  }
-
-  int radiusSearch(const pcl::PointXYZ& point, double radius, pcl::Indices& k_indices,
-                   std::vector<float>& k_sqr_distances, unsigned int max_nn = 0) const override {
-    P4D_CHECK(max_nn == 0, "LeanKdTreeSearch returns every neighbour in the radius");
-    k_indices.clear();
-    k_sqr_distances.clear();
-    if (data_.empty()) return 0;
-    const float squared_radius = static_cast<float>(radius * radius);  // what FLANN compares distances with
-    if (!radius_set_ || squared_radius != squared_radius_) {
-      radius_set_ = std::make_unique<flann::RadiusResultSet<float>>(squared_radius);
-      squared_radius_ = squared_radius;
-    }
-    radius_set_->clear();
-    const float query[3] = {point.x, point.y, point.z};
-    index_->findNeighbors(*radius_set_, query, flann::SearchParams(/*checks=*/-1, /*eps=*/0, /*sorted=*/false));
-    const size_t count = radius_set_->size();
-    found_.resize(count);
-    k_sqr_distances.resize(count);
-    if (count > 0) radius_set_->copy(found_.data(), k_sqr_distances.data(), count, /*sorted=*/false);
-    return Output(count, &k_indices);
-  }
-
- private:
-  // found_'s first `count` rows as indices of the input cloud (through indices_ when the tree holds a subset).
-  int Output(size_t count, pcl::Indices* k_indices) const {
-    k_indices->resize(count);
-    for (size_t i = 0; i < count; ++i) {
-      (*k_indices)[i] = indices_ ? (*indices_)[found_[i]] : static_cast<pcl::index_t>(found_[i]);
-    }
-    return static_cast<int>(count);
-  }
-
-  std::vector<float> data_;
-  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index_;
-  mutable std::unique_ptr<flann::RadiusResultSet<float>> radius_set_;  // reused while the radius stays the same
-  mutable float squared_radius_ = 0;
-  mutable std::vector<size_t> found_;
-};
 
 }  // namespace
 
 std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, double tolerance_m) {
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-  extraction.setClusterTolerance(tolerance_m);
-  extraction.setMinClusterSize(1);
-  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-  extraction.setSearchMethod(pcl::search::Search<pcl::PointXYZ>::Ptr(new LeanKdTreeSearch));
-  extraction.setInputCloud(cloud);
+  const Cloud& points = *cloud;
+  const int n = static_cast<int>(points.size());
   std::vector<pcl::PointIndices> clusters;
-  extraction.extract(clusters);
+  if (n == 0) return clusters;
+  // PCL hands the tolerance on as a float; its search squares it in double and keeps distances (float, FLANN's L2
+  // summed x, y, z) below that square, cast to float.
+  const double radius = static_cast<float>(tolerance_m);
+  const float squared_radius = static_cast<float>(radius * radius);
+  // Cells a little wider than the tolerance: a point's neighbours are in the 3 x 3 x 3 cells around its own. The
+  // cells only choose candidates; the distance test decides (as a key's 21 bits wrap, they may choose too many).
+  const double cell_m = radius * (1 + kCellMargin);
+  auto coordinate = [&](float x) {
+    return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / cell_m)) + (1 << 20)) & 0x1fffff;
+  };
+  struct Entry {
+    uint64_t cell;  // z, y, x: the cells of one row of x are consecutive keys
+    int index;
+    float x, y, z;
+  };
+  std::vector<Entry> sorted(n);
+  for (int i = 0; i < n; ++i) {
+    const pcl::PointXYZ& p = points[i];
+    sorted[i] = {(coordinate(p.z) << 42) | (coordinate(p.y) << 21) | coordinate(p.x), i, p.x, p.y, p.z};
+  }
+  std::sort(sorted.begin(), sorted.end(), [](const Entry& a, const Entry& b) { return a.cell < b.cell; });
+  std::vector<int> slot_of(n), cell_of(n);  // point index -> its entry; entry -> its cell (in key order)
+  int cells = 0;
+  for (int e = 0; e < n; ++e) {
+    slot_of[sorted[e].index] = e;
+    cells += e == 0 || sorted[e].cell != sorted[e - 1].cell;
+    cell_of[e] = cells - 1;
+  }
+  // A cell's candidates: the entries of the nine rows of three cells around it, found once per cell.
+  using Rows = std::array<std::pair<int, int>, 9>;
+  std::vector<Rows> rows_of(cells);
+  std::vector<bool> rows_found(cells, false);
+  constexpr uint64_t kY = uint64_t{1} << 21, kZ = uint64_t{1} << 42;
+  auto rows = [&](int e) -> const Rows& {
+    const int cell = cell_of[e];
+    if (rows_found[cell]) return rows_of[cell];
+    rows_found[cell] = true;
+    for (uint64_t dz = 0; dz < 3; ++dz) {
+      for (uint64_t dy = 0; dy < 3; ++dy) {
+        const uint64_t centre = sorted[e].cell + dz * kZ + dy * kY - kZ - kY;
+        const auto begin = std::lower_bound(sorted.begin(), sorted.end(), centre - 1,
+                                            [](const Entry& entry, uint64_t key) { return entry.cell < key; });
+        const auto end = std::upper_bound(begin, sorted.end(), centre + 1,
+                                          [](uint64_t key, const Entry& entry) { return key < entry.cell; });
+        rows_of[cell][3 * dz + dy] = {static_cast<int>(begin - sorted.begin()), static_cast<int>(end - sorted.begin())};
+      }
+    }
+    return rows_of[cell];
+  };
+  std::vector<bool> processed(n, false);
+  std::vector<int> queue;
+  for (int seed = 0; seed < n; ++seed) {  // seeds in index order, as PCL's: the clusters come out in its order
+    if (processed[seed]) continue;
+    queue.assign(1, seed);
+    processed[seed] = true;
+    for (size_t q = 0; q < queue.size(); ++q) {
+      const int slot = slot_of[queue[q]];
+      const Entry& query = sorted[slot];
+      for (const auto& [begin, end] : rows(slot)) {
+        for (int e = begin; e < end; ++e) {
+          const Entry& candidate = sorted[e];
+          if (processed[candidate.index]) continue;
+          float distance = 0, diff = query.x - candidate.x;
+          distance += diff * diff;
+          diff = query.y - candidate.y;
+          distance += diff * diff;
+          diff = query.z - candidate.z;
+          distance += diff * diff;
+          if (!(distance < squared_radius)) continue;
+          processed[candidate.index] = true;
+          queue.push_back(candidate.index);
+        }
+      }
+    }
+    pcl::PointIndices cluster;
+    cluster.indices.assign(queue.begin(), queue.end());
+    std::sort(cluster.indices.begin(), cluster.indices.end());
+    clusters.push_back(std::move(cluster));
+  }
+  std::sort(clusters.rbegin(), clusters.rend(), pcl::comparePointClusters);  // largest first, as PCL sorts them
   return clusters;
 }
 

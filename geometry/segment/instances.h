@@ -32,8 +32,8 @@ struct InstanceState {
 };
 
 // PCL's Euclidean clusters of `cloud` (points closer than tolerance_m linked; every cluster, largest first, its
-// indices sorted), with a kd-tree search that costs less per query than pcl::search::KdTree's and finds the same
-// neighbours: the same clusters.
+// indices sorted), as pcl::EuclideanClusterExtraction finds them — the same distances, seeds and order — with the
+// neighbours searched in a grid of cells the tolerance wide instead of a kd-tree (a third of the clustering's time).
 std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, double tolerance_m);
 
 // Each query point's nearest point of a cloud: its index there and the squared distance, metres².

@@ -124,5 +124,28 @@ TEST(EuclideanClusters, TheSameClustersAsPclsKdTreeSearch) {
   EXPECT_TRUE(EuclideanClusters(Cloud::Ptr(new Cloud), 0.015).empty());
 }
 
+// Denser clouds across the origin (cells on both sides of 0), at tolerances from below to above the spacing of
+// the blocks' lattice (points exactly one tolerance apart).
+TEST(EuclideanClusters, TheSameClustersAsPclsAtManyTolerances) {
+  std::mt19937 random(13);
+  std::uniform_real_distribution<float> coordinate(-0.2f, 0.2f);
+  Cloud::Ptr cloud(new Cloud);
+  for (int b = 0; b < 4; ++b) AddBlock(Eigen::Vector3f(-0.1f + 0.06f * b, -0.01f, -0.005f), cloud.get(), 4 + b);
+  for (int i = 0; i < 5000; ++i) cloud->push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
+  for (double tolerance : {0.004, 0.005, 0.01, 0.015, 0.03}) {
+    pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+    extraction.setClusterTolerance(tolerance);
+    extraction.setMinClusterSize(1);
+    extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+    extraction.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+    extraction.setInputCloud(cloud);
+    std::vector<pcl::PointIndices> reference;
+    extraction.extract(reference);
+    const std::vector<pcl::PointIndices> grid = EuclideanClusters(cloud, tolerance);
+    ASSERT_EQ(grid.size(), reference.size()) << tolerance;
+    for (size_t k = 0; k < grid.size(); ++k) ASSERT_EQ(grid[k].indices, reference[k].indices) << tolerance << " " << k;
+  }
+}
+
 }  // namespace
 }  // namespace p4d::segment
