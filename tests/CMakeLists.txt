@@ -93,7 +93,7 @@ endforeach()
 # timing history, and CTest then starts tests in registration order, so these ran last and left one core idle at the
 # end. With costs they start first.
 set(P4D_TEST_COSTS
-  train.defaults:81 simulate.track:68 cli.real_tum:52 interrupt.calibrate:46 batch.robomimic:42
+  train.defaults:81 simulate.track:68 cli.real_tum:52 batch.robomimic:42
   demos.head_experiment:39 slurm.array:38 interrupt.demos:38 rosbag.bad_bags:32 calibrate.bad_input:32
   calibrate.board:31 segment.held_out:30 rosbag2.corrupted:30 batch.replay:28 interrupt.batch:25 slurm.cancel:22)
 foreach(entry ${P4D_TEST_COSTS})

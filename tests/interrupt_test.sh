@@ -124,8 +124,20 @@ section synth
 interrupted "synth" "$tmp/synth" "at:1 after:1 at:9" -- synth @OUT@ --width 64 --height 48 --num-frames 4
 
 section calibrate
+# The board sample's every fourth frame (16 views per camera: a quarter of the time; calibrate.board measures the
+# whole sample's accuracy).
+if in_section; then
+  mkdir -p "$tmp/board16"
+  cp samples/apriltag_board/rig.yaml "$tmp/board16/"
+  for camera in cam_centre cam_left cam_right; do
+    mkdir -p "$tmp/board16/$camera/rgb"
+    for image in $(ls samples/apriltag_board/$camera/rgb | awk 'NR % 4 == 1'); do
+      ln -s "$root/samples/apriltag_board/$camera/rgb/$image" "$tmp/board16/$camera/rgb/$image"
+    done
+  done
+fi
 interrupted "calibrate" "$tmp/calibrate" "at:1 after:1" 1e-9 -- \
-  calibrate samples/apriltag_board --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
+  calibrate "$tmp/board16" --target samples/scenes/apriltag_board.yaml --world-camera cam_left \
   -o @OUT@/rig.yaml --report-views 1
 
 section demos
