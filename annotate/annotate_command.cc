@@ -189,8 +189,6 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
   }
   const std::string ply_path = (out / "tracks.ply").string();
   if (!fs::exists(ply_path)) WriteTracksPly(tracks, ply_path, TracksPlyOptions{});
-  summary["overlay"] =
-      OverlaySummaryJson(RunOverlay(episode, tracks, args.overlay, (out / "overlay").string(), &progress));
   const fs::path view_path = out / "view.html", view_stage = out / "view.stage_summary.json";
   if (args.view) {
     if (const std::optional<nlohmann::json> kept = KeptStage(view_path, view_stage)) {
@@ -201,13 +199,21 @@ void RunAnnotateCommand(const AnnotateArgs& args) {
       WriteFileAtomically(view_stage.string(), summary["view"].dump(2) + "\n");
     }
   }
+  const std::string result_line =
+      fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
+                  tracks.num_points, tracks.num_frames,
+                  100.0 * std::count(tracks.visible.begin(), tracks.visible.end(), 1) /
+                      std::max<size_t>(1, tracks.visible.size()));
+  // The overlays, last: from the tracks they draw alone (the same images), the others freed first — the overlay
+  // encoders' memory then comes beside a share of the tracks, not all of them.
+  const Tracks drawn = DrawnTracks(tracks, args.overlay);
+  tracks = Tracks{};
+  summary["overlay"] =
+      OverlaySummaryJson(RunOverlay(episode, drawn, args.overlay, (out / "overlay").string(), &progress));
   if (episode.frame_cache) summary["frame_cache"] = FrameCacheJson(episode.frame_cache->counts());
   WriteSummary(summary, (out / "summary.json").string());
 
-  Log("annotate", fmt::format("masks: {}; {} tracks x {} frames, visible {:.1f} %", summary["masks"].get<std::string>(),
-                              tracks.num_points, tracks.num_frames,
-                              100.0 * std::count(tracks.visible.begin(), tracks.visible.end(), 1) /
-                                  std::max<size_t>(1, tracks.visible.size())));
+  Log("annotate", result_line);
   fmt::print("wrote {}: tracks.h5, tracks.ply, overlay/ (videos and stills per camera), {}summary.json\n", args.output,
              args.view ? "view.html, " : "");
 }

@@ -249,8 +249,11 @@ pid_t StartWorker(const BatchArgs& args, const BatchEntry& e) {
     for (std::string& a : argv) c_argv.push_back(a.data());
     c_argv[0] = program.data();
     const int code = runner(static_cast<int>(c_argv.size()), c_argv.data());
+    // The command has committed or removed its outputs (its OutputRun is gone). A forked child ends without the
+    // parent's exit handlers and static destructors: they are the batch's to run, and running them here touched
+    // pages of every library (~15 MB more at a worker's end, its peak memory).
     std::fflush(nullptr);
-    std::exit(code);
+    _exit(code);
   }
   exec(argv);
   return pid;

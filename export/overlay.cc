@@ -126,8 +126,9 @@ class EncodeQueue {
 
 // Writes a video under a temporary name with the container's extension, renamed into place by Finish(); removed if
 // Finish() is not reached. H.264 goes through FFmpeg's libraries with the chosen x264 preset (h264_writer.h), which
-// report their errors; MJPEG through OpenCV's writer, which reports none: Finish() reads the frame count of the
-// finished file back, so a video cut short (a full disk) is an error, not an output. Frames are encoded on the
+// report their errors (a write that fails, a full disk, fails the trailer's write); MJPEG through OpenCV's writer,
+// which reports none: Finish() reads the frame count of the finished file back, so a video cut short is an error,
+// not an output. (Reading an H.264 video back opened FFmpeg's decoder with a thread per core: ~10 MB for nothing.) Frames are encoded on the
 // video's own thread (EncodeQueue); the frame handed to Write must not change afterwards (cv::Mat shares its pixels).
 class VideoOut {
  public:
@@ -153,12 +154,13 @@ class VideoOut {
   }
   void Finish() {
     queue_.Drain();
-    if (h264_) {
+    if (h264_) {  // FFmpeg reports a failed write (a full disk) itself: Finish throws
       h264_->Finish();
       h264_.reset();
-    } else {
-      writer_.release();
+      file_.Commit();
+      return;
     }
+    writer_.release();
     cv::VideoCapture written(file_.temp_path(), cv::CAP_FFMPEG);
     const double frames = written.isOpened() ? written.get(cv::CAP_PROP_FRAME_COUNT) : 0;
     written.release();
@@ -281,6 +283,14 @@ void DrawLegend(const OverlayOptions& options, const cv::Mat& palette, int scale
               cv::LINE_AA);
 }
 
+// The drawn tracks' indices: at most max_drawn_points of num_points, evenly spaced.
+std::vector<int> DrawnIndices(int num_points, const OverlayOptions& options) {
+  const int shown = std::min(num_points, options.max_drawn_points);
+  std::vector<int> drawn;
+  for (int i = 0; i < shown; ++i) drawn.push_back(static_cast<int>(static_cast<int64_t>(i) * num_points / shown));
+  return drawn;
+}
+
 // The drawn cameras: every camera, or the named ones. Throws InputError for a name the rig lacks.
 std::vector<int> DrawnCameras(const Episode& episode, const OverlayOptions& options) {
   std::vector<int> cameras;
@@ -316,6 +326,39 @@ cv::Mat SideBySide(const std::vector<cv::Mat>& images) {
 
 }  // namespace
 
+Tracks DrawnTracks(const Tracks& tracks, const OverlayOptions& options) {
+  const std::vector<int> drawn = DrawnIndices(tracks.num_points, options);
+  const int T = tracks.num_frames, N = tracks.num_points, M = static_cast<int>(drawn.size());
+  Tracks out;
+  out.num_frames = T;
+  out.num_points = M;
+  out.camera_names = tracks.camera_names;
+  out.frame_numbers = tracks.frame_numbers;
+  out.timestamps_s = tracks.timestamps_s;
+  out.metadata = tracks.metadata;
+  out.points.reserve(static_cast<size_t>(T) * M * 3);
+  out.visible.reserve(static_cast<size_t>(T) * M);
+  for (int t = 0; t < T; ++t) {
+    for (int n : drawn) {
+      const float* p = &tracks.points[3 * (static_cast<size_t>(t) * N + n)];
+      out.points.insert(out.points.end(), p, p + 3);
+      out.visible.push_back(tracks.visible[static_cast<size_t>(t) * N + n]);
+    }
+  }
+  for (int n : drawn) {
+    out.query_frame.push_back(tracks.query_frame[n]);
+    out.label.push_back(tracks.label[n]);
+  }
+  const size_t cameras = tracks.visible_per_camera.empty() ? 0 : tracks.camera_names.size();
+  out.visible_per_camera.reserve(cameras * T * M);
+  for (size_t c = 0; c < cameras; ++c) {
+    for (int t = 0; t < T; ++t) {
+      for (int n : drawn) out.visible_per_camera.push_back(tracks.visible_in(static_cast<int>(c), t, n));
+    }
+  }
+  return out;
+}
+
 OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,
                           const std::string& out_folder, Progress* progress) {
   options.Check();
@@ -325,9 +368,8 @@ OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const Ov
                      std::to_string(T));
   }
   const std::vector<int> cameras = DrawnCameras(episode, options);
-  std::vector<int> drawn;  // evenly spaced track indices
-  const int N = tracks.num_points, shown = std::min(N, options.max_drawn_points);
-  for (int i = 0; i < shown; ++i) drawn.push_back(static_cast<int>(static_cast<int64_t>(i) * N / shown));
+  const std::vector<int> drawn = DrawnIndices(tracks.num_points, options);
+  const int shown = static_cast<int>(drawn.size());
   std::vector<int> still_frames;
   for (int k = 0; k < options.num_stills; ++k) {
     still_frames.push_back(options.num_stills == 1 ? 0 : static_cast<int>(std::lround(k * (T - 1.0) / (options.num_stills - 1))));

@@ -94,6 +94,11 @@ struct OverlaySummary {
 // Cameras narrower than this are drawn at twice their size when OverlayOptions::scale is 0.
 constexpr int kAutoScaleBelowPx = 640;
 
+// The tracks an overlay draws — at most options.max_drawn_points, evenly spaced over the track indices, in order —
+// as tracks of their own: RunOverlay draws the same images from them as from all the tracks, so a caller may free
+// the others first (a long episode's tracks are most of a worker's memory growth).
+Tracks DrawnTracks(const Tracks& tracks, const OverlayOptions& options);
+
 // Throws InputError when the tracks' frame count differs from the episode's or a camera is not in the rig.
 OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,
                           const std::string& out_folder, Progress* progress);
