@@ -7,6 +7,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/videoio.hpp>
 
+#include "core/atomic_file.h"
 #include "core/error.h"
 #include "core/test_util.h"
 #include "tracks/tracks_io.h"
@@ -88,6 +89,35 @@ TEST(RunOverlay, MjpegOnRequestScaleOneAndAllCamerasSideBySide) {
   ASSERT_TRUE(all.read(frame));
   EXPECT_EQ(frame.cols, 640);  // two 320 x 240 cameras side by side
   EXPECT_EQ(frame.rows, 240);
+}
+
+TEST(DrawnTracks, TheDrawnTracksAloneGiveTheSameVideosAndStills) {
+  const Episode episode = OpenEpisode(Sample("synthetic_tabletop").string());
+  const Tracks tracks = ReadTracks((Sample("synthetic_tabletop") / "gt_tracks.h5").string());
+  OverlayOptions options;
+  options.max_drawn_points = tracks.num_points / 3;  // a third, evenly spaced
+  const Tracks drawn = DrawnTracks(tracks, options);
+  ASSERT_EQ(drawn.num_points, options.max_drawn_points);
+  ASSERT_EQ(drawn.num_frames, tracks.num_frames);
+  drawn.Check("drawn");
+  const int k = drawn.num_points * 2 / 3;  // the drawn track 2 / 3 along is track n of all the tracks
+  const int n = static_cast<int>(static_cast<int64_t>(k) * tracks.num_points / drawn.num_points);
+  EXPECT_EQ(drawn.point(7, k), tracks.point(7, n));
+  EXPECT_EQ(drawn.is_visible(7, k), tracks.is_visible(7, n));
+  EXPECT_EQ(drawn.camera_names, tracks.camera_names);
+  if (!tracks.camera_names.empty()) EXPECT_EQ(drawn.visible_in(1, 7, k), tracks.visible_in(1, 7, n));
+  const fs::path folder = testing::TempDir(), all = folder / "all", subset = folder / "subset";
+  const OverlaySummary a = RunOverlay(episode, tracks, options, all.string(), nullptr);
+  const OverlaySummary b = RunOverlay(episode, drawn, options, subset.string(), nullptr);
+  EXPECT_EQ(a.visible_drawn_fraction, b.visible_drawn_fraction);
+  EXPECT_EQ(a.inside_fraction, b.inside_fraction);
+  ASSERT_EQ(a.files.size(), b.files.size());
+  for (size_t f = 0; f < a.files.size(); ++f) {
+    EXPECT_EQ(ReadFileToString(a.files[f]), ReadFileToString(b.files[f])) << a.files[f];
+  }
+  // Fewer tracks than max_drawn_points: all of them, unchanged.
+  options.max_drawn_points = tracks.num_points + 5;
+  EXPECT_EQ(DrawnTracks(tracks, options).points, tracks.points);
 }
 
 TEST(RunOverlay, RejectsTracksOfAnotherLength) {

@@ -105,6 +105,16 @@ foreach(entry ${P4D_TEST_COSTS})
   endif()
 endforeach()
 
+# Checks longer than trusting an install needs — the default training's 600 steps (whether the defaults learn; the
+# short trainings of train.train check that training works) — carry the label "long": CI runs them
+# (scripts/test_long.sh, from .ci/run), scripts/test.sh leaves them out.
+set(P4D_LONG_TESTS train.defaults)
+foreach(name ${P4D_LONG_TESTS})
+  if(TEST ${name})
+    set_tests_properties(${name} PROPERTIES LABELS long)
+  endif()
+endforeach()
+
 # Each room links only the heavy libraries it uses (docs/architecture.md); reads the Ninja build's link lines.
 if(CMAKE_GENERATOR STREQUAL "Ninja")
   add_test(NAME link_lines COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_lines_test.sh ${CMAKE_MAKE_PROGRAM}

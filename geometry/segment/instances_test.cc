@@ -102,6 +102,19 @@ TEST(NearestPoints, TheSameNeighboursAsPclsSearchPerQuery) {
   EXPECT_TRUE(NearestPoints(*points, Cloud{}).index.empty());
 }
 
+// PCL's own clusters of `cloud` (its kd-tree search), every size kept: the reference.
+std::vector<pcl::PointIndices> PclClusters(const Cloud::Ptr& cloud, double tolerance_m) {
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
+  extraction.setClusterTolerance(tolerance_m);
+  extraction.setMinClusterSize(1);
+  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
+  extraction.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+  extraction.setInputCloud(cloud);
+  std::vector<pcl::PointIndices> clusters;
+  extraction.extract(clusters);
+  return clusters;
+}
+
 TEST(EuclideanClusters, TheSameClustersAsPclsKdTreeSearch) {
   std::mt19937 random(11);
   std::uniform_real_distribution<float> coordinate(0, 0.3f);
@@ -109,18 +122,11 @@ TEST(EuclideanClusters, TheSameClustersAsPclsKdTreeSearch) {
   // Blocks 5 mm apart inside, scattered points between them: clusters of many sizes, ties in size among the blocks.
   for (int b = 0; b < 6; ++b) AddBlock(Eigen::Vector3f(0.1f * b, 0, 0), cloud.get(), 2 + b % 3);
   for (int i = 0; i < 1500; ++i) cloud->push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
-  const std::vector<pcl::PointIndices> lean = EuclideanClusters(cloud, 0.015);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-  extraction.setClusterTolerance(0.015);
-  extraction.setMinClusterSize(1);
-  extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-  extraction.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
-  extraction.setInputCloud(cloud);
-  std::vector<pcl::PointIndices> reference;
-  extraction.extract(reference);
+  const std::vector<pcl::PointIndices> grid = EuclideanClusters(cloud, 0.015);
+  const std::vector<pcl::PointIndices> reference = PclClusters(cloud, 0.015);
   ASSERT_GT(reference.size(), 20u);
-  ASSERT_EQ(lean.size(), reference.size());
-  for (size_t k = 0; k < lean.size(); ++k) EXPECT_EQ(lean[k].indices, reference[k].indices) << k;
+  ASSERT_EQ(grid.size(), reference.size());
+  for (size_t k = 0; k < grid.size(); ++k) EXPECT_EQ(grid[k].indices, reference[k].indices) << k;
   EXPECT_TRUE(EuclideanClusters(Cloud::Ptr(new Cloud), 0.015).empty());
 }
 
@@ -133,14 +139,7 @@ TEST(EuclideanClusters, TheSameClustersAsPclsAtManyTolerances) {
   for (int b = 0; b < 4; ++b) AddBlock(Eigen::Vector3f(-0.1f + 0.06f * b, -0.01f, -0.005f), cloud.get(), 4 + b);
   for (int i = 0; i < 5000; ++i) cloud->push_back(pcl::PointXYZ(coordinate(random), coordinate(random), coordinate(random)));
   for (double tolerance : {0.004, 0.005, 0.01, 0.015, 0.03}) {
-    pcl::EuclideanClusterExtraction<pcl::PointXYZ> extraction;
-    extraction.setClusterTolerance(tolerance);
-    extraction.setMinClusterSize(1);
-    extraction.setMaxClusterSize(std::numeric_limits<int>::max());
-    extraction.setSearchMethod(pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
-    extraction.setInputCloud(cloud);
-    std::vector<pcl::PointIndices> reference;
-    extraction.extract(reference);
+    const std::vector<pcl::PointIndices> reference = PclClusters(cloud, tolerance);
     const std::vector<pcl::PointIndices> grid = EuclideanClusters(cloud, tolerance);
     ASSERT_EQ(grid.size(), reference.size()) << tolerance;
     for (size_t k = 0; k < grid.size(); ++k) ASSERT_EQ(grid[k].indices, reference[k].indices) << tolerance << " " << k;
