@@ -105,10 +105,11 @@ foreach(entry ${P4D_TEST_COSTS})
   endif()
 endforeach()
 
-# Checks longer than trusting an install needs — the default training's 600 steps (whether the defaults learn; the
-# short trainings of train.train check that training works) — carry the label "long": CI runs them
-# (scripts/test_long.sh, from .ci/run), scripts/test.sh leaves them out.
-set(P4D_LONG_TESTS train.defaults)
+# Checks longer than trusting an install needs carry the label "long": the default training's 600 steps (whether
+# the defaults learn; train.train's short trainings check that training works) and the head experiment's script
+# end to end (demos, four trainings, rollouts, a resumed rerun; demos.demos and demos.rollout check its commands).
+# CI runs them (scripts/test_long.sh, from .ci/run); scripts/test.sh leaves them out.
+set(P4D_LONG_TESTS train.defaults demos.head_experiment)
 foreach(name ${P4D_LONG_TESTS})
   if(TEST ${name})
     set_tests_properties(${name} PROPERTIES LABELS long)
