@@ -40,7 +40,8 @@ std::vector<pcl::PointIndices> EuclideanClusters(const Cloud::Ptr& cloud, double
   const double radius = static_cast<float>(tolerance_m);
   const float squared_radius = static_cast<float>(radius * radius);
   // Cells a little wider than the tolerance: a point's neighbours are in the 3 x 3 x 3 cells around its own. The
-  // cells only choose candidates; the distance test decides (as a key's 21 bits wrap, they may choose too many).
+  // cells only choose candidates; the distance test decides (a row's end borrows from the next row's key: a few
+  // candidates too many). Keys hold 2^21 cells per axis: within 2^20 cells of the world origin (15 km at 15 mm).
   const double cell_m = radius * (1 + kCellMargin);
   auto coordinate = [&](float x) {
     return static_cast<uint64_t>(static_cast<int64_t>(std::floor(x / cell_m)) + (1 << 20)) & 0x1fffff;
