@@ -355,9 +355,6 @@ void RunBenchTrack(const BenchArgs& args) {
   }
 }
 
-// p4d bench segment: p4d segment on an episode (default the 640x480 board sample, fixed cameras; a TUM folder for a
-// moving camera) against the tracker on the same episode, both one thread, median of the repetitions: the issue's
-// goal is segmentation at most the tracking cost per camera-frame (fixed cameras) and 50 ms per frame (moving).
 // CPU seconds (user + system) of this process's threads so far.
 double ProcessCpuSeconds() {
   timespec t{};
@@ -365,9 +362,12 @@ double ProcessCpuSeconds() {
   return static_cast<double>(t.tv_sec) + t.tv_nsec * 1e-9;
 }
 
-// Segmentation as `p4d segment` and `p4d annotate` run it (a frame cache of their default size, new each
-// repetition: each depth image decoded once, ahead of the passes on a thread of its own), against tracking as
-// `p4d track` runs it; each in CPU time (every thread of the process) and wall time.
+// p4d bench segment: segmentation as `p4d segment` and `p4d annotate` run it (a frame cache of their default size,
+// new each repetition: each depth image decoded once, ahead of the passes on a thread of its own) on an episode
+// (default the 640x480 board sample, fixed cameras; a TUM folder for a moving camera), against tracking as
+// `p4d track` runs it; each in CPU time (every thread of the process) and wall time, OpenCV on one thread, median of
+// the repetitions. The goal: segmentation at most the tracking cost per camera-frame (fixed cameras) and 50 ms per
+// frame (moving).
 void RunBenchSegment(const BenchArgs& args) {
   cv::setNumThreads(1);
   const std::string path = args.scene.empty() ? "samples/apriltag_board" : args.scene;

@@ -327,36 +327,7 @@ cv::Mat SideBySide(const std::vector<cv::Mat>& images) {
 }  // namespace
 
 Tracks DrawnTracks(const Tracks& tracks, const OverlayOptions& options) {
-  const std::vector<int> drawn = DrawnIndices(tracks.num_points, options);
-  const int T = tracks.num_frames, N = tracks.num_points, M = static_cast<int>(drawn.size());
-  Tracks out;
-  out.num_frames = T;
-  out.num_points = M;
-  out.camera_names = tracks.camera_names;
-  out.frame_numbers = tracks.frame_numbers;
-  out.timestamps_s = tracks.timestamps_s;
-  out.metadata = tracks.metadata;
-  out.points.reserve(static_cast<size_t>(T) * M * 3);
-  out.visible.reserve(static_cast<size_t>(T) * M);
-  for (int t = 0; t < T; ++t) {
-    for (int n : drawn) {
-      const float* p = &tracks.points[3 * (static_cast<size_t>(t) * N + n)];
-      out.points.insert(out.points.end(), p, p + 3);
-      out.visible.push_back(tracks.visible[static_cast<size_t>(t) * N + n]);
-    }
-  }
-  for (int n : drawn) {
-    out.query_frame.push_back(tracks.query_frame[n]);
-    out.label.push_back(tracks.label[n]);
-  }
-  const size_t cameras = tracks.visible_per_camera.empty() ? 0 : tracks.camera_names.size();
-  out.visible_per_camera.reserve(cameras * T * M);
-  for (size_t c = 0; c < cameras; ++c) {
-    for (int t = 0; t < T; ++t) {
-      for (int n : drawn) out.visible_per_camera.push_back(tracks.visible_in(static_cast<int>(c), t, n));
-    }
-  }
-  return out;
+  return SelectPoints(tracks, DrawnIndices(tracks.num_points, options));
 }
 
 OverlaySummary RunOverlay(const Episode& episode, const Tracks& tracks, const OverlayOptions& options,
